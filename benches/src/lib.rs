@@ -1,0 +1,1 @@
+//! criterion benchmarks of the gyrofree workspace; see `benches/`.
