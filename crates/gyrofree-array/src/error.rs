@@ -1,0 +1,103 @@
+/// Errors of array loading, validation and reconstruction.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ArrayError {
+    /// Malformed JSON, a wrong type, a missing or an unknown field (serde's message names it).
+    #[error("line {line}, column {column}: {message}")]
+    Json {
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// serde_json's message.
+        message: String,
+    },
+    /// A field with an invalid value.
+    #[error("{field}: {message}")]
+    Field {
+        /// Path of the field, e.g. `sensors[2] ("s2").axes`.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A unit string that is not one of the allowed ones.
+    #[error("{field}: unknown unit {value:?} (expected {expected})")]
+    UnknownUnit {
+        /// `acceleration_unit` or `length_unit`.
+        field: String,
+        /// The value found.
+        value: String,
+        /// The allowed values.
+        expected: &'static str,
+    },
+    /// NaN or an infinity in a numeric field.
+    #[error("{field}: value is not finite")]
+    NonFinite {
+        /// Path of the field.
+        field: String,
+    },
+    /// A sensing axis whose length is not 1 within 1e-6.
+    #[error("sensor \"{sensor}\": axes[{axis}] has length {norm} (must be 1 within 1e-6)")]
+    NonUnitAxis {
+        /// Sensor name.
+        sensor: String,
+        /// Axis index within the sensor.
+        axis: usize,
+        /// Its length.
+        norm: f64,
+    },
+    /// Two sensors with the same name.
+    #[error("duplicate sensor name \"{name}\"")]
+    DuplicateSensor {
+        /// The repeated name.
+        name: String,
+    },
+    /// Two channels reading the same data column.
+    #[error("duplicate data column \"{column}\"")]
+    DuplicateColumn {
+        /// The repeated column.
+        column: String,
+    },
+    /// Fewer than the 12 channels needed to determine P (9) and q (3).
+    #[error(
+        "{channels} channels: at least 12 are needed to determine P and q; observable: {observable}"
+    )]
+    TooFewChannels {
+        /// Channels in the array.
+        channels: usize,
+        /// Which parts the channels do determine.
+        observable: crate::Observability,
+    },
+    /// The geometry cannot determine all of P and q.
+    #[error(
+        "array cannot determine P and q: design matrix rank {rank} of 12, singular values {singular_values:?}, condition number {condition:e}; sensor positions spread {position_spread:?} m (coplanar or collinear sensors give zeros); observable: {observable}"
+    )]
+    Unobservable {
+        /// Numerical rank of the 12-column design matrix.
+        rank: usize,
+        /// Its singular values, descending.
+        singular_values: Vec<f64>,
+        /// σ_max / σ_min.
+        condition: f64,
+        /// Singular values of the centred position matrix (m).
+        position_spread: [f64; 3],
+        /// Which parts are observable.
+        observable: crate::Observability,
+    },
+    /// Four sensor positions with (near) zero volume `V = ΔX¹·(ΔX²×ΔX³)`.
+    #[error("coplanar sensors: volume {volume:e} m³ (tolerance {tolerance:e})")]
+    CoplanarSensors {
+        /// The volume found.
+        volume: f64,
+        /// The tolerance applied.
+        tolerance: f64,
+    },
+    /// A buffer of the wrong length was passed to a batch routine.
+    #[error("buffer length {found} does not match {expected}")]
+    BufferLength {
+        /// Expected length.
+        expected: usize,
+        /// Length found.
+        found: usize,
+    },
+}

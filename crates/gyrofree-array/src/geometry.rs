@@ -1,0 +1,397 @@
+//! The array file of FORMATS.md and the validated geometry it describes.
+
+use crate::ArrayError;
+use gyrofree_so3::{Mat3, Vec3};
+use serde::{Deserialize, Serialize};
+use std::collections::HashSet;
+
+/// Standard gravity, m/s² (the `"g"` acceleration unit).
+pub const STANDARD_GRAVITY: f64 = 9.80665;
+
+/// Tolerance on `|axis| − 1` in the array file.
+pub const AXIS_UNIT_TOLERANCE: f64 = 1e-6;
+
+/// One sensor as written in the array file (FORMATS.md). Units are the file's.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorSpec {
+    /// Sensor name, unique in the array.
+    pub name: String,
+    /// Body-frame position of the sensor.
+    pub position: [f64; 3],
+    /// 1 to 3 unit sensing directions in the body frame (need not be orthogonal).
+    pub axes: Vec<[f64; 3]>,
+    /// Data-file column of each axis; default `<name>_x`, `<name>_y`, `<name>_z` in order.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub columns: Option<Vec<String>>,
+    /// Optional per-axis positions (one per axis), for offsets inside a package.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axis_positions: Option<Vec<[f64; 3]>>,
+}
+
+/// The array file (FORMATS.md), as written. Unknown fields are an error.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArraySpec {
+    /// Array name.
+    #[serde(default)]
+    pub name: String,
+    /// `"m/s^2"` (default) or `"g"`.
+    #[serde(default = "default_acc_unit")]
+    pub acceleration_unit: String,
+    /// `"m"` (default) or `"mm"`.
+    #[serde(default = "default_len_unit")]
+    pub length_unit: String,
+    /// Where outputs report the specific force; default the origin.
+    #[serde(default)]
+    pub reference_point: [f64; 3],
+    /// Rotation from the body frame to the head's anatomical frame of SAE J211 (+x forward, +y right
+    /// ear, +z down), as a 3×3 matrix given by rows: `x_anat = R x_body`. Default identity.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub anatomical_from_body: Option<[[f64; 3]; 3]>,
+    /// The sensors.
+    pub sensors: Vec<SensorSpec>,
+}
+
+fn default_acc_unit() -> String {
+    "m/s^2".to_owned()
+}
+fn default_len_unit() -> String {
+    "m".to_owned()
+}
+
+/// One sensing channel: a position and unit direction in the body frame (SI), read from a column.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Channel {
+    /// Name of the sensor the channel belongs to.
+    pub sensor: String,
+    /// Data-file column.
+    pub column: String,
+    /// Body-frame position, m.
+    pub position: Vec3,
+    /// Unit sensing direction, body frame.
+    pub direction: Vec3,
+}
+
+/// A validated array geometry in SI units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArrayGeometry {
+    /// Array name.
+    pub name: String,
+    /// Channels in file order.
+    pub channels: Vec<Channel>,
+    /// Reference point (m, body frame) where outputs report the specific force.
+    pub reference_point: Vec3,
+    /// Factor converting the data file's readings to m/s² (1 or 9.80665).
+    pub acceleration_scale: f64,
+    /// Rotation body → anatomical frame (identity unless the file gives one).
+    pub anatomical_from_body: Mat3,
+}
+
+fn finite3(v: &[f64; 3], field: impl FnOnce() -> String) -> Result<Vec3, ArrayError> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(Vec3::from(*v))
+    } else {
+        Err(ArrayError::NonFinite { field: field() })
+    }
+}
+
+impl ArrayGeometry {
+    /// Parses and validates an array file's JSON text.
+    ///
+    /// # Errors
+    /// [`ArrayError::Json`] with line and column for malformed JSON, unknown fields or wrong types;
+    /// the validation errors of [`ArrayGeometry::from_spec`].
+    pub fn from_json_str(text: &str) -> Result<Self, ArrayError> {
+        let spec: ArraySpec = serde_json::from_str(text).map_err(|e| ArrayError::Json {
+            line: e.line(),
+            column: e.column(),
+            message: e.to_string(),
+        })?;
+        Self::from_spec(&spec)
+    }
+
+    /// Validates a spec and converts it to SI: unit axes (within 1e-6), finite numbers, unique sensor
+    /// names and columns, known units, at least one sensor.
+    ///
+    /// Observability (12 independent channels, non-coplanar geometry) is checked when a
+    /// [`crate::Reconstructor`] is built.
+    ///
+    /// # Errors
+    /// [`ArrayError::UnknownUnit`], [`ArrayError::NonFinite`], [`ArrayError::NonUnitAxis`],
+    /// [`ArrayError::DuplicateSensor`], [`ArrayError::DuplicateColumn`], [`ArrayError::Field`].
+    pub fn from_spec(spec: &ArraySpec) -> Result<Self, ArrayError> {
+        let acceleration_scale = match spec.acceleration_unit.as_str() {
+            "m/s^2" => 1.0,
+            "g" => STANDARD_GRAVITY,
+            other => {
+                return Err(ArrayError::UnknownUnit {
+                    field: "acceleration_unit".into(),
+                    value: other.into(),
+                    expected: "\"m/s^2\" or \"g\"",
+                });
+            }
+        };
+        let length_scale = match spec.length_unit.as_str() {
+            "m" => 1.0,
+            "mm" => 1e-3,
+            other => {
+                return Err(ArrayError::UnknownUnit {
+                    field: "length_unit".into(),
+                    value: other.into(),
+                    expected: "\"m\" or \"mm\"",
+                });
+            }
+        };
+        let reference_point =
+            finite3(&spec.reference_point, || "reference_point".into())? * length_scale;
+        let anatomical_from_body = match &spec.anatomical_from_body {
+            None => Mat3::identity(),
+            Some(rows) => {
+                let m = Mat3::from_fn(|i, j| rows[i][j]);
+                gyrofree_so3::Rotation::from_matrix(m, 1e-6)
+                    .map_err(|e| ArrayError::Field {
+                        field: "anatomical_from_body".into(),
+                        message: e.to_string(),
+                    })?
+                    .matrix()
+                    .to_owned()
+            }
+        };
+        if spec.sensors.is_empty() {
+            return Err(ArrayError::Field {
+                field: "sensors".into(),
+                message: "no sensors".into(),
+            });
+        }
+        let mut names = HashSet::new();
+        let mut columns = HashSet::new();
+        let mut channels = Vec::new();
+        for (si, s) in spec.sensors.iter().enumerate() {
+            let path = format!("sensors[{si}] (\"{}\")", s.name);
+            if s.name.is_empty() {
+                return Err(ArrayError::Field {
+                    field: format!("sensors[{si}].name"),
+                    message: "empty name".into(),
+                });
+            }
+            if !names.insert(s.name.clone()) {
+                return Err(ArrayError::DuplicateSensor {
+                    name: s.name.clone(),
+                });
+            }
+            let position = finite3(&s.position, || format!("{path}.position"))? * length_scale;
+            if s.axes.is_empty() || s.axes.len() > 3 {
+                return Err(ArrayError::Field {
+                    field: format!("{path}.axes"),
+                    message: format!("needs 1 to 3 axes, found {}", s.axes.len()),
+                });
+            }
+            let default_cols: Vec<String> = ["x", "y", "z"]
+                .iter()
+                .take(s.axes.len())
+                .map(|c| format!("{}_{c}", s.name))
+                .collect();
+            let cols = s.columns.as_ref().unwrap_or(&default_cols);
+            if cols.len() != s.axes.len() {
+                return Err(ArrayError::Field {
+                    field: format!("{path}.columns"),
+                    message: format!("{} columns for {} axes", cols.len(), s.axes.len()),
+                });
+            }
+            if let Some(ap) = &s.axis_positions
+                && ap.len() != s.axes.len()
+            {
+                return Err(ArrayError::Field {
+                    field: format!("{path}.axis_positions"),
+                    message: format!("{} positions for {} axes", ap.len(), s.axes.len()),
+                });
+            }
+            for (ai, axis) in s.axes.iter().enumerate() {
+                let d = finite3(axis, || format!("{path}.axes[{ai}]"))?;
+                let norm = d.norm();
+                if (norm - 1.0).abs() > AXIS_UNIT_TOLERANCE {
+                    return Err(ArrayError::NonUnitAxis {
+                        sensor: s.name.clone(),
+                        axis: ai,
+                        norm,
+                    });
+                }
+                let col = cols[ai].clone();
+                if col.is_empty() || col == "t" {
+                    return Err(ArrayError::Field {
+                        field: format!("{path}.columns[{ai}]"),
+                        message: format!("invalid column name {col:?}"),
+                    });
+                }
+                if !columns.insert(col.clone()) {
+                    return Err(ArrayError::DuplicateColumn { column: col });
+                }
+                let p = match &s.axis_positions {
+                    Some(ap) => {
+                        finite3(&ap[ai], || format!("{path}.axis_positions[{ai}]"))? * length_scale
+                    }
+                    None => position,
+                };
+                channels.push(Channel {
+                    sensor: s.name.clone(),
+                    column: col,
+                    position: p,
+                    direction: d / norm,
+                });
+            }
+        }
+        Ok(Self {
+            name: spec.name.clone(),
+            channels,
+            reference_point,
+            acceleration_scale,
+            anatomical_from_body,
+        })
+    }
+
+    /// Builds a geometry directly from SI channels (library use; directions are normalised).
+    ///
+    /// # Errors
+    /// [`ArrayError::NonFinite`] or [`ArrayError::NonUnitAxis`] for a zero direction.
+    pub fn from_channels(
+        name: &str,
+        channels: Vec<Channel>,
+        reference_point: Vec3,
+    ) -> Result<Self, ArrayError> {
+        let mut out = Vec::with_capacity(channels.len());
+        for (i, mut c) in channels.into_iter().enumerate() {
+            if c.position
+                .iter()
+                .chain(c.direction.iter())
+                .any(|x| !x.is_finite())
+            {
+                return Err(ArrayError::NonFinite {
+                    field: format!("channels[{i}]"),
+                });
+            }
+            let n = c.direction.norm();
+            if n == 0.0 {
+                return Err(ArrayError::NonUnitAxis {
+                    sensor: c.sensor,
+                    axis: i,
+                    norm: n,
+                });
+            }
+            c.direction /= n;
+            out.push(c);
+        }
+        Ok(Self {
+            name: name.into(),
+            channels: out,
+            reference_point,
+            acceleration_scale: 1.0,
+            anatomical_from_body: Mat3::identity(),
+        })
+    }
+
+    /// A four-triad (or n-triad) array with orthonormal axes `space_from_sensor` at `positions`,
+    /// columns `s{i}_x/y/z` (library and test use).
+    #[must_use]
+    pub fn triads(name: &str, positions: &[Vec3], axes: &[Mat3], reference_point: Vec3) -> Self {
+        let mut channels = Vec::new();
+        for (i, (p, n)) in positions.iter().zip(axes).enumerate() {
+            for (a, c) in ["x", "y", "z"].iter().enumerate() {
+                channels.push(Channel {
+                    sensor: format!("s{i}"),
+                    column: format!("s{i}_{c}"),
+                    position: *p,
+                    direction: n.column(a).into_owned(),
+                });
+            }
+        }
+        Self {
+            name: name.into(),
+            channels,
+            reference_point,
+            acceleration_scale: 1.0,
+            anatomical_from_body: Mat3::identity(),
+        }
+    }
+
+    /// The data-file columns in channel order.
+    #[must_use]
+    pub fn columns(&self) -> Vec<&str> {
+        self.channels.iter().map(|c| c.column.as_str()).collect()
+    }
+
+    /// Number of channels.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.channels.len()
+    }
+
+    /// `true` when the geometry has no channel.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.channels.is_empty()
+    }
+
+    /// Ideal channel readings (m/s²) of the field `f*(X) = P X + q`: `mₖ = nₖ · (P Xₖ + q)` (eq. 3).
+    #[must_use]
+    pub fn ideal_readings(&self, p: &Mat3, q: &Vec3) -> Vec<f64> {
+        self.channels
+            .iter()
+            .map(|c| c.direction.dot(&(p * c.position + q)))
+            .collect()
+    }
+
+    /// The array spec (SI units) that reproduces this geometry, for writing an array file.
+    #[must_use]
+    pub fn to_spec(&self) -> ArraySpec {
+        let mut sensors: Vec<SensorSpec> = Vec::new();
+        for c in &self.channels {
+            let idx = sensors.iter().position(|s| s.name == c.sensor);
+            let i = match idx {
+                Some(i) => i,
+                None => {
+                    sensors.push(SensorSpec {
+                        name: c.sensor.clone(),
+                        position: c.position.into(),
+                        axes: vec![],
+                        columns: Some(vec![]),
+                        axis_positions: Some(vec![]),
+                    });
+                    sensors.len() - 1
+                }
+            };
+            let s = &mut sensors[i];
+            s.axes.push(c.direction.into());
+            if let Some(cols) = s.columns.as_mut() {
+                cols.push(c.column.clone());
+            }
+            if let Some(ap) = s.axis_positions.as_mut() {
+                ap.push(c.position.into());
+            }
+        }
+        for s in &mut sensors {
+            if let Some(ap) = &s.axis_positions
+                && ap.iter().all(|p| *p == s.position)
+            {
+                s.axis_positions = None;
+            }
+        }
+        let a = &self.anatomical_from_body;
+        ArraySpec {
+            name: self.name.clone(),
+            acceleration_unit: if self.acceleration_scale == STANDARD_GRAVITY {
+                "g".into()
+            } else {
+                "m/s^2".into()
+            },
+            length_unit: "m".into(),
+            reference_point: self.reference_point.into(),
+            anatomical_from_body: if *a == Mat3::identity() {
+                None
+            } else {
+                Some([0, 1, 2].map(|i| [a[(i, 0)], a[(i, 1)], a[(i, 2)]]))
+            },
+            sensors,
+        }
+    }
+}

@@ -1,0 +1,519 @@
+//! Reconstruction of `P` and `q` from channel readings (THEORY §3).
+
+use crate::{ArrayError, ArrayGeometry};
+use gyrofree_so3::{Mat3, Vec3, sym, vee};
+
+/// Number of unknowns: the 9 entries of `P` (row-major) and the 3 of `q`.
+pub const UNKNOWNS: usize = 12;
+
+/// Relative singular-value threshold below which the (scaled, centred) design matrix is taken as
+/// rank deficient.
+pub const RANK_TOLERANCE: f64 = 1e-9;
+
+/// The acceleration field of a rigid body at one instant, body frame (THEORY eq. 1–2):
+///
+/// ```text
+/// f*(X) = P X + q        P = Ω² + hat(α),   q = specific-force offset at the body origin
+/// ```
+///
+/// With accelerometer readings, `q` is the specific-force offset `q_f = q − Qᵀg` (THEORY §2), so
+/// [`AccelerationField::at`] is what a virtual accelerometer at `X` would read.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AccelerationField {
+    /// `P = Qᵀ Q̈` (1/s²).
+    pub p: Mat3,
+    /// Specific-force offset at the body origin (m/s²).
+    pub q: Vec3,
+}
+
+impl AccelerationField {
+    /// `f*(X) = P X + q`, the specific force at body point `X` (m/s², body frame).
+    ///
+    /// # Examples
+    /// ```
+    /// use gyrofree_array::AccelerationField;
+    /// use gyrofree_so3::{Mat3, Vec3};
+    /// let f = AccelerationField { p: Mat3::identity() * 2.0, q: Vec3::new(0.0, 0.0, 9.8) };
+    /// assert_eq!(f.at(&Vec3::new(1.0, 0.0, 0.0)), Vec3::new(2.0, 0.0, 9.8));
+    /// ```
+    #[inline]
+    #[must_use]
+    pub fn at(&self, x: &Vec3) -> Vec3 {
+        self.p * x + self.q
+    }
+
+    /// `|f*(X)|` — equal to the spatial magnitude, since `Q` is orthogonal.
+    #[inline]
+    #[must_use]
+    pub fn magnitude_at(&self, x: &Vec3) -> f64 {
+        self.at(x).norm()
+    }
+
+    /// Angular acceleration `α = vee(skew P)` (rad/s², body frame).
+    #[inline]
+    #[must_use]
+    pub fn alpha(&self) -> Vec3 {
+        vee(&self.p)
+    }
+
+    /// `sym P = Ω² = ω⊗ω − |ω|² I` (1/s²).
+    #[inline]
+    #[must_use]
+    pub fn sym_p(&self) -> Mat3 {
+        sym(&self.p)
+    }
+
+    /// From the parameter vector `θ = (P₁₁, P₁₂, …, P₃₃, q₁, q₂, q₃)`.
+    #[inline]
+    #[must_use]
+    pub fn from_theta(t: &[f64; UNKNOWNS]) -> Self {
+        Self {
+            p: Mat3::new(t[0], t[1], t[2], t[3], t[4], t[5], t[6], t[7], t[8]),
+            q: Vec3::new(t[9], t[10], t[11]),
+        }
+    }
+}
+
+/// Which parts of `(P, q)` an array determines.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Observability {
+    /// Components of `α = vee(skew P)`.
+    pub alpha: [bool; 3],
+    /// Components of `sym P`: xx, yy, zz, xy, xz, yz.
+    pub sym_p: [bool; 6],
+    /// Components of `q`.
+    pub q: [bool; 3],
+}
+
+impl Observability {
+    /// Everything is observable.
+    #[must_use]
+    pub fn is_complete(&self) -> bool {
+        self.alpha
+            .iter()
+            .chain(&self.sym_p)
+            .chain(&self.q)
+            .all(|&b| b)
+    }
+}
+
+impl std::fmt::Display for Observability {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let list = |names: &[&str], flags: &[bool]| -> String {
+            let v: Vec<&str> = names
+                .iter()
+                .zip(flags)
+                .filter(|(_, b)| **b)
+                .map(|(n, _)| *n)
+                .collect();
+            if v.is_empty() {
+                "none".into()
+            } else {
+                v.join(" ")
+            }
+        };
+        write!(
+            f,
+            "alpha [{}], sym P [{}], q [{}]",
+            list(&["x", "y", "z"], &self.alpha),
+            list(&["xx", "yy", "zz", "xy", "xz", "yz"], &self.sym_p),
+            list(&["x", "y", "z"], &self.q)
+        )
+    }
+}
+
+/// Standard deviations per unit channel noise σ (THEORY §3: `Cov θ = σ² (AᵀA)⁻¹`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NoiseGain {
+    /// Std of each entry of `P` per unit σ (1/m).
+    pub p: Mat3,
+    /// Std of each component of `α` per unit σ (1/m).
+    pub alpha: Vec3,
+    /// Std of each component of the specific force at the reference point per unit σ.
+    pub specific_force_at_reference: Vec3,
+    /// Condition number of the scaled, centred design matrix.
+    pub condition: f64,
+}
+
+/// The linear reconstruction `θ = A⁺ m` for one array geometry, factored once (faer SVD).
+///
+/// Row `k` of the design matrix is `[nₖ ⊗ Xₖ, nₖ]` (THEORY §3). It is formed in centroid-shifted,
+/// baseline-scaled coordinates for conditioning; the shift and scale are folded back into the
+/// stored 12×K matrix, so each sample costs one 12×K mat-vec and no allocation.
+#[derive(Debug, Clone)]
+pub struct Reconstructor {
+    /// Column-major 12×K: coefficients of channel k are `matrix[12k .. 12k+12]`.
+    matrix: Vec<f64>,
+    channels: usize,
+    singular_values: Vec<f64>,
+    condition: f64,
+    reference_point: Vec3,
+}
+
+/// Linear functionals on θ for the observable parts: α (3), sym P (6), q (3).
+fn functionals() -> Vec<[f64; UNKNOWNS]> {
+    let mut out = Vec::new();
+    let idx = |i: usize, j: usize| 3 * i + j;
+    // α = vee(skew P): αx = (P32 − P23)/2, αy = (P13 − P31)/2, αz = (P21 − P12)/2.
+    for (a, b) in [((2, 1), (1, 2)), ((0, 2), (2, 0)), ((1, 0), (0, 1))] {
+        let mut c = [0.0; UNKNOWNS];
+        c[idx(a.0, a.1)] = 0.5;
+        c[idx(b.0, b.1)] = -0.5;
+        out.push(c);
+    }
+    for (i, j) in [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)] {
+        let mut c = [0.0; UNKNOWNS];
+        c[idx(i, j)] += 0.5;
+        c[idx(j, i)] += 0.5;
+        out.push(c);
+    }
+    for i in 0..3 {
+        let mut c = [0.0; UNKNOWNS];
+        c[9 + i] = 1.0;
+        out.push(c);
+    }
+    out
+}
+
+impl Reconstructor {
+    /// Factors the design matrix of `geometry` once.
+    ///
+    /// # Errors
+    /// [`ArrayError::TooFewChannels`] below 12 channels and [`ArrayError::Unobservable`] when the
+    /// design matrix has rank < 12 (coplanar or collinear sensors, too few independent directions),
+    /// each reporting the singular values, the condition number and which parts are observable.
+    ///
+    /// # Examples
+    /// ```
+    /// use gyrofree_array::{ArrayGeometry, Reconstructor};
+    /// use gyrofree_so3::{Mat3, Vec3};
+    /// let pos = [Vec3::zeros(), Vec3::new(0.03, 0.0, 0.0), Vec3::new(0.0, 0.03, 0.0), Vec3::new(0.0, 0.0, 0.03)];
+    /// let geo = ArrayGeometry::triads("tetra", &pos, &[Mat3::identity(); 4], Vec3::zeros());
+    /// let rec = Reconstructor::new(&geo).unwrap();
+    /// let p = Mat3::new(-4.0, 1.0, 2.0, 3.0, -5.0, 0.5, -1.0, 0.2, -3.0);
+    /// let q = Vec3::new(0.1, -9.8, 3.0);
+    /// let f = rec.reconstruct(&geo.ideal_readings(&p, &q)).unwrap();
+    /// approx::assert_relative_eq!(f.p, p, epsilon = 1e-12);
+    /// approx::assert_relative_eq!(f.q, q, epsilon = 1e-12);
+    /// ```
+    pub fn new(geometry: &ArrayGeometry) -> Result<Self, ArrayError> {
+        let k = geometry.channels.len();
+        let (a, centroid, scale, position_spread) = scaled_design(geometry);
+        let svd = a.svd().map_err(|_| ArrayError::Unobservable {
+            rank: 0,
+            singular_values: vec![],
+            condition: f64::INFINITY,
+            position_spread,
+            observable: Observability::default(),
+        })?;
+        let s = svd.S().column_vector();
+        let ns = s.nrows();
+        let singular_values: Vec<f64> = (0..ns).map(|i| s[i]).collect();
+        let smax = singular_values.first().copied().unwrap_or(0.0);
+        let rank = singular_values
+            .iter()
+            .filter(|&&x| x > RANK_TOLERANCE * smax)
+            .count();
+        let condition = if rank == UNKNOWNS && ns == UNKNOWNS {
+            smax / singular_values[UNKNOWNS - 1]
+        } else {
+            f64::INFINITY
+        };
+        let v = svd.V();
+        if rank < UNKNOWNS {
+            // A functional c·θ is observable iff, written in the scaled coordinates θ', it is
+            // orthogonal to the null space of A' (the columns of V beyond the rank).
+            let flags: Vec<bool> = functionals()
+                .iter()
+                .map(|c| {
+                    let cs = functional_in_scaled(c, &centroid, scale);
+                    let cn = cs.iter().map(|x| x * x).sum::<f64>().sqrt();
+                    let leak = (rank..UNKNOWNS)
+                        .map(|j| {
+                            let d: f64 = (0..UNKNOWNS).map(|i| v[(i, j)] * cs[i]).sum();
+                            d * d
+                        })
+                        .sum::<f64>()
+                        .sqrt();
+                    leak <= 1e-8 * cn
+                })
+                .collect();
+            let observable = Observability {
+                alpha: [flags[0], flags[1], flags[2]],
+                sym_p: [flags[3], flags[4], flags[5], flags[6], flags[7], flags[8]],
+                q: [flags[9], flags[10], flags[11]],
+            };
+            if k < UNKNOWNS {
+                return Err(ArrayError::TooFewChannels {
+                    channels: k,
+                    observable,
+                });
+            }
+            return Err(ArrayError::Unobservable {
+                rank,
+                singular_values,
+                condition,
+                position_spread,
+                observable,
+            });
+        }
+        // A⁺ = V Σ⁻¹ Uᵀ (scaled coordinates θ' = (P·scale, q + P c₀)).
+        let u = svd.U();
+        let mut matrix = vec![0.0; UNKNOWNS * k];
+        for ch in 0..k {
+            let mut col = [0.0; UNKNOWNS];
+            for (r, c) in col.iter_mut().enumerate() {
+                *c = (0..UNKNOWNS)
+                    .map(|j| v[(r, j)] * u[(ch, j)] / singular_values[j])
+                    .sum();
+            }
+            // Unscale: P = P'/scale; unshift: q = q' − P c₀.
+            let mut p = [0.0; 9];
+            for i in 0..9 {
+                p[i] = col[i] / scale;
+            }
+            for i in 0..3 {
+                let pc: f64 = (0..3).map(|j| p[3 * i + j] * centroid[j]).sum();
+                col[9 + i] -= pc;
+            }
+            col[..9].copy_from_slice(&p);
+            matrix[UNKNOWNS * ch..UNKNOWNS * (ch + 1)].copy_from_slice(&col);
+        }
+        Ok(Self {
+            matrix,
+            channels: k,
+            singular_values,
+            condition,
+            reference_point: geometry.reference_point,
+        })
+    }
+
+    /// Number of channels K.
+    #[must_use]
+    pub fn channels(&self) -> usize {
+        self.channels
+    }
+
+    /// Singular values of the scaled, centred design matrix, descending.
+    #[must_use]
+    pub fn singular_values(&self) -> &[f64] {
+        &self.singular_values
+    }
+
+    /// Condition number σ_max/σ_min of the scaled, centred design matrix.
+    #[must_use]
+    pub fn condition(&self) -> f64 {
+        self.condition
+    }
+
+    /// The reference point of the geometry (m, body frame).
+    #[must_use]
+    pub fn reference_point(&self) -> Vec3 {
+        self.reference_point
+    }
+
+    /// The reconstruction matrix `A⁺`, column-major 12×K (`θ = A⁺ m`).
+    #[must_use]
+    pub fn matrix(&self) -> &[f64] {
+        &self.matrix
+    }
+
+    /// `θ = A⁺ m` for one sample of K readings (m/s²), no allocation.
+    #[inline]
+    #[must_use]
+    pub fn theta(&self, readings: &[f64]) -> [f64; UNKNOWNS] {
+        let mut t = [0.0; UNKNOWNS];
+        for (col, &m) in self.matrix.chunks_exact(UNKNOWNS).zip(readings) {
+            for (ti, &ci) in t.iter_mut().zip(col) {
+                *ti += ci * m;
+            }
+        }
+        t
+    }
+
+    /// The field `(P, q)` of one sample.
+    ///
+    /// # Errors
+    /// [`ArrayError::BufferLength`] when `readings.len() != K`.
+    pub fn reconstruct(&self, readings: &[f64]) -> Result<AccelerationField, ArrayError> {
+        if readings.len() != self.channels {
+            return Err(ArrayError::BufferLength {
+                expected: self.channels,
+                found: readings.len(),
+            });
+        }
+        Ok(AccelerationField::from_theta(&self.theta(readings)))
+    }
+
+    /// Batch reconstruction over a contiguous sample-major buffer (`readings[s·K + k]` is channel
+    /// `k` of sample `s`, m/s²) into `out` (one field per sample). Allocates nothing.
+    ///
+    /// # Errors
+    /// [`ArrayError::BufferLength`] when `readings.len() != K · out.len()`.
+    pub fn reconstruct_into(
+        &self,
+        readings: &[f64],
+        out: &mut [AccelerationField],
+    ) -> Result<(), ArrayError> {
+        if readings.len() != self.channels * out.len() {
+            return Err(ArrayError::BufferLength {
+                expected: self.channels * out.len(),
+                found: readings.len(),
+            });
+        }
+        for (sample, o) in readings.chunks_exact(self.channels).zip(out.iter_mut()) {
+            *o = AccelerationField::from_theta(&self.theta(sample));
+        }
+        Ok(())
+    }
+
+    /// Standard deviations of P, α and the specific force at the reference point per unit white
+    /// channel noise σ: `Cov θ = σ² A⁺ A⁺ᵀ = σ² (AᵀA)⁻¹`.
+    #[must_use]
+    pub fn noise_gain(&self) -> NoiseGain {
+        let k = self.channels;
+        let m = &self.matrix;
+        // var(c·θ) = Σ_k (c · M[:,k])².
+        let var = |c: &[f64; UNKNOWNS]| -> f64 {
+            (0..k)
+                .map(|ch| {
+                    let d: f64 = (0..UNKNOWNS).map(|i| c[i] * m[UNKNOWNS * ch + i]).sum();
+                    d * d
+                })
+                .sum()
+        };
+        let f = functionals();
+        let mut p = Mat3::zeros();
+        for i in 0..3 {
+            for j in 0..3 {
+                let mut c = [0.0; UNKNOWNS];
+                c[3 * i + j] = 1.0;
+                p[(i, j)] = var(&c).sqrt();
+            }
+        }
+        let alpha = Vec3::new(var(&f[0]).sqrt(), var(&f[1]).sqrt(), var(&f[2]).sqrt());
+        let x = self.reference_point;
+        let mut sf = Vec3::zeros();
+        for i in 0..3 {
+            let mut c = [0.0; UNKNOWNS];
+            for j in 0..3 {
+                c[3 * i + j] = x[j];
+            }
+            c[9 + i] = 1.0;
+            sf[i] = var(&c).sqrt();
+        }
+        NoiseGain {
+            p,
+            alpha,
+            specific_force_at_reference: sf,
+            condition: self.condition,
+        }
+    }
+}
+
+/// A functional `c·θ` on `θ = (P, q)` written on the scaled, shifted `θ' = (P' = L P, q' = q + P c₀)`:
+/// `P = P'/L`, `q = q' − P' c₀ / L`, so `c'_P[ij] = (c_P[ij] − c_q[i] c₀[j]) / L` and `c'_q = c_q`.
+fn functional_in_scaled(c: &[f64; UNKNOWNS], centroid: &Vec3, scale: f64) -> [f64; UNKNOWNS] {
+    let mut out = *c;
+    for i in 0..3 {
+        for j in 0..3 {
+            out[3 * i + j] = (c[3 * i + j] - c[9 + i] * centroid[j]) / scale;
+        }
+    }
+    out
+}
+
+/// The design matrix `[nₖ ⊗ (Xₖ − c₀)/L, nₖ]` with its centroid `c₀`, baseline scale `L` and the
+/// singular values of the centred positions.
+fn scaled_design(geometry: &ArrayGeometry) -> (faer::Mat<f64>, Vec3, f64, [f64; 3]) {
+    let k = geometry.channels.len();
+    let centroid = if k == 0 {
+        Vec3::zeros()
+    } else {
+        geometry
+            .channels
+            .iter()
+            .fold(Vec3::zeros(), |acc, c| acc + c.position)
+            / k as f64
+    };
+    let rms = if k == 0 {
+        1.0
+    } else {
+        (geometry
+            .channels
+            .iter()
+            .map(|c| (c.position - centroid).norm_squared())
+            .sum::<f64>()
+            / k as f64)
+            .sqrt()
+    };
+    let scale = if rms > 0.0 { rms } else { 1.0 };
+    let mut second = Mat3::zeros();
+    for c in &geometry.channels {
+        let d = c.position - centroid;
+        second += d * d.transpose();
+    }
+    let ev = nalgebra::SymmetricEigen::new(second).eigenvalues;
+    let mut spread = [ev[0], ev[1], ev[2]].map(|x| x.max(0.0).sqrt());
+    spread.sort_by(|a, b| b.total_cmp(a));
+    let a = faer::Mat::<f64>::from_fn(k, UNKNOWNS, |r, col| {
+        let ch = &geometry.channels[r];
+        if col < 9 {
+            let (i, j) = (col / 3, col % 3);
+            ch.direction[i] * (ch.position[j] - centroid[j]) / scale
+        } else {
+            ch.direction[col - 9]
+        }
+    });
+    (a, centroid, scale, spread)
+}
+
+/// The research note's four-triad method with reciprocal vectors, using the corrected formula of
+/// THEORY eq. (4):
+///
+/// ```text
+/// ΔXⁱ = Xⁱ − X⁰,  Δa*ⁱ = a*ⁱ − a*⁰,  V = ΔX¹·(ΔX²×ΔX³)
+/// ΔY¹ = ΔX²×ΔX³/V,  ΔY² = ΔX³×ΔX¹/V,  ΔY³ = ΔX¹×ΔX²/V      (ΔYⁱ·ΔXʲ = δᵢⱼ)
+/// P = Σᵢ Δa*ⁱ ⊗ ΔYⁱ,   q = a*⁰ − P X⁰
+/// ```
+///
+/// `accelerations` are the body-frame specific-force vectors at the four points (for a triad with
+/// orthonormal axes N, `a* = N m`).
+///
+/// # Errors
+/// [`ArrayError::CoplanarSensors`] when `|V| ≤ relative_tolerance · L³` with `L` the largest
+/// `|ΔXⁱ|` (P is then unobservable along the normal).
+///
+/// # Examples
+/// ```
+/// use gyrofree_array::four_triad_field;
+/// use gyrofree_so3::{Mat3, Vec3};
+/// let x = [Vec3::zeros(), Vec3::x() * 0.03, Vec3::y() * 0.03, Vec3::z() * 0.03];
+/// let p = Mat3::new(-4.0, 1.0, 2.0, 3.0, -5.0, 0.5, -1.0, 0.2, -3.0);
+/// let q = Vec3::new(0.1, -9.8, 3.0);
+/// let a = x.map(|xi| p * xi + q);
+/// let f = four_triad_field(&x, &a, 1e-9).unwrap();
+/// approx::assert_relative_eq!(f.p, p, epsilon = 1e-12);
+/// ```
+pub fn four_triad_field(
+    positions: &[Vec3; 4],
+    accelerations: &[Vec3; 4],
+    relative_tolerance: f64,
+) -> Result<AccelerationField, ArrayError> {
+    let dx = [1, 2, 3].map(|i| positions[i] - positions[0]);
+    let da = [1, 2, 3].map(|i| accelerations[i] - accelerations[0]);
+    let volume = dx[0].dot(&dx[1].cross(&dx[2]));
+    let l = dx.iter().map(|d| d.norm()).fold(0.0, f64::max);
+    let tolerance = relative_tolerance * l * l * l;
+    if volume.abs() <= tolerance || !volume.is_finite() {
+        return Err(ArrayError::CoplanarSensors { volume, tolerance });
+    }
+    let dy = [
+        dx[1].cross(&dx[2]) / volume,
+        dx[2].cross(&dx[0]) / volume,
+        dx[0].cross(&dx[1]) / volume,
+    ];
+    let p = (0..3).fold(Mat3::zeros(), |acc, i| acc + da[i] * dy[i].transpose());
+    let q = accelerations[0] - p * positions[0];
+    Ok(AccelerationField { p, q })
+}
