@@ -17,6 +17,7 @@
 mod error;
 mod geometry;
 mod reconstruct;
+mod simd;
 
 pub use error::ArrayError;
 pub use geometry::{

@@ -63,12 +63,13 @@ impl AccelerationField {
         sym(&self.p)
     }
 
-    /// From the parameter vector `θ = (P₁₁, P₁₂, …, P₃₃, q₁, q₂, q₃)`.
+    /// From the parameter vector `θ = (P₁₁, P₂₁, P₃₁, P₁₂, …, P₃₃, q₁, q₂, q₃)` (P by columns,
+    /// nalgebra's storage order).
     #[inline]
     #[must_use]
     pub fn from_theta(t: &[f64; UNKNOWNS]) -> Self {
         Self {
-            p: Mat3::new(t[0], t[1], t[2], t[3], t[4], t[5], t[6], t[7], t[8]),
+            p: Mat3::from_column_slice(&t[..9]),
             q: Vec3::new(t[9], t[10], t[11]),
         }
     }
@@ -137,13 +138,14 @@ pub struct NoiseGain {
 
 /// The linear reconstruction `θ = A⁺ m` for one array geometry, factored once (faer SVD).
 ///
-/// Row `k` of the design matrix is `[nₖ ⊗ Xₖ, nₖ]` (THEORY §3). It is formed in centroid-shifted,
+/// Row `k` of the design matrix is `[nₖ ⊗ Xₖ, nₖ]` (THEORY §3), with θ ordered as in
+/// [`AccelerationField::from_theta`]. It is formed in centroid-shifted,
 /// baseline-scaled coordinates for conditioning; the shift and scale are folded back into the
 /// stored 12×K matrix, so each sample costs one 12×K mat-vec and no allocation.
 #[derive(Debug, Clone)]
 pub struct Reconstructor {
-    /// Column-major 12×K: coefficients of channel k are `matrix[12k .. 12k+12]`.
-    matrix: Vec<f64>,
+    /// Column-major 12×K: the coefficients of channel k are `columns[k]`.
+    columns: Vec<[f64; UNKNOWNS]>,
     channels: usize,
     singular_values: Vec<f64>,
     condition: f64,
@@ -153,7 +155,7 @@ pub struct Reconstructor {
 /// Linear functionals on θ for the observable parts: α (3), sym P (6), q (3).
 fn functionals() -> Vec<[f64; UNKNOWNS]> {
     let mut out = Vec::new();
-    let idx = |i: usize, j: usize| 3 * i + j;
+    let idx = |i: usize, j: usize| i + 3 * j;
     // α = vee(skew P): αx = (P32 − P23)/2, αy = (P13 − P31)/2, αz = (P21 − P12)/2.
     for (a, b) in [((2, 1), (1, 2)), ((0, 2), (2, 0)), ((1, 0), (0, 1))] {
         let mut c = [0.0; UNKNOWNS];
@@ -259,7 +261,7 @@ impl Reconstructor {
         }
         // A⁺ = V Σ⁻¹ Uᵀ (scaled coordinates θ' = (P·scale, q + P c₀)).
         let u = svd.U();
-        let mut matrix = vec![0.0; UNKNOWNS * k];
+        let mut columns = vec![[0.0; UNKNOWNS]; k];
         for ch in 0..k {
             let mut col = [0.0; UNKNOWNS];
             for (r, c) in col.iter_mut().enumerate() {
@@ -267,20 +269,20 @@ impl Reconstructor {
                     .map(|j| v[(r, j)] * u[(ch, j)] / singular_values[j])
                     .sum();
             }
-            // Unscale: P = P'/scale; unshift: q = q' − P c₀.
+            // Unscale: P = P'/scale; unshift: q = q' − P c₀ (P by columns: P_ij at i + 3j).
             let mut p = [0.0; 9];
             for i in 0..9 {
                 p[i] = col[i] / scale;
             }
             for i in 0..3 {
-                let pc: f64 = (0..3).map(|j| p[3 * i + j] * centroid[j]).sum();
+                let pc: f64 = (0..3).map(|j| p[i + 3 * j] * centroid[j]).sum();
                 col[9 + i] -= pc;
             }
             col[..9].copy_from_slice(&p);
-            matrix[UNKNOWNS * ch..UNKNOWNS * (ch + 1)].copy_from_slice(&col);
+            columns[ch] = col;
         }
         Ok(Self {
-            matrix,
+            columns,
             channels: k,
             singular_values,
             condition,
@@ -312,10 +314,10 @@ impl Reconstructor {
         self.reference_point
     }
 
-    /// The reconstruction matrix `A⁺`, column-major 12×K (`θ = A⁺ m`).
+    /// The reconstruction matrix `A⁺` by columns (`θ = A⁺ m = Σₖ columns[k] mₖ`).
     #[must_use]
-    pub fn matrix(&self) -> &[f64] {
-        &self.matrix
+    pub fn columns(&self) -> &[[f64; UNKNOWNS]] {
+        &self.columns
     }
 
     /// `θ = A⁺ m` for one sample of K readings (m/s²), no allocation.
@@ -323,9 +325,9 @@ impl Reconstructor {
     #[must_use]
     pub fn theta(&self, readings: &[f64]) -> [f64; UNKNOWNS] {
         let mut t = [0.0; UNKNOWNS];
-        for (col, &m) in self.matrix.chunks_exact(UNKNOWNS).zip(readings) {
-            for (ti, &ci) in t.iter_mut().zip(col) {
-                *ti += ci * m;
+        for (col, &m) in self.columns.iter().zip(readings) {
+            for i in 0..UNKNOWNS {
+                t[i] += col[i] * m;
             }
         }
         t
@@ -348,6 +350,10 @@ impl Reconstructor {
     /// Batch reconstruction over a contiguous sample-major buffer (`readings[s·K + k]` is channel
     /// `k` of sample `s`, m/s²) into `out` (one field per sample). Allocates nothing.
     ///
+    /// On x86-64 CPUs with AVX2 and FMA (detected at run time) the mat-vec runs in a kernel compiled
+    /// for them; elsewhere in the baseline kernel. Both give the same results to round-off (FMA
+    /// rounds once where the baseline rounds twice).
+    ///
     /// # Errors
     /// [`ArrayError::BufferLength`] when `readings.len() != K · out.len()`.
     pub fn reconstruct_into(
@@ -361,9 +367,10 @@ impl Reconstructor {
                 found: readings.len(),
             });
         }
-        for (sample, o) in readings.chunks_exact(self.channels).zip(out.iter_mut()) {
-            *o = AccelerationField::from_theta(&self.theta(sample));
+        if self.channels == 0 {
+            return Ok(());
         }
+        crate::simd::reconstruct_batch(&self.columns, readings, out);
         Ok(())
     }
 
@@ -371,13 +378,12 @@ impl Reconstructor {
     /// channel noise σ: `Cov θ = σ² A⁺ A⁺ᵀ = σ² (AᵀA)⁻¹`.
     #[must_use]
     pub fn noise_gain(&self) -> NoiseGain {
-        let k = self.channels;
-        let m = &self.matrix;
         // var(c·θ) = Σ_k (c · M[:,k])².
         let var = |c: &[f64; UNKNOWNS]| -> f64 {
-            (0..k)
-                .map(|ch| {
-                    let d: f64 = (0..UNKNOWNS).map(|i| c[i] * m[UNKNOWNS * ch + i]).sum();
+            self.columns
+                .iter()
+                .map(|col| {
+                    let d: f64 = c.iter().zip(col).map(|(a, b)| a * b).sum();
                     d * d
                 })
                 .sum()
@@ -387,7 +393,7 @@ impl Reconstructor {
         for i in 0..3 {
             for j in 0..3 {
                 let mut c = [0.0; UNKNOWNS];
-                c[3 * i + j] = 1.0;
+                c[i + 3 * j] = 1.0;
                 p[(i, j)] = var(&c).sqrt();
             }
         }
@@ -397,7 +403,7 @@ impl Reconstructor {
         for i in 0..3 {
             let mut c = [0.0; UNKNOWNS];
             for j in 0..3 {
-                c[3 * i + j] = x[j];
+                c[i + 3 * j] = x[j];
             }
             c[9 + i] = 1.0;
             sf[i] = var(&c).sqrt();
@@ -417,7 +423,7 @@ fn functional_in_scaled(c: &[f64; UNKNOWNS], centroid: &Vec3, scale: f64) -> [f6
     let mut out = *c;
     for i in 0..3 {
         for j in 0..3 {
-            out[3 * i + j] = (c[3 * i + j] - c[9 + i] * centroid[j]) / scale;
+            out[i + 3 * j] = (c[i + 3 * j] - c[9 + i] * centroid[j]) / scale;
         }
     }
     out
@@ -459,7 +465,7 @@ fn scaled_design(geometry: &ArrayGeometry) -> (faer::Mat<f64>, Vec3, f64, [f64; 
     let a = faer::Mat::<f64>::from_fn(k, UNKNOWNS, |r, col| {
         let ch = &geometry.channels[r];
         if col < 9 {
-            let (i, j) = (col / 3, col % 3);
+            let (i, j) = (col % 3, col / 3);
             ch.direction[i] * (ch.position[j] - centroid[j]) / scale
         } else {
             ch.direction[col - 9]

@@ -214,16 +214,19 @@ impl ClosedFormMotion {
             scalar(rate, freq, start_at_identity),
             scalar(rate, freq, start_at_identity),
         ];
-        let lin = |s: Scalar| Scalar {
-            amp: s.amp * acc / rate.max(1e-300) * s.freq,
-            c2: s.c2 * acc / (rate * freq).max(1e-300),
-            ..s
+        // Translation: second derivative of order `acc` (sine part acc/w², quadratic part acc).
+        let mut lin = || {
+            let w = freq * rng.uniform(0.5, 1.5);
+            Scalar {
+                c0: rng.uniform(-1.0, 1.0),
+                c1: rng.uniform(-1.0, 1.0),
+                c2: 0.5 * acc * rng.uniform(-0.5, 0.5),
+                amp: acc / (w * w) * rng.uniform(0.3, 1.0),
+                freq: w,
+                phase: rng.uniform(0.0, std::f64::consts::TAU),
+            }
         };
-        let translation = [
-            lin(scalar(rate, freq, false)),
-            lin(scalar(rate, freq, false)),
-            lin(scalar(rate, freq, false)),
-        ];
+        let translation = [lin(), lin(), lin()];
         let q0 = if start_at_identity {
             Mat3::identity()
         } else {

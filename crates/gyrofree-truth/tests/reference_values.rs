@@ -2,6 +2,8 @@
 //! symmetric top Q(1)) to 1e-14, and satisfy their defining equations (Euler's equations, exact
 //! derivatives of the closed-form motion) checked by finite differences.
 
+#![allow(clippy::excessive_precision)] // reference values quoted verbatim from THEORY §8
+
 use gyrofree_so3::{Mat3, Vec3};
 use gyrofree_truth::tops::{AsymmetricTop, SymmetricTop};
 use gyrofree_truth::{ClosedFormMotion, SplitMix64, jacobi};
