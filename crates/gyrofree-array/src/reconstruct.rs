@@ -320,20 +320,8 @@ impl Reconstructor {
         &self.columns
     }
 
-    /// `θ = A⁺ m` for one sample of K readings (m/s²), no allocation.
-    #[inline]
-    #[must_use]
-    pub fn theta(&self, readings: &[f64]) -> [f64; UNKNOWNS] {
-        let mut t = [0.0; UNKNOWNS];
-        for (col, &m) in self.columns.iter().zip(readings) {
-            for i in 0..UNKNOWNS {
-                t[i] += col[i] * m;
-            }
-        }
-        t
-    }
-
-    /// The field `(P, q)` of one sample.
+    /// The field `(P, q)` of one sample (the same kernel as [`Reconstructor::reconstruct_into`], so
+    /// streaming and batch results are identical bit for bit).
     ///
     /// # Errors
     /// [`ArrayError::BufferLength`] when `readings.len() != K`.
@@ -344,7 +332,9 @@ impl Reconstructor {
                 found: readings.len(),
             });
         }
-        Ok(AccelerationField::from_theta(&self.theta(readings)))
+        let mut out = AccelerationField::default();
+        crate::simd::reconstruct_batch(&self.columns, readings, std::slice::from_mut(&mut out));
+        Ok(out)
     }
 
     /// Batch reconstruction over a contiguous sample-major buffer (`readings[s·K + k]` is channel
