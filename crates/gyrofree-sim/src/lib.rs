@@ -1,0 +1,143 @@
+//! Geometric rigid-body simulator with a realistic accelerometer model: the ground truth the rest of
+//! gyrofree is checked against (THEORY §7).
+//!
+//! - [`Scenario`]: the scenario file of FORMATS.md (serde), validated with errors naming the field;
+//! - [`Integrator`]: the research note's explicit Lie–Störmer–Verlet scheme (default) and a
+//!   symplectic splitting variant ([`Scheme::SplittingDlm`]), both carrying the body momentum
+//!   `Π = Jω` as state and applying `exp(−A)` as the transpose of the computed `exp(A)`, so the
+//!   spatial momentum is conserved to round-off when no torque acts;
+//! - [`SensorModel`]: noise, bias, scale factor, misalignment, quantisation, saturation, seeded;
+//! - [`simulate`] / [`record`]: ground truth at every output sample, and channel readings of any
+//!   array geometry.
+//!
+//! The simulator is a data source only: nothing in reconstruction depends on it.
+
+mod error;
+mod integrator;
+mod scenario;
+mod sensors;
+
+pub use error::SimError;
+pub use integrator::{InitialConditions, Integrator, Kinematics, State};
+pub use scenario::{
+    BodySpec, Frame, InitialSpec, Load, LoadKind, RigidBody, Scenario, Scheme, SensorErrors, Shape,
+};
+pub use sensors::{ChannelErrors, Rng, SensorModel};
+
+use gyrofree_array::ArrayGeometry;
+use gyrofree_so3::Vec3;
+
+/// Ground truth at every output sample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    /// The body simulated.
+    pub body: RigidBody,
+    /// Gravity (space), m/s².
+    pub gravity: Vec3,
+    /// Output sample rate, Hz.
+    pub sample_rate: f64,
+    /// Kinematics at t = 0, 1/fs, 2/fs, … (inclusive of `duration` when it falls on a sample).
+    pub samples: Vec<Kinematics>,
+}
+
+impl Trajectory {
+    /// Body-frame specific force at body point `x` (array coordinates) at sample `i`.
+    #[must_use]
+    pub fn specific_force_at(&self, i: usize, x: &Vec3) -> Vec3 {
+        self.samples[i].specific_force_at(x, &self.body.center_of_mass, &self.gravity)
+    }
+}
+
+/// Channel readings of an array along a trajectory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Record {
+    /// Sample times, s.
+    pub t: Vec<f64>,
+    /// Readings in m/s², sample-major: `values[s·K + k]`.
+    pub values: Vec<f64>,
+    /// Saturation flags, same layout.
+    pub clipped: Vec<bool>,
+    /// Channels per sample, K.
+    pub channels: usize,
+}
+
+/// Runs a scenario and returns the ground truth at every output sample.
+///
+/// # Errors
+/// The validation errors of [`Scenario::validate`].
+///
+/// # Examples
+/// ```
+/// let text = r#"{"body": {"mass": 4.5, "inertia": [[0.016,0,0],[0,0.024,0],[0,0,0.022]]},
+///                "duration": 0.01, "time_step": 1e-5, "sample_rate": 1000}"#;
+/// let sc = gyrofree_sim::Scenario::from_json_str(text).unwrap();
+/// let tr = gyrofree_sim::simulate(&sc).unwrap();
+/// assert_eq!(tr.samples.len(), 11);
+/// ```
+pub fn simulate(scenario: &Scenario) -> Result<Trajectory, SimError> {
+    scenario.validate()?;
+    let body = scenario.body()?;
+    let steps_per_sample = scenario.steps_per_sample()?;
+    let n_samples = (scenario.duration * scenario.sample_rate * (1.0 + 1e-12)).floor() as usize + 1;
+    let gravity = Vec3::from(scenario.gravity);
+    let dt = 1.0 / (scenario.sample_rate * steps_per_sample as f64);
+    let mut integ = Integrator::new(
+        body.clone(),
+        scenario.loads.clone(),
+        gravity,
+        dt,
+        scenario.scheme,
+        &InitialConditions {
+            orientation: scenario.initial_orientation()?,
+            omega: Vec3::from(scenario.initial.omega),
+            velocity: Vec3::from(scenario.initial.velocity),
+        },
+    );
+    let mut samples = Vec::with_capacity(n_samples);
+    samples.push(integ.kinematics());
+    for i in 1..n_samples {
+        for _ in 0..steps_per_sample {
+            integ.step();
+        }
+        let mut k = integ.kinematics();
+        // Report the nominal sample time (no accumulated rounding in t).
+        k.t = i as f64 / scenario.sample_rate;
+        samples.push(k);
+    }
+    Ok(Trajectory {
+        body,
+        gravity,
+        sample_rate: scenario.sample_rate,
+        samples,
+    })
+}
+
+/// Channel readings of `geometry` along `trajectory` with the sensor model `errors`.
+#[must_use]
+pub fn record(trajectory: &Trajectory, geometry: &ArrayGeometry, errors: &SensorErrors) -> Record {
+    let k = geometry.len();
+    let n = trajectory.samples.len();
+    let mut model = SensorModel::new(geometry, errors);
+    let mut values = vec![0.0; n * k];
+    let mut clipped = vec![false; n * k];
+    for ((s, v), c) in trajectory
+        .samples
+        .iter()
+        .zip(values.chunks_exact_mut(k.max(1)))
+        .zip(clipped.chunks_exact_mut(k.max(1)))
+    {
+        model.read_into(
+            s,
+            &trajectory.body.center_of_mass,
+            &trajectory.gravity,
+            v,
+            c,
+        );
+    }
+    Record {
+        t: trajectory.samples.iter().map(|s| s.t).collect(),
+        values,
+        clipped,
+        channels: k,
+    }
+}

@@ -1,0 +1,382 @@
+//! The scenario file of FORMATS.md: body, initial state, gravity, timing, loads, sensor errors.
+
+use crate::SimError;
+use gyrofree_so3::{Mat3, Rotation, Vec3, roots::symmetric_eigen};
+use serde::{Deserialize, Serialize};
+
+/// Rigid body: mass, inertia about the centre of mass (body frame), centre of mass in the array's
+/// body coordinates.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodySpec {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Inertia tensor about the centre of mass, body frame, kg·m² (rows).
+    pub inertia: [[f64; 3]; 3],
+    /// Centre of mass in body coordinates, m.
+    #[serde(default)]
+    pub center_of_mass: [f64; 3],
+}
+
+/// Initial state at t = 0.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    /// Body-frame angular velocity, rad/s.
+    #[serde(default)]
+    pub omega: [f64; 3],
+    /// Velocity of the centre of mass in space, m/s.
+    #[serde(default)]
+    pub velocity: [f64; 3],
+    /// Orientation (body → space) as a quaternion `[w, x, y, z]` (normalised on load).
+    #[serde(default = "identity_quaternion")]
+    pub orientation: [f64; 4],
+}
+
+impl Default for InitialSpec {
+    fn default() -> Self {
+        Self {
+            omega: [0.0; 3],
+            velocity: [0.0; 3],
+            orientation: identity_quaternion(),
+        }
+    }
+}
+
+fn identity_quaternion() -> [f64; 4] {
+    [1.0, 0.0, 0.0, 0.0]
+}
+
+fn default_gravity() -> [f64; 3] {
+    [0.0, 0.0, -gyrofree_array::STANDARD_GRAVITY]
+}
+
+/// Integration scheme.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Scheme {
+    /// The research note's explicit Lie–Störmer–Verlet scheme (THEORY §7). Second order, momentum
+    /// exact, not symplectic: its energy drifts slowly.
+    #[default]
+    ExplicitLsv,
+    /// Symplectic splitting of Dullweber, Leimkuhler & McLachlan (1997): torque half-kicks around the
+    /// free rigid body split into exact rotations about the principal axes, `R₁(h/2) R₂(h/2) R₃(h)
+    /// R₂(h/2) R₁(h/2)`. Second order, momentum exact, energy error bounded.
+    SplittingDlm,
+}
+
+/// What a load applies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LoadKind {
+    /// A force through the centre of mass (N).
+    Force,
+    /// A torque (N·m).
+    Torque,
+}
+
+/// Frame a load's vector is given in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Frame {
+    /// Body frame (turns with the body).
+    Body,
+    /// Spatial frame.
+    Space,
+}
+
+/// Pulse shape, with `τ = (t − start)/duration ∈ [0, 1)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Shape {
+    /// `sin²(π τ)`.
+    Haversine,
+    /// `sin(π τ)`.
+    HalfSine,
+    /// `1 − |2τ − 1|`.
+    Triangle,
+    /// `1`.
+    Rectangle,
+}
+
+/// One load pulse.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Load {
+    /// Force or torque.
+    pub kind: LoadKind,
+    /// Frame of `peak`.
+    pub frame: Frame,
+    /// Pulse shape.
+    pub shape: Shape,
+    /// Start time, s.
+    pub start: f64,
+    /// Duration, s (> 0).
+    pub duration: f64,
+    /// Peak vector (N or N·m).
+    pub peak: [f64; 3],
+}
+
+impl Load {
+    /// The pulse's value at time `t` (zero outside `[start, start + duration)`).
+    #[must_use]
+    pub fn value(&self, t: f64) -> Vec3 {
+        let tau = (t - self.start) / self.duration;
+        if !(0.0..1.0).contains(&tau) {
+            return Vec3::zeros();
+        }
+        let s = match self.shape {
+            Shape::Haversine => {
+                let x = (std::f64::consts::PI * tau).sin();
+                x * x
+            }
+            Shape::HalfSine => (std::f64::consts::PI * tau).sin(),
+            Shape::Triangle => 1.0 - (2.0 * tau - 1.0).abs(),
+            Shape::Rectangle => 1.0,
+        };
+        Vec3::from(self.peak) * s
+    }
+}
+
+/// Sensor error model (all zero = ideal). See [`crate::SensorModel`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorErrors {
+    /// White noise standard deviation, m/s².
+    pub noise_std: f64,
+    /// Constant bias magnitude, m/s²; each channel gets ±bias (sign drawn from the seed).
+    pub bias: f64,
+    /// Scale-factor error (fraction); each channel gets ±scale.
+    pub scale: f64,
+    /// Axis misalignment, rad: each channel's true axis is its nominal one tilted by this angle
+    /// about a random perpendicular axis.
+    pub misalignment_rad: f64,
+    /// Quantisation step, m/s² (0 = none).
+    pub lsb: f64,
+    /// Saturation: |reading| clipped at `range`, m/s² (0 = none).
+    pub range: f64,
+    /// RNG seed.
+    pub seed: u64,
+}
+
+/// The scenario file (FORMATS.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// The body.
+    pub body: BodySpec,
+    /// Initial state.
+    #[serde(default)]
+    pub initial: InitialSpec,
+    /// Gravity in space, m/s² (default `[0, 0, −9.80665]`).
+    #[serde(default = "default_gravity")]
+    pub gravity: [f64; 3],
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Integration step, s; must divide `1 / sample_rate`.
+    pub time_step: f64,
+    /// Output sample rate, Hz.
+    pub sample_rate: f64,
+    /// Integration scheme.
+    #[serde(default)]
+    pub scheme: Scheme,
+    /// Load pulses.
+    #[serde(default)]
+    pub loads: Vec<Load>,
+    /// Sensor errors.
+    #[serde(default)]
+    pub sensor_errors: SensorErrors,
+}
+
+/// A validated rigid body in SI units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RigidBody {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Inertia about the centre of mass, body frame.
+    pub inertia: Mat3,
+    /// Its inverse.
+    pub inertia_inverse: Mat3,
+    /// Centre of mass, body coordinates.
+    pub center_of_mass: Vec3,
+}
+
+impl RigidBody {
+    /// Validates mass (> 0, finite) and inertia (symmetric, positive definite, principal moments
+    /// obeying the triangle inequality `Iᵢ + Iⱼ ≥ Iₖ`).
+    ///
+    /// # Errors
+    /// [`SimError::Field`] naming `body.mass`, `body.inertia` or `body.center_of_mass`.
+    pub fn new(mass: f64, inertia: Mat3, center_of_mass: Vec3) -> Result<Self, SimError> {
+        if !(mass.is_finite() && mass > 0.0) {
+            return Err(SimError::field(
+                "body.mass",
+                format!("must be positive and finite, got {mass}"),
+            ));
+        }
+        if inertia.iter().any(|x| !x.is_finite()) {
+            return Err(SimError::field("body.inertia", "not finite"));
+        }
+        if center_of_mass.iter().any(|x| !x.is_finite()) {
+            return Err(SimError::field("body.center_of_mass", "not finite"));
+        }
+        let asym = (inertia - inertia.transpose()).norm();
+        if asym > 1e-12 * inertia.norm() {
+            return Err(SimError::field(
+                "body.inertia",
+                format!("not symmetric (‖J − Jᵀ‖ = {asym:e})"),
+            ));
+        }
+        let (l, _) = symmetric_eigen(&inertia);
+        if l[2] <= 0.0 {
+            return Err(SimError::field(
+                "body.inertia",
+                format!("not positive definite: principal moments {l:?}"),
+            ));
+        }
+        if l[1] + l[2] < l[0] * (1.0 - 1e-12) {
+            return Err(SimError::field(
+                "body.inertia",
+                format!("principal moments {l:?} violate the triangle inequality I₂ + I₃ ≥ I₁"),
+            ));
+        }
+        let inertia_inverse = inertia
+            .try_inverse()
+            .ok_or_else(|| SimError::field("body.inertia", "singular"))?;
+        Ok(Self {
+            mass,
+            inertia,
+            inertia_inverse,
+            center_of_mass,
+        })
+    }
+}
+
+fn finite(v: &[f64], field: &str) -> Result<(), SimError> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(SimError::field(field, "not finite"))
+    }
+}
+
+impl Scenario {
+    /// Parses a scenario file's JSON text (errors carry line and column).
+    ///
+    /// # Errors
+    /// [`SimError::Json`] for malformed JSON, unknown fields, bad enum strings; validation errors
+    /// of [`Scenario::validate`].
+    pub fn from_json_str(text: &str) -> Result<Self, SimError> {
+        let s: Scenario = serde_json::from_str(text).map_err(|e| SimError::Json {
+            line: e.line(),
+            column: e.column(),
+            message: e.to_string(),
+        })?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Number of integration steps per output sample, checking that `time_step` divides
+    /// `1 / sample_rate` (to 1e-9 relative).
+    ///
+    /// # Errors
+    /// [`SimError::Field`] naming `time_step` or `sample_rate`.
+    pub fn steps_per_sample(&self) -> Result<usize, SimError> {
+        if !(self.sample_rate.is_finite() && self.sample_rate > 0.0) {
+            return Err(SimError::field(
+                "sample_rate",
+                format!("must be positive, got {}", self.sample_rate),
+            ));
+        }
+        if !(self.time_step.is_finite() && self.time_step > 0.0) {
+            return Err(SimError::field(
+                "time_step",
+                format!("must be positive, got {}", self.time_step),
+            ));
+        }
+        let ratio = 1.0 / (self.sample_rate * self.time_step);
+        let n = ratio.round();
+        if n < 1.0 || (ratio - n).abs() > 1e-9 * n {
+            return Err(SimError::field(
+                "time_step",
+                format!(
+                    "{} s does not divide the sample interval 1/{} s (ratio {ratio})",
+                    self.time_step, self.sample_rate
+                ),
+            ));
+        }
+        Ok(n as usize)
+    }
+
+    /// Validates every field; see [`RigidBody::new`] and [`Scenario::steps_per_sample`].
+    ///
+    /// # Errors
+    /// [`SimError::Field`] naming the field.
+    pub fn validate(&self) -> Result<(), SimError> {
+        self.body()?;
+        finite(&self.initial.omega, "initial.omega")?;
+        finite(&self.initial.velocity, "initial.velocity")?;
+        self.initial_orientation()?;
+        finite(&self.gravity, "gravity")?;
+        if !(self.duration.is_finite() && self.duration > 0.0) {
+            return Err(SimError::field(
+                "duration",
+                format!("must be positive, got {}", self.duration),
+            ));
+        }
+        self.steps_per_sample()?;
+        if self.duration / self.time_step > 1e9 {
+            return Err(SimError::field(
+                "time_step",
+                "more than 10⁹ steps requested",
+            ));
+        }
+        for (i, l) in self.loads.iter().enumerate() {
+            finite(&l.peak, &format!("loads[{i}].peak"))?;
+            if !(l.start.is_finite()) {
+                return Err(SimError::field(&format!("loads[{i}].start"), "not finite"));
+            }
+            if !(l.duration.is_finite() && l.duration > 0.0) {
+                return Err(SimError::field(
+                    &format!("loads[{i}].duration"),
+                    format!("must be positive, got {}", l.duration),
+                ));
+            }
+        }
+        let e = &self.sensor_errors;
+        for (name, v) in [
+            ("noise_std", e.noise_std),
+            ("bias", e.bias),
+            ("scale", e.scale),
+            ("misalignment_rad", e.misalignment_rad),
+            ("lsb", e.lsb),
+            ("range", e.range),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(SimError::field(
+                    &format!("sensor_errors.{name}"),
+                    format!("must be finite and ≥ 0, got {v}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The validated body.
+    ///
+    /// # Errors
+    /// See [`RigidBody::new`].
+    pub fn body(&self) -> Result<RigidBody, SimError> {
+        let j = Mat3::from_fn(|i, k| self.body.inertia[i][k]);
+        RigidBody::new(self.body.mass, j, Vec3::from(self.body.center_of_mass))
+    }
+
+    /// The initial orientation (body → space).
+    ///
+    /// # Errors
+    /// [`SimError::Field`] for a zero or non-finite quaternion.
+    pub fn initial_orientation(&self) -> Result<Rotation, SimError> {
+        Rotation::from_quaternion_wxyz(self.initial.orientation)
+            .map_err(|e| SimError::field("initial.orientation", e.to_string()))
+    }
+}
