@@ -1,0 +1,43 @@
+/// Errors of the angular-velocity and orientation routines.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum OmegaError {
+    /// Input series of different lengths.
+    #[error("series lengths differ: {what} has {found} samples, expected {expected}")]
+    LengthMismatch {
+        /// Which series.
+        what: &'static str,
+        /// Expected length.
+        expected: usize,
+        /// Length found.
+        found: usize,
+    },
+    /// Too few samples for the method.
+    #[error("{method} needs at least {needed} samples, got {found}")]
+    TooFewSamples {
+        /// Method name.
+        method: &'static str,
+        /// Minimum.
+        needed: usize,
+        /// Found.
+        found: usize,
+    },
+    /// Sample times that do not strictly increase.
+    #[error("sample {index}: time {t} does not increase (previous {previous})")]
+    TimeNotIncreasing {
+        /// Sample index.
+        index: usize,
+        /// Its time.
+        t: f64,
+        /// The previous time.
+        previous: f64,
+    },
+    /// A non-finite value in an input series.
+    #[error("sample {index}: {what} is not finite")]
+    NonFinite {
+        /// Sample index.
+        index: usize,
+        /// Which quantity.
+        what: &'static str,
+    },
+}

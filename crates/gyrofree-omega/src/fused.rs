@@ -1,0 +1,357 @@
+//! The fused estimator (THEORY §4, beyond the research note): ω from the integral of skew P,
+//! with ω(0), a constant α bias and a constant sym-P offset fitted so that `hat(ω)² = sym P`
+//! along the whole record.
+//!
+//! # Method
+//! With `I(t) = ∫₀ᵗ α dτ` (fourth-order rule on uniform sampling), the model is
+//!
+//! ```text
+//! ω(t) = ω₀ + I(t) − b t                      (b: constant bias of α)
+//! sym P(t) ≈ S₀ + hat(ω(t))²                  (S₀: constant symmetric offset from channel biases)
+//! minimise  Σₜ ‖sym P(t) − S₀ − hat(ω(t))²‖²_F  over (ω₀, b, S₀) ∈ ℝ³ × ℝ³ × Sym₃ (12 unknowns)
+//! ```
+//!
+//! by Levenberg–Marquardt from the two Algorithm-I seeds `±ω_I(t*)` at the sample `t*` of largest
+//! `|ω|`; the better of the two minima is kept. A single sample cannot fix the sign of ω (ω and −ω
+//! give the same Ω²), but a record can, as soon as α is not zero throughout: the two branches then
+//! fit differently, and [`FusedFit::sign_margin`] (the other branch's cost over the best one's)
+//! says by how much.
+//!
+//! # Assumptions
+//! - channel biases are constant over the record (so the α bias and the sym-P offset are);
+//! - the record is one rigid motion, sampled fast enough for the quadrature of α;
+//! - α is not identically zero (otherwise the sign of a constant spin is unobservable: the margin
+//!   is then ≈ 1, and the fit still returns a valid ±ω).
+//!
+//! The fit needs the whole record (a batch method); it uses at most
+//! [`FusedOptions::max_fit_samples`] evenly spaced samples, while `I(t)` is always integrated at the
+//! full rate, so long records cost O(N) plus a bounded fit.
+
+use crate::integrate::cumulative;
+use crate::{OmegaError, check_len, check_times};
+use gyrofree_so3::{Mat3, Vec3, hat_squared, roots::skew_square_approx, sym};
+use nalgebra::{SMatrix, SVector};
+
+type M12 = SMatrix<f64, 12, 12>;
+type V12 = SVector<f64, 12>;
+
+/// Options of the fused estimator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FusedOptions {
+    /// Fit a constant bias of α (3 unknowns).
+    pub fit_alpha_bias: bool,
+    /// Fit a constant offset of sym P (6 unknowns).
+    pub fit_sym_offset: bool,
+    /// At most this many (evenly spaced) samples enter the fit.
+    pub max_fit_samples: usize,
+    /// Levenberg–Marquardt iteration limit per seed.
+    pub max_iterations: usize,
+}
+
+impl Default for FusedOptions {
+    fn default() -> Self {
+        Self {
+            fit_alpha_bias: true,
+            fit_sym_offset: true,
+            max_fit_samples: 20_000,
+            max_iterations: 200,
+        }
+    }
+}
+
+/// The fitted constants.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FusedFit {
+    /// ω at the first sample (rad/s, body frame).
+    pub omega0: Vec3,
+    /// Constant bias removed from α (rad/s²).
+    pub alpha_bias: Vec3,
+    /// Constant offset removed from sym P (1/s²).
+    pub sym_offset: Mat3,
+    /// Root-mean-square residual `‖sym P − S₀ − hat(ω)²‖_F` over the fitted samples (1/s²).
+    pub rms_residual: f64,
+    /// Cost of the other sign branch over the best one's (≥ 1; ≈ 1 means the sign is ambiguous).
+    pub sign_margin: f64,
+    /// Samples used in the fit.
+    pub samples_used: usize,
+    /// Levenberg–Marquardt iterations of the kept branch.
+    pub iterations: usize,
+}
+
+/// The fused estimate over a record.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FusedEstimate {
+    /// The fitted constants.
+    pub fit: FusedFit,
+    /// ω at every sample (rad/s).
+    pub omega: Vec<Vec3>,
+    /// α with the fitted bias removed (rad/s²).
+    pub alpha: Vec<Vec3>,
+    /// Per-sample quality: `‖sym P − S₀ − hat(ω)²‖_F / (|ω|² + rms_residual)` — about 1 or below
+    /// where the record is consistent with a rigid motion, large where it is not.
+    pub quality: Vec<f64>,
+}
+
+const W_OFF: f64 = std::f64::consts::SQRT_2;
+/// (row, col, weight) of the 6 independent components of a symmetric matrix, weighted so the sum
+/// of squares is the Frobenius norm.
+const COMPONENTS: [(usize, usize, f64); 6] = [
+    (0, 0, 1.0),
+    (1, 1, 1.0),
+    (2, 2, 1.0),
+    (0, 1, W_OFF),
+    (0, 2, W_OFF),
+    (1, 2, W_OFF),
+];
+
+/// `d hat(ω)²_c / dω` for each component c.
+fn d_hat_squared(w: &Vec3) -> [[f64; 3]; 6] {
+    let (x, y, z) = (w.x, w.y, w.z);
+    [
+        [0.0, -2.0 * y, -2.0 * z],
+        [-2.0 * x, 0.0, -2.0 * z],
+        [-2.0 * x, -2.0 * y, 0.0],
+        [y, x, 0.0],
+        [z, 0.0, x],
+        [0.0, z, y],
+    ]
+}
+
+struct Problem<'a> {
+    t: Vec<f64>,
+    s: Vec<Mat3>,
+    integral: Vec<Vec3>,
+    opts: &'a FusedOptions,
+}
+
+fn unpack(x: &V12) -> (Vec3, Vec3, Mat3) {
+    let w0 = Vec3::new(x[0], x[1], x[2]);
+    let b = Vec3::new(x[3], x[4], x[5]);
+    let s0 = Mat3::new(x[6], x[9], x[10], x[9], x[7], x[11], x[10], x[11], x[8]);
+    (w0, b, s0)
+}
+
+impl Problem<'_> {
+    fn active(&self) -> [bool; 12] {
+        let mut a = [true; 12];
+        for item in a.iter_mut().take(6).skip(3) {
+            *item = self.opts.fit_alpha_bias;
+        }
+        for item in a.iter_mut().skip(6) {
+            *item = self.opts.fit_sym_offset;
+        }
+        a
+    }
+
+    fn cost(&self, x: &V12) -> f64 {
+        let (w0, b, s0) = unpack(x);
+        self.t
+            .iter()
+            .zip(&self.s)
+            .zip(&self.integral)
+            .map(|((&t, s), i)| (s - s0 - hat_squared(&(w0 + i - b * t))).norm_squared())
+            .sum()
+    }
+
+    /// JᵀJ and Jᵀr at `x`, with the cost.
+    fn normal_equations(&self, x: &V12) -> (M12, V12, f64) {
+        let (w0, b, s0) = unpack(x);
+        let mut jtj = M12::zeros();
+        let mut jtr = V12::zeros();
+        let mut cost = 0.0;
+        for ((&t, s), i) in self.t.iter().zip(&self.s).zip(&self.integral) {
+            let w = w0 + i - b * t;
+            let r = s - s0 - hat_squared(&w);
+            let d = d_hat_squared(&w);
+            for (c, &(ri, ci, wt)) in COMPONENTS.iter().enumerate() {
+                let rc = wt * r[(ri, ci)];
+                cost += rc * rc;
+                let mut row = [0.0; 12];
+                for k in 0..3 {
+                    row[k] = -wt * d[c][k];
+                    row[3 + k] = wt * t * d[c][k];
+                }
+                row[6 + c] = -wt;
+                for a in 0..12 {
+                    if row[a] == 0.0 {
+                        continue;
+                    }
+                    jtr[a] += row[a] * rc;
+                    for bb in a..12 {
+                        jtj[(a, bb)] += row[a] * row[bb];
+                    }
+                }
+            }
+        }
+        for a in 0..12 {
+            for bb in 0..a {
+                jtj[(a, bb)] = jtj[(bb, a)];
+            }
+        }
+        (jtj, jtr, cost)
+    }
+
+    /// Levenberg–Marquardt from `x`; returns the solution, its cost and the iterations.
+    fn solve(&self, mut x: V12) -> (V12, f64, usize) {
+        let active = self.active();
+        let mut lambda = 1e-3;
+        let mut cost = self.cost(&x);
+        let mut iters = 0;
+        for it in 0..self.opts.max_iterations {
+            iters = it + 1;
+            let (jtj, jtr, c) = self.normal_equations(&x);
+            cost = c;
+            if cost == 0.0 {
+                break;
+            }
+            let mut improved = false;
+            for _ in 0..30 {
+                let mut a = jtj;
+                for k in 0..12 {
+                    if active[k] {
+                        a[(k, k)] += lambda * jtj[(k, k)].max(1e-300);
+                    } else {
+                        for j in 0..12 {
+                            a[(k, j)] = 0.0;
+                            a[(j, k)] = 0.0;
+                        }
+                        a[(k, k)] = 1.0;
+                    }
+                }
+                let mut g = -jtr;
+                for k in 0..12 {
+                    if !active[k] {
+                        g[k] = 0.0;
+                    }
+                }
+                let Some(step) = a.cholesky().map(|ch| ch.solve(&g)) else {
+                    lambda *= 10.0;
+                    continue;
+                };
+                let trial = x + step;
+                let tc = self.cost(&trial);
+                if tc.is_finite() && tc < cost {
+                    let rel_change = (cost - tc) / cost;
+                    x = trial;
+                    cost = tc;
+                    lambda = (lambda / 3.0).max(1e-12);
+                    improved = true;
+                    if rel_change < 1e-14 || step.norm() <= 1e-15 * x.norm() {
+                        return (x, cost, iters);
+                    }
+                    break;
+                }
+                lambda *= 4.0;
+            }
+            if !improved {
+                break;
+            }
+        }
+        (x, cost, iters)
+    }
+}
+
+/// Runs the fused estimator over a record of `sym P` and α samples at times `t`.
+///
+/// # Errors
+/// [`OmegaError::TooFewSamples`] below 8 samples, and the input errors of
+/// [`crate::integrate::cumulative`] and of mismatched lengths or non-finite `sym P`.
+///
+/// # Examples
+/// ```
+/// use gyrofree_omega::fused::{fused, FusedOptions};
+/// use gyrofree_so3::{hat, hat_squared, sym, Vec3};
+/// // A body spinning with ω(t) = (30, 20 t, −10 + 5 t²): α = (0, 20, 10 t).
+/// let t: Vec<f64> = (0..2001).map(|i| i as f64 * 1e-3).collect();
+/// let w: Vec<Vec3> = t.iter().map(|&t| Vec3::new(30.0, 20.0 * t, -10.0 + 5.0 * t * t)).collect();
+/// let a: Vec<Vec3> = t.iter().map(|&t| Vec3::new(0.0, 20.0, 10.0 * t)).collect();
+/// let s: Vec<_> = w.iter().map(hat_squared).collect();
+/// let est = fused(&t, &s, &a, &FusedOptions::default()).unwrap();
+/// assert!((est.omega[2000] - w[2000]).norm() < 1e-6 * w[2000].norm());
+/// ```
+pub fn fused(
+    t: &[f64],
+    sym_p: &[Mat3],
+    alpha: &[Vec3],
+    opts: &FusedOptions,
+) -> Result<FusedEstimate, OmegaError> {
+    let n = t.len();
+    if n < 8 {
+        return Err(OmegaError::TooFewSamples {
+            method: "the fused estimator",
+            needed: 8,
+            found: n,
+        });
+    }
+    check_times(t)?;
+    check_len("sym P", n, sym_p.len())?;
+    for (i, s) in sym_p.iter().enumerate() {
+        if s.iter().any(|x| !x.is_finite()) {
+            return Err(OmegaError::NonFinite {
+                index: i,
+                what: "sym P",
+            });
+        }
+    }
+    let integral = cumulative(t, alpha)?;
+    let t0 = t[0];
+    let stride = n.div_ceil(opts.max_fit_samples.max(8));
+    let idx: Vec<usize> = (0..n).step_by(stride).collect();
+    let problem = Problem {
+        t: idx.iter().map(|&i| t[i] - t0).collect(),
+        s: idx.iter().map(|&i| sym(&sym_p[i])).collect(),
+        integral: idx.iter().map(|&i| integral[i]).collect(),
+        opts,
+    };
+    // Seeds: Algorithm I at the sample of largest |ω|, both signs.
+    let (best_i, best) = idx
+        .iter()
+        .map(|&i| (i, skew_square_approx(&sym_p[i])))
+        .max_by(|a, b| a.1.mu.total_cmp(&b.1.mu))
+        .unwrap_or((0, skew_square_approx(&sym_p[0])));
+    let mut runs = Vec::with_capacity(2);
+    for sign in [1.0, -1.0] {
+        let w0 = best.omega * sign - integral[best_i];
+        let mut x = V12::zeros();
+        x[0] = w0.x;
+        x[1] = w0.y;
+        x[2] = w0.z;
+        runs.push(problem.solve(x));
+    }
+    runs.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let (x, cost, iterations) = runs[0];
+    let other = runs[1].1;
+    let sign_margin = if cost > 0.0 {
+        other / cost
+    } else if other > 0.0 {
+        f64::INFINITY
+    } else {
+        1.0
+    };
+    let (w0, b, s0) = unpack(&x);
+    let rms_residual = (cost / problem.t.len() as f64).sqrt();
+    let mut omega = Vec::with_capacity(n);
+    let mut alpha_c = Vec::with_capacity(n);
+    let mut quality = Vec::with_capacity(n);
+    for i in 0..n {
+        let w = w0 + integral[i] - b * (t[i] - t0);
+        let r = (sym(&sym_p[i]) - s0 - hat_squared(&w)).norm();
+        quality.push(r / (w.norm_squared() + rms_residual).max(f64::MIN_POSITIVE));
+        omega.push(w);
+        alpha_c.push(alpha[i] - b);
+    }
+    Ok(FusedEstimate {
+        fit: FusedFit {
+            omega0: w0,
+            alpha_bias: b,
+            sym_offset: s0,
+            rms_residual,
+            sign_margin,
+            samples_used: problem.t.len(),
+            iterations,
+        },
+        omega,
+        alpha: alpha_c,
+        quality,
+    })
+}

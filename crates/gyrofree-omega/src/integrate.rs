@@ -1,0 +1,162 @@
+//! Algorithm II: `ω(t) = ω(0) + ∫₀ᵗ α dτ` (THEORY §4), by the trapezoid rule for any sampling and a
+//! fourth-order rule for uniform sampling.
+
+use crate::{OmegaError, check_times};
+use gyrofree_so3::Vec3;
+
+/// Relative tolerance on the sample intervals for a record to count as uniformly sampled.
+pub const UNIFORM_TOLERANCE: f64 = 1e-6;
+
+/// The common sample interval when `t` is uniform within [`UNIFORM_TOLERANCE`], else `None`.
+#[must_use]
+pub fn uniform_step(t: &[f64]) -> Option<f64> {
+    if t.len() < 2 {
+        return None;
+    }
+    let h = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+    let ok = t
+        .windows(2)
+        .all(|w| ((w[1] - w[0]) - h).abs() <= UNIFORM_TOLERANCE * h);
+    ok.then_some(h)
+}
+
+/// Cumulative trapezoid integral `I₀ = 0`, `Iₖ₊₁ = Iₖ + (tₖ₊₁ − tₖ)(αₖ + αₖ₊₁)/2` (second order).
+#[must_use]
+pub fn cumulative_trapezoid(t: &[f64], alpha: &[Vec3]) -> Vec<Vec3> {
+    let mut out = Vec::with_capacity(alpha.len());
+    let mut acc = Vec3::zeros();
+    for (i, a) in alpha.iter().enumerate() {
+        if i > 0 {
+            acc += (alpha[i - 1] + a) * (0.5 * (t[i] - t[i - 1]));
+        }
+        out.push(acc);
+    }
+    out
+}
+
+/// Cumulative fourth-order integral on a uniform grid of step `h`: each interval integrates the
+/// cubic through the four nearest samples,
+///
+/// ```text
+/// ∫ₖ^{k+1} ≈ h/24 (−αₖ₋₁ + 13αₖ + 13αₖ₊₁ − αₖ₊₂)           (interior)
+/// ∫₀¹      ≈ h/24 (9α₀ + 19α₁ − 5α₂ + α₃)                    (first interval)
+/// ∫_{n−2}^{n−1} ≈ h/24 (α_{n−4} − 5α_{n−3} + 19α_{n−2} + 9α_{n−1})   (last interval)
+/// ```
+///
+/// Local error O(h⁵), global O(h⁴). With fewer than 4 samples it falls back to the trapezoid.
+#[must_use]
+pub fn cumulative_fourth_order(h: f64, alpha: &[Vec3]) -> Vec<Vec3> {
+    let n = alpha.len();
+    if n < 4 {
+        let t: Vec<f64> = (0..n).map(|i| i as f64 * h).collect();
+        return cumulative_trapezoid(&t, alpha);
+    }
+    let c = h / 24.0;
+    let mut out = Vec::with_capacity(n);
+    let mut acc = Vec3::zeros();
+    out.push(acc);
+    for k in 0..n - 1 {
+        let inc = if k == 0 {
+            alpha[0] * 9.0 + alpha[1] * 19.0 - alpha[2] * 5.0 + alpha[3]
+        } else if k == n - 2 {
+            alpha[n - 4] - alpha[n - 3] * 5.0 + alpha[n - 2] * 19.0 + alpha[n - 1] * 9.0
+        } else {
+            (alpha[k] + alpha[k + 1]) * 13.0 - alpha[k - 1] - alpha[k + 2]
+        };
+        acc += inc * c;
+        out.push(acc);
+    }
+    out
+}
+
+/// The cumulative integral of α, fourth order when `t` is uniform and has ≥ 4 samples, else the
+/// trapezoid rule.
+///
+/// # Errors
+/// [`OmegaError::LengthMismatch`], [`OmegaError::TimeNotIncreasing`], [`OmegaError::NonFinite`].
+pub fn cumulative(t: &[f64], alpha: &[Vec3]) -> Result<Vec<Vec3>, OmegaError> {
+    check_times(t)?;
+    crate::check_len("alpha", t.len(), alpha.len())?;
+    crate::check_finite_vec("alpha", alpha)?;
+    Ok(match uniform_step(t) {
+        Some(h) if t.len() >= 4 => cumulative_fourth_order(h, alpha),
+        _ => cumulative_trapezoid(t, alpha),
+    })
+}
+
+/// Integration rule of Algorithm II.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Rule {
+    /// Trapezoid, any sampling (second order).
+    Trapezoid,
+    /// Fourth order on uniform sampling, trapezoid otherwise.
+    #[default]
+    FourthOrder,
+}
+
+/// Algorithm II: `ω(tₖ) = ω(0) + ∫₀^{tₖ} α dτ`.
+///
+/// # Errors
+/// As [`cumulative`].
+///
+/// # Examples
+/// ```
+/// use gyrofree_omega::integrate::{integrate_alpha, Rule};
+/// use gyrofree_so3::Vec3;
+/// let t: Vec<f64> = (0..101).map(|i| i as f64 * 0.01).collect();
+/// let alpha: Vec<Vec3> = t.iter().map(|&t| Vec3::new(2.0 * t, 0.0, 1.0)).collect();
+/// let w = integrate_alpha(&t, &alpha, &Vec3::zeros(), Rule::FourthOrder).unwrap();
+/// approx::assert_relative_eq!(w[100], Vec3::new(1.0, 0.0, 1.0), epsilon = 1e-12);
+/// ```
+pub fn integrate_alpha(
+    t: &[f64],
+    alpha: &[Vec3],
+    omega0: &Vec3,
+    rule: Rule,
+) -> Result<Vec<Vec3>, OmegaError> {
+    match rule {
+        Rule::FourthOrder => {
+            let mut w = cumulative(t, alpha)?;
+            for x in &mut w {
+                *x += omega0;
+            }
+            Ok(w)
+        }
+        Rule::Trapezoid => {
+            check_times(t)?;
+            crate::check_len("alpha", t.len(), alpha.len())?;
+            crate::check_finite_vec("alpha", alpha)?;
+            // The streaming integrator itself, so batch and streaming agree bit for bit.
+            let mut it = TrapezoidIntegrator::new(*omega0);
+            Ok(t.iter().zip(alpha).map(|(&t, &a)| it.push(t, a)).collect())
+        }
+    }
+}
+
+/// Streaming Algorithm II by the trapezoid rule, constant memory: identical to
+/// [`integrate_alpha`] with [`Rule::Trapezoid`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrapezoidIntegrator {
+    omega: Vec3,
+    last: Option<(f64, Vec3)>,
+}
+
+impl TrapezoidIntegrator {
+    /// Starts from `ω(0) = omega0`.
+    #[must_use]
+    pub fn new(omega0: Vec3) -> Self {
+        Self {
+            omega: omega0,
+            last: None,
+        }
+    }
+
+    /// Takes the sample `(t, α)` and returns ω at `t`.
+    pub fn push(&mut self, t: f64, alpha: Vec3) -> Vec3 {
+        if let Some((t0, a0)) = self.last {
+            self.omega += (a0 + alpha) * (0.5 * (t - t0));
+        }
+        self.last = Some((t, alpha));
+        self.omega
+    }
+}

@@ -1,0 +1,112 @@
+//! Algorithm I: ω from the square root of `sym P = Ω²` (THEORY §4), with the sign carried
+//! continuously along a record.
+
+use gyrofree_so3::{
+    Mat3, So3Error, Vec3,
+    roots::{skew_roots_exact, skew_square_approx},
+};
+
+/// A sample is trusted only when `μ² > NOISE_FLOOR_FACTOR · residual`, with `residual` the distance
+/// of `sym P` from the nearest skew square: near ω = 0 the axis is undefined and noise dominates
+/// (μ ∝ √noise).
+pub const NOISE_FLOOR_FACTOR: f64 = 3.0;
+
+/// The ± pair of angular velocities with `hat(ω)² = sym P`, by the exact path (no eigensolver).
+///
+/// # Errors
+/// [`So3Error::NotSquareOfSkew`] when `sym P` is not a skew square within `relative_tolerance`.
+///
+/// # Examples
+/// ```
+/// use gyrofree_so3::{hat_squared, Vec3};
+/// let w = Vec3::new(10.0, -3.0, 25.0);
+/// let [a, b] = gyrofree_omega::sqrt::omega_pair_exact(&hat_squared(&w), 1e-12).unwrap();
+/// assert!((a - w).norm().min((b - w).norm()) < 1e-12 * w.norm());
+/// ```
+pub fn omega_pair_exact(sym_p: &Mat3, relative_tolerance: f64) -> Result<[Vec3; 2], So3Error> {
+    Ok(skew_roots_exact(sym_p, relative_tolerance)?.roots())
+}
+
+/// One Algorithm-I sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SqrtSample {
+    /// ω with the sign chosen continuously (rad/s, body frame).
+    pub omega: Vec3,
+    /// `μ = |ω|` from the approximant.
+    pub mu: f64,
+    /// Distance of `sym P` from the nearest skew square (1/s²).
+    pub residual: f64,
+    /// `false` where `|ω|` is below the noise floor: `omega` is then the prediction
+    /// `ω_prev + α Δt`, not the root.
+    pub trusted: bool,
+}
+
+/// Streaming Algorithm I with the sign carried continuously: at each sample the root closest to the
+/// prediction `ω_prev + α Δt` is chosen. Constant memory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SqrtTracker {
+    prev: Option<(f64, Vec3, Vec3)>,
+    initial_guess: Vec3,
+}
+
+impl SqrtTracker {
+    /// A tracker whose first sign is the root closest to `initial_guess` (ties and a zero guess
+    /// take the root whose largest component is positive).
+    #[must_use]
+    pub fn new(initial_guess: Vec3) -> Self {
+        Self {
+            prev: None,
+            initial_guess,
+        }
+    }
+
+    /// Takes the sample `(t, sym P, α)` and returns its ω.
+    pub fn push(&mut self, t: f64, sym_p: &Mat3, alpha: &Vec3) -> SqrtSample {
+        let a = skew_square_approx(sym_p);
+        let prediction = match self.prev {
+            Some((t0, w0, a0)) => w0 + (a0 + alpha) * (0.5 * (t - t0)),
+            None => self.initial_guess,
+        };
+        let trusted = a.mu * a.mu > NOISE_FLOOR_FACTOR * a.residual && a.mu > 0.0;
+        let omega = if trusted {
+            let w = a.omega;
+            let d_plus = (w - prediction).norm_squared();
+            let d_minus = (w + prediction).norm_squared();
+            if d_plus < d_minus {
+                w
+            } else if d_minus < d_plus {
+                -w
+            } else {
+                let i = w.iamax();
+                if w[i] >= 0.0 { w } else { -w }
+            }
+        } else if self.prev.is_some() {
+            prediction
+        } else {
+            Vec3::zeros()
+        };
+        self.prev = Some((t, omega, *alpha));
+        SqrtSample {
+            omega,
+            mu: a.mu,
+            residual: a.residual,
+            trusted,
+        }
+    }
+}
+
+/// Algorithm I over a record: [`SqrtTracker`] applied sample by sample (identical results).
+#[must_use]
+pub fn sqrt_record(
+    t: &[f64],
+    sym_p: &[Mat3],
+    alpha: &[Vec3],
+    initial_guess: &Vec3,
+) -> Vec<SqrtSample> {
+    let mut tr = SqrtTracker::new(*initial_guess);
+    t.iter()
+        .zip(sym_p)
+        .zip(alpha)
+        .map(|((&t, s), a)| tr.push(t, s, a))
+        .collect()
+}
