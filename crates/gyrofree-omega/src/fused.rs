@@ -14,8 +14,8 @@
 //! by Levenberg–Marquardt from the two Algorithm-I seeds `±ω_I(t*)` at the sample `t*` of largest
 //! `|ω|`; the better of the two minima is kept. A single sample cannot fix the sign of ω (ω and −ω
 //! give the same Ω²), but a record can, as soon as α is not zero throughout: the two branches then
-//! fit differently, and [`FusedFit::sign_margin`] (the other branch's cost over the best one's)
-//! says by how much.
+//! fit differently, and [`FusedFit::sign_margin`] (the cost with ω mirrored at `t*` over the best
+//! cost) says by how much.
 //!
 //! # Assumptions
 //! - channel biases are constant over the record (so the α bias and the sym-P offset are);
@@ -70,7 +70,8 @@ pub struct FusedFit {
     pub sym_offset: Mat3,
     /// Root-mean-square residual `‖sym P − S₀ − hat(ω)²‖_F` over the fitted samples (1/s²).
     pub rms_residual: f64,
-    /// Cost of the other sign branch over the best one's (≥ 1; ≈ 1 means the sign is ambiguous).
+    /// Cost of the same fit with ω mirrored at the sample of largest |ω| (`ω(t*) → −ω(t*)`), over
+    /// the best cost: ≫ 1 when the record fixes the sign, ≈ 1 when it cannot (α ≈ 0 throughout).
     pub sign_margin: f64,
     /// Samples used in the fit.
     pub samples_used: usize,
@@ -320,7 +321,16 @@ pub fn fused(
     }
     runs.sort_by(|a, b| a.1.total_cmp(&b.1));
     let (x, cost, iterations) = runs[0];
-    let other = runs[1].1;
+    let (w0, b, s0) = unpack(&x);
+    // Sign diagnostic: the same fit with ω mirrored at t* (ω(t*) → −ω(t*)).
+    let t_star = t[best_i] - t0;
+    let w_star = w0 + integral[best_i] - b * t_star;
+    let w0_mirror = -w_star - integral[best_i] + b * t_star;
+    let mut mirror = x;
+    mirror[0] = w0_mirror.x;
+    mirror[1] = w0_mirror.y;
+    mirror[2] = w0_mirror.z;
+    let other = problem.cost(&mirror);
     let sign_margin = if cost > 0.0 {
         other / cost
     } else if other > 0.0 {
@@ -328,7 +338,6 @@ pub fn fused(
     } else {
         1.0
     };
-    let (w0, b, s0) = unpack(&x);
     let rms_residual = (cost / problem.t.len() as f64).sqrt();
     let mut omega = Vec::with_capacity(n);
     let mut alpha_c = Vec::with_capacity(n);
