@@ -46,6 +46,9 @@ pub struct FusedOptions {
     pub max_fit_samples: usize,
     /// Levenberg–Marquardt iteration limit per seed.
     pub max_iterations: usize,
+    /// After the fit, smooth ω with a two-filter (forward–backward) extended Kalman smoother that
+    /// uses `hat(ω)² = sym P − S₀` at every sample, so integration noise does not accumulate.
+    pub smooth: bool,
 }
 
 impl Default for FusedOptions {
@@ -55,6 +58,7 @@ impl Default for FusedOptions {
             fit_sym_offset: true,
             max_fit_samples: 20_000,
             max_iterations: 200,
+            smooth: true,
         }
     }
 }
@@ -77,6 +81,11 @@ pub struct FusedFit {
     pub samples_used: usize,
     /// Levenberg–Marquardt iterations of the kept branch.
     pub iterations: usize,
+    /// Estimated noise std of each weighted sym-P component (1/s²), used by the smoother (0 when
+    /// not smoothing).
+    pub sym_noise: f64,
+    /// Estimated white-noise std of α per sample (rad/s²), used by the smoother.
+    pub alpha_noise: f64,
 }
 
 /// The fused estimate over a record.
@@ -339,16 +348,21 @@ pub fn fused(
         1.0
     };
     let rms_residual = (cost / problem.t.len() as f64).sqrt();
-    let mut omega = Vec::with_capacity(n);
-    let mut alpha_c = Vec::with_capacity(n);
-    let mut quality = Vec::with_capacity(n);
-    for i in 0..n {
-        let w = w0 + integral[i] - b * (t[i] - t0);
-        let r = (sym(&sym_p[i]) - s0 - hat_squared(&w)).norm();
-        quality.push(r / (w.norm_squared() + rms_residual).max(f64::MIN_POSITIVE));
-        omega.push(w);
-        alpha_c.push(alpha[i] - b);
+    let alpha_c: Vec<Vec3> = alpha.iter().map(|a| a - b).collect();
+    let mut omega: Vec<Vec3> = (0..n).map(|i| w0 + integral[i] - b * (t[i] - t0)).collect();
+    let mut noise = None;
+    if opts.smooth {
+        let nz = NoiseLevels::estimate(&problem.s, &alpha_c, t);
+        omega = smooth(t, sym_p, &alpha_c, &s0, &omega, &nz);
+        noise = Some(nz);
     }
+    let quality = (0..n)
+        .map(|i| {
+            let w = omega[i];
+            let r = (sym(&sym_p[i]) - s0 - hat_squared(&w)).norm();
+            r / (w.norm_squared() + rms_residual).max(f64::MIN_POSITIVE)
+        })
+        .collect();
     Ok(FusedEstimate {
         fit: FusedFit {
             omega0: w0,
@@ -358,9 +372,131 @@ pub fn fused(
             sign_margin,
             samples_used: problem.t.len(),
             iterations,
+            sym_noise: noise.map_or(0.0, |n| n.sym_var.sqrt()),
+            alpha_noise: noise.map_or(0.0, |n| n.alpha_var.sqrt()),
         },
         omega,
         alpha: alpha_c,
         quality,
     })
+}
+
+/// Noise levels of the smoother, estimated from the record itself.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct NoiseLevels {
+    /// Variance of each Frobenius-weighted sym-P component: the approximant's residual lives in
+    /// the 3-dimensional normal space of the skew squares, so `E[residual²] ≈ 3 σ²`.
+    sym_var: f64,
+    /// Variance of white noise in α: second differences of white noise have variance 6σ², while
+    /// a smooth α contributes only O(Δt⁴).
+    alpha_var: f64,
+}
+
+impl NoiseLevels {
+    fn estimate(sym_samples: &[Mat3], alpha: &[Vec3], t: &[f64]) -> Self {
+        let scale = sym_samples.iter().map(|s| s.norm()).fold(0.0, f64::max);
+        let sym_var = (sym_samples
+            .iter()
+            .map(|s| {
+                let r = skew_square_approx(s).residual;
+                r * r
+            })
+            .sum::<f64>()
+            / (3.0 * sym_samples.len().max(1) as f64))
+            .max((1e-14 * scale).powi(2))
+            .max(f64::MIN_POSITIVE);
+        let n2 = alpha.len().saturating_sub(2);
+        let amax = alpha.iter().map(|a| a.norm()).fold(0.0, f64::max);
+        let alpha_var = if n2 == 0 {
+            0.0
+        } else {
+            (1..alpha.len() - 1)
+                .map(|k| (alpha[k + 1] - alpha[k] * 2.0 + alpha[k - 1]).norm_squared())
+                .sum::<f64>()
+                / (18.0 * n2 as f64)
+        }
+        .max((1e-14 * amax).powi(2))
+        .max(f64::MIN_POSITIVE);
+        let _ = t;
+        Self { sym_var, alpha_var }
+    }
+}
+
+/// One measurement update in information form with `z = sym P − S₀ ≈ hat(ω)²`:
+///
+/// ```text
+/// H = ∂ hat(ω)²/∂ω (6×3, Frobenius-weighted rows),   Λ⁺ = P⁻⁻¹ + Hᵀ H / r
+/// ω⁺ = ω⁻ + Λ⁺⁻¹ Hᵀ (z − hat(ω⁻)²) / r
+/// ```
+fn update(w: &Vec3, p: &Mat3, z: &Mat3, r: f64) -> (Vec3, Mat3) {
+    let d = d_hat_squared(w);
+    let h2 = hat_squared(w);
+    let mut hth = Mat3::zeros();
+    let mut htr = Vec3::zeros();
+    for (c, &(ri, ci, wt)) in COMPONENTS.iter().enumerate() {
+        let row = Vec3::new(d[c][0], d[c][1], d[c][2]) * wt;
+        hth += row * row.transpose();
+        htr += row * (wt * (z[(ri, ci)] - h2[(ri, ci)]));
+    }
+    let Some(p_inv) = p.try_inverse() else {
+        return (*w, *p);
+    };
+    let lambda = p_inv + hth / r;
+    match lambda.try_inverse() {
+        Some(p_new) => (w + p_new * htr / r, sym(&p_new)),
+        None => (*w, *p),
+    }
+}
+
+/// Two-filter extended Kalman smoother of ω: a forward and a backward filter, each predicting with
+/// the bias-corrected α (trapezoid, process noise `σ_α² Δt²` per step) and updating with
+/// `hat(ω)² = sym P − S₀`, combined at every sample as `Λ_s = Λ_f + Λ_b`, `ω_s = Λ_s⁻¹(Λ_f ω_f +
+/// Λ_b ω_b)` (the backward filter's prediction, so no measurement counts twice). Both start from
+/// the fitted ω with a prior covariance of 10³ process-noise steps.
+fn smooth(
+    t: &[f64],
+    sym_p: &[Mat3],
+    alpha: &[Vec3],
+    s0: &Mat3,
+    fit: &[Vec3],
+    noise: &NoiseLevels,
+) -> Vec<Vec3> {
+    let n = t.len();
+    let r = noise.sym_var;
+    let q_of = |k: usize| {
+        let dt = t[k] - t[k - 1];
+        noise.alpha_var * dt * dt
+    };
+    let h_mean = (t[n - 1] - t[0]) / (n - 1).max(1) as f64;
+    let p0 = Mat3::identity() * (noise.alpha_var * h_mean * h_mean * 1e3).max(f64::MIN_POSITIVE);
+    let z = |k: usize| sym(&sym_p[k]) - s0;
+    // Forward pass: store the filtered estimate and covariance.
+    let mut fwd: Vec<(Vec3, Mat3)> = Vec::with_capacity(n);
+    let (mut w, mut p) = update(&fit[0], &p0, &z(0), r);
+    fwd.push((w, p));
+    for k in 1..n {
+        w += (alpha[k - 1] + alpha[k]) * (0.5 * (t[k] - t[k - 1]));
+        p += Mat3::identity() * q_of(k);
+        (w, p) = update(&w, &p, &z(k), r);
+        fwd.push((w, p));
+    }
+    // Backward pass, combined on the fly.
+    let mut out = vec![Vec3::zeros(); n];
+    let (mut wb, mut pb) = (fit[n - 1], p0);
+    for k in (0..n).rev() {
+        let (wf, pf) = fwd[k];
+        out[k] = match (pf.try_inverse(), pb.try_inverse()) {
+            (Some(lf), Some(lb)) => match (lf + lb).try_inverse() {
+                Some(ps) => ps * (lf * wf + lb * wb),
+                None => wf,
+            },
+            _ => wf,
+        };
+        if k > 0 {
+            (wb, pb) = update(&wb, &pb, &z(k), r);
+            wb -= (alpha[k - 1] + alpha[k]) * (0.5 * (t[k] - t[k - 1]));
+            pb += Mat3::identity() * q_of(k);
+        }
+    }
+    out
 }

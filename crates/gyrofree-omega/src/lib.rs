@@ -40,20 +40,20 @@ pub(crate) fn check_len(
 }
 
 pub(crate) fn check_times(t: &[f64]) -> Result<(), OmegaError> {
+    if let Some(i) = t.iter().position(|x| !x.is_finite()) {
+        return Err(OmegaError::NonFinite {
+            index: i,
+            what: "time",
+        });
+    }
     for (i, w) in t.windows(2).enumerate() {
-        if !(w[1] > w[0]) {
+        if w[1] <= w[0] {
             return Err(OmegaError::TimeNotIncreasing {
                 index: i + 1,
                 t: w[1],
                 previous: w[0],
             });
         }
-    }
-    if let Some(i) = t.iter().position(|x| !x.is_finite()) {
-        return Err(OmegaError::NonFinite {
-            index: i,
-            what: "time",
-        });
     }
     Ok(())
 }

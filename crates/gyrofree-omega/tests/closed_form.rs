@@ -8,10 +8,10 @@
 //! - orientation: orders 2 and 4 likewise; the fourth-order result errs by ≤ 1e-8 rad after 60 ms at
 //!   20 kHz with |ω| ≈ 60 rad/s and |α| ≈ 8000 rad/s²; QᵀQ stays I to round-off over 10⁶ steps.
 
-use gyrofree_omega::integrate::{integrate_alpha, Rule};
-use gyrofree_omega::orientation::{integrate_orientation, Order, OrientationIntegrator};
+use gyrofree_omega::integrate::{Rule, integrate_alpha};
+use gyrofree_omega::orientation::{Order, OrientationIntegrator, integrate_orientation};
 use gyrofree_omega::sqrt::{omega_pair_exact, sqrt_record};
-use gyrofree_so3::{sym, Mat3, Rotation, Vec3};
+use gyrofree_so3::{Mat3, Rotation, Vec3, sym};
 use gyrofree_truth::{ClosedFormMotion, MotionState, SplitMix64};
 
 fn states(m: &ClosedFormMotion, dt: f64, n: usize) -> (Vec<f64>, Vec<MotionState>) {
@@ -51,15 +51,26 @@ fn algorithm_one_tracker_keeps_the_sign() {
         let mut m = ClosedFormMotion::random(&mut rng, 30.0, 80.0, 100.0, false);
         m.angles[0].c1 = 80.0;
         let (t, s) = states(&m, 5e-5, 2000);
-        let min_w = s.iter().map(|s| s.omega.norm()).fold(f64::INFINITY, f64::min);
+        let min_w = s
+            .iter()
+            .map(|s| s.omega.norm())
+            .fold(f64::INFINITY, f64::min);
         assert!(min_w > 5.0, "case {case}: |ω| reaches {min_w}");
         let symp: Vec<Mat3> = s.iter().map(|s| sym(&s.p)).collect();
         let alpha: Vec<Vec3> = s.iter().map(|s| s.alpha).collect();
-        let out = sqrt_record(&t, &symp, &alpha, &(s[0].omega * 1.2 + Vec3::new(1.0, -1.0, 0.5)));
+        let out = sqrt_record(
+            &t,
+            &symp,
+            &alpha,
+            &(s[0].omega * 1.2 + Vec3::new(1.0, -1.0, 0.5)),
+        );
         for (i, (o, st)) in out.iter().zip(&s).enumerate() {
             assert!(o.trusted, "case {case}, sample {i} untrusted");
             let e = (o.omega - st.omega).norm() / st.omega.norm();
-            assert!(e < 1e-9, "case {case}, sample {i}: relative error {e:e} (sign flip?)");
+            assert!(
+                e < 1e-9,
+                "case {case}, sample {i}: relative error {e:e} (sign flip?)"
+            );
         }
     }
 }
@@ -105,13 +116,19 @@ fn algorithm_two_orders_two_and_four() {
                 let (t, s) = states(&m, t_end / n as f64, n + 1);
                 let alpha: Vec<Vec3> = s.iter().map(|s| s.alpha).collect();
                 let w = integrate_alpha(&t, &alpha, &s[0].omega, rule).unwrap();
-                w.iter().zip(&s).map(|(w, s)| (w - s.omega).norm()).fold(0.0, f64::max)
+                w.iter()
+                    .zip(&s)
+                    .map(|(w, s)| (w - s.omega).norm())
+                    .fold(0.0, f64::max)
             })
             .collect();
         let r = ratios(&errors);
         eprintln!("Algorithm II {rule:?}: errors {errors:?}, ratios {r:?}");
         for x in r {
-            assert!((x / want - 1.0).abs() <= 0.15, "{rule:?}: ratio {x} (want {want})");
+            assert!(
+                (x / want - 1.0).abs() <= 0.15,
+                "{rule:?}: ratio {x} (want {want})"
+            );
         }
     }
 }
@@ -120,8 +137,12 @@ fn algorithm_two_orders_two_and_four() {
 fn orientation_orders_two_and_four() {
     let m = impact_motion();
     let t_end = 0.06;
-    let peak_w = (0..=600).map(|i| m.state(i as f64 * 1e-4).omega.norm()).fold(0.0, f64::max);
-    let peak_a = (0..=600).map(|i| m.state(i as f64 * 1e-4).alpha.norm()).fold(0.0, f64::max);
+    let peak_w = (0..=600)
+        .map(|i| m.state(i as f64 * 1e-4).omega.norm())
+        .fold(0.0, f64::max);
+    let peak_a = (0..=600)
+        .map(|i| m.state(i as f64 * 1e-4).alpha.norm())
+        .fold(0.0, f64::max);
     eprintln!("impact motion: peak |ω| {peak_w:.1} rad/s, peak |α| {peak_a:.0} rad/s²");
     assert!((40.0..90.0).contains(&peak_w) && (5000.0..12000.0).contains(&peak_a));
     let q0 = m.state(0.0).q;
@@ -138,7 +159,10 @@ fn orientation_orders_two_and_four() {
         let r = ratios(&errors);
         eprintln!("orientation {order:?}: errors {errors:?}, ratios {r:?}");
         for x in r {
-            assert!((x / want - 1.0).abs() <= 0.15, "{order:?}: ratio {x} (want {want})");
+            assert!(
+                (x / want - 1.0).abs() <= 0.15,
+                "{order:?}: ratio {x} (want {want})"
+            );
         }
     }
     // 20 kHz over 60 ms: 1200 steps.

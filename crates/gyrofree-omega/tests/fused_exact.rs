@@ -2,8 +2,8 @@
 //! |ω(0)| ≈ 100 rad/s, not told ω(0): ω(t) within 1e-6 relative (to the peak |ω|) with the right
 //! sign, for several seeds and motions; the fitted bias and offset vanish; the sign margin is large.
 
-use gyrofree_omega::fused::{fused, FusedOptions};
-use gyrofree_so3::{sym, Mat3, Vec3};
+use gyrofree_omega::fused::{FusedOptions, fused};
+use gyrofree_so3::{Mat3, Vec3, sym};
 use gyrofree_truth::{ClosedFormMotion, SplitMix64};
 
 #[test]
@@ -21,7 +21,13 @@ fn spinning_body_without_omega0() {
         let alpha: Vec<Vec3> = s.iter().map(|s| s.alpha).collect();
         let est = fused(&t, &symp, &alpha, &FusedOptions::default()).unwrap();
         let peak = s.iter().map(|s| s.omega.norm()).fold(0.0, f64::max);
-        let err = est.omega.iter().zip(&s).map(|(w, s)| (w - s.omega).norm()).fold(0.0, f64::max) / peak;
+        let err = est
+            .omega
+            .iter()
+            .zip(&s)
+            .map(|(w, s)| (w - s.omega).norm())
+            .fold(0.0, f64::max)
+            / peak;
         eprintln!(
             "seed {seed}: |ω(0)| {w0:.1} rad/s, peak error {err:e} relative, sign margin {:e}, bias {:e}, iterations {}",
             est.fit.sign_margin,
@@ -29,7 +35,11 @@ fn spinning_body_without_omega0() {
             est.fit.iterations
         );
         assert!(err <= 1e-6, "seed {seed}: relative error {err:e}");
-        assert!(est.fit.sign_margin > 1e3, "seed {seed}: sign margin {}", est.fit.sign_margin);
+        assert!(
+            est.fit.sign_margin > 1e3,
+            "seed {seed}: sign margin {}",
+            est.fit.sign_margin
+        );
         assert!(est.quality.iter().all(|q| *q < 1e-3));
     }
 }
@@ -37,7 +47,13 @@ fn spinning_body_without_omega0() {
 #[test]
 fn too_short_and_bad_records_are_errors() {
     let t = [0.0, 1.0, 2.0];
-    let e = fused(&t, &[Mat3::zeros(); 3], &[Vec3::zeros(); 3], &FusedOptions::default()).unwrap_err();
+    let e = fused(
+        &t,
+        &[Mat3::zeros(); 3],
+        &[Vec3::zeros(); 3],
+        &FusedOptions::default(),
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("at least 8"), "{e}");
     let t: Vec<f64> = (0..10).map(f64::from).collect();
     let mut s = vec![Mat3::zeros(); 10];
@@ -46,16 +62,34 @@ fn too_short_and_bad_records_are_errors() {
     assert!(e.to_string().contains("sample 4"), "{e}");
     let mut t2 = t.clone();
     t2[6] = t2[5];
-    let e = fused(&t2, &[Mat3::zeros(); 10], &[Vec3::zeros(); 10], &FusedOptions::default()).unwrap_err();
+    let e = fused(
+        &t2,
+        &[Mat3::zeros(); 10],
+        &[Vec3::zeros(); 10],
+        &FusedOptions::default(),
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("does not increase"), "{e}");
-    let e = fused(&t, &[Mat3::zeros(); 9], &[Vec3::zeros(); 10], &FusedOptions::default()).unwrap_err();
+    let e = fused(
+        &t,
+        &[Mat3::zeros(); 9],
+        &[Vec3::zeros(); 10],
+        &FusedOptions::default(),
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("lengths differ"), "{e}");
 }
 
 #[test]
 fn body_at_rest_gives_zero_not_nan() {
     let t: Vec<f64> = (0..100).map(|i| f64::from(i) * 1e-3).collect();
-    let est = fused(&t, &[Mat3::zeros(); 100], &[Vec3::zeros(); 100], &FusedOptions::default()).unwrap();
+    let est = fused(
+        &t,
+        &[Mat3::zeros(); 100],
+        &[Vec3::zeros(); 100],
+        &FusedOptions::default(),
+    )
+    .unwrap();
     assert!(est.omega.iter().all(|w| w.norm() == 0.0));
     assert!(est.quality.iter().all(|q| q.is_finite()));
 }
