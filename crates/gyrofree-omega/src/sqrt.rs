@@ -47,6 +47,7 @@ pub struct SqrtSample {
 pub struct SqrtTracker {
     prev: Option<(f64, Vec3, Vec3)>,
     initial_guess: Vec3,
+    noise_floor: f64,
 }
 
 impl SqrtTracker {
@@ -54,9 +55,17 @@ impl SqrtTracker {
     /// take the root whose largest component is positive).
     #[must_use]
     pub fn new(initial_guess: Vec3) -> Self {
+        Self::with_noise_floor(initial_guess, 0.0)
+    }
+
+    /// A tracker that also distrusts samples with `μ² ≤ NOISE_FLOOR_FACTOR · noise_floor`, where
+    /// `noise_floor` (1/s²) is a record-level noise level of sym P (see [`sqrt_record`]).
+    #[must_use]
+    pub fn with_noise_floor(initial_guess: Vec3, noise_floor: f64) -> Self {
         Self {
             prev: None,
             initial_guess,
+            noise_floor,
         }
     }
 
@@ -67,7 +76,8 @@ impl SqrtTracker {
             Some((t0, w0, a0)) => w0 + (a0 + alpha) * (0.5 * (t - t0)),
             None => self.initial_guess,
         };
-        let trusted = a.mu * a.mu > NOISE_FLOOR_FACTOR * a.residual && a.mu > 0.0;
+        let trusted =
+            a.mu * a.mu > NOISE_FLOOR_FACTOR * a.residual.max(self.noise_floor) && a.mu > 0.0;
         let omega = if trusted {
             let w = a.omega;
             let d_plus = (w - prediction).norm_squared();
@@ -95,7 +105,9 @@ impl SqrtTracker {
     }
 }
 
-/// Algorithm I over a record: [`SqrtTracker`] applied sample by sample (identical results).
+/// Algorithm I over a record: [`SqrtTracker`] applied sample by sample, with the record's noise
+/// floor set to the median distance of sym P from the skew squares (pure noise has μ² of that
+/// order, so below it the root is not trusted and the integral of α carries ω instead).
 #[must_use]
 pub fn sqrt_record(
     t: &[f64],
@@ -103,7 +115,17 @@ pub fn sqrt_record(
     alpha: &[Vec3],
     initial_guess: &Vec3,
 ) -> Vec<SqrtSample> {
-    let mut tr = SqrtTracker::new(*initial_guess);
+    let mut res: Vec<f64> = sym_p
+        .iter()
+        .map(|s| skew_square_approx(s).residual)
+        .collect();
+    let floor = if res.is_empty() {
+        0.0
+    } else {
+        let mid = res.len() / 2;
+        *res.select_nth_unstable_by(mid, f64::total_cmp).1
+    };
+    let mut tr = SqrtTracker::with_noise_floor(*initial_guess, floor);
     t.iter()
         .zip(sym_p)
         .zip(alpha)

@@ -75,6 +75,17 @@ pub struct Record {
 /// assert_eq!(tr.samples.len(), 11);
 /// ```
 pub fn simulate(scenario: &Scenario) -> Result<Trajectory, SimError> {
+    simulate_with_progress(scenario, &mut |_| {})
+}
+
+/// [`simulate`], calling `progress` with the fraction done (0 to 1) about a hundred times.
+///
+/// # Errors
+/// As [`simulate`].
+pub fn simulate_with_progress(
+    scenario: &Scenario,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Trajectory, SimError> {
     scenario.validate()?;
     let body = scenario.body()?;
     let steps_per_sample = scenario.steps_per_sample()?;
@@ -95,7 +106,11 @@ pub fn simulate(scenario: &Scenario) -> Result<Trajectory, SimError> {
     );
     let mut samples = Vec::with_capacity(n_samples);
     samples.push(integ.kinematics());
+    let every = (n_samples / 100).max(1);
     for i in 1..n_samples {
+        if i % every == 0 {
+            progress(i as f64 / n_samples as f64);
+        }
         for _ in 0..steps_per_sample {
             integ.step();
         }
@@ -104,6 +119,7 @@ pub fn simulate(scenario: &Scenario) -> Result<Trajectory, SimError> {
         k.t = i as f64 / scenario.sample_rate;
         samples.push(k);
     }
+    progress(1.0);
     Ok(Trajectory {
         body,
         gravity,

@@ -1,0 +1,304 @@
+//! The end-to-end pipeline: readings → (P, q) → α, ω, Q, specific force at the reference point.
+
+use crate::{Error, Readings};
+use gyrofree_array::{AccelerationField, ArrayGeometry, Reconstructor};
+use gyrofree_omega::fused::{FusedOptions, fused};
+use gyrofree_omega::integrate::{Rule, integrate_alpha};
+use gyrofree_omega::orientation::{Order, integrate_orientation};
+use gyrofree_omega::sqrt::sqrt_record;
+use gyrofree_sim::{Scenario, Trajectory};
+use gyrofree_so3::{Mat3, Rotation, Vec3, hat_squared};
+use serde::Serialize;
+use std::path::PathBuf;
+
+/// How ω is obtained.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Method {
+    /// The fused estimator: needs no ω(0), resolves the sign, removes constant biases.
+    #[default]
+    Fused,
+    /// Algorithm II: integrate α from `omega0` (default 0, a body at rest).
+    Integrate,
+    /// Algorithm I: the square root of sym P with the sign carried continuously.
+    Sqrt,
+}
+
+impl std::str::FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "fused" => Ok(Self::Fused),
+            "integrate" => Ok(Self::Integrate),
+            "sqrt" => Ok(Self::Sqrt),
+            other => Err(format!(
+                "unknown method {other:?} (expected fused, integrate or sqrt)"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Fused => "fused",
+            Self::Integrate => "integrate",
+            Self::Sqrt => "sqrt",
+        })
+    }
+}
+
+/// Pipeline options.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Options {
+    /// How ω is obtained.
+    pub method: Method,
+    /// ω at the first sample for [`Method::Integrate`] (default 0) and the initial sign guess of
+    /// [`Method::Sqrt`]; ignored by [`Method::Fused`].
+    pub omega0: Option<Vec3>,
+    /// Order of the orientation integration (default fourth).
+    pub order: Order,
+}
+
+/// The reconstructed motion, one entry per sample (the kinematics file of FORMATS.md).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Kinematics {
+    /// Sample times, s.
+    pub t: Vec<f64>,
+    /// Body-frame angular velocity, rad/s.
+    pub omega: Vec<Vec3>,
+    /// Body-frame angular acceleration, rad/s².
+    pub alpha: Vec<Vec3>,
+    /// Orientation (body → space) as `[w, x, y, z]` with `w ≥ 0`; identity at the first sample.
+    pub orientation: Vec<[f64; 4]>,
+    /// Specific force at the reference point, body frame, m/s².
+    pub acc: Vec<Vec3>,
+    /// Per-sample consistency `‖sym P − S₀ − hat(ω)²‖ / (|ω|² + rms)` (≲ 1 where the record is
+    /// consistent with a rigid motion), when the method gives one.
+    pub quality: Option<Vec<f64>>,
+}
+
+/// Reconstructs the motion from a record of readings (the one call for library users).
+///
+/// # Errors
+/// [`Error::Array`] when the geometry cannot determine P and q; [`Error::Record`] for a record too
+/// short for the method; [`Error::Omega`] for invalid series.
+pub fn reconstruct(
+    geometry: &ArrayGeometry,
+    readings: &Readings,
+    options: &Options,
+) -> Result<Kinematics, Error> {
+    let rec = Reconstructor::new(geometry).map_err(|source| Error::Array {
+        path: PathBuf::new(),
+        source,
+    })?;
+    let n = readings.len();
+    if readings.channels != geometry.len() || readings.values.len() != n * geometry.len() {
+        return Err(Error::Record(format!(
+            "readings have {} channels × {} samples, the array {} channels",
+            readings.channels,
+            n,
+            geometry.len()
+        )));
+    }
+    if n < 2 {
+        return Err(Error::Record(format!(
+            "the record has {n} sample(s); at least 2 are needed"
+        )));
+    }
+    let mut fields = vec![AccelerationField::default(); n];
+    rec.reconstruct_into(&readings.values, &mut fields)
+        .map_err(|source| Error::Array {
+            path: PathBuf::new(),
+            source,
+        })?;
+    let sym_p: Vec<Mat3> = fields.iter().map(AccelerationField::sym_p).collect();
+    let raw_alpha: Vec<Vec3> = fields.iter().map(AccelerationField::alpha).collect();
+    let t = &readings.t;
+    let (omega, alpha, quality) = match options.method {
+        Method::Fused => {
+            if n < 8 {
+                return Err(Error::Record(format!(
+                    "the record has {n} samples; the fused method needs at least 8 (use --method integrate)"
+                )));
+            }
+            let est = fused(t, &sym_p, &raw_alpha, &FusedOptions::default())?;
+            (est.omega, est.alpha, est.quality)
+        }
+        Method::Integrate => {
+            let w0 = options.omega0.unwrap_or_else(Vec3::zeros);
+            let w = integrate_alpha(t, &raw_alpha, &w0, Rule::FourthOrder)?;
+            let q = consistency(&sym_p, &w);
+            (w, raw_alpha, q)
+        }
+        Method::Sqrt => {
+            let guess = options.omega0.unwrap_or_else(Vec3::zeros);
+            let w: Vec<Vec3> = sqrt_record(t, &sym_p, &raw_alpha, &guess)
+                .iter()
+                .map(|s| s.omega)
+                .collect();
+            let q = consistency(&sym_p, &w);
+            (w, raw_alpha, q)
+        }
+    };
+    let q = integrate_orientation(t, &omega, &alpha, options.order);
+    let x = geometry.reference_point;
+    Ok(Kinematics {
+        t: t.clone(),
+        omega,
+        alpha,
+        orientation: q.iter().map(Rotation::quaternion_wxyz).collect(),
+        acc: fields.iter().map(|f| f.at(&x)).collect(),
+        quality: Some(quality),
+    })
+}
+
+/// `‖sym P − hat(ω)²‖ / (|ω|² + rms)` per sample.
+fn consistency(sym_p: &[Mat3], omega: &[Vec3]) -> Vec<f64> {
+    let r: Vec<f64> = sym_p
+        .iter()
+        .zip(omega)
+        .map(|(s, w)| (s - hat_squared(w)).norm())
+        .collect();
+    let rms = (r.iter().map(|x| x * x).sum::<f64>() / r.len().max(1) as f64).sqrt();
+    r.iter()
+        .zip(omega)
+        .map(|(r, w)| r / (w.norm_squared() + rms).max(f64::MIN_POSITIVE))
+        .collect()
+}
+
+/// Simulates a scenario and reads it with an array (sensor errors from the scenario).
+///
+/// # Errors
+/// [`Error::Scenario`] for an invalid scenario.
+pub fn simulate_readings(
+    scenario: &Scenario,
+    geometry: &ArrayGeometry,
+) -> Result<(Trajectory, Readings), Error> {
+    let (tr, rec) = simulate_record(scenario, geometry)?;
+    Ok((
+        tr,
+        Readings {
+            t: rec.t,
+            values: rec.values,
+            channels: rec.channels,
+        },
+    ))
+}
+
+/// Simulates a scenario and records the array with its saturation flags.
+///
+/// # Errors
+/// [`Error::Scenario`] for an invalid scenario.
+pub fn simulate_record(
+    scenario: &Scenario,
+    geometry: &ArrayGeometry,
+) -> Result<(Trajectory, gyrofree_sim::Record), Error> {
+    let tr = gyrofree_sim::simulate(scenario).map_err(|source| Error::Scenario {
+        path: PathBuf::new(),
+        source,
+    })?;
+    let rec = gyrofree_sim::record(&tr, geometry, &scenario.sensor_errors);
+    Ok((tr, rec))
+}
+
+/// The ground truth of a trajectory as kinematics: ω, α, Q relative to the first sample, and the
+/// specific force at `reference_point` (body coordinates).
+#[must_use]
+pub fn truth_kinematics(trajectory: &Trajectory, reference_point: &Vec3) -> Kinematics {
+    let q0 = trajectory
+        .samples
+        .first()
+        .map_or_else(Mat3::identity, |s| s.orientation);
+    let s = &trajectory.samples;
+    Kinematics {
+        t: s.iter().map(|k| k.t).collect(),
+        omega: s.iter().map(|k| k.omega).collect(),
+        alpha: s.iter().map(|k| k.alpha).collect(),
+        orientation: s
+            .iter()
+            .map(|k| {
+                Rotation::from_matrix_unchecked(q0.transpose() * k.orientation).quaternion_wxyz()
+            })
+            .collect(),
+        acc: (0..s.len())
+            .map(|i| trajectory.specific_force_at(i, reference_point))
+            .collect(),
+        quality: None,
+    }
+}
+
+/// Errors of an estimate against a truth (the `gyrofree compare` JSON).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Comparison {
+    /// Peak |ω − ω_true| over peak |ω_true|.
+    pub omega: f64,
+    /// Peak |α − α_true| over peak |α_true|.
+    pub alpha: f64,
+    /// Peak |acc − acc_true| over peak |acc_true|.
+    pub acc: f64,
+    /// Peak angle between the estimated and true orientation, rad.
+    pub orientation_rad: f64,
+    /// Samples compared.
+    pub samples: usize,
+}
+
+fn peak_ratio(a: &[Vec3], b: &[Vec3]) -> f64 {
+    let err = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).norm())
+        .fold(0.0, f64::max);
+    let peak = b.iter().map(|y| y.norm()).fold(0.0, f64::max);
+    if peak > 0.0 { err / peak } else { err }
+}
+
+/// Compares an estimate with a truth sampled at the same times.
+///
+/// # Errors
+/// [`Error::Record`] when the records differ in length or in their sample times.
+pub fn compare(estimate: &Kinematics, truth: &Kinematics) -> Result<Comparison, Error> {
+    if estimate.t.len() != truth.t.len() {
+        return Err(Error::Record(format!(
+            "the estimate has {} samples, the truth {}",
+            estimate.t.len(),
+            truth.t.len()
+        )));
+    }
+    if estimate.t.is_empty() {
+        return Err(Error::Record("no samples to compare".into()));
+    }
+    let span = (truth.t[truth.t.len() - 1] - truth.t[0])
+        .abs()
+        .max(f64::MIN_POSITIVE);
+    for (i, (a, b)) in estimate.t.iter().zip(&truth.t).enumerate() {
+        if (a - b).abs() > 1e-9 * span.max(a.abs()) {
+            return Err(Error::Record(format!(
+                "sample {}: time {a} in the estimate, {b} in the truth",
+                i + 1
+            )));
+        }
+    }
+    let angle = estimate
+        .orientation
+        .iter()
+        .zip(&truth.orientation)
+        .map(|(a, b)| quaternion_angle(a, b))
+        .fold(0.0, f64::max);
+    Ok(Comparison {
+        omega: peak_ratio(&estimate.omega, &truth.omega),
+        alpha: peak_ratio(&estimate.alpha, &truth.alpha),
+        acc: peak_ratio(&estimate.acc, &truth.acc),
+        orientation_rad: angle,
+        samples: estimate.t.len(),
+    })
+}
+
+/// The angle of `a⁻¹ b` for quaternions `[w, x, y, z]`, from the product `r = ā b`:
+/// `2 atan2(|r_v|, |r_w|)` (accurate for tiny and large angles alike).
+fn quaternion_angle(a: &[f64; 4], b: &[f64; 4]) -> f64 {
+    let (aw, av) = (a[0], Vec3::new(a[1], a[2], a[3]));
+    let (bw, bv) = (b[0], Vec3::new(b[1], b[2], b[3]));
+    let rw = aw * bw + av.dot(&bv);
+    let rv = bv * aw - av * bw - av.cross(&bv);
+    2.0 * rv.norm().atan2(rw.abs())
+}
