@@ -102,8 +102,93 @@ impl<R: BufRead> CsvLines<R> {
     }
 }
 
+/// Powers of ten exactly representable as `f64`.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// Clinger's fast path: a decimal `[+-]digits[.digits][(e|E)[+-]digits]` whose significand fits
+/// in 2⁵³ and whose power of ten is at most 22 in magnitude is `m · 10ᵉ` or `m / 10⁻ᵉ` with both
+/// operands exact, so one IEEE operation rounds it correctly — the same `f64` as `str::parse`.
+/// Anything else returns `None` (and goes to `str::parse`).
+fn parse_fast(s: &[u8]) -> Option<f64> {
+    let (neg, mut i) = match s.first()? {
+        b'-' => (true, 1),
+        b'+' => (false, 1),
+        _ => (false, 0),
+    };
+    let mut m: u64 = 0;
+    let mut digits = 0u32;
+    let mut exp: i32 = 0;
+    let start = i;
+    while i < s.len() && s[i].is_ascii_digit() {
+        if m == 0 && s[i] == b'0' {
+            i += 1;
+            continue;
+        }
+        m = m.checked_mul(10)?.checked_add(u64::from(s[i] - b'0'))?;
+        digits += 1;
+        i += 1;
+    }
+    let int_end = i;
+    if i < s.len() && s[i] == b'.' {
+        i += 1;
+        while i < s.len() && s[i].is_ascii_digit() {
+            if !(m == 0 && s[i] == b'0') {
+                m = m.checked_mul(10)?.checked_add(u64::from(s[i] - b'0'))?;
+                digits += 1;
+            }
+            exp -= 1;
+            i += 1;
+        }
+        if i == int_end + 1 && int_end == start {
+            return None; // "." alone
+        }
+    } else if int_end == start {
+        return None;
+    }
+    if i < s.len() && (s[i] == b'e' || s[i] == b'E') {
+        i += 1;
+        let (eneg, j) = match s.get(i)? {
+            b'-' => (true, i + 1),
+            b'+' => (false, i + 1),
+            _ => (false, i),
+        };
+        i = j;
+        let es = i;
+        let mut e: i32 = 0;
+        while i < s.len() && s[i].is_ascii_digit() {
+            e = e.checked_mul(10)?.checked_add(i32::from(s[i] - b'0'))?;
+            i += 1;
+        }
+        if i == es {
+            return None;
+        }
+        exp = exp.checked_add(if eneg { -e } else { e })?;
+    }
+    if i != s.len() || digits > 19 || m >= 1 << 53 {
+        return None;
+    }
+    let v = m as f64;
+    let v = if m == 0 {
+        0.0
+    } else if (0..=22).contains(&exp) {
+        v * POW10[exp as usize]
+    } else if (-22..0).contains(&exp) {
+        v / POW10[(-exp) as usize]
+    } else {
+        return None;
+    };
+    Some(if neg { -v } else { v })
+}
+
 fn parse_value(path: &Path, line: usize, column: &str, field: &str) -> Result<f64, Error> {
-    let v: f64 = field.trim().parse().map_err(|_| {
+    let field = field.trim();
+    if let Some(v) = parse_fast(field.as_bytes()) {
+        return Ok(v);
+    }
+    let v: f64 = field.parse().map_err(|_| {
         Error::csv(
             path,
             line,
@@ -126,29 +211,202 @@ fn parse_value(path: &Path, line: usize, column: &str, field: &str) -> Result<f6
 /// column per channel (other columns ignored, not parsed), values in the array's
 /// `acceleration_unit`, converted to m/s².
 ///
+/// The file is read in blocks of a few megabytes (never whole), each block parsed by two threads.
+///
 /// # Errors
 /// [`Error::Io`]; [`Error::Csv`] naming the line and column for a missing column, a row with too
 /// few fields, an unparsable or non-finite value, or a time that does not increase.
 pub fn read_data(path: &Path, geometry: &ArrayGeometry) -> Result<Readings, Error> {
     let file = File::open(path).map_err(|e| Error::io(path, &e))?;
-    read_data_from(BufReader::with_capacity(1 << 20, file), path, geometry)
+    let size = file.metadata().map_or(0, |m| m.len() as usize);
+    read_data_sized(file, path, geometry, size)
 }
 
-/// [`read_data`] from any buffered reader (`path` is used in messages only).
+/// Size of the blocks [`read_data`] reads and parses at a time.
+const BLOCK: usize = 8 << 20;
+
+/// How the fields of a data row map to outputs.
+struct DataLayout<'a> {
+    path: &'a Path,
+    header: Vec<String>,
+    /// `slot[i]`: 0 = t, 1 + k = channel k, `usize::MAX` = ignored.
+    slot: Vec<usize>,
+    last_needed: usize,
+    channels: usize,
+    scale: f64,
+}
+
+/// One parsed block: times, values (SI), the line of its first row and the lines it spans.
+struct Parsed {
+    t: Vec<f64>,
+    values: Vec<f64>,
+    first_line: usize,
+    lines: usize,
+}
+
+fn is_skipped(line: &[u8]) -> bool {
+    line.first() == Some(&b'#') || line.iter().all(u8::is_ascii_whitespace)
+}
+
+fn strip_cr(line: &[u8]) -> &[u8] {
+    line.strip_suffix(b"\r").unwrap_or(line)
+}
+
+impl DataLayout<'_> {
+    /// Parses complete lines (`bytes` ends at a line end or the end of the file); the first line is
+    /// line `first_line` of the file.
+    fn parse(&self, bytes: &[u8], first_line: usize) -> Result<Parsed, Error> {
+        let k = self.channels;
+        let approx_rows = bytes.len() / (8 * (k + 1)).max(1);
+        let mut out = Parsed {
+            t: Vec::with_capacity(approx_rows),
+            values: Vec::with_capacity(approx_rows * k),
+            first_line: 0,
+            lines: 0,
+        };
+        let mut row = vec![0.0; k + 1];
+        let mut prev_t = f64::NEG_INFINITY;
+        let body = bytes.strip_suffix(b"\n").unwrap_or(bytes);
+        if body.is_empty() {
+            out.lines = usize::from(!bytes.is_empty());
+            return Ok(out);
+        }
+        for (i, raw) in body.split(|&b| b == b'\n').enumerate() {
+            out.lines = i + 1;
+            let line = strip_cr(raw);
+            if is_skipped(line) {
+                continue;
+            }
+            let line_no = first_line + i;
+            if out.t.is_empty() {
+                out.first_line = line_no;
+            }
+            let mut fields = 0;
+            for (f, field) in line.split(|&b| b == b',').enumerate() {
+                fields = f + 1;
+                if f > self.last_needed {
+                    break;
+                }
+                let s = self.slot[f];
+                if s != usize::MAX {
+                    row[s] = self.value(line_no, f, field)?;
+                }
+            }
+            if fields <= self.last_needed {
+                return Err(Error::csv(
+                    self.path,
+                    line_no,
+                    Some(&self.header[fields]),
+                    format!("row has {fields} fields, the header {}", self.header.len()),
+                ));
+            }
+            let t = row[0];
+            if t <= prev_t {
+                return Err(Error::csv(
+                    self.path,
+                    line_no,
+                    Some("t"),
+                    format!("time {t} does not increase (previous {prev_t})"),
+                ));
+            }
+            prev_t = t;
+            out.t.push(t);
+            out.values.extend(row[1..].iter().map(|v| v * self.scale));
+        }
+        Ok(out)
+    }
+
+    fn value(&self, line: usize, field_index: usize, field: &[u8]) -> Result<f64, Error> {
+        let column = &self.header[field_index];
+        let text = std::str::from_utf8(field).map_err(|_| {
+            Error::csv(
+                self.path,
+                line,
+                Some(column),
+                "value is not valid UTF-8 text",
+            )
+        })?;
+        parse_value(self.path, line, column, text)
+    }
+}
+
+/// [`read_data`] from any reader (`path` is used in messages only).
 ///
 /// # Errors
 /// As [`read_data`].
-pub fn read_data_from<R: BufRead>(
+pub fn read_data_from<R: std::io::Read>(
     reader: R,
     path: &Path,
     geometry: &ArrayGeometry,
 ) -> Result<Readings, Error> {
-    let mut lines = CsvLines::new(reader, path);
-    let (header_line, header): (usize, Vec<String>) = match lines.next_line()? {
-        Some((n, h)) => (n, h.split(',').map(|s| s.trim().to_owned()).collect()),
-        None => return Err(Error::csv(path, 1, None, "empty file: no header line")),
+    read_data_sized(reader, path, geometry, 0)
+}
+
+/// [`read_data_from`] with the total size in bytes when known (0 if not), to reserve the output once.
+fn read_data_sized<R: std::io::Read>(
+    mut reader: R,
+    path: &Path,
+    geometry: &ArrayGeometry,
+    size: usize,
+) -> Result<Readings, Error> {
+    let mut buf: Vec<u8> = Vec::with_capacity(BLOCK + 4096);
+    let mut eof = false;
+    let fill = |buf: &mut Vec<u8>, reader: &mut R, eof: &mut bool| -> Result<(), Error> {
+        while buf.len() < BLOCK && !*eof {
+            let start = buf.len();
+            buf.resize(start + (BLOCK - start).max(65536), 0);
+            let n = reader
+                .read(&mut buf[start..])
+                .map_err(|e| Error::io(path, &e))?;
+            buf.truncate(start + n);
+            if n == 0 {
+                *eof = true;
+            }
+        }
+        Ok(())
     };
-    let k = geometry.len();
+    // Header: the first non-comment, non-blank line.
+    let mut line_no = 0usize;
+    let header: Vec<String>;
+    let header_line;
+    loop {
+        fill(&mut buf, &mut reader, &mut eof)?;
+        let Some(nl) = buf
+            .iter()
+            .position(|&b| b == b'\n')
+            .or(if eof && !buf.is_empty() {
+                Some(buf.len())
+            } else {
+                None
+            })
+        else {
+            if eof {
+                return Err(Error::csv(
+                    path,
+                    line_no.max(1),
+                    None,
+                    "empty file: no header line",
+                ));
+            }
+            return Err(Error::csv(
+                path,
+                line_no + 1,
+                None,
+                "header line longer than 8 MB",
+            ));
+        };
+        line_no += 1;
+        let line = strip_cr(&buf[..nl]);
+        if !is_skipped(line) {
+            let text = std::str::from_utf8(line)
+                .map_err(|_| Error::csv(path, line_no, None, "header is not valid UTF-8 text"))?;
+            header = text.split(',').map(|s| s.trim().to_owned()).collect();
+            header_line = line_no;
+            buf.drain(..(nl + 1).min(buf.len()));
+            break;
+        }
+        buf.drain(..(nl + 1).min(buf.len()));
+    }
     let find = |name: &str| -> Result<usize, Error> {
         header.iter().position(|h| h == name).ok_or_else(|| {
             Error::csv(
@@ -159,55 +417,95 @@ pub fn read_data_from<R: BufRead>(
             )
         })
     };
-    let t_col = find("t")?;
-    // slot[i] = where field i goes: 0 = t, 1 + k = channel k, usize::MAX = ignored.
     let mut slot = vec![usize::MAX; header.len()];
-    slot[t_col] = 0;
+    slot[find("t")?] = 0;
     for (ch, c) in geometry.channels.iter().enumerate() {
-        let i = find(&c.column)?;
-        slot[i] = 1 + ch;
+        slot[find(&c.column)?] = 1 + ch;
     }
     let last_needed = slot.iter().rposition(|&s| s != usize::MAX).unwrap_or(0);
-    let scale = geometry.acceleration_scale;
+    let layout = DataLayout {
+        path,
+        header,
+        slot,
+        last_needed,
+        channels: geometry.len(),
+        scale: geometry.acceleration_scale,
+    };
     let mut out = Readings {
         t: Vec::new(),
         values: Vec::new(),
-        channels: k,
+        channels: geometry.len(),
     };
-    let mut row = vec![0.0; k + 1];
-    let mut prev_t = f64::NEG_INFINITY;
-    while let Some((line_no, l)) = lines.next_line()? {
-        let mut fields = 0;
-        for (i, field) in l.split(',').enumerate() {
-            fields = i + 1;
-            if i > last_needed {
-                break;
+    let mut next_line = line_no + 1;
+    loop {
+        fill(&mut buf, &mut reader, &mut eof)?;
+        if buf.is_empty() {
+            break;
+        }
+        let end = if eof {
+            buf.len()
+        } else {
+            match buf.iter().rposition(|&b| b == b'\n') {
+                Some(i) => i + 1,
+                None => return Err(Error::csv(path, next_line, None, "line longer than 8 MB")),
             }
-            let s = slot[i];
-            if s != usize::MAX {
-                row[s] = parse_value(path, line_no, &header[i], field)?;
+        };
+        let block = &buf[..end];
+        // Two halves split at a line end, parsed in parallel.
+        let mid = block[..block.len() / 2]
+            .iter()
+            .rposition(|&b| b == b'\n')
+            .map_or(0, |i| i + 1);
+        let (a, b) = block.split_at(mid);
+        // Half B is parsed with line numbers relative to its start; they are shifted by the lines
+        // of half A afterwards (so no thread has to count lines first).
+        let (ra, rb) = std::thread::scope(|s| {
+            let hb = s.spawn(|| layout.parse(b, 0));
+            let ra = layout.parse(a, next_line);
+            (ra, hb.join())
+        });
+        let rb = rb.unwrap_or_else(|p| std::panic::resume_unwind(p));
+        let ra = ra?;
+        let offset = next_line + ra.lines;
+        let mut rb = rb.map_err(|e| match e {
+            Error::Csv {
+                path,
+                line,
+                column,
+                message,
+            } => Error::Csv {
+                path,
+                line: line + offset,
+                column,
+                message,
+            },
+            other => other,
+        })?;
+        rb.first_line += offset;
+        let block_lines = ra.lines + rb.lines;
+        if out.t.is_empty() && size > 0 && !eof {
+            // Reserve for the whole file from the first block's density of rows (+5 %).
+            let rows = ra.t.len() + rb.t.len();
+            let est = (size as f64 / block.len() as f64 * rows as f64 * 1.05) as usize;
+            out.t.reserve(est);
+            out.values.reserve(est * geometry.len());
+        }
+        for part in [ra, rb] {
+            if let (Some(&first), Some(&last)) = (part.t.first(), out.t.last())
+                && first <= last
+            {
+                return Err(Error::csv(
+                    path,
+                    part.first_line,
+                    Some("t"),
+                    format!("time {first} does not increase (previous {last})"),
+                ));
             }
+            out.t.extend_from_slice(&part.t);
+            out.values.extend_from_slice(&part.values);
         }
-        if fields <= last_needed {
-            return Err(Error::csv(
-                path,
-                line_no,
-                Some(&header[fields.min(header.len() - 1)]),
-                format!("row has {fields} fields, the header {}", header.len()),
-            ));
-        }
-        let t = row[0];
-        if t <= prev_t {
-            return Err(Error::csv(
-                path,
-                line_no,
-                Some("t"),
-                format!("time {t} does not increase (previous {prev_t})"),
-            ));
-        }
-        prev_t = t;
-        out.t.push(t);
-        out.values.extend(row[1..].iter().map(|v| v * scale));
+        next_line += block_lines;
+        buf.drain(..end);
     }
     Ok(out)
 }
@@ -235,8 +533,8 @@ pub fn write_atomic(
         let f = File::create(&tmp)?;
         let mut w = BufWriter::with_capacity(1 << 20, f);
         write(&mut w)?;
-        let f = w.into_inner().map_err(|e| e.into_error())?;
-        f.sync_all()?;
+        w.flush()?;
+        drop(w);
         std::fs::rename(&tmp, path)
     })();
     result.map_err(|e| {
@@ -245,45 +543,64 @@ pub fn write_atomic(
     })
 }
 
-/// Appends the shortest decimal representation of `x` that reads back to the same `f64`
-/// (positional for 1e-5 ≤ |x| < 1e16, exponent form otherwise, so no value prints hundreds of
-/// digits).
+/// Appends the shortest decimal representation of `x` that reads back to the same `f64` (Ryū:
+/// positional for moderate magnitudes, exponent form otherwise, so no value prints hundreds of
+/// digits). Non-finite values are written as `NaN`/`inf` by the caller's choice only: the writers
+/// of this module refuse them before writing.
 pub fn push_f64(out: &mut String, x: f64) {
-    use std::fmt::Write as _;
-    let a = x.abs();
-    if a == 0.0 || (1e-5..1e16).contains(&a) {
-        let _ = write!(out, "{x}");
-    } else {
-        let _ = write!(out, "{x:e}");
-    }
+    let mut b = ryu::Buffer::new();
+    out.push_str(b.format(x));
 }
 
-/// The kinematics CSV header (FORMATS.md), plus the optional `quality` column.
+/// The kinematics CSV header (FORMATS.md); an optional `quality` column may follow.
 pub const KINEMATICS_HEADER: &str =
     "t,omega_x,omega_y,omega_z,alpha_x,alpha_y,alpha_z,q_w,q_x,q_y,q_z,acc_x,acc_y,acc_z,acc_mag";
+
+/// Rows formatted per block by each of the two writer threads.
+const WRITE_BLOCK: usize = 8192;
 
 /// Writes a kinematics CSV atomically, every value at full precision.
 ///
 /// # Errors
-/// [`Error::Io`] naming the file.
+/// [`Error::Record`] naming the sample and quantity when a value is not finite (nothing is
+/// written); [`Error::Io`] naming the file.
 pub fn write_kinematics(path: &Path, k: &Kinematics) -> Result<(), Error> {
+    check_finite_kinematics(k)?;
     write_atomic(path, |w| write_kinematics_to(w, k))
 }
 
-/// Writes a kinematics CSV to any writer.
-///
-/// # Errors
-/// The writer's I/O errors.
-pub fn write_kinematics_to(w: &mut impl Write, k: &Kinematics) -> std::io::Result<()> {
-    let quality = k.quality.as_ref();
-    writeln!(
-        w,
-        "{KINEMATICS_HEADER}{}",
-        if quality.is_some() { ",quality" } else { "" }
-    )?;
-    let mut line = String::with_capacity(512);
+fn check_finite_kinematics(k: &Kinematics) -> Result<(), Error> {
+    let bad = |what: &str, i: usize| {
+        Err(Error::Record(format!(
+            "sample {} (t = {}): {what} is not finite; nothing was written",
+            i + 1,
+            k.t.get(i).copied().unwrap_or(f64::NAN)
+        )))
+    };
     for i in 0..k.t.len() {
-        line.clear();
+        if !k.t[i].is_finite() {
+            return bad("t", i);
+        }
+        if k.omega[i].iter().any(|x| !x.is_finite()) {
+            return bad("omega", i);
+        }
+        if k.alpha[i].iter().any(|x| !x.is_finite()) {
+            return bad("alpha", i);
+        }
+        if k.orientation[i].iter().any(|x| !x.is_finite()) {
+            return bad("orientation", i);
+        }
+        if k.acc[i].iter().any(|x| !x.is_finite()) {
+            return bad("acc", i);
+        }
+    }
+    Ok(())
+}
+
+fn format_kinematics_rows(k: &Kinematics, rows: std::ops::Range<usize>, out: &mut String) {
+    let quality = k.quality.as_ref();
+    let mut b = ryu::Buffer::new();
+    for i in rows {
         let acc = k.acc[i];
         let vals = [
             k.t[i],
@@ -304,16 +621,46 @@ pub fn write_kinematics_to(w: &mut impl Write, k: &Kinematics) -> std::io::Resul
         ];
         for (j, v) in vals.iter().enumerate() {
             if j > 0 {
-                line.push(',');
+                out.push(',');
             }
-            push_f64(&mut line, *v);
+            out.push_str(b.format(*v));
         }
         if let Some(q) = quality {
-            line.push(',');
-            push_f64(&mut line, q[i]);
+            out.push(',');
+            out.push_str(b.format(q[i]));
         }
-        line.push('\n');
-        w.write_all(line.as_bytes())?;
+        out.push('\n');
+    }
+}
+
+/// Writes a kinematics CSV to any writer; rows are formatted by two threads, block by block, and
+/// written in order.
+///
+/// # Errors
+/// The writer's I/O errors.
+pub fn write_kinematics_to(w: &mut impl Write, k: &Kinematics) -> std::io::Result<()> {
+    writeln!(
+        w,
+        "{KINEMATICS_HEADER}{}",
+        if k.quality.is_some() { ",quality" } else { "" }
+    )?;
+    let n = k.t.len();
+    let mut bufs = [String::new(), String::new()];
+    let mut start = 0;
+    while start < n {
+        let mid = (start + WRITE_BLOCK).min(n);
+        let end = (mid + WRITE_BLOCK).min(n);
+        let [a, b] = &mut bufs;
+        a.clear();
+        b.clear();
+        std::thread::scope(|s| {
+            let h = s.spawn(|| format_kinematics_rows(k, mid..end, b));
+            format_kinematics_rows(k, start..mid, a);
+            h.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
+        });
+        w.write_all(a.as_bytes())?;
+        w.write_all(b.as_bytes())?;
+        start = end;
     }
     Ok(())
 }

@@ -1,0 +1,118 @@
+//! Bench binary for the `gyrofree reconstruct` target (issue: 10⁶ samples, 12 channels, 7
+//! significant digits, ≈ 150 MB): generates the file, then times the CLI's own code path phase by
+//! phase (parse, compute, write) in-process and reports the peak resident memory, and finally
+//! times the real binary when `target/release/gyrofree` exists.
+//!
+//! `cargo run --release -p gyrofree-benches --bin cli_throughput [-- SAMPLES]`
+
+use gyrofree::io::{read_data, write_kinematics};
+use gyrofree::{Method, Options, reconstruct};
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Instant;
+
+fn peak_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
+        })
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}
+
+/// SplitMix64 → uniform in [−1, 1).
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let n: usize = std::env::args()
+        .nth(1)
+        .map_or(Ok(1_000_000), |s| s.parse())?;
+    let dir = std::env::temp_dir().join("gyrofree-cli-throughput");
+    std::fs::create_dir_all(&dir)?;
+    let array_path = dir.join("array.json");
+    std::fs::write(&array_path, gyrofree::builtin::ARRAY_JSON)?;
+    let array = gyrofree::builtin::array();
+    let data_path = dir.join("data.csv");
+    let t0 = Instant::now();
+    {
+        // A spinning, shaking body: readings with 7 significant digits.
+        let mut w = std::io::BufWriter::new(std::fs::File::create(&data_path)?);
+        write!(w, "t")?;
+        for c in array.columns() {
+            write!(w, ",{c}")?;
+        }
+        writeln!(w)?;
+        let mut rng = Rng(1);
+        for k in 0..n {
+            let t = k as f64 / 20_000.0;
+            write!(w, "{t:.7e}")?;
+            for ch in 0..array.len() {
+                let v = 9.80665 * (3.0 * t + ch as f64).sin()
+                    + 40.0 * (50.0 * t).cos()
+                    + 0.5 * rng.next();
+                write!(w, ",{v:.6e}")?;
+            }
+            writeln!(w)?;
+        }
+    }
+    let size = std::fs::metadata(&data_path)?.len();
+    println!(
+        "generated {n} samples × {} channels: {:.1} MB in {:.2} s",
+        array.len(),
+        size as f64 / 1e6,
+        t0.elapsed().as_secs_f64()
+    );
+    let base = peak_rss_mb();
+    let t1 = Instant::now();
+    let readings = read_data(&data_path, &array)?;
+    let t_parse = t1.elapsed().as_secs_f64();
+    let t2 = Instant::now();
+    let kin = reconstruct(
+        &array,
+        &readings,
+        &Options {
+            method: Method::Fused,
+            ..Options::default()
+        },
+    )?;
+    let t_compute = t2.elapsed().as_secs_f64();
+    drop(readings);
+    let out = dir.join("kin.csv");
+    let t3 = Instant::now();
+    write_kinematics(&out, &kin)?;
+    let t_write = t3.elapsed().as_secs_f64();
+    println!(
+        "in-process: parse {t_parse:.3} s, compute {t_compute:.3} s, write {t_write:.3} s, total {:.3} s; peak RSS {:.0} MB (before parsing {base:.0} MB)",
+        t_parse + t_compute + t_write,
+        peak_rss_mb()
+    );
+    let bin = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/release/gyrofree");
+    if bin.exists() {
+        let t4 = Instant::now();
+        let status = std::process::Command::new(&bin)
+            .args(["reconstruct", "--array"])
+            .arg(&array_path)
+            .arg("--data")
+            .arg(&data_path)
+            .arg("--out")
+            .arg(dir.join("kin_cli.csv"))
+            .status()?;
+        println!(
+            "gyrofree reconstruct (binary): {:.3} s wall, {status}",
+            t4.elapsed().as_secs_f64()
+        );
+    }
+    Ok(())
+}
