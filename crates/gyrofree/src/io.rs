@@ -224,6 +224,8 @@ pub fn read_data(path: &Path, geometry: &ArrayGeometry) -> Result<Readings, Erro
 
 /// Size of the blocks [`read_data`] reads and parses at a time.
 const BLOCK: usize = 8 << 20;
+/// Longest line accepted.
+const MAX_LINE: usize = 256 << 20;
 
 /// How the fields of a data row map to outputs.
 struct DataLayout<'a> {
@@ -344,33 +346,48 @@ pub fn read_data_from<R: std::io::Read>(
 
 /// [`read_data_from`] with the total size in bytes when known (0 if not), to reserve the output once.
 fn read_data_sized<R: std::io::Read>(
-    mut reader: R,
+    reader: R,
     path: &Path,
     geometry: &ArrayGeometry,
     size: usize,
 ) -> Result<Readings, Error> {
-    let mut buf: Vec<u8> = Vec::with_capacity(BLOCK + 4096);
+    read_data_blocks(reader, path, geometry, size, BLOCK)
+}
+
+/// The block reader behind [`read_data`], with the block size as a parameter (tests use tiny
+/// blocks to exercise every boundary).
+fn read_data_blocks<R: std::io::Read>(
+    mut reader: R,
+    path: &Path,
+    geometry: &ArrayGeometry,
+    size: usize,
+    block_size: usize,
+) -> Result<Readings, Error> {
+    let mut buf: Vec<u8> = Vec::with_capacity(block_size + 4096);
     let mut eof = false;
-    let fill = |buf: &mut Vec<u8>, reader: &mut R, eof: &mut bool| -> Result<(), Error> {
-        while buf.len() < BLOCK && !*eof {
-            let start = buf.len();
-            buf.resize(start + (BLOCK - start).max(65536), 0);
-            let n = reader
-                .read(&mut buf[start..])
-                .map_err(|e| Error::io(path, &e))?;
-            buf.truncate(start + n);
-            if n == 0 {
-                *eof = true;
+    // The block grows (doubling) while a single line does not fit in it.
+    let mut want = block_size;
+    let fill =
+        |buf: &mut Vec<u8>, reader: &mut R, eof: &mut bool, want: usize| -> Result<(), Error> {
+            while buf.len() < want && !*eof {
+                let start = buf.len();
+                buf.resize(start + (want - start).max(want.min(65536)), 0);
+                let n = reader
+                    .read(&mut buf[start..])
+                    .map_err(|e| Error::io(path, &e))?;
+                buf.truncate(start + n);
+                if n == 0 {
+                    *eof = true;
+                }
             }
-        }
-        Ok(())
-    };
+            Ok(())
+        };
     // Header: the first non-comment, non-blank line.
     let mut line_no = 0usize;
     let header: Vec<String>;
     let header_line;
     loop {
-        fill(&mut buf, &mut reader, &mut eof)?;
+        fill(&mut buf, &mut reader, &mut eof, want)?;
         let Some(nl) = buf
             .iter()
             .position(|&b| b == b'\n')
@@ -388,12 +405,16 @@ fn read_data_sized<R: std::io::Read>(
                     "empty file: no header line",
                 ));
             }
-            return Err(Error::csv(
-                path,
-                line_no + 1,
-                None,
-                "header line longer than 8 MB",
-            ));
+            if want >= MAX_LINE {
+                return Err(Error::csv(
+                    path,
+                    line_no + 1,
+                    None,
+                    "header line longer than 256 MB",
+                ));
+            }
+            want *= 2;
+            continue;
         };
         line_no += 1;
         let line = strip_cr(&buf[..nl]);
@@ -438,7 +459,7 @@ fn read_data_sized<R: std::io::Read>(
     };
     let mut next_line = line_no + 1;
     loop {
-        fill(&mut buf, &mut reader, &mut eof)?;
+        fill(&mut buf, &mut reader, &mut eof, want)?;
         if buf.is_empty() {
             break;
         }
@@ -447,9 +468,14 @@ fn read_data_sized<R: std::io::Read>(
         } else {
             match buf.iter().rposition(|&b| b == b'\n') {
                 Some(i) => i + 1,
-                None => return Err(Error::csv(path, next_line, None, "line longer than 8 MB")),
+                None if want < MAX_LINE => {
+                    want *= 2;
+                    continue;
+                }
+                None => return Err(Error::csv(path, next_line, None, "line longer than 256 MB")),
             }
         };
+        want = block_size;
         let block = &buf[..end];
         // Two halves split at a line end, parsed in parallel.
         let mid = block[..block.len() / 2]
@@ -763,4 +789,195 @@ pub fn write_data(
 /// [`Error::Io`] naming the file.
 pub fn write_text(path: &Path, text: &str) -> Result<(), Error> {
     write_atomic(path, |w| w.write_all(text.as_bytes()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gyrofree_so3::Mat3;
+
+    #[test]
+    fn fast_path_equals_std_parse() {
+        let mut state = 12345u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut checked = 0;
+        for _ in 0..200_000 {
+            let bits = next();
+            let x = f64::from_bits(bits);
+            if !x.is_finite() {
+                continue;
+            }
+            let scaled = (next() % 1000) as f64 / 7.0 - 70.0;
+            for text in [
+                format!("{x}"),
+                format!("{x:e}"),
+                format!("{scaled:.7}"),
+                format!("{scaled:.6e}"),
+                format!("{:.3E}", scaled * 1e5),
+                format!("{}", (next() % 100_000) as f64 * 1e-4),
+            ] {
+                let want: f64 = text.parse().unwrap();
+                if let Some(got) = parse_fast(text.as_bytes()) {
+                    assert_eq!(got.to_bits(), want.to_bits(), "{text}");
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 500_000, "fast path taken only {checked} times");
+        for bad in [
+            "", "-", ".", "e5", "1e", "1.2.3", "0x10", "1e+", "--1", "1,0", " 1",
+        ] {
+            assert!(parse_fast(bad.as_bytes()).is_none(), "{bad:?}");
+        }
+        for (text, want) in [
+            ("-0.0", -0.0f64),
+            ("+1.5", 1.5),
+            ("007", 7.0),
+            ("1.e2", 100.0),
+            (".5", 0.5),
+            ("1E-22", 1e-22),
+        ] {
+            assert_eq!(
+                parse_fast(text.as_bytes()).map(f64::to_bits),
+                Some(want.to_bits()),
+                "{text}"
+            );
+        }
+    }
+
+    fn geometry() -> ArrayGeometry {
+        let pos = [Vec3::zeros(), Vec3::x(), Vec3::y(), Vec3::z()];
+        ArrayGeometry::triads("t", &pos, &[Mat3::identity(); 4], Vec3::zeros())
+    }
+
+    fn csv(rows: usize, crlf: bool) -> String {
+        let g = geometry();
+        let nl = if crlf { "\r\n" } else { "\n" };
+        let mut s = format!("# a comment{nl}extra,t,{},more{nl}", g.columns().join(","));
+        for i in 0..rows {
+            if i % 7 == 3 {
+                s.push_str(&format!("# comment in the data{nl}{nl}"));
+            }
+            let vals: Vec<String> = (0..12)
+                .map(|k| format!("{}", i as f64 * 0.5 + k as f64))
+                .collect();
+            s.push_str(&format!(
+                "x,{},{},not-a-number{nl}",
+                i as f64 * 0.001,
+                vals.join(",")
+            ));
+        }
+        s
+    }
+
+    #[test]
+    fn every_block_size_reads_the_same() {
+        let g = geometry();
+        for crlf in [false, true] {
+            let text = csv(200, crlf);
+            let whole =
+                read_data_blocks(text.as_bytes(), Path::new("d.csv"), &g, 0, 1 << 20).unwrap();
+            assert_eq!(whole.len(), 200);
+            assert_eq!(whole.values[12 * 5 + 3], 2.5 + 3.0);
+            for block in [200usize, 333, 1024, 4096] {
+                let r =
+                    read_data_blocks(text.as_bytes(), Path::new("d.csv"), &g, text.len(), block)
+                        .unwrap();
+                assert_eq!(r, whole, "block {block}");
+            }
+        }
+    }
+
+    #[test]
+    fn errors_name_line_and_column_at_any_block_size() {
+        let g = geometry();
+        let base = csv(100, false);
+        let lines: Vec<&str> = base.lines().collect();
+        // Line numbers are 1-based; line 60 of the file is a data row.
+        let target = 62;
+        assert!(!lines[target - 1].starts_with('#') && !lines[target - 1].is_empty());
+        let mutate = |f: &dyn Fn(&str) -> String| -> String {
+            lines
+                .iter()
+                .enumerate()
+                .map(|(i, l)| {
+                    if i + 1 == target {
+                        f(l)
+                    } else {
+                        (*l).to_owned()
+                    }
+                })
+                .collect::<Vec<_>>()
+                .join("\n")
+                + "\n"
+        };
+        let set = |i: usize, v: &'static str| {
+            move |l: &str| {
+                let mut f: Vec<&str> = l.split(',').collect();
+                f[i] = v;
+                f.join(",")
+            }
+        };
+        let cases: Vec<(String, String)> = vec![
+            (
+                mutate(&set(2, "abc")),
+                format!("line {target}, column \"s0_x\": cannot parse \"abc\""),
+            ),
+            (
+                mutate(&set(3, "inf")),
+                format!("line {target}, column \"s0_y\": value inf is not finite"),
+            ),
+            (
+                mutate(&set(4, "NaN")),
+                format!("line {target}, column \"s0_z\": value NaN is not finite"),
+            ),
+            (
+                mutate(&|l: &str| l.split(',').take(5).collect::<Vec<_>>().join(",")),
+                format!("line {target}, column \"s1_x\": row has 5 fields"),
+            ),
+            (
+                mutate(&set(1, "0.0001")),
+                format!("line {target}, column \"t\": time 0.0001 does not increase"),
+            ),
+        ];
+        for (text, want) in cases {
+            for block in [64usize, 150, 1 << 20] {
+                let e = read_data_blocks(text.as_bytes(), Path::new("d.csv"), &g, 0, block)
+                    .unwrap_err()
+                    .to_string();
+                assert!(
+                    e.starts_with("d.csv: ") && e.contains(&want),
+                    "block {block}: got {e:?}, want {want:?}"
+                );
+            }
+        }
+        let e = read_data_blocks("t,a\n1,2\n".as_bytes(), Path::new("d.csv"), &g, 0, 64)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 1, column \"s0_x\": missing column"), "{e}");
+        let e = read_data_blocks(
+            "# only comments\n".as_bytes(),
+            Path::new("d.csv"),
+            &g,
+            0,
+            64,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("empty file"), "{e}");
+    }
+
+    #[test]
+    fn units_convert_once() {
+        let mut g = geometry();
+        g.acceleration_scale = gyrofree_array::STANDARD_GRAVITY;
+        let text = csv(3, false);
+        let r = read_data_blocks(text.as_bytes(), Path::new("d.csv"), &g, 0, 1 << 20).unwrap();
+        assert_eq!(r.values[1], 1.0 * gyrofree_array::STANDARD_GRAVITY);
+    }
 }
