@@ -123,12 +123,15 @@ fn main() -> ExitCode {
                 let _ = e.print();
                 return ExitCode::SUCCESS;
             }
-            // One clear line: clap's first line ("error: …").
+            // One clear line: clap's message up to its usage section, joined.
             let text = e.render().to_string();
-            let line = text
+            let parts: Vec<&str> = text
                 .lines()
-                .find(|l| !l.trim().is_empty())
-                .unwrap_or("usage error");
+                .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+                .map(str::trim)
+                .filter(|l| !l.is_empty())
+                .collect();
+            let line = parts.join(" ");
             eprintln!("gyrofree: {}", line.trim_start_matches("error: "));
             return ExitCode::from(2);
         }
