@@ -9,11 +9,15 @@ fn bin() -> Command {
 }
 
 fn fixture(p: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures").join(p)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures")
+        .join(p)
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gyrofree-cli-tests-{}", std::process::id())).join(name);
+    let d = std::env::temp_dir()
+        .join(format!("gyrofree-cli-tests-{}", std::process::id()))
+        .join(name);
     std::fs::create_dir_all(&d).unwrap();
     d
 }
@@ -31,22 +35,41 @@ fn s(p: &Path) -> &str {
 fn assert_bad(out: &Output, want: &[&str], dir: &Path, keep: &[&str]) {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "stderr: {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "more than one line: {err}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "more than one line: {err}"
+    );
     for w in want {
         assert!(err.contains(w), "stderr {err:?} lacks {w:?}");
     }
     for e in std::fs::read_dir(dir).unwrap() {
         let name = e.unwrap().file_name().to_string_lossy().into_owned();
-        assert!(keep.contains(&name.as_str()), "left behind: {name} (stderr {err})");
+        assert!(
+            keep.contains(&name.as_str()),
+            "left behind: {name} (stderr {err})"
+        );
     }
 }
 
 #[test]
 fn demo_runs_and_prints_the_table() {
     let out = run(&["demo"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8_lossy(&out.stdout);
-    for w in ["PLA [g]", "PRV [rad/s]", "PRA [rad/s²]", "truth", "fused", "integrate", "sqrt"] {
+    for w in [
+        "PLA [g]",
+        "PRV [rad/s]",
+        "PRA [rad/s²]",
+        "truth",
+        "fused",
+        "integrate",
+        "sqrt",
+    ] {
         assert!(text.contains(w), "{w} missing from\n{text}");
     }
 }
@@ -55,21 +78,75 @@ fn demo_runs_and_prints_the_table() {
 fn demo_out_dir_lets_every_step_be_rerun() {
     let d = tmp("demo");
     let out = run(&["demo", "--out-dir", s(&d)]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    for f in ["scenario.json", "array.json", "data.csv", "truth.csv", "kin_fused.csv", "kin_integrate.csv", "kin_sqrt.csv"] {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [
+        "scenario.json",
+        "array.json",
+        "data.csv",
+        "truth.csv",
+        "kin_fused.csv",
+        "kin_integrate.csv",
+        "kin_sqrt.csv",
+    ] {
         assert!(d.join(f).exists(), "{f}");
     }
-    let out = run(&["simulate", "--scenario", s(&d.join("scenario.json")), "--array", s(&d.join("array.json")), "--data", s(&d.join("data2.csv")), "--truth", s(&d.join("truth2.csv"))]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert_eq!(std::fs::read(d.join("data.csv")).unwrap(), std::fs::read(d.join("data2.csv")).unwrap());
-    assert_eq!(std::fs::read(d.join("truth.csv")).unwrap(), std::fs::read(d.join("truth2.csv")).unwrap());
+    let out = run(&[
+        "simulate",
+        "--scenario",
+        s(&d.join("scenario.json")),
+        "--array",
+        s(&d.join("array.json")),
+        "--data",
+        s(&d.join("data2.csv")),
+        "--truth",
+        s(&d.join("truth2.csv")),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        std::fs::read(d.join("data.csv")).unwrap(),
+        std::fs::read(d.join("data2.csv")).unwrap()
+    );
+    assert_eq!(
+        std::fs::read(d.join("truth.csv")).unwrap(),
+        std::fs::read(d.join("truth2.csv")).unwrap()
+    );
     for m in ["fused", "integrate", "sqrt"] {
         let k = d.join(format!("k_{m}.csv"));
-        let out = run(&["reconstruct", "--array", s(&d.join("array.json")), "--data", s(&d.join("data.csv")), "--out", s(&k), "--method", m]);
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        assert_eq!(std::fs::read(&k).unwrap(), std::fs::read(d.join(format!("kin_{m}.csv"))).unwrap(), "{m}");
+        let out = run(&[
+            "reconstruct",
+            "--array",
+            s(&d.join("array.json")),
+            "--data",
+            s(&d.join("data.csv")),
+            "--out",
+            s(&k),
+            "--method",
+            m,
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_eq!(
+            std::fs::read(&k).unwrap(),
+            std::fs::read(d.join(format!("kin_{m}.csv"))).unwrap(),
+            "{m}"
+        );
     }
-    let out = run(&["compare", s(&d.join("kin_fused.csv")), s(&d.join("truth.csv"))]);
+    let out = run(&[
+        "compare",
+        s(&d.join("kin_fused.csv")),
+        s(&d.join("truth.csv")),
+    ]);
     assert!(out.status.success());
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     for key in ["omega", "alpha", "acc", "orientation_rad"] {
@@ -82,16 +159,48 @@ fn demo_out_dir_lets_every_step_be_rerun() {
 #[test]
 fn kinematics_file_has_the_contract_header() {
     let d = tmp("header");
-    let out = run(&["simulate", "--scenario", s(&fixture("scenarios/torque-free-spin.json")), "--array", s(&fixture("arrays/helmet-six-triad.json")), "--data", s(&d.join("data.csv")), "--truth", s(&d.join("truth.csv"))]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = run(&[
+        "simulate",
+        "--scenario",
+        s(&fixture("scenarios/torque-free-spin.json")),
+        "--array",
+        s(&fixture("arrays/helmet-six-triad.json")),
+        "--data",
+        s(&d.join("data.csv")),
+        "--truth",
+        s(&d.join("truth.csv")),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let k = d.join("kin.csv");
-    let out = run(&["reconstruct", "--array", s(&fixture("arrays/helmet-six-triad.json")), "--data", s(&d.join("data.csv")), "--out", s(&k)]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = run(&[
+        "reconstruct",
+        "--array",
+        s(&fixture("arrays/helmet-six-triad.json")),
+        "--data",
+        s(&d.join("data.csv")),
+        "--out",
+        s(&k),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = std::fs::read_to_string(&k).unwrap();
     let header = text.lines().next().unwrap();
     assert!(header.starts_with("t,omega_x,omega_y,omega_z,alpha_x,alpha_y,alpha_z,q_w,q_x,q_y,q_z,acc_x,acc_y,acc_z,acc_mag"), "{header}");
     // First sample: Q = I, q_w ≥ 0 everywhere.
-    let first: Vec<f64> = text.lines().nth(1).unwrap().split(',').map(|x| x.parse().unwrap()).collect();
+    let first: Vec<f64> = text
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
     assert_eq!(&first[7..11], &[1.0, 0.0, 0.0, 0.0]);
     for l in text.lines().skip(1) {
         let qw: f64 = l.split(',').nth(7).unwrap().parse().unwrap();
@@ -112,27 +221,90 @@ fn bad_data_files_fail_cleanly() {
     let d = tmp("bad-data");
     let array = fixture("arrays/mouthguard-tetra.json");
     let data = d.join("good.csv");
-    assert!(run(&["simulate", "--scenario", s(&fixture("scenarios/helmet-impact.json")), "--array", s(&array), "--data", s(&data)]).status.success());
+    assert!(
+        run(&[
+            "simulate",
+            "--scenario",
+            s(&fixture("scenarios/helmet-impact.json")),
+            "--array",
+            s(&array),
+            "--data",
+            s(&data)
+        ])
+        .status
+        .success()
+    );
     let good = std::fs::read_to_string(&data).unwrap();
     let lines: Vec<&str> = good.lines().collect();
     let edit = |line: usize, f: &dyn Fn(&str) -> String| -> String {
-        lines.iter().enumerate().map(|(i, l)| if i + 1 == line { f(l) } else { (*l).to_owned() }).collect::<Vec<_>>().join("\n") + "\n"
+        lines
+            .iter()
+            .enumerate()
+            .map(|(i, l)| if i + 1 == line { f(l) } else { (*l).to_owned() })
+            .collect::<Vec<_>>()
+            .join("\n")
+            + "\n"
     };
-    let set = |i: usize, v: &'static str| move |l: &str| { let mut f: Vec<&str> = l.split(',').collect(); f[i] = v; f.join(",") };
+    let set = |i: usize, v: &'static str| {
+        move |l: &str| {
+            let mut f: Vec<&str> = l.split(',').collect();
+            f[i] = v;
+            f.join(",")
+        }
+    };
     let cases: Vec<(&str, String, Vec<&str>)> = vec![
-        ("missing.csv", edit(1, &|l| l.replace("s2_y", "s2_q")), vec!["missing.csv: line 1, column \"s2_y\": missing column"]),
-        ("unparsable.csv", edit(40, &set(5, "1.2.3")), vec!["unparsable.csv: line 40, column \"s1_y\": cannot parse \"1.2.3\""]),
-        ("nonfinite.csv", edit(41, &set(2, "nan")), vec!["nonfinite.csv: line 41, column \"s0_y\"", "not finite"]),
-        ("time.csv", edit(50, &set(0, "0.001")), vec!["time.csv: line 50, column \"t\": time 0.001 does not increase"]),
-        ("short.csv", edit(60, &|l| l.split(',').take(4).collect::<Vec<_>>().join(",")), vec!["short.csv: line 60", "row has 4 fields"]),
-        ("empty.csv", String::new(), vec!["empty.csv: line 1", "no header"]),
-        ("tiny.csv", lines[..4].join("\n") + "\n", vec!["tiny.csv", "at least 8"]),
+        (
+            "missing.csv",
+            edit(1, &|l| l.replace("s2_y", "s2_q")),
+            vec!["missing.csv: line 1, column \"s2_y\": missing column"],
+        ),
+        (
+            "unparsable.csv",
+            edit(40, &set(5, "1.2.3")),
+            vec!["unparsable.csv: line 40, column \"s1_y\": cannot parse \"1.2.3\""],
+        ),
+        (
+            "nonfinite.csv",
+            edit(41, &set(2, "nan")),
+            vec!["nonfinite.csv: line 41, column \"s0_y\"", "not finite"],
+        ),
+        (
+            "time.csv",
+            edit(50, &set(0, "0.001")),
+            vec!["time.csv: line 50, column \"t\": time 0.001 does not increase"],
+        ),
+        (
+            "short.csv",
+            edit(60, &|l| l.split(',').take(4).collect::<Vec<_>>().join(",")),
+            vec!["short.csv: line 60", "row has 4 fields"],
+        ),
+        (
+            "empty.csv",
+            String::new(),
+            vec!["empty.csv: line 1", "no header"],
+        ),
+        (
+            "tiny.csv",
+            lines[..4].join("\n") + "\n",
+            vec!["tiny.csv", "at least 8"],
+        ),
     ];
     for (name, text, want) in cases {
         let input = write(&d, name, &text);
         let out_path = d.join("out.csv");
-        let out = run(&["reconstruct", "--array", s(&array), "--data", s(&input), "--out", s(&out_path)]);
-        let mut keep: Vec<String> = std::fs::read_dir(&d).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        let out = run(&[
+            "reconstruct",
+            "--array",
+            s(&array),
+            "--data",
+            s(&input),
+            "--out",
+            s(&out_path),
+        ]);
+        let mut keep: Vec<String> = std::fs::read_dir(&d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
         keep.retain(|n| n != "out.csv");
         let keep: Vec<&str> = keep.iter().map(String::as_str).collect();
         assert_bad(&out, &want, &d, &keep);
@@ -150,34 +322,135 @@ fn bad_arrays_scenarios_and_usage_fail_cleanly() {
         {"name":"c","position":[0,0.03,0],"axes":[[1,0,0],[0,1,0],[0,0,1]]},
         {"name":"d","position":[0.03,0.03,0],"axes":[[1,0,0],[0,1,0],[0,0,1]]}]}"#;
     let arrays = [
-        ("unknown.json", good_array.replacen("\"name\"", "\"nmae\"", 1), vec!["unknown.json: line", "unknown field `nmae`"]),
-        ("unit.json", good_array.replace("\"m/s^2\"", "\"furlong\""), vec!["unit.json: acceleration_unit: unknown unit \"furlong\""]),
-        ("coplanar.json", coplanar.to_owned(), vec!["coplanar.json: array cannot determine P and q", "singular values"]),
-        ("nine.json", std::fs::read_to_string(fixture("arrays/nine-accelerometer-3222.json")).unwrap(), vec!["nine.json: 9 channels", "observable: alpha [x y z]"]),
+        (
+            "unknown.json",
+            good_array.replacen("\"name\"", "\"nmae\"", 1),
+            vec!["unknown.json: line", "unknown field `nmae`"],
+        ),
+        (
+            "unit.json",
+            good_array.replace("\"m/s^2\"", "\"furlong\""),
+            vec!["unit.json: acceleration_unit: unknown unit \"furlong\""],
+        ),
+        (
+            "coplanar.json",
+            coplanar.to_owned(),
+            vec![
+                "coplanar.json: array cannot determine P and q",
+                "singular values",
+            ],
+        ),
+        (
+            "nine.json",
+            std::fs::read_to_string(fixture("arrays/nine-accelerometer-3222.json")).unwrap(),
+            vec!["nine.json: 9 channels", "observable: alpha [x y z]"],
+        ),
     ];
     let data = write(&d, "data.csv", "t,s0_x\n0,1\n");
     for (name, text, want) in arrays {
         let a = write(&d, name, &text);
-        let out = run(&["reconstruct", "--array", s(&a), "--data", s(&data), "--out", s(&d.join("out.csv"))]);
-        let keep = ["data.csv", "unknown.json", "unit.json", "coplanar.json", "nine.json"];
+        let out = run(&[
+            "reconstruct",
+            "--array",
+            s(&a),
+            "--data",
+            s(&data),
+            "--out",
+            s(&d.join("out.csv")),
+        ]);
+        let keep = [
+            "data.csv",
+            "unknown.json",
+            "unit.json",
+            "coplanar.json",
+            "nine.json",
+        ];
         assert_bad(&out, &want, &d, &keep);
     }
     let scenarios = [
-        ("spd.json", good_scenario.replacen("0.016,", "-0.016,", 1), vec!["spd.json: body.inertia: not positive definite"]),
-        ("step.json", good_scenario.replace("\"time_step\": 1e-06", "\"time_step\": 3e-06"), vec!["step.json: time_step"]),
-        ("field.json", good_scenario.replacen("\"gravity\"", "\"gravty\"", 1), vec!["field.json: line", "unknown field `gravty`"]),
+        (
+            "spd.json",
+            good_scenario.replacen("0.016,", "-0.016,", 1),
+            vec!["spd.json: body.inertia: not positive definite"],
+        ),
+        (
+            "step.json",
+            good_scenario.replace("\"time_step\": 1e-06", "\"time_step\": 3e-06"),
+            vec!["step.json: time_step"],
+        ),
+        (
+            "field.json",
+            good_scenario.replacen("\"gravity\"", "\"gravty\"", 1),
+            vec!["field.json: line", "unknown field `gravty`"],
+        ),
     ];
     for (name, text, want) in scenarios {
         assert!(text != good_scenario, "{name}: the edit did not apply");
         let sc = write(&d, name, &text);
-        let out = run(&["simulate", "--scenario", s(&sc), "--array", s(&fixture("arrays/mouthguard-tetra.json")), "--data", s(&d.join("o.csv")), "--truth", s(&d.join("t.csv"))]);
-        let keep = ["data.csv", "unknown.json", "unit.json", "coplanar.json", "nine.json", "spd.json", "step.json", "field.json"];
+        let out = run(&[
+            "simulate",
+            "--scenario",
+            s(&sc),
+            "--array",
+            s(&fixture("arrays/mouthguard-tetra.json")),
+            "--data",
+            s(&d.join("o.csv")),
+            "--truth",
+            s(&d.join("t.csv")),
+        ]);
+        let keep = [
+            "data.csv",
+            "unknown.json",
+            "unit.json",
+            "coplanar.json",
+            "nine.json",
+            "spd.json",
+            "step.json",
+            "field.json",
+        ];
         assert_bad(&out, &want, &d, &keep);
     }
     let usage: [(&[&str], &str); 5] = [
-        (&["reconstruct", "--array", "a.json", "--data", "d.csv", "--out", "k.csv", "--method", "magic"], "unknown method"),
-        (&["reconstruct", "--array", "a.json", "--data", "d.csv", "--out", "k.csv", "--omega0", "1,2"], "WX,WY,WZ"),
-        (&["reconstruct", "--array", "/nonexistent/a.json", "--data", "d.csv", "--out", "k.csv"], "/nonexistent/a.json"),
+        (
+            &[
+                "reconstruct",
+                "--array",
+                "a.json",
+                "--data",
+                "d.csv",
+                "--out",
+                "k.csv",
+                "--method",
+                "magic",
+            ],
+            "unknown method",
+        ),
+        (
+            &[
+                "reconstruct",
+                "--array",
+                "a.json",
+                "--data",
+                "d.csv",
+                "--out",
+                "k.csv",
+                "--omega0",
+                "1,2",
+            ],
+            "WX,WY,WZ",
+        ),
+        (
+            &[
+                "reconstruct",
+                "--array",
+                "/nonexistent/a.json",
+                "--data",
+                "d.csv",
+                "--out",
+                "k.csv",
+            ],
+            "/nonexistent/a.json",
+        ),
         (&["frobnicate"], "frobnicate"),
         (&["reconstruct", "--data", "d.csv"], "--array"),
     ];
@@ -190,7 +463,10 @@ fn bad_arrays_scenarios_and_usage_fail_cleanly() {
     }
     for sub in ["demo", "simulate", "reconstruct", "compare"] {
         let out = run(&[sub, "--help"]);
-        assert!(out.status.success() && !out.stdout.is_empty(), "{sub} --help");
+        assert!(
+            out.status.success() && !out.stdout.is_empty(),
+            "{sub} --help"
+        );
     }
 }
 
@@ -200,10 +476,40 @@ fn omega0_is_used_by_integrate() {
     let array = fixture("arrays/helmet-six-triad.json");
     let data = d.join("data.csv");
     let truth = d.join("truth.csv");
-    assert!(run(&["simulate", "--scenario", s(&fixture("scenarios/torque-free-spin.json")), "--array", s(&array), "--data", s(&data), "--truth", s(&truth)]).status.success());
+    assert!(
+        run(&[
+            "simulate",
+            "--scenario",
+            s(&fixture("scenarios/torque-free-spin.json")),
+            "--array",
+            s(&array),
+            "--data",
+            s(&data),
+            "--truth",
+            s(&truth)
+        ])
+        .status
+        .success()
+    );
     let k = d.join("k.csv");
-    let out = run(&["reconstruct", "--array", s(&array), "--data", s(&data), "--out", s(&k), "--method", "integrate", "--omega0", "20,5,-30"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = run(&[
+        "reconstruct",
+        "--array",
+        s(&array),
+        "--data",
+        s(&data),
+        "--out",
+        s(&k),
+        "--method",
+        "integrate",
+        "--omega0",
+        "20,5,-30",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let out = run(&["compare", s(&k), s(&truth)]);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["omega"].as_f64().unwrap() < 1e-6, "{v}");

@@ -352,8 +352,11 @@ pub fn fused(
     let mut omega: Vec<Vec3> = (0..n).map(|i| w0 + integral[i] - b * (t[i] - t0)).collect();
     let mut noise = None;
     if opts.smooth {
-        let nz = NoiseLevels::estimate(&problem.s, &alpha_c, t);
-        omega = smooth(t, sym_p, &alpha_c, &s0, &omega, &nz);
+        let mut nz = NoiseLevels::estimate(&problem.s, &alpha_c);
+        // The fit's own residual bounds how well the model explains sym P (quadrature, rounding):
+        // never trust a single component more than that.
+        nz.sym_var = nz.sym_var.max(rms_residual * rms_residual / 6.0);
+        omega = smooth(t, sym_p, &s0, &omega, &nz);
         noise = Some(nz);
     }
     let quality = (0..n)
@@ -393,31 +396,33 @@ struct NoiseLevels {
 }
 
 impl NoiseLevels {
-    fn estimate(sym_samples: &[Mat3], alpha: &[Vec3], t: &[f64]) -> Self {
+    /// Robust (median-based) estimates: a χ²₃ variable has median ≈ 2.366 times its mean/3, and
+    /// medians ignore the few samples where a real signal (an impact's onset) dominates.
+    fn estimate(sym_samples: &[Mat3], alpha: &[Vec3]) -> Self {
+        const MEDIAN_CHI2_3: f64 = 2.365_973_884_375_338;
+        let median = |mut v: Vec<f64>| -> f64 {
+            if v.is_empty() {
+                return 0.0;
+            }
+            let mid = v.len() / 2;
+            *v.select_nth_unstable_by(mid, f64::total_cmp).1
+        };
         let scale = sym_samples.iter().map(|s| s.norm()).fold(0.0, f64::max);
-        let sym_var = (sym_samples
+        let r2: Vec<f64> = sym_samples
             .iter()
-            .map(|s| {
-                let r = skew_square_approx(s).residual;
-                r * r
-            })
-            .sum::<f64>()
-            / (3.0 * sym_samples.len().max(1) as f64))
+            .map(|s| skew_square_approx(s).residual.powi(2))
+            .collect();
+        let sym_var = (median(r2) / MEDIAN_CHI2_3)
             .max((1e-14 * scale).powi(2))
             .max(f64::MIN_POSITIVE);
-        let n2 = alpha.len().saturating_sub(2);
         let amax = alpha.iter().map(|a| a.norm()).fold(0.0, f64::max);
-        let alpha_var = if n2 == 0 {
-            0.0
-        } else {
-            (1..alpha.len() - 1)
-                .map(|k| (alpha[k + 1] - alpha[k] * 2.0 + alpha[k - 1]).norm_squared())
-                .sum::<f64>()
-                / (18.0 * n2 as f64)
-        }
-        .max((1e-14 * amax).powi(2))
-        .max(f64::MIN_POSITIVE);
-        let _ = t;
+        let d2: Vec<f64> = alpha
+            .windows(3)
+            .map(|w| (w[2] - w[1] * 2.0 + w[0]).norm_squared())
+            .collect();
+        let alpha_var = (median(d2) / (6.0 * MEDIAN_CHI2_3))
+            .max((1e-14 * amax).powi(2))
+            .max(f64::MIN_POSITIVE);
         Self { sym_var, alpha_var }
     }
 }
@@ -443,24 +448,30 @@ fn update(w: &Vec3, p: &Mat3, z: &Mat3, r: f64) -> (Vec3, Mat3) {
     };
     let lambda = p_inv + hth / r;
     match lambda.try_inverse() {
-        Some(p_new) => (w + p_new * htr / r, sym(&p_new)),
+        Some(p_new) => {
+            // Trust region: hat(ω)² is quadratic, so near ω = 0 a Gauss–Newton step can leap far
+            // beyond the prior; limit it to 3 prior standard deviations (Mahalanobis).
+            let mut step = p_new * htr / r;
+            let m = step.dot(&(p_inv * step)).max(0.0).sqrt();
+            if m > MAX_STEP_SIGMA {
+                step *= MAX_STEP_SIGMA / m;
+            }
+            (w + step, sym(&p_new))
+        }
         None => (*w, *p),
     }
 }
 
+/// Largest smoother update, in prior standard deviations.
+const MAX_STEP_SIGMA: f64 = 3.0;
+
 /// Two-filter extended Kalman smoother of ω: a forward and a backward filter, each predicting with
-/// the bias-corrected α (trapezoid, process noise `σ_α² Δt²` per step) and updating with
+/// the increments of the fitted ω (the fourth-order integral of the bias-corrected α; process noise
+/// `σ_α² Δt²` per step) and updating with
 /// `hat(ω)² = sym P − S₀`, combined at every sample as `Λ_s = Λ_f + Λ_b`, `ω_s = Λ_s⁻¹(Λ_f ω_f +
 /// Λ_b ω_b)` (the backward filter's prediction, so no measurement counts twice). Both start from
 /// the fitted ω with a prior covariance of 10³ process-noise steps.
-fn smooth(
-    t: &[f64],
-    sym_p: &[Mat3],
-    alpha: &[Vec3],
-    s0: &Mat3,
-    fit: &[Vec3],
-    noise: &NoiseLevels,
-) -> Vec<Vec3> {
+fn smooth(t: &[f64], sym_p: &[Mat3], s0: &Mat3, fit: &[Vec3], noise: &NoiseLevels) -> Vec<Vec3> {
     let n = t.len();
     let r = noise.sym_var;
     let q_of = |k: usize| {
@@ -475,7 +486,7 @@ fn smooth(
     let (mut w, mut p) = update(&fit[0], &p0, &z(0), r);
     fwd.push((w, p));
     for k in 1..n {
-        w += (alpha[k - 1] + alpha[k]) * (0.5 * (t[k] - t[k - 1]));
+        w += fit[k] - fit[k - 1];
         p += Mat3::identity() * q_of(k);
         (w, p) = update(&w, &p, &z(k), r);
         fwd.push((w, p));
@@ -494,7 +505,7 @@ fn smooth(
         };
         if k > 0 {
             (wb, pb) = update(&wb, &pb, &z(k), r);
-            wb -= (alpha[k - 1] + alpha[k]) * (0.5 * (t[k] - t[k - 1]));
+            wb -= fit[k] - fit[k - 1];
             pb += Mat3::identity() * q_of(k);
         }
     }

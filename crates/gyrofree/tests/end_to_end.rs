@@ -1,0 +1,190 @@
+//! Cross-crate regression: every scenario in `fixtures/scenarios/` with every array in
+//! `fixtures/arrays/` that can reconstruct it → simulate → reconstruct (each method) → compare ω, α,
+//! Q and the specific force with the ground truth. Exact data (sensor errors off) must be tight;
+//! noisy data (the fixture's own sensor errors) honest. Arrays that cannot reconstruct must say so.
+
+use gyrofree::array::{ArrayError, ArrayGeometry, Reconstructor};
+use gyrofree::sim::{Scenario, SensorErrors};
+use gyrofree::so3::Vec3;
+use gyrofree::{
+    Comparison, Error, Method, Options, compare, reconstruct, simulate_readings, truth_kinematics,
+};
+use std::path::Path;
+
+fn load_all(dir: &str) -> Vec<(String, String)> {
+    let d = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures")
+        .join(dir);
+    let mut v: Vec<(String, String)> = std::fs::read_dir(d)
+        .unwrap()
+        .map(|e| {
+            let p = e.unwrap().path();
+            (
+                p.file_stem().unwrap().to_string_lossy().into_owned(),
+                std::fs::read_to_string(&p).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+fn run(sc: &Scenario, geo: &ArrayGeometry, method: Method) -> Comparison {
+    let (tr, readings) = simulate_readings(sc, geo).unwrap();
+    let omega0 = Some(tr.samples[0].omega);
+    let kin = reconstruct(
+        geo,
+        &readings,
+        &Options {
+            method,
+            omega0,
+            ..Options::default()
+        },
+    )
+    .unwrap();
+    compare(&kin, &truth_kinematics(&tr, &geo.reference_point)).unwrap()
+}
+
+/// Bounds (ω, α, acc relative; Q rad) per method on exact data, ≈ 3–4× the worst value measured
+/// over the fixtures (in brackets). Integrate and fused are limited by the fourth-order quadrature
+/// of α at 20 kHz on the 100 rad/s tumble; the fused α carries the fitted bias (which absorbs
+/// quadrature error); sqrt and acc are exact to round-off.
+fn exact_bound(method: Method) -> [f64; 4] {
+    match method {
+        // [1.4e-6, 3.9e-8, 3.0e-14, 5.3e-6]
+        Method::Fused => [5e-6, 1.5e-7, 1e-13, 2e-5],
+        // [1.1e-6, 4.5e-15, 3.0e-14, 7.6e-7]
+        Method::Integrate => [4e-6, 2e-14, 1e-13, 3e-6],
+        // [6.1e-11, 4.5e-15, 3.0e-14, 3.6e-8]
+        Method::Sqrt => [3e-10, 2e-14, 1e-13, 1.5e-7],
+    }
+}
+
+#[test]
+fn every_scenario_with_every_array() {
+    let mut runs = 0;
+    for (sname, stext) in load_all("scenarios") {
+        let base = Scenario::from_json_str(&stext).unwrap();
+        for (aname, atext) in load_all("arrays") {
+            let geo = ArrayGeometry::from_json_str(&atext).unwrap();
+            if let Err(e) = Reconstructor::new(&geo) {
+                assert!(
+                    matches!(
+                        e,
+                        ArrayError::TooFewChannels { .. } | ArrayError::Unobservable { .. }
+                    ),
+                    "{aname}: {e}"
+                );
+                let (_, readings) = simulate_readings(&base, &geo).unwrap();
+                let err = reconstruct(&geo, &readings, &Options::default()).unwrap_err();
+                assert!(matches!(err, Error::Array { .. }), "{aname}: {err}");
+                assert!(err.to_string().contains("observable"), "{err}");
+                continue;
+            }
+            let mut exact = base.clone();
+            exact.sensor_errors = SensorErrors::default();
+            for method in [Method::Fused, Method::Integrate, Method::Sqrt] {
+                let c = run(&exact, &geo, method);
+                let b = exact_bound(method);
+                eprintln!("{sname} × {aname}, exact, {method}: {c:?}");
+                assert!(
+                    c.omega <= b[0]
+                        && c.alpha <= b[1]
+                        && c.acc <= b[2]
+                        && c.orientation_rad <= b[3],
+                    "{sname} × {aname}, {method}: {c:?} vs {b:?}"
+                );
+                runs += 1;
+            }
+            let c = run(&base, &geo, Method::Fused);
+            eprintln!("{sname} × {aname}, noisy, fused: {c:?}");
+            // Honest bounds on the fixtures' sensor errors (noise 0.5 m/s², bias 0.2 m/s² on the
+            // impact): measured worst ω 0.58 %, α 1.46 %, acc 0.98 %, Q 6.2 mrad.
+            assert!(
+                c.omega <= 0.01 && c.alpha <= 0.03 && c.acc <= 0.02 && c.orientation_rad <= 0.012,
+                "{sname} × {aname}, noisy: {c:?}"
+            );
+        }
+    }
+    assert!(runs >= 18, "{runs} runs");
+}
+
+/// Peaks of the truth and of the fused reconstruction on each fixture scenario with the mouthguard
+/// array, with their sample times: a silent change of the simulator, the sensor model or the
+/// reconstruction fails here.
+#[test]
+fn golden_summary_numbers() {
+    let geo = gyrofree::builtin::array();
+    let golden: &[(&str, [f64; 3], [f64; 3], [f64; 3])] = &[
+        // (scenario, truth peaks [acc m/s², |ω| rad/s, |α| rad/s²], their times [s], fused peaks)
+        (
+            "fast-tumble",
+            [257.2408200620103, 98.48857801796105, 3459.630588859569],
+            [0.0203, 0.0, 0.015],
+            [257.2408200620113, 98.48847378331818, 3459.630611916407],
+        ),
+        (
+            "helmet-impact",
+            [808.9010988089503, 31.59741746789679, 5267.4129998348235],
+            [0.015, 0.02195, 0.016],
+            [812.9116256556161, 31.656254267430523, 5303.066387251105],
+        ),
+        (
+            "torque-free-spin",
+            [113.19684364804662, 36.676699006725336, 494.56736600035896],
+            [0.1927, 0.0208, 0.0208],
+            [113.1968436480467, 36.67669943475309, 494.5673665210009],
+        ),
+    ];
+    let peak = |v: &[Vec3], t: &[f64]| -> (f64, f64) {
+        let (i, p) = v
+            .iter()
+            .map(|x| x.norm())
+            .enumerate()
+            .fold((0, 0.0), |a, (i, x)| if x > a.1 { (i, x) } else { a });
+        (p, t[i])
+    };
+    let mut missing = Vec::new();
+    for (sname, stext) in load_all("scenarios") {
+        let sc = Scenario::from_json_str(&stext).unwrap();
+        let (tr, readings) = simulate_readings(&sc, &geo).unwrap();
+        let truth = truth_kinematics(&tr, &geo.reference_point);
+        let kin = reconstruct(&geo, &readings, &Options::default()).unwrap();
+        let t = &truth.t;
+        let tp = [
+            peak(&truth.acc, t),
+            peak(&truth.omega, t),
+            peak(&truth.alpha, t),
+        ];
+        let kp = [peak(&kin.acc, t), peak(&kin.omega, t), peak(&kin.alpha, t)];
+        eprintln!(
+            "(\"{sname}\", [{:?}, {:?}, {:?}], [{:?}, {:?}, {:?}], [{:?}, {:?}, {:?}]),",
+            tp[0].0, tp[1].0, tp[2].0, tp[0].1, tp[1].1, tp[2].1, kp[0].0, kp[1].0, kp[2].0
+        );
+        if let Some(g) = golden.iter().find(|g| g.0 == sname) {
+            for k in 0..3 {
+                assert!(
+                    (tp[k].0 - g.1[k]).abs() <= 1e-9 * g.1[k],
+                    "{sname} truth peak {k}: {} vs {}",
+                    tp[k].0,
+                    g.1[k]
+                );
+                assert!(
+                    (tp[k].1 - g.2[k]).abs() <= 1e-12,
+                    "{sname} truth peak time {k}: {} vs {}",
+                    tp[k].1,
+                    g.2[k]
+                );
+                assert!(
+                    (kp[k].0 - g.3[k]).abs() <= 1e-6 * g.3[k],
+                    "{sname} fused peak {k}: {} vs {}",
+                    kp[k].0,
+                    g.3[k]
+                );
+            }
+        } else {
+            missing.push(sname);
+        }
+    }
+    assert!(missing.is_empty(), "no golden numbers for {missing:?}");
+}
