@@ -112,10 +112,13 @@ fn every_scenario_with_every_array() {
 /// Peaks of the truth and of the fused reconstruction on each fixture scenario with the mouthguard
 /// array, with their sample times: a silent change of the simulator, the sensor model or the
 /// reconstruction fails here.
+/// (scenario, truth peaks, their times, fused peaks).
+type Golden = (&'static str, [f64; 3], [f64; 3], [f64; 3]);
+
 #[test]
 fn golden_summary_numbers() {
     let geo = gyrofree::builtin::array();
-    let golden: &[(&str, [f64; 3], [f64; 3], [f64; 3])] = &[
+    let golden: &[Golden] = &[
         // (scenario, truth peaks [acc m/s², |ω| rad/s, |α| rad/s²], their times [s], fused peaks)
         (
             "fast-tumble",
