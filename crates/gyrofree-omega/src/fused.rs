@@ -163,40 +163,65 @@ impl Problem<'_> {
             .sum()
     }
 
-    /// JᵀJ and Jᵀr at `x`, with the cost.
+    /// JᵀJ and Jᵀr at `x`, with the cost. Each residual row is `[g, −t g, −w e_c]` with
+    /// `g = −w ∂hat(ω)²_c/∂ω`, so per sample only `M = Σ_c g gᵀ` (3×3), `Σ_c g r_c` and the six
+    /// `g_c` are accumulated into the blocks of JᵀJ.
     fn normal_equations(&self, x: &V12) -> (M12, V12, f64) {
         let (w0, b, s0) = unpack(x);
-        let mut jtj = M12::zeros();
-        let mut jtr = V12::zeros();
+        let mut aa = Mat3::zeros(); // Σ M
+        let mut ab = Mat3::zeros(); // Σ t M
+        let mut bb = Mat3::zeros(); // Σ t² M
+        let mut ra = Vec3::zeros(); // Σ Σ_c g r_c
+        let mut rb = Vec3::zeros(); // Σ t Σ_c g r_c
+        let mut ga = [Vec3::zeros(); 6]; // Σ g_c w_c
+        let mut gb = [Vec3::zeros(); 6]; // Σ t g_c w_c
+        let mut rs = [0.0; 6]; // Σ w_c r_c
         let mut cost = 0.0;
         for ((&t, s), i) in self.t.iter().zip(&self.s).zip(&self.integral) {
             let w = w0 + i - b * t;
             let r = s - s0 - hat_squared(&w);
             let d = d_hat_squared(&w);
+            let mut m = Mat3::zeros();
+            let mut gr = Vec3::zeros();
             for (c, &(ri, ci, wt)) in COMPONENTS.iter().enumerate() {
                 let rc = wt * r[(ri, ci)];
                 cost += rc * rc;
-                let mut row = [0.0; 12];
-                for k in 0..3 {
-                    row[k] = -wt * d[c][k];
-                    row[3 + k] = wt * t * d[c][k];
-                }
-                row[6 + c] = -wt;
-                for a in 0..12 {
-                    if row[a] == 0.0 {
-                        continue;
-                    }
-                    jtr[a] += row[a] * rc;
-                    for bb in a..12 {
-                        jtj[(a, bb)] += row[a] * row[bb];
-                    }
-                }
+                let g = Vec3::new(d[c][0], d[c][1], d[c][2]) * (-wt);
+                m += g * g.transpose();
+                gr += g * rc;
+                ga[c] += g * wt;
+                gb[c] += g * (wt * t);
+                rs[c] += wt * rc;
             }
+            aa += m;
+            ab += m * t;
+            bb += m * (t * t);
+            ra += gr;
+            rb += gr * t;
         }
-        for a in 0..12 {
-            for bb in 0..a {
-                jtj[(a, bb)] = jtj[(bb, a)];
+        let mut jtj = M12::zeros();
+        let mut jtr = V12::zeros();
+        for i in 0..3 {
+            for j in 0..3 {
+                jtj[(i, j)] = aa[(i, j)];
+                jtj[(i, 3 + j)] = -ab[(i, j)];
+                jtj[(3 + i, j)] = -ab[(i, j)];
+                jtj[(3 + i, 3 + j)] = bb[(i, j)];
             }
+            jtr[i] = ra[i];
+            jtr[3 + i] = -rb[i];
+        }
+        for c in 0..6 {
+            // Row of S₀_c is −w_c: cross terms with ω₀ are −Σ g w_c, with b +Σ t g w_c.
+            for k in 0..3 {
+                jtj[(k, 6 + c)] = -ga[c][k];
+                jtj[(6 + c, k)] = -ga[c][k];
+                jtj[(3 + k, 6 + c)] = gb[c][k];
+                jtj[(6 + c, 3 + k)] = gb[c][k];
+            }
+            let wc = COMPONENTS[c].2;
+            jtj[(6 + c, 6 + c)] = wc * wc * self.t.len() as f64;
+            jtr[6 + c] = -rs[c];
         }
         (jtj, jtr, cost)
     }
@@ -465,48 +490,75 @@ fn update(w: &Vec3, p: &Mat3, z: &Mat3, r: f64) -> (Vec3, Mat3) {
 /// Largest smoother update, in prior standard deviations.
 const MAX_STEP_SIGMA: f64 = 3.0;
 
+/// The smoother runs on at most this many grid points; longer records are smoothed on every m-th
+/// sample and the correction `ω_s − ω_fit` is interpolated linearly in between (it varies on the
+/// time scale of the integration noise, not of the motion).
+pub const MAX_SMOOTH_POINTS: usize = 250_000;
+
 /// Two-filter extended Kalman smoother of ω: a forward and a backward filter, each predicting with
 /// the increments of the fitted ω (the fourth-order integral of the bias-corrected α; process noise
-/// `σ_α² Δt²` per step) and updating with
-/// `hat(ω)² = sym P − S₀`, combined at every sample as `Λ_s = Λ_f + Λ_b`, `ω_s = Λ_s⁻¹(Λ_f ω_f +
-/// Λ_b ω_b)` (the backward filter's prediction, so no measurement counts twice). Both start from
-/// the fitted ω with a prior covariance of 10³ process-noise steps.
+/// `σ_α² Δt²` per sample step) and updating with `hat(ω)² = sym P − S₀`, combined at every grid
+/// point as `Λ_s = Λ_f + Λ_b`, `ω_s = Λ_s⁻¹(Λ_f ω_f + Λ_b ω_b)` (the backward filter's prediction,
+/// so no measurement counts twice). Both start from the fitted ω with a prior covariance of 10³
+/// process-noise steps.
 fn smooth(t: &[f64], sym_p: &[Mat3], s0: &Mat3, fit: &[Vec3], noise: &NoiseLevels) -> Vec<Vec3> {
     let n = t.len();
+    let stride = n.div_ceil(MAX_SMOOTH_POINTS).max(1);
+    let mut grid: Vec<usize> = (0..n).step_by(stride).collect();
+    if grid.last() != Some(&(n - 1)) {
+        grid.push(n - 1);
+    }
+    let m = grid.len();
     let r = noise.sym_var;
-    let q_of = |k: usize| {
-        let dt = t[k] - t[k - 1];
-        noise.alpha_var * dt * dt
+    let q_between = |j: usize| {
+        let (a, b) = (grid[j - 1], grid[j]);
+        let dt = (t[b] - t[a]) / (b - a) as f64;
+        noise.alpha_var * dt * dt * (b - a) as f64
     };
     let h_mean = (t[n - 1] - t[0]) / (n - 1).max(1) as f64;
     let p0 = Mat3::identity() * (noise.alpha_var * h_mean * h_mean * 1e3).max(f64::MIN_POSITIVE);
     let z = |k: usize| sym(&sym_p[k]) - s0;
-    // Forward pass: store the filtered estimate and covariance.
-    let mut fwd: Vec<(Vec3, Mat3)> = Vec::with_capacity(n);
-    let (mut w, mut p) = update(&fit[0], &p0, &z(0), r);
-    fwd.push((w, p));
-    for k in 1..n {
-        w += fit[k] - fit[k - 1];
-        p += Mat3::identity() * q_of(k);
-        (w, p) = update(&w, &p, &z(k), r);
-        fwd.push((w, p));
+    // Forward pass: filtered estimate and its information matrix at every grid point.
+    let mut fwd: Vec<(Vec3, Mat3)> = Vec::with_capacity(m);
+    let (mut w, mut p) = update(&fit[grid[0]], &p0, &z(grid[0]), r);
+    fwd.push((w, p.try_inverse().unwrap_or_else(Mat3::zeros)));
+    for j in 1..m {
+        w += fit[grid[j]] - fit[grid[j - 1]];
+        p += Mat3::identity() * q_between(j);
+        (w, p) = update(&w, &p, &z(grid[j]), r);
+        fwd.push((w, p.try_inverse().unwrap_or_else(Mat3::zeros)));
     }
-    // Backward pass, combined on the fly.
-    let mut out = vec![Vec3::zeros(); n];
+    // Backward pass, combined on the fly into the correction at each grid point.
+    let mut corr = vec![Vec3::zeros(); m];
     let (mut wb, mut pb) = (fit[n - 1], p0);
-    for k in (0..n).rev() {
-        let (wf, pf) = fwd[k];
-        out[k] = match (pf.try_inverse(), pb.try_inverse()) {
-            (Some(lf), Some(lb)) => match (lf + lb).try_inverse() {
+    for j in (0..m).rev() {
+        let (wf, lf) = fwd[j];
+        let smoothed = match pb.try_inverse() {
+            Some(lb) => match (lf + lb).try_inverse() {
                 Some(ps) => ps * (lf * wf + lb * wb),
                 None => wf,
             },
-            _ => wf,
+            None => wf,
         };
-        if k > 0 {
-            (wb, pb) = update(&wb, &pb, &z(k), r);
-            wb -= fit[k] - fit[k - 1];
-            pb += Mat3::identity() * q_of(k);
+        corr[j] = smoothed - fit[grid[j]];
+        if j > 0 {
+            (wb, pb) = update(&wb, &pb, &z(grid[j]), r);
+            wb -= fit[grid[j]] - fit[grid[j - 1]];
+            pb += Mat3::identity() * q_between(j);
+        }
+    }
+    // Interpolate the correction to every sample.
+    let mut out = Vec::with_capacity(n);
+    for j in 0..m {
+        let (a, ca) = (grid[j], corr[j]);
+        if j + 1 == m {
+            out.push(fit[a] + ca);
+            break;
+        }
+        let (b, cb) = (grid[j + 1], corr[j + 1]);
+        for k in a..b {
+            let u = (k - a) as f64 / (b - a) as f64;
+            out.push(fit[k] + ca * (1.0 - u) + cb * u);
         }
     }
     out

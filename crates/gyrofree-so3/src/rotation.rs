@@ -25,10 +25,17 @@ impl Default for Rotation {
     }
 }
 
-/// `sin(x)/x`, exact at `x = 0`.
+/// `sin(x)/x`, exact at `x = 0`. Below |x| = 0.05 by its Taylor series to x⁸ (the first omitted
+/// term, x¹⁰/11!, is below 3·10⁻²¹: exact in f64), which is cheaper than `sin` for the small
+/// per-step angles of orientation integration.
 #[inline]
 fn sinc(x: f64) -> f64 {
-    if x == 0.0 { 1.0 } else { x.sin() / x }
+    let x2 = x * x;
+    if x2 < 0.0025 {
+        1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0)))
+    } else {
+        x.sin() / x
+    }
 }
 
 impl Rotation {

@@ -8,7 +8,7 @@
 //! | module | crate |
 //! |---|---|
 //! | [`so3`] | rotations, hat/vee, square roots of symmetric tensors |
-//! | [`array`] | array geometry, reconstruction of P and q, noise gain |
+//! | [`array`](mod@array) | array geometry, reconstruction of P and q, noise gain |
 //! | [`omega`] | Algorithms I and II, the fused estimator, orientation |
 //! | [`sim`] | rigid-body simulator and sensor model (ground truth) |
 //!

@@ -1,0 +1,106 @@
+//! Per-sample costs of α, Algorithm I (exact and approximant), Algorithm II (fourth order), the
+//! fused estimator and an orientation step, and the whole chain from raw readings to (α, ω, Q,
+//! specific force at the reference point) over a 10⁶-sample record in memory.
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use gyrofree::{Method, Options, Readings, reconstruct};
+use gyrofree_omega::fused::{FusedOptions, fused};
+use gyrofree_omega::integrate::cumulative_fourth_order;
+use gyrofree_omega::orientation::{Order, OrientationIntegrator};
+use gyrofree_so3::{Mat3, Vec3, hat, hat_squared, roots, sym, vee};
+use std::hint::black_box;
+
+const N: usize = 1_000_000;
+const FS: f64 = 20_000.0;
+
+/// A smooth, spinning motion: ω(t), α(t) in closed form.
+fn motion(t: f64) -> (Vec3, Vec3) {
+    let w = Vec3::new(
+        20.0 * (7.0 * t).sin() + 5.0,
+        15.0 * (3.0 * t).cos(),
+        -10.0 + 8.0 * (11.0 * t).sin(),
+    );
+    let a = Vec3::new(
+        140.0 * (7.0 * t).cos(),
+        -45.0 * (3.0 * t).sin(),
+        88.0 * (11.0 * t).cos(),
+    );
+    (w, a)
+}
+
+fn bench(c: &mut Criterion) {
+    let t: Vec<f64> = (0..N).map(|i| i as f64 / FS).collect();
+    let (w, a): (Vec<Vec3>, Vec<Vec3>) = t.iter().map(|&t| motion(t)).unzip();
+    let p: Vec<Mat3> = w
+        .iter()
+        .zip(&a)
+        .map(|(w, a)| hat_squared(w) + hat(a))
+        .collect();
+    let s: Vec<Mat3> = p.iter().map(sym).collect();
+
+    let mut g = c.benchmark_group("omega_per_sample");
+    g.throughput(Throughput::Elements(1));
+    let mut i = 0usize;
+    let mut next = || {
+        i = (i + 1) % 4096;
+        i
+    };
+    g.bench_function("alpha_vee_skew_p", |b| {
+        b.iter(|| vee(black_box(&p[next()])))
+    });
+    g.bench_function("algorithm_one_exact", |b| {
+        b.iter(|| roots::skew_roots_exact(black_box(&s[next()]), 1e-10))
+    });
+    g.bench_function("algorithm_one_approximant", |b| {
+        b.iter(|| roots::skew_square_approx(black_box(&s[next()])))
+    });
+    let mut o = OrientationIntegrator::new(Order::Fourth);
+    let mut k = 0usize;
+    g.bench_function("orientation_step_fourth_order", |b| {
+        b.iter(|| {
+            k = (k + 1) % N;
+            o.push(t[k], &w[k], &a[k])
+        })
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("omega_record_1e6");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(N as u64));
+    g.bench_function("algorithm_two_fourth_order", |b| {
+        b.iter(|| cumulative_fourth_order(1.0 / FS, black_box(&a)))
+    });
+    g.bench_function("fused", |b| {
+        b.iter(|| fused(&t, black_box(&s), &a, &FusedOptions::default()))
+    });
+    // Whole chain from raw readings of the mouthguard array.
+    let array = gyrofree::builtin::array();
+    let ref_q = Vec3::new(1.0, -2.0, 9.0);
+    let mut values = Vec::with_capacity(N * array.len());
+    for pk in &p {
+        values.extend(array.ideal_readings(pk, &ref_q));
+    }
+    let readings = Readings {
+        t: t.clone(),
+        values,
+        channels: array.len(),
+    };
+    for method in [Method::Fused, Method::Integrate] {
+        g.bench_function(format!("whole_chain_{method}"), |b| {
+            b.iter(|| {
+                reconstruct(
+                    &array,
+                    black_box(&readings),
+                    &Options {
+                        method,
+                        ..Options::default()
+                    },
+                )
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
