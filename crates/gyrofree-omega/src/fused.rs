@@ -556,9 +556,9 @@ fn smooth(t: &[f64], sym_p: &[Mat3], s0: &Mat3, fit: &[Vec3], noise: &NoiseLevel
             break;
         }
         let (b, cb) = (grid[j + 1], corr[j + 1]);
-        for k in a..b {
-            let u = (k - a) as f64 / (b - a) as f64;
-            out.push(fit[k] + ca * (1.0 - u) + cb * u);
+        for (k, f) in fit[a..b].iter().enumerate() {
+            let u = k as f64 / (b - a) as f64;
+            out.push(f + ca * (1.0 - u) + cb * u);
         }
     }
     out
