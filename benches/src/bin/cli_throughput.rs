@@ -6,7 +6,7 @@
 //! `cargo run --release -p gyrofree-benches --bin cli_throughput [-- SAMPLES]`
 
 use gyrofree::io::{read_data, write_kinematics};
-use gyrofree::{Method, Options, reconstruct};
+use gyrofree::{Method, Options, reconstruct_owned};
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -79,16 +79,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let readings = read_data(&data_path, &array)?;
     let t_parse = t1.elapsed().as_secs_f64();
     let t2 = Instant::now();
-    let kin = reconstruct(
+    let kin = reconstruct_owned(
         &array,
-        &readings,
+        readings,
         &Options {
             method: Method::Fused,
             ..Options::default()
         },
     )?;
     let t_compute = t2.elapsed().as_secs_f64();
-    drop(readings);
     let out = dir.join("kin.csv");
     let t3 = Instant::now();
     write_kinematics(&out, &kin)?;
@@ -100,18 +99,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     let bin = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/release/gyrofree");
     if bin.exists() {
-        let t4 = Instant::now();
-        let status = std::process::Command::new(&bin)
-            .args(["reconstruct", "--array"])
-            .arg(&array_path)
-            .arg("--data")
-            .arg(&data_path)
-            .arg("--out")
-            .arg(dir.join("kin_cli.csv"))
-            .status()?;
+        let mut walls = Vec::new();
+        for _ in 0..5 {
+            let t4 = Instant::now();
+            let status = std::process::Command::new(&bin)
+                .args(["reconstruct", "--array"])
+                .arg(&array_path)
+                .arg("--data")
+                .arg(&data_path)
+                .arg("--out")
+                .arg(dir.join("kin_cli.csv"))
+                .status()?;
+            if !status.success() {
+                return Err(format!("gyrofree reconstruct failed: {status}").into());
+            }
+            walls.push(t4.elapsed().as_secs_f64());
+        }
+        walls.sort_by(f64::total_cmp);
         println!(
-            "gyrofree reconstruct (binary): {:.3} s wall, {status}",
-            t4.elapsed().as_secs_f64()
+            "gyrofree reconstruct (binary), 5 runs: min {:.3} s, median {:.3} s, max {:.3} s wall",
+            walls[0], walls[2], walls[4]
         );
     }
     Ok(())

@@ -222,7 +222,8 @@ fn reconstruct_cmd(a: &ReconstructArgs) -> Result<(), Error> {
         omega0: a.omega0,
         ..Options::default()
     };
-    let kin = reconstruct(&array, &readings, &opts).map_err(|e| with_data_path(e, &a.data))?;
+    let kin = gyrofree::reconstruct_owned(&array, readings, &opts)
+        .map_err(|e| with_data_path(e, &a.data))?;
     write_kinematics(&a.out, &kin)
 }
 

@@ -319,6 +319,9 @@ impl DataLayout<'_> {
     }
 
     fn value(&self, line: usize, field_index: usize, field: &[u8]) -> Result<f64, Error> {
+        if let Some(v) = parse_fast(field.trim_ascii()) {
+            return Ok(v);
+        }
         let column = &self.header[field_index];
         let text = std::str::from_utf8(field).map_err(|_| {
             Error::csv(
@@ -336,7 +339,7 @@ impl DataLayout<'_> {
 ///
 /// # Errors
 /// As [`read_data`].
-pub fn read_data_from<R: std::io::Read>(
+pub fn read_data_from<R: std::io::Read + Send>(
     reader: R,
     path: &Path,
     geometry: &ArrayGeometry,
@@ -345,7 +348,7 @@ pub fn read_data_from<R: std::io::Read>(
 }
 
 /// [`read_data_from`] with the total size in bytes when known (0 if not), to reserve the output once.
-fn read_data_sized<R: std::io::Read>(
+fn read_data_sized<R: std::io::Read + Send>(
     reader: R,
     path: &Path,
     geometry: &ArrayGeometry,
@@ -356,7 +359,89 @@ fn read_data_sized<R: std::io::Read>(
 
 /// The block reader behind [`read_data`], with the block size as a parameter (tests use tiny
 /// blocks to exercise every boundary).
-fn read_data_blocks<R: std::io::Read>(
+fn read_data_blocks<R: std::io::Read + Send>(
+    reader: R,
+    path: &Path,
+    geometry: &ArrayGeometry,
+    size: usize,
+    block_size: usize,
+) -> Result<Readings, Error> {
+    // A reader thread prefetches the next megabytes while the current block is parsed.
+    std::thread::scope(|s| {
+        let prefetch = Prefetch::spawn(s, reader);
+        parse_blocks(prefetch, path, geometry, size, block_size)
+    })
+}
+
+/// Chunks read ahead by the prefetch thread.
+const PREFETCH_CHUNK: usize = 1 << 20;
+
+/// A `Read` fed by a thread that reads the underlying reader ahead, in chunks; buffers are
+/// returned to it for reuse.
+struct Prefetch {
+    rx: std::sync::mpsc::Receiver<std::io::Result<Vec<u8>>>,
+    back: std::sync::mpsc::Sender<Vec<u8>>,
+    cur: Vec<u8>,
+    pos: usize,
+}
+
+impl Prefetch {
+    fn spawn<'s, R: std::io::Read + Send + 's>(
+        s: &'s std::thread::Scope<'s, '_>,
+        mut reader: R,
+    ) -> Self {
+        let (tx, rx) = std::sync::mpsc::sync_channel(4);
+        let (back, returned) = std::sync::mpsc::channel::<Vec<u8>>();
+        s.spawn(move || {
+            loop {
+                let mut v = returned.try_recv().unwrap_or_default();
+                v.resize(PREFETCH_CHUNK, 0);
+                match reader.read(&mut v) {
+                    Ok(0) => break,
+                    Ok(n) => {
+                        v.truncate(n);
+                        if tx.send(Ok(v)).is_err() {
+                            break;
+                        }
+                    }
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                    Err(e) => {
+                        let _ = tx.send(Err(e));
+                        break;
+                    }
+                }
+            }
+        });
+        Self {
+            rx,
+            back,
+            cur: Vec::new(),
+            pos: 0,
+        }
+    }
+}
+
+impl std::io::Read for Prefetch {
+    fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+        if self.pos == self.cur.len() {
+            match self.rx.recv() {
+                Ok(Ok(v)) => {
+                    let old = std::mem::replace(&mut self.cur, v);
+                    let _ = self.back.send(old);
+                    self.pos = 0;
+                }
+                Ok(Err(e)) => return Err(e),
+                Err(_) => return Ok(0),
+            }
+        }
+        let n = out.len().min(self.cur.len() - self.pos);
+        out[..n].copy_from_slice(&self.cur[self.pos..self.pos + n]);
+        self.pos += n;
+        Ok(n)
+    }
+}
+
+fn parse_blocks<R: std::io::Read>(
     mut reader: R,
     path: &Path,
     geometry: &ArrayGeometry,
@@ -546,26 +631,10 @@ pub fn write_atomic(
     path: &Path,
     write: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
 ) -> Result<(), Error> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let result = (|| {
-        let f = File::create(&tmp)?;
-        let mut w = BufWriter::with_capacity(1 << 20, f);
+    write_atomic_file(path, |f| {
+        let mut w = BufWriter::with_capacity(1 << 20, f.try_clone()?);
         write(&mut w)?;
-        w.flush()?;
-        drop(w);
-        std::fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(path, &e)
+        w.flush()
     })
 }
 
@@ -585,14 +654,103 @@ pub const KINEMATICS_HEADER: &str =
 /// Rows formatted per block by each of the two writer threads.
 const WRITE_BLOCK: usize = 8192;
 
-/// Writes a kinematics CSV atomically, every value at full precision.
+/// Writes a kinematics CSV atomically, every value at full precision. Rows are formatted and
+/// written by two threads, block by block, each at its own offset of the temporary file.
 ///
 /// # Errors
 /// [`Error::Record`] naming the sample and quantity when a value is not finite (nothing is
 /// written); [`Error::Io`] naming the file.
 pub fn write_kinematics(path: &Path, k: &Kinematics) -> Result<(), Error> {
     check_finite_kinematics(k)?;
-    write_atomic(path, |w| write_kinematics_to(w, k))
+    write_atomic_file(path, |f| write_kinematics_parallel(f, k))
+}
+
+/// Like [`write_atomic`] but hands the temporary `File` itself to `write` (for positional writes).
+fn write_atomic_file(
+    path: &Path,
+    write: impl FnOnce(&File) -> std::io::Result<()>,
+) -> Result<(), Error> {
+    let (tmp, dir_ok) = temporary_beside(path);
+    let result = (|| {
+        dir_ok?;
+        let f = File::create(&tmp)?;
+        write(&f)?;
+        drop(f);
+        std::fs::rename(&tmp, path)
+    })();
+    result.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::io(path, &e)
+    })
+}
+
+/// The temporary file beside `path` used for atomic writes.
+fn temporary_beside(path: &Path) -> (PathBuf, std::io::Result<()>) {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let ok = if name.is_empty() {
+        Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a file name",
+        ))
+    } else {
+        Ok(())
+    };
+    (dir.join(format!(".{name}.tmp-{}", std::process::id())), ok)
+}
+
+fn write_kinematics_parallel(f: &File, k: &Kinematics) -> std::io::Result<()> {
+    use std::io::Write as _;
+    use std::sync::mpsc;
+    let header = format!(
+        "{KINEMATICS_HEADER}{}\n",
+        if k.quality.is_some() { ",quality" } else { "" }
+    );
+    let n = k.t.len();
+    // Two threads format blocks of rows while a third writes the previous ones, in order; the
+    // strings travel back for reuse so no block allocates anew.
+    let (to_writer, from_formatters) = mpsc::sync_channel::<String>(4);
+    let (recycle, recycled) = mpsc::channel::<String>();
+    std::thread::scope(|s| {
+        let writer = s.spawn(move || -> std::io::Result<()> {
+            let mut out = f;
+            out.write_all(header.as_bytes())?;
+            for block in from_formatters {
+                let r = out.write_all(block.as_bytes());
+                let _ = recycle.send(block);
+                r?;
+            }
+            Ok(())
+        });
+        let take = || recycled.try_recv().unwrap_or_default();
+        let mut start = 0;
+        let mut failed = false;
+        while start < n && !failed {
+            let mid = (start + WRITE_BLOCK).min(n);
+            let end = (mid + WRITE_BLOCK).min(n);
+            let (mut a, mut b) = (take(), take());
+            a.clear();
+            b.clear();
+            std::thread::scope(|s2| {
+                let h = s2.spawn(|| format_kinematics_rows(k, mid..end, &mut b));
+                format_kinematics_rows(k, start..mid, &mut a);
+                h.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
+            });
+            // A send fails only when the writer stopped on an error, reported below.
+            failed = to_writer.send(a).is_err() || to_writer.send(b).is_err();
+            start = end;
+        }
+        drop(to_writer);
+        writer
+            .join()
+            .unwrap_or_else(|p| std::panic::resume_unwind(p))
+    })
 }
 
 fn check_finite_kinematics(k: &Kinematics) -> Result<(), Error> {

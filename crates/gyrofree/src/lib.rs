@@ -32,8 +32,8 @@ mod pipeline;
 pub use error::Error;
 pub use io::Readings;
 pub use pipeline::{
-    Comparison, Kinematics, Method, Options, compare, reconstruct, simulate_readings,
-    truth_kinematics,
+    Comparison, Kinematics, Method, Options, compare, reconstruct, reconstruct_owned,
+    simulate_readings, truth_kinematics,
 };
 
 pub use gyrofree_array as array;

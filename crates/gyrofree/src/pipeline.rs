@@ -4,7 +4,7 @@ use crate::{Error, Readings};
 use gyrofree_array::{AccelerationField, ArrayGeometry, Reconstructor};
 use gyrofree_omega::fused::{FusedOptions, fused};
 use gyrofree_omega::integrate::{Rule, integrate_alpha};
-use gyrofree_omega::orientation::{Order, integrate_orientation};
+use gyrofree_omega::orientation::{Order, OrientationIntegrator};
 use gyrofree_omega::sqrt::sqrt_record;
 use gyrofree_sim::{Scenario, Trajectory};
 use gyrofree_so3::{Mat3, Rotation, Vec3, hat_squared};
@@ -87,17 +87,47 @@ pub fn reconstruct(
     readings: &Readings,
     options: &Options,
 ) -> Result<Kinematics, Error> {
+    let prepared = prepare(geometry, readings)?;
+    finish(readings.t.clone(), prepared, options)
+}
+
+/// [`reconstruct`] taking the readings by value, so their memory is released as soon as the
+/// acceleration field has been extracted (the command line uses this on large records).
+///
+/// # Errors
+/// As [`reconstruct`].
+pub fn reconstruct_owned(
+    geometry: &ArrayGeometry,
+    readings: Readings,
+    options: &Options,
+) -> Result<Kinematics, Error> {
+    let prepared = prepare(geometry, &readings)?;
+    let Readings { t, values, .. } = readings;
+    drop(values);
+    finish(t, prepared, options)
+}
+
+/// Per-sample quantities extracted from the field.
+struct Prepared {
+    sym_p: Vec<Mat3>,
+    alpha: Vec<Vec3>,
+    acc: Vec<Vec3>,
+}
+
+/// Samples reconstructed per chunk (the field of a chunk lives in a small reused buffer).
+const CHUNK: usize = 4096;
+
+fn prepare(geometry: &ArrayGeometry, readings: &Readings) -> Result<Prepared, Error> {
     let rec = Reconstructor::new(geometry).map_err(|source| Error::Array {
         path: PathBuf::new(),
         source,
     })?;
     let n = readings.len();
-    if readings.channels != geometry.len() || readings.values.len() != n * geometry.len() {
+    let k = geometry.len();
+    if readings.channels != k || readings.values.len() != n * k {
         return Err(Error::Record(format!(
             "readings have {} channels × {} samples, the array {} channels",
-            readings.channels,
-            n,
-            geometry.len()
+            readings.channels, n, k
         )));
     }
     if n < 2 {
@@ -105,15 +135,36 @@ pub fn reconstruct(
             "the record has {n} sample(s); at least 2 are needed"
         )));
     }
-    let mut fields = vec![AccelerationField::default(); n];
-    rec.reconstruct_into(&readings.values, &mut fields)
-        .map_err(|source| Error::Array {
-            path: PathBuf::new(),
-            source,
-        })?;
-    let sym_p: Vec<Mat3> = fields.iter().map(AccelerationField::sym_p).collect();
-    let raw_alpha: Vec<Vec3> = fields.iter().map(AccelerationField::alpha).collect();
-    let t = &readings.t;
+    let x = geometry.reference_point;
+    let mut out = Prepared {
+        sym_p: Vec::with_capacity(n),
+        alpha: Vec::with_capacity(n),
+        acc: Vec::with_capacity(n),
+    };
+    let mut fields = vec![AccelerationField::default(); CHUNK.min(n)];
+    for chunk in readings.values.chunks(CHUNK * k) {
+        let f = &mut fields[..chunk.len() / k];
+        rec.reconstruct_into(chunk, f)
+            .map_err(|source| Error::Array {
+                path: PathBuf::new(),
+                source,
+            })?;
+        for field in f.iter() {
+            out.sym_p.push(field.sym_p());
+            out.alpha.push(field.alpha());
+            out.acc.push(field.at(&x));
+        }
+    }
+    Ok(out)
+}
+
+fn finish(t: Vec<f64>, prepared: Prepared, options: &Options) -> Result<Kinematics, Error> {
+    let n = t.len();
+    let Prepared {
+        sym_p,
+        alpha: raw_alpha,
+        acc,
+    } = prepared;
     let (omega, alpha, quality) = match options.method {
         Method::Fused => {
             if n < 8 {
@@ -121,18 +172,18 @@ pub fn reconstruct(
                     "the record has {n} samples; the fused method needs at least 8 (use --method integrate)"
                 )));
             }
-            let est = fused(t, &sym_p, &raw_alpha, &FusedOptions::default())?;
+            let est = fused(&t, &sym_p, &raw_alpha, &FusedOptions::default())?;
             (est.omega, est.alpha, est.quality)
         }
         Method::Integrate => {
             let w0 = options.omega0.unwrap_or_else(Vec3::zeros);
-            let w = integrate_alpha(t, &raw_alpha, &w0, Rule::FourthOrder)?;
+            let w = integrate_alpha(&t, &raw_alpha, &w0, Rule::FourthOrder)?;
             let q = consistency(&sym_p, &w);
             (w, raw_alpha, q)
         }
         Method::Sqrt => {
             let guess = options.omega0.unwrap_or_else(Vec3::zeros);
-            let w: Vec<Vec3> = sqrt_record(t, &sym_p, &raw_alpha, &guess)
+            let w: Vec<Vec3> = sqrt_record(&t, &sym_p, &raw_alpha, &guess)
                 .iter()
                 .map(|s| s.omega)
                 .collect();
@@ -140,14 +191,20 @@ pub fn reconstruct(
             (w, raw_alpha, q)
         }
     };
-    let q = integrate_orientation(t, &omega, &alpha, options.order);
-    let x = geometry.reference_point;
+    drop(sym_p);
+    let mut integ = OrientationIntegrator::new(options.order);
+    let orientation = t
+        .iter()
+        .zip(&omega)
+        .zip(&alpha)
+        .map(|((&t, w), a)| integ.push(t, w, a).quaternion_wxyz())
+        .collect();
     Ok(Kinematics {
-        t: t.clone(),
+        t,
         omega,
         alpha,
-        orientation: q.iter().map(Rotation::quaternion_wxyz).collect(),
-        acc: fields.iter().map(|f| f.at(&x)).collect(),
+        orientation,
+        acc,
         quality: Some(quality),
     })
 }
