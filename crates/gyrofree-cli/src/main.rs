@@ -81,6 +81,10 @@ struct ReconstructArgs {
     /// rest); the initial sign guess for --method sqrt.
     #[arg(long, value_name = "WX,WY,WZ", value_parser = parse_vec3, allow_hyphen_values = true)]
     omega0: Option<Vec3>,
+    /// Append a `quality` column: per-sample consistency of ω with sym P,
+    /// ‖sym P − S₀ − hat(ω)²‖ / (|ω|² + rms) (≲ 1 where the record fits a rigid motion).
+    #[arg(long)]
+    quality: bool,
 }
 
 #[derive(Args)]
@@ -222,8 +226,11 @@ fn reconstruct_cmd(a: &ReconstructArgs) -> Result<(), Error> {
         omega0: a.omega0,
         ..Options::default()
     };
-    let kin = gyrofree::reconstruct_owned(&array, readings, &opts)
+    let mut kin = gyrofree::reconstruct_owned(&array, readings, &opts)
         .map_err(|e| with_data_path(e, &a.data))?;
+    if !a.quality {
+        kin.quality = None;
+    }
     write_kinematics(&a.out, &kin)
 }
 
@@ -300,6 +307,9 @@ fn demo(a: &DemoArgs) -> Result<(), Error> {
             100.0 * c.acc,
             1e3 * c.orientation_rad
         );
+        // Written as `reconstruct` writes it by default (no quality column), so the files match.
+        let mut kin = kin;
+        kin.quality = None;
         results.push((method, kin));
     }
     println!(

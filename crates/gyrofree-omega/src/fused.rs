@@ -344,15 +344,23 @@ pub fn fused(
         .map(|&i| (i, skew_square_approx(&sym_p[i])))
         .max_by(|a, b| a.1.mu.total_cmp(&b.1.mu))
         .unwrap_or((0, skew_square_approx(&sym_p[0])));
-    let mut runs = Vec::with_capacity(2);
-    for sign in [1.0, -1.0] {
+    let seed = |sign: f64| {
         let w0 = best.omega * sign - integral[best_i];
         let mut x = V12::zeros();
         x[0] = w0.x;
         x[1] = w0.y;
         x[2] = w0.z;
-        runs.push(problem.solve(x));
-    }
+        x
+    };
+    // The two sign branches are independent fits: one thread each.
+    let mut runs = std::thread::scope(|s| {
+        let h = s.spawn(|| problem.solve(seed(-1.0)));
+        let plus = problem.solve(seed(1.0));
+        vec![
+            plus,
+            h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)),
+        ]
+    });
     runs.sort_by(|a, b| a.1.total_cmp(&b.1));
     let (x, cost, iterations) = runs[0];
     let (w0, b, s0) = unpack(&x);
@@ -518,35 +526,53 @@ fn smooth(t: &[f64], sym_p: &[Mat3], s0: &Mat3, fit: &[Vec3], noise: &NoiseLevel
     let h_mean = (t[n - 1] - t[0]) / (n - 1).max(1) as f64;
     let p0 = Mat3::identity() * (noise.alpha_var * h_mean * h_mean * 1e3).max(f64::MIN_POSITIVE);
     let z = |k: usize| sym(&sym_p[k]) - s0;
-    // Forward pass: filtered estimate and its information matrix at every grid point.
-    let mut fwd: Vec<(Vec3, Mat3)> = Vec::with_capacity(m);
-    let (mut w, mut p) = update(&fit[grid[0]], &p0, &z(grid[0]), r);
-    fwd.push((w, p.try_inverse().unwrap_or_else(Mat3::zeros)));
-    for j in 1..m {
-        w += fit[grid[j]] - fit[grid[j - 1]];
-        p += Mat3::identity() * q_between(j);
-        (w, p) = update(&w, &p, &z(grid[j]), r);
-        fwd.push((w, p.try_inverse().unwrap_or_else(Mat3::zeros)));
-    }
-    // Backward pass, combined on the fly into the correction at each grid point.
-    let mut corr = vec![Vec3::zeros(); m];
-    let (mut wb, mut pb) = (fit[n - 1], p0);
-    for j in (0..m).rev() {
-        let (wf, lf) = fwd[j];
-        let smoothed = match pb.try_inverse() {
-            Some(lb) => match (lf + lb).try_inverse() {
+    // The forward and backward filters are independent until they are combined: run them on two
+    // threads. Each stores its estimate and information matrix at every grid point (the backward
+    // one before its own measurement, so no measurement counts twice).
+    let forward = || {
+        let mut out: Vec<(Vec3, Mat3)> = Vec::with_capacity(m);
+        let (mut w, mut p) = update(&fit[grid[0]], &p0, &z(grid[0]), r);
+        out.push((w, p.try_inverse().unwrap_or_else(Mat3::zeros)));
+        for j in 1..m {
+            w += fit[grid[j]] - fit[grid[j - 1]];
+            p += Mat3::identity() * q_between(j);
+            (w, p) = update(&w, &p, &z(grid[j]), r);
+            out.push((w, p.try_inverse().unwrap_or_else(Mat3::zeros)));
+        }
+        out
+    };
+    let backward = || {
+        let mut out: Vec<(Vec3, Mat3)> = vec![(Vec3::zeros(), Mat3::zeros()); m];
+        let (mut wb, mut pb) = (fit[n - 1], p0);
+        for j in (0..m).rev() {
+            out[j] = (wb, pb.try_inverse().unwrap_or_else(Mat3::zeros));
+            if j > 0 {
+                (wb, pb) = update(&wb, &pb, &z(grid[j]), r);
+                wb -= fit[grid[j]] - fit[grid[j - 1]];
+                pb += Mat3::identity() * q_between(j);
+            }
+        }
+        out
+    };
+    let (fwd, bwd) = if m > 4096 {
+        std::thread::scope(|s| {
+            let h = s.spawn(backward);
+            let f = forward();
+            (f, h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+        })
+    } else {
+        (forward(), backward())
+    };
+    let corr: Vec<Vec3> = (0..m)
+        .map(|j| {
+            let ((wf, lf), (wb, lb)) = (fwd[j], bwd[j]);
+            let smoothed = match (lf + lb).try_inverse() {
                 Some(ps) => ps * (lf * wf + lb * wb),
                 None => wf,
-            },
-            None => wf,
-        };
-        corr[j] = smoothed - fit[grid[j]];
-        if j > 0 {
-            (wb, pb) = update(&wb, &pb, &z(grid[j]), r);
-            wb -= fit[grid[j]] - fit[grid[j - 1]];
-            pb += Mat3::identity() * q_between(j);
-        }
-    }
+            };
+            smoothed - fit[grid[j]]
+        })
+        .collect();
     // Interpolate the correction to every sample.
     let mut out = Vec::with_capacity(n);
     for j in 0..m {
