@@ -1,4 +1,5 @@
-//! The `gyrofree` command line (FORMATS.md): `demo`, `simulate`, `reconstruct`, `compare`.
+//! The `gyrofree` command line (FORMATS.md): `demo`, `simulate`, `reconstruct`, `compare`,
+//! `metrics`.
 //!
 //! Exit codes: 0 success, 2 bad input or usage (one line on stderr), 1 internal failure.
 
@@ -7,6 +8,8 @@ use gyrofree::array::STANDARD_GRAVITY;
 use gyrofree::io::{
     read_array, read_data, read_kinematics, read_scenario, write_data, write_kinematics, write_text,
 };
+use gyrofree::metrics::BricConstants;
+use gyrofree::metrics::filter::Cfc;
 use gyrofree::so3::Vec3;
 use gyrofree::{
     Comparison, Error, Kinematics, Method, Options, compare, reconstruct, truth_kinematics,
@@ -37,6 +40,41 @@ enum Command {
     Reconstruct(ReconstructArgs),
     /// Compare a kinematics file with a truth file: peak errors as JSON.
     Compare(CompareArgs),
+    /// Head-impact measures of a kinematics file: PLA, PRV, PRA, HIC15/36, BrIC, DAMAGE.
+    Metrics(MetricsArgs),
+}
+
+#[derive(Args)]
+struct MetricsArgs {
+    /// Kinematics file (CSV).
+    kinematics: PathBuf,
+    /// BrIC critical values: mps (default; 66.30, 53.80, 41.50 rad/s) or csdm (66.20, 59.10, 44.25).
+    #[arg(long, default_value = "mps", value_parser = parse_bric)]
+    bric: BricConstants,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Array file whose `anatomical_from_body` rotates the body frame to the SAE J211 head frame
+    /// (BrIC, DAMAGE); default: the body frame is the anatomical frame.
+    #[arg(long, value_name = "A.json")]
+    array: Option<PathBuf>,
+}
+
+fn parse_bric(s: &str) -> Result<BricConstants, String> {
+    match s {
+        "mps" => Ok(BricConstants::Mps),
+        "csdm" => Ok(BricConstants::Csdm),
+        other => Err(format!(
+            "unknown BrIC constants {other:?} (expected mps or csdm)"
+        )),
+    }
+}
+
+fn parse_cfc(s: &str) -> Result<Cfc, String> {
+    let n: u32 = s
+        .parse()
+        .map_err(|_| format!("{s:?} is not a channel frequency class (60, 180, 600 or 1000)"))?;
+    Cfc::from_number(n).map_err(|e| e.to_string())
 }
 
 #[derive(Args)]
@@ -81,6 +119,13 @@ struct ReconstructArgs {
     /// rest); the initial sign guess for --method sqrt.
     #[arg(long, value_name = "WX,WY,WZ", value_parser = parse_vec3, allow_hyphen_values = true)]
     omega0: Option<Vec3>,
+    /// Filter the raw channels with this SAE J211 channel frequency class (60, 180, 600, 1000)
+    /// before reconstruction.
+    #[arg(long, value_name = "CLASS", value_parser = parse_cfc)]
+    cfc: Option<Cfc>,
+    /// Filter ω, α and the specific force with this class after reconstruction.
+    #[arg(long, value_name = "CLASS", value_parser = parse_cfc)]
+    output_cfc: Option<Cfc>,
     /// Append a `quality` column: per-sample consistency of ω with sym P,
     /// ‖sym P − S₀ − hat(ω)²‖ / (|ω|² + rms) (≲ 1 where the record fits a rigid motion).
     #[arg(long)]
@@ -160,6 +205,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Demo(a) => demo(&a),
         Command::Simulate(a) => simulate(&a),
         Command::Reconstruct(a) => reconstruct_cmd(&a),
+        Command::Metrics(a) => metrics_cmd(&a),
         Command::Compare(a) => {
             let est = read_kinematics(&a.estimate)?;
             let truth = read_kinematics(&a.truth)?;
@@ -220,7 +266,13 @@ fn reconstruct_cmd(a: &ReconstructArgs) -> Result<(), Error> {
         path: a.array.clone(),
         source,
     })?;
-    let readings = read_data(&a.data, &array)?;
+    let mut readings = read_data(&a.data, &array)?;
+    if let Some(cfc) = a.cfc {
+        warn(
+            gyrofree::filter_readings(&mut readings, cfc)
+                .map_err(|e| with_data_path(e, &a.data))?,
+        );
+    }
     let opts = Options {
         method: a.method,
         omega0: a.omega0,
@@ -231,7 +283,54 @@ fn reconstruct_cmd(a: &ReconstructArgs) -> Result<(), Error> {
     if !a.quality {
         kin.quality = None;
     }
+    if let Some(cfc) = a.output_cfc {
+        warn(gyrofree::filter_kinematics(&mut kin, cfc).map_err(|e| with_data_path(e, &a.data))?);
+    }
     write_kinematics(&a.out, &kin)
+}
+
+fn warn(w: Option<gyrofree::metrics::filter::LowRateWarning>) {
+    if let Some(w) = w {
+        eprintln!("gyrofree: warning: {w}");
+    }
+}
+
+fn metrics_cmd(a: &MetricsArgs) -> Result<(), Error> {
+    let kin = read_kinematics(&a.kinematics)?;
+    let frame = match &a.array {
+        Some(p) => read_array(p)?.anatomical_from_body,
+        None => gyrofree::so3::Mat3::identity(),
+    };
+    let m = gyrofree::kinematics_measures(&kin, &frame, a.bric)
+        .map_err(|e| with_data_path(e, &a.kinematics))?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&m).unwrap_or_default());
+    } else {
+        print_measures_header();
+        print_measures("record", &m);
+        println!(
+            "\nPLA is the peak specific force at the reference point (gravity not removed); BrIC with the {} constants",
+            match a.bric {
+                BricConstants::Mps => "MPS",
+                BricConstants::Csdm => "CSDM",
+            }
+        );
+    }
+    Ok(())
+}
+
+fn print_measures_header() {
+    println!(
+        "{:<10} {:>9} {:>11} {:>12} {:>9} {:>9} {:>7} {:>8}",
+        "", "PLA [g]", "PRV [rad/s]", "PRA [rad/s²]", "HIC15", "HIC36", "BrIC", "DAMAGE"
+    );
+}
+
+fn print_measures(label: &str, m: &gyrofree::metrics::Measures) {
+    println!(
+        "{label:<10} {:>9.2} {:>11.2} {:>12.0} {:>9.2} {:>9.2} {:>7.3} {:>8.4}",
+        m.pla_g, m.prv, m.pra, m.hic15, m.hic36, m.bric, m.damage
+    );
 }
 
 /// Record-level errors name the data file they come from.
@@ -318,6 +417,19 @@ fn demo(a: &DemoArgs) -> Result<(), Error> {
     println!(
         "integrate starts from ω(0) = 0 (the truth here); sqrt from the + sign; fused needs neither"
     );
+    println!("\nhead-impact measures (PLA of the specific force; BrIC with the MPS constants):");
+    print_measures_header();
+    let frame = array.anatomical_from_body;
+    print_measures(
+        "truth",
+        &gyrofree::kinematics_measures(&truth, &frame, BricConstants::Mps)?,
+    );
+    for (method, kin) in &results {
+        print_measures(
+            &method.to_string(),
+            &gyrofree::kinematics_measures(kin, &frame, BricConstants::Mps)?,
+        );
+    }
     if let Some(dir) = &a.out_dir {
         std::fs::create_dir_all(dir).map_err(|e| Error::Io {
             path: dir.clone(),

@@ -514,3 +514,87 @@ fn omega0_is_used_by_integrate() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["omega"].as_f64().unwrap() < 1e-6, "{v}");
 }
+
+#[test]
+fn metrics_json_has_the_contract_keys_and_cfc_options_work() {
+    let d = tmp("metrics");
+    assert!(run(&["demo", "--out-dir", s(&d)]).status.success());
+    let out = run(&["metrics", s(&d.join("truth.csv")), "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "pla_g", "pla_time", "prv", "prv_time", "pra", "pra_time", "hic15", "hic15_t1", "hic15_t2",
+        "hic36", "hic36_t1", "hic36_t2", "bric", "damage",
+    ] {
+        let x = v[key].as_f64().unwrap_or(f64::NAN);
+        assert!(x.is_finite(), "{key}: {v}");
+    }
+    assert_eq!(v["bric_constants"], "mps");
+    let pla = v["pla_g"].as_f64().unwrap();
+    assert!((50.0..100.0).contains(&pla), "{pla}");
+    let out = run(&[
+        "metrics",
+        s(&d.join("truth.csv")),
+        "--bric",
+        "csdm",
+        "--json",
+    ]);
+    let w: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(w["bric_constants"], "csdm");
+    assert_ne!(w["bric"], v["bric"]);
+    let out = run(&["metrics", s(&d.join("truth.csv"))]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("HIC15") && text.contains("DAMAGE") && text.contains("MPS"),
+        "{text}"
+    );
+    // Filtering before and after reconstruction.
+    let k = d.join("kf.csv");
+    let out = run(&[
+        "reconstruct",
+        "--array",
+        s(&d.join("array.json")),
+        "--data",
+        s(&d.join("data.csv")),
+        "--out",
+        s(&k),
+        "--cfc",
+        "1000",
+        "--output-cfc",
+        "600",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = run(&["compare", s(&k), s(&d.join("truth.csv"))]);
+    let c: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(c["omega"].as_f64().unwrap() < 0.02, "{c}");
+    let out = run(&[
+        "reconstruct",
+        "--array",
+        s(&d.join("array.json")),
+        "--data",
+        s(&d.join("data.csv")),
+        "--out",
+        s(&k),
+        "--cfc",
+        "100",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("channel frequency class"));
+    let out = run(&["metrics", s(&d.join("nonexistent.csv"))]);
+    assert_eq!(out.status.code(), Some(2));
+    // The demo prints the measures.
+    let out = run(&["demo"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("HIC15") && text.contains("BrIC") && text.contains("DAMAGE"),
+        "{text}"
+    );
+}

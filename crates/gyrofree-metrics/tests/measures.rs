@@ -158,13 +158,13 @@ fn measured_gain(cfc: Cfc, dt: f64, f: f64) -> f64 {
     let (a, b) = (n / 3, 2 * n / 3);
     // Least-squares amplitude against sin and cos of the same frequency.
     let (mut ss, mut sc, mut cc, mut ys, mut yc) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for i in a..b {
+    for (i, yi) in y.iter().enumerate().take(b).skip(a) {
         let (s, c) = (2.0 * PI * f * i as f64 * dt).sin_cos();
         ss += s * s;
         sc += s * c;
         cc += c * c;
-        ys += y[i] * s;
-        yc += y[i] * c;
+        ys += yi * s;
+        yc += yi * c;
     }
     let det = ss * cc - sc * sc;
     let p = (ys * cc - yc * sc) / det;

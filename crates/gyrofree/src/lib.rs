@@ -11,6 +11,7 @@
 //! | [`array`](mod@array) | array geometry, reconstruction of P and q, noise gain |
 //! | [`omega`] | Algorithms I and II, the fused estimator, orientation |
 //! | [`sim`] | rigid-body simulator and sensor model (ground truth) |
+//! | [`metrics`] | head-impact measures and SAE J211 filters |
 //!
 //! # Examples
 //! Simulate the built-in impact, read it with the built-in mouthguard array, reconstruct:
@@ -25,10 +26,12 @@
 //! assert!(errors.omega < 0.02, "{errors:?}");
 //! ```
 
+mod conditioning;
 mod error;
 pub mod io;
 mod pipeline;
 
+pub use conditioning::{filter_kinematics, filter_readings, kinematics_measures};
 pub use error::Error;
 pub use io::Readings;
 pub use pipeline::{
@@ -37,6 +40,7 @@ pub use pipeline::{
 };
 
 pub use gyrofree_array as array;
+pub use gyrofree_metrics as metrics;
 pub use gyrofree_omega as omega;
 pub use gyrofree_sim as sim;
 pub use gyrofree_so3 as so3;

@@ -1,0 +1,88 @@
+//! SAE J211 filtering of records (raw channels before reconstruction, or outputs after it) and the
+//! head-impact measures of a kinematics record.
+
+use crate::{Error, Kinematics, Readings};
+use gyrofree_metrics::filter::{Cfc, LowRateWarning, Padding, filter};
+use gyrofree_metrics::{BricConstants, Measures, measures};
+use gyrofree_omega::integrate::uniform_step;
+use gyrofree_so3::{Mat3, Vec3};
+
+fn step(t: &[f64]) -> Result<f64, Error> {
+    uniform_step(t).ok_or_else(|| {
+        Error::Record("CFC filtering needs uniformly sampled times (and at least 2 samples)".into())
+    })
+}
+
+fn metrics_error(e: gyrofree_metrics::MetricsError) -> Error {
+    Error::Record(e.to_string())
+}
+
+/// Filters every channel of `readings` in place with the J211 class `cfc` (zero phase, default
+/// padding). Returns the low-rate warning when the sampling is below 10 × CFC.
+///
+/// # Errors
+/// [`Error::Record`] for non-uniform sampling or non-finite values.
+pub fn filter_readings(readings: &mut Readings, cfc: Cfc) -> Result<Option<LowRateWarning>, Error> {
+    let dt = step(&readings.t)?;
+    let k = readings.channels;
+    let n = readings.len();
+    let mut warning = None;
+    let mut column = vec![0.0; n];
+    for ch in 0..k {
+        for (s, c) in column.iter_mut().enumerate() {
+            *c = readings.values[s * k + ch];
+        }
+        let (y, w) = filter(&column, dt, cfc, Padding::default()).map_err(metrics_error)?;
+        warning = warning.or(w);
+        for (s, v) in y.into_iter().enumerate() {
+            readings.values[s * k + ch] = v;
+        }
+    }
+    Ok(warning)
+}
+
+fn filter_vectors(v: &mut [Vec3], dt: f64, cfc: Cfc) -> Result<Option<LowRateWarning>, Error> {
+    let mut warning = None;
+    for axis in 0..3 {
+        let x: Vec<f64> = v.iter().map(|w| w[axis]).collect();
+        let (y, w) = filter(&x, dt, cfc, Padding::default()).map_err(metrics_error)?;
+        warning = warning.or(w);
+        for (o, yi) in v.iter_mut().zip(y) {
+            o[axis] = yi;
+        }
+    }
+    Ok(warning)
+}
+
+/// Filters ω, α and the specific force of a kinematics record in place (orientation untouched).
+///
+/// # Errors
+/// [`Error::Record`] for non-uniform sampling.
+pub fn filter_kinematics(kin: &mut Kinematics, cfc: Cfc) -> Result<Option<LowRateWarning>, Error> {
+    let dt = step(&kin.t)?;
+    let w1 = filter_vectors(&mut kin.omega, dt, cfc)?;
+    let w2 = filter_vectors(&mut kin.alpha, dt, cfc)?;
+    let w3 = filter_vectors(&mut kin.acc, dt, cfc)?;
+    Ok(w1.or(w2).or(w3))
+}
+
+/// The head-impact measures (METRICS.md) of a kinematics record, with the rotation from the body
+/// frame to the anatomical frame.
+///
+/// # Errors
+/// [`Error::Record`] for records the measures cannot process (fewer than 2 samples, bad times).
+pub fn kinematics_measures(
+    kin: &Kinematics,
+    anatomical_from_body: &Mat3,
+    constants: BricConstants,
+) -> Result<Measures, Error> {
+    measures(
+        &kin.t,
+        &kin.acc,
+        &kin.omega,
+        &kin.alpha,
+        anatomical_from_body,
+        constants,
+    )
+    .map_err(metrics_error)
+}
