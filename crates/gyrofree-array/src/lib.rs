@@ -15,6 +15,7 @@
 //! - [`Observability`]: which parts an incomplete array (a 3-2-2-2 package, say) determines.
 
 mod error;
+pub mod field;
 mod geometry;
 mod reconstruct;
 mod simd;

@@ -1,5 +1,5 @@
 //! The `gyrofree` command line (FORMATS.md): `demo`, `simulate`, `reconstruct`, `compare`,
-//! `metrics`.
+//! `metrics`, `field`.
 //!
 //! Exit codes: 0 success, 2 bad input or usage (one line on stderr), 1 internal failure.
 
@@ -42,6 +42,34 @@ enum Command {
     Compare(CompareArgs),
     /// Head-impact measures of a kinematics file: PLA, PRV, PRA, HIC15/36, BrIC, DAMAGE.
     Metrics(MetricsArgs),
+    /// Peak acceleration (and its time) at every node of a point set or mesh: CSV x,y,z, OBJ, STL,
+    /// legacy VTK in; VTK (with the input geometry) or CSV out.
+    Field(FieldArgs),
+}
+
+#[derive(Args)]
+struct FieldArgs {
+    /// Array file (JSON).
+    #[arg(long, value_name = "A.json")]
+    array: PathBuf,
+    /// Data file (CSV).
+    #[arg(long, value_name = "in.csv")]
+    data: PathBuf,
+    /// Points in body coordinates: .csv (x,y,z columns), .obj, .stl (ASCII or binary), .vtk
+    /// (legacy ASCII POLYDATA or UNSTRUCTURED_GRID).
+    #[arg(long, value_name = "P")]
+    points: PathBuf,
+    /// Output: .vtk (legacy VTK, input geometry with point data peak and t_peak) or .csv
+    /// (x,y,z,peak,t_peak).
+    #[arg(long, value_name = "F")]
+    out: PathBuf,
+    /// Length unit of the points file: m (default) or mm.
+    #[arg(long, default_value = "m", value_parser = ["m", "mm"])]
+    unit: String,
+    /// Report the acceleration with gravity removed (needs the body at rest over the first 10 ms)
+    /// instead of the specific force.
+    #[arg(long)]
+    gravity_removed: bool,
 }
 
 #[derive(Args)]
@@ -206,6 +234,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Simulate(a) => simulate(&a),
         Command::Reconstruct(a) => reconstruct_cmd(&a),
         Command::Metrics(a) => metrics_cmd(&a),
+        Command::Field(a) => field_cmd(&a),
         Command::Compare(a) => {
             let est = read_kinematics(&a.estimate)?;
             let truth = read_kinematics(&a.truth)?;
@@ -292,6 +321,37 @@ fn reconstruct_cmd(a: &ReconstructArgs) -> Result<(), Error> {
 fn warn(w: Option<gyrofree::metrics::filter::LowRateWarning>) {
     if let Some(w) = w {
         eprintln!("gyrofree: warning: {w}");
+    }
+}
+
+fn field_cmd(a: &FieldArgs) -> Result<(), Error> {
+    let ext = a
+        .out
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    if ext != "vtk" && ext != "csv" {
+        return Err(Error::Record(format!(
+            "{}: output must end in .vtk or .csv",
+            a.out.display()
+        )));
+    }
+    let array = read_array(&a.array)?;
+    gyrofree::array::Reconstructor::new(&array).map_err(|source| Error::Array {
+        path: a.array.clone(),
+        source,
+    })?;
+    let mesh = gyrofree::mesh::read_mesh(&a.points)?;
+    let scale = if a.unit == "mm" { 1e-3 } else { 1.0 };
+    let body: Vec<Vec3> = mesh.points.iter().map(|p| p * scale).collect();
+    let points = gyrofree::array::field::Points::from_vecs(&body);
+    let readings = read_data(&a.data, &array)?;
+    let peaks = gyrofree::field_peaks(&array, &readings, &points, a.gravity_removed)
+        .map_err(|e| with_data_path(e, &a.data))?;
+    if ext == "vtk" {
+        gyrofree::mesh::write_field_vtk(&a.out, &mesh, &peaks.peak, &peaks.t_peak)
+    } else {
+        gyrofree::mesh::write_field_csv(&a.out, &mesh, &peaks.peak, &peaks.t_peak)
     }
 }
 

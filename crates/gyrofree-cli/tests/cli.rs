@@ -598,3 +598,114 @@ fn metrics_json_has_the_contract_keys_and_cfc_options_work() {
         "{text}"
     );
 }
+
+#[test]
+fn field_writes_vtk_and_csv_and_rejects_bad_meshes() {
+    let d = tmp("field");
+    assert!(run(&["demo", "--out-dir", s(&d)]).status.success());
+    let obj = d.join("head.obj");
+    std::fs::write(
+        &obj,
+        "v 0 0 0\nv 30 0 0\nv 0 30 0\nv -65 0 45\nf 1 2 3\nf 1 3 4\n",
+    )
+    .unwrap();
+    let vtk = d.join("head-peak.vtk");
+    let out = run(&[
+        "field",
+        "--array",
+        s(&d.join("array.json")),
+        "--data",
+        s(&d.join("data.csv")),
+        "--points",
+        s(&obj),
+        "--out",
+        s(&vtk),
+        "--unit",
+        "mm",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&vtk).unwrap();
+    for w in [
+        "DATASET POLYDATA",
+        "POINTS 4 double",
+        "POLYGONS 2 8",
+        "POINT_DATA 4",
+        "SCALARS peak double 1",
+        "SCALARS t_peak double 1",
+    ] {
+        assert!(text.contains(w), "{w} missing:\n{text}");
+    }
+    let csv = d.join("head-peak.csv");
+    let out = run(&[
+        "field",
+        "--array",
+        s(&d.join("array.json")),
+        "--data",
+        s(&d.join("data.csv")),
+        "--points",
+        s(&obj),
+        "--out",
+        s(&csv),
+        "--unit",
+        "mm",
+    ]);
+    assert!(out.status.success());
+    let rows: Vec<String> = std::fs::read_to_string(&csv)
+        .unwrap()
+        .lines()
+        .map(str::to_owned)
+        .collect();
+    assert_eq!(rows[0], "x,y,z,peak,t_peak");
+    // The reference point (−65, 0, 45) mm: its peak is the fused PLA of the demo.
+    let last: Vec<f64> = rows[4].split(',').map(|x| x.parse().unwrap()).collect();
+    let kin = std::fs::read_to_string(d.join("kin_fused.csv")).unwrap();
+    let pla = kin
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(14).unwrap().parse::<f64>().unwrap())
+        .fold(0.0, f64::max);
+    assert!((last[3] - pla).abs() < 1e-9 * pla, "{} vs {pla}", last[3]);
+    // Bad mesh, bad output type, and a free-falling record with --gravity-removed.
+    let bad = d.join("bad.obj");
+    std::fs::write(&bad, "v 0 0 0\nf 1 2 3\n").unwrap();
+    let (array, data, o_vtk, o_txt) = (
+        d.join("array.json"),
+        d.join("data.csv"),
+        d.join("o.vtk"),
+        d.join("o.txt"),
+    );
+    let before: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    for (args, want) in [
+        (
+            vec!["--points", s(&bad), "--out", s(&o_vtk)],
+            "bad.obj: line 2: face index 2 out of range",
+        ),
+        (
+            vec!["--points", s(&obj), "--out", s(&o_txt)],
+            "must end in .vtk or .csv",
+        ),
+        (
+            vec!["--points", s(&obj), "--out", s(&o_vtk), "--gravity-removed"],
+            "at rest over the first 10 ms",
+        ),
+    ] {
+        let mut full = vec!["field", "--array", s(&array), "--data", s(&data)];
+        full.extend(args);
+        let out = run(&full);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains(want), "{err:?} lacks {want:?}");
+    }
+    let after: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(before.len(), after.len(), "an output was left behind");
+}

@@ -359,3 +359,76 @@ fn quaternion_angle(a: &[f64; 4], b: &[f64; 4]) -> f64 {
     let rv = bv * aw - av * bw - av.cross(&bv);
     2.0 * rv.norm().atan2(rw.abs())
 }
+
+/// Length of the pre-event rest window used to find gravity for `--gravity-removed`, s.
+pub const REST_WINDOW: f64 = 0.010;
+
+/// The peak magnitude of the field at every point over the record, and its time (THEORY eq. 1):
+/// the specific force `P X + q_f`, or with `gravity_removed` the acceleration `P X + q_f + Qᵀg`.
+///
+/// Gravity removal needs the orientation (the fused reconstruction) and the gravity direction,
+/// taken from the first [`REST_WINDOW`] seconds, where the body must be at rest (there
+/// `f* = −Qᵀg`). `points` are body coordinates in metres.
+///
+/// # Errors
+/// [`Error::Array`] when the geometry cannot determine P and q; [`Error::Record`] for records the
+/// fused method cannot process (with `gravity_removed`) or when the rest window is not at rest.
+pub fn field_peaks(
+    geometry: &ArrayGeometry,
+    readings: &Readings,
+    points: &gyrofree_array::field::Points,
+    gravity_removed: bool,
+) -> Result<gyrofree_array::field::PeakField, Error> {
+    let rec = Reconstructor::new(geometry).map_err(|source| Error::Array {
+        path: PathBuf::new(),
+        source,
+    })?;
+    let n = readings.len();
+    let mut fields = vec![AccelerationField::default(); n];
+    rec.reconstruct_into(&readings.values, &mut fields)
+        .map_err(|source| Error::Array {
+            path: PathBuf::new(),
+            source,
+        })?;
+    if gravity_removed {
+        let kin = reconstruct(geometry, readings, &Options::default())?;
+        let q: Vec<Mat3> = kin
+            .orientation
+            .iter()
+            .map(|w| {
+                Rotation::from_quaternion_wxyz(*w)
+                    .map(|r| *r.matrix())
+                    .unwrap_or_else(|_| Mat3::identity())
+            })
+            .collect();
+        let t0 = readings.t[0];
+        let rest: Vec<usize> = (0..n)
+            .take_while(|&i| readings.t[i] - t0 <= REST_WINDOW)
+            .collect();
+        let g_space: Vec3 = rest
+            .iter()
+            .fold(Vec3::zeros(), |acc, &i| acc - q[i] * kin.acc[i])
+            / rest.len().max(1) as f64;
+        // The body must be at rest there: the spread of the specific force stays small.
+        let spread = rest
+            .iter()
+            .map(|&i| (q[i] * kin.acc[i] + g_space).norm())
+            .fold(0.0, f64::max);
+        if g_space.norm() < 1.0 || spread > 0.2 * g_space.norm() {
+            return Err(Error::Record(format!(
+                "--gravity-removed needs the body at rest over the first {} ms (specific force ≈ 1 g, steady); found |f| = {:.3} m/s² with spread {:.3} m/s²",
+                REST_WINDOW * 1e3,
+                g_space.norm(),
+                spread
+            )));
+        }
+        for (f, qi) in fields.iter_mut().zip(&q) {
+            f.q += qi.transpose() * g_space;
+        }
+    }
+    Ok(gyrofree_array::field::peak_field(
+        points,
+        &fields,
+        &readings.t,
+    ))
+}
