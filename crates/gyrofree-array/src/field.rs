@@ -142,17 +142,25 @@ fn kernel<const FMA: bool>(
     idx: &mut [f64],
 ) {
     let fma = |a: f64, b: f64, acc: f64| if FMA { a.mul_add(b, acc) } else { a * b + acc };
+    let n = x.len();
+    let (y, z, peak, idx) = (&y[..n], &z[..n], &mut peak[..n], &mut idx[..n]);
     for (s, k) in c.iter().enumerate() {
         let sf = s as f64;
-        for i in 0..x.len() {
-            let (xi, yi, zi) = (x[i], y[i], z[i]);
+        // Equal-length slices zipped: no bounds checks, so the loop vectorises.
+        for ((((&xi, &yi), &zi), pk), ix) in x
+            .iter()
+            .zip(y)
+            .zip(z)
+            .zip(peak.iter_mut())
+            .zip(idx.iter_mut())
+        {
             let fx = fma(k[0], xi, fma(k[3], yi, fma(k[6], zi, k[9])));
             let fy = fma(k[1], xi, fma(k[4], yi, fma(k[7], zi, k[10])));
             let fz = fma(k[2], xi, fma(k[5], yi, fma(k[8], zi, k[11])));
             let m = fma(fx, fx, fma(fy, fy, fz * fz));
-            let better = m > peak[i];
-            peak[i] = if better { m } else { peak[i] };
-            idx[i] = if better { sf } else { idx[i] };
+            let better = m > *pk;
+            *pk = if better { m } else { *pk };
+            *ix = if better { sf } else { *ix };
         }
     }
 }
