@@ -9,7 +9,7 @@ use gyrofree::io::{
     read_array, read_data, read_kinematics, read_scenario, write_data, write_kinematics, write_text,
 };
 use gyrofree::metrics::BricConstants;
-use gyrofree::metrics::filter::Cfc;
+use gyrofree::metrics::filter::{Cfc, Padding};
 use gyrofree::so3::Vec3;
 use gyrofree::{
     Comparison, Error, Kinematics, Method, Options, compare, reconstruct, truth_kinematics,
@@ -98,6 +98,17 @@ fn parse_bric(s: &str) -> Result<BricConstants, String> {
     }
 }
 
+fn parse_padding(s: &str) -> Result<Padding, String> {
+    match s {
+        "odd" => Ok(Padding::Odd(0.010)),
+        "mirror" => Ok(Padding::Mirror(0.010)),
+        "none" => Ok(Padding::None),
+        other => Err(format!(
+            "unknown padding {other:?} (expected odd, mirror or none)"
+        )),
+    }
+}
+
 fn parse_cfc(s: &str) -> Result<Cfc, String> {
     let n: u32 = s
         .parse()
@@ -154,6 +165,10 @@ struct ReconstructArgs {
     /// Filter ω, α and the specific force with this class after reconstruction.
     #[arg(long, value_name = "CLASS", value_parser = parse_cfc)]
     output_cfc: Option<Cfc>,
+    /// End padding for --cfc/--output-cfc: odd (default; 10 ms odd extension, keeps level and
+    /// slope), mirror (10 ms even extension) or none.
+    #[arg(long, default_value = "odd", value_parser = parse_padding)]
+    padding: Padding,
     /// Append a `quality` column: per-sample consistency of ω with sym P,
     /// ‖sym P − S₀ − hat(ω)²‖ / (|ω|² + rms) (≲ 1 where the record fits a rigid motion).
     #[arg(long)]
@@ -298,7 +313,7 @@ fn reconstruct_cmd(a: &ReconstructArgs) -> Result<(), Error> {
     let mut readings = read_data(&a.data, &array)?;
     if let Some(cfc) = a.cfc {
         warn(
-            gyrofree::filter_readings(&mut readings, cfc)
+            gyrofree::filter_readings(&mut readings, cfc, a.padding)
                 .map_err(|e| with_data_path(e, &a.data))?,
         );
     }
@@ -313,7 +328,10 @@ fn reconstruct_cmd(a: &ReconstructArgs) -> Result<(), Error> {
         kin.quality = None;
     }
     if let Some(cfc) = a.output_cfc {
-        warn(gyrofree::filter_kinematics(&mut kin, cfc).map_err(|e| with_data_path(e, &a.data))?);
+        warn(
+            gyrofree::filter_kinematics(&mut kin, cfc, a.padding)
+                .map_err(|e| with_data_path(e, &a.data))?,
+        );
     }
     write_kinematics(&a.out, &kin)
 }

@@ -17,12 +17,16 @@ fn metrics_error(e: gyrofree_metrics::MetricsError) -> Error {
     Error::Record(e.to_string())
 }
 
-/// Filters every channel of `readings` in place with the J211 class `cfc` (zero phase, default
-/// padding). Returns the low-rate warning when the sampling is below 10 × CFC.
+/// Filters every channel of `readings` in place with the J211 class `cfc` (zero phase, ends padded
+/// as `padding` says; [`Padding::default`] is a 10 ms odd extension). Returns the low-rate warning when the sampling is below 10 × CFC.
 ///
 /// # Errors
 /// [`Error::Record`] for non-uniform sampling or non-finite values.
-pub fn filter_readings(readings: &mut Readings, cfc: Cfc) -> Result<Option<LowRateWarning>, Error> {
+pub fn filter_readings(
+    readings: &mut Readings,
+    cfc: Cfc,
+    padding: Padding,
+) -> Result<Option<LowRateWarning>, Error> {
     let dt = step(&readings.t)?;
     let k = readings.channels;
     let n = readings.len();
@@ -32,7 +36,7 @@ pub fn filter_readings(readings: &mut Readings, cfc: Cfc) -> Result<Option<LowRa
         for (s, c) in column.iter_mut().enumerate() {
             *c = readings.values[s * k + ch];
         }
-        let (y, w) = filter(&column, dt, cfc, Padding::default()).map_err(metrics_error)?;
+        let (y, w) = filter(&column, dt, cfc, padding).map_err(metrics_error)?;
         warning = warning.or(w);
         for (s, v) in y.into_iter().enumerate() {
             readings.values[s * k + ch] = v;
@@ -41,11 +45,16 @@ pub fn filter_readings(readings: &mut Readings, cfc: Cfc) -> Result<Option<LowRa
     Ok(warning)
 }
 
-fn filter_vectors(v: &mut [Vec3], dt: f64, cfc: Cfc) -> Result<Option<LowRateWarning>, Error> {
+fn filter_vectors(
+    v: &mut [Vec3],
+    dt: f64,
+    cfc: Cfc,
+    padding: Padding,
+) -> Result<Option<LowRateWarning>, Error> {
     let mut warning = None;
     for axis in 0..3 {
         let x: Vec<f64> = v.iter().map(|w| w[axis]).collect();
-        let (y, w) = filter(&x, dt, cfc, Padding::default()).map_err(metrics_error)?;
+        let (y, w) = filter(&x, dt, cfc, padding).map_err(metrics_error)?;
         warning = warning.or(w);
         for (o, yi) in v.iter_mut().zip(y) {
             o[axis] = yi;
@@ -58,11 +67,15 @@ fn filter_vectors(v: &mut [Vec3], dt: f64, cfc: Cfc) -> Result<Option<LowRateWar
 ///
 /// # Errors
 /// [`Error::Record`] for non-uniform sampling.
-pub fn filter_kinematics(kin: &mut Kinematics, cfc: Cfc) -> Result<Option<LowRateWarning>, Error> {
+pub fn filter_kinematics(
+    kin: &mut Kinematics,
+    cfc: Cfc,
+    padding: Padding,
+) -> Result<Option<LowRateWarning>, Error> {
     let dt = step(&kin.t)?;
-    let w1 = filter_vectors(&mut kin.omega, dt, cfc)?;
-    let w2 = filter_vectors(&mut kin.alpha, dt, cfc)?;
-    let w3 = filter_vectors(&mut kin.acc, dt, cfc)?;
+    let w1 = filter_vectors(&mut kin.omega, dt, cfc, padding)?;
+    let w2 = filter_vectors(&mut kin.alpha, dt, cfc, padding)?;
+    let w3 = filter_vectors(&mut kin.acc, dt, cfc, padding)?;
     Ok(w1.or(w2).or(w3))
 }
 
