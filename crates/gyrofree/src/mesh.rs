@@ -383,10 +383,10 @@ impl<'a> Tokens<'a> {
 }
 
 fn read_cells(tk: &mut Tokens<'_>, n: usize, npoints: usize) -> Result<Vec<Vec<usize>>, Error> {
-    let mut cells = Vec::with_capacity(n);
+    let mut cells = Vec::with_capacity(n.min(tk.items.len() - tk.pos));
     for _ in 0..n {
         let m = tk.count("cell size")?;
-        let mut c = Vec::with_capacity(m);
+        let mut c = Vec::with_capacity(m.min(tk.items.len() - tk.pos));
         for _ in 0..m {
             let (ln, t) = tk.next("point index")?;
             let i: usize = t
@@ -471,7 +471,8 @@ fn read_vtk(path: &Path, text: &str) -> Result<Mesh, Error> {
                 "POINTS" => {
                     let n = tk.count("number of points")?;
                     let _ty = tk.next("point type")?;
-                    points.reserve(n);
+                    // Never trust a count for an allocation: at most what the file can hold.
+                    points.reserve(n.min((tk.items.len() - tk.pos) / 3));
                     for _ in 0..n {
                         let x = tk.number("x")?;
                         let y = tk.number("y")?;

@@ -384,6 +384,9 @@ pub fn field_peaks(
         source,
     })?;
     let n = readings.len();
+    if n == 0 {
+        return Err(Error::Record("the record has no samples".into()));
+    }
     let mut fields = vec![AccelerationField::default(); n];
     rec.reconstruct_into(&readings.values, &mut fields)
         .map_err(|source| Error::Array {

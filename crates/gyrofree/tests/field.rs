@@ -249,3 +249,22 @@ fn malformed_meshes_are_named_errors() {
         .to_string();
     assert!(e.contains("unknown point-file type"), "{e}");
 }
+
+#[test]
+fn absurd_counts_do_not_allocate_and_empty_records_are_errors() {
+    let e = read_mesh(&write("huge.vtk", b"# vtk DataFile Version 3.0\nt\nASCII\nDATASET POLYDATA\nPOINTS 1000000000000 double\n0 0 0\n")).unwrap_err().to_string();
+    assert!(e.contains("huge.vtk") && e.contains("truncated"), "{e}");
+    let e = read_mesh(&write("huge2.vtk", b"# vtk DataFile Version 3.0\nt\nASCII\nDATASET POLYDATA\nPOINTS 1 double\n0 0 0\nPOLYGONS 1000000000000 4\n3 0 0 0\n")).unwrap_err().to_string();
+    assert!(e.contains("huge2.vtk"), "{e}");
+    let geo = gyrofree::builtin::array();
+    let empty = gyrofree::Readings {
+        t: vec![],
+        values: vec![],
+        channels: geo.len(),
+    };
+    let pts = Points::from_vecs(&[Vec3::zeros()]);
+    let e = gyrofree::field_peaks(&geo, &empty, &pts, false)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no samples"), "{e}");
+}
