@@ -268,31 +268,45 @@ impl DataLayout<'_> {
         };
         let mut row = vec![0.0; k + 1];
         let mut prev_t = f64::NEG_INFINITY;
-        let body = bytes.strip_suffix(b"\n").unwrap_or(bytes);
-        if body.is_empty() {
-            out.lines = usize::from(!bytes.is_empty());
-            return Ok(out);
-        }
-        for (i, raw) in body.split(|&b| b == b'\n').enumerate() {
-            out.lines = i + 1;
-            let line = strip_cr(raw);
+        let len = bytes.len();
+        let mut pos = 0;
+        let mut i = 0; // line index within the block
+        // One pass over the bytes: each line is cut into fields as it is scanned, and only the
+        // needed fields are parsed.
+        while pos < len {
+            let line_no = first_line + i;
+            i += 1;
+            let start = pos;
+            let end = bytes[pos..]
+                .iter()
+                .position(|&b| b == b'\n')
+                .map_or(len, |e| pos + e);
+            pos = end + 1;
+            let line = strip_cr(&bytes[start..end]);
             if is_skipped(line) {
                 continue;
             }
-            let line_no = first_line + i;
             if out.t.is_empty() {
                 out.first_line = line_no;
             }
             let mut fields = 0;
-            for (f, field) in line.split(|&b| b == b',').enumerate() {
-                fields = f + 1;
+            let mut f_start = 0;
+            let n = line.len();
+            while f_start <= n {
+                let f = fields;
+                let f_end = line[f_start..]
+                    .iter()
+                    .position(|&b| b == b',')
+                    .map_or(n, |e| f_start + e);
+                fields += 1;
                 if f > self.last_needed {
                     break;
                 }
                 let s = self.slot[f];
                 if s != usize::MAX {
-                    row[s] = self.value(line_no, f, field)?;
+                    row[s] = self.value(line_no, f, &line[f_start..f_end])?;
                 }
+                f_start = f_end + 1;
             }
             if fields <= self.last_needed {
                 return Err(Error::csv(
@@ -315,6 +329,7 @@ impl DataLayout<'_> {
             out.t.push(t);
             out.values.extend(row[1..].iter().map(|v| v * self.scale));
         }
+        out.lines = i;
         Ok(out)
     }
 

@@ -137,24 +137,50 @@ fn prepare(geometry: &ArrayGeometry, readings: &Readings) -> Result<Prepared, Er
     }
     let x = geometry.reference_point;
     let mut out = Prepared {
-        sym_p: Vec::with_capacity(n),
-        alpha: Vec::with_capacity(n),
-        acc: Vec::with_capacity(n),
+        sym_p: vec![Mat3::zeros(); n],
+        alpha: vec![Vec3::zeros(); n],
+        acc: vec![Vec3::zeros(); n],
     };
-    let mut fields = vec![AccelerationField::default(); CHUNK.min(n)];
-    for chunk in readings.values.chunks(CHUNK * k) {
-        let f = &mut fields[..chunk.len() / k];
-        rec.reconstruct_into(chunk, f)
-            .map_err(|source| Error::Array {
-                path: PathBuf::new(),
-                source,
-            })?;
-        for field in f.iter() {
-            out.sym_p.push(field.sym_p());
-            out.alpha.push(field.alpha());
-            out.acc.push(field.at(&x));
+    // Two halves of the record on two threads, each chunk through a small reused field buffer.
+    let fill = |values: &[f64],
+                sym_p: &mut [Mat3],
+                alpha: &mut [Vec3],
+                acc: &mut [Vec3]|
+     -> Result<(), Error> {
+        let mut fields = vec![AccelerationField::default(); CHUNK.min(sym_p.len()).max(1)];
+        let mut s0 = 0;
+        for chunk in values.chunks(CHUNK * k) {
+            let m = chunk.len() / k;
+            let f = &mut fields[..m];
+            rec.reconstruct_into(chunk, f)
+                .map_err(|source| Error::Array {
+                    path: PathBuf::new(),
+                    source,
+                })?;
+            for (j, field) in f.iter().enumerate() {
+                sym_p[s0 + j] = field.sym_p();
+                alpha[s0 + j] = field.alpha();
+                acc[s0 + j] = field.at(&x);
+            }
+            s0 += m;
         }
-    }
+        Ok(())
+    };
+    let half = n / 2;
+    let (sa, sb) = out.sym_p.split_at_mut(half);
+    let (aa, ab) = out.alpha.split_at_mut(half);
+    let (ca, cb) = out.acc.split_at_mut(half);
+    let (va, vb) = readings.values.split_at(half * k);
+    let (ra, rb) = std::thread::scope(|s| {
+        let h = s.spawn(|| fill(vb, sb, ab, cb));
+        let ra = fill(va, sa, aa, ca);
+        (
+            ra,
+            h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)),
+        )
+    });
+    ra?;
+    rb?;
     Ok(out)
 }
 
