@@ -46,6 +46,19 @@ fn value(c: &[f64], t: &[f64], i: usize, j: usize) -> f64 {
     area * (area / d).powf(1.5)
 }
 
+/// Takes the window `(i, j)` when it beats `best` (strictly: the first maximum is kept).
+#[inline]
+fn consider(best: &mut Hic, c: &[f64], t: &[f64], i: usize, j: usize) {
+    let v = value(c, t, i, j);
+    if v > best.value {
+        *best = Hic {
+            value: v,
+            t1: t[i],
+            t2: t[j],
+        };
+    }
+}
+
 /// Window-length tolerance: a window counts when `t₂ − t₁ ≤ W (1 + 1e-9)` (sample times carry
 /// rounding).
 const WINDOW_TOLERANCE: f64 = 1e-9;
@@ -110,14 +123,7 @@ pub fn hic(t: &[f64], a: &[f64], window: f64) -> Result<Hic, MetricsError> {
             continue;
         }
         for j in i + 1..=end {
-            let v = value(&c, t, i, j);
-            if v > best.value {
-                best = Hic {
-                    value: v,
-                    t1: t[i],
-                    t2: t[j],
-                };
-            }
+            consider(&mut best, &c, t, i, j);
         }
     }
     Ok(best)
@@ -142,14 +148,7 @@ pub fn hic_naive(t: &[f64], a: &[f64], window: f64) -> Result<Hic, MetricsError>
             if t[j] - t[i] > w {
                 continue;
             }
-            let v = value(&c, t, i, j);
-            if v > best.value {
-                best = Hic {
-                    value: v,
-                    t1: t[i],
-                    t2: t[j],
-                };
-            }
+            consider(&mut best, &c, t, i, j);
         }
     }
     Ok(best)

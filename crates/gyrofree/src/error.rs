@@ -50,6 +50,24 @@ pub enum Error {
 }
 
 impl Error {
+    /// The same error with its CSV line number moved by `by` (for text parsed in parts).
+    pub(crate) fn shift_line(self, by: usize) -> Self {
+        match self {
+            Self::Csv {
+                path,
+                line,
+                column,
+                message,
+            } => Self::Csv {
+                path,
+                line: line + by,
+                column,
+                message,
+            },
+            other => other,
+        }
+    }
+
     pub(crate) fn io(path: &Path, e: &std::io::Error) -> Self {
         Self::Io {
             path: path.to_owned(),

@@ -593,20 +593,7 @@ fn parse_blocks<R: std::io::Read>(
         let rb = rb.unwrap_or_else(|p| std::panic::resume_unwind(p));
         let ra = ra?;
         let offset = next_line + ra.lines;
-        let mut rb = rb.map_err(|e| match e {
-            Error::Csv {
-                path,
-                line,
-                column,
-                message,
-            } => Error::Csv {
-                path,
-                line: line + offset,
-                column,
-                message,
-            },
-            other => other,
-        })?;
+        let mut rb = rb.map_err(|e| e.shift_line(offset))?;
         rb.first_line += offset;
         let block_lines = ra.lines + rb.lines;
         if out.t.is_empty() && size > 0 && !eof {

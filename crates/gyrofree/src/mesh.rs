@@ -430,20 +430,7 @@ fn read_vtk(path: &Path, text: &str) -> Result<Mesh, Error> {
     let body: String = text.lines().skip(3).collect::<Vec<_>>().join("\n");
     let mut tk = Tokens::new(path, &body);
     // Token line numbers are relative to line 4 of the file.
-    let shift = |e: Error| match e {
-        Error::Csv {
-            path,
-            line,
-            column,
-            message,
-        } => Error::Csv {
-            path,
-            line: line + 3,
-            column,
-            message,
-        },
-        other => other,
-    };
+    let shift = |e: Error| e.shift_line(3);
     (|| {
         let (ln, kw) = tk.next("DATASET")?;
         if kw != "DATASET" {
