@@ -320,13 +320,11 @@ fn reconstruct_cmd(a: &ReconstructArgs) -> Result<(), Error> {
     let opts = Options {
         method: a.method,
         omega0: a.omega0,
+        skip_quality: !a.quality,
         ..Options::default()
     };
     let mut kin = gyrofree::reconstruct_owned(&array, readings, &opts)
         .map_err(|e| with_data_path(e, &a.data))?;
-    if !a.quality {
-        kin.quality = None;
-    }
     if let Some(cfc) = a.output_cfc {
         warn(
             gyrofree::filter_kinematics(&mut kin, cfc, a.padding)

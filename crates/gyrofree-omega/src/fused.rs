@@ -49,6 +49,8 @@ pub struct FusedOptions {
     /// After the fit, smooth ω with a two-filter (forward–backward) extended Kalman smoother that
     /// uses `hat(ω)² = sym P − S₀` at every sample, so integration noise does not accumulate.
     pub smooth: bool,
+    /// Compute the per-sample [`FusedEstimate::quality`] (left empty when `false`).
+    pub quality: bool,
 }
 
 impl Default for FusedOptions {
@@ -59,6 +61,7 @@ impl Default for FusedOptions {
             max_fit_samples: 20_000,
             max_iterations: 200,
             smooth: true,
+            quality: true,
         }
     }
 }
@@ -98,7 +101,8 @@ pub struct FusedEstimate {
     /// α with the fitted bias removed (rad/s²).
     pub alpha: Vec<Vec3>,
     /// Per-sample quality: `‖sym P − S₀ − hat(ω)²‖_F / (|ω|² + rms_residual)` — about 1 or below
-    /// where the record is consistent with a rigid motion, large where it is not.
+    /// where the record is consistent with a rigid motion, large where it is not. Empty when
+    /// [`FusedOptions::quality`] is off.
     pub quality: Vec<f64>,
 }
 
@@ -392,7 +396,7 @@ pub fn fused(
         omega = smooth(t, sym_p, &s0, &omega, &nz);
         noise = Some(nz);
     }
-    let quality = (0..n)
+    let quality = (0..if opts.quality { n } else { 0 })
         .map(|i| {
             let w = omega[i];
             let r = (sym(&sym_p[i]) - s0 - hat_squared(&w)).norm();

@@ -645,7 +645,7 @@ pub fn write_atomic(
 /// digits). Non-finite values are written as `NaN`/`inf` by the caller's choice only: the writers
 /// of this module refuse them before writing.
 pub fn push_f64(out: &mut String, x: f64) {
-    let mut b = ryu::Buffer::new();
+    let mut b = zmij::Buffer::new();
     out.push_str(b.format(x));
 }
 
@@ -785,7 +785,7 @@ fn check_finite_kinematics(k: &Kinematics) -> Result<(), Error> {
 
 fn format_kinematics_rows(k: &Kinematics, rows: std::ops::Range<usize>, out: &mut String) {
     let quality = k.quality.as_ref();
-    let mut b = ryu::Buffer::new();
+    let mut b = zmij::Buffer::new();
     for i in rows {
         let acc = k.acc[i];
         let vals = [
@@ -1139,5 +1139,44 @@ mod tests {
         let text = csv(3, false);
         let r = read_data_blocks(text.as_bytes(), Path::new("d.csv"), &g, 0, 1 << 20).unwrap();
         assert_eq!(r.values[1], 1.0 * gyrofree_array::STANDARD_GRAVITY);
+    }
+}
+
+#[cfg(test)]
+mod format_tests {
+    use super::push_f64;
+
+    #[test]
+    fn shortest_representation_round_trips() {
+        let mut state = 99u64;
+        let mut s = String::new();
+        for k in 0..300_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let x = if k % 2 == 0 {
+                f64::from_bits(state)
+            } else {
+                (state >> 11) as f64 / (1u64 << 40) as f64 - 1000.0
+            };
+            if !x.is_finite() {
+                continue;
+            }
+            s.clear();
+            push_f64(&mut s, x);
+            let back: f64 = s.parse().unwrap();
+            assert_eq!(back.to_bits(), x.to_bits(), "{x:e} printed as {s}");
+            assert!(s.len() <= 24, "{s}");
+        }
+        for (x, want) in [
+            (0.0, "0.0"),
+            (0.1, "0.1"),
+            (1.0, "1.0"),
+            (-2.5e-7, "-2.5e-7"),
+        ] {
+            s.clear();
+            push_f64(&mut s, x);
+            assert_eq!(s, want);
+        }
     }
 }

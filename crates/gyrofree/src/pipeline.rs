@@ -57,6 +57,8 @@ pub struct Options {
     pub omega0: Option<Vec3>,
     /// Order of the orientation integration (default fourth).
     pub order: Order,
+    /// Skip the per-sample quality figure ([`Kinematics::quality`] is then `None`).
+    pub skip_quality: bool,
 }
 
 /// The reconstructed motion, one entry per sample (the kinematics file of FORMATS.md).
@@ -198,13 +200,25 @@ fn finish(t: Vec<f64>, prepared: Prepared, options: &Options) -> Result<Kinemati
                     "the record has {n} samples; the fused method needs at least 8 (use --method integrate)"
                 )));
             }
-            let est = fused(&t, &sym_p, &raw_alpha, &FusedOptions::default())?;
+            let est = fused(
+                &t,
+                &sym_p,
+                &raw_alpha,
+                &FusedOptions {
+                    quality: !options.skip_quality,
+                    ..FusedOptions::default()
+                },
+            )?;
             (est.omega, est.alpha, est.quality)
         }
         Method::Integrate => {
             let w0 = options.omega0.unwrap_or_else(Vec3::zeros);
             let w = integrate_alpha(&t, &raw_alpha, &w0, Rule::FourthOrder)?;
-            let q = consistency(&sym_p, &w);
+            let q = if options.skip_quality {
+                Vec::new()
+            } else {
+                consistency(&sym_p, &w)
+            };
             (w, raw_alpha, q)
         }
         Method::Sqrt => {
@@ -213,7 +227,11 @@ fn finish(t: Vec<f64>, prepared: Prepared, options: &Options) -> Result<Kinemati
                 .iter()
                 .map(|s| s.omega)
                 .collect();
-            let q = consistency(&sym_p, &w);
+            let q = if options.skip_quality {
+                Vec::new()
+            } else {
+                consistency(&sym_p, &w)
+            };
             (w, raw_alpha, q)
         }
     };
@@ -231,7 +249,7 @@ fn finish(t: Vec<f64>, prepared: Prepared, options: &Options) -> Result<Kinemati
         alpha,
         orientation,
         acc,
-        quality: Some(quality),
+        quality: (!options.skip_quality).then_some(quality),
     })
 }
 
