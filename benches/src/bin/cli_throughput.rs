@@ -100,7 +100,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let bin = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/release/gyrofree");
     if bin.exists() {
         let mut walls = Vec::new();
-        for _ in 0..5 {
+        // Let the page cache write back what the steps above wrote, so it does not compete.
+        let _ = std::process::Command::new("sync").status();
+        std::thread::sleep(std::time::Duration::from_secs(2));
+        for _ in 0..9 {
             let t4 = Instant::now();
             let status = std::process::Command::new(&bin)
                 .args(["reconstruct", "--array"])
@@ -117,8 +120,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         walls.sort_by(f64::total_cmp);
         println!(
-            "gyrofree reconstruct (binary), 5 runs: min {:.3} s, median {:.3} s, max {:.3} s wall",
-            walls[0], walls[2], walls[4]
+            "gyrofree reconstruct (binary), 9 runs: min {:.3} s, median {:.3} s, max {:.3} s wall",
+            walls[0], walls[4], walls[8]
         );
     }
     Ok(())

@@ -640,7 +640,7 @@ pub fn write_atomic(
     })
 }
 
-/// Appends the shortest decimal representation of `x` that reads back to the same `f64` (Ryū:
+/// Appends the shortest decimal representation of `x` that reads back to the same `f64` (zmij:
 /// positional for moderate magnitudes, exponent form otherwise, so no value prints hundreds of
 /// digits). Non-finite values are written as `NaN`/`inf` by the caller's choice only: the writers
 /// of this module refuse them before writing.
