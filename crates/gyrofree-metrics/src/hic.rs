@@ -74,6 +74,19 @@ fn check(t: &[f64], a: &[f64]) -> Result<(), MetricsError> {
     Ok(())
 }
 
+/// What both searches start from: the input checked, an empty best window at the first sample,
+/// the prefix integral and the window length with its tolerance.
+fn start(t: &[f64], a: &[f64], window: f64) -> Result<(Hic, Vec<f64>, f64), MetricsError> {
+    check(t, a)?;
+    let t0 = t.first().copied().unwrap_or(0.0);
+    let best = Hic {
+        value: 0.0,
+        t1: t0,
+        t2: t0,
+    };
+    Ok((best, prefix(t, a), window * (1.0 + WINDOW_TOLERANCE)))
+}
+
 /// HIC over windows of at most `window` seconds; `a` is the resultant acceleration in g.
 ///
 /// # Errors
@@ -88,18 +101,11 @@ fn check(t: &[f64], a: &[f64]) -> Result<(), MetricsError> {
 /// assert!((h.value - 0.015 * 50f64.powf(2.5)).abs() < 1e-9 * h.value);
 /// ```
 pub fn hic(t: &[f64], a: &[f64], window: f64) -> Result<Hic, MetricsError> {
-    check(t, a)?;
+    let (mut best, c, w) = start(t, a, window)?;
     let n = t.len();
-    let mut best = Hic {
-        value: 0.0,
-        t1: t.first().copied().unwrap_or(0.0),
-        t2: t.first().copied().unwrap_or(0.0),
-    };
     if n < 2 {
         return Ok(best);
     }
-    let c = prefix(t, a);
-    let w = window * (1.0 + WINDOW_TOLERANCE);
     let mut end = 0usize; // last index within the window of the current start
     let mut deque: VecDeque<usize> = VecDeque::new(); // indices of a in [i, end], a decreasing
     for i in 0..n - 1 {
@@ -134,15 +140,8 @@ pub fn hic(t: &[f64], a: &[f64], window: f64) -> Result<Hic, MetricsError> {
 /// # Errors
 /// As [`hic`].
 pub fn hic_naive(t: &[f64], a: &[f64], window: f64) -> Result<Hic, MetricsError> {
-    check(t, a)?;
+    let (mut best, c, w) = start(t, a, window)?;
     let n = t.len();
-    let mut best = Hic {
-        value: 0.0,
-        t1: t.first().copied().unwrap_or(0.0),
-        t2: t.first().copied().unwrap_or(0.0),
-    };
-    let c = prefix(t, a);
-    let w = window * (1.0 + WINDOW_TOLERANCE);
     for i in 0..n {
         for j in i + 1..n {
             if t[j] - t[i] > w {

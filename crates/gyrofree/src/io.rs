@@ -649,6 +649,18 @@ pub fn push_f64(out: &mut String, x: f64) {
     out.push_str(b.format(x));
 }
 
+/// Appends `values` as one CSV row (comma separated, shortest round-trip digits, newline).
+pub fn push_row(out: &mut String, values: &[f64]) {
+    let mut b = zmij::Buffer::new();
+    for (j, v) in values.iter().enumerate() {
+        if j > 0 {
+            out.push(',');
+        }
+        out.push_str(b.format(*v));
+    }
+    out.push('\n');
+}
+
 /// The kinematics CSV header (FORMATS.md); an optional `quality` column may follow.
 pub const KINEMATICS_HEADER: &str =
     "t,omega_x,omega_y,omega_z,alpha_x,alpha_y,alpha_z,q_w,q_x,q_y,q_z,acc_x,acc_y,acc_z,acc_mag";
@@ -656,15 +668,15 @@ pub const KINEMATICS_HEADER: &str =
 /// Rows formatted per block by each of the two writer threads.
 const WRITE_BLOCK: usize = 8192;
 
-/// Writes a kinematics CSV atomically, every value at full precision. Rows are formatted and
-/// written by two threads, block by block, each at its own offset of the temporary file.
+/// Writes a kinematics CSV atomically, every value at full precision (see
+/// [`write_kinematics_to`] for how rows are formatted and written).
 ///
 /// # Errors
 /// [`Error::Record`] naming the sample and quantity when a value is not finite (nothing is
 /// written); [`Error::Io`] naming the file.
 pub fn write_kinematics(path: &Path, k: &Kinematics) -> Result<(), Error> {
     check_finite_kinematics(k)?;
-    write_atomic_file(path, |f| write_kinematics_parallel(f, k))
+    write_atomic_file(path, |f| write_kinematics_to(&mut &*f, k))
 }
 
 /// Like [`write_atomic`] but hands the temporary `File` itself to `write` (for positional writes).
@@ -707,8 +719,12 @@ fn temporary_beside(path: &Path) -> (PathBuf, std::io::Result<()>) {
     (dir.join(format!(".{name}.tmp-{}", std::process::id())), ok)
 }
 
-fn write_kinematics_parallel(f: &File, k: &Kinematics) -> std::io::Result<()> {
-    use std::io::Write as _;
+/// Writes a kinematics CSV to any writer: two threads format blocks of rows while a third writes
+/// the previous ones, in order.
+///
+/// # Errors
+/// The writer's I/O errors.
+pub fn write_kinematics_to(w: &mut (impl Write + Send), k: &Kinematics) -> std::io::Result<()> {
     use std::sync::mpsc;
     let header = format!(
         "{KINEMATICS_HEADER}{}\n",
@@ -721,10 +737,9 @@ fn write_kinematics_parallel(f: &File, k: &Kinematics) -> std::io::Result<()> {
     let (recycle, recycled) = mpsc::channel::<String>();
     std::thread::scope(|s| {
         let writer = s.spawn(move || -> std::io::Result<()> {
-            let mut out = f;
-            out.write_all(header.as_bytes())?;
+            w.write_all(header.as_bytes())?;
             for block in from_formatters {
-                let r = out.write_all(block.as_bytes());
+                let r = w.write_all(block.as_bytes());
                 let _ = recycle.send(block);
                 r?;
             }
@@ -785,7 +800,6 @@ fn check_finite_kinematics(k: &Kinematics) -> Result<(), Error> {
 
 fn format_kinematics_rows(k: &Kinematics, rows: std::ops::Range<usize>, out: &mut String) {
     let quality = k.quality.as_ref();
-    let mut b = zmij::Buffer::new();
     for i in rows {
         let acc = k.acc[i];
         let vals = [
@@ -805,50 +819,16 @@ fn format_kinematics_rows(k: &Kinematics, rows: std::ops::Range<usize>, out: &mu
             acc.z,
             acc.norm(),
         ];
-        for (j, v) in vals.iter().enumerate() {
-            if j > 0 {
-                out.push(',');
+        match quality {
+            Some(q) => {
+                let mut row = [0.0; 16];
+                row[..15].copy_from_slice(&vals);
+                row[15] = q[i];
+                push_row(out, &row);
             }
-            out.push_str(b.format(*v));
+            None => push_row(out, &vals),
         }
-        if let Some(q) = quality {
-            out.push(',');
-            out.push_str(b.format(q[i]));
-        }
-        out.push('\n');
     }
-}
-
-/// Writes a kinematics CSV to any writer; rows are formatted by two threads, block by block, and
-/// written in order.
-///
-/// # Errors
-/// The writer's I/O errors.
-pub fn write_kinematics_to(w: &mut impl Write, k: &Kinematics) -> std::io::Result<()> {
-    writeln!(
-        w,
-        "{KINEMATICS_HEADER}{}",
-        if k.quality.is_some() { ",quality" } else { "" }
-    )?;
-    let n = k.t.len();
-    let mut bufs = [String::new(), String::new()];
-    let mut start = 0;
-    while start < n {
-        let mid = (start + WRITE_BLOCK).min(n);
-        let end = (mid + WRITE_BLOCK).min(n);
-        let [a, b] = &mut bufs;
-        a.clear();
-        b.clear();
-        std::thread::scope(|s| {
-            let h = s.spawn(|| format_kinematics_rows(k, mid..end, b));
-            format_kinematics_rows(k, start..mid, a);
-            h.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
-        });
-        w.write_all(a.as_bytes())?;
-        w.write_all(b.as_bytes())?;
-        start = end;
-    }
-    Ok(())
 }
 
 /// Reads a kinematics CSV (the columns of FORMATS.md in any order; others ignored).

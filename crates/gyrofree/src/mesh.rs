@@ -4,7 +4,7 @@
 //! (text formats) or byte offset (binary STL) of what is wrong.
 
 use crate::Error;
-use crate::io::{push_f64, write_atomic};
+use crate::io::{push_f64, push_row, write_atomic};
 use gyrofree_so3::Vec3;
 use std::collections::HashMap;
 use std::io::Write;
@@ -526,13 +526,7 @@ pub fn write_field_csv(
         let mut line = String::new();
         for ((p, a), t) in mesh.points.iter().zip(peak).zip(t_peak) {
             line.clear();
-            for (j, v) in [p.x, p.y, p.z, *a, *t].iter().enumerate() {
-                if j > 0 {
-                    line.push(',');
-                }
-                push_f64(&mut line, *v);
-            }
-            line.push('\n');
+            push_row(&mut line, &[p.x, p.y, p.z, *a, *t]);
             w.write_all(line.as_bytes())?;
         }
         Ok(())
