@@ -3,7 +3,8 @@
 //! Everything the other gyrofree crates need about rotations and 3×3 tensors, with no I/O and no
 //! panics on user data:
 //!
-//! - [`hat`] / [`vee`] (the Hodge dual), [`sym`], [`skew`];
+//! - [`hat`] / [`vee`] (the Hodge dual), [`sym`], [`skew`], and [`Sym3`], a symmetric tensor by its
+//!   six components;
 //! - [`Rotation`]: an element of SO(3) with [`Rotation::exp`] and [`Rotation::log`] accurate at every
 //!   angle (half-angle Rodrigues; the logarithm goes through the quaternion, never `acos` alone),
 //!   composition, inverse, action on vectors and lossless conversion to and from nalgebra's
@@ -17,9 +18,11 @@
 mod error;
 pub mod roots;
 mod rotation;
+mod sym3;
 
 pub use error::So3Error;
 pub use rotation::Rotation;
+pub use sym3::Sym3;
 
 /// 3-vector of `f64` (nalgebra).
 pub type Vec3 = nalgebra::Vector3<f64>;
