@@ -1,13 +1,14 @@
 //! Per-sample costs of α, Algorithm I (exact and approximant), Algorithm II (fourth order), the
 //! fused estimator and an orientation step, and the whole chain from raw readings to (α, ω, Q,
-//! specific force at the reference point) over a 10⁶-sample record in memory.
+//! specific force at the reference point) over a 10⁶-sample record in memory. The target
+//! is per core: run pinned, `taskset -c 0 cargo bench -p gyrofree-benches --bench omega`.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use gyrofree::{Method, Options, Readings, reconstruct};
-use gyrofree_omega::fused::{FusedOptions, fused};
+use gyrofree::{Kinematics, Method, Options, Readings, Workspace, reconstruct, reconstruct_into};
+use gyrofree_omega::fused::{FusedOptions, FusedSeries, FusedWorkspace, fused, fused_in_place};
 use gyrofree_omega::integrate::cumulative_fourth_order;
 use gyrofree_omega::orientation::{Order, OrientationIntegrator};
-use gyrofree_so3::{Mat3, Vec3, hat, hat_squared, roots, sym, vee};
+use gyrofree_so3::{Mat3, Sym3, Vec3, hat, hat_squared, roots, sym, vee};
 use std::hint::black_box;
 
 const N: usize = 1_000_000;
@@ -73,6 +74,30 @@ fn bench(c: &mut Criterion) {
     g.bench_function("fused", |b| {
         b.iter(|| fused(&t, black_box(&s), &a, &FusedOptions::default()))
     });
+    let s6: Vec<Sym3> = s.iter().map(Sym3::from_mat).collect();
+    let (mut ws, mut alpha, mut omega, mut quality) =
+        (FusedWorkspace::default(), a.clone(), Vec::new(), Vec::new());
+    g.bench_function("fused_in_place_reused_buffers", |b| {
+        b.iter(|| {
+            alpha.copy_from_slice(&a);
+            fused_in_place(
+                FusedSeries {
+                    t: &t,
+                    sym_p: black_box(&s6),
+                    alpha: &mut alpha,
+                    omega: &mut omega,
+                    quality: &mut quality,
+                },
+                &FusedOptions {
+                    quality: false,
+                    ..FusedOptions::default()
+                },
+                &mut ws,
+                |_, _, _| {},
+            )
+            .unwrap()
+        })
+    });
     // Whole chain from raw readings of the mouthguard array.
     let array = gyrofree::builtin::array();
     let ref_q = Vec3::new(1.0, -2.0, 9.0);
@@ -85,18 +110,35 @@ fn bench(c: &mut Criterion) {
         values,
         channels: array.len(),
     };
+    // The chain as a caller processing record after record runs it: one thread, workspace and
+    // output reused (no allocation, no page faults), with and without the quality figure; and
+    // the allocating convenience call for comparison.
     for method in [Method::Fused, Method::Integrate] {
-        g.bench_function(format!("whole_chain_{method}"), |b| {
-            b.iter(|| {
-                reconstruct(
-                    &array,
-                    black_box(&readings),
-                    &Options {
-                        method,
-                        ..Options::default()
-                    },
-                )
-            })
+        for skip_quality in [true, false] {
+            let opts = Options {
+                method,
+                skip_quality,
+                ..Options::default()
+            };
+            let (mut ws, mut out) = (Workspace::default(), Kinematics::default());
+            let name = if skip_quality {
+                format!("whole_chain_{method}")
+            } else {
+                format!("whole_chain_{method}_with_quality")
+            };
+            g.bench_function(name, |b| {
+                b.iter(|| {
+                    reconstruct_into(&array, black_box(&readings), &opts, &mut ws, &mut out)
+                        .unwrap();
+                });
+            });
+        }
+        let opts = Options {
+            method,
+            ..Options::default()
+        };
+        g.bench_function(format!("whole_chain_{method}_fresh_allocation"), |b| {
+            b.iter(|| reconstruct(&array, black_box(&readings), &opts));
         });
     }
     g.finish();

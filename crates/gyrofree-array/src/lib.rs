@@ -25,6 +25,6 @@ pub use geometry::{
     AXIS_UNIT_TOLERANCE, ArrayGeometry, ArraySpec, Channel, STANDARD_GRAVITY, SensorSpec,
 };
 pub use reconstruct::{
-    AccelerationField, NoiseGain, Observability, RANK_TOLERANCE, Reconstructor, UNKNOWNS,
-    four_triad_field,
+    AccelerationField, NoiseGain, Observability, RANK_TOLERANCE, Reconstructor, SampleProjector,
+    UNKNOWNS, four_triad_field,
 };

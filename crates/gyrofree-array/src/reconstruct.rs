@@ -1,7 +1,7 @@
 //! Reconstruction of `P` and `q` from channel readings (THEORY §3).
 
 use crate::{ArrayError, ArrayGeometry};
-use gyrofree_so3::{Mat3, Vec3, sym, vee};
+use gyrofree_so3::{Mat3, Sym3, Vec3, sym, vee};
 
 /// Number of unknowns: the 9 entries of `P` (row-major) and the 3 of `q`.
 pub const UNKNOWNS: usize = 12;
@@ -320,6 +320,41 @@ impl Reconstructor {
         &self.columns
     }
 
+    /// The per-sample quantities at body point `x` straight from the readings: see
+    /// [`SampleProjector`].
+    #[must_use]
+    pub fn projector(&self, x: &Vec3) -> SampleProjector {
+        let idx = |i: usize, j: usize| i + 3 * j;
+        let columns = self
+            .columns
+            .iter()
+            .map(|c| {
+                let p = |i: usize, j: usize| c[idx(i, j)];
+                let mut o = [0.0; UNKNOWNS];
+                // sym P: xx, yy, zz, xy, xz, yz.
+                o[0] = p(0, 0);
+                o[1] = p(1, 1);
+                o[2] = p(2, 2);
+                o[3] = 0.5 * (p(0, 1) + p(1, 0));
+                o[4] = 0.5 * (p(0, 2) + p(2, 0));
+                o[5] = 0.5 * (p(1, 2) + p(2, 1));
+                // α = vee(P).
+                o[6] = 0.5 * (p(2, 1) - p(1, 2));
+                o[7] = 0.5 * (p(0, 2) - p(2, 0));
+                o[8] = 0.5 * (p(1, 0) - p(0, 1));
+                // P x + q.
+                for i in 0..3 {
+                    o[9 + i] = p(i, 0) * x.x + p(i, 1) * x.y + p(i, 2) * x.z + c[9 + i];
+                }
+                o
+            })
+            .collect();
+        SampleProjector {
+            columns,
+            channels: self.channels,
+        }
+    }
+
     /// The field `(P, q)` of one sample (the same kernel as [`Reconstructor::reconstruct_into`], so
     /// streaming and batch results are identical bit for bit).
     ///
@@ -512,4 +547,67 @@ pub fn four_triad_field(
     let p = (0..3).fold(Mat3::zeros(), |acc, i| acc + da[i] * dy[i].transpose());
     let q = accelerations[0] - p * positions[0];
     Ok(AccelerationField { p, q })
+}
+
+/// `(sym P, α, f*(x))` of every sample in one mat-vec per sample: the reconstruction composed
+/// once with the linear maps `P ↦ sym P`, `P ↦ vee(P)` and `(P, q) ↦ P x + q`, so nothing else is
+/// computed or stored per sample (what the angular-velocity estimators and the kinematics need).
+/// Equal to [`Reconstructor::reconstruct_into`] followed by those maps to round-off.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SampleProjector {
+    columns: Vec<[f64; UNKNOWNS]>,
+    channels: usize,
+}
+
+impl SampleProjector {
+    /// Calls `sink(sym P, α, f*(x))` for every sample of a sample-major buffer, in order
+    /// (`readings[s·K + k]` is channel `k` of sample `s`, m/s²). Allocates nothing; the same
+    /// run-time kernel choice as [`Reconstructor::reconstruct_into`].
+    ///
+    /// # Errors
+    /// [`ArrayError::BufferLength`] when the length is not a multiple of the channel count.
+    ///
+    /// # Examples
+    /// ```
+    /// use gyrofree_array::{ArrayGeometry, Reconstructor};
+    /// use gyrofree_so3::{sym, vee, Mat3, Sym3, Vec3};
+    /// let pos = [Vec3::zeros(), Vec3::new(0.03, 0.0, 0.0), Vec3::new(0.0, 0.03, 0.0), Vec3::new(0.0, 0.0, 0.03)];
+    /// let geo = ArrayGeometry::triads("tetra", &pos, &[Mat3::identity(); 4], Vec3::zeros());
+    /// let p = Mat3::new(-4.0, 1.0, 2.0, 3.0, -5.0, 0.5, -1.0, 0.2, -3.0);
+    /// let q = Vec3::new(0.1, -9.8, 3.0);
+    /// let x = Vec3::new(0.01, 0.02, -0.05);
+    /// let mut got = Vec::new();
+    /// Reconstructor::new(&geo).unwrap().projector(&x)
+    ///     .project_each(&geo.ideal_readings(&p, &q), |s, a, f| got.push((s, a, f))).unwrap();
+    /// approx::assert_relative_eq!(got[0].0.to_mat(), sym(&p), epsilon = 1e-12);
+    /// approx::assert_relative_eq!(got[0].1, vee(&p), epsilon = 1e-12);
+    /// approx::assert_relative_eq!(got[0].2, p * x + q, epsilon = 1e-12);
+    /// ```
+    pub fn project_each(
+        &self,
+        readings: &[f64],
+        mut sink: impl FnMut(Sym3, Vec3, Vec3),
+    ) -> Result<(), ArrayError> {
+        if self.channels == 0 || !readings.len().is_multiple_of(self.channels) {
+            return Err(ArrayError::BufferLength {
+                expected: readings.len().div_ceil(self.channels.max(1)) * self.channels,
+                found: readings.len(),
+            });
+        }
+        crate::simd::map_batch(&self.columns, readings, |o| {
+            sink(
+                Sym3 {
+                    xx: o[0],
+                    yy: o[1],
+                    zz: o[2],
+                    xy: o[3],
+                    xz: o[4],
+                    yz: o[5],
+                },
+                Vec3::new(o[6], o[7], o[8]),
+                Vec3::new(o[9], o[10], o[11]),
+            );
+        });
+        Ok(())
+    }
 }

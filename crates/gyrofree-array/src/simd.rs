@@ -6,13 +6,13 @@ use crate::AccelerationField;
 use crate::reconstruct::UNKNOWNS;
 
 #[inline(always)]
-fn kernel<const FMA: bool>(
+fn kernel<const FMA: bool, F: FnMut(&[f64; UNKNOWNS])>(
     columns: &[[f64; UNKNOWNS]],
     readings: &[f64],
-    out: &mut [AccelerationField],
+    mut sink: F,
 ) {
     let k = columns.len();
-    for (sample, o) in readings.chunks_exact(k).zip(out.iter_mut()) {
+    for sample in readings.chunks_exact(k) {
         let mut t = [0.0f64; UNKNOWNS];
         for (c, &m) in columns.iter().zip(sample) {
             for i in 0..UNKNOWNS {
@@ -23,14 +23,38 @@ fn kernel<const FMA: bool>(
                 };
             }
         }
-        *o = AccelerationField::from_theta(&t);
+        sink(&t);
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn kernel_avx2_fma(columns: &[[f64; UNKNOWNS]], readings: &[f64], out: &mut [AccelerationField]) {
-    kernel::<true>(columns, readings, out);
+fn kernel_avx2_fma<F: FnMut(&[f64; UNKNOWNS])>(
+    columns: &[[f64; UNKNOWNS]],
+    readings: &[f64],
+    sink: F,
+) {
+    kernel::<true, F>(columns, readings, sink);
+}
+
+/// `sink(Σₖ columns[k] · readings[s·K + k])` for every sample `s` in order (K = `columns.len()`,
+/// a non-zero divisor of the length, already checked).
+pub(crate) fn map_batch(
+    columns: &[[f64; UNKNOWNS]],
+    readings: &[f64],
+    sink: impl FnMut(&[f64; UNKNOWNS]),
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        #[allow(unsafe_code)]
+        // SAFETY: the CPU supports AVX2 and FMA (checked just above), the only precondition of
+        // calling a function compiled with those target features.
+        unsafe {
+            kernel_avx2_fma(columns, readings, sink);
+        }
+        return;
+    }
+    kernel::<false, _>(columns, readings, sink);
 }
 
 /// `out[s] = from_theta(Σₖ columns[k] · readings[s·K + k])`, lengths already checked.
@@ -39,15 +63,10 @@ pub(crate) fn reconstruct_batch(
     readings: &[f64],
     out: &mut [AccelerationField],
 ) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-        #[allow(unsafe_code)]
-        // SAFETY: the CPU supports AVX2 and FMA (checked just above), the only precondition of
-        // calling a function compiled with those target features.
-        unsafe {
-            kernel_avx2_fma(columns, readings, out);
+    let mut o = out.iter_mut();
+    map_batch(columns, readings, |t| {
+        if let Some(o) = o.next() {
+            *o = AccelerationField::from_theta(t);
         }
-        return;
-    }
-    kernel::<false>(columns, readings, out);
+    });
 }

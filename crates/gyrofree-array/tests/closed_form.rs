@@ -180,3 +180,56 @@ fn six_triads_agree_with_every_four_triad_subset() {
     }
     assert!(subsets >= 10, "only {subsets} well-posed subsets");
 }
+
+/// The projected kernel gives sym P, α and the specific force at a body point straight from the
+/// readings: against the closed-form truth to 1e-12 of ‖P‖ (sym P, α) and of |f*(x)|, over random
+/// geometries and points.
+#[test]
+fn projected_samples_match_the_closed_form() {
+    use gyrofree_so3::{Sym3, sym, vee};
+    let mut rng = SplitMix64(77);
+    let (mut worst_s, mut worst_a, mut worst_f) = (0.0f64, 0.0f64, 0.0f64);
+    for case in 0..200 {
+        let n = 4 + case % 3;
+        let (pos, axes) = random_array(&mut rng, n, 0.03);
+        let geo = ArrayGeometry::triads("random", &pos, &axes, Vec3::zeros());
+        let x = rng.vec3(0.08);
+        let proj = Reconstructor::new(&geo).unwrap().projector(&x);
+        let motion = ClosedFormMotion::random(&mut rng, 30.0, 200.0, 500.0, false);
+        let g = Vec3::from(G);
+        let states: Vec<_> = (0..5)
+            .map(|_| motion.state(rng.uniform(0.0, 0.06)))
+            .collect();
+        let readings: Vec<f64> = states
+            .iter()
+            .flat_map(|st| {
+                geo.channels
+                    .iter()
+                    .map(|c| c.direction.dot(&st.specific_force(&c.position, &g)))
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let mut k = 0;
+        proj.project_each(&readings, |s, a, f| {
+            let st = &states[k];
+            k += 1;
+            let want_s = Sym3::from_mat(&sym(&st.p));
+            worst_s = worst_s.max((s - want_s).norm() / st.p.norm());
+            worst_a = worst_a.max((a - vee(&st.p)).norm() / st.p.norm());
+            let want_f = st.specific_force(&x, &g);
+            worst_f = worst_f.max((f - want_f).norm() / want_f.norm());
+        })
+        .unwrap();
+        assert_eq!(k, states.len());
+    }
+    eprintln!("projected: sym P {worst_s:e}, α {worst_a:e}, f*(x) {worst_f:e}");
+    assert!(worst_s <= 1e-12 && worst_a <= 1e-12 && worst_f <= 1e-12);
+    let geo = ArrayGeometry::triads(
+        "random",
+        &random_array(&mut rng, 4, 0.03).0,
+        &[Mat3::identity(); 4],
+        Vec3::zeros(),
+    );
+    let proj = Reconstructor::new(&geo).unwrap().projector(&Vec3::zeros());
+    assert!(proj.project_each(&[0.0; 13], |_, _, _| {}).is_err());
+}

@@ -27,9 +27,21 @@
 //! [`FusedOptions::max_fit_samples`] evenly spaced samples, while `I(t)` is always integrated at the
 //! full rate, so long records cost O(N) plus a bounded fit.
 
-use crate::integrate::cumulative;
+//!
+//! # Smoother
+//! After the fit, a two-filter extended Kalman smoother corrects the integration noise that the fit
+//! (three constants for ω) cannot: see [`FusedOptions::smooth`]. On records longer than
+//! [`MAX_SMOOTH_CELLS`] samples it works on cells of consecutive samples, each cell contributing
+//! all its measurements through exact sufficient statistics, so no sample is discarded.
+//!
+//! # Cost
+//! One thread, O(N) with small constants: the record is read a few times (integral, smoother
+//! statistics, output), the fit and the filters work on bounded subsets. [`fused_in_place`] with a
+//! reused [`FusedWorkspace`] allocates nothing on repeated calls.
+
+use crate::integrate::cumulative_checked_times;
 use crate::{OmegaError, check_len, check_times};
-use gyrofree_so3::{Mat3, Vec3, hat_squared, roots::skew_square_approx, sym};
+use gyrofree_so3::{Mat3, Sym3, Vec3, roots::skew_square_approx};
 use nalgebra::{SMatrix, SVector};
 
 type M12 = SMatrix<f64, 12, 12>;
@@ -51,6 +63,9 @@ pub struct FusedOptions {
     pub smooth: bool,
     /// Compute the per-sample [`FusedEstimate::quality`] (left empty when `false`).
     pub quality: bool,
+    /// The smoother works on at most this many cells of consecutive samples (default
+    /// [`MAX_SMOOTH_CELLS`]); see there.
+    pub max_smooth_cells: usize,
 }
 
 impl Default for FusedOptions {
@@ -62,6 +77,7 @@ impl Default for FusedOptions {
             max_iterations: 200,
             smooth: true,
             quality: true,
+            max_smooth_cells: MAX_SMOOTH_CELLS,
         }
     }
 }
@@ -106,46 +122,82 @@ pub struct FusedEstimate {
     pub quality: Vec<f64>,
 }
 
-const W_OFF: f64 = std::f64::consts::SQRT_2;
-/// (row, col, weight) of the 6 independent components of a symmetric matrix, weighted so the sum
-/// of squares is the Frobenius norm.
-const COMPONENTS: [(usize, usize, f64); 6] = [
-    (0, 0, 1.0),
-    (1, 1, 1.0),
-    (2, 2, 1.0),
-    (0, 1, W_OFF),
-    (0, 2, W_OFF),
-    (1, 2, W_OFF),
-];
+/// Reusable memory of [`fused_in_place`]: the fit subsample, the smoother's cells and filters.
+/// Keeping one across calls makes repeated estimates allocation-free.
+#[derive(Debug, Clone, Default)]
+pub struct FusedWorkspace {
+    fit_t: Vec<f64>,
+    fit_s: Vec<Sym3>,
+    fit_i: Vec<Vec3>,
+    fit_idx: Vec<usize>,
+    scratch: Vec<f64>,
+    cells: Vec<Cell>,
+    forward: Vec<(Vec3, Mat3)>,
+    corr: Vec<Vec3>,
+}
 
-/// `d hat(ω)²_c / dω` for each component c.
-fn d_hat_squared(w: &Vec3) -> [[f64; 3]; 6] {
+/// `∂ hat(ω)²_c / ∂ω` (unweighted) for the components c = xx, yy, zz, xy, xz, yz.
+fn d_hat_squared(w: &Vec3) -> [Vec3; 6] {
     let (x, y, z) = (w.x, w.y, w.z);
     [
-        [0.0, -2.0 * y, -2.0 * z],
-        [-2.0 * x, 0.0, -2.0 * z],
-        [-2.0 * x, -2.0 * y, 0.0],
-        [y, x, 0.0],
-        [z, 0.0, x],
-        [0.0, z, y],
+        Vec3::new(0.0, -2.0 * y, -2.0 * z),
+        Vec3::new(-2.0 * x, 0.0, -2.0 * z),
+        Vec3::new(-2.0 * x, -2.0 * y, 0.0),
+        Vec3::new(y, x, 0.0),
+        Vec3::new(z, 0.0, x),
+        Vec3::new(0.0, z, y),
     ]
 }
 
+/// Squared Frobenius weights of the components xx, yy, zz, xy, xz, yz.
+const W2: [f64; 6] = [1.0, 1.0, 1.0, 2.0, 2.0, 2.0];
+
+fn sym_components(s: &Sym3) -> [f64; 6] {
+    [s.xx, s.yy, s.zz, s.xy, s.xz, s.yz]
+}
+
+/// `M = 2 a I + 6 F` for a scalar `a` and a symmetric `F`: with `H = ∂ hat(ω)²/∂ω` in the
+/// Frobenius metric, `HᵀH = 2|ω|² I + 6 ω ωᵀ`, so sums of `HᵀH` need only `Σ|ω|²` and `Σ ω ωᵀ`.
+fn hth(a: f64, f: &Sym3) -> Mat3 {
+    (Sym3::scalar(2.0 * a) + *f * 6.0).to_mat()
+}
+
 struct Problem<'a> {
-    t: Vec<f64>,
-    s: Vec<Mat3>,
-    integral: Vec<Vec3>,
+    t: &'a [f64],
+    s: &'a [Sym3],
+    integral: &'a [Vec3],
+    /// Every `step`-th sample of the slices enters.
+    step: usize,
     opts: &'a FusedOptions,
 }
 
-fn unpack(x: &V12) -> (Vec3, Vec3, Mat3) {
+fn unpack(x: &V12) -> (Vec3, Vec3, Sym3) {
     let w0 = Vec3::new(x[0], x[1], x[2]);
     let b = Vec3::new(x[3], x[4], x[5]);
-    let s0 = Mat3::new(x[6], x[9], x[10], x[9], x[7], x[11], x[10], x[11], x[8]);
+    let s0 = Sym3 {
+        xx: x[6],
+        yy: x[7],
+        zz: x[8],
+        xy: x[9],
+        xz: x[10],
+        yz: x[11],
+    };
     (w0, b, s0)
 }
 
 impl Problem<'_> {
+    fn samples(&self) -> impl Iterator<Item = ((&f64, &Sym3), &Vec3)> {
+        self.t
+            .iter()
+            .zip(self.s)
+            .zip(self.integral)
+            .step_by(self.step)
+    }
+
+    fn len(&self) -> usize {
+        self.t.len().div_ceil(self.step)
+    }
+
     fn active(&self) -> [bool; 12] {
         let mut a = [true; 12];
         for item in a.iter_mut().take(6).skip(3) {
@@ -159,73 +211,68 @@ impl Problem<'_> {
 
     fn cost(&self, x: &V12) -> f64 {
         let (w0, b, s0) = unpack(x);
-        self.t
-            .iter()
-            .zip(&self.s)
-            .zip(&self.integral)
-            .map(|((&t, s), i)| (s - s0 - hat_squared(&(w0 + i - b * t))).norm_squared())
+        self.samples()
+            .map(|((&t, s), i)| (*s - s0 - Sym3::hat_squared(&(w0 + i - b * t))).norm_squared())
             .sum()
     }
 
-    /// JᵀJ and Jᵀr at `x`, with the cost. Each residual row is `[g, −t g, −w e_c]` with
-    /// `g = −w ∂hat(ω)²_c/∂ω`, so per sample only `M = Σ_c g gᵀ` (3×3), `Σ_c g r_c` and the six
-    /// `g_c` are accumulated into the blocks of JᵀJ.
+    /// JᵀJ and Jᵀr at `x`, with the cost, in closed form. With `f = ω₀ + I − b t` and the
+    /// residual `r = s − S₀ − hat(f)²`, the Jacobian rows are `[−H, t H, −w_c e_c]` and
+    ///
+    /// ```text
+    /// HᵀH = 2|f|² I + 6 f fᵀ,   Hᵀr = 2 (r − tr(r) I) f,   Σ H = H(Σ f)   (H is linear in f)
+    /// ```
+    ///
+    /// so per sample only `|f|²`, `f fᵀ`, `f`, `(r − tr r I) f` and `r`, weighted by 1, t, t², are
+    /// summed.
     fn normal_equations(&self, x: &V12) -> (M12, V12, f64) {
         let (w0, b, s0) = unpack(x);
-        let mut aa = Mat3::zeros(); // Σ M
-        let mut ab = Mat3::zeros(); // Σ t M
-        let mut bb = Mat3::zeros(); // Σ t² M
-        let mut ra = Vec3::zeros(); // Σ Σ_c g r_c
-        let mut rb = Vec3::zeros(); // Σ t Σ_c g r_c
-        let mut ga = [Vec3::zeros(); 6]; // Σ g_c w_c
-        let mut gb = [Vec3::zeros(); 6]; // Σ t g_c w_c
-        let mut rs = [0.0; 6]; // Σ w_c r_c
-        let mut cost = 0.0;
-        for ((&t, s), i) in self.t.iter().zip(&self.s).zip(&self.integral) {
+        let (mut a, mut f, mut sf) = ([0.0; 3], [Sym3::default(); 3], [Vec3::zeros(); 2]);
+        let (mut g, mut sr, mut cost) = ([Vec3::zeros(); 2], Sym3::default(), 0.0);
+        for ((&t, s), i) in self.samples() {
             let w = w0 + i - b * t;
-            let r = s - s0 - hat_squared(&w);
-            let d = d_hat_squared(&w);
-            let mut m = Mat3::zeros();
-            let mut gr = Vec3::zeros();
-            for (c, &(ri, ci, wt)) in COMPONENTS.iter().enumerate() {
-                let rc = wt * r[(ri, ci)];
-                cost += rc * rc;
-                let g = Vec3::new(d[c][0], d[c][1], d[c][2]) * (-wt);
-                m += g * g.transpose();
-                gr += g * rc;
-                ga[c] += g * wt;
-                gb[c] += g * (wt * t);
-                rs[c] += wt * rc;
-            }
-            aa += m;
-            ab += m * t;
-            bb += m * (t * t);
-            ra += gr;
-            rb += gr * t;
+            let r = *s - s0 - Sym3::hat_squared(&w);
+            let n2 = w.norm_squared();
+            let ff = Sym3::outer(&w);
+            let u = r.mul_vec(&w) - w * r.trace();
+            cost += r.norm_squared();
+            let tt = t * t;
+            a[0] += n2;
+            a[1] += n2 * t;
+            a[2] += n2 * tt;
+            f[0] += ff;
+            f[1] += ff * t;
+            f[2] += ff * tt;
+            sf[0] += w;
+            sf[1] += w * t;
+            g[0] += u;
+            g[1] += u * t;
+            sr += r;
         }
         let mut jtj = M12::zeros();
         let mut jtr = V12::zeros();
+        let (m0, m1, m2) = (hth(a[0], &f[0]), hth(a[1], &f[1]), hth(a[2], &f[2]));
         for i in 0..3 {
             for j in 0..3 {
-                jtj[(i, j)] = aa[(i, j)];
-                jtj[(i, 3 + j)] = -ab[(i, j)];
-                jtj[(3 + i, j)] = -ab[(i, j)];
-                jtj[(3 + i, 3 + j)] = bb[(i, j)];
+                jtj[(i, j)] = m0[(i, j)];
+                jtj[(i, 3 + j)] = -m1[(i, j)];
+                jtj[(3 + i, j)] = -m1[(i, j)];
+                jtj[(3 + i, 3 + j)] = m2[(i, j)];
             }
-            jtr[i] = ra[i];
-            jtr[3 + i] = -rb[i];
+            jtr[i] = -2.0 * g[0][i];
+            jtr[3 + i] = 2.0 * g[1][i];
         }
+        let (d0, d1) = (d_hat_squared(&sf[0]), d_hat_squared(&sf[1]));
+        let rc = sym_components(&sr);
         for c in 0..6 {
-            // Row of S₀_c is −w_c: cross terms with ω₀ are −Σ g w_c, with b +Σ t g w_c.
             for k in 0..3 {
-                jtj[(k, 6 + c)] = -ga[c][k];
-                jtj[(6 + c, k)] = -ga[c][k];
-                jtj[(3 + k, 6 + c)] = gb[c][k];
-                jtj[(6 + c, 3 + k)] = gb[c][k];
+                jtj[(k, 6 + c)] = W2[c] * d0[c][k];
+                jtj[(6 + c, k)] = W2[c] * d0[c][k];
+                jtj[(3 + k, 6 + c)] = -W2[c] * d1[c][k];
+                jtj[(6 + c, 3 + k)] = -W2[c] * d1[c][k];
             }
-            let wc = COMPONENTS[c].2;
-            jtj[(6 + c, 6 + c)] = wc * wc * self.t.len() as f64;
-            jtr[6 + c] = -rs[c];
+            jtj[(6 + c, 6 + c)] = W2[c] * self.len() as f64;
+            jtr[6 + c] = -W2[c] * rc[c];
         }
         (jtj, jtr, cost)
     }
@@ -292,6 +339,8 @@ impl Problem<'_> {
 
 /// Runs the fused estimator over a record of `sym P` and α samples at times `t`.
 ///
+/// A convenience form of [`fused_in_place`] (which it calls) that allocates its outputs.
+///
 /// # Errors
 /// [`OmegaError::TooFewSamples`] below 8 samples, and the input errors of
 /// [`crate::integrate::cumulative`] and of mismatched lengths or non-finite `sym P`.
@@ -314,6 +363,68 @@ pub fn fused(
     alpha: &[Vec3],
     opts: &FusedOptions,
 ) -> Result<FusedEstimate, OmegaError> {
+    let s: Vec<Sym3> = sym_p.iter().map(Sym3::from_mat).collect();
+    let mut alpha = alpha.to_vec();
+    let (mut omega, mut quality) = (Vec::new(), Vec::new());
+    let fit = fused_in_place(
+        FusedSeries {
+            t,
+            sym_p: &s,
+            alpha: &mut alpha,
+            omega: &mut omega,
+            quality: &mut quality,
+        },
+        opts,
+        &mut FusedWorkspace::default(),
+        |_, _, _| {},
+    )?;
+    Ok(FusedEstimate {
+        fit,
+        omega,
+        alpha,
+        quality,
+    })
+}
+
+/// The series of one record for [`fused_in_place`]: inputs, and outputs written in place.
+#[derive(Debug)]
+pub struct FusedSeries<'a> {
+    /// Sample times (s), strictly increasing.
+    pub t: &'a [f64],
+    /// `sym P` at every sample (1/s²).
+    pub sym_p: &'a [Sym3],
+    /// α at every sample in (rad/s²); the bias-corrected α out.
+    pub alpha: &'a mut [Vec3],
+    /// ω at every sample out (rad/s; cleared first, its capacity reused).
+    pub omega: &'a mut Vec<Vec3>,
+    /// The per-sample quality out (cleared first; left empty when [`FusedOptions::quality`] is
+    /// off).
+    pub quality: &'a mut Vec<f64>,
+}
+
+/// The fused estimator writing into the caller's buffers ([`FusedSeries`]). With the same
+/// `workspace` and buffers across calls on records of similar length, nothing is allocated.
+/// Results equal [`fused`]'s bit for bit.
+///
+/// `sink(k, ω, α)` is called for every sample in order, from the pass that writes ω and the
+/// bias-corrected α, so a caller can derive more per-sample outputs (the orientation, say) while
+/// the sample is in cache. On an error the output buffers hold unspecified values.
+///
+/// # Errors
+/// As [`fused`].
+pub fn fused_in_place(
+    series: FusedSeries<'_>,
+    opts: &FusedOptions,
+    ws: &mut FusedWorkspace,
+    mut sink: impl FnMut(usize, &Vec3, &Vec3),
+) -> Result<FusedFit, OmegaError> {
+    let FusedSeries {
+        t,
+        sym_p,
+        alpha,
+        omega,
+        quality,
+    } = series;
     let n = t.len();
     if n < 8 {
         return Err(OmegaError::TooFewSamples {
@@ -324,30 +435,44 @@ pub fn fused(
     }
     check_times(t)?;
     check_len("sym P", n, sym_p.len())?;
-    for (i, s) in sym_p.iter().enumerate() {
-        if s.iter().any(|x| !x.is_finite()) {
-            return Err(OmegaError::NonFinite {
-                index: i,
-                what: "sym P",
-            });
-        }
-    }
-    let integral = cumulative(t, alpha)?;
+    // ω(t) − ω₀ = I(t) = ∫α, held in `omega` until the fitted constants turn it into ω.
+    cumulative_checked_times(t, alpha, omega)?;
+    let integral: &[Vec3] = omega;
     let t0 = t[0];
     let stride = n.div_ceil(opts.max_fit_samples.max(8));
-    let idx: Vec<usize> = (0..n).step_by(stride).collect();
-    let problem = Problem {
-        t: idx.iter().map(|&i| t[i] - t0).collect(),
-        s: idx.iter().map(|&i| sym(&sym_p[i])).collect(),
-        integral: idx.iter().map(|&i| integral[i]).collect(),
+    ws.fit_idx.clear();
+    ws.fit_idx.extend((0..n).step_by(stride));
+    ws.fit_t.clear();
+    ws.fit_t.extend(ws.fit_idx.iter().map(|&i| t[i] - t0));
+    ws.fit_s.clear();
+    ws.fit_s.extend(ws.fit_idx.iter().map(|&i| sym_p[i]));
+    ws.fit_i.clear();
+    ws.fit_i.extend(ws.fit_idx.iter().map(|&i| integral[i]));
+    if !ws.fit_s.iter().all(Sym3::is_finite) {
+        return Err(first_non_finite(sym_p));
+    }
+    // Coarse to fine: both sign branches on at most COARSE_FIT_SAMPLES of the fitted samples, the
+    // better one refined on all of them.
+    let coarse_step = ws.fit_t.len().div_ceil(COARSE_FIT_SAMPLES).max(1);
+    let fine = Problem {
+        t: &ws.fit_t,
+        s: &ws.fit_s,
+        integral: &ws.fit_i,
+        step: 1,
         opts,
     };
-    // Seeds: Algorithm I at the sample of largest |ω|, both signs.
-    let (best_i, best) = idx
+    let coarse = Problem {
+        step: coarse_step,
+        ..fine
+    };
+    // Seeds: Algorithm I at the sample of largest |ω| (tr hat(ω)² = −2|ω|²), both signs.
+    let best_i = ws
+        .fit_idx
         .iter()
-        .map(|&i| (i, skew_square_approx(&sym_p[i])))
-        .max_by(|a, b| a.1.mu.total_cmp(&b.1.mu))
-        .unwrap_or((0, skew_square_approx(&sym_p[0])));
+        .copied()
+        .max_by(|&a, &b| (-sym_p[a].trace()).total_cmp(&-sym_p[b].trace()))
+        .unwrap_or(0);
+    let best = skew_square_approx(&sym_p[best_i].to_mat());
     let seed = |sign: f64| {
         let w0 = best.omega * sign - integral[best_i];
         let mut x = V12::zeros();
@@ -356,17 +481,14 @@ pub fn fused(
         x[2] = w0.z;
         x
     };
-    // The two sign branches are independent fits: one thread each.
-    let mut runs = std::thread::scope(|s| {
-        let h = s.spawn(|| problem.solve(seed(-1.0)));
-        let plus = problem.solve(seed(1.0));
-        vec![
-            plus,
-            h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)),
-        ]
-    });
-    runs.sort_by(|a, b| a.1.total_cmp(&b.1));
-    let (x, cost, iterations) = runs[0];
+    let plus = coarse.solve(seed(1.0));
+    let minus = coarse.solve(seed(-1.0));
+    let (mut x, mut cost, mut iterations) = if minus.1 < plus.1 { minus } else { plus };
+    if coarse_step > 1 {
+        let (xf, cf, itf) = fine.solve(x);
+        (x, cost, iterations) = (xf, cf, iterations + itf);
+    }
+    let problem = fine;
     let (w0, b, s0) = unpack(&x);
     // Sign diagnostic: the same fit with ω mirrored at t* (ω(t*) → −ω(t*)).
     let t_star = t[best_i] - t0;
@@ -384,41 +506,102 @@ pub fn fused(
     } else {
         1.0
     };
-    let rms_residual = (cost / problem.t.len() as f64).sqrt();
-    let alpha_c: Vec<Vec3> = alpha.iter().map(|a| a - b).collect();
-    let mut omega: Vec<Vec3> = (0..n).map(|i| w0 + integral[i] - b * (t[i] - t0)).collect();
+    let samples_used = problem.len();
+    let rms_residual = (cost / samples_used as f64).sqrt();
+    let fitted = Fitted {
+        t0,
+        w0,
+        b,
+        s0,
+        floor: rms_residual.max(f64::MIN_POSITIVE),
+    };
     let mut noise = None;
     if opts.smooth {
-        let mut nz = NoiseLevels::estimate(&problem.s, &alpha_c);
+        let mut nz = NoiseLevels::estimate(&ws.fit_s, &ws.fit_idx, alpha, &mut ws.scratch);
         // The fit's own residual bounds how well the model explains sym P (quadrature, rounding):
         // never trust a single component more than that.
         nz.sym_var = nz.sym_var.max(rms_residual * rms_residual / 6.0);
-        omega = smooth(t, sym_p, &s0, &omega, &nz);
+        smooth(t, sym_p, &fitted, omega, &nz, opts.max_smooth_cells, ws)?;
         noise = Some(nz);
+    } else {
+        ws.cells.clear();
+        ws.corr.clear();
+        if !opts.quality && !sym_p.iter().all(Sym3::is_finite) {
+            return Err(first_non_finite(sym_p));
+        }
     }
-    let quality = (0..if opts.quality { n } else { 0 })
-        .map(|i| {
-            let w = omega[i];
-            let r = (sym(&sym_p[i]) - s0 - hat_squared(&w)).norm();
-            r / (w.norm_squared() + rms_residual).max(f64::MIN_POSITIVE)
-        })
-        .collect();
-    Ok(FusedEstimate {
-        fit: FusedFit {
-            omega0: w0,
-            alpha_bias: b,
-            sym_offset: s0,
-            rms_residual,
-            sign_margin,
-            samples_used: problem.t.len(),
-            iterations,
-            sym_noise: noise.map_or(0.0, |n| n.sym_var.sqrt()),
-            alpha_noise: noise.map_or(0.0, |n| n.alpha_var.sqrt()),
-        },
-        omega,
-        alpha: alpha_c,
-        quality,
+    // One pass writes ω = ω_fit + δ, the bias-corrected α and the quality.
+    quality.clear();
+    if opts.quality {
+        quality.reserve(n);
+    }
+    for_each_correction(&ws.cells, &ws.corr, n, |k, c| {
+        let w = fitted.omega(&omega[k], t[k]) + c;
+        omega[k] = w;
+        let a = alpha[k] - b;
+        alpha[k] = a;
+        if opts.quality {
+            quality.push(fitted.quality(&w, &sym_p[k]));
+        }
+        sink(k, &w, &a);
+    });
+    if opts.quality && !quality.iter().all(|q| q.is_finite()) {
+        return Err(first_non_finite(sym_p));
+    }
+    Ok(FusedFit {
+        omega0: w0,
+        alpha_bias: b,
+        sym_offset: s0.to_mat(),
+        rms_residual,
+        sign_margin,
+        samples_used,
+        iterations,
+        sym_noise: noise.map_or(0.0, |n| n.sym_var.sqrt()),
+        alpha_noise: noise.map_or(0.0, |n| n.alpha_var.sqrt()),
     })
+}
+
+/// Both sign branches are fitted on at most this many samples; the better one is then refined on
+/// all the fitted samples (from so close a start that it takes a few iterations).
+const COARSE_FIT_SAMPLES: usize = 2000;
+
+/// The fitted constants as the passes over the record use them.
+struct Fitted {
+    t0: f64,
+    w0: Vec3,
+    b: Vec3,
+    s0: Sym3,
+    /// `max(rms residual, MIN_POSITIVE)`, the quality's floor.
+    floor: f64,
+}
+
+impl Fitted {
+    /// `ω_fit = ω₀ + I − b (t − t₀)`.
+    #[inline]
+    fn omega(&self, integral: &Vec3, t: f64) -> Vec3 {
+        self.w0 + integral - self.b * (t - self.t0)
+    }
+
+    /// `‖sym P − S₀ − hat(ω)²‖_F / (|ω|² + rms)`.
+    #[inline]
+    fn quality(&self, w: &Vec3, s: &Sym3) -> f64 {
+        (*s - self.s0 - Sym3::hat_squared(w)).norm() / (w.norm_squared() + self.floor)
+    }
+}
+
+/// The error naming the first non-finite `sym P` sample (or, when every sample is finite but a
+/// sum over them overflowed, the last one).
+fn first_non_finite(sym_p: &[Sym3]) -> OmegaError {
+    match sym_p.iter().position(|s| !s.is_finite()) {
+        Some(index) => OmegaError::NonFinite {
+            index,
+            what: "sym P",
+        },
+        None => OmegaError::NonFinite {
+            index: sym_p.len().saturating_sub(1),
+            what: "sym P (overflow)",
+        },
+    }
 }
 
 /// Noise levels of the smoother, estimated from the record itself.
@@ -432,164 +615,339 @@ struct NoiseLevels {
     alpha_var: f64,
 }
 
+/// At most this many samples (evenly spaced among the fitted ones) estimate the sym-P noise:
+/// the median of 2000 χ²₃ draws is within ≈ 4 % of its value.
+const NOISE_SAMPLES: usize = 2000;
+
 impl NoiseLevels {
     /// Robust (median-based) estimates: a χ²₃ variable has median ≈ 2.366 times its mean/3, and
-    /// medians ignore the few samples where a real signal (an impact's onset) dominates.
-    fn estimate(sym_samples: &[Mat3], alpha: &[Vec3]) -> Self {
+    /// medians ignore the few samples where a real signal (an impact's onset) dominates. The
+    /// sym-P level comes from the approximant's residual at up to [`NOISE_SAMPLES`] of the fitted
+    /// samples, the α level from second differences of α centred on the fitted samples; both are
+    /// floored at 10⁻¹⁴ of the largest fitted |sym P| and |α| (round-off).
+    fn estimate(fit_s: &[Sym3], fit_idx: &[usize], alpha: &[Vec3], scratch: &mut Vec<f64>) -> Self {
         const MEDIAN_CHI2_3: f64 = 2.365_973_884_375_338;
-        let median = |mut v: Vec<f64>| -> f64 {
+        fn median(v: &mut [f64]) -> f64 {
             if v.is_empty() {
                 return 0.0;
             }
             let mid = v.len() / 2;
             *v.select_nth_unstable_by(mid, f64::total_cmp).1
-        };
-        let scale = sym_samples.iter().map(|s| s.norm()).fold(0.0, f64::max);
-        let r2: Vec<f64> = sym_samples
-            .iter()
-            .map(|s| skew_square_approx(s).residual.powi(2))
-            .collect();
-        let sym_var = (median(r2) / MEDIAN_CHI2_3)
+        }
+        let scale = fit_s.iter().map(Sym3::norm).fold(0.0, f64::max);
+        let step = fit_s.len().div_ceil(NOISE_SAMPLES).max(1);
+        scratch.clear();
+        scratch.extend(
+            fit_s
+                .iter()
+                .step_by(step)
+                .map(|s| skew_square_approx(&s.to_mat()).residual.powi(2)),
+        );
+        let sym_var = (median(scratch) / MEDIAN_CHI2_3)
             .max((1e-14 * scale).powi(2))
             .max(f64::MIN_POSITIVE);
-        let amax = alpha.iter().map(|a| a.norm()).fold(0.0, f64::max);
-        let d2: Vec<f64> = alpha
-            .windows(3)
-            .map(|w| (w[2] - w[1] * 2.0 + w[0]).norm_squared())
-            .collect();
-        let alpha_var = (median(d2) / (6.0 * MEDIAN_CHI2_3))
+        let amax = fit_idx
+            .iter()
+            .map(|&k| alpha[k].norm_squared())
+            .fold(0.0, f64::max)
+            .sqrt();
+        scratch.clear();
+        scratch.extend(
+            fit_idx
+                .iter()
+                .filter(|&&k| k >= 1 && k + 1 < alpha.len())
+                .map(|&k| (alpha[k + 1] - alpha[k] * 2.0 + alpha[k - 1]).norm_squared()),
+        );
+        let alpha_var = (median(scratch) / (6.0 * MEDIAN_CHI2_3))
             .max((1e-14 * amax).powi(2))
             .max(f64::MIN_POSITIVE);
         Self { sym_var, alpha_var }
     }
 }
 
-/// One measurement update in information form with `z = sym P − S₀ ≈ hat(ω)²`:
+/// By default the smoother works on at most this many cells of consecutive samples; a longer
+/// record is cut into cells of `⌈N / MAX_SMOOTH_CELLS⌉` samples whose correction `ω − ω_fit` is taken as
+/// constant within the cell (it varies on the time scale of the integration noise, not of the
+/// motion) and interpolated linearly between cell centres.
+pub const MAX_SMOOTH_CELLS: usize = 16_384;
+
+/// Exact sufficient statistics of a cell's measurements for a common correction `δ`: with
+/// `ωₖ = fₖ + δ` (`fₖ` the fitted ω) and `Zₖ = zₖ − tr(zₖ) I`, `zₖ = sym Pₖ − S₀`, the sums
+/// `Σ HₖᵀHₖ` and `Σ Hₖᵀ(zₖ − hat(ωₖ)²)` of the Gauss–Newton step at any `δ` are polynomials in `δ`
+/// whose coefficients are these sums.
+#[derive(Debug, Clone, Copy, Default)]
+struct Cell {
+    /// First sample.
+    start: usize,
+    /// Samples.
+    n: usize,
+    /// Σ f.
+    f: Vec3,
+    /// Σ f fᵀ.
+    ff: Sym3,
+    /// Σ |f|² f.
+    f3: Vec3,
+    /// Σ Z.
+    z: Sym3,
+    /// Σ Z f.
+    zf: Vec3,
+}
+
+impl Cell {
+    /// `(Σ HᵀH, Σ Hᵀρ)` at the correction `d`, with `HᵀH = 2|ω|² I + 6ωωᵀ` and
+    /// `Hᵀρ = 2 Z ω − 4 |ω|² ω`.
+    fn normal(&self, d: &Vec3) -> (Mat3, Vec3) {
+        let n = self.n as f64;
+        let tr = self.ff.trace();
+        let fd = self.f.dot(d);
+        let dd = d.norm_squared();
+        let w2 = tr + 2.0 * fd + n * dd;
+        let fdt = Sym3 {
+            xx: 2.0 * self.f.x * d.x,
+            yy: 2.0 * self.f.y * d.y,
+            zz: 2.0 * self.f.z * d.z,
+            xy: self.f.x * d.y + d.x * self.f.y,
+            xz: self.f.x * d.z + d.x * self.f.z,
+            yz: self.f.y * d.z + d.y * self.f.z,
+        };
+        let ww = self.ff + fdt + Sym3::outer(d) * n;
+        let zw = self.zf + self.z.mul_vec(d);
+        let w2w = self.f3
+            + d * tr
+            + self.ff.mul_vec(d) * 2.0
+            + d * (2.0 * fd)
+            + self.f * dd
+            + d * (n * dd);
+        (hth(w2, &ww), zw * 2.0 - w2w * 4.0)
+    }
+}
+
+/// One measurement update of a cell in information form with `z = sym P − S₀ ≈ hat(ω)²`:
 ///
 /// ```text
-/// H = ∂ hat(ω)²/∂ω (6×3, Frobenius-weighted rows),   Λ⁺ = P⁻⁻¹ + Hᵀ H / r
-/// ω⁺ = ω⁻ + Λ⁺⁻¹ Hᵀ (z − hat(ω⁻)²) / r
+/// Λ⁺ = P⁻¹ + Σ HᵀH / r,   δ⁺ = δ + (Λ⁺)⁻¹ Σ Hᵀ(z − hat(ω)²) / r
 /// ```
-fn update(w: &Vec3, p: &Mat3, z: &Mat3, r: f64) -> (Vec3, Mat3) {
-    let d = d_hat_squared(w);
-    let h2 = hat_squared(w);
-    let mut hth = Mat3::zeros();
-    let mut htr = Vec3::zeros();
-    for (c, &(ri, ci, wt)) in COMPONENTS.iter().enumerate() {
-        let row = Vec3::new(d[c][0], d[c][1], d[c][2]) * wt;
-        hth += row * row.transpose();
-        htr += row * (wt * (z[(ri, ci)] - h2[(ri, ci)]));
-    }
+///
+/// Returns `(δ⁺, P⁺, Λ⁺, P⁻¹)`.
+fn update(d: &Vec3, p: &Mat3, cell: &Cell, r: f64) -> (Vec3, Mat3, Mat3, Mat3) {
     let Some(p_inv) = p.try_inverse() else {
-        return (*w, *p);
+        return (*d, *p, Mat3::zeros(), Mat3::zeros());
     };
-    let lambda = p_inv + hth / r;
+    let (hh, hr) = cell.normal(d);
+    let lambda = p_inv + hh / r;
     match lambda.try_inverse() {
         Some(p_new) => {
             // Trust region: hat(ω)² is quadratic, so near ω = 0 a Gauss–Newton step can leap far
             // beyond the prior; limit it to 3 prior standard deviations (Mahalanobis).
-            let mut step = p_new * htr / r;
+            let mut step = p_new * hr / r;
             let m = step.dot(&(p_inv * step)).max(0.0).sqrt();
             if m > MAX_STEP_SIGMA {
                 step *= MAX_STEP_SIGMA / m;
             }
-            (w + step, sym(&p_new))
+            (d + step, sym_mat(&p_new), lambda, p_inv)
         }
-        None => (*w, *p),
+        None => (*d, *p, p_inv, p_inv),
     }
+}
+
+fn sym_mat(m: &Mat3) -> Mat3 {
+    (m + m.transpose()) * 0.5
 }
 
 /// Largest smoother update, in prior standard deviations.
 const MAX_STEP_SIGMA: f64 = 3.0;
 
-/// The smoother runs on at most this many grid points; longer records are smoothed on every m-th
-/// sample and the correction `ω_s − ω_fit` is interpolated linearly in between (it varies on the
-/// time scale of the integration noise, not of the motion).
-pub const MAX_SMOOTH_POINTS: usize = 250_000;
-
-/// Two-filter extended Kalman smoother of ω: a forward and a backward filter, each predicting with
-/// the increments of the fitted ω (the fourth-order integral of the bias-corrected α; process noise
-/// `σ_α² Δt²` per sample step) and updating with `hat(ω)² = sym P − S₀`, combined at every grid
-/// point as `Λ_s = Λ_f + Λ_b`, `ω_s = Λ_s⁻¹(Λ_f ω_f + Λ_b ω_b)` (the backward filter's prediction,
-/// so no measurement counts twice). Both start from the fitted ω with a prior covariance of 10³
-/// process-noise steps.
-fn smooth(t: &[f64], sym_p: &[Mat3], s0: &Mat3, fit: &[Vec3], noise: &NoiseLevels) -> Vec<Vec3> {
+/// Two-filter extended Kalman smoother of ω: a forward and a backward filter of the correction
+/// `δ = ω − ω_fit` (a random walk: process noise `σ_α² Δt²` per sample step, since ω_fit already
+/// follows the increments of the bias-corrected α), each updating with `hat(ω)² = sym P − S₀`
+/// cell by cell, combined at every cell as `Λ_s = Λ_f + Λ_b`, `δ_s = Λ_s⁻¹(Λ_f δ_f + Λ_b δ_b)`
+/// (the backward filter's prediction, so no measurement counts twice). Both start from `δ = 0`
+/// with a prior covariance of 10³ process-noise steps. Leaves the cells and their corrections in
+/// `ws` (for [`for_each_correction`]); a non-finite `sym P` is an error.
+fn smooth(
+    t: &[f64],
+    sym_p: &[Sym3],
+    fitted: &Fitted,
+    integral: &[Vec3],
+    noise: &NoiseLevels,
+    max_cells: usize,
+    ws: &mut FusedWorkspace,
+) -> Result<(), OmegaError> {
     let n = t.len();
-    let stride = n.div_ceil(MAX_SMOOTH_POINTS).max(1);
-    let mut grid: Vec<usize> = (0..n).step_by(stride).collect();
-    if grid.last() != Some(&(n - 1)) {
-        grid.push(n - 1);
+    let m = n.div_ceil(max_cells.max(1)).max(1);
+    // One pass over the record: the cell statistics of ω_fit (from the integral) and sym P.
+    ws.cells.clear();
+    for (c, ((ic, sc), tc)) in integral
+        .chunks(m)
+        .zip(sym_p.chunks(m))
+        .zip(t.chunks(m))
+        .enumerate()
+    {
+        let mut cell = Cell {
+            start: c * m,
+            n: ic.len(),
+            ..Cell::default()
+        };
+        for ((i, s), &tk) in ic.iter().zip(sc).zip(tc) {
+            let f = fitted.omega(i, tk);
+            let z = *s - fitted.s0;
+            let zz = z - Sym3::scalar(z.trace());
+            cell.f += f;
+            cell.ff += Sym3::outer(&f);
+            cell.f3 += f * f.norm_squared();
+            cell.z += zz;
+            cell.zf += zz.mul_vec(&f);
+        }
+        if !(cell.z.is_finite() && cell.zf.iter().all(|c| c.is_finite())) {
+            return Err(first_non_finite(sym_p));
+        }
+        ws.cells.push(cell);
     }
-    let m = grid.len();
+    let cells = &ws.cells;
+    let nc = cells.len();
     let r = noise.sym_var;
+    // Process noise between the centres of cells j − 1 and j.
     let q_between = |j: usize| {
-        let (a, b) = (grid[j - 1], grid[j]);
-        let dt = (t[b] - t[a]) / (b - a) as f64;
-        noise.alpha_var * dt * dt * (b - a) as f64
+        let (a, b) = (&cells[j - 1], &cells[j]);
+        let last = b.start + b.n - 1;
+        let dt = (t[last] - t[a.start]) / (last - a.start) as f64;
+        noise.alpha_var * dt * dt * 0.5 * (a.n + b.n) as f64
     };
     let h_mean = (t[n - 1] - t[0]) / (n - 1).max(1) as f64;
     let p0 = Mat3::identity() * (noise.alpha_var * h_mean * h_mean * 1e3).max(f64::MIN_POSITIVE);
-    let z = |k: usize| sym(&sym_p[k]) - s0;
-    // The forward and backward filters are independent until they are combined: run them on two
-    // threads. Each stores its estimate and information matrix at every grid point (the backward
-    // one before its own measurement, so no measurement counts twice).
-    let forward = || {
-        let mut out: Vec<(Vec3, Mat3)> = Vec::with_capacity(m);
-        let (mut w, mut p) = update(&fit[grid[0]], &p0, &z(grid[0]), r);
-        out.push((w, p.try_inverse().unwrap_or_else(Mat3::zeros)));
-        for j in 1..m {
-            w += fit[grid[j]] - fit[grid[j - 1]];
+    // Forward filter: (δ, Λ) after each cell's update.
+    ws.forward.clear();
+    let (mut d, mut p) = (Vec3::zeros(), p0);
+    for (j, cell) in cells.iter().enumerate() {
+        if j > 0 {
             p += Mat3::identity() * q_between(j);
-            (w, p) = update(&w, &p, &z(grid[j]), r);
-            out.push((w, p.try_inverse().unwrap_or_else(Mat3::zeros)));
         }
-        out
-    };
-    let backward = || {
-        let mut out: Vec<(Vec3, Mat3)> = vec![(Vec3::zeros(), Mat3::zeros()); m];
-        let (mut wb, mut pb) = (fit[n - 1], p0);
-        for j in (0..m).rev() {
-            out[j] = (wb, pb.try_inverse().unwrap_or_else(Mat3::zeros));
-            if j > 0 {
-                (wb, pb) = update(&wb, &pb, &z(grid[j]), r);
-                wb -= fit[grid[j]] - fit[grid[j - 1]];
-                pb += Mat3::identity() * q_between(j);
-            }
-        }
-        out
-    };
-    let (fwd, bwd) = if m > 4096 {
-        std::thread::scope(|s| {
-            let h = s.spawn(backward);
-            let f = forward();
-            (f, h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-        })
-    } else {
-        (forward(), backward())
-    };
-    let corr: Vec<Vec3> = (0..m)
-        .map(|j| {
-            let ((wf, lf), (wb, lb)) = (fwd[j], bwd[j]);
-            let smoothed = match (lf + lb).try_inverse() {
-                Some(ps) => ps * (lf * wf + lb * wb),
-                None => wf,
-            };
-            smoothed - fit[grid[j]]
-        })
-        .collect();
-    // Interpolate the correction to every sample.
-    let mut out = Vec::with_capacity(n);
-    for j in 0..m {
-        let (a, ca) = (grid[j], corr[j]);
-        if j + 1 == m {
-            out.push(fit[a] + ca);
-            break;
-        }
-        let (b, cb) = (grid[j + 1], corr[j + 1]);
-        for (k, f) in fit[a..b].iter().enumerate() {
-            let u = k as f64 / (b - a) as f64;
-            out.push(f + ca * (1.0 - u) + cb * u);
+        let (dn, pn, lambda, _) = update(&d, &p, cell, r);
+        (d, p) = (dn, pn);
+        ws.forward.push((d, lambda));
+    }
+    // Backward filter, combined on the way with the forward one.
+    ws.corr.clear();
+    ws.corr.resize(nc, Vec3::zeros());
+    let (mut db, mut pb) = (Vec3::zeros(), p0);
+    for j in (0..nc).rev() {
+        let (df, lf) = ws.forward[j];
+        let (dn, pn, _, lb) = update(&db, &pb, &cells[j], r);
+        ws.corr[j] = match (lf + lb).try_inverse() {
+            Some(ps) => ps * (lf * df + lb * db),
+            None => df,
+        };
+        if j > 0 {
+            (db, pb) = (dn, pn + Mat3::identity() * q_between(j));
         }
     }
-    out
+    Ok(())
+}
+
+/// Calls `f(k, δₖ)` for every sample `k < n` in order, with the correction `δ` of the cells
+/// interpolated linearly between cell centres (constant beyond the first and last centres; zero
+/// when there are no cells). Segment j runs from the first sample at or after centre j to the
+/// last before centre j + 1.
+fn for_each_correction(cells: &[Cell], corr: &[Vec3], n: usize, mut f: impl FnMut(usize, Vec3)) {
+    let nc = cells.len();
+    if nc == 0 {
+        (0..n).for_each(|k| f(k, Vec3::zeros()));
+        return;
+    }
+    let centre = |j: usize| cells[j].start as f64 + 0.5 * (cells[j].n - 1) as f64;
+    let first = (centre(0).ceil() as usize).min(n);
+    (0..first).for_each(|k| f(k, corr[0]));
+    for j in 0..nc {
+        let c0 = centre(j);
+        let k0 = c0.ceil() as usize;
+        if j + 1 == nc {
+            (k0..n).for_each(|k| f(k, corr[j]));
+            break;
+        }
+        let c1 = centre(j + 1);
+        let (a, b) = (corr[j], corr[j + 1]);
+        let slope = (b - a) / (c1 - c0);
+        for k in k0..c1.ceil() as usize {
+            f(k, a + slope * (k as f64 - c0));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gyrofree_so3::hat_squared;
+
+    fn vec_random(k: u32) -> Vec3 {
+        let s = f64::from(k);
+        Vec3::new(
+            (1.3 * s).sin() * 40.0,
+            (0.7 * s).cos() * 25.0,
+            (2.1 * s + 0.3).sin() * 30.0,
+        )
+    }
+
+    /// The closed forms `HᵀH = 2|ω|² I + 6ωωᵀ` and `Hᵀρ = 2(ρ − tr ρ I)ω` against the explicit
+    /// Frobenius-weighted 6×3 Jacobian.
+    #[test]
+    fn closed_form_normal_matrices_match_the_jacobian() {
+        for k in 0..20 {
+            let w = vec_random(k);
+            let rho = Sym3::from_mat(&(hat_squared(&vec_random(k + 100)) * 0.01));
+            let d = d_hat_squared(&w);
+            let rc = sym_components(&rho);
+            let (mut hh, mut hr) = (Mat3::zeros(), Vec3::zeros());
+            for c in 0..6 {
+                hh += d[c] * d[c].transpose() * W2[c];
+                hr += d[c] * (W2[c] * rc[c]);
+            }
+            let want_hh = hth(w.norm_squared(), &Sym3::outer(&w));
+            let want_hr = (rho.mul_vec(&w) - w * rho.trace()) * 2.0;
+            assert!((hh - want_hh).norm() <= 1e-12 * hh.norm());
+            assert!((hr - want_hr).norm() <= 1e-12 * hr.norm());
+        }
+    }
+
+    /// A cell's statistics at a correction δ give the same Gauss–Newton sums as the samples one
+    /// by one.
+    #[test]
+    fn cell_statistics_are_exact_at_any_correction() {
+        let s0 = Sym3::from_mat(&Mat3::new(0.3, 0.1, -0.2, 0.1, -0.4, 0.05, -0.2, 0.05, 0.2));
+        let f: Vec<Vec3> = (0..16).map(vec_random).collect();
+        let s: Vec<Sym3> = (0..16)
+            .map(|k| Sym3::hat_squared(&(vec_random(k) * 1.01)) + s0)
+            .collect();
+        let mut cell = Cell {
+            n: 16,
+            ..Cell::default()
+        };
+        for (f, s) in f.iter().zip(&s) {
+            let z = *s - s0;
+            let zz = z - Sym3::scalar(z.trace());
+            cell.f += f;
+            cell.ff += Sym3::outer(f);
+            cell.f3 += f * f.norm_squared();
+            cell.z += zz;
+            cell.zf += zz.mul_vec(f);
+        }
+        for d in [
+            Vec3::zeros(),
+            Vec3::new(0.5, -1.0, 2.0),
+            Vec3::new(-30.0, 4.0, 1.0),
+        ] {
+            let (mut hh, mut hr) = (Mat3::zeros(), Vec3::zeros());
+            for (f, s) in f.iter().zip(&s) {
+                let w = f + d;
+                let rho = *s - s0 - Sym3::hat_squared(&w);
+                hh += hth(w.norm_squared(), &Sym3::outer(&w));
+                hr += (rho.mul_vec(&w) - w * rho.trace()) * 2.0;
+            }
+            let (ch, cr) = cell.normal(&d);
+            assert!((ch - hh).norm() <= 1e-12 * hh.norm(), "{d:?}");
+            assert!(
+                (cr - hr).norm() <= 1e-10 * hr.norm().max(1.0),
+                "{d:?}: {cr:?} vs {hr:?}"
+            );
+        }
+    }
 }

@@ -14,16 +14,25 @@ pub fn uniform_step(t: &[f64]) -> Option<f64> {
         return None;
     }
     let h = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+    // Branch-free so it vectorises; a NaN fails the comparison, so it is not uniform.
+    let tol = UNIFORM_TOLERANCE * h;
     let ok = t
         .windows(2)
-        .all(|w| ((w[1] - w[0]) - h).abs() <= UNIFORM_TOLERANCE * h);
+        .fold(true, |ok, w| ok & (((w[1] - w[0]) - h).abs() <= tol));
     ok.then_some(h)
 }
 
 /// Cumulative trapezoid integral `I₀ = 0`, `Iₖ₊₁ = Iₖ + (tₖ₊₁ − tₖ)(αₖ + αₖ₊₁)/2` (second order).
 #[must_use]
 pub fn cumulative_trapezoid(t: &[f64], alpha: &[Vec3]) -> Vec<Vec3> {
-    let mut out = Vec::with_capacity(alpha.len());
+    let mut out = Vec::new();
+    trapezoid_into(t, alpha, &mut out);
+    out
+}
+
+fn trapezoid_into(t: &[f64], alpha: &[Vec3], out: &mut Vec<Vec3>) {
+    out.clear();
+    out.reserve(alpha.len());
     let mut acc = Vec3::zeros();
     for (i, a) in alpha.iter().enumerate() {
         if i > 0 {
@@ -31,7 +40,6 @@ pub fn cumulative_trapezoid(t: &[f64], alpha: &[Vec3]) -> Vec<Vec3> {
         }
         out.push(acc);
     }
-    out
 }
 
 /// Cumulative fourth-order integral on a uniform grid of step `h`: each interval integrates the
@@ -46,27 +54,30 @@ pub fn cumulative_trapezoid(t: &[f64], alpha: &[Vec3]) -> Vec<Vec3> {
 /// Local error O(h⁵), global O(h⁴). With fewer than 4 samples it falls back to the trapezoid.
 #[must_use]
 pub fn cumulative_fourth_order(h: f64, alpha: &[Vec3]) -> Vec<Vec3> {
+    let mut out = Vec::new();
+    fourth_order_into(h, alpha, &mut out);
+    out
+}
+
+fn fourth_order_into(h: f64, alpha: &[Vec3], out: &mut Vec<Vec3>) {
     let n = alpha.len();
     if n < 4 {
         let t: Vec<f64> = (0..n).map(|i| i as f64 * h).collect();
-        return cumulative_trapezoid(&t, alpha);
+        return trapezoid_into(&t, alpha, out);
     }
+    out.clear();
+    out.reserve(n);
     let c = h / 24.0;
-    let mut out = Vec::with_capacity(n);
     let mut acc = Vec3::zeros();
     out.push(acc);
-    for k in 0..n - 1 {
-        let inc = if k == 0 {
-            alpha[0] * 9.0 + alpha[1] * 19.0 - alpha[2] * 5.0 + alpha[3]
-        } else if k == n - 2 {
-            alpha[n - 4] - alpha[n - 3] * 5.0 + alpha[n - 2] * 19.0 + alpha[n - 1] * 9.0
-        } else {
-            (alpha[k] + alpha[k + 1]) * 13.0 - alpha[k - 1] - alpha[k + 2]
-        };
-        acc += inc * c;
+    acc += (alpha[0] * 9.0 + alpha[1] * 19.0 - alpha[2] * 5.0 + alpha[3]) * c;
+    out.push(acc);
+    for w in alpha.windows(4) {
+        acc += ((w[1] + w[2]) * 13.0 - w[0] - w[3]) * c;
         out.push(acc);
     }
-    out
+    acc += (alpha[n - 4] - alpha[n - 3] * 5.0 + alpha[n - 2] * 19.0 + alpha[n - 1] * 9.0) * c;
+    out.push(acc);
 }
 
 /// The cumulative integral of α, fourth order when `t` is uniform and has ≥ 4 samples, else the
@@ -75,13 +86,41 @@ pub fn cumulative_fourth_order(h: f64, alpha: &[Vec3]) -> Vec<Vec3> {
 /// # Errors
 /// [`OmegaError::LengthMismatch`], [`OmegaError::TimeNotIncreasing`], [`OmegaError::NonFinite`].
 pub fn cumulative(t: &[f64], alpha: &[Vec3]) -> Result<Vec<Vec3>, OmegaError> {
+    let mut out = Vec::new();
+    cumulative_into(t, alpha, &mut out)?;
+    Ok(out)
+}
+
+/// [`cumulative`] into a caller's buffer (cleared first; its capacity is reused).
+///
+/// # Errors
+/// As [`cumulative`].
+pub fn cumulative_into(t: &[f64], alpha: &[Vec3], out: &mut Vec<Vec3>) -> Result<(), OmegaError> {
     check_times(t)?;
+    cumulative_checked_times(t, alpha, out)
+}
+
+/// [`cumulative_into`] for times already checked. α's finiteness is checked through the integral
+/// itself: a non-finite α makes every later partial sum non-finite, so only a non-finite last
+/// value calls for a scan (which names the first bad sample).
+pub(crate) fn cumulative_checked_times(
+    t: &[f64],
+    alpha: &[Vec3],
+    out: &mut Vec<Vec3>,
+) -> Result<(), OmegaError> {
     crate::check_len("alpha", t.len(), alpha.len())?;
-    crate::check_finite_vec("alpha", alpha)?;
-    Ok(match uniform_step(t) {
-        Some(h) if t.len() >= 4 => cumulative_fourth_order(h, alpha),
-        _ => cumulative_trapezoid(t, alpha),
-    })
+    match uniform_step(t) {
+        Some(h) if t.len() >= 4 => fourth_order_into(h, alpha, out),
+        _ => trapezoid_into(t, alpha, out),
+    }
+    if out.last().is_some_and(|x| x.iter().any(|c| !c.is_finite())) {
+        crate::check_finite_vec("alpha", alpha)?;
+        return Err(OmegaError::NonFinite {
+            index: alpha.len() - 1,
+            what: "∫α (overflow)",
+        });
+    }
+    Ok(())
 }
 
 /// Integration rule of Algorithm II.

@@ -40,6 +40,13 @@ pub(crate) fn check_len(
 }
 
 pub(crate) fn check_times(t: &[f64]) -> Result<(), OmegaError> {
+    // Fast path, branch-free so it vectorises: strictly increasing (NaN fails every comparison)
+    // with finite ends means every time is finite and increasing.
+    let increasing = t.windows(2).fold(true, |ok, w| ok & (w[1] > w[0]));
+    let ends = t.first().is_none_or(|x| x.is_finite()) && t.last().is_none_or(|x| x.is_finite());
+    if increasing && ends {
+        return Ok(());
+    }
     if let Some(i) = t.iter().position(|x| !x.is_finite()) {
         return Err(OmegaError::NonFinite {
             index: i,

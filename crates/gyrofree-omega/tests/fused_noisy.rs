@@ -20,6 +20,12 @@ fn fixture(path: &str) -> String {
 
 /// (peak fused error, peak Algorithm II error, peak |ω|) for a record of `duration` seconds.
 fn errors(duration: f64, seed: u64) -> (f64, f64, f64) {
+    let (f, i, peak, _) = errors_with(duration, seed, &FusedOptions::default());
+    (f, i, peak)
+}
+
+/// As [`errors`] with the fused options given, and the rms fused error last.
+fn errors_with(duration: f64, seed: u64, opts: &FusedOptions) -> (f64, f64, f64, f64) {
     let mut sc = Scenario::from_json_str(&fixture("scenarios/helmet-impact.json")).unwrap();
     sc.duration = duration;
     sc.sensor_errors.seed = seed;
@@ -33,7 +39,7 @@ fn errors(duration: f64, seed: u64) -> (f64, f64, f64) {
     r.reconstruct_into(&rec.values, &mut fields).unwrap();
     let symp: Vec<Mat3> = fields.iter().map(|f| f.sym_p()).collect();
     let alpha: Vec<Vec3> = fields.iter().map(|f| f.alpha()).collect();
-    let est = fused(&rec.t, &symp, &alpha, &FusedOptions::default()).unwrap();
+    let est = fused(&rec.t, &symp, &alpha, opts).unwrap();
     let w2 = integrate_alpha(&rec.t, &alpha, &tr.samples[0].omega, Rule::FourthOrder).unwrap();
     let peak_err = |w: &[Vec3]| {
         w.iter()
@@ -46,7 +52,15 @@ fn errors(duration: f64, seed: u64) -> (f64, f64, f64) {
         .iter()
         .map(|s| s.omega.norm())
         .fold(0.0, f64::max);
-    (peak_err(&est.omega), peak_err(&w2), peak)
+    let rms = (est
+        .omega
+        .iter()
+        .zip(&tr.samples)
+        .map(|(w, s)| (w - s.omega).norm_squared())
+        .sum::<f64>()
+        / est.omega.len() as f64)
+        .sqrt();
+    (peak_err(&est.omega), peak_err(&w2), peak, rms)
 }
 
 #[test]
@@ -84,4 +98,35 @@ fn fused_beats_algorithm_two_and_does_not_drift() {
         mean2 <= mean60 * 1.1,
         "fused error grew from {mean60} to {mean2}"
     );
+}
+
+/// Long records are smoothed on cells of consecutive samples (exact sufficient statistics, the
+/// correction interpolated between cell centres): on the 2 s record (40 000 samples), cells of
+/// 63 samples (3 ms) change the peak error by under 5 % and the rms error by under 2 % against
+/// one cell per sample.
+#[test]
+fn smoothing_on_cells_keeps_the_accuracy() {
+    for seed in [1u64, 2, 3] {
+        let per_sample = FusedOptions {
+            max_smooth_cells: 1_000_000,
+            ..FusedOptions::default()
+        };
+        let cells = FusedOptions {
+            max_smooth_cells: 640,
+            ..FusedOptions::default()
+        };
+        let (p1, _, _, r1) = errors_with(2.0, seed, &per_sample);
+        let (p63, _, _, r63) = errors_with(2.0, seed, &cells);
+        eprintln!(
+            "seed {seed}: peak {p1:.4} → {p63:.4} rad/s, rms {r1:.4} → {r63:.4} rad/s (1 → 63 samples per cell)"
+        );
+        assert!(
+            (p63 - p1).abs() <= 0.05 * p1,
+            "seed {seed}: peak {p1} → {p63}"
+        );
+        assert!(
+            (r63 - r1).abs() <= 0.02 * r1,
+            "seed {seed}: rms {r1} → {r63}"
+        );
+    }
 }

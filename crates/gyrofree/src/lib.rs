@@ -36,8 +36,8 @@ pub use conditioning::{filter_kinematics, filter_readings, kinematics_measures};
 pub use error::Error;
 pub use io::Readings;
 pub use pipeline::{
-    Comparison, Kinematics, Method, Options, REST_WINDOW, compare, field_peaks, reconstruct,
-    reconstruct_owned, simulate_readings, truth_kinematics,
+    Comparison, Kinematics, Method, Options, REST_WINDOW, Workspace, compare, field_peaks,
+    reconstruct, reconstruct_into, reconstruct_owned, simulate_readings, truth_kinematics,
 };
 
 pub use gyrofree_array as array;

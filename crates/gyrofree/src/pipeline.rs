@@ -2,12 +2,12 @@
 
 use crate::{Error, Readings};
 use gyrofree_array::{AccelerationField, ArrayGeometry, Reconstructor};
-use gyrofree_omega::fused::{FusedOptions, fused};
-use gyrofree_omega::integrate::{Rule, integrate_alpha};
+use gyrofree_omega::fused::{FusedOptions, FusedSeries, FusedWorkspace, fused_in_place};
+use gyrofree_omega::integrate::cumulative_into;
 use gyrofree_omega::orientation::{Order, OrientationIntegrator};
 use gyrofree_omega::sqrt::sqrt_record;
 use gyrofree_sim::{Scenario, Trajectory};
-use gyrofree_so3::{Mat3, Rotation, Vec3, hat_squared};
+use gyrofree_so3::{Mat3, Rotation, Sym3, Vec3};
 use serde::Serialize;
 use std::path::PathBuf;
 
@@ -89,12 +89,20 @@ pub fn reconstruct(
     readings: &Readings,
     options: &Options,
 ) -> Result<Kinematics, Error> {
-    let prepared = prepare(geometry, readings)?;
-    finish(readings.t.clone(), prepared, options)
+    let mut out = Kinematics::default();
+    reconstruct_into(
+        geometry,
+        readings,
+        options,
+        &mut Workspace::default(),
+        &mut out,
+    )?;
+    Ok(out)
 }
 
 /// [`reconstruct`] taking the readings by value, so their memory is released as soon as the
-/// acceleration field has been extracted (the command line uses this on large records).
+/// acceleration field has been extracted and their times become the output's (the command line
+/// uses this on large records).
 ///
 /// # Errors
 /// As [`reconstruct`].
@@ -103,27 +111,67 @@ pub fn reconstruct_owned(
     readings: Readings,
     options: &Options,
 ) -> Result<Kinematics, Error> {
-    let prepared = prepare(geometry, &readings)?;
+    let mut ws = Workspace::default();
+    let mut out = Kinematics::default();
+    let rec = check_record(geometry, &readings)?;
     let Readings { t, values, .. } = readings;
+    extract(&rec, geometry, &values, &mut ws, &mut out)?;
     drop(values);
-    finish(t, prepared, options)
+    out.t = t;
+    estimate(options, &mut ws, &mut out)?;
+    Ok(out)
 }
 
-/// Per-sample quantities extracted from the field.
-struct Prepared {
-    sym_p: Vec<Mat3>,
-    alpha: Vec<Vec3>,
-    acc: Vec<Vec3>,
+/// Reusable memory of the whole chain (`sym P` per sample and the fused estimator's workspace). A caller that reconstructs many records passes the same
+/// workspace and output to [`reconstruct_into`], which then allocates nothing.
+#[derive(Debug, Clone, Default)]
+pub struct Workspace {
+    sym_p: Vec<Sym3>,
+    fused: FusedWorkspace,
 }
 
-/// Samples reconstructed per chunk (the field of a chunk lives in a small reused buffer).
-const CHUNK: usize = 4096;
+/// [`reconstruct`] into a reused output and workspace: every buffer of `out` is overwritten (its
+/// capacity reused), so repeated calls on records of similar length allocate nothing. One thread.
+/// On an error `out` holds unspecified values.
+///
+/// # Errors
+/// As [`reconstruct`].
+///
+/// # Examples
+/// ```
+/// use gyrofree::{builtin, reconstruct, reconstruct_into, simulate_readings};
+/// use gyrofree::{Kinematics, Options, Workspace};
+/// let array = builtin::array();
+/// let (_, readings) = simulate_readings(&builtin::scenario(), &array).unwrap();
+/// let (mut ws, mut out) = (Workspace::default(), Kinematics::default());
+/// for _ in 0..2 {
+///     reconstruct_into(&array, &readings, &Options::default(), &mut ws, &mut out).unwrap();
+/// }
+/// assert_eq!(out, reconstruct(&array, &readings, &Options::default()).unwrap());
+/// ```
+pub fn reconstruct_into(
+    geometry: &ArrayGeometry,
+    readings: &Readings,
+    options: &Options,
+    ws: &mut Workspace,
+    out: &mut Kinematics,
+) -> Result<(), Error> {
+    let rec = check_record(geometry, readings)?;
+    extract(&rec, geometry, &readings.values, ws, out)?;
+    out.t.clear();
+    out.t.extend_from_slice(&readings.t);
+    estimate(options, ws, out)
+}
 
-fn prepare(geometry: &ArrayGeometry, readings: &Readings) -> Result<Prepared, Error> {
-    let rec = Reconstructor::new(geometry).map_err(|source| Error::Array {
+fn array_error(source: gyrofree_array::ArrayError) -> Error {
+    Error::Array {
         path: PathBuf::new(),
         source,
-    })?;
+    }
+}
+
+fn check_record(geometry: &ArrayGeometry, readings: &Readings) -> Result<Reconstructor, Error> {
+    let rec = Reconstructor::new(geometry).map_err(array_error)?;
     let n = readings.len();
     let k = geometry.len();
     if readings.channels != k || readings.values.len() != n * k {
@@ -137,134 +185,119 @@ fn prepare(geometry: &ArrayGeometry, readings: &Readings) -> Result<Prepared, Er
             "the record has {n} sample(s); at least 2 are needed"
         )));
     }
-    let x = geometry.reference_point;
-    let mut out = Prepared {
-        sym_p: vec![Mat3::zeros(); n],
-        alpha: vec![Vec3::zeros(); n],
-        acc: vec![Vec3::zeros(); n],
-    };
-    // Two halves of the record on two threads, each chunk through a small reused field buffer.
-    let fill = |values: &[f64],
-                sym_p: &mut [Mat3],
-                alpha: &mut [Vec3],
-                acc: &mut [Vec3]|
-     -> Result<(), Error> {
-        let mut fields = vec![AccelerationField::default(); CHUNK.min(sym_p.len()).max(1)];
-        let mut s0 = 0;
-        for chunk in values.chunks(CHUNK * k) {
-            let m = chunk.len() / k;
-            let f = &mut fields[..m];
-            rec.reconstruct_into(chunk, f)
-                .map_err(|source| Error::Array {
-                    path: PathBuf::new(),
-                    source,
-                })?;
-            for (j, field) in f.iter().enumerate() {
-                sym_p[s0 + j] = field.sym_p();
-                alpha[s0 + j] = field.alpha();
-                acc[s0 + j] = field.at(&x);
-            }
-            s0 += m;
-        }
-        Ok(())
-    };
-    let half = n / 2;
-    let (sa, sb) = out.sym_p.split_at_mut(half);
-    let (aa, ab) = out.alpha.split_at_mut(half);
-    let (ca, cb) = out.acc.split_at_mut(half);
-    let (va, vb) = readings.values.split_at(half * k);
-    let (ra, rb) = std::thread::scope(|s| {
-        let h = s.spawn(|| fill(vb, sb, ab, cb));
-        let ra = fill(va, sa, aa, ca);
-        (
-            ra,
-            h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)),
-        )
-    });
-    ra?;
-    rb?;
-    Ok(out)
+    Ok(rec)
 }
 
-fn finish(t: Vec<f64>, prepared: Prepared, options: &Options) -> Result<Kinematics, Error> {
-    let n = t.len();
-    let Prepared {
-        sym_p,
-        alpha: raw_alpha,
-        acc,
-    } = prepared;
-    let (omega, alpha, quality) = match options.method {
+/// The per-sample quantities of the field: `sym P` into the workspace, α and the specific force
+/// at the reference point into `out`, in one projected mat-vec per sample.
+fn extract(
+    rec: &Reconstructor,
+    geometry: &ArrayGeometry,
+    values: &[f64],
+    ws: &mut Workspace,
+    out: &mut Kinematics,
+) -> Result<(), Error> {
+    let n = values.len() / geometry.len().max(1);
+    ws.sym_p.clear();
+    ws.sym_p.reserve(n);
+    out.alpha.clear();
+    out.alpha.reserve(n);
+    out.acc.clear();
+    out.acc.reserve(n);
+    rec.projector(&geometry.reference_point)
+        .project_each(values, |s, a, f| {
+            ws.sym_p.push(s);
+            out.alpha.push(a);
+            out.acc.push(f);
+        })
+        .map_err(array_error)
+}
+
+/// ω (by the chosen method), the orientation and the quality from the extracted field.
+fn estimate(options: &Options, ws: &mut Workspace, out: &mut Kinematics) -> Result<(), Error> {
+    let n = out.t.len();
+    let Kinematics {
+        t,
+        omega,
+        alpha,
+        orientation,
+        quality,
+        ..
+    } = out;
+    let mut q = quality.take().unwrap_or_default();
+    q.clear();
+    orientation.clear();
+    let mut integ = OrientationIntegrator::new(options.order);
+    match options.method {
         Method::Fused => {
             if n < 8 {
                 return Err(Error::Record(format!(
                     "the record has {n} samples; the fused method needs at least 8 (use --method integrate)"
                 )));
             }
-            let est = fused(
-                &t,
-                &sym_p,
-                &raw_alpha,
+            orientation.reserve(n);
+            fused_in_place(
+                FusedSeries {
+                    t,
+                    sym_p: &ws.sym_p,
+                    alpha,
+                    omega,
+                    quality: &mut q,
+                },
                 &FusedOptions {
                     quality: !options.skip_quality,
                     ..FusedOptions::default()
                 },
+                &mut ws.fused,
+                |k, w, a| orientation.push(integ.push_quaternion(t[k], w, a)),
             )?;
-            (est.omega, est.alpha, est.quality)
         }
         Method::Integrate => {
             let w0 = options.omega0.unwrap_or_else(Vec3::zeros);
-            let w = integrate_alpha(&t, &raw_alpha, &w0, Rule::FourthOrder)?;
-            let q = if options.skip_quality {
-                Vec::new()
-            } else {
-                consistency(&sym_p, &w)
-            };
-            (w, raw_alpha, q)
+            cumulative_into(t, alpha, omega)?;
+            orientation.extend(t.iter().zip(omega.iter_mut()).zip(alpha.iter()).map(
+                |((&tk, w), a)| {
+                    *w += w0;
+                    integ.push_quaternion(tk, w, a)
+                },
+            ));
+            if !options.skip_quality {
+                consistency(&ws.sym_p, omega, &mut q);
+            }
         }
         Method::Sqrt => {
             let guess = options.omega0.unwrap_or_else(Vec3::zeros);
-            let w: Vec<Vec3> = sqrt_record(&t, &sym_p, &raw_alpha, &guess)
-                .iter()
-                .map(|s| s.omega)
-                .collect();
-            let q = if options.skip_quality {
-                Vec::new()
-            } else {
-                consistency(&sym_p, &w)
-            };
-            (w, raw_alpha, q)
+            let sym: Vec<Mat3> = ws.sym_p.iter().map(Sym3::to_mat).collect();
+            omega.clear();
+            omega.extend(sqrt_record(t, &sym, alpha, &guess).iter().map(|s| s.omega));
+            orientation.extend(
+                t.iter()
+                    .zip(omega.iter())
+                    .zip(alpha.iter())
+                    .map(|((&tk, w), a)| integ.push_quaternion(tk, w, a)),
+            );
+            if !options.skip_quality {
+                consistency(&ws.sym_p, omega, &mut q);
+            }
         }
-    };
-    drop(sym_p);
-    let mut integ = OrientationIntegrator::new(options.order);
-    let orientation = t
-        .iter()
-        .zip(&omega)
-        .zip(&alpha)
-        .map(|((&t, w), a)| integ.push(t, w, a).quaternion_wxyz())
-        .collect();
-    Ok(Kinematics {
-        t,
-        omega,
-        alpha,
-        orientation,
-        acc,
-        quality: (!options.skip_quality).then_some(quality),
-    })
+    }
+    *quality = (!options.skip_quality).then_some(q);
+    Ok(())
 }
 
-/// `‖sym P − hat(ω)²‖ / (|ω|² + rms)` per sample.
-fn consistency(sym_p: &[Mat3], omega: &[Vec3]) -> Vec<f64> {
-    let r: Vec<f64> = sym_p
-        .iter()
-        .zip(omega)
-        .map(|(s, w)| (s - hat_squared(w)).norm())
-        .collect();
-    let rms = (r.iter().map(|x| x * x).sum::<f64>() / r.len().max(1) as f64).sqrt();
-    r.iter()
-        .zip(omega)
-        .map(|(r, w)| r / (w.norm_squared() + rms).max(f64::MIN_POSITIVE))
-        .collect()
+/// `‖sym P − hat(ω)²‖ / (|ω|² + rms)` per sample, into `out`.
+fn consistency(sym_p: &[Sym3], omega: &[Vec3], out: &mut Vec<f64>) {
+    out.clear();
+    out.extend(
+        sym_p
+            .iter()
+            .zip(omega)
+            .map(|(s, w)| (*s - Sym3::hat_squared(w)).norm()),
+    );
+    let rms = (out.iter().map(|x| x * x).sum::<f64>() / out.len().max(1) as f64).sqrt();
+    for (r, w) in out.iter_mut().zip(omega) {
+        *r /= (w.norm_squared() + rms).max(f64::MIN_POSITIVE);
+    }
 }
 
 /// Simulates a scenario and reads it with an array (sensor errors from the scenario).

@@ -191,3 +191,36 @@ fn golden_summary_numbers() {
     }
     assert!(missing.is_empty(), "no golden numbers for {missing:?}");
 }
+
+/// One workspace and output reused across records of different lengths and every method gives
+/// exactly what fresh calls give: no state leaks from one record into the next.
+#[test]
+fn reused_workspace_equals_fresh_calls() {
+    use gyrofree::{Kinematics, Workspace, reconstruct_into, reconstruct_owned};
+    let geo = gyrofree::builtin::array();
+    let mut sc = gyrofree::builtin::scenario();
+    let mut records = Vec::new();
+    for duration in [0.2, 0.01, 0.05] {
+        sc.duration = duration;
+        records.push(simulate_readings(&sc, &geo).unwrap().1);
+    }
+    let (mut ws, mut out) = (Workspace::default(), Kinematics::default());
+    for method in [Method::Fused, Method::Integrate, Method::Sqrt] {
+        for skip_quality in [false, true] {
+            let opts = Options {
+                method,
+                skip_quality,
+                ..Options::default()
+            };
+            for readings in &records {
+                reconstruct_into(&geo, readings, &opts, &mut ws, &mut out).unwrap();
+                let fresh = reconstruct(&geo, readings, &opts).unwrap();
+                assert_eq!(out, fresh, "{method} (quality skipped: {skip_quality})");
+                assert_eq!(
+                    reconstruct_owned(&geo, readings.clone(), &opts).unwrap(),
+                    fresh
+                );
+            }
+        }
+    }
+}
