@@ -39,7 +39,7 @@
 //! statistics, output), the fit and the filters work on bounded subsets. [`fused_in_place`] with a
 //! reused [`FusedWorkspace`] allocates nothing on repeated calls.
 
-use crate::integrate::cumulative_checked_times;
+use crate::integrate::uniform_step;
 use crate::{OmegaError, check_len, check_times};
 use gyrofree_so3::{Mat3, Sym3, Vec3, roots::skew_square_approx};
 use nalgebra::{SMatrix, SVector};
@@ -130,6 +130,9 @@ pub struct FusedWorkspace {
     fit_s: Vec<Sym3>,
     fit_i: Vec<Vec3>,
     fit_idx: Vec<usize>,
+    /// `|αₖ₊₁ − 2αₖ + αₖ₋₁|²` centred on the fitted samples.
+    d2: Vec<f64>,
+    moments: Vec<CellMoments>,
     scratch: Vec<f64>,
     cells: Vec<Cell>,
     forward: Vec<(Vec3, Mat3)>,
@@ -404,7 +407,7 @@ pub struct FusedSeries<'a> {
 
 /// The fused estimator writing into the caller's buffers ([`FusedSeries`]). With the same
 /// `workspace` and buffers across calls on records of similar length, nothing is allocated.
-/// Results equal [`fused`]'s bit for bit.
+/// Results equal [`fused`]'s bit for bit; this is [`FusedRecorder`] fed from the slices.
 ///
 /// `sink(k, ω, α)` is called for every sample in order, from the pass that writes ω and the
 /// bias-corrected α, so a caller can derive more per-sample outputs (the orientation, say) while
@@ -416,7 +419,7 @@ pub fn fused_in_place(
     series: FusedSeries<'_>,
     opts: &FusedOptions,
     ws: &mut FusedWorkspace,
-    mut sink: impl FnMut(usize, &Vec3, &Vec3),
+    sink: impl FnMut(usize, &Vec3, &Vec3),
 ) -> Result<FusedFit, OmegaError> {
     let FusedSeries {
         t,
@@ -425,140 +428,343 @@ pub fn fused_in_place(
         omega,
         quality,
     } = series;
-    let n = t.len();
-    if n < 8 {
-        return Err(OmegaError::TooFewSamples {
-            method: "the fused estimator",
-            needed: 8,
-            found: n,
+    check_len("sym P", t.len(), sym_p.len())?;
+    check_len("alpha", t.len(), alpha.len())?;
+    let mut rec = FusedRecorder::new(t, omega, opts, ws)?;
+    for (s, a) in sym_p.iter().zip(alpha.iter()) {
+        rec.push(s, a);
+    }
+    rec.solve(alpha, Some(sym_p), quality, sink)
+}
+
+/// The fused estimator in two passes over a record, for callers that produce `sym P` and α
+/// sample by sample (the pipeline, straight from the readings) and need not store `sym P`.
+///
+/// **First pass** ([`FusedRecorder::push`], samples in order): integrates α (fourth order on
+/// uniform sampling, one sample behind), writes `I = ∫α` into the caller's ω buffer, keeps the
+/// fitted subsample and, per smoother cell, the sums `Σ s`, `Σ s′u`, `Σ s′τ′` of `sym P`
+/// (`s′ = s − tr(s) I`, `u`, `τ′` the integral and time relative to the cell's first sample) —
+/// memory O(cells + fitted samples), independent of the record length.
+/// **Second pass** ([`FusedRecorder::solve`]): the fit, the smoother's statistics of the fitted ω
+/// (from `I` and t only) and filters, then one pass writing ω and the bias-corrected α.
+///
+/// The estimate equals [`fused`]'s (which runs this) bit for bit.
+#[derive(Debug)]
+pub struct FusedRecorder<'a> {
+    t: &'a [f64],
+    integral: &'a mut Vec<Vec3>,
+    ws: &'a mut FusedWorkspace,
+    opts: FusedOptions,
+    /// `Some(h/24)` for the fourth-order rule, `None` for the trapezoid.
+    fourth: Option<f64>,
+    cell: usize,
+    stride: usize,
+    k: usize,
+    /// Next sample to enter the fit (and the next whose integral does), next cell start: counters
+    /// instead of divisions in the per-sample path.
+    next_fit: usize,
+    next_fit_i: usize,
+    next_cell: usize,
+    alpha: [Vec3; 4],
+    sym: [Sym3; 4],
+    acc: Vec3,
+    amax2: f64,
+    bad_sym: Option<usize>,
+    bad_alpha: Option<usize>,
+}
+
+impl<'a> FusedRecorder<'a> {
+    /// Starts the first pass over a record with sample times `t`; `integral` (cleared) receives
+    /// `I = ∫α` and, after [`FusedRecorder::solve`], ω.
+    ///
+    /// # Errors
+    /// [`OmegaError::TooFewSamples`] below 8 samples; [`OmegaError::TimeNotIncreasing`] and
+    /// [`OmegaError::NonFinite`] for bad times.
+    pub fn new(
+        t: &'a [f64],
+        integral: &'a mut Vec<Vec3>,
+        opts: &FusedOptions,
+        ws: &'a mut FusedWorkspace,
+    ) -> Result<Self, OmegaError> {
+        let n = t.len();
+        if n < 8 {
+            return Err(OmegaError::TooFewSamples {
+                method: "the fused estimator",
+                needed: 8,
+                found: n,
+            });
+        }
+        check_times(t)?;
+        let fourth = uniform_step(t).map(|h| h / 24.0);
+        integral.clear();
+        integral.reserve(n);
+        ws.fit_idx.clear();
+        ws.fit_t.clear();
+        ws.fit_s.clear();
+        ws.fit_i.clear();
+        ws.d2.clear();
+        ws.moments.clear();
+        Ok(Self {
+            t,
+            integral,
+            ws,
+            opts: *opts,
+            fourth,
+            cell: n.div_ceil(opts.max_smooth_cells.max(1)).max(1),
+            stride: n.div_ceil(opts.max_fit_samples.max(8)),
+            k: 0,
+            next_fit: 0,
+            next_fit_i: 0,
+            next_cell: 0,
+            alpha: [Vec3::zeros(); 4],
+            sym: [Sym3::default(); 4],
+            acc: Vec3::zeros(),
+            amax2: 0.0,
+            bad_sym: None,
+            bad_alpha: None,
+        })
+    }
+
+    /// Takes the next sample's `sym P` and α (samples beyond the record's length are ignored).
+    #[inline]
+    pub fn push(&mut self, sym_p: &Sym3, alpha: &Vec3) {
+        let k = self.k;
+        let n = self.t.len();
+        if k >= n {
+            return;
+        }
+        self.k += 1;
+        if !sym_p.is_finite() {
+            self.bad_sym.get_or_insert(k);
+        }
+        if !(alpha.x + alpha.y + alpha.z).is_finite() && !alpha.iter().all(|c| c.is_finite()) {
+            self.bad_alpha.get_or_insert(k);
+        }
+        self.alpha[k % 4] = *alpha;
+        self.sym[k % 4] = *sym_p;
+        // k − 1 was fitted (and is not the first sample): the second difference centred on it.
+        if k >= 2 && k - 1 + self.stride == self.next_fit {
+            let d = self.alpha[k % 4] - self.alpha[(k - 1) % 4] * 2.0 + self.alpha[(k - 2) % 4];
+            self.ws.d2.push(d.norm_squared());
+        }
+        if k == self.next_fit {
+            self.next_fit += self.stride;
+            self.ws.fit_idx.push(k);
+            self.ws.fit_t.push(self.t[k] - self.t[0]);
+            self.ws.fit_s.push(*sym_p);
+            self.amax2 = self.amax2.max(alpha.norm_squared());
+        }
+        let ring = self.alpha;
+        let a = |j: usize| ring[j % 4];
+        match self.fourth {
+            Some(c) => match k {
+                0 => self.finalize(0),
+                1 | 2 => {}
+                3 => {
+                    self.acc += (a(0) * 9.0 + a(1) * 19.0 - a(2) * 5.0 + a(3)) * c;
+                    self.finalize(1);
+                    self.acc += ((a(1) + a(2)) * 13.0 - a(0) - a(3)) * c;
+                    self.finalize(2);
+                }
+                _ => {
+                    self.acc += ((a(k - 2) + a(k - 1)) * 13.0 - a(k - 3) - a(k)) * c;
+                    self.finalize(k - 1);
+                }
+            },
+            None => {
+                if k > 0 {
+                    self.acc += (a(k - 1) + a(k)) * (0.5 * (self.t[k] - self.t[k - 1]));
+                }
+                self.finalize(k);
+            }
+        }
+    }
+
+    /// `I_j = acc` is complete: store it and add sample j to its cell's sums.
+    #[inline]
+    fn finalize(&mut self, j: usize) {
+        let i = self.acc;
+        self.integral.push(i);
+        if j == self.next_fit_i {
+            self.next_fit_i += self.stride;
+            self.ws.fit_i.push(i);
+        }
+        if j == self.next_cell {
+            self.next_cell += self.cell;
+            self.ws.moments.push(CellMoments {
+                i_ref: i,
+                t_ref: self.t[j],
+                ..CellMoments::default()
+            });
+        }
+        let s = self.sym[j % 4];
+        let sp = s - Sym3::scalar(s.trace());
+        if let Some(m) = self.ws.moments.last_mut() {
+            m.s += s;
+            m.su += sp.mul_vec(&(i - m.i_ref));
+            m.st += sp * (self.t[j] - m.t_ref);
+        }
+    }
+
+    /// Ends the first pass and runs the second: fit, smoother, then one pass that writes ω into
+    /// the integral buffer and the bias-corrected α into `alpha` (the same α, in order, that was
+    /// pushed), calling `sink(k, ω, α)` for every sample. The quality is computed into `quality`
+    /// when [`FusedOptions::quality`] is on and `sym_p` is given (otherwise `quality` is left
+    /// empty).
+    ///
+    /// # Errors
+    /// [`OmegaError::LengthMismatch`] when fewer samples were pushed than the record has or the
+    /// slices' lengths differ from it; [`OmegaError::NonFinite`] naming the first non-finite
+    /// `sym P` or α.
+    pub fn solve(
+        mut self,
+        alpha: &mut [Vec3],
+        sym_p: Option<&[Sym3]>,
+        quality: &mut Vec<f64>,
+        mut sink: impl FnMut(usize, &Vec3, &Vec3),
+    ) -> Result<FusedFit, OmegaError> {
+        let t = self.t;
+        let n = t.len();
+        check_len("pushed samples", n, self.k)?;
+        check_len("alpha", n, alpha.len())?;
+        if let Some(s) = sym_p {
+            check_len("sym P", n, s.len())?;
+        }
+        if let Some(index) = self.bad_sym {
+            return Err(OmegaError::NonFinite {
+                index,
+                what: "sym P",
+            });
+        }
+        if let Some(index) = self.bad_alpha {
+            return Err(OmegaError::NonFinite {
+                index,
+                what: "alpha",
+            });
+        }
+        if let Some(c) = self.fourth {
+            let ring = self.alpha;
+            let a = |j: usize| ring[j % 4];
+            self.acc += (a(n - 4) - a(n - 3) * 5.0 + a(n - 2) * 19.0 + a(n - 1) * 9.0) * c;
+            self.finalize(n - 1);
+        }
+        let opts = self.opts;
+        let ws = self.ws;
+        let omega = self.integral;
+        if omega
+            .last()
+            .is_some_and(|x| x.iter().any(|c| !c.is_finite()))
+        {
+            return Err(OmegaError::NonFinite {
+                index: n - 1,
+                what: "∫α (overflow)",
+            });
+        }
+        let integral: &[Vec3] = omega;
+        let t0 = t[0];
+        // Coarse to fine: both sign branches on at most COARSE_FIT_SAMPLES of the fitted samples,
+        // the better one refined on all of them.
+        let coarse_step = ws.fit_t.len().div_ceil(COARSE_FIT_SAMPLES).max(1);
+        let fine = Problem {
+            t: &ws.fit_t,
+            s: &ws.fit_s,
+            integral: &ws.fit_i,
+            step: 1,
+            opts: &opts,
+        };
+        let coarse = Problem {
+            step: coarse_step,
+            ..fine
+        };
+        // Seeds: Algorithm I at the sample of largest |ω| (tr hat(ω)² = −2|ω|²), both signs.
+        let best = (0..ws.fit_s.len())
+            .max_by(|&a, &b| (-ws.fit_s[a].trace()).total_cmp(&-ws.fit_s[b].trace()))
+            .unwrap_or(0);
+        let best_i = ws.fit_idx[best];
+        let root = skew_square_approx(&ws.fit_s[best].to_mat());
+        let seed = |sign: f64| {
+            let w0 = root.omega * sign - integral[best_i];
+            let mut x = V12::zeros();
+            x[0] = w0.x;
+            x[1] = w0.y;
+            x[2] = w0.z;
+            x
+        };
+        let plus = coarse.solve(seed(1.0));
+        let minus = coarse.solve(seed(-1.0));
+        let (mut x, mut cost, mut iterations) = if minus.1 < plus.1 { minus } else { plus };
+        if coarse_step > 1 {
+            let (xf, cf, itf) = fine.solve(x);
+            (x, cost, iterations) = (xf, cf, iterations + itf);
+        }
+        let problem = fine;
+        let (w0, b, s0) = unpack(&x);
+        // Sign diagnostic: the same fit with ω mirrored at t* (ω(t*) → −ω(t*)).
+        let t_star = t[best_i] - t0;
+        let w_star = w0 + integral[best_i] - b * t_star;
+        let w0_mirror = -w_star - integral[best_i] + b * t_star;
+        let mut mirror = x;
+        mirror[0] = w0_mirror.x;
+        mirror[1] = w0_mirror.y;
+        mirror[2] = w0_mirror.z;
+        let other = problem.cost(&mirror);
+        let sign_margin = if cost > 0.0 {
+            other / cost
+        } else if other > 0.0 {
+            f64::INFINITY
+        } else {
+            1.0
+        };
+        let samples_used = problem.len();
+        let rms_residual = (cost / samples_used as f64).sqrt();
+        let fitted = Fitted {
+            t0,
+            w0,
+            b,
+            s0,
+            floor: rms_residual.max(f64::MIN_POSITIVE),
+        };
+        let mut noise = None;
+        if opts.smooth {
+            let amax = self.amax2.sqrt();
+            let mut nz = NoiseLevels::estimate(&ws.fit_s, &mut ws.d2, amax, &mut ws.scratch);
+            // The fit's own residual bounds how well the model explains sym P (quadrature,
+            // rounding): never trust a single component more than that.
+            nz.sym_var = nz.sym_var.max(rms_residual * rms_residual / 6.0);
+            smooth(t, &fitted, integral, &nz, self.cell, ws)?;
+            noise = Some(nz);
+        } else {
+            ws.cells.clear();
+            ws.corr.clear();
+        }
+        // One pass writes ω = ω_fit + δ, the bias-corrected α and the quality.
+        quality.clear();
+        let sym_q = sym_p.filter(|_| opts.quality);
+        if sym_q.is_some() {
+            quality.reserve(n);
+        }
+        for_each_correction(&ws.cells, &ws.corr, n, |k, c| {
+            let w = fitted.omega(&omega[k], t[k]) + c;
+            omega[k] = w;
+            let a = alpha[k] - b;
+            alpha[k] = a;
+            if let Some(s) = sym_q {
+                quality.push(fitted.quality(&w, &s[k]));
+            }
+            sink(k, &w, &a);
         });
+        Ok(FusedFit {
+            omega0: w0,
+            alpha_bias: b,
+            sym_offset: s0.to_mat(),
+            rms_residual,
+            sign_margin,
+            samples_used,
+            iterations,
+            sym_noise: noise.map_or(0.0, |n| n.sym_var.sqrt()),
+            alpha_noise: noise.map_or(0.0, |n| n.alpha_var.sqrt()),
+        })
     }
-    check_times(t)?;
-    check_len("sym P", n, sym_p.len())?;
-    // ω(t) − ω₀ = I(t) = ∫α, held in `omega` until the fitted constants turn it into ω.
-    cumulative_checked_times(t, alpha, omega)?;
-    let integral: &[Vec3] = omega;
-    let t0 = t[0];
-    let stride = n.div_ceil(opts.max_fit_samples.max(8));
-    ws.fit_idx.clear();
-    ws.fit_idx.extend((0..n).step_by(stride));
-    ws.fit_t.clear();
-    ws.fit_t.extend(ws.fit_idx.iter().map(|&i| t[i] - t0));
-    ws.fit_s.clear();
-    ws.fit_s.extend(ws.fit_idx.iter().map(|&i| sym_p[i]));
-    ws.fit_i.clear();
-    ws.fit_i.extend(ws.fit_idx.iter().map(|&i| integral[i]));
-    if !ws.fit_s.iter().all(Sym3::is_finite) {
-        return Err(first_non_finite(sym_p));
-    }
-    // Coarse to fine: both sign branches on at most COARSE_FIT_SAMPLES of the fitted samples, the
-    // better one refined on all of them.
-    let coarse_step = ws.fit_t.len().div_ceil(COARSE_FIT_SAMPLES).max(1);
-    let fine = Problem {
-        t: &ws.fit_t,
-        s: &ws.fit_s,
-        integral: &ws.fit_i,
-        step: 1,
-        opts,
-    };
-    let coarse = Problem {
-        step: coarse_step,
-        ..fine
-    };
-    // Seeds: Algorithm I at the sample of largest |ω| (tr hat(ω)² = −2|ω|²), both signs.
-    let best_i = ws
-        .fit_idx
-        .iter()
-        .copied()
-        .max_by(|&a, &b| (-sym_p[a].trace()).total_cmp(&-sym_p[b].trace()))
-        .unwrap_or(0);
-    let best = skew_square_approx(&sym_p[best_i].to_mat());
-    let seed = |sign: f64| {
-        let w0 = best.omega * sign - integral[best_i];
-        let mut x = V12::zeros();
-        x[0] = w0.x;
-        x[1] = w0.y;
-        x[2] = w0.z;
-        x
-    };
-    let plus = coarse.solve(seed(1.0));
-    let minus = coarse.solve(seed(-1.0));
-    let (mut x, mut cost, mut iterations) = if minus.1 < plus.1 { minus } else { plus };
-    if coarse_step > 1 {
-        let (xf, cf, itf) = fine.solve(x);
-        (x, cost, iterations) = (xf, cf, iterations + itf);
-    }
-    let problem = fine;
-    let (w0, b, s0) = unpack(&x);
-    // Sign diagnostic: the same fit with ω mirrored at t* (ω(t*) → −ω(t*)).
-    let t_star = t[best_i] - t0;
-    let w_star = w0 + integral[best_i] - b * t_star;
-    let w0_mirror = -w_star - integral[best_i] + b * t_star;
-    let mut mirror = x;
-    mirror[0] = w0_mirror.x;
-    mirror[1] = w0_mirror.y;
-    mirror[2] = w0_mirror.z;
-    let other = problem.cost(&mirror);
-    let sign_margin = if cost > 0.0 {
-        other / cost
-    } else if other > 0.0 {
-        f64::INFINITY
-    } else {
-        1.0
-    };
-    let samples_used = problem.len();
-    let rms_residual = (cost / samples_used as f64).sqrt();
-    let fitted = Fitted {
-        t0,
-        w0,
-        b,
-        s0,
-        floor: rms_residual.max(f64::MIN_POSITIVE),
-    };
-    let mut noise = None;
-    if opts.smooth {
-        let mut nz = NoiseLevels::estimate(&ws.fit_s, &ws.fit_idx, alpha, &mut ws.scratch);
-        // The fit's own residual bounds how well the model explains sym P (quadrature, rounding):
-        // never trust a single component more than that.
-        nz.sym_var = nz.sym_var.max(rms_residual * rms_residual / 6.0);
-        smooth(t, sym_p, &fitted, omega, &nz, opts.max_smooth_cells, ws)?;
-        noise = Some(nz);
-    } else {
-        ws.cells.clear();
-        ws.corr.clear();
-        if !opts.quality && !sym_p.iter().all(Sym3::is_finite) {
-            return Err(first_non_finite(sym_p));
-        }
-    }
-    // One pass writes ω = ω_fit + δ, the bias-corrected α and the quality.
-    quality.clear();
-    if opts.quality {
-        quality.reserve(n);
-    }
-    for_each_correction(&ws.cells, &ws.corr, n, |k, c| {
-        let w = fitted.omega(&omega[k], t[k]) + c;
-        omega[k] = w;
-        let a = alpha[k] - b;
-        alpha[k] = a;
-        if opts.quality {
-            quality.push(fitted.quality(&w, &sym_p[k]));
-        }
-        sink(k, &w, &a);
-    });
-    if opts.quality && !quality.iter().all(|q| q.is_finite()) {
-        return Err(first_non_finite(sym_p));
-    }
-    Ok(FusedFit {
-        omega0: w0,
-        alpha_bias: b,
-        sym_offset: s0.to_mat(),
-        rms_residual,
-        sign_margin,
-        samples_used,
-        iterations,
-        sym_noise: noise.map_or(0.0, |n| n.sym_var.sqrt()),
-        alpha_noise: noise.map_or(0.0, |n| n.alpha_var.sqrt()),
-    })
 }
 
 /// Both sign branches are fitted on at most this many samples; the better one is then refined on
@@ -589,21 +795,6 @@ impl Fitted {
     }
 }
 
-/// The error naming the first non-finite `sym P` sample (or, when every sample is finite but a
-/// sum over them overflowed, the last one).
-fn first_non_finite(sym_p: &[Sym3]) -> OmegaError {
-    match sym_p.iter().position(|s| !s.is_finite()) {
-        Some(index) => OmegaError::NonFinite {
-            index,
-            what: "sym P",
-        },
-        None => OmegaError::NonFinite {
-            index: sym_p.len().saturating_sub(1),
-            what: "sym P (overflow)",
-        },
-    }
-}
-
 /// Noise levels of the smoother, estimated from the record itself.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct NoiseLevels {
@@ -625,7 +816,7 @@ impl NoiseLevels {
     /// sym-P level comes from the approximant's residual at up to [`NOISE_SAMPLES`] of the fitted
     /// samples, the α level from second differences of α centred on the fitted samples; both are
     /// floored at 10⁻¹⁴ of the largest fitted |sym P| and |α| (round-off).
-    fn estimate(fit_s: &[Sym3], fit_idx: &[usize], alpha: &[Vec3], scratch: &mut Vec<f64>) -> Self {
+    fn estimate(fit_s: &[Sym3], d2: &mut [f64], amax: f64, scratch: &mut Vec<f64>) -> Self {
         const MEDIAN_CHI2_3: f64 = 2.365_973_884_375_338;
         fn median(v: &mut [f64]) -> f64 {
             if v.is_empty() {
@@ -646,19 +837,7 @@ impl NoiseLevels {
         let sym_var = (median(scratch) / MEDIAN_CHI2_3)
             .max((1e-14 * scale).powi(2))
             .max(f64::MIN_POSITIVE);
-        let amax = fit_idx
-            .iter()
-            .map(|&k| alpha[k].norm_squared())
-            .fold(0.0, f64::max)
-            .sqrt();
-        scratch.clear();
-        scratch.extend(
-            fit_idx
-                .iter()
-                .filter(|&&k| k >= 1 && k + 1 < alpha.len())
-                .map(|&k| (alpha[k + 1] - alpha[k] * 2.0 + alpha[k - 1]).norm_squared()),
-        );
-        let alpha_var = (median(scratch) / (6.0 * MEDIAN_CHI2_3))
+        let alpha_var = (median(d2) / (6.0 * MEDIAN_CHI2_3))
             .max((1e-14 * amax).powi(2))
             .max(f64::MIN_POSITIVE);
         Self { sym_var, alpha_var }
@@ -691,6 +870,22 @@ struct Cell {
     z: Sym3,
     /// Σ Z f.
     zf: Vec3,
+}
+
+/// The sums of `sym P` over a cell that the first pass can form before the fit: with
+/// `s′ = s − tr(s) I`, `u = I − I_ref`, `τ′ = t − t_ref` (the cell's first sample as reference, so
+/// the sums stay well conditioned however long the record), and `f = f_ref + u − b τ′`,
+/// `Σ Z f = (Σ s′) f_ref + Σ s′u − (Σ s′τ′) b − S₀′ Σ f` and `Σ Z = Σ s′ − n S₀′`.
+#[derive(Debug, Clone, Copy, Default)]
+struct CellMoments {
+    i_ref: Vec3,
+    t_ref: f64,
+    /// Σ s.
+    s: Sym3,
+    /// Σ s′ u.
+    su: Vec3,
+    /// Σ s′ τ′.
+    st: Sym3,
 }
 
 impl Cell {
@@ -762,25 +957,24 @@ const MAX_STEP_SIGMA: f64 = 3.0;
 /// follows the increments of the bias-corrected α), each updating with `hat(ω)² = sym P − S₀`
 /// cell by cell, combined at every cell as `Λ_s = Λ_f + Λ_b`, `δ_s = Λ_s⁻¹(Λ_f δ_f + Λ_b δ_b)`
 /// (the backward filter's prediction, so no measurement counts twice). Both start from `δ = 0`
-/// with a prior covariance of 10³ process-noise steps. Leaves the cells and their corrections in
-/// `ws` (for [`for_each_correction`]); a non-finite `sym P` is an error.
+/// with a prior covariance of 10³ process-noise steps. Cells hold `m` samples; leaves the cells
+/// and their corrections in `ws` (for [`for_each_correction`]).
 fn smooth(
     t: &[f64],
-    sym_p: &[Sym3],
     fitted: &Fitted,
     integral: &[Vec3],
     noise: &NoiseLevels,
-    max_cells: usize,
+    m: usize,
     ws: &mut FusedWorkspace,
 ) -> Result<(), OmegaError> {
     let n = t.len();
-    let m = n.div_ceil(max_cells.max(1)).max(1);
-    // One pass over the record: the cell statistics of ω_fit (from the integral) and sym P.
+    // One pass over I and t: the sums of ω_fit; those of sym P come from the first pass.
     ws.cells.clear();
-    for (c, ((ic, sc), tc)) in integral
+    let s0p = fitted.s0 - Sym3::scalar(fitted.s0.trace());
+    for (c, ((ic, tc), mo)) in integral
         .chunks(m)
-        .zip(sym_p.chunks(m))
         .zip(t.chunks(m))
+        .zip(&ws.moments)
         .enumerate()
     {
         let mut cell = Cell {
@@ -788,19 +982,16 @@ fn smooth(
             n: ic.len(),
             ..Cell::default()
         };
-        for ((i, s), &tk) in ic.iter().zip(sc).zip(tc) {
+        for (i, &tk) in ic.iter().zip(tc) {
             let f = fitted.omega(i, tk);
-            let z = *s - fitted.s0;
-            let zz = z - Sym3::scalar(z.trace());
             cell.f += f;
             cell.ff += Sym3::outer(&f);
             cell.f3 += f * f.norm_squared();
-            cell.z += zz;
-            cell.zf += zz.mul_vec(&f);
         }
-        if !(cell.z.is_finite() && cell.zf.iter().all(|c| c.is_finite())) {
-            return Err(first_non_finite(sym_p));
-        }
+        let sp = mo.s - Sym3::scalar(mo.s.trace());
+        let f_ref = fitted.omega(&mo.i_ref, mo.t_ref);
+        cell.z = sp - s0p * cell.n as f64;
+        cell.zf = sp.mul_vec(&f_ref) + mo.su - mo.st.mul_vec(&fitted.b) - s0p.mul_vec(&cell.f);
         ws.cells.push(cell);
     }
     let cells = &ws.cells;

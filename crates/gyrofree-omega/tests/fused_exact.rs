@@ -93,3 +93,45 @@ fn body_at_rest_gives_zero_not_nan() {
     assert!(est.omega.iter().all(|w| w.norm() == 0.0));
     assert!(est.quality.iter().all(|q| q.is_finite()));
 }
+
+/// The streaming form: a non-finite α or sym P is named by its first sample, a record pushed
+/// short is an error, and pushed in full it equals the batch call (no sym P kept: no quality).
+#[test]
+fn recorder_errors_and_equals_the_batch_form() {
+    use gyrofree_omega::fused::{FusedRecorder, FusedWorkspace};
+    use gyrofree_so3::{Sym3, hat_squared};
+    let t: Vec<f64> = (0..400).map(|i| f64::from(i) * 1e-3).collect();
+    let w: Vec<Vec3> = t
+        .iter()
+        .map(|&t| Vec3::new(20.0, 30.0 * t, -5.0 + 40.0 * t * t))
+        .collect();
+    let a: Vec<Vec3> = t.iter().map(|&t| Vec3::new(0.0, 30.0, 80.0 * t)).collect();
+    let s: Vec<Sym3> = w.iter().map(|w| Sym3::from_mat(&hat_squared(w))).collect();
+    let mut ws = FusedWorkspace::default();
+    let run = |s: &[Sym3], a: &[Vec3], pushed: usize, ws: &mut FusedWorkspace| {
+        let mut omega = Vec::new();
+        let mut alpha = a.to_vec();
+        let mut rec = FusedRecorder::new(&t, &mut omega, &FusedOptions::default(), ws)?;
+        for (s, a) in s.iter().zip(a).take(pushed) {
+            rec.push(s, a);
+        }
+        rec.solve(&mut alpha, None, &mut Vec::new(), |_, _, _| {})?;
+        Ok::<_, gyrofree_omega::OmegaError>(omega)
+    };
+    let mut bad = a.clone();
+    bad[123].y = f64::INFINITY;
+    bad[200].x = f64::NAN;
+    let e = run(&s, &bad, 400, &mut ws).unwrap_err();
+    assert!(e.to_string().contains("sample 123: alpha"), "{e}");
+    let mut bad = s.clone();
+    bad[17].xz = f64::NAN;
+    let e = run(&bad, &a, 400, &mut ws).unwrap_err();
+    assert!(e.to_string().contains("sample 17: sym P"), "{e}");
+    let e = run(&s, &a, 399, &mut ws).unwrap_err();
+    assert!(e.to_string().contains("lengths differ"), "{e}");
+    let omega = run(&s, &a, 400, &mut ws).unwrap();
+    let m: Vec<Mat3> = s.iter().map(Sym3::to_mat).collect();
+    let batch = fused(&t, &m, &a, &FusedOptions::default()).unwrap();
+    assert_eq!(omega, batch.omega);
+    assert!((omega[399] - w[399]).norm() <= 1e-9 * w[399].norm());
+}

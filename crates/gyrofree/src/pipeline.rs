@@ -2,13 +2,14 @@
 
 use crate::{Error, Readings};
 use gyrofree_array::{AccelerationField, ArrayGeometry, Reconstructor};
-use gyrofree_omega::fused::{FusedOptions, FusedSeries, FusedWorkspace, fused_in_place};
+use gyrofree_omega::fused::{FusedOptions, FusedRecorder, FusedWorkspace};
 use gyrofree_omega::integrate::cumulative_into;
 use gyrofree_omega::orientation::{Order, OrientationIntegrator};
 use gyrofree_omega::sqrt::sqrt_record;
 use gyrofree_sim::{Scenario, Trajectory};
 use gyrofree_so3::{Mat3, Rotation, Sym3, Vec3};
 use serde::Serialize;
+use std::borrow::Cow;
 use std::path::PathBuf;
 
 /// How ω is obtained.
@@ -111,14 +112,18 @@ pub fn reconstruct_owned(
     readings: Readings,
     options: &Options,
 ) -> Result<Kinematics, Error> {
-    let mut ws = Workspace::default();
     let mut out = Kinematics::default();
     let rec = check_record(geometry, &readings)?;
     let Readings { t, values, .. } = readings;
-    extract(&rec, geometry, &values, &mut ws, &mut out)?;
-    drop(values);
     out.t = t;
-    estimate(options, &mut ws, &mut out)?;
+    run(
+        &rec,
+        geometry,
+        Cow::Owned(values),
+        options,
+        &mut Workspace::default(),
+        &mut out,
+    )?;
     Ok(out)
 }
 
@@ -157,10 +162,16 @@ pub fn reconstruct_into(
     out: &mut Kinematics,
 ) -> Result<(), Error> {
     let rec = check_record(geometry, readings)?;
-    extract(&rec, geometry, &readings.values, ws, out)?;
     out.t.clear();
     out.t.extend_from_slice(&readings.t);
-    estimate(options, ws, out)
+    run(
+        &rec,
+        geometry,
+        Cow::Borrowed(&readings.values),
+        options,
+        ws,
+        out,
+    )
 }
 
 fn array_error(source: gyrofree_array::ArrayError) -> Error {
@@ -188,71 +199,80 @@ fn check_record(geometry: &ArrayGeometry, readings: &Readings) -> Result<Reconst
     Ok(rec)
 }
 
-/// The per-sample quantities of the field: `sym P` into the workspace, α and the specific force
-/// at the reference point into `out`, in one projected mat-vec per sample.
-fn extract(
+/// The chain on a record whose times are already in `out.t`: the readings go through the
+/// projected kernel once (`sym P`, α and the specific force at the reference point per sample; for
+/// the fused method straight into its first pass, `sym P` kept only for the quality), are
+/// released, and the estimator's passes write ω, α, Q and the quality.
+fn run(
     rec: &Reconstructor,
     geometry: &ArrayGeometry,
-    values: &[f64],
+    values: Cow<'_, [f64]>,
+    options: &Options,
     ws: &mut Workspace,
     out: &mut Kinematics,
 ) -> Result<(), Error> {
-    let n = values.len() / geometry.len().max(1);
-    ws.sym_p.clear();
-    ws.sym_p.reserve(n);
-    out.alpha.clear();
-    out.alpha.reserve(n);
-    out.acc.clear();
-    out.acc.reserve(n);
-    rec.projector(&geometry.reference_point)
-        .project_each(values, |s, a, f| {
-            ws.sym_p.push(s);
-            out.alpha.push(a);
-            out.acc.push(f);
-        })
-        .map_err(array_error)
-}
-
-/// ω (by the chosen method), the orientation and the quality from the extracted field.
-fn estimate(options: &Options, ws: &mut Workspace, out: &mut Kinematics) -> Result<(), Error> {
     let n = out.t.len();
+    let projector = rec.projector(&geometry.reference_point);
     let Kinematics {
         t,
         omega,
         alpha,
         orientation,
+        acc,
         quality,
-        ..
     } = out;
     let mut q = quality.take().unwrap_or_default();
     q.clear();
     orientation.clear();
+    alpha.clear();
+    alpha.reserve(n);
+    acc.clear();
+    acc.reserve(n);
+    ws.sym_p.clear();
+    let keep_sym = !options.skip_quality || options.method != Method::Fused;
+    if keep_sym {
+        ws.sym_p.reserve(n);
+    }
     let mut integ = OrientationIntegrator::new(options.order);
-    match options.method {
-        Method::Fused => {
-            if n < 8 {
-                return Err(Error::Record(format!(
-                    "the record has {n} samples; the fused method needs at least 8 (use --method integrate)"
-                )));
-            }
-            orientation.reserve(n);
-            fused_in_place(
-                FusedSeries {
-                    t,
-                    sym_p: &ws.sym_p,
-                    alpha,
-                    omega,
-                    quality: &mut q,
-                },
-                &FusedOptions {
-                    quality: !options.skip_quality,
-                    ..FusedOptions::default()
-                },
-                &mut ws.fused,
-                |k, w, a| orientation.push(integ.push_quaternion(t[k], w, a)),
-            )?;
+    if options.method == Method::Fused {
+        if n < 8 {
+            return Err(Error::Record(format!(
+                "the record has {n} samples; the fused method needs at least 8 (use --method integrate)"
+            )));
         }
-        Method::Integrate => {
+        let fopts = FusedOptions {
+            quality: !options.skip_quality,
+            ..FusedOptions::default()
+        };
+        let mut recorder = FusedRecorder::new(t, omega, &fopts, &mut ws.fused)?;
+        projector
+            .project_each(&values, |s, a, f| {
+                recorder.push(&s, &a);
+                alpha.push(a);
+                acc.push(f);
+                if keep_sym {
+                    ws.sym_p.push(s);
+                }
+            })
+            .map_err(array_error)?;
+        drop(values);
+        orientation.reserve(n);
+        recorder.solve(
+            alpha,
+            keep_sym.then_some(ws.sym_p.as_slice()),
+            &mut q,
+            |k, w, a| orientation.push(integ.push_quaternion(t[k], w, a)),
+        )?;
+    } else {
+        projector
+            .project_each(&values, |s, a, f| {
+                ws.sym_p.push(s);
+                alpha.push(a);
+                acc.push(f);
+            })
+            .map_err(array_error)?;
+        drop(values);
+        if options.method == Method::Integrate {
             let w0 = options.omega0.unwrap_or_else(Vec3::zeros);
             cumulative_into(t, alpha, omega)?;
             orientation.extend(t.iter().zip(omega.iter_mut()).zip(alpha.iter()).map(
@@ -261,11 +281,7 @@ fn estimate(options: &Options, ws: &mut Workspace, out: &mut Kinematics) -> Resu
                     integ.push_quaternion(tk, w, a)
                 },
             ));
-            if !options.skip_quality {
-                consistency(&ws.sym_p, omega, &mut q);
-            }
-        }
-        Method::Sqrt => {
+        } else {
             let guess = options.omega0.unwrap_or_else(Vec3::zeros);
             let sym: Vec<Mat3> = ws.sym_p.iter().map(Sym3::to_mat).collect();
             omega.clear();
@@ -276,9 +292,9 @@ fn estimate(options: &Options, ws: &mut Workspace, out: &mut Kinematics) -> Resu
                     .zip(alpha.iter())
                     .map(|((&tk, w), a)| integ.push_quaternion(tk, w, a)),
             );
-            if !options.skip_quality {
-                consistency(&ws.sym_p, omega, &mut q);
-            }
+        }
+        if !options.skip_quality {
+            consistency(&ws.sym_p, omega, &mut q);
         }
     }
     *quality = (!options.skip_quality).then_some(q);
