@@ -35,9 +35,12 @@
 //! all its measurements through exact sufficient statistics, so no sample is discarded.
 //!
 //! # Cost
-//! One thread, O(N) with small constants: the record is read a few times (integral, smoother
-//! statistics, output), the fit and the filters work on bounded subsets. [`fused_in_place`] with a
-//! reused [`FusedWorkspace`] allocates nothing on repeated calls.
+//! One thread, O(N) with small constants, in two passes: [`FusedRecorder`] takes the samples in
+//! order (integral, fitted subsample, per-cell sums of `sym P`), then solves (fit, smoother
+//! filters on at most [`MAX_SMOOTH_CELLS`] cells, one pass over `I` and t for the cell sums of
+//! the fitted ω, one pass writing ω and α). `sym P` itself is not needed after the first pass
+//! except for the quality. [`fused_in_place`] with a reused [`FusedWorkspace`] allocates nothing
+//! on repeated calls.
 
 use crate::integrate::uniform_step;
 use crate::{OmegaError, check_len, check_times};

@@ -8,7 +8,8 @@
 //! - [`integrate`] — **Algorithm II**, `ω = ω(0) + ∫α`: trapezoid for any sampling (streaming) and a
 //!   fourth-order rule for uniform sampling (batch);
 //! - [`fused`] — the **fused estimator**: needs no ω(0), resolves the sign from the record, removes a
-//!   constant α bias and sym-P offset, reports a per-sample quality (batch: it needs the record);
+//!   constant α bias and sym-P offset, reports a per-sample quality (it needs the whole record, in
+//!   two passes: [`fused::FusedRecorder`] streams the first with memory independent of the length);
 //! - [`orientation`] — `Q̇ = QΩ` with the exponential map, second and fourth order (streaming).
 //!
 //! Streaming and batch forms give identical results where both exist.
