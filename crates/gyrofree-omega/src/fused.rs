@@ -42,8 +42,10 @@
 //! except for the quality. [`fused_in_place`] with a reused [`FusedWorkspace`] allocates nothing
 //! on repeated calls.
 
+use crate::integrate::checked_uniform_step;
+#[cfg(test)]
 use crate::integrate::uniform_step;
-use crate::{OmegaError, check_len, check_times};
+use crate::{OmegaError, check_len};
 use gyrofree_so3::{Mat3, Sym3, Vec3, roots::skew_square_approx};
 use nalgebra::{SMatrix, SVector};
 
@@ -433,29 +435,29 @@ pub fn fused_in_place(
     } = series;
     check_len("sym P", t.len(), sym_p.len())?;
     check_len("alpha", t.len(), alpha.len())?;
-    let mut rec = FusedRecorder::new(t, omega, opts, ws)?;
+    let mut rec = FusedRecorder::new(t, opts, ws)?;
     for (s, a) in sym_p.iter().zip(alpha.iter()) {
         rec.push(s, a);
     }
-    rec.solve(alpha, Some(sym_p), quality, sink)
+    rec.solve(alpha, omega, Some(sym_p), quality, sink)
 }
 
 /// The fused estimator in two passes over a record, for callers that produce `sym P` and α
 /// sample by sample (the pipeline, straight from the readings) and need not store `sym P`.
 ///
 /// **First pass** ([`FusedRecorder::push`], samples in order): integrates α (fourth order on
-/// uniform sampling, one sample behind), writes `I = ∫α` into the caller's ω buffer, keeps the
-/// fitted subsample and, per smoother cell, the sums `Σ s`, `Σ s′u`, `Σ s′τ′` of `sym P`
+/// uniform sampling, one sample behind), keeps the fitted subsample (with `I = ∫α` there) and,
+/// per smoother cell, the sums `Σ s`, `Σ s′u`, `Σ s′τ′` of `sym P`
 /// (`s′ = s − tr(s) I`, `u`, `τ′` the integral and time relative to the cell's first sample) —
 /// memory O(cells + fitted samples), independent of the record length.
-/// **Second pass** ([`FusedRecorder::solve`]): the fit, the smoother's statistics of the fitted ω
-/// (from `I` and t only) and filters, then one pass writing ω and the bias-corrected α.
+/// **Second pass** ([`FusedRecorder::solve`], given α again): the fit, the smoother's statistics
+/// of the fitted ω (from α and t only, re-integrated with the same arithmetic, so `I` is never
+/// stored) and filters, then one pass writing ω and the bias-corrected α.
 ///
 /// The estimate equals [`fused`]'s (which runs this) bit for bit.
 #[derive(Debug)]
 pub struct FusedRecorder<'a> {
     t: &'a [f64],
-    integral: &'a mut Vec<Vec3>,
     ws: &'a mut FusedWorkspace,
     opts: FusedOptions,
     /// `Some(h/24)` for the fourth-order rule, `None` for the trapezoid.
@@ -477,15 +479,13 @@ pub struct FusedRecorder<'a> {
 }
 
 impl<'a> FusedRecorder<'a> {
-    /// Starts the first pass over a record with sample times `t`; `integral` (cleared) receives
-    /// `I = ∫α` and, after [`FusedRecorder::solve`], ω.
+    /// Starts the first pass over a record with sample times `t`.
     ///
     /// # Errors
     /// [`OmegaError::TooFewSamples`] below 8 samples; [`OmegaError::TimeNotIncreasing`] and
     /// [`OmegaError::NonFinite`] for bad times.
     pub fn new(
         t: &'a [f64],
-        integral: &'a mut Vec<Vec3>,
         opts: &FusedOptions,
         ws: &'a mut FusedWorkspace,
     ) -> Result<Self, OmegaError> {
@@ -497,10 +497,7 @@ impl<'a> FusedRecorder<'a> {
                 found: n,
             });
         }
-        check_times(t)?;
-        let fourth = uniform_step(t).map(|h| h / 24.0);
-        integral.clear();
-        integral.reserve(n);
+        let fourth = checked_uniform_step(t)?.map(|h| h / 24.0);
         ws.fit_idx.clear();
         ws.fit_t.clear();
         ws.fit_s.clear();
@@ -509,7 +506,6 @@ impl<'a> FusedRecorder<'a> {
         ws.moments.clear();
         Ok(Self {
             t,
-            integral,
             ws,
             opts: *opts,
             fourth,
@@ -587,7 +583,6 @@ impl<'a> FusedRecorder<'a> {
     #[inline]
     fn finalize(&mut self, j: usize) {
         let i = self.acc;
-        self.integral.push(i);
         if j == self.next_fit_i {
             self.next_fit_i += self.stride;
             self.ws.fit_i.push(i);
@@ -609,9 +604,9 @@ impl<'a> FusedRecorder<'a> {
         }
     }
 
-    /// Ends the first pass and runs the second: fit, smoother, then one pass that writes ω into
-    /// the integral buffer and the bias-corrected α into `alpha` (the same α, in order, that was
-    /// pushed), calling `sink(k, ω, α)` for every sample. The quality is computed into `quality`
+    /// Ends the first pass and runs the second on `alpha` (the same α, in order, that was pushed):
+    /// fit, smoother, then one pass that writes ω into `omega` (cleared first) and the
+    /// bias-corrected α into `alpha`, calling `sink(k, ω, α)` for every sample. The quality is computed into `quality`
     /// when [`FusedOptions::quality`] is on and `sym_p` is given (otherwise `quality` is left
     /// empty).
     ///
@@ -622,6 +617,7 @@ impl<'a> FusedRecorder<'a> {
     pub fn solve(
         mut self,
         alpha: &mut [Vec3],
+        omega: &mut Vec<Vec3>,
         sym_p: Option<&[Sym3]>,
         quality: &mut Vec<f64>,
         mut sink: impl FnMut(usize, &Vec3, &Vec3),
@@ -652,18 +648,14 @@ impl<'a> FusedRecorder<'a> {
             self.finalize(n - 1);
         }
         let opts = self.opts;
+        let fourth = self.fourth;
         let ws = self.ws;
-        let omega = self.integral;
-        if omega
-            .last()
-            .is_some_and(|x| x.iter().any(|c| !c.is_finite()))
-        {
+        if self.acc.iter().any(|c| !c.is_finite()) {
             return Err(OmegaError::NonFinite {
                 index: n - 1,
                 what: "∫α (overflow)",
             });
         }
-        let integral: &[Vec3] = omega;
         let t0 = t[0];
         // Coarse to fine: both sign branches on at most COARSE_FIT_SAMPLES of the fitted samples,
         // the better one refined on all of them.
@@ -684,9 +676,10 @@ impl<'a> FusedRecorder<'a> {
             .max_by(|&a, &b| (-ws.fit_s[a].trace()).total_cmp(&-ws.fit_s[b].trace()))
             .unwrap_or(0);
         let best_i = ws.fit_idx[best];
+        let i_star = ws.fit_i[best];
         let root = skew_square_approx(&ws.fit_s[best].to_mat());
         let seed = |sign: f64| {
-            let w0 = root.omega * sign - integral[best_i];
+            let w0 = root.omega * sign - i_star;
             let mut x = V12::zeros();
             x[0] = w0.x;
             x[1] = w0.y;
@@ -704,8 +697,8 @@ impl<'a> FusedRecorder<'a> {
         let (w0, b, s0) = unpack(&x);
         // Sign diagnostic: the same fit with ω mirrored at t* (ω(t*) → −ω(t*)).
         let t_star = t[best_i] - t0;
-        let w_star = w0 + integral[best_i] - b * t_star;
-        let w0_mirror = -w_star - integral[best_i] + b * t_star;
+        let w_star = w0 + i_star - b * t_star;
+        let w0_mirror = -w_star - i_star + b * t_star;
         let mut mirror = x;
         mirror[0] = w0_mirror.x;
         mirror[1] = w0_mirror.y;
@@ -734,7 +727,7 @@ impl<'a> FusedRecorder<'a> {
             // The fit's own residual bounds how well the model explains sym P (quadrature,
             // rounding): never trust a single component more than that.
             nz.sym_var = nz.sym_var.max(rms_residual * rms_residual / 6.0);
-            smooth(t, &fitted, integral, &nz, self.cell, ws)?;
+            smooth(t, &fitted, alpha, fourth, &nz, self.cell, ws);
             noise = Some(nz);
         } else {
             ws.cells.clear();
@@ -746,10 +739,21 @@ impl<'a> FusedRecorder<'a> {
         if sym_q.is_some() {
             quality.reserve(n);
         }
+        omega.clear();
+        omega.reserve(n);
+        // I is re-integrated from the raw α, read ahead into a ring before α is overwritten.
+        let mut integ = Reintegrator::new(fourth);
+        let mut ring = [Vec3::zeros(); 8];
+        let mut loaded = 0;
         for_each_correction(&ws.cells, &ws.corr, n, |k, c| {
-            let w = fitted.omega(&omega[k], t[k]) + c;
-            omega[k] = w;
-            let a = alpha[k] - b;
+            while loaded <= (k + 2).min(n - 1) {
+                ring[loaded % 8] = alpha[loaded];
+                loaded += 1;
+            }
+            let i = integ.step(k, t, |j| ring[j % 8]);
+            let w = fitted.omega(&i, t[k]) + c;
+            omega.push(w);
+            let a = ring[k % 8] - b;
             alpha[k] = a;
             if let Some(s) = sym_q {
                 quality.push(fitted.quality(&w, &s[k]));
@@ -767,6 +771,39 @@ impl<'a> FusedRecorder<'a> {
             sym_noise: noise.map_or(0.0, |n| n.sym_var.sqrt()),
             alpha_noise: noise.map_or(0.0, |n| n.alpha_var.sqrt()),
         })
+    }
+}
+
+/// `Iₖ = ∫₀^{tₖ} α` recomputed in order, `k = 0, 1, …, n − 1`, with exactly the arithmetic of
+/// [`FusedRecorder::push`] (so bit for bit the same values), from `a(j)` = α at sample j; step k
+/// reads `a` at k − 3 … k + 2 (within the record).
+struct Reintegrator {
+    fourth: Option<f64>,
+    acc: Vec3,
+}
+
+impl Reintegrator {
+    fn new(fourth: Option<f64>) -> Self {
+        Self {
+            fourth,
+            acc: Vec3::zeros(),
+        }
+    }
+
+    #[inline]
+    fn step(&mut self, k: usize, t: &[f64], a: impl Fn(usize) -> Vec3) -> Vec3 {
+        let n = t.len();
+        if k > 0 {
+            self.acc += match self.fourth {
+                Some(c) if k == 1 => (a(0) * 9.0 + a(1) * 19.0 - a(2) * 5.0 + a(3)) * c,
+                Some(c) if k == n - 1 => {
+                    (a(n - 4) - a(n - 3) * 5.0 + a(n - 2) * 19.0 + a(n - 1) * 9.0) * c
+                }
+                Some(c) => ((a(k - 1) + a(k)) * 13.0 - a(k - 2) - a(k + 1)) * c,
+                None => (a(k - 1) + a(k)) * (0.5 * (t[k] - t[k - 1])),
+            };
+        }
+        self.acc
     }
 }
 
@@ -965,28 +1002,29 @@ const MAX_STEP_SIGMA: f64 = 3.0;
 fn smooth(
     t: &[f64],
     fitted: &Fitted,
-    integral: &[Vec3],
+    alpha: &[Vec3],
+    fourth: Option<f64>,
     noise: &NoiseLevels,
     m: usize,
     ws: &mut FusedWorkspace,
-) -> Result<(), OmegaError> {
+) {
     let n = t.len();
-    // One pass over I and t: the sums of ω_fit; those of sym P come from the first pass.
+    // One pass over α and t: the sums of ω_fit (I re-integrated); those of sym P come from the
+    // first pass.
     ws.cells.clear();
     let s0p = fitted.s0 - Sym3::scalar(fitted.s0.trace());
-    for (c, ((ic, tc), mo)) in integral
-        .chunks(m)
-        .zip(t.chunks(m))
-        .zip(&ws.moments)
-        .enumerate()
-    {
+    let mut integ = Reintegrator::new(fourth);
+    for (c, mo) in ws.moments.iter().enumerate() {
+        let start = c * m;
+        let end = (start + m).min(n);
         let mut cell = Cell {
-            start: c * m,
-            n: ic.len(),
+            start,
+            n: end - start,
             ..Cell::default()
         };
-        for (i, &tk) in ic.iter().zip(tc) {
-            let f = fitted.omega(i, tk);
+        for k in start..end {
+            let i = integ.step(k, t, |j| alpha[j]);
+            let f = fitted.omega(&i, t[k]);
             cell.f += f;
             cell.ff += Sym3::outer(&f);
             cell.f3 += f * f.norm_squared();
@@ -1035,7 +1073,6 @@ fn smooth(
             (db, pb) = (dn, pn + Mat3::identity() * q_between(j));
         }
     }
-    Ok(())
 }
 
 /// Calls `f(k, δₖ)` for every sample `k < n` in order, with the correction `δ` of the cells
@@ -1079,6 +1116,25 @@ mod tests {
             (0.7 * s).cos() * 25.0,
             (2.1 * s + 0.3).sin() * 30.0,
         )
+    }
+
+    /// The second pass re-integrates α bit for bit as the batch rules do, uniform and not.
+    #[test]
+    fn reintegration_equals_the_cumulative_rules() {
+        let t: Vec<f64> = (0..50).map(|i| f64::from(i) * 1e-3).collect();
+        let a: Vec<Vec3> = (0..50).map(vec_random).collect();
+        let mut r = Reintegrator::new(uniform_step(&t).map(|h| h / 24.0));
+        let want = crate::integrate::cumulative(&t, &a).unwrap();
+        for (k, w) in want.iter().enumerate() {
+            assert_eq!(r.step(k, &t, |j| a[j]), *w, "uniform, sample {k}");
+        }
+        let mut tn = t.clone();
+        tn[20] += 3e-4;
+        let mut r = Reintegrator::new(uniform_step(&tn).map(|h| h / 24.0));
+        let want = crate::integrate::cumulative(&tn, &a).unwrap();
+        for (k, w) in want.iter().enumerate() {
+            assert_eq!(r.step(k, &tn, |j| a[j]), *w, "non-uniform, sample {k}");
+        }
     }
 
     /// The closed forms `HᵀH = 2|ω|² I + 6ωωᵀ` and `Hᵀρ = 2(ρ − tr ρ I)ω` against the explicit

@@ -22,6 +22,24 @@ pub fn uniform_step(t: &[f64]) -> Option<f64> {
     ok.then_some(h)
 }
 
+/// [`crate::check_times`] and [`uniform_step`] in one pass over `t` (records of ≥ 2 samples).
+pub(crate) fn checked_uniform_step(t: &[f64]) -> Result<Option<f64>, OmegaError> {
+    if t.len() < 2 {
+        check_times(t)?;
+        return Ok(None);
+    }
+    let h = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+    let tol = UNIFORM_TOLERANCE * h;
+    let (increasing, uniform) = t.windows(2).fold((true, true), |(inc, uni), w| {
+        let d = w[1] - w[0];
+        (inc & (d > 0.0), uni & ((d - h).abs() <= tol))
+    });
+    if !(increasing && t[0].is_finite() && t[t.len() - 1].is_finite()) {
+        check_times(t)?;
+    }
+    Ok(uniform.then_some(h))
+}
+
 /// Cumulative trapezoid integral `I₀ = 0`, `Iₖ₊₁ = Iₖ + (tₖ₊₁ − tₖ)(αₖ + αₖ₊₁)/2` (second order).
 #[must_use]
 pub fn cumulative_trapezoid(t: &[f64], alpha: &[Vec3]) -> Vec<Vec3> {
@@ -197,5 +215,36 @@ impl TrapezoidIntegrator {
         }
         self.last = Some((t, alpha));
         self.omega
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_pass_time_check_and_uniformity() {
+        let t: Vec<f64> = (0..20).map(|i| f64::from(i) * 0.5).collect();
+        assert_eq!(checked_uniform_step(&t), Ok(Some(0.5)));
+        let mut u = t.clone();
+        u[7] += 0.1;
+        assert_eq!(checked_uniform_step(&u), Ok(None));
+        let mut bad = t.clone();
+        bad[9] = f64::NAN;
+        assert!(matches!(
+            checked_uniform_step(&bad),
+            Err(OmegaError::NonFinite { index: 9, .. })
+        ));
+        bad[9] = bad[8];
+        assert!(matches!(
+            checked_uniform_step(&bad),
+            Err(OmegaError::TimeNotIncreasing { index: 9, .. })
+        ));
+        bad[9] = 4.5;
+        bad[19] = f64::INFINITY;
+        assert!(matches!(
+            checked_uniform_step(&bad),
+            Err(OmegaError::NonFinite { index: 19, .. })
+        ));
     }
 }

@@ -111,11 +111,11 @@ fn recorder_errors_and_equals_the_batch_form() {
     let run = |s: &[Sym3], a: &[Vec3], pushed: usize, ws: &mut FusedWorkspace| {
         let mut omega = Vec::new();
         let mut alpha = a.to_vec();
-        let mut rec = FusedRecorder::new(&t, &mut omega, &FusedOptions::default(), ws)?;
+        let mut rec = FusedRecorder::new(&t, &FusedOptions::default(), ws)?;
         for (s, a) in s.iter().zip(a).take(pushed) {
             rec.push(s, a);
         }
-        rec.solve(&mut alpha, None, &mut Vec::new(), |_, _, _| {})?;
+        rec.solve(&mut alpha, &mut omega, None, &mut Vec::new(), |_, _, _| {})?;
         Ok::<_, gyrofree_omega::OmegaError>(omega)
     };
     let mut bad = a.clone();

@@ -244,7 +244,7 @@ fn run(
             quality: !options.skip_quality,
             ..FusedOptions::default()
         };
-        let mut recorder = FusedRecorder::new(t, omega, &fopts, &mut ws.fused)?;
+        let mut recorder = FusedRecorder::new(t, &fopts, &mut ws.fused)?;
         projector
             .project_each(&values, |s, a, f| {
                 recorder.push(&s, &a);
@@ -259,6 +259,7 @@ fn run(
         orientation.reserve(n);
         recorder.solve(
             alpha,
+            omega,
             keep_sym.then_some(ws.sym_p.as_slice()),
             &mut q,
             |k, w, a| orientation.push(integ.push_quaternion(t[k], w, a)),
