@@ -30,10 +30,13 @@ pub(crate) fn checked_uniform_step(t: &[f64]) -> Result<Option<f64>, OmegaError>
     }
     let h = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
     let tol = UNIFORM_TOLERANCE * h;
-    let (increasing, uniform) = t.windows(2).fold((true, true), |(inc, uni), w| {
-        let d = w[1] - w[0];
-        (inc & (d > 0.0), uni & ((d - h).abs() <= tol))
-    });
+    let (increasing, uniform) = t
+        .iter()
+        .zip(&t[1..])
+        .fold((true, true), |(inc, uni), (a, b)| {
+            let d = b - a;
+            (inc & (d > 0.0), uni & ((d - h).abs() <= tol))
+        });
     if !(increasing && t[0].is_finite() && t[t.len() - 1].is_finite()) {
         check_times(t)?;
     }

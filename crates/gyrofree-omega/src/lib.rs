@@ -43,7 +43,10 @@ pub(crate) fn check_len(
 pub(crate) fn check_times(t: &[f64]) -> Result<(), OmegaError> {
     // Fast path, branch-free so it vectorises: strictly increasing (NaN fails every comparison)
     // with finite ends means every time is finite and increasing.
-    let increasing = t.windows(2).fold(true, |ok, w| ok & (w[1] > w[0]));
+    let increasing = t
+        .iter()
+        .zip(t.get(1..).unwrap_or_default())
+        .fold(true, |ok, (a, b)| ok & (b > a));
     let ends = t.first().is_none_or(|x| x.is_finite()) && t.last().is_none_or(|x| x.is_finite());
     if increasing && ends {
         return Ok(());
