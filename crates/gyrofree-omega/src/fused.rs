@@ -596,11 +596,8 @@ impl<'a> FusedRecorder<'a> {
             });
         }
         let s = self.sym[j % 4];
-        let sp = s - Sym3::scalar(s.trace());
         if let Some(m) = self.ws.moments.last_mut() {
-            m.s += s;
-            m.su += sp.mul_vec(&(i - m.i_ref));
-            m.st += sp * (self.t[j] - m.t_ref);
+            m.add(&s, &i, self.t[j]);
         }
     }
 
@@ -727,7 +724,7 @@ impl<'a> FusedRecorder<'a> {
             // The fit's own residual bounds how well the model explains sym P (quadrature,
             // rounding): never trust a single component more than that.
             nz.sym_var = nz.sym_var.max(rms_residual * rms_residual / 6.0);
-            smooth(t, &fitted, alpha, fourth, &nz, self.cell, ws);
+            smooth(t, &fitted, &nz, self.cell, ws);
             noise = Some(nz);
         } else {
             ws.cells.clear();
@@ -916,6 +913,9 @@ struct Cell {
 /// `s′ = s − tr(s) I`, `u = I − I_ref`, `τ′ = t − t_ref` (the cell's first sample as reference, so
 /// the sums stay well conditioned however long the record), and `f = f_ref + u − b τ′`,
 /// `Σ Z f = (Σ s′) f_ref + Σ s′u − (Σ s′τ′) b − S₀′ Σ f` and `Σ Z = Σ s′ − n S₀′`.
+/// The same references give the sums of the fitted ω without another pass: with
+/// `g = u − b τ′`, `Σf = n f_ref + Σg` and `Σffᵀ`, `Σ|f|²f` follow from the moments of (u, τ′)
+/// up to third order kept here.
 #[derive(Debug, Clone, Copy, Default)]
 struct CellMoments {
     i_ref: Vec3,
@@ -926,6 +926,72 @@ struct CellMoments {
     su: Vec3,
     /// Σ s′ τ′.
     st: Sym3,
+    /// Σ u, Σ τ′, Σ u uᵀ, Σ u τ′, Σ τ′².
+    u: Vec3,
+    t1: f64,
+    uu: Sym3,
+    ut: Vec3,
+    t2: f64,
+    /// Σ |u|² u, Σ |u|² τ′, Σ τ′ u uᵀ, Σ τ′² u, Σ τ′³.
+    u3: Vec3,
+    u2t: f64,
+    tuu: Sym3,
+    t2u: Vec3,
+    t3: f64,
+}
+
+impl CellMoments {
+    /// Adds sample `(s, I, t)`.
+    #[inline]
+    fn add(&mut self, s: &Sym3, i: &Vec3, t: f64) {
+        let sp = *s - Sym3::scalar(s.trace());
+        let u = i - self.i_ref;
+        let tau = t - self.t_ref;
+        let uu = Sym3::outer(&u);
+        let u2 = uu.trace();
+        let tau2 = tau * tau;
+        self.s += *s;
+        self.su += sp.mul_vec(&u);
+        self.st += sp * tau;
+        self.u += u;
+        self.t1 += tau;
+        self.uu += uu;
+        self.ut += u * tau;
+        self.t2 += tau2;
+        self.u3 += u * u2;
+        self.u2t += u2 * tau;
+        self.tuu += uu * tau;
+        self.t2u += u * tau2;
+        self.t3 += tau2 * tau;
+    }
+
+    /// `(Σf, Σffᵀ, Σ|f|²f)` over the cell's `n` samples for `f = f_ref + u − b τ′`.
+    fn omega_sums(&self, n: f64, f_ref: &Vec3, b: &Vec3) -> (Vec3, Sym3, Vec3) {
+        let g = self.u - b * self.t1;
+        let sym_outer = |x: &Vec3, y: &Vec3| Sym3 {
+            xx: 2.0 * x.x * y.x,
+            yy: 2.0 * x.y * y.y,
+            zz: 2.0 * x.z * y.z,
+            xy: x.x * y.y + y.x * x.y,
+            xz: x.x * y.z + y.x * x.z,
+            yz: x.y * y.z + y.y * x.z,
+        };
+        let gg = self.uu - sym_outer(&self.ut, b) + Sym3::outer(b) * self.t2;
+        let b2 = b.norm_squared();
+        let g3 = self.u3 - b * self.u2t - self.tuu.mul_vec(b) * 2.0
+            + b * (2.0 * b.dot(&self.t2u))
+            + self.t2u * b2
+            - b * (b2 * self.t3);
+        let f = f_ref * n + g;
+        let ff = Sym3::outer(f_ref) * n + sym_outer(f_ref, &g) + gg;
+        let fr2 = f_ref.norm_squared();
+        let f3 = f * fr2
+            + f_ref * (2.0 * f_ref.dot(&g))
+            + gg.mul_vec(f_ref) * 2.0
+            + f_ref * gg.trace()
+            + g3;
+        (f, ff, f3)
+    }
 }
 
 impl Cell {
@@ -999,21 +1065,11 @@ const MAX_STEP_SIGMA: f64 = 3.0;
 /// (the backward filter's prediction, so no measurement counts twice). Both start from `δ = 0`
 /// with a prior covariance of 10³ process-noise steps. Cells hold `m` samples; leaves the cells
 /// and their corrections in `ws` (for [`for_each_correction`]).
-fn smooth(
-    t: &[f64],
-    fitted: &Fitted,
-    alpha: &[Vec3],
-    fourth: Option<f64>,
-    noise: &NoiseLevels,
-    m: usize,
-    ws: &mut FusedWorkspace,
-) {
+fn smooth(t: &[f64], fitted: &Fitted, noise: &NoiseLevels, m: usize, ws: &mut FusedWorkspace) {
     let n = t.len();
-    // One pass over α and t: the sums of ω_fit (I re-integrated); those of sym P come from the
-    // first pass.
+    // The cells' sums of ω_fit and sym P, all from the first pass's moments.
     ws.cells.clear();
     let s0p = fitted.s0 - Sym3::scalar(fitted.s0.trace());
-    let mut integ = Reintegrator::new(fourth);
     for (c, mo) in ws.moments.iter().enumerate() {
         let start = c * m;
         let end = (start + m).min(n);
@@ -1022,15 +1078,9 @@ fn smooth(
             n: end - start,
             ..Cell::default()
         };
-        for k in start..end {
-            let i = integ.step(k, t, |j| alpha[j]);
-            let f = fitted.omega(&i, t[k]);
-            cell.f += f;
-            cell.ff += Sym3::outer(&f);
-            cell.f3 += f * f.norm_squared();
-        }
-        let sp = mo.s - Sym3::scalar(mo.s.trace());
         let f_ref = fitted.omega(&mo.i_ref, mo.t_ref);
+        (cell.f, cell.ff, cell.f3) = mo.omega_sums(cell.n as f64, &f_ref, &fitted.b);
+        let sp = mo.s - Sym3::scalar(mo.s.trace());
         cell.z = sp - s0p * cell.n as f64;
         cell.zf = sp.mul_vec(&f_ref) + mo.su - mo.st.mul_vec(&fitted.b) - s0p.mul_vec(&cell.f);
         ws.cells.push(cell);
@@ -1116,6 +1166,46 @@ mod tests {
             (0.7 * s).cos() * 25.0,
             (2.1 * s + 0.3).sin() * 30.0,
         )
+    }
+
+    /// The cell moments give Σf, Σffᵀ and Σ|f|²f of `f = ω₀ + I − b(t − t₀)` as direct sums do,
+    /// far into a long record (t ≈ 40 s, |b t| ≈ |ω|).
+    #[test]
+    fn cell_moments_give_the_fitted_omega_sums() {
+        let (w0, b, t0) = (Vec3::new(3.0, -40.0, 12.0), Vec3::new(0.4, -0.3, 0.8), 0.0);
+        let fitted = Fitted {
+            t0,
+            w0,
+            b,
+            s0: Sym3::default(),
+            floor: 1.0,
+        };
+        let samples: Vec<(f64, Vec3)> = (0..63)
+            .map(|k| {
+                (
+                    40.0 + f64::from(k) * 5e-5,
+                    vec_random(k) + Vec3::new(5.0, 2.0, -7.0),
+                )
+            })
+            .collect();
+        let mut mo = CellMoments {
+            i_ref: samples[0].1,
+            t_ref: samples[0].0,
+            ..CellMoments::default()
+        };
+        let (mut f, mut ff, mut f3) = (Vec3::zeros(), Sym3::default(), Vec3::zeros());
+        for (t, i) in &samples {
+            mo.add(&Sym3::default(), i, *t);
+            let w = fitted.omega(i, *t);
+            f += w;
+            ff += Sym3::outer(&w);
+            f3 += w * w.norm_squared();
+        }
+        let f_ref = fitted.omega(&mo.i_ref, mo.t_ref);
+        let (mf, mff, mf3) = mo.omega_sums(63.0, &f_ref, &b);
+        assert!((mf - f).norm() <= 1e-13 * f.norm(), "{mf:?} vs {f:?}");
+        assert!((mff - ff).norm() <= 1e-13 * ff.norm(), "{mff:?} vs {ff:?}");
+        assert!((mf3 - f3).norm() <= 1e-13 * f3.norm(), "{mf3:?} vs {f3:?}");
     }
 
     /// The second pass re-integrates α bit for bit as the batch rules do, uniform and not.
