@@ -30,13 +30,14 @@ pub(crate) fn checked_uniform_step(t: &[f64]) -> Result<Option<f64>, OmegaError>
     }
     let h = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
     let tol = UNIFORM_TOLERANCE * h;
-    let (increasing, uniform) = t
-        .iter()
-        .zip(&t[1..])
-        .fold((true, true), |(inc, uni), (a, b)| {
-            let d = b - a;
-            (inc & (d > 0.0), uni & ((d - h).abs() <= tol))
-        });
+    // Byte flags OR-ed without branches, so the loop vectorises.
+    let (mut not_increasing, mut not_uniform) = (0u8, 0u8);
+    for (a, b) in t.iter().zip(&t[1..]) {
+        let d = b - a;
+        not_increasing |= u8::from(!(d > 0.0));
+        not_uniform |= u8::from(!((d - h).abs() <= tol));
+    }
+    let (increasing, uniform) = (not_increasing == 0, not_uniform == 0);
     if !(increasing && t[0].is_finite() && t[t.len() - 1].is_finite()) {
         check_times(t)?;
     }
