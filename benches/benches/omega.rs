@@ -141,6 +141,38 @@ fn bench(c: &mut Criterion) {
             b.iter(|| reconstruct(&array, black_box(&readings), &opts));
         });
     }
+    // For scale: the fused chain's memory traffic with no arithmetic to speak of — copy t, read
+    // the readings and write two 3-vectors per sample, then read α and t and write ω, α and a
+    // quaternion per sample (into reused buffers, like the chain).
+    let k = array.len();
+    let (mut tt, mut a1, mut f1, mut w1, mut q1) = (
+        Vec::with_capacity(N),
+        Vec::with_capacity(N),
+        Vec::with_capacity(N),
+        Vec::with_capacity(N),
+        Vec::with_capacity(N),
+    );
+    g.bench_function("memory_traffic_of_the_fused_chain", |b| {
+        b.iter(|| {
+            tt.clear();
+            tt.extend_from_slice(black_box(&readings.t));
+            a1.clear();
+            f1.clear();
+            for r in black_box(&readings.values).chunks_exact(k) {
+                let x: f64 = r.iter().sum();
+                a1.push(Vec3::new(x, r[1], r[2]));
+                f1.push(Vec3::new(r[3], x, r[5]));
+            }
+            w1.clear();
+            q1.clear();
+            for (a, &tk) in a1.iter_mut().zip(&tt) {
+                w1.push(*a * tk);
+                *a *= 0.5;
+                q1.push([tk, a.x, a.y, a.z]);
+            }
+            black_box((&w1, &q1, &f1));
+        });
+    });
     g.finish();
 }
 

@@ -36,11 +36,11 @@
 //!
 //! # Cost
 //! One thread, O(N) with small constants, in two passes: [`FusedRecorder`] takes the samples in
-//! order (integral, fitted subsample, per-cell sums of `sym P`), then solves (fit, smoother
-//! filters on at most [`MAX_SMOOTH_CELLS`] cells, one pass over `I` and t for the cell sums of
-//! the fitted ω, one pass writing ω and α). `sym P` itself is not needed after the first pass
-//! except for the quality. [`fused_in_place`] with a reused [`FusedWorkspace`] allocates nothing
-//! on repeated calls.
+//! order (integral, fitted subsample, per-cell moments of `sym P`, `∫α` and t), then solves (fit,
+//! smoother filters on at most [`MAX_SMOOTH_CELLS`] cells from those moments, one pass writing ω
+//! and α with `∫α` re-integrated). Neither `sym P` nor `∫α` is stored per sample (`sym P` only by
+//! a caller that wants the quality). [`fused_in_place`] with a reused [`FusedWorkspace`]
+//! allocates nothing on repeated calls.
 
 use crate::integrate::checked_uniform_step;
 #[cfg(test)]
@@ -450,9 +450,10 @@ pub fn fused_in_place(
 /// per smoother cell, the sums `Σ s`, `Σ s′u`, `Σ s′τ′` of `sym P`
 /// (`s′ = s − tr(s) I`, `u`, `τ′` the integral and time relative to the cell's first sample) —
 /// memory O(cells + fitted samples), independent of the record length.
-/// **Second pass** ([`FusedRecorder::solve`], given α again): the fit, the smoother's statistics
-/// of the fitted ω (from α and t only, re-integrated with the same arithmetic, so `I` is never
-/// stored) and filters, then one pass writing ω and the bias-corrected α.
+/// **Second pass** ([`FusedRecorder::solve`], given α again): the fit, the smoother's cell sums
+/// of the fitted ω from the first pass's moments of (`I`, t), the filters, then one pass writing ω
+/// and the bias-corrected α (`I` re-integrated with the first pass's arithmetic, so it is never
+/// stored).
 ///
 /// The estimate equals [`fused`]'s (which runs this) bit for bit.
 #[derive(Debug)]

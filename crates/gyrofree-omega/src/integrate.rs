@@ -30,14 +30,14 @@ pub(crate) fn checked_uniform_step(t: &[f64]) -> Result<Option<f64>, OmegaError>
     }
     let h = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
     let tol = UNIFORM_TOLERANCE * h;
-    // Byte flags OR-ed without branches, so the loop vectorises.
-    let (mut not_increasing, mut not_uniform) = (0u8, 0u8);
+    // Byte flags AND-ed without branches, so the loop vectorises (NaN fails both comparisons).
+    let (mut inc, mut uni) = (1u8, 1u8);
     for (a, b) in t.iter().zip(&t[1..]) {
         let d = b - a;
-        not_increasing |= u8::from(!(d > 0.0));
-        not_uniform |= u8::from(!((d - h).abs() <= tol));
+        inc &= u8::from(d > 0.0);
+        uni &= u8::from((d - h).abs() <= tol);
     }
-    let (increasing, uniform) = (not_increasing == 0, not_uniform == 0);
+    let (increasing, uniform) = (inc == 1, uni == 1);
     if !(increasing && t[0].is_finite() && t[t.len() - 1].is_finite()) {
         check_times(t)?;
     }

@@ -31,13 +31,19 @@ pub fn step_vector(dt: f64, w0: &Vec3, a0: &Vec3, w1: &Vec3, a1: &Vec3, order: O
 }
 
 /// The unit quaternion `[w, x, y, z]` of `exp(hat(θ))`: `(cos h, sin h · θ/|θ|)` with `h = |θ|/2`.
-/// Below `h = 0.1` both come from their series in `h²` up to `h¹⁰` (the first omitted terms are
-/// below 2·10⁻²¹ relative), above from `sin_cos`.
+/// Below `h = 10⁻³` both come from their series in `h²` up to `h⁴`, below `h = 0.1` up to `h¹⁰`
+/// (the first omitted terms are below 2·10⁻²¹ relative either way), above from `sin_cos`.
 #[inline]
 #[must_use]
 pub fn exp_quaternion(theta: &Vec3) -> [f64; 4] {
     let h2 = 0.25 * theta.norm_squared();
-    let (c, s) = if h2 < 0.01 {
+    let (c, s) = if h2 < 1e-6 {
+        // h < 10⁻³ (the usual step at kHz rates): terms to h⁴; the first omitted < 1.4·10⁻²¹.
+        (
+            1.0 - h2 * (1.0 / 2.0 - h2 * (1.0 / 24.0)),
+            1.0 - h2 * (1.0 / 6.0 - h2 * (1.0 / 120.0)),
+        )
+    } else if h2 < 0.01 {
         // cos h = Σ (−h²)ᵏ/(2k)!,  sin h / h = Σ (−h²)ᵏ/(2k+1)!
         let c = 1.0
             - h2 * (1.0 / 2.0
@@ -155,7 +161,9 @@ mod tests {
 
     #[test]
     fn exp_quaternion_is_the_matrix_exponential_on_both_branches() {
-        for scale in [1e-300, 1e-8, 1e-3, 0.05, 0.1999, 0.2001, 0.7, 2.0, 3.1] {
+        for scale in [
+            1e-300, 1e-8, 1.999e-3, 2.001e-3, 0.05, 0.1999, 0.2001, 0.7, 2.0, 3.1,
+        ] {
             let th = Vec3::new(0.6, -0.48, 0.64) * scale; // |θ| = scale
             let q = exp_quaternion(&th);
             let r = quaternion_matrix(&q);
