@@ -135,3 +135,35 @@ fn recorder_errors_and_equals_the_batch_form() {
     assert_eq!(omega, batch.omega);
     assert!((omega[399] - w[399]).norm() <= 1e-9 * w[399].norm());
 }
+
+/// Jittered sample times (not uniform: the trapezoid path of both passes) and a record long
+/// enough for cells of several samples (20 000 samples with at most 2 000 cells): exact data
+/// still give ω to within the trapezoid rule's error, with the right sign.
+#[test]
+fn jittered_times_and_long_cells() {
+    let mut rng = SplitMix64(11);
+    let mut m = ClosedFormMotion::random(&mut rng, 40.0, 120.0, 300.0, false);
+    m.angles[1].c1 += 90.0;
+    let n = 20_000;
+    let t: Vec<f64> = (0..n)
+        .map(|i| (i as f64 + 0.3 * (i as f64 * 1.7).sin()) / 20_000.0)
+        .collect();
+    let s: Vec<_> = t.iter().map(|&t| m.state(t)).collect();
+    let symp: Vec<Mat3> = s.iter().map(|s| sym(&s.p)).collect();
+    let alpha: Vec<Vec3> = s.iter().map(|s| s.alpha).collect();
+    let opts = FusedOptions {
+        max_smooth_cells: 2_000,
+        ..FusedOptions::default()
+    };
+    let est = fused(&t, &symp, &alpha, &opts).unwrap();
+    let peak = s.iter().map(|s| s.omega.norm()).fold(0.0, f64::max);
+    let err = est
+        .omega
+        .iter()
+        .zip(&s)
+        .map(|(w, s)| (w - s.omega).norm())
+        .fold(0.0, f64::max)
+        / peak;
+    eprintln!("jittered times, cells of 10: peak error {err:e} of the peak |ω|");
+    assert!(err <= 1e-5, "{err:e}");
+}
