@@ -6,6 +6,28 @@ use gyrofree_omega::fused::{FusedOptions, fused};
 use gyrofree_so3::{Mat3, Vec3, sym};
 use gyrofree_truth::{ClosedFormMotion, SplitMix64};
 
+/// The fused estimate on the exact record of `m` at times `t`, and its peak ω error over the
+/// peak true |ω|.
+fn fused_on(
+    m: &ClosedFormMotion,
+    t: &[f64],
+    opts: &FusedOptions,
+) -> (gyrofree_omega::fused::FusedEstimate, f64) {
+    let s: Vec<_> = t.iter().map(|&t| m.state(t)).collect();
+    let symp: Vec<Mat3> = s.iter().map(|s| sym(&s.p)).collect();
+    let alpha: Vec<Vec3> = s.iter().map(|s| s.alpha).collect();
+    let est = fused(t, &symp, &alpha, opts).unwrap();
+    let peak = s.iter().map(|s| s.omega.norm()).fold(0.0, f64::max);
+    let err = est
+        .omega
+        .iter()
+        .zip(&s)
+        .map(|(w, s)| (w - s.omega).norm())
+        .fold(0.0, f64::max)
+        / peak;
+    (est, err)
+}
+
 #[test]
 fn spinning_body_without_omega0() {
     for seed in [1u64, 2, 3, 4, 5, 6] {
@@ -14,20 +36,9 @@ fn spinning_body_without_omega0() {
         m.angles[seed as usize % 3].c1 += 90.0;
         let n = 1201;
         let t: Vec<f64> = (0..n).map(|i| i as f64 / 20_000.0).collect();
-        let s: Vec<_> = t.iter().map(|&t| m.state(t)).collect();
-        let w0 = s[0].omega.norm();
+        let w0 = m.state(0.0).omega.norm();
         assert!((60.0..160.0).contains(&w0), "seed {seed}: |ω(0)| = {w0}");
-        let symp: Vec<Mat3> = s.iter().map(|s| sym(&s.p)).collect();
-        let alpha: Vec<Vec3> = s.iter().map(|s| s.alpha).collect();
-        let est = fused(&t, &symp, &alpha, &FusedOptions::default()).unwrap();
-        let peak = s.iter().map(|s| s.omega.norm()).fold(0.0, f64::max);
-        let err = est
-            .omega
-            .iter()
-            .zip(&s)
-            .map(|(w, s)| (w - s.omega).norm())
-            .fold(0.0, f64::max)
-            / peak;
+        let (est, err) = fused_on(&m, &t, &FusedOptions::default());
         eprintln!(
             "seed {seed}: |ω(0)| {w0:.1} rad/s, peak error {err:e} relative, sign margin {:e}, bias {:e}, iterations {}",
             est.fit.sign_margin,
@@ -148,22 +159,11 @@ fn jittered_times_and_long_cells() {
     let t: Vec<f64> = (0..n)
         .map(|i| (i as f64 + 0.3 * (i as f64 * 1.7).sin()) / 20_000.0)
         .collect();
-    let s: Vec<_> = t.iter().map(|&t| m.state(t)).collect();
-    let symp: Vec<Mat3> = s.iter().map(|s| sym(&s.p)).collect();
-    let alpha: Vec<Vec3> = s.iter().map(|s| s.alpha).collect();
     let opts = FusedOptions {
         max_smooth_cells: 2_000,
         ..FusedOptions::default()
     };
-    let est = fused(&t, &symp, &alpha, &opts).unwrap();
-    let peak = s.iter().map(|s| s.omega.norm()).fold(0.0, f64::max);
-    let err = est
-        .omega
-        .iter()
-        .zip(&s)
-        .map(|(w, s)| (w - s.omega).norm())
-        .fold(0.0, f64::max)
-        / peak;
+    let (_, err) = fused_on(&m, &t, &opts);
     eprintln!("jittered times, cells of 10: peak error {err:e} of the peak |ω|");
     assert!(err <= 1e-5, "{err:e}");
 }
