@@ -26,7 +26,6 @@
 //! The fit needs the whole record (a batch method); it uses at most
 //! [`FusedOptions::max_fit_samples`] evenly spaced samples, while `I(t)` is always integrated at the
 //! full rate, so long records cost O(N) plus a bounded fit.
-
 //!
 //! # Smoother
 //! After the fit, a two-filter extended Kalman smoother corrects the integration noise that the fit
@@ -42,9 +41,7 @@
 //! a caller that wants the quality). [`fused_in_place`] with a reused [`FusedWorkspace`]
 //! allocates nothing on repeated calls.
 
-use crate::integrate::checked_uniform_step;
-#[cfg(test)]
-use crate::integrate::uniform_step;
+use crate::integrate::{CumulativeSteps, checked_uniform_step};
 use crate::{OmegaError, check_len};
 use gyrofree_so3::{Mat3, Sym3, Vec3, roots::skew_square_approx};
 use nalgebra::{SMatrix, SVector};
@@ -447,9 +444,9 @@ pub fn fused_in_place(
 ///
 /// **First pass** ([`FusedRecorder::push`], samples in order): integrates α (fourth order on
 /// uniform sampling, one sample behind), keeps the fitted subsample (with `I = ∫α` there) and,
-/// per smoother cell, the sums `Σ s`, `Σ s′u`, `Σ s′τ′` of `sym P`
-/// (`s′ = s − tr(s) I`, `u`, `τ′` the integral and time relative to the cell's first sample) —
-/// memory O(cells + fitted samples), independent of the record length.
+/// per smoother cell, the sums `Σ s`, `Σ s′u`, `Σ s′τ′` of `sym P` and the moments of `(u, τ′)`
+/// to third order (`s′ = s − tr(s) I`, `u`, `τ′` the integral and time relative to the cell's
+/// first sample) — memory O(cells + fitted samples), independent of the record length.
 /// **Second pass** ([`FusedRecorder::solve`], given α again): the fit, the smoother's cell sums
 /// of the fitted ω from the first pass's moments of (`I`, t), the filters, then one pass writing ω
 /// and the bias-corrected α (`I` re-integrated with the first pass's arithmetic, so it is never
@@ -461,8 +458,8 @@ pub struct FusedRecorder<'a> {
     t: &'a [f64],
     ws: &'a mut FusedWorkspace,
     opts: FusedOptions,
-    /// `Some(h/24)` for the fourth-order rule, `None` for the trapezoid.
-    fourth: Option<f64>,
+    /// The integration rule (fourth order on uniform sampling), one sample behind the pushes.
+    steps: CumulativeSteps,
     cell: usize,
     stride: usize,
     k: usize,
@@ -473,7 +470,6 @@ pub struct FusedRecorder<'a> {
     next_cell: usize,
     alpha: [Vec3; 4],
     sym: [Sym3; 4],
-    acc: Vec3,
     amax2: f64,
     bad_sym: Option<usize>,
     bad_alpha: Option<usize>,
@@ -498,7 +494,7 @@ impl<'a> FusedRecorder<'a> {
                 found: n,
             });
         }
-        let fourth = checked_uniform_step(t)?.map(|h| h / 24.0);
+        let steps = CumulativeSteps::new(checked_uniform_step(t)?);
         ws.fit_idx.clear();
         ws.fit_t.clear();
         ws.fit_s.clear();
@@ -509,7 +505,7 @@ impl<'a> FusedRecorder<'a> {
             t,
             ws,
             opts: *opts,
-            fourth,
+            steps,
             cell: n.div_ceil(opts.max_smooth_cells.max(1)).max(1),
             stride: n.div_ceil(opts.max_fit_samples.max(8)),
             k: 0,
@@ -518,7 +514,6 @@ impl<'a> FusedRecorder<'a> {
             next_cell: 0,
             alpha: [Vec3::zeros(); 4],
             sym: [Sym3::default(); 4],
-            acc: Vec3::zeros(),
             amax2: 0.0,
             bad_sym: None,
             bad_alpha: None,
@@ -554,36 +549,26 @@ impl<'a> FusedRecorder<'a> {
             self.ws.fit_s.push(*sym_p);
             self.amax2 = self.amax2.max(alpha.norm_squared());
         }
-        let ring = self.alpha;
-        let a = |j: usize| ring[j % 4];
-        match self.fourth {
-            Some(c) => match k {
-                0 => self.finalize(0),
-                1 | 2 => {}
-                3 => {
-                    self.acc += (a(0) * 9.0 + a(1) * 19.0 - a(2) * 5.0 + a(3)) * c;
-                    self.finalize(1);
-                    self.acc += ((a(1) + a(2)) * 13.0 - a(0) - a(3)) * c;
-                    self.finalize(2);
-                }
-                _ => {
-                    self.acc += ((a(k - 2) + a(k - 1)) * 13.0 - a(k - 3) - a(k)) * c;
-                    self.finalize(k - 1);
-                }
-            },
-            None => {
-                if k > 0 {
-                    self.acc += (a(k - 1) + a(k)) * (0.5 * (self.t[k] - self.t[k - 1]));
-                }
-                self.finalize(k);
+        // The fourth-order rule completes I_{k−1} with α_k (I₁ and I₂ together at k = 3).
+        match (self.steps.is_fourth_order(), k) {
+            (false, _) | (true, 0) => self.finalize(k),
+            (true, 1 | 2) => {}
+            (true, 3) => {
+                self.finalize(1);
+                self.finalize(2);
             }
+            (true, _) => self.finalize(k - 1),
         }
     }
 
-    /// `I_j = acc` is complete: store it and add sample j to its cell's sums.
+    /// `I_j` is complete: integrate it, store it where the fit needs it and add sample j to its
+    /// cell's sums.
     #[inline]
     fn finalize(&mut self, j: usize) {
-        let i = self.acc;
+        let (ring, t) = (self.alpha, self.t);
+        let i = self
+            .steps
+            .step(j, t.len(), |m| ring[m % 4], |m| t[m] - t[m - 1]);
         if j == self.next_fit_i {
             self.next_fit_i += self.stride;
             self.ws.fit_i.push(i);
@@ -604,9 +589,9 @@ impl<'a> FusedRecorder<'a> {
 
     /// Ends the first pass and runs the second on `alpha` (the same α, in order, that was pushed):
     /// fit, smoother, then one pass that writes ω into `omega` (cleared first) and the
-    /// bias-corrected α into `alpha`, calling `sink(k, ω, α)` for every sample. The quality is computed into `quality`
-    /// when [`FusedOptions::quality`] is on and `sym_p` is given (otherwise `quality` is left
-    /// empty).
+    /// bias-corrected α into `alpha`, calling `sink(k, ω, α)` for every sample. The quality is
+    /// computed into `quality` when [`FusedOptions::quality`] is on and `sym_p` is given
+    /// (otherwise `quality` is left empty).
     ///
     /// # Errors
     /// [`OmegaError::LengthMismatch`] when fewer samples were pushed than the record has or the
@@ -639,16 +624,13 @@ impl<'a> FusedRecorder<'a> {
                 what: "alpha",
             });
         }
-        if let Some(c) = self.fourth {
-            let ring = self.alpha;
-            let a = |j: usize| ring[j % 4];
-            self.acc += (a(n - 4) - a(n - 3) * 5.0 + a(n - 2) * 19.0 + a(n - 1) * 9.0) * c;
+        if self.steps.is_fourth_order() {
             self.finalize(n - 1);
         }
         let opts = self.opts;
-        let fourth = self.fourth;
+        let mut steps = self.steps.restart();
         let ws = self.ws;
-        if self.acc.iter().any(|c| !c.is_finite()) {
+        if self.steps.current().iter().any(|c| !c.is_finite()) {
             return Err(OmegaError::NonFinite {
                 index: n - 1,
                 what: "∫α (overflow)",
@@ -740,7 +722,6 @@ impl<'a> FusedRecorder<'a> {
         omega.clear();
         omega.reserve(n);
         // I is re-integrated from the raw α, read ahead into a ring before α is overwritten.
-        let mut integ = Reintegrator::new(fourth);
         let mut ring = [Vec3::zeros(); 8];
         let mut loaded = 0;
         for_each_correction(&ws.cells, &ws.corr, n, |k, c| {
@@ -748,7 +729,7 @@ impl<'a> FusedRecorder<'a> {
                 ring[loaded % 8] = alpha[loaded];
                 loaded += 1;
             }
-            let i = integ.step(k, t, |j| ring[j % 8]);
+            let i = steps.step(k, n, |j| ring[j % 8], |j| t[j] - t[j - 1]);
             let w = fitted.omega(&i, t[k]) + c;
             omega.push(w);
             let a = ring[k % 8] - b;
@@ -769,39 +750,6 @@ impl<'a> FusedRecorder<'a> {
             sym_noise: noise.map_or(0.0, |n| n.sym_var.sqrt()),
             alpha_noise: noise.map_or(0.0, |n| n.alpha_var.sqrt()),
         })
-    }
-}
-
-/// `Iₖ = ∫₀^{tₖ} α` recomputed in order, `k = 0, 1, …, n − 1`, with exactly the arithmetic of
-/// [`FusedRecorder::push`] (so bit for bit the same values), from `a(j)` = α at sample j; step k
-/// reads `a` at k − 3 … k + 2 (within the record).
-struct Reintegrator {
-    fourth: Option<f64>,
-    acc: Vec3,
-}
-
-impl Reintegrator {
-    fn new(fourth: Option<f64>) -> Self {
-        Self {
-            fourth,
-            acc: Vec3::zeros(),
-        }
-    }
-
-    #[inline]
-    fn step(&mut self, k: usize, t: &[f64], a: impl Fn(usize) -> Vec3) -> Vec3 {
-        let n = t.len();
-        if k > 0 {
-            self.acc += match self.fourth {
-                Some(c) if k == 1 => (a(0) * 9.0 + a(1) * 19.0 - a(2) * 5.0 + a(3)) * c,
-                Some(c) if k == n - 1 => {
-                    (a(n - 4) - a(n - 3) * 5.0 + a(n - 2) * 19.0 + a(n - 1) * 9.0) * c
-                }
-                Some(c) => ((a(k - 1) + a(k)) * 13.0 - a(k - 2) - a(k + 1)) * c,
-                None => (a(k - 1) + a(k)) * (0.5 * (t[k] - t[k - 1])),
-            };
-        }
-        self.acc
     }
 }
 
@@ -1214,17 +1162,15 @@ mod tests {
     fn reintegration_equals_the_cumulative_rules() {
         let t: Vec<f64> = (0..50).map(|i| f64::from(i) * 1e-3).collect();
         let a: Vec<Vec3> = (0..50).map(vec_random).collect();
-        let mut r = Reintegrator::new(uniform_step(&t).map(|h| h / 24.0));
-        let want = crate::integrate::cumulative(&t, &a).unwrap();
-        for (k, w) in want.iter().enumerate() {
-            assert_eq!(r.step(k, &t, |j| a[j]), *w, "uniform, sample {k}");
-        }
         let mut tn = t.clone();
         tn[20] += 3e-4;
-        let mut r = Reintegrator::new(uniform_step(&tn).map(|h| h / 24.0));
-        let want = crate::integrate::cumulative(&tn, &a).unwrap();
-        for (k, w) in want.iter().enumerate() {
-            assert_eq!(r.step(k, &tn, |j| a[j]), *w, "non-uniform, sample {k}");
+        for (t, what) in [(t, "uniform"), (tn, "non-uniform")] {
+            let mut r = CumulativeSteps::new(crate::integrate::uniform_step(&t)).restart();
+            let want = crate::integrate::cumulative(&t, &a).unwrap();
+            for (k, w) in want.iter().enumerate() {
+                let got = r.step(k, t.len(), |j| a[j], |j| t[j] - t[j - 1]);
+                assert_eq!(got, *w, "{what}, sample {k}");
+            }
         }
     }
 

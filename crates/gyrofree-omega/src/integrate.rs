@@ -10,58 +10,158 @@ pub const UNIFORM_TOLERANCE: f64 = 1e-6;
 /// The common sample interval when `t` is uniform within [`UNIFORM_TOLERANCE`], else `None`.
 #[must_use]
 pub fn uniform_step(t: &[f64]) -> Option<f64> {
+    scan_intervals(t).and_then(|(_, h)| h)
+}
+
+/// One pass over the intervals of `t` (≥ 2 samples, else `None`): whether every interval is
+/// positive, and the common interval h when all are within [`UNIFORM_TOLERANCE`] of it. Byte flags
+/// AND-ed without branches, so the loop vectorises; a NaN fails both comparisons.
+fn scan_intervals(t: &[f64]) -> Option<(bool, Option<f64>)> {
     if t.len() < 2 {
         return None;
     }
     let h = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-    // Branch-free so it vectorises; a NaN fails the comparison, so it is not uniform.
     let tol = UNIFORM_TOLERANCE * h;
-    let ok = t
-        .windows(2)
-        .fold(true, |ok, w| ok & (((w[1] - w[0]) - h).abs() <= tol));
-    ok.then_some(h)
-}
-
-/// [`crate::check_times`] and [`uniform_step`] in one pass over `t` (records of ≥ 2 samples).
-pub(crate) fn checked_uniform_step(t: &[f64]) -> Result<Option<f64>, OmegaError> {
-    if t.len() < 2 {
-        check_times(t)?;
-        return Ok(None);
-    }
-    let h = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-    let tol = UNIFORM_TOLERANCE * h;
-    // Byte flags AND-ed without branches, so the loop vectorises (NaN fails both comparisons).
     let (mut inc, mut uni) = (1u8, 1u8);
     for (a, b) in t.iter().zip(&t[1..]) {
         let d = b - a;
         inc &= u8::from(d > 0.0);
         uni &= u8::from((d - h).abs() <= tol);
     }
-    let (increasing, uniform) = (inc == 1, uni == 1);
-    if !(increasing && t[0].is_finite() && t[t.len() - 1].is_finite()) {
-        check_times(t)?;
+    Some((inc == 1, (uni == 1).then_some(h)))
+}
+
+/// [`crate::check_times`] and [`uniform_step`] in one pass over `t`.
+pub(crate) fn checked_uniform_step(t: &[f64]) -> Result<Option<f64>, OmegaError> {
+    match scan_intervals(t) {
+        Some((true, h)) if t[0].is_finite() && t[t.len() - 1].is_finite() => Ok(h),
+        scan => {
+            check_times(t)?;
+            Ok(scan.and_then(|(_, h)| h))
+        }
     }
-    Ok(uniform.then_some(h))
+}
+
+/// The cumulative rules of this module one sample at a time: `step(k, …)`, called for
+/// `k = 0, 1, …, n − 1` in order, returns `Iₖ = ∫₀^{tₖ} α`, reading α through `a(j)` at
+/// `j ∈ k − 2 … k + 1` (`0 … 3` at k = 1, `n − 4 … n − 1` at the last sample) and the intervals
+/// through `dt(k) = tₖ − tₖ₋₁`. The one arithmetic behind [`cumulative`] and the fused
+/// estimator's passes, so they agree bit for bit.
+#[derive(Debug, Clone)]
+pub(crate) struct CumulativeSteps {
+    /// `Some(h/24)` for the fourth-order rule (uniform, n ≥ 4), `None` for the trapezoid.
+    fourth: Option<f64>,
+    acc: Vec3,
+}
+
+impl CumulativeSteps {
+    /// The fourth-order rule of step `h` when given one, else the trapezoid.
+    pub(crate) fn new(uniform_h: Option<f64>) -> Self {
+        Self {
+            fourth: uniform_h.map(|h| h / 24.0),
+            acc: Vec3::zeros(),
+        }
+    }
+
+    /// Whether this is the fourth-order rule (so step k needs α up to k + 1, or 3 at k = 1).
+    pub(crate) fn is_fourth_order(&self) -> bool {
+        self.fourth.is_some()
+    }
+
+    /// The same rule from the start again (`I₀ = 0`).
+    pub(crate) fn restart(&self) -> Self {
+        Self {
+            fourth: self.fourth,
+            acc: Vec3::zeros(),
+        }
+    }
+
+    /// The last value returned (0 before the first step).
+    pub(crate) fn current(&self) -> Vec3 {
+        self.acc
+    }
+
+    #[inline]
+    pub(crate) fn step(
+        &mut self,
+        k: usize,
+        n: usize,
+        a: impl Fn(usize) -> Vec3,
+        dt: impl Fn(usize) -> f64,
+    ) -> Vec3 {
+        if k > 0 {
+            self.acc += match self.fourth {
+                Some(c) if k == 1 => Self::first(a(0), a(1), a(2), a(3)) * c,
+                Some(c) if k == n - 1 => Self::last(a(n - 4), a(n - 3), a(n - 2), a(n - 1)) * c,
+                Some(c) => Self::interior(a(k - 2), a(k - 1), a(k), a(k + 1)) * c,
+                None => (a(k - 1) + a(k)) * (0.5 * dt(k)),
+            };
+        }
+        self.acc
+    }
+
+    /// `∫₀¹` in units of h/24.
+    #[inline]
+    fn first(a0: Vec3, a1: Vec3, a2: Vec3, a3: Vec3) -> Vec3 {
+        a0 * 9.0 + a1 * 19.0 - a2 * 5.0 + a3
+    }
+
+    /// `∫ₖ^{k+1}` from `αₖ₋₁ … αₖ₊₂`, in units of h/24.
+    #[inline]
+    fn interior(am: Vec3, a0: Vec3, a1: Vec3, a2: Vec3) -> Vec3 {
+        (a0 + a1) * 13.0 - am - a2
+    }
+
+    /// `∫_{n−2}^{n−1}` from the last four samples, in units of h/24.
+    #[inline]
+    fn last(a0: Vec3, a1: Vec3, a2: Vec3, a3: Vec3) -> Vec3 {
+        a0 - a1 * 5.0 + a2 * 19.0 + a3 * 9.0
+    }
 }
 
 /// Cumulative trapezoid integral `I₀ = 0`, `Iₖ₊₁ = Iₖ + (tₖ₊₁ − tₖ)(αₖ + αₖ₊₁)/2` (second order).
 #[must_use]
 pub fn cumulative_trapezoid(t: &[f64], alpha: &[Vec3]) -> Vec<Vec3> {
     let mut out = Vec::new();
-    trapezoid_into(t, alpha, &mut out);
+    steps_into(
+        CumulativeSteps::new(None),
+        alpha,
+        |k| t[k] - t[k - 1],
+        &mut out,
+    );
     out
 }
 
-fn trapezoid_into(t: &[f64], alpha: &[Vec3], out: &mut Vec<Vec3>) {
+/// `out = [I₀, …, I_{n−1}]` by `steps` with the intervals `dt(k) = tₖ − tₖ₋₁` (cleared first).
+fn steps_into(
+    mut steps: CumulativeSteps,
+    alpha: &[Vec3],
+    dt: impl Fn(usize) -> f64,
+    out: &mut Vec<Vec3>,
+) {
+    let n = alpha.len();
     out.clear();
-    out.reserve(alpha.len());
+    out.reserve(n);
+    match steps.fourth {
+        Some(c) if n >= 4 => fourth_order_into(c, alpha, out),
+        _ => out.extend((0..n).map(|k| steps.step(k, n, |j| alpha[j], &dt))),
+    }
+}
+
+/// [`CumulativeSteps`]' fourth-order rule over a whole record (n ≥ 4, `c = h/24`) as a plain loop
+/// over windows: the same arithmetic, with no per-sample branch or bounds check.
+fn fourth_order_into(c: f64, alpha: &[Vec3], out: &mut Vec<Vec3>) {
+    let n = alpha.len();
     let mut acc = Vec3::zeros();
-    for (i, a) in alpha.iter().enumerate() {
-        if i > 0 {
-            acc += (alpha[i - 1] + a) * (0.5 * (t[i] - t[i - 1]));
-        }
+    out.push(acc);
+    acc += CumulativeSteps::first(alpha[0], alpha[1], alpha[2], alpha[3]) * c;
+    out.push(acc);
+    for w in alpha.windows(4) {
+        acc += CumulativeSteps::interior(w[0], w[1], w[2], w[3]) * c;
         out.push(acc);
     }
+    acc += CumulativeSteps::last(alpha[n - 4], alpha[n - 3], alpha[n - 2], alpha[n - 1]) * c;
+    out.push(acc);
 }
 
 /// Cumulative fourth-order integral on a uniform grid of step `h`: each interval integrates the
@@ -77,29 +177,11 @@ fn trapezoid_into(t: &[f64], alpha: &[Vec3], out: &mut Vec<Vec3>) {
 #[must_use]
 pub fn cumulative_fourth_order(h: f64, alpha: &[Vec3]) -> Vec<Vec3> {
     let mut out = Vec::new();
-    fourth_order_into(h, alpha, &mut out);
+    let uniform = (alpha.len() >= 4).then_some(h);
+    // The trapezoid fallback on the grid tₖ = k h.
+    let dt = |k: usize| k as f64 * h - (k - 1) as f64 * h;
+    steps_into(CumulativeSteps::new(uniform), alpha, dt, &mut out);
     out
-}
-
-fn fourth_order_into(h: f64, alpha: &[Vec3], out: &mut Vec<Vec3>) {
-    let n = alpha.len();
-    if n < 4 {
-        let t: Vec<f64> = (0..n).map(|i| i as f64 * h).collect();
-        return trapezoid_into(&t, alpha, out);
-    }
-    out.clear();
-    out.reserve(n);
-    let c = h / 24.0;
-    let mut acc = Vec3::zeros();
-    out.push(acc);
-    acc += (alpha[0] * 9.0 + alpha[1] * 19.0 - alpha[2] * 5.0 + alpha[3]) * c;
-    out.push(acc);
-    for w in alpha.windows(4) {
-        acc += ((w[1] + w[2]) * 13.0 - w[0] - w[3]) * c;
-        out.push(acc);
-    }
-    acc += (alpha[n - 4] - alpha[n - 3] * 5.0 + alpha[n - 2] * 19.0 + alpha[n - 1] * 9.0) * c;
-    out.push(acc);
 }
 
 /// The cumulative integral of α, fourth order when `t` is uniform and has ≥ 4 samples, else the
@@ -113,28 +195,22 @@ pub fn cumulative(t: &[f64], alpha: &[Vec3]) -> Result<Vec<Vec3>, OmegaError> {
     Ok(out)
 }
 
-/// [`cumulative`] into a caller's buffer (cleared first; its capacity is reused).
+/// [`cumulative`] into a caller's buffer (cleared first; its capacity is reused). α's finiteness
+/// is checked through the integral itself: a non-finite α makes every later partial sum
+/// non-finite, so only a non-finite last value calls for a scan (which names the first bad
+/// sample).
 ///
 /// # Errors
 /// As [`cumulative`].
 pub fn cumulative_into(t: &[f64], alpha: &[Vec3], out: &mut Vec<Vec3>) -> Result<(), OmegaError> {
-    check_times(t)?;
-    cumulative_checked_times(t, alpha, out)
-}
-
-/// [`cumulative_into`] for times already checked. α's finiteness is checked through the integral
-/// itself: a non-finite α makes every later partial sum non-finite, so only a non-finite last
-/// value calls for a scan (which names the first bad sample).
-pub(crate) fn cumulative_checked_times(
-    t: &[f64],
-    alpha: &[Vec3],
-    out: &mut Vec<Vec3>,
-) -> Result<(), OmegaError> {
+    let uniform = checked_uniform_step(t)?.filter(|_| t.len() >= 4);
     crate::check_len("alpha", t.len(), alpha.len())?;
-    match uniform_step(t) {
-        Some(h) if t.len() >= 4 => fourth_order_into(h, alpha, out),
-        _ => trapezoid_into(t, alpha, out),
-    }
+    steps_into(
+        CumulativeSteps::new(uniform),
+        alpha,
+        |k| t[k] - t[k - 1],
+        out,
+    );
     if out.last().is_some_and(|x| x.iter().any(|c| !c.is_finite())) {
         crate::check_finite_vec("alpha", alpha)?;
         return Err(OmegaError::NonFinite {
