@@ -127,8 +127,9 @@ pub fn reconstruct_owned(
     Ok(out)
 }
 
-/// Reusable memory of the whole chain (`sym P` per sample and the fused estimator's workspace). A caller that reconstructs many records passes the same
-/// workspace and output to [`reconstruct_into`], which then allocates nothing.
+/// Reusable memory of the whole chain (`sym P` per sample and the fused estimator's workspace).
+/// A caller that reconstructs many records passes the same workspace and output to
+/// [`reconstruct_into`], which then allocates nothing.
 #[derive(Debug, Clone, Default)]
 pub struct Workspace {
     sym_p: Vec<Sym3>,
@@ -234,28 +235,36 @@ fn run(
         ws.sym_p.reserve(n);
     }
     let mut integ = OrientationIntegrator::new(options.order);
-    if options.method == Method::Fused {
-        if n < 8 {
-            return Err(Error::Record(format!(
-                "the record has {n} samples; the fused method needs at least 8 (use --method integrate)"
-            )));
-        }
-        let fopts = FusedOptions {
-            quality: !options.skip_quality,
-            ..FusedOptions::default()
-        };
-        let mut recorder = FusedRecorder::new(t, &fopts, &mut ws.fused)?;
-        projector
-            .project_each(&values, |s, a, f| {
-                recorder.push(&s, &a);
-                alpha.push(a);
-                acc.push(f);
-                if keep_sym {
-                    ws.sym_p.push(s);
-                }
-            })
-            .map_err(array_error)?;
-        drop(values);
+    let fused = options.method == Method::Fused;
+    if fused && n < 8 {
+        return Err(Error::Record(format!(
+            "the record has {n} samples; the fused method needs at least 8 (use --method integrate)"
+        )));
+    }
+    let fopts = FusedOptions {
+        quality: !options.skip_quality,
+        ..FusedOptions::default()
+    };
+    // The fused method takes the samples straight into its first pass.
+    let mut recorder = if fused {
+        Some(FusedRecorder::new(t, &fopts, &mut ws.fused)?)
+    } else {
+        None
+    };
+    projector
+        .project_each(&values, |s, a, f| {
+            if let Some(r) = recorder.as_mut() {
+                r.push(&s, &a);
+            }
+            alpha.push(a);
+            acc.push(f);
+            if keep_sym {
+                ws.sym_p.push(s);
+            }
+        })
+        .map_err(array_error)?;
+    drop(values);
+    if let Some(recorder) = recorder {
         orientation.reserve(n);
         recorder.solve(
             alpha,
@@ -265,35 +274,22 @@ fn run(
             |k, w, a| orientation.push(integ.push_quaternion(t[k], w, a)),
         )?;
     } else {
-        projector
-            .project_each(&values, |s, a, f| {
-                ws.sym_p.push(s);
-                alpha.push(a);
-                acc.push(f);
-            })
-            .map_err(array_error)?;
-        drop(values);
         if options.method == Method::Integrate {
             let w0 = options.omega0.unwrap_or_else(Vec3::zeros);
             cumulative_into(t, alpha, omega)?;
-            orientation.extend(t.iter().zip(omega.iter_mut()).zip(alpha.iter()).map(
-                |((&tk, w), a)| {
-                    *w += w0;
-                    integ.push_quaternion(tk, w, a)
-                },
-            ));
+            omega.iter_mut().for_each(|w| *w += w0);
         } else {
             let guess = options.omega0.unwrap_or_else(Vec3::zeros);
             let sym: Vec<Mat3> = ws.sym_p.iter().map(Sym3::to_mat).collect();
             omega.clear();
             omega.extend(sqrt_record(t, &sym, alpha, &guess).iter().map(|s| s.omega));
-            orientation.extend(
-                t.iter()
-                    .zip(omega.iter())
-                    .zip(alpha.iter())
-                    .map(|((&tk, w), a)| integ.push_quaternion(tk, w, a)),
-            );
         }
+        orientation.extend(
+            t.iter()
+                .zip(omega.iter())
+                .zip(alpha.iter())
+                .map(|((&tk, w), a)| integ.push_quaternion(tk, w, a)),
+        );
         if !options.skip_quality {
             consistency(&ws.sym_p, omega, &mut q);
         }
