@@ -6,7 +6,7 @@
 
 use gyrofree_array::{ArrayGeometry, Reconstructor, four_triad_field};
 use gyrofree_so3::{Mat3, Vec3};
-use gyrofree_truth::{ClosedFormMotion, SplitMix64};
+use gyrofree_truth::{ClosedFormMotion, MotionState, SplitMix64};
 
 const G: [f64; 3] = [0.0, 0.0, -9.80665];
 
@@ -22,6 +22,14 @@ fn random_array(rng: &mut SplitMix64, n: usize, size: f64) -> (Vec<Vec3>, Vec<Ma
             return (pos, axes);
         }
     }
+}
+
+/// The exact readings of every channel of `geo` in the state `st` under gravity `g`.
+fn exact_readings(geo: &ArrayGeometry, st: &MotionState, g: &Vec3) -> Vec<f64> {
+    geo.channels
+        .iter()
+        .map(|c| c.direction.dot(&st.specific_force(&c.position, g)))
+        .collect()
 }
 
 fn rel(a: &Mat3, b: &Mat3) -> f64 {
@@ -41,11 +49,7 @@ fn random_geometries_recover_p_and_q() {
         let motion = ClosedFormMotion::random(&mut rng, 30.0, 200.0, 500.0, false);
         let st = motion.state(rng.uniform(0.0, 0.06));
         let g = Vec3::from(G);
-        let readings: Vec<f64> = geo
-            .channels
-            .iter()
-            .map(|c| c.direction.dot(&st.specific_force(&c.position, &g)))
-            .collect();
+        let readings = exact_readings(&geo, &st, &g);
         let f = rec.reconstruct(&readings).unwrap();
         let q_f = st.q_acc - st.q.transpose() * g;
         worst_p = worst_p.max(rel(&f.p, &st.p));
@@ -62,12 +66,7 @@ fn gravity_does_not_change_p() {
     let geo = ArrayGeometry::triads("g", &pos, &axes, Vec3::zeros());
     let rec = Reconstructor::new(&geo).unwrap();
     let st = ClosedFormMotion::random(&mut rng, 20.0, 100.0, 300.0, false).state(0.02);
-    let read = |g: Vec3| -> Vec<f64> {
-        geo.channels
-            .iter()
-            .map(|c| c.direction.dot(&st.specific_force(&c.position, &g)))
-            .collect()
-    };
+    let read = |g: Vec3| exact_readings(&geo, &st, &g);
     let with = rec.reconstruct(&read(Vec3::from(G))).unwrap();
     let without = rec.reconstruct(&read(Vec3::zeros())).unwrap();
     assert!(
@@ -111,11 +110,7 @@ fn four_triad_method_matches_svd_and_the_note_formula_does_not() {
         let rec = Reconstructor::new(&geo).unwrap();
         let st = ClosedFormMotion::random(&mut rng, 30.0, 200.0, 500.0, false).state(0.01);
         let g = Vec3::from(G);
-        let readings: Vec<f64> = geo
-            .channels
-            .iter()
-            .map(|c| c.direction.dot(&st.specific_force(&c.position, &g)))
-            .collect();
+        let readings = exact_readings(&geo, &st, &g);
         let svd = rec.reconstruct(&readings).unwrap();
         // a* = N m for an orthonormal triad.
         let a: [Vec3; 4] = std::array::from_fn(|i| {
@@ -144,12 +139,7 @@ fn six_triads_agree_with_every_four_triad_subset() {
     let st = ClosedFormMotion::random(&mut rng, 25.0, 150.0, 400.0, false).state(0.03);
     let g = Vec3::from(G);
     let full = ArrayGeometry::triads("six", &pos, &axes, Vec3::zeros());
-    let readings = |geo: &ArrayGeometry| -> Vec<f64> {
-        geo.channels
-            .iter()
-            .map(|c| c.direction.dot(&st.specific_force(&c.position, &g)))
-            .collect()
-    };
+    let readings = |geo: &ArrayGeometry| exact_readings(geo, &st, &g);
     let p6 = Reconstructor::new(&full)
         .unwrap()
         .reconstruct(&readings(&full))
@@ -202,12 +192,7 @@ fn projected_samples_match_the_closed_form() {
             .collect();
         let readings: Vec<f64> = states
             .iter()
-            .flat_map(|st| {
-                geo.channels
-                    .iter()
-                    .map(|c| c.direction.dot(&st.specific_force(&c.position, &g)))
-                    .collect::<Vec<_>>()
-            })
+            .flat_map(|st| exact_readings(&geo, st, &g))
             .collect();
         let mut k = 0;
         proj.project_each(&readings, |s, a, f| {
