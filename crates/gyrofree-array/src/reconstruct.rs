@@ -177,6 +177,23 @@ fn functionals() -> Vec<[f64; UNKNOWNS]> {
     out
 }
 
+/// The linear functionals on θ of the specific force `P x + q` at body point `x`.
+fn specific_force_functionals(x: &Vec3) -> [[f64; UNKNOWNS]; 3] {
+    std::array::from_fn(|i| {
+        let mut c = [0.0; UNKNOWNS];
+        for j in 0..3 {
+            c[i + 3 * j] = x[j];
+        }
+        c[9 + i] = 1.0;
+        c
+    })
+}
+
+/// `c · θ` in index order.
+fn apply(c: &[f64; UNKNOWNS], theta: &[f64; UNKNOWNS]) -> f64 {
+    c.iter().zip(theta).map(|(a, b)| a * b).sum()
+}
+
 impl Reconstructor {
     /// Factors the design matrix of `geometry` once.
     ///
@@ -324,30 +341,14 @@ impl Reconstructor {
     /// [`SampleProjector`].
     #[must_use]
     pub fn projector(&self, x: &Vec3) -> SampleProjector {
-        let idx = |i: usize, j: usize| i + 3 * j;
+        // The output's functionals: sym P (xx, yy, zz, xy, xz, yz), α = vee(P), P x + q.
+        let f = functionals();
+        let sf = specific_force_functionals(x);
+        let rows: Vec<&[f64; UNKNOWNS]> = f[3..9].iter().chain(&f[..3]).chain(&sf).collect();
         let columns = self
             .columns
             .iter()
-            .map(|c| {
-                let p = |i: usize, j: usize| c[idx(i, j)];
-                let mut o = [0.0; UNKNOWNS];
-                // sym P: xx, yy, zz, xy, xz, yz.
-                o[0] = p(0, 0);
-                o[1] = p(1, 1);
-                o[2] = p(2, 2);
-                o[3] = 0.5 * (p(0, 1) + p(1, 0));
-                o[4] = 0.5 * (p(0, 2) + p(2, 0));
-                o[5] = 0.5 * (p(1, 2) + p(2, 1));
-                // α = vee(P).
-                o[6] = 0.5 * (p(2, 1) - p(1, 2));
-                o[7] = 0.5 * (p(0, 2) - p(2, 0));
-                o[8] = 0.5 * (p(1, 0) - p(0, 1));
-                // P x + q.
-                for i in 0..3 {
-                    o[9 + i] = p(i, 0) * x.x + p(i, 1) * x.y + p(i, 2) * x.z + c[9 + i];
-                }
-                o
-            })
+            .map(|c| std::array::from_fn(|r| apply(rows[r], c)))
             .collect();
         SampleProjector {
             columns,
@@ -405,13 +406,7 @@ impl Reconstructor {
     pub fn noise_gain(&self) -> NoiseGain {
         // var(c·θ) = Σ_k (c · M[:,k])².
         let var = |c: &[f64; UNKNOWNS]| -> f64 {
-            self.columns
-                .iter()
-                .map(|col| {
-                    let d: f64 = c.iter().zip(col).map(|(a, b)| a * b).sum();
-                    d * d
-                })
-                .sum()
+            self.columns.iter().map(|col| apply(c, col).powi(2)).sum()
         };
         let f = functionals();
         let mut p = Mat3::zeros();
@@ -423,16 +418,8 @@ impl Reconstructor {
             }
         }
         let alpha = Vec3::new(var(&f[0]).sqrt(), var(&f[1]).sqrt(), var(&f[2]).sqrt());
-        let x = self.reference_point;
-        let mut sf = Vec3::zeros();
-        for i in 0..3 {
-            let mut c = [0.0; UNKNOWNS];
-            for j in 0..3 {
-                c[i + 3 * j] = x[j];
-            }
-            c[9 + i] = 1.0;
-            sf[i] = var(&c).sqrt();
-        }
+        let sf = specific_force_functionals(&self.reference_point).map(|c| var(&c).sqrt());
+        let sf = Vec3::from(sf);
         NoiseGain {
             p,
             alpha,
