@@ -112,6 +112,13 @@ pub struct Observability {
 }
 
 impl Observability {
+    /// Every part observable.
+    pub const COMPLETE: Self = Self {
+        alpha: [true; 3],
+        sym_p: [true; 6],
+        q: [true; 3],
+    };
+
     /// Everything is observable.
     #[must_use]
     pub fn is_complete(&self) -> bool {
@@ -175,6 +182,11 @@ pub struct Reconstructor {
     singular_values: Vec<f64>,
     condition: f64,
     reference_point: Vec3,
+    observable: Observability,
+    /// For a partial array, `θ += Σ_c fill[c] · hat(ω)²_c` completes a field (c = xx, yy, zz,
+    /// xy, xz, yz).
+    fill: Option<[[f64; UNKNOWNS]; 6]>,
+    residual: Vec<Vec<f64>>,
 }
 
 impl Reconstructor {
@@ -216,12 +228,13 @@ impl Reconstructor {
             .iter()
             .filter(|&&x| x > RANK_TOLERANCE * smax)
             .count();
-        let condition = if rank == UNKNOWNS && ns == UNKNOWNS {
-            smax / singular_values[UNKNOWNS - 1]
-        } else {
-            f64::INFINITY
-        };
         let v = svd.V();
+        let unscale = |col: &[f64; UNKNOWNS]| unscale(col, &centroid, scale);
+        let null: Vec<[f64; UNKNOWNS]> = (rank..UNKNOWNS)
+            .map(|j| unscale(&std::array::from_fn(|i| v[(i, j)])))
+            .collect();
+        let mut observable = Observability::COMPLETE;
+        let mut fill = None;
         if rank < UNKNOWNS {
             // A functional c·θ is observable iff, written in the scaled coordinates θ', it is
             // orthogonal to the null space of A' (the columns of V beyond the rank).
@@ -240,25 +253,35 @@ impl Reconstructor {
                     leak <= 1e-8 * cn
                 })
                 .collect();
-            let observable = Observability {
+            observable = Observability {
                 alpha: [flags[0], flags[1], flags[2]],
                 sym_p: [flags[3], flags[4], flags[5], flags[6], flags[7], flags[8]],
                 q: [flags[9], flags[10], flags[11]],
             };
-            if k < UNKNOWNS {
-                return Err(ArrayError::TooFewChannels {
-                    channels: k,
+            // Reconstructed anyway when α is observable and sym P, once known, fixes the rest.
+            fill = if observable.alpha.iter().all(|&b| b) {
+                completion(&null)
+            } else {
+                None
+            };
+            if fill.is_none() {
+                let condition = f64::INFINITY;
+                if k < UNKNOWNS {
+                    return Err(ArrayError::TooFewChannels {
+                        channels: k,
+                        observable,
+                    });
+                }
+                return Err(ArrayError::Unobservable {
+                    rank,
+                    singular_values,
+                    condition,
+                    position_spread,
                     observable,
                 });
             }
-            return Err(ArrayError::Unobservable {
-                rank,
-                singular_values,
-                condition,
-                position_spread,
-                observable,
-            });
         }
+        let condition = smax / singular_values[rank - 1];
         if position_spread[0] < MIN_BASELINE {
             return Err(ArrayError::BaselineTooSmall {
                 spread: position_spread[0],
@@ -273,35 +296,107 @@ impl Reconstructor {
                 position_spread,
             });
         }
-        // A⁺ = V Σ⁻¹ Uᵀ (scaled coordinates θ' = (P·scale, q + P c₀)).
+        // A⁺ = V Σ⁻¹ Uᵀ over the rank (scaled coordinates θ' = (P·scale, q + P c₀)), unscaled;
+        // for a partial array projected so that the unobserved parts of sym P are 0.
         let u = svd.U();
+        let sym_rows = &functionals()[3..9];
         let mut columns = vec![[0.0; UNKNOWNS]; k];
-        for ch in 0..k {
-            let mut col = [0.0; UNKNOWNS];
-            for (r, c) in col.iter_mut().enumerate() {
-                *c = (0..UNKNOWNS)
+        for (ch, column) in columns.iter_mut().enumerate() {
+            let col: [f64; UNKNOWNS] = std::array::from_fn(|r| {
+                (0..rank)
                     .map(|j| v[(r, j)] * u[(ch, j)] / singular_values[j])
-                    .sum();
+                    .sum()
+            });
+            let mut col = unscale(&col);
+            if let Some(fill) = &fill {
+                let cs: [f64; 6] = std::array::from_fn(|c| apply(&sym_rows[c], &col));
+                for (c, f) in fill.iter().enumerate() {
+                    for (x, fx) in col.iter_mut().zip(f) {
+                        *x -= fx * cs[c];
+                    }
+                }
             }
-            // Unscale: P = P'/scale; unshift: q = q' − P c₀ (P by columns: P_ij at i + 3j).
-            let mut p = [0.0; Q];
-            for i in 0..Q {
-                p[i] = col[i] / scale;
-            }
-            for i in 0..3 {
-                let pc: f64 = (0..3).map(|j| p[p_index(i, j)] * centroid[j]).sum();
-                col[Q + i] -= pc;
-            }
-            col[..9].copy_from_slice(&p);
-            columns[ch] = col;
+            *column = col;
         }
+        // The readings' components outside the design's column space (K > rank only).
+        let residual = (rank..u.ncols())
+            .map(|j| (0..k).map(|ch| u[(ch, j)]).collect())
+            .collect();
         Ok(Self {
             columns,
             channels: k,
             singular_values,
             condition,
             reference_point: geometry.reference_point,
+            observable,
+            fill,
+            residual,
         })
+    }
+
+    /// Which parts of `(P, q)` the array determines (everything, unless it is a partial array
+    /// such as the 3-2-2-2 package: see [`Reconstructor::is_partial`]).
+    #[must_use]
+    pub fn observability(&self) -> Observability {
+        self.observable
+    }
+
+    /// `true` for an array that determines α but not all of sym P (the 3-2-2-2 package): its
+    /// reconstruction leaves the unobserved components of sym P at 0, to be completed from an
+    /// estimate of ω with [`Reconstructor::complete`].
+    #[must_use]
+    pub fn is_partial(&self) -> bool {
+        self.fill.is_some()
+    }
+
+    /// Completes a field of a partial array with `hat(ω)²` for the parts of sym P it does not
+    /// observe (THEORY §8a): `θ += N G vec(hat(ω)²)`, N the null space of the design matrix and
+    /// G the pseudo-inverse of sym P on it, so the observed parts (α, the observed sym P, q where
+    /// observed) are untouched and `P X + q` is complete. Does nothing for a complete array.
+    ///
+    /// # Examples
+    /// ```
+    /// use gyrofree_array::{ArrayGeometry, Reconstructor, ArraySpec};
+    /// use gyrofree_so3::{hat, hat_squared, Mat3, Vec3};
+    /// let spec: ArraySpec = serde_json::from_str(r#"{"sensors":[
+    ///   {"name":"o","position":[0,0,0],"axes":[[1,0,0],[0,1,0],[0,0,1]]},
+    ///   {"name":"x","position":[0.05,0,0],"axes":[[0,1,0],[0,0,1]]},
+    ///   {"name":"y","position":[0,0.05,0],"axes":[[1,0,0],[0,0,1]]},
+    ///   {"name":"z","position":[0,0,0.05],"axes":[[1,0,0],[0,1,0]]}]}"#).unwrap();
+    /// let geo = ArrayGeometry::from_spec(&spec).unwrap();
+    /// let rec = Reconstructor::new(&geo).unwrap();
+    /// assert!(rec.is_partial());
+    /// let (w, a) = (Vec3::new(3.0, -2.0, 5.0), Vec3::new(100.0, 20.0, -40.0));
+    /// let p = hat_squared(&w) + hat(&a);
+    /// let q = Vec3::new(0.1, -9.8, 3.0);
+    /// let mut f = rec.reconstruct(&geo.ideal_readings(&p, &q)).unwrap();
+    /// approx::assert_relative_eq!(f.alpha(), a, epsilon = 1e-10);
+    /// rec.complete(&mut f, &w);
+    /// approx::assert_relative_eq!(f.p, p, epsilon = 1e-10);
+    /// approx::assert_relative_eq!(f.q, q, epsilon = 1e-10);
+    /// ```
+    pub fn complete(&self, field: &mut AccelerationField, omega: &Vec3) {
+        let Some(fill) = &self.fill else {
+            return;
+        };
+        let s = Sym3::hat_squared(omega);
+        let s = [s.xx, s.yy, s.zz, s.xy, s.xz, s.yz];
+        let mut t = field.to_theta();
+        for (c, f) in fill.iter().enumerate() {
+            for (x, fx) in t.iter_mut().zip(f) {
+                *x += fx * s[c];
+            }
+        }
+        *field = AccelerationField::from_theta(&t);
+    }
+
+    /// Per channel, the components of the readings that no rigid field explains: the rows of
+    /// an orthonormal basis of the left null space of the design matrix (`K − rank` rows of K;
+    /// none for an array with exactly as many independent channels as unknowns). For noise of
+    /// std σ per channel, `Σ_rows (row · m)²` is σ² χ² with `K − rank` degrees of freedom.
+    #[must_use]
+    pub fn residual_basis(&self) -> &[Vec<f64>] {
+        &self.residual
     }
 
     /// Number of channels K.
@@ -347,9 +442,13 @@ impl Reconstructor {
             .iter()
             .map(|c| std::array::from_fn(|r| apply(rows[r], c)))
             .collect();
+        let fill = self
+            .fill
+            .map(|fill| fill.map(|f| std::array::from_fn(|r| apply(rows[r], &f))));
         SampleProjector {
             columns,
             channels: self.channels,
+            fill,
         }
     }
 
@@ -441,6 +540,39 @@ impl Reconstructor {
             condition: self.condition,
         }
     }
+}
+
+/// `θ = (P, q)` from the scaled, shifted `θ' = (P' = L P, q' = q + P c₀)`.
+fn unscale(col: &[f64; UNKNOWNS], centroid: &Vec3, scale: f64) -> [f64; UNKNOWNS] {
+    let mut out = [0.0; UNKNOWNS];
+    for i in 0..Q {
+        out[i] = col[i] / scale;
+    }
+    for i in 0..3 {
+        let pc: f64 = (0..3).map(|j| out[p_index(i, j)] * centroid[j]).sum();
+        out[Q + i] = col[Q + i] - pc;
+    }
+    out
+}
+
+/// For a null space `N` (its vectors in θ coordinates) on which sym P alone is injective, the
+/// completion `N G` with `G = (C N)⁺`, C the six sym-P functionals: `θ + N G (s − C θ)` is the
+/// field whose sym P is `s` wherever the array does not observe it. `None` when knowing all of
+/// sym P does not fix the null space (some of q, or α, unobservable).
+fn completion(null: &[[f64; UNKNOWNS]]) -> Option<[[f64; UNKNOWNS]; 6]> {
+    let d = null.len();
+    let rows = &functionals()[3..9];
+    let cn = nalgebra::DMatrix::from_fn(6, d, |c, j| apply(&rows[c], &null[j]));
+    let svd = cn.clone().svd(true, true);
+    let smax = svd.singular_values.max();
+    let resolved = smax > 0.0 && svd.singular_values.iter().all(|&x| x > 1e-8 * smax);
+    if d == 0 || !resolved {
+        return None;
+    }
+    let g = svd.pseudo_inverse(0.0).ok()?;
+    Some(std::array::from_fn(|c| {
+        std::array::from_fn(|i| (0..d).map(|j| null[j][i] * g[(j, c)]).sum())
+    }))
 }
 
 /// The design matrix `[nₖ ⊗ (Xₖ − c₀)/L, nₖ]` with its centroid `c₀`, baseline scale `L` and the
@@ -547,9 +679,41 @@ pub fn four_triad_field(
 pub struct SampleProjector {
     columns: Vec<[f64; UNKNOWNS]>,
     channels: usize,
+    /// Partial arrays: the outputs' increments per component of `hat(ω)²`.
+    fill: Option<[[f64; UNKNOWNS]; 6]>,
 }
 
 impl SampleProjector {
+    /// `true` for a partial array (see [`Reconstructor::is_partial`]): the unobserved components
+    /// of sym P come out as 0 and the specific force lacks their part until
+    /// [`SampleProjector::completion`] is added.
+    #[must_use]
+    pub fn is_partial(&self) -> bool {
+        self.fill.is_some()
+    }
+
+    /// For a partial array, what completing the field with `hat(ω)²` adds to the outputs
+    /// `(sym P, α, f*(x))` of one sample (α's part is zero); `None` for a complete array.
+    #[must_use]
+    pub fn completion(&self, omega: &Vec3) -> Option<(Sym3, Vec3, Vec3)> {
+        let fill = self.fill.as_ref()?;
+        let s = Sym3::hat_squared(omega);
+        let s = [s.xx, s.yy, s.zz, s.xy, s.xz, s.yz];
+        let o: [f64; UNKNOWNS] = std::array::from_fn(|r| (0..6).map(|c| fill[c][r] * s[c]).sum());
+        Some((
+            Sym3 {
+                xx: o[0],
+                yy: o[1],
+                zz: o[2],
+                xy: o[3],
+                xz: o[4],
+                yz: o[5],
+            },
+            Vec3::new(o[6], o[7], o[8]),
+            Vec3::new(o[9], o[10], o[11]),
+        ))
+    }
+
     /// Calls `sink(sym P, α, f*(x))` for every sample of a sample-major buffer, in order
     /// (`readings[s·K + k]` is channel `k` of sample `s`, m/s²). Allocates nothing; the same
     /// run-time kernel choice as [`Reconstructor::reconstruct_into`].

@@ -105,19 +105,33 @@ fn nine_accelerometer_package_reports_what_is_observable() {
     );
     let g = geo(&text).unwrap();
     assert_eq!(g.len(), 9);
-    match Reconstructor::new(&g) {
+    // Reconstructed: α, the off-diagonal sym P and q are observed, the diagonal is completed
+    // from ω.
+    let rec = Reconstructor::new(&g).unwrap();
+    assert!(rec.is_partial());
+    let observable = rec.observability();
+    assert_eq!(observable.alpha, [true; 3], "{observable}");
+    assert_eq!(
+        observable.sym_p,
+        [false, false, false, true, true, true],
+        "{observable}"
+    );
+    assert_eq!(observable.q, [true; 3]);
+    assert!(rec.residual_basis().is_empty());
+    // Drop one arm: α_x (from the y and z arms) stays, but one sym P component too few: refused
+    // with today's message.
+    let eight = text.replace(
+        r#"{"name":"z","position":[0,0,0.05],"axes":[[1,0,0],[0,1,0]]}"#,
+        r#"{"name":"z","position":[0,0,0.05],"axes":[[1,0,0]]}"#,
+    );
+    assert_ne!(eight, text);
+    match Reconstructor::new(&geo(&eight).unwrap()) {
         Err(ArrayError::TooFewChannels {
             channels,
             observable,
         }) => {
-            assert_eq!(channels, 9);
-            assert_eq!(observable.alpha, [true; 3], "{observable}");
-            assert_eq!(
-                observable.sym_p,
-                [false, false, false, true, true, true],
-                "{observable}"
-            );
-            assert_eq!(observable.q, [true; 3]);
+            assert_eq!(channels, 8);
+            assert!(!observable.alpha.iter().all(|&b| b), "{observable}");
         }
         other => panic!("expected TooFewChannels, got {other:?}"),
     }

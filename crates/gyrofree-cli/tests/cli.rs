@@ -322,9 +322,15 @@ fn bad_arrays_scenarios_and_usage_fail_cleanly() {
             ],
         ),
         (
+            // The 3-2-2-2 package with one arm sensor missing: α_x is no longer observable.
             "nine.json",
-            std::fs::read_to_string(fixture("arrays/nine-accelerometer-3222.json")).unwrap(),
-            vec!["nine.json: 9 channels", "observable: alpha [x y z]"],
+            r#"{"sensors":[
+              {"name":"o","position":[0,0,0],"axes":[[1,0,0],[0,1,0],[0,0,1]]},
+              {"name":"x","position":[0.05,0,0],"axes":[[0,1,0],[0,0,1]]},
+              {"name":"y","position":[0,0.05,0],"axes":[[1,0,0],[0,0,1]]},
+              {"name":"z","position":[0,0,0.05],"axes":[[1,0,0]]}]}"#
+                .to_owned(),
+            vec!["nine.json: 8 channels", "observable: alpha [y z]"],
         ),
     ];
     let data = write(&d, "data.csv", "t,s0_x\n0,1\n");

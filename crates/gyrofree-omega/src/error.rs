@@ -33,4 +33,7 @@ pub enum OmegaError {
         /// Which quantity.
         what: &'static str,
     },
+    /// A partial array's mask that observes no component of sym P.
+    #[error("the fused estimator needs at least one observed component of sym P")]
+    NothingObserved,
 }

@@ -70,6 +70,19 @@ pub enum Error {
         /// Samples found.
         found: usize,
     },
+    /// A method that needs all of sym P, asked of an array that observes only part of it.
+    #[error(
+        "{}the {method} method needs all of sym P, and this array observes only {observable}; use the fused (default) or integrate method",
+        at(path)
+    )]
+    PartialArray {
+        /// The array file.
+        path: Option<PathBuf>,
+        /// The method asked for.
+        method: Method,
+        /// What the array observes.
+        observable: gyrofree_array::Observability,
+    },
     /// A record the angular-velocity or orientation routines reject (times, non-finite values).
     #[error("{}{source}", at(path))]
     Omega {
@@ -172,6 +185,7 @@ impl Error {
             | Self::Layout { path, .. }
             | Self::EmptyRecord { path }
             | Self::TooFewSamples { path, .. }
+            | Self::PartialArray { path, .. }
             | Self::Omega { path, .. }
             | Self::Metrics { path, .. }
             | Self::NotAtRest { path, .. }

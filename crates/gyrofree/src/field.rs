@@ -63,16 +63,34 @@ impl Pipeline {
                 quantity: "the acceleration field",
             });
         }
-        if gravity_removed {
+        // A partial array's fields lack the unobserved part of sym P: completed from the
+        // estimated ω (THEORY §8a). Removing gravity needs the orientation.
+        let partial = self.reconstructor().is_partial();
+        let kin = if gravity_removed || partial {
             let saved = *self.options();
+            let base = if gravity_removed {
+                Options::default()
+            } else {
+                saved
+            };
             self.set_options(Options {
                 skip_quality: true,
-                ..Options::default()
+                ..base
             });
             let mut kin = crate::Kinematics::default();
             let done = self.run_into(readings, &mut kin);
             self.set_options(saved);
             done?;
+            Some(kin)
+        } else {
+            None
+        };
+        if let (true, Some(kin)) = (partial, &kin) {
+            for (f, w) in fields.iter_mut().zip(&kin.omega) {
+                self.reconstructor().complete(f, w);
+            }
+        }
+        if let (true, Some(kin)) = (gravity_removed, &kin) {
             let q: Vec<Mat3> = kin
                 .orientation
                 .iter()

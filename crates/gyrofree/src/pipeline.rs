@@ -2,7 +2,9 @@
 
 use crate::Error;
 use gyrofree_array::{ArrayGeometry, LineMap, Readings, Reconstructor, SampleProjector};
-use gyrofree_omega::fused::{FusedOptions, FusedRecorder, FusedWorkspace};
+use gyrofree_omega::fused::{
+    FusedOptions, FusedRecorder, FusedSeries, FusedWorkspace, fused_partial,
+};
 use gyrofree_omega::integrate::cumulative_into;
 use gyrofree_omega::orientation::{Order, OrientationIntegrator};
 use gyrofree_omega::sqrt::sqrt_record_into;
@@ -335,8 +337,19 @@ impl Pipeline {
         acc.reserve(n);
         let sym_p = &mut self.sym_p;
         sym_p.clear();
-        let fused = options.method == Method::Fused;
-        let keep_sym = !options.skip_quality || !fused;
+        let partial = self.projector.is_partial();
+        if partial && options.method == Method::Sqrt {
+            return Err(Error::PartialArray {
+                path: None,
+                method: options.method,
+                observable: self.reconstructor.observability(),
+            });
+        }
+        let observed = self.reconstructor.observability().sym_p;
+        // The fused method on a complete array takes the samples straight into its first pass;
+        // on a partial array it needs sym P stored.
+        let streaming = options.method == Method::Fused && !partial;
+        let keep_sym = !options.skip_quality || !streaming;
         if keep_sym {
             sym_p.reserve(n);
         }
@@ -346,7 +359,7 @@ impl Pipeline {
             ..FusedOptions::default()
         };
         // The fused method takes the samples straight into its first pass.
-        let mut recorder = if fused {
+        let mut recorder = if streaming {
             Some(FusedRecorder::new(t, &fopts, &mut self.fused)?)
         } else {
             None
@@ -394,6 +407,22 @@ impl Pipeline {
                 |k, w, a| orientation.push(integ.push_quaternion(t[k], w, a)),
             )?;
             *sign_margin = Some(fit.sign_margin);
+        } else if options.method == Method::Fused {
+            orientation.reserve(n);
+            let fit = fused_partial(
+                FusedSeries {
+                    t,
+                    sym_p,
+                    alpha,
+                    omega,
+                    quality: &mut q,
+                },
+                observed,
+                &fopts,
+                &mut self.fused,
+                |k, w, a| orientation.push(integ.push_quaternion(t[k], w, a)),
+            )?;
+            *sign_margin = Some(fit.sign_margin);
         } else {
             let guess = options.omega0.unwrap_or_else(Vec3::zeros);
             if options.method == Method::Integrate {
@@ -414,7 +443,16 @@ impl Pipeline {
                     .map(|((&tk, w), a)| integ.push_quaternion(tk, w, a)),
             );
             if !options.skip_quality {
-                consistency(sym_p, omega, &mut q);
+                consistency(sym_p, omega, &observed, &mut q);
+            }
+        }
+        if partial {
+            // The specific force lacks the unobserved part of sym P times the reference point:
+            // completed from hat(ω)² of the estimate.
+            for (f, w) in acc.iter_mut().zip(omega.iter()) {
+                if let Some((_, _, df)) = self.projector.completion(w) {
+                    *f += df;
+                }
             }
         }
         *quality = (!options.skip_quality).then_some(q);
@@ -484,15 +522,21 @@ fn check_finite(k: &Kinematics) -> Result<(), Error> {
     Ok(())
 }
 
-/// `‖sym P − hat(ω)²‖ / (|ω|² + rms)` per sample, into `out`.
-fn consistency(sym_p: &[Sym3], omega: &[Vec3], out: &mut Vec<f64>) {
+/// `‖sym P − hat(ω)²‖ / (|ω|² + rms)` per sample over the `observed` components, into `out`.
+fn consistency(sym_p: &[Sym3], omega: &[Vec3], observed: &[bool; 6], out: &mut Vec<f64>) {
     out.clear();
-    out.extend(
-        sym_p
-            .iter()
-            .zip(omega)
-            .map(|(s, w)| (*s - Sym3::hat_squared(w)).norm()),
-    );
+    out.extend(sym_p.iter().zip(omega).map(|(s, w)| {
+        let r = *s - Sym3::hat_squared(w);
+        let (c, wt) = (
+            [r.xx, r.yy, r.zz, r.xy, r.xz, r.yz],
+            [1.0, 1.0, 1.0, 2.0, 2.0, 2.0],
+        );
+        (0..6)
+            .filter(|&i| observed[i])
+            .map(|i| wt[i] * c[i] * c[i])
+            .sum::<f64>()
+            .sqrt()
+    }));
     let rms = (out.iter().map(|x| x * x).sum::<f64>() / out.len().max(1) as f64).sqrt();
     for (r, w) in out.iter_mut().zip(omega) {
         *r /= (w.norm_squared() + rms).max(f64::MIN_POSITIVE);

@@ -63,6 +63,19 @@ fn run(sc: &Scenario, geo: &ArrayGeometry, method: Method) -> Comparison {
     compare(&kin, &truth_kinematics(&tr, &geo.reference_point)).unwrap()
 }
 
+/// Bounds as [`exact_bound`] for the 3-2-2-2 package: the specific force at its reference point
+/// (away from the origin triad) takes the unobserved diagonal of sym P from hat(ω)², so it
+/// carries ω's error; the fused α carries the bias fitted from three products only.
+fn partial_bound(method: Method) -> [f64; 4] {
+    match method {
+        // [3.9e-6, 1.2e-6, 1.4e-6, 1.5e-5]
+        Method::Fused => [1.5e-5, 5e-6, 5e-6, 5e-5],
+        // [1.1e-6, 2.9e-15, 4.5e-7, 7.6e-7]
+        Method::Integrate => [4e-6, 2e-14, 2e-6, 3e-6],
+        Method::Sqrt => exact_bound(method),
+    }
+}
+
 /// Bounds (ω, α, acc relative; Q rad) per method on exact data, ≈ 3–4× the worst value measured
 /// over the fixtures (in brackets). Integrate and fused are limited by the fourth-order quadrature
 /// of α at 20 kHz on the 100 rad/s tumble; the fused α carries the fitted bias (which absorbs
@@ -101,9 +114,19 @@ fn every_scenario_with_every_array() {
             }
             let mut exact = base.clone();
             exact.sensor_errors = SensorErrors::default();
-            for method in [Method::Fused, Method::Integrate, Method::Sqrt] {
+            let partial = Reconstructor::new(&geo).unwrap().is_partial();
+            let methods: &[Method] = if partial {
+                &[Method::Fused, Method::Integrate]
+            } else {
+                &[Method::Fused, Method::Integrate, Method::Sqrt]
+            };
+            for &method in methods {
                 let c = run(&exact, &geo, method);
-                let b = exact_bound(method);
+                let b = if partial {
+                    partial_bound(method)
+                } else {
+                    exact_bound(method)
+                };
                 eprintln!("{sname} × {aname}, exact, {method}: {c:?}");
                 assert!(
                     c.omega <= b[0]

@@ -35,6 +35,8 @@ pub(super) struct Problem<'a> {
     /// Every `step`-th sample of the slices enters.
     pub(super) step: usize,
     pub(super) opts: &'a FusedOptions,
+    /// The components of sym P that enter (xx, yy, zz, xy, xz, yz): all for a complete array.
+    pub(super) mask: [bool; 6],
 }
 
 pub(super) fn unpack(x: &V12) -> (Vec3, Vec3, Sym3) {
@@ -69,14 +71,29 @@ impl Problem<'_> {
         for item in a.iter_mut().take(6).skip(3) {
             *item = self.opts.fit_alpha_bias;
         }
-        for item in a.iter_mut().skip(6) {
-            *item = self.opts.fit_sym_offset;
+        for (item, &m) in a.iter_mut().skip(6).zip(&self.mask) {
+            *item = self.opts.fit_sym_offset && m;
         }
         a
     }
 
+    fn is_complete(&self) -> bool {
+        self.mask.iter().all(|&m| m)
+    }
+
     pub(super) fn cost(&self, x: &V12) -> f64 {
         let (w0, b, s0) = unpack(x);
+        if !self.is_complete() {
+            return self
+                .samples()
+                .map(|((&t, s), i)| {
+                    super::partial::masked_norm2(
+                        &self.mask,
+                        &(*s - s0 - Sym3::hat_squared(&(w0 + i - b * t))),
+                    )
+                })
+                .sum();
+        }
         self.samples()
             .map(|((&t, s), i)| (*s - s0 - Sym3::hat_squared(&(w0 + i - b * t))).norm_squared())
             .sum()
@@ -92,6 +109,9 @@ impl Problem<'_> {
     /// so per sample only `|f|²`, `f fᵀ`, `f`, `(r − tr r I) f` and `r`, weighted by 1, t, t², are
     /// summed.
     pub(super) fn normal_equations(&self, x: &V12) -> (M12, V12, f64) {
+        if !self.is_complete() {
+            return self.masked_normal_equations(x);
+        }
         let (w0, b, s0) = unpack(x);
         let (mut a, mut f, mut sf) = ([0.0; 3], [Sym3::default(); 3], [Vec3::zeros(); 2]);
         let (mut g, mut sr, mut cost) = ([Vec3::zeros(); 2], Sym3::default(), 0.0);
@@ -139,6 +159,40 @@ impl Problem<'_> {
             }
             jtj[(6 + c, 6 + c)] = W2[c] * self.len() as f64;
             jtr[6 + c] = -W2[c] * rc[c];
+        }
+        (jtj, jtr, cost)
+    }
+
+    /// The normal equations over the observed components only (partial arrays), row by row: the
+    /// residual component c has the Jacobian row `[−∂_c, t ∂_c, −e_c]` with `∂_c = ∂hat(ω)²_c/∂ω`.
+    fn masked_normal_equations(&self, x: &V12) -> (M12, V12, f64) {
+        let (w0, b, s0) = unpack(x);
+        let mut jtj = M12::zeros();
+        let mut jtr = V12::zeros();
+        let mut cost = 0.0;
+        for ((&t, s), i) in self.samples() {
+            let w = w0 + i - b * t;
+            let r = sym_components(&(*s - s0 - Sym3::hat_squared(&w)));
+            let d = d_hat_squared(&w);
+            for c in (0..6).filter(|&c| self.mask[c]) {
+                let mut row = [0.0; 12];
+                for k in 0..3 {
+                    row[k] = -d[c][k];
+                    row[3 + k] = t * d[c][k];
+                }
+                row[6 + c] = -1.0;
+                let wc = W2[c];
+                cost += wc * r[c] * r[c];
+                for a in 0..12 {
+                    if row[a] == 0.0 {
+                        continue;
+                    }
+                    jtr[a] += wc * row[a] * r[c];
+                    for bb in 0..12 {
+                        jtj[(a, bb)] += wc * row[a] * row[bb];
+                    }
+                }
+            }
         }
         (jtj, jtr, cost)
     }

@@ -43,12 +43,14 @@
 
 mod fit;
 mod noise;
+mod partial;
 mod recorder;
 mod smoother;
 #[cfg(test)]
 mod tests;
 
 pub use noise::MAX_SMOOTH_CELLS;
+pub use partial::fused_partial;
 pub use recorder::FusedRecorder;
 
 use crate::integrate::{CumulativeSteps, checked_uniform_step};
@@ -152,6 +154,8 @@ pub struct FusedWorkspace {
     cells: Vec<Cell>,
     forward: Vec<(Vec3, Mat3)>,
     corr: Vec<Vec3>,
+    /// `∫α` per sample ([`fused_partial`] only).
+    integral: Vec<Vec3>,
 }
 
 /// Runs the fused estimator over a record of `sym P` and α samples at times `t`.

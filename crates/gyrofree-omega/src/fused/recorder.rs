@@ -210,6 +210,7 @@ impl<'a> FusedRecorder<'a> {
             integral: &ws.fit_i,
             step: 1,
             opts: &opts,
+            mask: [true; 6],
         };
         let coarse = Problem {
             step: coarse_step,
@@ -248,14 +249,9 @@ impl<'a> FusedRecorder<'a> {
         mirror[1] = w0_mirror.y;
         mirror[2] = w0_mirror.z;
         let other = problem.cost(&mirror);
-        let sign_margin = if cost > 0.0 {
-            other / cost
-        } else if other > 0.0 {
-            f64::INFINITY
-        } else {
-            1.0
-        };
         let samples_used = problem.len();
+        let scale = ws.fit_s.iter().map(Sym3::norm).fold(0.0, f64::max);
+        let sign_margin = super::partial::margin(cost, other, samples_used, scale);
         let rms_residual = (cost / samples_used as f64).sqrt();
         let fitted = Fitted {
             t0,

@@ -22,6 +22,9 @@ pub(super) struct Cell {
     pub(super) z: Sym3,
     /// Σ Z f.
     pub(super) zf: Vec3,
+    /// A cell linearised at the fitted ω (partial arrays): `Σ HᵀWH` and `Σ HᵀW(z − hat(f)²)`
+    /// over the observed components, so the step at `δ` is `(HH, Hr − HH δ)`.
+    pub(super) linear: Option<(Mat3, Vec3)>,
 }
 
 /// The sums of `sym P` over a cell that the first pass can form before the fit: with
@@ -113,6 +116,9 @@ impl Cell {
     /// `(Σ HᵀH, Σ Hᵀρ)` at the correction `d`, with `HᵀH = 2|ω|² I + 6ωωᵀ` and
     /// `Hᵀρ = 2 Z ω − 4 |ω|² ω`.
     pub(super) fn normal(&self, d: &Vec3) -> (Mat3, Vec3) {
+        if let Some((hh, hr)) = self.linear {
+            return (hh, hr - hh * d);
+        }
         let n = self.n as f64;
         let tr = self.ff.trace();
         let fd = self.f.dot(d);
@@ -206,6 +212,13 @@ pub(super) fn smooth(
         cell.zf = sp.mul_vec(&f_ref) + mo.su - mo.st.mul_vec(&fitted.b) - s0p.mul_vec(&cell.f);
         ws.cells.push(cell);
     }
+    filter(t, noise, ws);
+}
+
+/// The forward and backward filters over the cells in `ws.cells`, the combined corrections into
+/// `ws.corr`.
+pub(super) fn filter(t: &[f64], noise: &NoiseLevels, ws: &mut FusedWorkspace) {
+    let n = t.len();
     let cells = &ws.cells;
     let nc = cells.len();
     let r = noise.sym_var;

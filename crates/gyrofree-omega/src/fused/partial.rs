@@ -1,0 +1,382 @@
+//! The fused estimator on arrays that observe α but only some components of sym P (the 3-2-2-2
+//! package observes the three products ω_iω_j, i ≠ j): THEORY §8a.
+
+use super::*;
+use crate::integrate::cumulative_into;
+
+/// Median of a χ² variable with `m` degrees of freedom, m = 1…6.
+const MEDIAN_CHI2: [f64; 6] = [
+    0.454_936_423_119_572_8,
+    1.386_294_361_119_890_6,
+    2.365_973_884_375_338,
+    3.356_693_980_033_322,
+    4.351_460_191_096_471,
+    5.348_120_627_502_12,
+];
+
+/// The fused estimator when only the components of sym P flagged in `observed` (xx, yy, zz, xy,
+/// xz, yz) are measured: ω(0), the α bias and the offsets of the observed components are fitted
+/// to those components only, then the smoother corrects ω with them (each cell linearised at
+/// the fitted ω). The components not observed are ignored in `series.sym_p`; the quality is
+/// `‖(sym P − S₀ − hat(ω)²)_observed‖_F / (|ω|² + rms)`.
+///
+/// Unlike [`fused_in_place`] this keeps `∫α` per sample (one more vector per sample); partial
+/// arrays are the exception, and their records are short.
+///
+/// # Errors
+/// As [`fused`]; [`OmegaError::NothingObserved`] when no component of sym P is observed.
+///
+/// # Examples
+/// ```
+/// use gyrofree_omega::fused::{fused_partial, FusedOptions, FusedSeries, FusedWorkspace};
+/// use gyrofree_so3::{Sym3, Vec3};
+/// // ω(t) = (3 + 40 t, −2 + 10 t², 5): only the products ω_iω_j (i ≠ j) are observed.
+/// let t: Vec<f64> = (0..2001).map(|i| i as f64 * 1e-4).collect();
+/// let w: Vec<Vec3> = t.iter().map(|&t| Vec3::new(3.0 + 40.0 * t, -2.0 + 10.0 * t * t, 5.0)).collect();
+/// let mut a: Vec<Vec3> = t.iter().map(|&t| Vec3::new(40.0, 20.0 * t, 0.0)).collect();
+/// let s: Vec<Sym3> = w.iter().map(Sym3::hat_squared).map(|s| Sym3 { xx: 0.0, yy: 0.0, zz: 0.0, ..s }).collect();
+/// let (mut omega, mut quality) = (Vec::new(), Vec::new());
+/// let series = FusedSeries { t: &t, sym_p: &s, alpha: &mut a, omega: &mut omega, quality: &mut quality };
+/// let mask = [false, false, false, true, true, true];
+/// fused_partial(series, mask, &FusedOptions::default(), &mut FusedWorkspace::default(), |_, _, _| {}).unwrap();
+/// assert!((omega[2000] - w[2000]).norm() < 1e-6);
+/// ```
+pub fn fused_partial(
+    series: FusedSeries<'_>,
+    observed: [bool; 6],
+    opts: &FusedOptions,
+    ws: &mut FusedWorkspace,
+    mut sink: impl FnMut(usize, &Vec3, &Vec3),
+) -> Result<FusedFit, OmegaError> {
+    let FusedSeries {
+        t,
+        sym_p,
+        alpha,
+        omega,
+        quality,
+    } = series;
+    let n = t.len();
+    if n < 8 {
+        return Err(OmegaError::TooFewSamples {
+            method: "the fused estimator",
+            needed: 8,
+            found: n,
+        });
+    }
+    check_len("sym P", n, sym_p.len())?;
+    check_len("alpha", n, alpha.len())?;
+    let m_obs = observed.iter().filter(|&&b| b).count();
+    if m_obs == 0 {
+        return Err(OmegaError::NothingObserved);
+    }
+    checked_uniform_step(t)?;
+    if let Some(index) = sym_p.iter().position(|s| !s.is_finite()) {
+        return Err(OmegaError::NonFinite {
+            index,
+            what: "sym P",
+        });
+    }
+    crate::check_finite_vec("alpha", alpha)?;
+    // ∫α at every sample (kept: the cells and the final pass need it).
+    let mut integral = std::mem::take(&mut ws.integral);
+    cumulative_into(t, alpha, &mut integral)?;
+    if integral
+        .last()
+        .is_some_and(|x| x.iter().any(|c| !c.is_finite()))
+    {
+        return Err(OmegaError::NonFinite {
+            index: n - 1,
+            what: "∫α (overflow)",
+        });
+    }
+    let t0 = t[0];
+    let stride = n.div_ceil(opts.max_fit_samples.max(8));
+    ws.fit_idx.clear();
+    ws.fit_t.clear();
+    ws.fit_s.clear();
+    ws.fit_i.clear();
+    ws.d2.clear();
+    for k in (0..n).step_by(stride) {
+        ws.fit_idx.push(k);
+        ws.fit_t.push(t[k] - t0);
+        ws.fit_s.push(sym_p[k]);
+        ws.fit_i.push(integral[k]);
+    }
+    let coarse_step = ws.fit_t.len().div_ceil(COARSE_FIT_SAMPLES).max(1);
+    let fine = Problem {
+        t: &ws.fit_t,
+        s: &ws.fit_s,
+        integral: &ws.fit_i,
+        step: 1,
+        opts,
+        mask: observed,
+    };
+    let coarse = Problem {
+        step: coarse_step,
+        ..fine
+    };
+    // Seeds: ω(0) = 0 (a body struck at rest) and, at the fitted sample where the observed part
+    // is largest, every ω that fits it (each sign).
+    let best = (0..ws.fit_s.len())
+        .max_by(|&a, &b| {
+            masked_norm2(&observed, &ws.fit_s[a]).total_cmp(&masked_norm2(&observed, &ws.fit_s[b]))
+        })
+        .unwrap_or(0);
+    let best_i = ws.fit_idx[best];
+    let i_star = ws.fit_i[best];
+    let mut seeds = vec![V12::zeros()];
+    for w in sample_roots(&ws.fit_s[best], &observed) {
+        for sign in [1.0, -1.0] {
+            let w0 = w * sign - i_star;
+            let mut x = V12::zeros();
+            x[0] = w0.x;
+            x[1] = w0.y;
+            x[2] = w0.z;
+            seeds.push(x);
+        }
+    }
+    let (mut x, mut cost, mut iterations) = seeds
+        .iter()
+        .map(|s| coarse.solve(*s))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((V12::zeros(), f64::INFINITY, 0));
+    if coarse_step > 1 {
+        let (xf, cf, itf) = fine.solve(x);
+        (x, cost, iterations) = (xf, cf, iterations + itf);
+    }
+    let (w0, b, s0) = unpack(&x);
+    let t_star = t[best_i] - t0;
+    let w_star = w0 + i_star - b * t_star;
+    let mut mirror = x;
+    let w0_mirror = -w_star - i_star + b * t_star;
+    mirror[0] = w0_mirror.x;
+    mirror[1] = w0_mirror.y;
+    mirror[2] = w0_mirror.z;
+    let other = fine.cost(&mirror);
+    let samples_used = fine.len();
+    let scale = ws.fit_s.iter().map(Sym3::norm).fold(0.0, f64::max);
+    let sign_margin = margin(cost, other, samples_used, scale);
+    let rms_residual = (cost / samples_used as f64).sqrt();
+    let fitted = Fitted {
+        t0,
+        w0,
+        b,
+        s0,
+        floor: rms_residual.max(f64::MIN_POSITIVE),
+    };
+    // Noise levels from the record's high-frequency content: second differences of the observed
+    // components (white noise: variance 6σ²) and of α, centred on the fitted samples.
+    ws.scratch.clear();
+    for &k in &ws.fit_idx {
+        if k == 0 || k + 1 >= n {
+            continue;
+        }
+        let d = sym_p[k + 1] - sym_p[k] * 2.0 + sym_p[k - 1];
+        ws.scratch.push(masked_norm2(&observed, &d));
+        let da = alpha[k + 1] - alpha[k] * 2.0 + alpha[k - 1];
+        ws.d2.push(da.norm_squared());
+    }
+    let median = |v: &mut [f64]| -> f64 {
+        if v.is_empty() {
+            return 0.0;
+        }
+        let mid = v.len() / 2;
+        *v.select_nth_unstable_by(mid, f64::total_cmp).1
+    };
+    let amax = alpha.iter().map(|a| a.norm()).fold(0.0, f64::max);
+    let noise = NoiseLevels {
+        sym_var: (median(&mut ws.scratch) / (6.0 * MEDIAN_CHI2[m_obs - 1]))
+            .max(rms_residual * rms_residual / m_obs as f64)
+            .max((1e-14 * scale).powi(2))
+            .max(f64::MIN_POSITIVE),
+        alpha_var: (median(&mut ws.d2) / (6.0 * MEDIAN_CHI2[2]))
+            .max((1e-14 * amax).powi(2))
+            .max(f64::MIN_POSITIVE),
+    };
+    ws.cells.clear();
+    if opts.smooth {
+        // Cells linearised at the fitted ω: Σ HᵀWH and Σ HᵀW(z − hat(f)²) over the observed
+        // components.
+        let cell = n.div_ceil(opts.max_smooth_cells.max(1)).max(1);
+        for start in (0..n).step_by(cell) {
+            let end = (start + cell).min(n);
+            let (mut hh, mut hr) = (Mat3::zeros(), Vec3::zeros());
+            for k in start..end {
+                let f = fitted.omega(&integral[k], t[k]);
+                let r = sym_components(&(sym_p[k] - s0 - Sym3::hat_squared(&f)));
+                let d = d_hat_squared(&f);
+                for c in (0..6).filter(|&c| observed[c]) {
+                    hh += d[c] * d[c].transpose() * W2[c];
+                    hr += d[c] * (W2[c] * r[c]);
+                }
+            }
+            ws.cells.push(Cell {
+                start,
+                n: end - start,
+                linear: Some((hh, hr)),
+                ..Cell::default()
+            });
+        }
+        filter(t, &noise, ws);
+    } else {
+        ws.corr.clear();
+    }
+    quality.clear();
+    if opts.quality {
+        quality.reserve(n);
+    }
+    omega.clear();
+    omega.reserve(n);
+    let floor = fitted.floor;
+    for_each_correction(&ws.cells, &ws.corr, n, |k, c| {
+        let w = fitted.omega(&integral[k], t[k]) + c;
+        omega.push(w);
+        let a = alpha[k] - b;
+        alpha[k] = a;
+        if opts.quality {
+            let r = sym_p[k] - s0 - Sym3::hat_squared(&w);
+            quality.push(masked_norm2(&observed, &r).sqrt() / (w.norm_squared() + floor));
+        }
+        sink(k, &w, &a);
+    });
+    ws.integral = integral;
+    let mut s0m = s0;
+    for (c, v) in [
+        &mut s0m.xx,
+        &mut s0m.yy,
+        &mut s0m.zz,
+        &mut s0m.xy,
+        &mut s0m.xz,
+        &mut s0m.yz,
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        if !observed[c] {
+            *v = 0.0;
+        }
+    }
+    Ok(FusedFit {
+        omega0: w0,
+        alpha_bias: b,
+        sym_offset: s0m.to_mat(),
+        rms_residual,
+        sign_margin,
+        samples_used,
+        iterations,
+        sym_noise: if opts.smooth {
+            noise.sym_var.sqrt()
+        } else {
+            0.0
+        },
+        alpha_noise: if opts.smooth {
+            noise.alpha_var.sqrt()
+        } else {
+            0.0
+        },
+    })
+}
+
+/// The sign margin `(other + ε) / (best + ε)`, ε the round-off level of `samples` residuals of
+/// sym P of magnitude `scale`, so exact records whose two branches both fit to round-off give 1,
+/// not a ratio of rounding errors.
+pub(super) fn margin(best: f64, other: f64, samples: usize, scale: f64) -> f64 {
+    let eps = samples as f64 * (1e-12 * scale).powi(2) + f64::MIN_POSITIVE;
+    (other + eps) / (best + eps)
+}
+
+/// The ω (up to sign) that fit one sample's observed components: Gauss–Newton on
+/// `Σ_obs W2 (s_c − hat(ω)²_c)²` from the six axis directions at the sample's scale, the
+/// distinct minima kept (the closed form `|ω_x| = √(s_xy s_xz / s_yz)` … of the 3-2-2-2 package
+/// is among them when it exists).
+fn sample_roots(s: &Sym3, observed: &[bool; 6]) -> Vec<Vec3> {
+    let sc = sym_components(s);
+    let size = (0..6)
+        .filter(|&c| observed[c])
+        .map(|c| sc[c].abs())
+        .fold(0.0, f64::max)
+        .sqrt();
+    if size.is_nan() || size <= 0.0 {
+        return vec![];
+    }
+    let cost = |w: &Vec3| -> f64 {
+        let r = sym_components(&(*s - Sym3::hat_squared(w)));
+        (0..6)
+            .filter(|&c| observed[c])
+            .map(|c| W2[c] * r[c] * r[c])
+            .sum()
+    };
+    let mut starts: Vec<Vec3> = (0..3)
+        .flat_map(|i| {
+            let mut e = Vec3::zeros();
+            e[i] = size;
+            let mut f = Vec3::repeat(size * 0.5);
+            f[i] = -size * 0.5;
+            [e, f]
+        })
+        .collect();
+    // The closed form when only the off-diagonal products are seen and they allow it.
+    let (xy, xz, yz) = (s.xy, s.xz, s.yz);
+    if observed[3] && observed[4] && observed[5] && xy * xz * yz > 0.0 {
+        let wx = (xy * xz / yz).sqrt();
+        starts.push(Vec3::new(wx, xy / wx, xz / wx));
+    }
+    let mut roots: Vec<(Vec3, f64)> = Vec::new();
+    for start in starts {
+        let mut w = start;
+        let mut c = cost(&w);
+        let mut lambda = 1e-3;
+        for _ in 0..100 {
+            let r = sym_components(&(*s - Sym3::hat_squared(&w)));
+            let d = d_hat_squared(&w);
+            let (mut a, mut g) = (Mat3::zeros(), Vec3::zeros());
+            for k in (0..6).filter(|&k| observed[k]) {
+                a += d[k] * d[k].transpose() * W2[k];
+                g += d[k] * (W2[k] * r[k]);
+            }
+            let mut improved = false;
+            for _ in 0..20 {
+                let mut damped = a;
+                for i in 0..3 {
+                    damped[(i, i)] += lambda * a[(i, i)].max(1e-12 * size * size);
+                }
+                let Some(step) = damped.try_inverse().map(|m| m * g) else {
+                    lambda *= 10.0;
+                    continue;
+                };
+                let trial = w + step;
+                let tc = cost(&trial);
+                if tc < c {
+                    (w, c) = (trial, tc);
+                    lambda = (lambda / 3.0).max(1e-12);
+                    improved = true;
+                    break;
+                }
+                lambda *= 4.0;
+            }
+            if !improved {
+                break;
+            }
+        }
+        let same = roots
+            .iter()
+            .any(|(r, _)| (r - w).norm() < 1e-6 * size || (r + w).norm() < 1e-6 * size);
+        if !same {
+            roots.push((w, c));
+        }
+    }
+    // Keep the roots that fit as well as the best one does (within noise-free round-off, or the
+    // best three otherwise).
+    roots.sort_by(|a, b| a.1.total_cmp(&b.1));
+    roots.truncate(3);
+    roots.into_iter().map(|(w, _)| w).collect()
+}
+
+/// `Σ_c∈mask W2_c r_c²` of a residual.
+pub(super) fn masked_norm2(mask: &[bool; 6], r: &Sym3) -> f64 {
+    let rc = sym_components(r);
+    (0..6)
+        .filter(|&c| mask[c])
+        .map(|c| W2[c] * rc[c] * rc[c])
+        .sum()
+}
