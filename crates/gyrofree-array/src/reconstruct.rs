@@ -399,6 +399,31 @@ impl Reconstructor {
         &self.residual
     }
 
+    /// `Σ_rows (row · m)²` of one sample's readings `m` over [`Reconstructor::residual_basis`]
+    /// (0 when the basis is empty): what no rigid field explains.
+    #[must_use]
+    pub fn residual_norm2(&self, m: &[f64]) -> f64 {
+        self.residual
+            .iter()
+            .map(|row| row.iter().zip(m).map(|(a, b)| a * b).sum::<f64>().powi(2))
+            .sum()
+    }
+
+    /// The expectation of [`Reconstructor::residual_norm2`] for noise of std `sigma[k]` per
+    /// channel.
+    #[must_use]
+    pub fn residual_noise2(&self, sigma: &[f64]) -> f64 {
+        self.residual
+            .iter()
+            .map(|row| {
+                row.iter()
+                    .zip(sigma)
+                    .map(|(a, s)| (a * s).powi(2))
+                    .sum::<f64>()
+            })
+            .sum()
+    }
+
     /// Number of channels K.
     #[must_use]
     pub fn channels(&self) -> usize {
@@ -690,6 +715,21 @@ impl SampleProjector {
     #[must_use]
     pub fn is_partial(&self) -> bool {
         self.fill.is_some()
+    }
+
+    /// The standard deviation of each output `(sym P xx, yy, zz, xy, xz, yz, α, f*(x))` for
+    /// independent white noise of std `sigma[k]` on channel k (`Σ_k c_rk² σ_k²`).
+    /// Channels beyond `sigma`'s length count as noiseless.
+    #[must_use]
+    pub fn output_noise(&self, sigma: &[f64]) -> [f64; UNKNOWNS] {
+        std::array::from_fn(|r| {
+            self.columns
+                .iter()
+                .zip(sigma)
+                .map(|(c, s)| (c[r] * s).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
     }
 
     /// For a partial array, what completing the field with `hat(ω)²` adds to the outputs

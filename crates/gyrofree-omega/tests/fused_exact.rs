@@ -126,7 +126,14 @@ fn recorder_errors_and_equals_the_batch_form() {
         for (s, a) in s.iter().zip(a).take(pushed) {
             rec.push(s, a);
         }
-        rec.solve(&mut alpha, &mut omega, None, &mut Vec::new(), |_, _, _| {})?;
+        rec.solve(
+            &mut alpha,
+            &mut omega,
+            None,
+            &mut Vec::new(),
+            None,
+            |_, _, _| {},
+        )?;
         Ok::<_, gyrofree_omega::OmegaError>(omega)
     };
     let mut bad = a.clone();

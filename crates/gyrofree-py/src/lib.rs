@@ -219,6 +219,11 @@ fn reconstruct_native(
         warnings.extend(filters.iter().map(ToString::to_string));
         kin
     };
+    warnings.extend(
+        kin.diagnostics
+            .iter()
+            .flat_map(|d| d.warnings.iter().cloned()),
+    );
     Ok(Reconstructed {
         kin,
         warnings,
@@ -226,6 +231,39 @@ fn reconstruct_native(
         alpha_noise_gain: gain.alpha.into(),
         specific_force_noise_gain: gain.specific_force_at_reference.into(),
     })
+}
+
+/// The library's [`gyrofree::Diagnostics`] as dict items (the rigid-consistency figures and
+/// what fixed the sign of ω).
+fn diagnostics_items(d: &Bound<'_, PyDict>, diag: &gyrofree::Diagnostics) -> PyResult<()> {
+    d.set_item("rigid", diag.is_rigid())?;
+    d.set_item("figure", diag.figure())?;
+    d.set_item("figure_limit", gyrofree::FIGURE_LIMIT)?;
+    d.set_item("form_figure", diag.form_figure)?;
+    d.set_item("residual_figure", diag.residual_figure)?;
+    d.set_item("worst_time", diag.worst_time)?;
+    d.set_item("worst_index", diag.worst_index)?;
+    d.set_item(
+        "worst_test",
+        match diag.worst_test {
+            gyrofree::Test::Form => "form",
+            gyrofree::Test::Residual => "residual",
+        },
+    )?;
+    d.set_item("channel_noise", diag.channel_noise)?;
+    d.set_item("sym_noise", diag.sym_noise)?;
+    d.set_item("samples_examined", diag.examined)?;
+    d.set_item(
+        "sign_evidence",
+        diag.sign_evidence.map(|e| match e {
+            gyrofree::SignEvidence::Alpha => "alpha",
+            gyrofree::SignEvidence::Gravity => "gravity",
+            gyrofree::SignEvidence::Hint => "omega0",
+            gyrofree::SignEvidence::Undetermined => "undetermined",
+        }),
+    )?;
+    d.set_item("gravity_margin", diag.gravity_margin)?;
+    Ok(())
 }
 
 fn kinematics_dict<'py>(py: Python<'py>, kin: Kinematics) -> PyResult<Bound<'py, PyDict>> {
@@ -284,8 +322,12 @@ fn reconstruct<'py>(
             )
         })
         .map_err(input_error)?;
+    let diagnostics = r.kin.diagnostics.clone();
     let d = kinematics_dict(py, r.kin)?;
     let diag = PyDict::new(py);
+    if let Some(x) = &diagnostics {
+        diagnostics_items(&diag, x)?;
+    }
     diag.set_item("sign_margin", d.get_item("sign_margin")?)?;
     diag.set_item("method", method.name())?;
     diag.set_item("condition_number", r.condition)?;

@@ -264,3 +264,28 @@ def test_help_is_useful():
     doc = gf.reconstruct.__doc__
     assert "fused" in doc and "omega0" in doc and "rad/s" in doc and "InputError" in doc
     assert "m/s²" in gf.read_data.__doc__ or "acceleration unit" in gf.read_data.__doc__
+
+
+def test_diagnostics_flag_a_wrong_array_file():
+    # A body tumbling with an oscillating rate, read by the right array file and by one whose
+    # sensor s2 is turned by 3° about z: only the wrong file warns, and its quality exceeds 1.
+    d = tetra()
+    t = np.arange(2000) * 1e-4
+    axis = np.array([1.0, 2.0, 2.0]) / 3.0
+    omega = np.outer(20.0 + 30.0 * np.sin(20.0 * t), axis)
+    alpha = np.outer(600.0 * np.cos(20.0 * t), axis)
+    q = np.tile([0.0, 0.0, 9.80665], (len(t), 1)) + np.outer(np.sin(30.0 * t), [200.0, 0.0, 0.0])
+    m = closed_form_readings(d, t, omega, alpha, q)
+    good = gf.reconstruct(gf.Array.from_dict(d), t, m)
+    diag = good.diagnostics
+    assert diag["rigid"] and diag["warnings"] == [], diag
+    assert diag["sign_evidence"] == "alpha"
+    assert good.quality.max() <= 1.0
+    c, s = np.cos(np.radians(3.0)), np.sin(np.radians(3.0))
+    wrong = json.loads(json.dumps(d))
+    wrong["sensors"][2]["axes"] = [[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]
+    bad = gf.reconstruct(gf.Array.from_dict(wrong), t, m)
+    diag = bad.diagnostics
+    assert not diag["rigid"] and diag["figure"] > diag["figure_limit"], diag
+    assert len(diag["warnings"]) == 1 and "does not fit a rigid motion" in diag["warnings"][0]
+    assert bad.quality[diag["worst_index"]] > 1.0

@@ -41,6 +41,7 @@
 
 mod compare;
 mod conditioning;
+mod diagnostics;
 mod error;
 mod field;
 mod pipeline;
@@ -51,9 +52,11 @@ pub use compare::{Comparison, compare};
 pub use conditioning::{
     Series, filter_kinematics, filter_readings, kinematics_measures, series_measures,
 };
+pub use diagnostics::{DIAGNOSTIC_SAMPLES, Diagnostics, FIGURE_LIMIT, MODEL_TOLERANCE, Test};
 pub use error::Error;
 pub use field::REST_WINDOW;
 pub use gyrofree_array::Readings;
+pub use gyrofree_omega::fused::SignEvidence;
 pub use pipeline::{Kinematics, Method, Options, Pipeline, UnknownMethod, VALUE_LIMIT};
 #[cfg(feature = "sim")]
 pub use simulation::{builtin, simulate_readings, simulate_record, truth_kinematics};

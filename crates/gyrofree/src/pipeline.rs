@@ -1,6 +1,7 @@
 //! The end-to-end pipeline: readings → (P, q) → α, ω, Q, specific force at the reference point.
 
 use crate::Error;
+use crate::diagnostics::{self, DIAGNOSTIC_SAMPLES, Diagnostics, channel_noise, diagnose};
 use gyrofree_array::{ArrayGeometry, LineMap, Readings, Reconstructor, SampleProjector};
 use gyrofree_omega::fused::{
     FusedOptions, FusedRecorder, FusedSeries, FusedWorkspace, fused_partial,
@@ -77,8 +78,9 @@ impl std::fmt::Display for Method {
 pub struct Options {
     /// How ω is obtained.
     pub method: Method,
-    /// ω at the first sample for [`Method::Integrate`] (default 0) and the initial sign guess of
-    /// [`Method::Sqrt`]; ignored by [`Method::Fused`].
+    /// ω at the first sample for [`Method::Integrate`] (default 0), the initial sign guess of
+    /// [`Method::Sqrt`], and for [`Method::Fused`] the sign of ω when the record fixes none
+    /// (neither α nor gravity: a steady spin about the vertical).
     pub omega0: Option<Vec3>,
     /// Order of the orientation integration (default fourth).
     pub order: Order,
@@ -110,6 +112,9 @@ pub struct Kinematics {
     /// The fused method's sign margin: the cost of the fit with ω mirrored over the best cost
     /// (≫ 1: the sign of ω is clear); `None` for the other methods and records read from files.
     pub sign_margin: Option<f64>,
+    /// How well the record fits a rigid motion and what fixed the sign of ω, with the warnings
+    /// (`None` for records read from files).
+    pub diagnostics: Option<Diagnostics>,
 }
 
 impl Kinematics {
@@ -131,10 +136,10 @@ impl Kinematics {
 /// point), and every record run through the pipeline reuses that factorisation and the
 /// estimators' buffers.
 ///
-/// The quality figure ([`Kinematics::quality`]) is, per sample,
-/// `‖sym P − S₀ − hat(ω)²‖ / (|ω|² + rms)` for the fused method (S₀ its fitted sym-P offset) and
-/// `‖sym P − hat(ω)²‖ / (|ω|² + rms)` for integrate and sqrt (no offset is fitted), the rms
-/// taken over the record.
+/// Every record gets [`Diagnostics`] (how far it is from a rigid motion, what fixed the sign of
+/// ω, warnings); the quality figure ([`Kinematics::quality`]) is, per sample, the larger of the
+/// diagnostics' figures over [`crate::FIGURE_LIMIT`]: above 1 where the record does not fit a
+/// rigid motion beyond its noise (see the `diagnostics` module of the source for the formulas).
 ///
 /// # Examples
 /// ```
@@ -160,6 +165,11 @@ pub struct Pipeline {
     sym_p: Vec<Sym3>,
     fused: FusedWorkspace,
     scratch: Vec<f64>,
+    /// Per-channel noise, sym P and the redundant-channel residual at the examined samples.
+    sigma: Vec<f64>,
+    diag_sym: Vec<Sym3>,
+    diag_residual: Vec<(f64, f64)>,
+    scratch2: Vec<f64>,
 }
 
 impl Pipeline {
@@ -177,6 +187,10 @@ impl Pipeline {
             sym_p: Vec::new(),
             fused: FusedWorkspace::default(),
             scratch: Vec::new(),
+            sigma: Vec::new(),
+            diag_sym: Vec::new(),
+            diag_residual: Vec::new(),
+            scratch2: Vec::new(),
         })
     }
 
@@ -325,9 +339,11 @@ impl Pipeline {
             quality,
             lines: out_lines,
             sign_margin,
+            diagnostics,
             ..
         } = out;
         *sign_margin = None;
+        *diagnostics = None;
         let mut q = quality.take().unwrap_or_default();
         q.clear();
         orientation.clear();
@@ -353,9 +369,40 @@ impl Pipeline {
         if keep_sym {
             sym_p.reserve(n);
         }
+        // The diagnostics' inputs from the raw readings: noise per channel, and for arrays with
+        // redundant channels the part no rigid field explains, at the examined samples.
+        let k_ch = self.reconstructor.channels();
+        let stride = if keep_sym {
+            1
+        } else {
+            n.div_ceil(DIAGNOSTIC_SAMPLES).max(1)
+        };
+        channel_noise(
+            &values,
+            k_ch,
+            n.div_ceil(DIAGNOSTIC_SAMPLES).max(1),
+            &mut self.sigma,
+            &mut self.scratch,
+        );
+        self.diag_residual.clear();
+        if !self.reconstructor.residual_basis().is_empty() {
+            let r = &self.reconstructor;
+            self.diag_residual.extend(
+                values
+                    .chunks_exact(k_ch)
+                    .step_by(stride)
+                    .map(|m| (r.residual_norm2(m), m.iter().map(|x| x * x).sum())),
+            );
+        }
+        let diag_sym = &mut self.diag_sym;
+        diag_sym.clear();
+        let mut next_examined = 0;
+        let mut pushed = 0;
         let mut integ = OrientationIntegrator::new(options.order);
         let fopts = FusedOptions {
-            quality: !options.skip_quality,
+            // The pipeline's quality comes from the diagnostics.
+            quality: false,
+            omega0_hint: options.omega0,
             ..FusedOptions::default()
         };
         // The fused method takes the samples straight into its first pass.
@@ -373,7 +420,11 @@ impl Pipeline {
                 acc.push(f);
                 if keep_sym {
                     sym_p.push(s);
+                } else if pushed == next_examined {
+                    diag_sym.push(s);
+                    next_examined += stride;
                 }
+                pushed += 1;
             })
             .map_err(Error::array)?;
         drop(values);
@@ -397,16 +448,14 @@ impl Pipeline {
                 quantity: "the acceleration field",
             });
         }
+        let mut fitted = None;
         if let Some(recorder) = recorder {
             orientation.reserve(n);
-            let fit = recorder.solve(
-                alpha,
-                omega,
-                keep_sym.then_some(sym_p.as_slice()),
-                &mut q,
-                |k, w, a| orientation.push(integ.push_quaternion(t[k], w, a)),
-            )?;
+            let fit = recorder.solve(alpha, omega, None, &mut q, Some(acc), |k, w, a| {
+                orientation.push(integ.push_quaternion(t[k], w, a))
+            })?;
             *sign_margin = Some(fit.sign_margin);
+            fitted = Some(fit);
         } else if options.method == Method::Fused {
             orientation.reserve(n);
             let fit = fused_partial(
@@ -416,6 +465,7 @@ impl Pipeline {
                     alpha,
                     omega,
                     quality: &mut q,
+                    specific_force: Some(acc),
                 },
                 observed,
                 &fopts,
@@ -423,6 +473,7 @@ impl Pipeline {
                 |k, w, a| orientation.push(integ.push_quaternion(t[k], w, a)),
             )?;
             *sign_margin = Some(fit.sign_margin);
+            fitted = Some(fit);
         } else {
             let guess = options.omega0.unwrap_or_else(Vec3::zeros);
             if options.method == Method::Integrate {
@@ -442,9 +493,6 @@ impl Pipeline {
                     .zip(alpha.iter())
                     .map(|((&tk, w), a)| integ.push_quaternion(tk, w, a)),
             );
-            if !options.skip_quality {
-                consistency(sym_p, omega, &observed, &mut q);
-            }
         }
         if partial {
             // The specific force lacks the unobserved part of sym P times the reference point:
@@ -455,6 +503,30 @@ impl Pipeline {
                 }
             }
         }
+        let s0 = fitted
+            .as_ref()
+            .map_or(Sym3::default(), |f| Sym3::from_mat(&f.sym_offset));
+        let d = diagnose(
+            &diagnostics::Inputs {
+                t,
+                lines: out_lines,
+                omega,
+                stride,
+                sym: if keep_sym { sym_p } else { diag_sym },
+                residual: &self.diag_residual,
+                s0,
+                observed,
+                sigma: &self.sigma,
+                reconstructor: &self.reconstructor,
+                projector: &self.projector,
+                fit: fitted.as_ref(),
+                integrate: options.method == Method::Integrate,
+            },
+            (!options.skip_quality).then_some(&mut q),
+            &mut self.scratch,
+            &mut self.scratch2,
+        );
+        *diagnostics = Some(d);
         *quality = (!options.skip_quality).then_some(q);
         check_finite(out)
     }
@@ -520,25 +592,4 @@ fn check_finite(k: &Kinematics) -> Result<(), Error> {
         });
     }
     Ok(())
-}
-
-/// `‖sym P − hat(ω)²‖ / (|ω|² + rms)` per sample over the `observed` components, into `out`.
-fn consistency(sym_p: &[Sym3], omega: &[Vec3], observed: &[bool; 6], out: &mut Vec<f64>) {
-    out.clear();
-    out.extend(sym_p.iter().zip(omega).map(|(s, w)| {
-        let r = *s - Sym3::hat_squared(w);
-        let (c, wt) = (
-            [r.xx, r.yy, r.zz, r.xy, r.xz, r.yz],
-            [1.0, 1.0, 1.0, 2.0, 2.0, 2.0],
-        );
-        (0..6)
-            .filter(|&i| observed[i])
-            .map(|i| wt[i] * c[i] * c[i])
-            .sum::<f64>()
-            .sqrt()
-    }));
-    let rms = (out.iter().map(|x| x * x).sum::<f64>() / out.len().max(1) as f64).sqrt();
-    for (r, w) in out.iter_mut().zip(omega) {
-        *r /= (w.norm_squared() + rms).max(f64::MIN_POSITIVE);
-    }
 }

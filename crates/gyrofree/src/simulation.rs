@@ -58,6 +58,7 @@ pub fn truth_kinematics(trajectory: &Trajectory, reference_point: &Vec3) -> Kine
         source: None,
         lines: gyrofree_array::LineMap::default(),
         sign_margin: None,
+        diagnostics: None,
     }
 }
 

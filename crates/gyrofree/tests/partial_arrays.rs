@@ -231,3 +231,49 @@ fn noisy_package_beats_padgaonkar_trapezoid_given_true_omega0() {
         assert!(ew <= 0.5 * trap_err, "seed {seed}: {ew} vs {trap_err}");
     }
 }
+
+/// A steady spin at `rate` rad/s about the body axis `axis`, the body origin fixed, with
+/// gravity; `r0` (the orientation at the start) takes `axis` to the spin axis in space.
+fn steady_spin(axis: Vec3, rate: f64, r0: Mat3) -> impl Fn(f64) -> MotionState {
+    // Q(t) = R₀ exp(hat(axis) rate t).
+    let m = ClosedFormMotion {
+        q0: r0,
+        axes: [axis, Vec3::x(), Vec3::y()],
+        angles: [
+            Scalar {
+                c1: rate,
+                ..Scalar::default()
+            },
+            Scalar::default(),
+            Scalar::default(),
+        ],
+        translation: [Scalar::default(); 3],
+    };
+    move |t| m.state(t)
+}
+
+fn tetra() -> ArrayGeometry {
+    let p =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/arrays/mouthguard-tetra.json");
+    gyrofree_io::array_from_str(&std::fs::read_to_string(&p).unwrap(), &p).unwrap()
+}
+
+#[test]
+fn steady_spin_sign_from_gravity() {
+    let geo = tetra();
+    let axis = Vec3::new(0.0, 1.0, 0.0);
+    for rate in [30.0, -30.0] {
+        // About a horizontal body axis: gravity turns in the body frame.
+        let horizontal = Mat3::new(0.0, 1.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 1.0);
+        assert_eq!(horizontal * axis, Vec3::x());
+        let (readings, truth) = record(&geo, 2001, steady_spin(axis, rate, horizontal));
+        let kin = Pipeline::new(&geo, Options::default())
+            .unwrap()
+            .run(readings)
+            .unwrap();
+        let (ew, pw, ..) = errors(&kin, &truth, &geo.reference_point);
+        eprintln!("rate {rate}: ω error {ew:.3e} margin {:?}", kin.sign_margin);
+        assert!(ew <= 1e-6 * pw, "rate {rate}: {ew:e}");
+        assert!(kin.sign_margin.unwrap() >= 1.5, "{:?}", kin.sign_margin);
+    }
+}

@@ -81,6 +81,11 @@ fn process(
         let (kin, warnings) = pipeline.run_filtered(readings, a.cfc, a.output_cfc, padding)?;
         row.warnings
             .extend(warnings.iter().map(ToString::to_string));
+        row.warnings.extend(
+            kin.diagnostics
+                .iter()
+                .flat_map(|d| d.warnings.iter().cloned()),
+        );
         let m: Measures = gyrofree::kinematics_measures(
             &kin,
             &array.anatomical_from_body,

@@ -77,6 +77,7 @@ pub fn run(a: &DemoArgs, out: &mut Stdout) -> super::Result {
         });
         let mut kin = Kinematics::default();
         pipeline.run_into(readings, &mut kin)?;
+        super::warn_diagnostics(&kin, std::path::Path::new(&format!("demo ({method})")));
         let c = compare(&kin, &truth)?;
         let (pla, prv, pra) = peaks(&kin);
         outln!(

@@ -31,11 +31,11 @@ pub fn run(a: &MetricsArgs, out: &mut Stdout) -> super::Result {
     if has_acc && !a.hic_interpolate {
         let coarsest = series.t.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
         if coarsest > HIC_COARSE_STEP * (1.0 + 1e-9) {
-            eprintln!(
-                "gyrofree: warning: {}: sampling interval up to {:.3} ms (above 0.1 ms): HIC over sample points can come out up to 10 % low; --hic-interpolate gives the exact maximum",
+            super::warn(&format!(
+                "{}: sampling interval up to {:.3} ms (above 0.1 ms): HIC over sample points can come out up to 10 % low; --hic-interpolate gives the exact maximum",
                 a.kinematics.display(),
                 coarsest * 1e3
-            );
+            ));
         }
     }
     let m = gyrofree::series_measures(

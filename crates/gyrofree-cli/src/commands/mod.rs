@@ -41,14 +41,27 @@ pub fn progress(label: &str) -> impl FnMut(f64) {
 /// A warning on stderr when the array amplifies the sensor noise much.
 pub fn warn_conditioning(pipeline: &gyrofree::Pipeline, array: &std::path::Path) {
     if let Some(w) = pipeline.reconstructor().conditioning_warning() {
-        eprintln!("gyrofree: warning: {}: {w}", array.display());
+        warn(&format!("{}: {w}", array.display()));
     }
+}
+
+/// One warning on stderr: a line starting with `warning: ` (FORMATS.md).
+pub fn warn(message: &str) {
+    eprintln!("warning: {message}");
 }
 
 /// The filters' low-rate warnings on stderr.
 pub fn warn_all(warnings: &[gyrofree::metrics::filter::LowRateWarning]) {
     for w in warnings {
-        eprintln!("gyrofree: warning: {w}");
+        warn(&w.to_string());
+    }
+}
+
+/// The diagnostics' warnings of a reconstructed record (it does not fit a rigid motion, the
+/// sign of ω is undetermined), each naming the data file.
+pub fn warn_diagnostics(kin: &gyrofree::Kinematics, data: &std::path::Path) {
+    for w in kin.diagnostics.iter().flat_map(|d| &d.warnings) {
+        warn(&format!("{}: {w}", data.display()));
     }
 }
 

@@ -24,6 +24,7 @@ pub fn run(a: &ReconstructArgs) -> super::Result {
     let readings = read_data(&a.data, &array)?;
     let (kin, warnings) = pipeline.run_filtered(readings, a.cfc, a.output_cfc, a.padding.into())?;
     warn_all(&warnings);
+    super::warn_diagnostics(&kin, &a.data);
     write_kinematics(&a.out, &kin)?;
     Ok(())
 }

@@ -81,7 +81,24 @@ impl Problem<'_> {
         self.mask.iter().all(|&m| m)
     }
 
+    /// The prior on the sym-P offset, `‖S₀‖²_F` over the fitted components: one sample's
+    /// weight, so an offset is believed only as far as the record needs it. Without it a record
+    /// with α ≈ 0 (a body at rest, a steady spin) is fitted equally well by any constant ω with
+    /// `S₀ = sym P − hat(ω)²`, and the fit would keep whatever ω its seed had.
+    fn prior(&self, s0: &Sym3) -> f64 {
+        if self.opts.fit_sym_offset {
+            super::partial::masked_norm2(&self.mask, s0)
+        } else {
+            0.0
+        }
+    }
+
     pub(super) fn cost(&self, x: &V12) -> f64 {
+        let (_, _, s0) = unpack(x);
+        self.data_cost(x) + self.prior(&s0)
+    }
+
+    fn data_cost(&self, x: &V12) -> f64 {
         let (w0, b, s0) = unpack(x);
         if !self.is_complete() {
             return self
@@ -109,9 +126,25 @@ impl Problem<'_> {
     /// so per sample only `|f|²`, `f fᵀ`, `f`, `(r − tr r I) f` and `r`, weighted by 1, t, t², are
     /// summed.
     pub(super) fn normal_equations(&self, x: &V12) -> (M12, V12, f64) {
-        if !self.is_complete() {
-            return self.masked_normal_equations(x);
+        let (mut jtj, mut jtr, mut cost) = if self.is_complete() {
+            self.data_normal_equations(x)
+        } else {
+            self.masked_normal_equations(x)
+        };
+        // The prior's rows √W2_c S₀_c.
+        let (_, _, s0) = unpack(x);
+        if self.opts.fit_sym_offset {
+            let sc = sym_components(&s0);
+            for c in (0..6).filter(|&c| self.mask[c]) {
+                jtj[(6 + c, 6 + c)] += W2[c];
+                jtr[6 + c] += W2[c] * sc[c];
+            }
+            cost += self.prior(&s0);
         }
+        (jtj, jtr, cost)
+    }
+
+    fn data_normal_equations(&self, x: &V12) -> (M12, V12, f64) {
         let (w0, b, s0) = unpack(x);
         let (mut a, mut f, mut sf) = ([0.0; 3], [Sym3::default(); 3], [Vec3::zeros(); 2]);
         let (mut g, mut sr, mut cost) = ([Vec3::zeros(); 2], Sym3::default(), 0.0);

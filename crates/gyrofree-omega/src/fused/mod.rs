@@ -45,6 +45,7 @@ mod fit;
 mod noise;
 mod partial;
 mod recorder;
+mod sign;
 mod smoother;
 #[cfg(test)]
 mod tests;
@@ -52,6 +53,7 @@ mod tests;
 pub use noise::MAX_SMOOTH_CELLS;
 pub use partial::fused_partial;
 pub use recorder::FusedRecorder;
+pub use sign::{SIGN_MARGIN_CLEAR, SignEvidence};
 
 use crate::integrate::{CumulativeSteps, checked_uniform_step};
 use crate::{OmegaError, check_len};
@@ -83,6 +85,9 @@ pub struct FusedOptions {
     /// The smoother works on at most this many cells of consecutive samples (default
     /// [`MAX_SMOOTH_CELLS`]); see there.
     pub max_smooth_cells: usize,
+    /// A guess of ω at the first sample that picks the sign of ω when the record fixes none
+    /// (neither α nor gravity: [`SignEvidence::Hint`]); ignored otherwise.
+    pub omega0_hint: Option<Vec3>,
 }
 
 impl Default for FusedOptions {
@@ -95,6 +100,7 @@ impl Default for FusedOptions {
             smooth: true,
             quality: true,
             max_smooth_cells: MAX_SMOOTH_CELLS,
+            omega0_hint: None,
         }
     }
 }
@@ -112,7 +118,16 @@ pub struct FusedFit {
     pub rms_residual: f64,
     /// Cost of the same fit with ω mirrored at the sample of largest |ω| (`ω(t*) → −ω(t*)`), over
     /// the best cost: ≫ 1 when the record fixes the sign, ≈ 1 when it cannot (α ≈ 0 throughout).
+    /// When it is below [`SIGN_MARGIN_CLEAR`] and the specific force was given, the larger of it
+    /// and the gravity margin (the same ratio for the turning of gravity in the body frame).
     pub sign_margin: f64,
+    /// What fixed the sign.
+    pub sign_evidence: SignEvidence,
+    /// The gravity margin, when gravity was consulted (α left the sign open and the specific
+    /// force was given).
+    pub gravity_margin: Option<f64>,
+    /// ω(0) of the other sign branch (the fit with ω mirrored at the sample of largest |ω|).
+    pub mirror_omega0: Vec3,
     /// Samples used in the fit.
     pub samples_used: usize,
     /// Levenberg–Marquardt iterations of the kept branch.
@@ -154,6 +169,7 @@ pub struct FusedWorkspace {
     cells: Vec<Cell>,
     forward: Vec<(Vec3, Mat3)>,
     corr: Vec<Vec3>,
+    segments: Vec<sign::Segment>,
     /// `∫α` per sample ([`fused_partial`] only).
     integral: Vec<Vec3>,
 }
@@ -194,6 +210,7 @@ pub fn fused(
             alpha: &mut alpha,
             omega: &mut omega,
             quality: &mut quality,
+            specific_force: None,
         },
         opts,
         &mut FusedWorkspace::default(),
@@ -221,6 +238,9 @@ pub struct FusedSeries<'a> {
     /// The per-sample quality out (cleared first; left empty when [`FusedOptions::quality`] is
     /// off).
     pub quality: &'a mut Vec<f64>,
+    /// The specific force at any body point at every sample (m/s²), for the sign of ω from
+    /// gravity when α leaves it open; `None` to use α alone.
+    pub specific_force: Option<&'a [Vec3]>,
 }
 
 /// The fused estimator writing into the caller's buffers ([`FusedSeries`]). With the same
@@ -245,6 +265,7 @@ pub fn fused_in_place(
         alpha,
         omega,
         quality,
+        specific_force,
     } = series;
     check_len("sym P", t.len(), sym_p.len())?;
     check_len("alpha", t.len(), alpha.len())?;
@@ -252,5 +273,5 @@ pub fn fused_in_place(
     for (s, a) in sym_p.iter().zip(alpha.iter()) {
         rec.push(s, a);
     }
-    rec.solve(alpha, omega, Some(sym_p), quality, sink)
+    rec.solve(alpha, omega, Some(sym_p), quality, specific_force, sink)
 }

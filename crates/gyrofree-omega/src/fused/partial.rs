@@ -36,7 +36,7 @@ const MEDIAN_CHI2: [f64; 6] = [
 /// let mut a: Vec<Vec3> = t.iter().map(|&t| Vec3::new(40.0, 20.0 * t, 0.0)).collect();
 /// let s: Vec<Sym3> = w.iter().map(Sym3::hat_squared).map(|s| Sym3 { xx: 0.0, yy: 0.0, zz: 0.0, ..s }).collect();
 /// let (mut omega, mut quality) = (Vec::new(), Vec::new());
-/// let series = FusedSeries { t: &t, sym_p: &s, alpha: &mut a, omega: &mut omega, quality: &mut quality };
+/// let series = FusedSeries { t: &t, sym_p: &s, alpha: &mut a, omega: &mut omega, quality: &mut quality, specific_force: None };
 /// let mask = [false, false, false, true, true, true];
 /// fused_partial(series, mask, &FusedOptions::default(), &mut FusedWorkspace::default(), |_, _, _| {}).unwrap();
 /// assert!((omega[2000] - w[2000]).norm() < 1e-6);
@@ -54,6 +54,7 @@ pub fn fused_partial(
         alpha,
         omega,
         quality,
+        specific_force,
     } = series;
     let n = t.len();
     if n < 8 {
@@ -144,18 +145,42 @@ pub fn fused_partial(
         let (xf, cf, itf) = fine.solve(x);
         (x, cost, iterations) = (xf, cf, iterations + itf);
     }
-    let (w0, b, s0) = unpack(&x);
     let t_star = t[best_i] - t0;
-    let w_star = w0 + i_star - b * t_star;
-    let mut mirror = x;
-    let w0_mirror = -w_star - i_star + b * t_star;
-    mirror[0] = w0_mirror.x;
-    mirror[1] = w0_mirror.y;
-    mirror[2] = w0_mirror.z;
-    let other = fine.cost(&mirror);
+    let mirror_of = |x: &V12| {
+        let (w0, b, _) = unpack(x);
+        let w_star = w0 + i_star - b * t_star;
+        let w0m = -w_star - i_star + b * t_star;
+        let mut m = *x;
+        m[0] = w0m.x;
+        m[1] = w0m.y;
+        m[2] = w0m.z;
+        m
+    };
+    let mut mirror = mirror_of(&x);
     let samples_used = fine.len();
     let scale = ws.fit_s.iter().map(Sym3::norm).fold(0.0, f64::max);
-    let sign_margin = margin(cost, other, samples_used, scale);
+    let alpha_margin = margin(cost, fine.cost(&mirror), samples_used, scale);
+    let gravity = match specific_force {
+        Some(f) if alpha_margin < SIGN_MARGIN_CLEAR && f.len() == n => {
+            let (w0, b, _) = unpack(&x);
+            sign::segments(t, f, |k| integral[k] - b * (t[k] - t0), &mut ws.segments);
+            Some(sign::gravity_margin(&ws.segments, &w0, &unpack(&mirror).0))
+        }
+        _ => None,
+    };
+    let (flip, sign_margin, sign_evidence) = sign::decide(
+        alpha_margin,
+        gravity,
+        opts.omega0_hint.as_ref(),
+        &unpack(&x).0,
+        &unpack(&mirror).0,
+    );
+    if flip {
+        let (xf, cf, itf) = fine.solve(mirror);
+        mirror = mirror_of(&xf);
+        (x, cost, iterations) = (xf, cf, iterations + itf);
+    }
+    let (w0, b, s0) = unpack(&x);
     let rms_residual = (cost / samples_used as f64).sqrt();
     let fitted = Fitted {
         t0,
@@ -262,6 +287,9 @@ pub fn fused_partial(
         sym_offset: s0m.to_mat(),
         rms_residual,
         sign_margin,
+        sign_evidence,
+        gravity_margin: gravity.map(|g| g.0),
+        mirror_omega0: unpack(&mirror).0,
         samples_used,
         iterations,
         sym_noise: if opts.smooth {

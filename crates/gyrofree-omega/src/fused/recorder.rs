@@ -155,7 +155,8 @@ impl<'a> FusedRecorder<'a> {
     /// fit, smoother, then one pass that writes ω into `omega` (cleared first) and the
     /// bias-corrected α into `alpha`, calling `sink(k, ω, α)` for every sample. The quality is
     /// computed into `quality` when [`FusedOptions::quality`] is on and `sym_p` is given
-    /// (otherwise `quality` is left empty).
+    /// (otherwise `quality` is left empty). `specific_force` (at any body point, one per sample)
+    /// lets gravity fix the sign of ω when α does not ([`FusedSeries::specific_force`]).
     ///
     /// # Errors
     /// [`OmegaError::LengthMismatch`] when fewer samples were pushed than the record has or the
@@ -167,6 +168,7 @@ impl<'a> FusedRecorder<'a> {
         omega: &mut Vec<Vec3>,
         sym_p: Option<&[Sym3]>,
         quality: &mut Vec<f64>,
+        specific_force: Option<&[Vec3]>,
         mut sink: impl FnMut(usize, &Vec3, &Vec3),
     ) -> Result<FusedFit, OmegaError> {
         let t = self.t;
@@ -239,19 +241,49 @@ impl<'a> FusedRecorder<'a> {
             (x, cost, iterations) = (xf, cf, iterations + itf);
         }
         let problem = fine;
-        let (w0, b, s0) = unpack(&x);
-        // Sign diagnostic: the same fit with ω mirrored at t* (ω(t*) → −ω(t*)).
+        // Sign: α's margin (the same fit with ω mirrored at t*, ω(t*) → −ω(t*)), else gravity's,
+        // else the caller's hint.
         let t_star = t[best_i] - t0;
-        let w_star = w0 + i_star - b * t_star;
-        let w0_mirror = -w_star - i_star + b * t_star;
-        let mut mirror = x;
-        mirror[0] = w0_mirror.x;
-        mirror[1] = w0_mirror.y;
-        mirror[2] = w0_mirror.z;
-        let other = problem.cost(&mirror);
+        let mirror_of = |x: &V12| {
+            let (w0, b, _) = unpack(x);
+            let w_star = w0 + i_star - b * t_star;
+            let w0m = -w_star - i_star + b * t_star;
+            let mut m = *x;
+            m[0] = w0m.x;
+            m[1] = w0m.y;
+            m[2] = w0m.z;
+            m
+        };
+        let mut mirror = mirror_of(&x);
         let samples_used = problem.len();
         let scale = ws.fit_s.iter().map(Sym3::norm).fold(0.0, f64::max);
-        let sign_margin = super::partial::margin(cost, other, samples_used, scale);
+        let alpha_margin = super::partial::margin(cost, problem.cost(&mirror), samples_used, scale);
+        let gravity = match specific_force {
+            Some(f) if alpha_margin < SIGN_MARGIN_CLEAR && f.len() == n => {
+                let (w0, b, _) = unpack(&x);
+                let mut st = self.steps.restart();
+                let alpha_ro: &[Vec3] = alpha;
+                sign::segments(
+                    t,
+                    f,
+                    |k| st.step(k, n, |j| alpha_ro[j], |j| t[j] - t[j - 1]) - b * (t[k] - t0),
+                    &mut ws.segments,
+                );
+                let (w0m, _, _) = unpack(&mirror);
+                Some(sign::gravity_margin(&ws.segments, &w0, &w0m))
+            }
+            _ => None,
+        };
+        let (w0c, _, _) = unpack(&x);
+        let (w0m, _, _) = unpack(&mirror);
+        let (flip, sign_margin, sign_evidence) =
+            sign::decide(alpha_margin, gravity, opts.omega0_hint.as_ref(), &w0c, &w0m);
+        if flip {
+            let (xf, cf, itf) = problem.solve(mirror);
+            mirror = mirror_of(&xf);
+            (x, cost, iterations) = (xf, cf, iterations + itf);
+        }
+        let (w0, b, s0) = unpack(&x);
         let rms_residual = (cost / samples_used as f64).sqrt();
         let fitted = Fitted {
             t0,
@@ -305,6 +337,9 @@ impl<'a> FusedRecorder<'a> {
             sym_offset: s0.to_mat(),
             rms_residual,
             sign_margin,
+            sign_evidence,
+            gravity_margin: gravity.map(|g| g.0),
+            mirror_omega0: unpack(&mirror).0,
             samples_used,
             iterations,
             sym_noise: noise.map_or(0.0, |n| n.sym_var.sqrt()),

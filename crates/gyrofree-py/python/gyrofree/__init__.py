@@ -62,11 +62,15 @@ class Kinematics:
     - ``t`` (N,) s; ``omega`` (N, 3) rad/s and ``alpha`` (N, 3) rad/s², body frame;
     - ``orientation`` (N, 4) unit quaternion w, x, y, z (body → space), identity at t[0];
     - ``acc`` (N, 3) specific force at the reference point, body frame, m/s²;
-    - ``quality`` (N,) consistency of ω with sym P (≲ 1 where the record fits a rigid motion),
-      or None;
-    - ``diagnostics``: dict with the method, the fused method's ``sign_margin`` (None for the
-      others), the array's condition number and noise gains, and the warnings the command line
-      would print.
+    - ``quality`` (N,) rigid-consistency figure over its limit (above 1 where the record does
+      not fit a rigid motion beyond its noise), or None;
+    - ``diagnostics``: dict with the method, the fused method's ``sign_margin`` and
+      ``sign_evidence`` (``"alpha"``, ``"gravity"``, ``"omega0"`` or ``"undetermined"``; None for
+      the other methods), ``gravity_margin``, the rigid-consistency figures (``rigid``,
+      ``figure``, ``figure_limit``, ``form_figure``, ``residual_figure``, ``worst_time``,
+      ``worst_index``, ``worst_test``, ``channel_noise`` m/s², ``sym_noise`` 1/s²,
+      ``samples_examined``), the array's condition number and noise gains, and the warnings the
+      command line would print.
     """
 
     def __init__(self, d: dict):

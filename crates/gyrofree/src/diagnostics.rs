@@ -1,0 +1,279 @@
+//! How far a record is from a rigid motion, and what fixed the sign of ω (THEORY §8b,
+//! "detection").
+//!
+//! Two figures per examined sample, each the residual over what the record's noise and a small
+//! model tolerance explain:
+//!
+//! - **form**: `‖(sym P − S₀ − hat(ω)²)_observed‖_F / √(σ_F² + (ε ‖hat(ω)²‖_F)²)`, S₀ the fused
+//!   method's fitted sym-P offset (0 for the other methods), σ_F the expected Frobenius norm of
+//!   the noise of the observed sym-P components. For every array: a rigid motion has
+//!   `sym P − S₀ = hat(ω)²` (eigenvalues 0, −|ω|², −|ω|²) with the ω that integrates α.
+//! - **residual** (arrays with more independent channels than unknowns): the part of the
+//!   readings no rigid field explains, `‖U⊥ᵀ m‖ / √(σ_r² + (10⁻⁹ ‖m‖)²)`, σ_r² its expectation
+//!   for the record's noise.
+//!
+//! The noise comes from the record itself: per channel, the median of squared second
+//! differences at lags 1, 2 and 4 samples (white noise: 6σ² at every lag; noise a filter left
+//! correlated over a few samples shows at the longer lags; a smooth motion adds little, and the
+//! median ignores an impact's few samples), through the array's noise gain. ε =
+//! [`MODEL_TOLERANCE`] covers quadrature and round-off. A figure above [`FIGURE_LIMIT`] at any
+//! sample is a warning.
+
+use gyrofree_array::{LineMap, Reconstructor, SampleProjector};
+use gyrofree_omega::fused::{FusedFit, SignEvidence};
+use gyrofree_so3::{Sym3, Vec3};
+
+/// A figure above this at any sample warns (white noise alone stays below ≈ 3.7 over 10⁶
+/// samples).
+pub const FIGURE_LIMIT: f64 = 5.0;
+
+/// Relative part of the form residual taken as model error rather than inconsistency: 0.05 % of
+/// `|hat(ω)²|`, above the quadrature error of ω at 20 kHz (≈ 10⁻⁶ on the fixtures) and of the
+/// 4th-order rule down to ≈ 10 kHz, below what a sensor turned by 1° or a scale error of 0.5 %
+/// produce during a motion. (The redundant-channel residual involves no quadrature: only
+/// round-off, 10⁻⁹ of the readings, is allowed there.)
+pub const MODEL_TOLERANCE: f64 = 5e-4;
+
+/// At most this many evenly spaced samples estimate the noise, and are examined when the
+/// quality column is not asked for.
+pub const DIAGNOSTIC_SAMPLES: usize = 20_000;
+
+/// Which consistency test a figure comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Test {
+    /// `sym P − S₀` against `hat(ω)²`.
+    #[default]
+    Form,
+    /// The readings' part outside every rigid field (arrays with redundant channels).
+    Residual,
+}
+
+/// How well a record fits a rigid motion, and what fixed the sign of ω.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Diagnostics {
+    /// Channel noise std estimated from the record's high-frequency content, root mean square
+    /// over the channels (m/s²).
+    pub channel_noise: f64,
+    /// The noise level the form figure is measured against: the expected Frobenius norm of the
+    /// sym-P noise over the observed components (1/s²).
+    pub sym_noise: f64,
+    /// Largest form figure over the examined samples.
+    pub form_figure: f64,
+    /// Largest residual figure, for arrays with redundant channels.
+    pub residual_figure: Option<f64>,
+    /// The sample with the largest figure, its time (s) and which test it came from.
+    pub worst_index: usize,
+    /// Time of `worst_index`.
+    pub worst_time: f64,
+    /// Test of the largest figure.
+    pub worst_test: Test,
+    /// Samples examined (all of them when the quality was asked for).
+    pub examined: usize,
+    /// What fixed the sign of ω (fused method only).
+    pub sign_evidence: Option<SignEvidence>,
+    /// The gravity margin, when α left the sign open and gravity was consulted.
+    pub gravity_margin: Option<f64>,
+    /// The warnings, one line each (without the `warning: ` prefix).
+    pub warnings: Vec<String>,
+}
+
+impl Diagnostics {
+    /// The largest figure of either test.
+    #[must_use]
+    pub fn figure(&self) -> f64 {
+        self.form_figure.max(self.residual_figure.unwrap_or(0.0))
+    }
+
+    /// `true` when the record fits a rigid motion within its noise (no figure above
+    /// [`FIGURE_LIMIT`]).
+    #[must_use]
+    pub fn is_rigid(&self) -> bool {
+        self.figure() <= FIGURE_LIMIT
+    }
+}
+
+/// Per-channel noise std from squared second differences `x[s+L] − 2x[s] + x[s−L]` of every
+/// `stride`-th sample at lags L = 1, 2, 4 (each: median / (6 × median of χ²₁); white noise gives
+/// the same at every lag, noise that a filter left correlated over a few samples shows only at
+/// the longer lags), the largest of the three; readings sample-major with `k` channels.
+pub(crate) fn channel_noise(
+    values: &[f64],
+    k: usize,
+    stride: usize,
+    out: &mut Vec<f64>,
+    d2: &mut Vec<f64>,
+) {
+    const MEDIAN_CHI2_1: f64 = 0.454_936_423_119_572_8;
+    out.clear();
+    let n = values.len() / k.max(1);
+    for c in 0..k {
+        let mut var: f64 = 0.0;
+        for lag in [1, 2, 4] {
+            d2.clear();
+            let mut s = lag;
+            while s + lag < n {
+                let d =
+                    values[(s + lag) * k + c] - 2.0 * values[s * k + c] + values[(s - lag) * k + c];
+                d2.push(d * d);
+                s += stride.max(1);
+            }
+            var = var.max(median(d2) / (6.0 * MEDIAN_CHI2_1));
+        }
+        out.push(var.sqrt());
+    }
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let mid = v.len() / 2;
+    *v.select_nth_unstable_by(mid, f64::total_cmp).1
+}
+
+/// The inputs of [`diagnose`].
+pub(crate) struct Inputs<'a> {
+    pub(crate) t: &'a [f64],
+    pub(crate) lines: &'a LineMap,
+    pub(crate) omega: &'a [Vec3],
+    /// Examined samples: `k · stride`.
+    pub(crate) stride: usize,
+    /// sym P at the examined samples.
+    pub(crate) sym: &'a [Sym3],
+    /// `(‖U⊥ᵀ m‖², ‖m‖²)` at the examined samples (empty without redundant channels).
+    pub(crate) residual: &'a [(f64, f64)],
+    pub(crate) s0: Sym3,
+    pub(crate) observed: [bool; 6],
+    /// Channel noise std per channel.
+    pub(crate) sigma: &'a [f64],
+    pub(crate) reconstructor: &'a Reconstructor,
+    pub(crate) projector: &'a SampleProjector,
+    pub(crate) fit: Option<&'a FusedFit>,
+    pub(crate) integrate: bool,
+}
+
+const W2: [f64; 6] = [1.0, 1.0, 1.0, 2.0, 2.0, 2.0];
+
+fn masked_norm2(s: &Sym3, mask: &[bool; 6]) -> f64 {
+    let c = [s.xx, s.yy, s.zz, s.xy, s.xz, s.yz];
+    (0..6)
+        .filter(|&i| mask[i])
+        .map(|i| W2[i] * c[i] * c[i])
+        .sum()
+}
+
+/// The figures, the warnings and, when `quality` is given (every sample examined), the
+/// per-sample quality `max(figures) / FIGURE_LIMIT`.
+/// `resid2` and `scratch` are reused buffers.
+pub(crate) fn diagnose(
+    inp: &Inputs<'_>,
+    quality: Option<&mut Vec<f64>>,
+    resid2: &mut Vec<f64>,
+    _scratch: &mut Vec<f64>,
+) -> Diagnostics {
+    let m = inp.sym.len();
+    let noise = inp.projector.output_noise(inp.sigma);
+    let sym_var: f64 = (0..6)
+        .filter(|&c| inp.observed[c])
+        .map(|c| W2[c] * noise[c] * noise[c])
+        .sum();
+    let scale = inp.sym.iter().map(Sym3::norm).fold(0.0, f64::max);
+    let floor2 = (1e-9 * scale).powi(2) + f64::MIN_POSITIVE;
+    resid2.clear();
+    resid2.extend((0..m).map(|j| {
+        let w = inp.omega[j * inp.stride];
+        masked_norm2(
+            &(inp.sym[j] - inp.s0 - Sym3::hat_squared(&w)),
+            &inp.observed,
+        )
+    }));
+    let res_var = inp.reconstructor.residual_noise2(inp.sigma);
+    let eps2 = MODEL_TOLERANCE * MODEL_TOLERANCE;
+    let form = |j: usize| {
+        let w2 = inp.omega[j * inp.stride].norm_squared();
+        (resid2[j] / (sym_var + eps2 * 2.0 * w2 * w2 + floor2)).sqrt()
+    };
+    let ls = |j: usize| {
+        inp.residual
+            .get(j)
+            .map(|&(r2, m2)| (r2 / (res_var + 1e-18 * m2 + f64::MIN_POSITIVE)).sqrt())
+    };
+    let mut d = Diagnostics {
+        channel_noise: (inp.sigma.iter().map(|s| s * s).sum::<f64>()
+            / inp.sigma.len().max(1) as f64)
+            .sqrt(),
+        sym_noise: sym_var.sqrt(),
+        examined: m,
+        residual_figure: (!inp.residual.is_empty()).then_some(0.0),
+        sign_evidence: inp.fit.map(|f| f.sign_evidence),
+        gravity_margin: inp.fit.and_then(|f| f.gravity_margin),
+        ..Diagnostics::default()
+    };
+    let mut worst = -1.0;
+    let mut q = quality;
+    if let Some(q) = q.as_deref_mut() {
+        q.clear();
+        q.reserve(m);
+    }
+    for j in 0..m {
+        let f = form(j);
+        let r = ls(j);
+        d.form_figure = d.form_figure.max(f);
+        if let (Some(r), Some(best)) = (r, d.residual_figure.as_mut()) {
+            *best = best.max(r);
+        }
+        let (v, test) = match r {
+            Some(r) if r > f => (r, Test::Residual),
+            _ => (f, Test::Form),
+        };
+        if v > worst {
+            worst = v;
+            d.worst_index = j * inp.stride;
+            d.worst_test = test;
+        }
+        if let Some(q) = q.as_deref_mut() {
+            q.push(v / FIGURE_LIMIT);
+        }
+    }
+    d.worst_time = inp.t.get(d.worst_index).copied().unwrap_or(0.0);
+    if !d.is_rigid() {
+        let where_ = inp.lines.describe(d.worst_index);
+        let what = match d.worst_test {
+            Test::Form => format!(
+                "sym P departs from hat(ω)² by {:.1} times what the noise (σ ≈ {:.3} m/s² per channel) and {:.1} % of |ω|² explain",
+                d.form_figure,
+                d.channel_noise,
+                MODEL_TOLERANCE * 100.0
+            ),
+            Test::Residual => format!(
+                "the readings depart from every rigid field by {:.1} times what the noise (σ ≈ {:.3} m/s² per channel) explains",
+                d.residual_figure.unwrap_or(0.0),
+                d.channel_noise,
+            ),
+        };
+        let omega0 = if inp.integrate {
+            ", or ω(0) (--omega0) is wrong"
+        } else {
+            ""
+        };
+        d.warnings.push(format!(
+            "the record does not fit a rigid motion: worst at t = {} s ({where_}), where {what}; likely causes: a sensor's position, orientation or scale in the array file is wrong, a sensor is loose or saturated{omega0}",
+            d.worst_time
+        ));
+    }
+    if let Some(fit) = inp.fit {
+        // Only a rotation the data show above their noise has a sign worth warning about.
+        let visible = inp
+            .sym
+            .iter()
+            .map(|s| masked_norm2(s, &inp.observed).sqrt())
+            .any(|x| x > FIGURE_LIMIT * (sym_var.sqrt() + 1e-6));
+        if fit.sign_evidence == SignEvidence::Undetermined && visible {
+            d.warnings.push(format!(
+                "the sign of ω is undetermined: neither α nor gravity fixes it (sign margin {:.3}; a steady spin about the vertical?), so ω may be mirrored; give --omega0 (Python: omega0=) with the right sign: ω at the first sample, rad/s, body frame",
+                fit.sign_margin
+            ));
+        }
+    }
+    d
+}

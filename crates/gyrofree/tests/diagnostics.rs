@@ -1,0 +1,202 @@
+//! Rigid-consistency diagnostics and the sign of ω: correct arrays (exact data and white noise)
+//! never warn; an array file with a sensor turned by 3°, or shifted, warns and the quality
+//! exceeds 1 there; a steady spin about the vertical says its sign is undetermined.
+//!
+//! The records come from the simulator, which shares no code with the diagnostics (they read
+//! only the pipeline's reconstruction), and from closed-form spins.
+
+use gyrofree::array::{ArrayGeometry, ArraySpec, Readings};
+use gyrofree::sim::{Scenario, SensorErrors};
+use gyrofree::so3::{Mat3, Vec3};
+use gyrofree::{FIGURE_LIMIT, Kinematics, Options, Pipeline, SignEvidence, simulate_readings};
+use std::path::Path;
+
+fn fixture(path: &str) -> String {
+    std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../fixtures")
+            .join(path),
+    )
+    .unwrap()
+}
+
+fn spec(name: &str) -> ArraySpec {
+    serde_json::from_str(&fixture(&format!("arrays/{name}.json"))).unwrap()
+}
+
+fn scenario(name: &str) -> Scenario {
+    gyrofree_io::scenario_from_str(
+        &fixture(&format!("scenarios/{name}.json")),
+        Path::new("s.json"),
+    )
+    .unwrap()
+}
+
+fn run(geo: &ArrayGeometry, readings: &Readings, quality: bool) -> Kinematics {
+    Pipeline::new(
+        geo,
+        Options {
+            skip_quality: !quality,
+            ..Options::default()
+        },
+    )
+    .unwrap()
+    .run(readings.clone())
+    .unwrap()
+}
+
+fn rotation_about(axis: Vec3, deg: f64) -> Mat3 {
+    let a = axis.normalize() * deg.to_radians();
+    let (s, c) = (a.norm().sin(), a.norm().cos());
+    let k = gyrofree::so3::hat(&a.normalize());
+    Mat3::identity() + k * s + k * k * (1.0 - c)
+}
+
+#[test]
+fn correct_arrays_do_not_warn() {
+    for sname in ["helmet-impact", "fast-tumble", "torque-free-spin"] {
+        for aname in [
+            "mouthguard-tetra",
+            "helmet-six-triad",
+            "nine-accelerometer-3222",
+        ] {
+            let geo = ArrayGeometry::from_spec(&spec(aname)).unwrap();
+            let noisy = scenario(sname);
+            let mut exact = noisy.clone();
+            exact.sensor_errors = SensorErrors::default();
+            for (label, sc) in [("exact", &exact), ("noisy", &noisy)] {
+                let (_, readings) = simulate_readings(sc, &geo).unwrap();
+                for quality in [false, true] {
+                    let kin = run(&geo, &readings, quality);
+                    let d = kin.diagnostics.as_ref().unwrap();
+                    eprintln!(
+                        "{sname} × {aname} {label}: figure {:.3} (form {:.3}, residual {:?}), noise {:.3}, sign {:?}",
+                        d.figure(),
+                        d.form_figure,
+                        d.residual_figure,
+                        d.channel_noise,
+                        d.sign_evidence
+                    );
+                    assert!(
+                        d.warnings.is_empty(),
+                        "{sname} × {aname} {label}: {:?}",
+                        d.warnings
+                    );
+                    if let Some(q) = &kin.quality {
+                        assert!(q.iter().all(|&x| x <= 1.0), "{sname} × {aname} {label}");
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_sensor_turned_by_three_degrees_warns() {
+    let truth_spec = spec("mouthguard-tetra");
+    let truth = ArrayGeometry::from_spec(&truth_spec).unwrap();
+    for sname in ["helmet-impact", "fast-tumble"] {
+        let mut sc = scenario(sname);
+        for errors in [SensorErrors::default(), sc.sensor_errors.clone()] {
+            sc.sensor_errors = errors;
+            let (_, readings) = simulate_readings(&sc, &truth).unwrap();
+            // The right file: no warning.
+            let kin = run(&truth, &readings, true);
+            assert!(kin.diagnostics.as_ref().unwrap().warnings.is_empty());
+            // A file in which sensor 2 is turned by 3° about a tilted axis.
+            let mut wrong = truth_spec.clone();
+            let r = rotation_about(Vec3::new(1.0, 1.0, 0.3), 3.0);
+            for a in &mut wrong.sensors[2].axes {
+                let v = r * Vec3::from(*a);
+                *a = [v.x, v.y, v.z];
+            }
+            let geo = ArrayGeometry::from_spec(&wrong).unwrap();
+            let kin = run(&geo, &readings, true);
+            let d = kin.diagnostics.as_ref().unwrap();
+            eprintln!(
+                "{sname}: turned sensor: figure {:.2} at t = {}",
+                d.figure(),
+                d.worst_time
+            );
+            assert_eq!(d.warnings.len(), 1, "{sname}: {:?}", d.warnings);
+            let w = &d.warnings[0];
+            assert!(
+                w.starts_with("the record does not fit a rigid motion"),
+                "{w}"
+            );
+            assert!(
+                w.contains("orientation") && w.contains("line") || w.contains("sample"),
+                "{w}"
+            );
+            let q = kin.quality.as_ref().unwrap();
+            assert!(q[d.worst_index] > 1.0 && d.figure() > FIGURE_LIMIT);
+        }
+    }
+}
+
+#[test]
+fn redundant_channels_catch_a_shifted_sensor() {
+    // The six-triad helmet (18 channels): one sensor 4 mm from where the file says.
+    let truth_spec = spec("helmet-six-triad");
+    let truth = ArrayGeometry::from_spec(&truth_spec).unwrap();
+    let sc = scenario("helmet-impact");
+    let (_, readings) = simulate_readings(&sc, &truth).unwrap();
+    let mut wrong = truth_spec.clone();
+    wrong.sensors[4].position[0] += 0.004 / wrong.length_unit.scale();
+    let geo = ArrayGeometry::from_spec(&wrong).unwrap();
+    let kin = run(&geo, &readings, false);
+    let d = kin.diagnostics.as_ref().unwrap();
+    eprintln!("shifted: {d:?}");
+    assert!(d.residual_figure.unwrap() > FIGURE_LIMIT, "{d:?}");
+
+    assert_eq!(d.warnings.len(), 1, "{:?}", d.warnings);
+}
+
+#[test]
+fn sign_of_a_spin_about_the_vertical_is_undetermined() {
+    // Four triads, exact data, a steady spin at 30 rad/s about the body y axis held vertical:
+    // α = 0 and gravity fixed in the body, so nothing fixes the sign.
+    let geo = ArrayGeometry::from_spec(&spec("mouthguard-tetra")).unwrap();
+    let w = Vec3::new(0.0, 30.0, 0.0);
+    let g_body = Vec3::new(0.0, 9.80665, 0.0); // specific force of gravity: up = +y
+    let p = w * w.transpose() - Mat3::identity() * w.norm_squared();
+    let t: Vec<f64> = (0..2001).map(|i| i as f64 / 20_000.0).collect();
+    let values = t
+        .iter()
+        .flat_map(|_| {
+            geo.channels
+                .iter()
+                .map(|c| c.direction.dot(&(p * c.position + g_body)))
+        })
+        .collect();
+    let readings = Readings::new(t, values, geo.len());
+    let kin = run(&geo, &readings, false);
+    let d = kin.diagnostics.as_ref().unwrap();
+    assert_eq!(d.sign_evidence, Some(SignEvidence::Undetermined));
+    assert_eq!(d.warnings.len(), 1, "{:?}", d.warnings);
+    assert!(
+        d.warnings[0].contains("sign of ω is undetermined") && d.warnings[0].contains("--omega0")
+    );
+    assert!((kin.omega[1000].norm() - 30.0).abs() < 1e-6);
+    // --omega0 with the right sign fixes it, either way.
+    for sign in [1.0, -1.0] {
+        let kin = Pipeline::new(
+            &geo,
+            Options {
+                omega0: Some(w * sign),
+                ..Options::default()
+            },
+        )
+        .unwrap()
+        .run(readings.clone())
+        .unwrap();
+        let d = kin.diagnostics.as_ref().unwrap();
+        assert_eq!(d.sign_evidence, Some(SignEvidence::Hint));
+        assert!(d.warnings.is_empty(), "{:?}", d.warnings);
+        assert!(
+            (kin.omega[1000] - w * sign).norm() < 1e-6,
+            "{}",
+            kin.omega[1000]
+        );
+    }
+}
