@@ -87,6 +87,7 @@ fn bench(c: &mut Criterion) {
                     alpha: &mut alpha,
                     omega: &mut omega,
                     quality: &mut quality,
+                    specific_force: None,
                 },
                 &FusedOptions {
                     quality: false,
