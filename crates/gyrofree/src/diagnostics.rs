@@ -38,6 +38,10 @@ pub const MODEL_TOLERANCE: f64 = 5e-4;
 /// quality column is not asked for.
 pub const DIAGNOSTIC_SAMPLES: usize = 20_000;
 
+/// The start of the warning that the sign of ω is undetermined (callers may add how to give
+/// ω(0) in their own terms).
+pub const SIGN_WARNING: &str = "the sign of ω is undetermined";
+
 /// Which consistency test a figure comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Test {
@@ -252,7 +256,7 @@ pub(crate) fn diagnose(
             ),
         };
         let omega0 = if inp.integrate {
-            ", or ω(0) (--omega0) is wrong"
+            ", or the ω(0) integrated from is wrong"
         } else {
             ""
         };
@@ -270,7 +274,7 @@ pub(crate) fn diagnose(
             .any(|x| x > FIGURE_LIMIT * (sym_var.sqrt() + 1e-6));
         if fit.sign_evidence == SignEvidence::Undetermined && visible {
             d.warnings.push(format!(
-                "the sign of ω is undetermined: neither α nor gravity fixes it (sign margin {:.3}; a steady spin about the vertical?), so ω may be mirrored; give --omega0 (Python: omega0=) with the right sign: ω at the first sample, rad/s, body frame",
+                "{SIGN_WARNING}: neither α nor gravity fixes it (sign margin {:.3}; a steady spin about the vertical?), so ω may be mirrored; give ω at the first sample with the right sign (the omega0 option, rad/s, body frame)",
                 fit.sign_margin
             ));
         }

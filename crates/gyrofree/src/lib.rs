@@ -52,7 +52,9 @@ pub use compare::{Comparison, compare};
 pub use conditioning::{
     Series, filter_kinematics, filter_readings, kinematics_measures, series_measures,
 };
-pub use diagnostics::{DIAGNOSTIC_SAMPLES, Diagnostics, FIGURE_LIMIT, MODEL_TOLERANCE, Test};
+pub use diagnostics::{
+    DIAGNOSTIC_SAMPLES, Diagnostics, FIGURE_LIMIT, MODEL_TOLERANCE, SIGN_WARNING, Test,
+};
 pub use error::Error;
 pub use field::REST_WINDOW;
 pub use gyrofree_array::Readings;

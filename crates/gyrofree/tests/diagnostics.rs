@@ -175,7 +175,7 @@ fn sign_of_a_spin_about_the_vertical_is_undetermined() {
     assert_eq!(d.sign_evidence, Some(SignEvidence::Undetermined));
     assert_eq!(d.warnings.len(), 1, "{:?}", d.warnings);
     assert!(
-        d.warnings[0].contains("sign of ω is undetermined") && d.warnings[0].contains("--omega0")
+        d.warnings[0].contains("sign of ω is undetermined") && d.warnings[0].contains("omega0")
     );
     assert!((kin.omega[1000].norm() - 30.0).abs() < 1e-6);
     // --omega0 with the right sign fixes it, either way.

@@ -61,7 +61,12 @@ pub fn warn_all(warnings: &[gyrofree::metrics::filter::LowRateWarning]) {
 /// sign of ω is undetermined), each naming the data file.
 pub fn warn_diagnostics(kin: &gyrofree::Kinematics, data: &std::path::Path) {
     for w in kin.diagnostics.iter().flat_map(|d| &d.warnings) {
-        warn(&format!("{}: {w}", data.display()));
+        let how = if w.starts_with(gyrofree::SIGN_WARNING) {
+            "; on the command line: --omega0 WX,WY,WZ"
+        } else {
+            ""
+        };
+        warn(&format!("{}: {w}{how}", data.display()));
     }
 }
 
