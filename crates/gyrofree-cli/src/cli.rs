@@ -332,9 +332,10 @@ pub struct ReconstructArgs {
     /// End padding for --cfc/--output-cfc.
     #[arg(long, value_enum, default_value_t = PaddingArg::Odd)]
     pub padding: PaddingArg,
-    /// Append a `quality` column: per-sample consistency of ω with sym P,
-    /// ‖sym P − S₀ − hat(ω)²‖ / (|ω|² + rms) (S₀ the fused method's fitted offset, 0 for the
-    /// others; ≲ 1 where the record fits a rigid motion).
+    /// Append a `quality` column: per sample, the rigid-consistency figure over its limit
+    /// (sym P − S₀ against hat(ω)², and with redundant channels the readings against every
+    /// rigid field, over what the record's noise explains); above 1 where the record does not
+    /// fit a rigid motion (and a warning is written).
     #[arg(long)]
     pub quality: bool,
 }

@@ -52,7 +52,7 @@ impl OrientationIntegrator {
 
     /// Takes the sample `(t, ω, α)` and returns `Q(t)` as the quaternion `[w, x, y, z]`, sign
     /// chosen so that `w ≥ 0` (the integrator's own state keeps its continuous sign).
-    #[inline]
+    #[inline(always)]
     pub fn push_quaternion(&mut self, t: f64, omega: &Vec3, alpha: &Vec3) -> [f64; 4] {
         if let Some((t0, w0, a0)) = self.prev {
             let theta = step_vector(t - t0, &w0, &a0, omega, alpha, self.order);

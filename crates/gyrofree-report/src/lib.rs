@@ -302,7 +302,7 @@ fn plots(input: &ReportInput<'_>) -> Result<Vec<Plot>, ReportError> {
     if let Some(q) = &p.kin.quality {
         out.push(Plot {
             id: "quality".into(),
-            title: "Quality: consistency of ω with sym P (≲ 1 fits a rigid motion)".into(),
+            title: "Quality: rigid-consistency figure over its limit (above 1: not a rigid motion beyond the noise)".into(),
             y_label: "quality [–]".into(),
             lines: vec![Line {
                 label: Some(p.label.to_owned()),

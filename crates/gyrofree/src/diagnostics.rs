@@ -34,9 +34,13 @@ pub const FIGURE_LIMIT: f64 = 5.0;
 /// round-off, 10⁻⁹ of the readings, is allowed there.)
 pub const MODEL_TOLERANCE: f64 = 5e-4;
 
-/// At most this many evenly spaced samples estimate the noise, and are examined when the
-/// quality column is not asked for.
+/// At most this many evenly spaced samples are examined when the quality column is not asked
+/// for.
 pub const DIAGNOSTIC_SAMPLES: usize = 20_000;
+
+/// At most this many evenly spaced samples estimate each channel's noise (the median of 4000
+/// χ²₁ draws is within ≈ 5 % of its value).
+pub const NOISE_SAMPLES: usize = 4_000;
 
 /// The start of the warning that the sign of ω is undetermined (callers may add how to give
 /// ω(0) in their own terms).
@@ -108,21 +112,31 @@ pub(crate) fn channel_noise(
     d2: &mut Vec<f64>,
 ) {
     const MEDIAN_CHI2_1: f64 = 0.454_936_423_119_572_8;
+    const LAGS: [usize; 3] = [1, 2, 4];
     out.clear();
     let n = values.len() / k.max(1);
-    for c in 0..k {
-        let mut var: f64 = 0.0;
-        for lag in [1, 2, 4] {
-            d2.clear();
-            let mut s = lag;
-            while s + lag < n {
-                let d =
-                    values[(s + lag) * k + c] - 2.0 * values[s * k + c] + values[(s - lag) * k + c];
-                d2.push(d * d);
-                s += stride.max(1);
+    let stride = stride.max(1);
+    // Samples s = 4, 4 + stride, … with all lags inside the record; row by row (each row's K
+    // values are contiguous), into one block per (lag, channel).
+    let m = if n >= 9 { (n - 9) / stride + 1 } else { 0 };
+    d2.clear();
+    d2.resize(LAGS.len() * k * m, 0.0);
+    for j in 0..m {
+        let s = 4 + j * stride;
+        let row = |r: usize| &values[r * k..(r + 1) * k];
+        let mid = row(s);
+        for (l, &lag) in LAGS.iter().enumerate() {
+            let (lo, hi) = (row(s - lag), row(s + lag));
+            for c in 0..k {
+                let d = hi[c] - 2.0 * mid[c] + lo[c];
+                d2[(l * k + c) * m + j] = d * d;
             }
-            var = var.max(median(d2) / (6.0 * MEDIAN_CHI2_1));
         }
+    }
+    for c in 0..k {
+        let var = (0..LAGS.len())
+            .map(|l| median(&mut d2[(l * k + c) * m..(l * k + c + 1) * m]) / (6.0 * MEDIAN_CHI2_1))
+            .fold(0.0, f64::max);
         out.push(var.sqrt());
     }
 }
@@ -158,44 +172,45 @@ pub(crate) struct Inputs<'a> {
 
 const W2: [f64; 6] = [1.0, 1.0, 1.0, 2.0, 2.0, 2.0];
 
-fn masked_norm2(s: &Sym3, mask: &[bool; 6]) -> f64 {
-    let c = [s.xx, s.yy, s.zz, s.xy, s.xz, s.yz];
-    (0..6)
-        .filter(|&i| mask[i])
-        .map(|i| W2[i] * c[i] * c[i])
-        .sum()
+/// The Frobenius weights of the components in `mask`, 0 elsewhere.
+fn weights(mask: &[bool; 6]) -> [f64; 6] {
+    std::array::from_fn(|i| if mask[i] { W2[i] } else { 0.0 })
+}
+
+#[inline]
+fn weighted_norm2(s: &Sym3, w: &[f64; 6]) -> f64 {
+    w[0] * s.xx * s.xx
+        + w[1] * s.yy * s.yy
+        + w[2] * s.zz * s.zz
+        + w[3] * s.xy * s.xy
+        + w[4] * s.xz * s.xz
+        + w[5] * s.yz * s.yz
 }
 
 /// The figures, the warnings and, when `quality` is given (every sample examined), the
 /// per-sample quality `max(figures) / FIGURE_LIMIT`.
-/// `resid2` and `scratch` are reused buffers.
-pub(crate) fn diagnose(
-    inp: &Inputs<'_>,
-    quality: Option<&mut Vec<f64>>,
-    resid2: &mut Vec<f64>,
-    _scratch: &mut Vec<f64>,
-) -> Diagnostics {
+pub(crate) fn diagnose(inp: &Inputs<'_>, quality: Option<&mut Vec<f64>>) -> Diagnostics {
     let m = inp.sym.len();
     let noise = inp.projector.output_noise(inp.sigma);
     let sym_var: f64 = (0..6)
         .filter(|&c| inp.observed[c])
         .map(|c| W2[c] * noise[c] * noise[c])
         .sum();
-    let scale = inp.sym.iter().map(Sym3::norm).fold(0.0, f64::max);
-    let floor2 = (1e-9 * scale).powi(2) + f64::MIN_POSITIVE;
-    resid2.clear();
-    resid2.extend((0..m).map(|j| {
-        let w = inp.omega[j * inp.stride];
-        masked_norm2(
-            &(inp.sym[j] - inp.s0 - Sym3::hat_squared(&w)),
-            &inp.observed,
-        )
-    }));
+    let weights = weights(&inp.observed);
+    let mut scale2: f64 = 0.0;
+    let mut observed_peak2: f64 = 0.0;
+    for s in inp.sym {
+        scale2 = scale2.max(s.norm_squared());
+        observed_peak2 = observed_peak2.max(weighted_norm2(s, &weights));
+    }
+    let floor2 = 1e-18 * scale2 + f64::MIN_POSITIVE;
     let res_var = inp.reconstructor.residual_noise2(inp.sigma);
     let eps2 = MODEL_TOLERANCE * MODEL_TOLERANCE;
     let form = |j: usize| {
-        let w2 = inp.omega[j * inp.stride].norm_squared();
-        (resid2[j] / (sym_var + eps2 * 2.0 * w2 * w2 + floor2)).sqrt()
+        let w = inp.omega[j * inp.stride];
+        let r2 = weighted_norm2(&(inp.sym[j] - inp.s0 - Sym3::hat_squared(&w)), &weights);
+        let w2 = w.norm_squared();
+        (r2 / (sym_var + eps2 * 2.0 * w2 * w2 + floor2)).sqrt()
     };
     let ls = |j: usize| {
         inp.residual
@@ -267,11 +282,7 @@ pub(crate) fn diagnose(
     }
     if let Some(fit) = inp.fit {
         // Only a rotation the data show above their noise has a sign worth warning about.
-        let visible = inp
-            .sym
-            .iter()
-            .map(|s| masked_norm2(s, &inp.observed).sqrt())
-            .any(|x| x > FIGURE_LIMIT * (sym_var.sqrt() + 1e-6));
+        let visible = observed_peak2.sqrt() > FIGURE_LIMIT * (sym_var.sqrt() + 1e-6);
         if fit.sign_evidence == SignEvidence::Undetermined && visible {
             d.warnings.push(format!(
                 "{SIGN_WARNING}: neither α nor gravity fixes it (sign margin {:.3}; a steady spin about the vertical?), so ω may be mirrored; give ω at the first sample with the right sign (the omega0 option, rad/s, body frame)",

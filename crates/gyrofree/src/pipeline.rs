@@ -1,7 +1,9 @@
 //! The end-to-end pipeline: readings → (P, q) → α, ω, Q, specific force at the reference point.
 
 use crate::Error;
-use crate::diagnostics::{self, DIAGNOSTIC_SAMPLES, Diagnostics, channel_noise, diagnose};
+use crate::diagnostics::{
+    self, DIAGNOSTIC_SAMPLES, Diagnostics, NOISE_SAMPLES, channel_noise, diagnose,
+};
 use gyrofree_array::{ArrayGeometry, LineMap, Readings, Reconstructor, SampleProjector};
 use gyrofree_omega::fused::{
     FusedOptions, FusedRecorder, FusedSeries, FusedWorkspace, fused_partial,
@@ -101,8 +103,8 @@ pub struct Kinematics {
     pub orientation: Vec<[f64; 4]>,
     /// Specific force at the reference point, body frame, m/s².
     pub acc: Vec<Vec3>,
-    /// Per-sample consistency of ω with sym P (≲ 1 where the record is consistent with a rigid
-    /// motion; see [`Pipeline`] for the formula of each method), when it was asked for.
+    /// Per-sample rigid-consistency figure over [`crate::FIGURE_LIMIT`] (≤ 1 where the record
+    /// fits a rigid motion within its noise; see [`Pipeline`]), when it was asked for.
     pub quality: Option<Vec<f64>>,
     /// The file the record was read from, or whose readings it was reconstructed from (`None`
     /// for a record made in memory), so that errors about it name the file.
@@ -169,7 +171,6 @@ pub struct Pipeline {
     sigma: Vec<f64>,
     diag_sym: Vec<Sym3>,
     diag_residual: Vec<(f64, f64)>,
-    scratch2: Vec<f64>,
 }
 
 impl Pipeline {
@@ -190,7 +191,6 @@ impl Pipeline {
             sigma: Vec::new(),
             diag_sym: Vec::new(),
             diag_residual: Vec::new(),
-            scratch2: Vec::new(),
         })
     }
 
@@ -380,7 +380,7 @@ impl Pipeline {
         channel_noise(
             &values,
             k_ch,
-            n.div_ceil(DIAGNOSTIC_SAMPLES).max(1),
+            n.div_ceil(NOISE_SAMPLES).max(1),
             &mut self.sigma,
             &mut self.scratch,
         );
@@ -394,10 +394,17 @@ impl Pipeline {
                     .map(|m| (r.residual_norm2(m), m.iter().map(|x| x * x).sum())),
             );
         }
+        // sym P at the examined samples when it is not kept for all (one row each, so the
+        // record's pass below stays as it was).
         let diag_sym = &mut self.diag_sym;
         diag_sym.clear();
-        let mut next_examined = 0;
-        let mut pushed = 0;
+        if !keep_sym {
+            for row in values.chunks_exact(k_ch).step_by(stride) {
+                self.projector
+                    .project_each(row, |s, _, _| diag_sym.push(s))
+                    .map_err(Error::array)?;
+            }
+        }
         let mut integ = OrientationIntegrator::new(options.order);
         let fopts = FusedOptions {
             // The pipeline's quality comes from the diagnostics.
@@ -420,11 +427,7 @@ impl Pipeline {
                 acc.push(f);
                 if keep_sym {
                     sym_p.push(s);
-                } else if pushed == next_examined {
-                    diag_sym.push(s);
-                    next_examined += stride;
                 }
-                pushed += 1;
             })
             .map_err(Error::array)?;
         drop(values);
@@ -523,8 +526,6 @@ impl Pipeline {
                 integrate: options.method == Method::Integrate,
             },
             (!options.skip_quality).then_some(&mut q),
-            &mut self.scratch,
-            &mut self.scratch2,
         );
         *diagnostics = Some(d);
         *quality = (!options.skip_quality).then_some(q);
