@@ -145,41 +145,27 @@ pub fn fused_partial(
         let (xf, cf, itf) = fine.solve(x);
         (x, cost, iterations) = (xf, cf, iterations + itf);
     }
-    let t_star = t[best_i] - t0;
-    let mirror_of = |x: &V12| {
-        let (w0, b, _) = unpack(x);
-        let w_star = w0 + i_star - b * t_star;
-        let w0m = -w_star - i_star + b * t_star;
-        let mut m = *x;
-        m[0] = w0m.x;
-        m[1] = w0m.y;
-        m[2] = w0m.z;
-        m
-    };
-    let mut mirror = mirror_of(&x);
     let samples_used = fine.len();
     let scale = ws.fit_s.iter().map(Sym3::norm).fold(0.0, f64::max);
-    let alpha_margin = margin(cost, fine.cost(&mirror), samples_used, scale);
-    let gravity = match specific_force {
-        Some(f) if alpha_margin < SIGN_MARGIN_CLEAR && f.len() == n => {
-            let (w0, b, _) = unpack(&x);
-            sign::segments(t, f, |k| integral[k] - b * (t[k] - t0), &mut ws.segments);
-            Some(sign::gravity_margin(&ws.segments, &w0, &unpack(&mirror).0))
-        }
-        _ => None,
-    };
-    let (flip, sign_margin, sign_evidence) = sign::decide(
-        alpha_margin,
-        gravity,
+    let segments = &mut ws.segments;
+    let settled = sign::settle(
+        &fine,
+        (x, cost, iterations),
+        (i_star, t[best_i] - t0),
+        scale,
         opts.omega0_hint.as_ref(),
-        &unpack(&x).0,
-        &unpack(&mirror).0,
+        |x, mirror| {
+            let f = specific_force.filter(|f| f.len() == n)?;
+            let b = unpack(x).1;
+            sign::segments(t, f, |k| integral[k] - b * (t[k] - t0), segments);
+            Some(sign::gravity_margin(
+                segments,
+                &unpack(x).0,
+                &unpack(mirror).0,
+            ))
+        },
     );
-    if flip {
-        let (xf, cf, itf) = fine.solve(mirror);
-        mirror = mirror_of(&xf);
-        (x, cost, iterations) = (xf, cf, iterations + itf);
-    }
+    let (x, cost, iterations) = (settled.x, settled.cost, settled.iterations);
     let (w0, b, s0) = unpack(&x);
     let rms_residual = (cost / samples_used as f64).sqrt();
     let fitted = Fitted {
@@ -286,10 +272,10 @@ pub fn fused_partial(
         alpha_bias: b,
         sym_offset: s0m.to_mat(),
         rms_residual,
-        sign_margin,
-        sign_evidence,
-        gravity_margin: gravity.map(|g| g.0),
-        mirror_omega0: unpack(&mirror).0,
+        sign_margin: settled.margin,
+        sign_evidence: settled.evidence,
+        gravity_margin: settled.gravity_margin,
+        mirror_omega0: unpack(&settled.mirror).0,
         samples_used,
         iterations,
         sym_noise: if opts.smooth {

@@ -241,48 +241,30 @@ impl<'a> FusedRecorder<'a> {
             (x, cost, iterations) = (xf, cf, iterations + itf);
         }
         let problem = fine;
-        // Sign: α's margin (the same fit with ω mirrored at t*, ω(t*) → −ω(t*)), else gravity's,
-        // else the caller's hint.
-        let t_star = t[best_i] - t0;
-        let mirror_of = |x: &V12| {
-            let (w0, b, _) = unpack(x);
-            let w_star = w0 + i_star - b * t_star;
-            let w0m = -w_star - i_star + b * t_star;
-            let mut m = *x;
-            m[0] = w0m.x;
-            m[1] = w0m.y;
-            m[2] = w0m.z;
-            m
-        };
-        let mut mirror = mirror_of(&x);
         let samples_used = problem.len();
         let scale = ws.fit_s.iter().map(Sym3::norm).fold(0.0, f64::max);
-        let alpha_margin = super::partial::margin(cost, problem.cost(&mirror), samples_used, scale);
-        let gravity = match specific_force {
-            Some(f) if alpha_margin < SIGN_MARGIN_CLEAR && f.len() == n => {
-                let (w0, b, _) = unpack(&x);
-                let mut st = self.steps.restart();
+        let (steps0, segments) = (&self.steps, &mut ws.segments);
+        let settled = sign::settle(
+            &problem,
+            (x, cost, iterations),
+            (i_star, t[best_i] - t0),
+            scale,
+            opts.omega0_hint.as_ref(),
+            |x, mirror| {
+                let f = specific_force.filter(|f| f.len() == n)?;
+                let (w0, b, _) = unpack(x);
+                let mut st = steps0.restart();
                 let alpha_ro: &[Vec3] = alpha;
                 sign::segments(
                     t,
                     f,
                     |k| st.step(k, n, |j| alpha_ro[j], |j| t[j] - t[j - 1]) - b * (t[k] - t0),
-                    &mut ws.segments,
+                    segments,
                 );
-                let (w0m, _, _) = unpack(&mirror);
-                Some(sign::gravity_margin(&ws.segments, &w0, &w0m))
-            }
-            _ => None,
-        };
-        let (w0c, _, _) = unpack(&x);
-        let (w0m, _, _) = unpack(&mirror);
-        let (flip, sign_margin, sign_evidence) =
-            sign::decide(alpha_margin, gravity, opts.omega0_hint.as_ref(), &w0c, &w0m);
-        if flip {
-            let (xf, cf, itf) = problem.solve(mirror);
-            mirror = mirror_of(&xf);
-            (x, cost, iterations) = (xf, cf, iterations + itf);
-        }
+                Some(sign::gravity_margin(segments, &w0, &unpack(mirror).0))
+            },
+        );
+        let (x, cost, iterations) = (settled.x, settled.cost, settled.iterations);
         let (w0, b, s0) = unpack(&x);
         let rms_residual = (cost / samples_used as f64).sqrt();
         let fitted = Fitted {
@@ -336,10 +318,10 @@ impl<'a> FusedRecorder<'a> {
             alpha_bias: b,
             sym_offset: s0.to_mat(),
             rms_residual,
-            sign_margin,
-            sign_evidence,
-            gravity_margin: gravity.map(|g| g.0),
-            mirror_omega0: unpack(&mirror).0,
+            sign_margin: settled.margin,
+            sign_evidence: settled.evidence,
+            gravity_margin: settled.gravity_margin,
+            mirror_omega0: unpack(&settled.mirror).0,
             samples_used,
             iterations,
             sym_noise: noise.map_or(0.0, |n| n.sym_var.sqrt()),

@@ -147,3 +147,68 @@ pub(super) fn decide(
     }
     (false, margin, SignEvidence::Undetermined)
 }
+
+/// The fit after the sign decision.
+pub(super) struct Settled {
+    pub(super) x: V12,
+    pub(super) cost: f64,
+    pub(super) iterations: usize,
+    /// The other branch (ω mirrored at the pivot sample).
+    pub(super) mirror: V12,
+    pub(super) margin: f64,
+    pub(super) evidence: SignEvidence,
+    pub(super) gravity_margin: Option<f64>,
+}
+
+/// Decides the sign of a fit `(x, cost, iterations)` of `problem`: α's margin (the same fit with
+/// ω mirrored at the pivot sample, `ω(t*) → −ω(t*)`, `i_star` the integral of α there and
+/// `t_star` its time from the first sample), else gravity's — `gravity(x, mirror)` gives
+/// `(margin, mirror fits better)` when the caller has the specific force — else the hint. A
+/// flip refits from the mirror.
+pub(super) fn settle(
+    problem: &Problem<'_>,
+    (mut x, mut cost, mut iterations): (V12, f64, usize),
+    (i_star, t_star): (Vec3, f64),
+    scale: f64,
+    hint: Option<&Vec3>,
+    gravity: impl FnOnce(&V12, &V12) -> Option<(f64, bool)>,
+) -> Settled {
+    let mirror_of = |x: &V12| {
+        let (w0, b, _) = unpack(x);
+        let w_star = w0 + i_star - b * t_star;
+        let w0m = -w_star - i_star + b * t_star;
+        let mut m = *x;
+        m[0] = w0m.x;
+        m[1] = w0m.y;
+        m[2] = w0m.z;
+        m
+    };
+    let mut mirror = mirror_of(&x);
+    let alpha_margin = super::partial::margin(cost, problem.cost(&mirror), problem.len(), scale);
+    let gravity = if alpha_margin < SIGN_MARGIN_CLEAR {
+        gravity(&x, &mirror)
+    } else {
+        None
+    };
+    let (flip, margin, evidence) = decide(
+        alpha_margin,
+        gravity,
+        hint,
+        &unpack(&x).0,
+        &unpack(&mirror).0,
+    );
+    if flip {
+        let (xf, cf, itf) = problem.solve(mirror);
+        mirror = mirror_of(&xf);
+        (x, cost, iterations) = (xf, cf, iterations + itf);
+    }
+    Settled {
+        x,
+        cost,
+        iterations,
+        mirror,
+        margin,
+        evidence,
+        gravity_margin: gravity.map(|g| g.0),
+    }
+}
