@@ -309,17 +309,20 @@ pub struct ReconstructArgs {
     /// Array file (JSON).
     #[arg(long, value_name = "A.json")]
     pub array: PathBuf,
-    /// Data file (CSV).
-    #[arg(long, value_name = "in.csv")]
+    /// Data: a CSV file, or an ISO-MME test (its .mme file, its folder or a .zip; the array's
+    /// columns name the channels by their 16-character codes).
+    #[arg(long, value_name = "in.csv|TEST.mme|TEST.zip")]
     pub data: PathBuf,
-    /// Output kinematics file (CSV).
-    #[arg(long, value_name = "kin.csv")]
+    /// Output kinematics file (CSV), or an ISO-MME test (NAME.mme with a Channel folder beside
+    /// it, or NAME.zip) with the head's AV, AA and AC channels at the reference point.
+    #[arg(long, value_name = "kin.csv|NAME.mme|NAME.zip")]
     pub out: PathBuf,
     /// How ω is obtained.
     #[arg(long, value_enum, default_value_t = MethodArg::Fused)]
     pub method: MethodArg,
     /// Body-frame ω at the first sample, rad/s, for --method integrate (default 0, a body at
-    /// rest); the initial sign guess for --method sqrt.
+    /// rest); the initial sign guess for --method sqrt; for fused, the sign of ω when the
+    /// record fixes none (a steady spin about the vertical).
     #[arg(long, value_name = "WX,WY,WZ", value_parser = parse_vec3, allow_hyphen_values = true)]
     pub omega0: Option<Vec3>,
     /// Filter the raw channels with this SAE J211 channel frequency class (60, 180, 600, 1000)

@@ -27,6 +27,18 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// A malformed ISO-MME file: the line, and the header key when one is to blame.
+    #[error("{}: line {line}{}: {message}", path.display(), key.as_ref().map(|k| format!(", key \"{k}\"")).unwrap_or_default())]
+    Mme {
+        /// The file (`TEST.003`, or `TEST.zip/Channel/TEST.003` inside an archive).
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// The header key, when one is to blame.
+        key: Option<String>,
+        /// What is wrong.
+        message: String,
+    },
     /// Malformed JSON, a wrong type, a missing or an unknown field (serde's message names it).
     #[error("{}: line {line}, column {column}: {message}", path.display())]
     Json {

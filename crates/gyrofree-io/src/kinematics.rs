@@ -303,6 +303,9 @@ const GROUPS: [(&str, [&str; 3]); 3] = [
 /// [`Error::Io`]; [`Error::Csv`] naming the line and column (a group with only some of its
 /// columns, none of the groups, a bad value, a time that does not increase).
 pub fn read_series(path: &Path) -> Result<gyrofree::Series, Error> {
+    if crate::isomme::is_test(path) {
+        return crate::isomme::read_series(path);
+    }
     let file = File::open(path).map_err(|e| Error::io(path, &e))?;
     let mut lines = CsvLines::new(BufReader::with_capacity(1 << 20, file), path);
     let (header_line, header): (usize, Vec<String>) = match lines.next_line()? {

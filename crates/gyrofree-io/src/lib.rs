@@ -3,6 +3,7 @@
 //! | module | format |
 //! |---|---|
 //! | [`json`] | array file and scenario file (capped size, serde, validated) |
+//! | [`isomme`] | ISO-MME tests (ISO/TS 13499): `.mme`, folder or `.zip`, in and out |
 //! | [`data`] | data CSV: what the sensors read (streamed in blocks, two parser threads) |
 //! | [`kinematics`] | kinematics CSV: what `reconstruct` writes (formatted by two threads) |
 //! | [`atomic`] | atomic output (temporary file beside the target, then rename) |
@@ -16,6 +17,7 @@
 pub mod atomic;
 pub mod data;
 mod error;
+pub mod isomme;
 pub mod json;
 pub mod kinematics;
 pub mod number;

@@ -7,8 +7,14 @@ use gyrofree::{Options, Pipeline};
 use gyrofree_io::{read_array, read_data, write_kinematics};
 
 pub fn run(a: &ReconstructArgs) -> super::Result {
+    // An ISO-MME test given as a folder: its .mme file is the input an output may not replace.
+    let data_mme = gyrofree_io::isomme::mme_path(&a.data).unwrap_or_else(|| a.data.clone());
     refuse_overwriting(
-        &[("--array", &a.array), ("--data", &a.data)],
+        &[
+            ("--array", &a.array),
+            ("--data", &a.data),
+            ("--data", &data_mme),
+        ],
         &[("--out", &a.out)],
     )?;
     let array = read_array(&a.array)?;
@@ -25,6 +31,16 @@ pub fn run(a: &ReconstructArgs) -> super::Result {
     let (kin, warnings) = pipeline.run_filtered(readings, a.cfc, a.output_cfc, a.padding.into())?;
     warn_all(&warnings);
     super::warn_diagnostics(&kin, &a.data);
-    write_kinematics(&a.out, &kin)?;
+    if gyrofree_io::isomme::is_output(&a.out) {
+        let meta = if gyrofree_io::isomme::is_test(&a.data) {
+            gyrofree_io::isomme::meta(&a.data, &array)?
+        } else {
+            gyrofree_io::isomme::Meta::default()
+        };
+        let cfc = a.output_cfc.map(|c| c.number() as u32);
+        gyrofree_io::isomme::write_test(&a.out, &kin, &meta, cfc)?;
+    } else {
+        write_kinematics(&a.out, &kin)?;
+    }
     Ok(())
 }

@@ -1,0 +1,273 @@
+//! ISO-MME in and out, as a user runs it, on the fixtures written by the peer library pyisomme
+//! (`fixtures/isomme/make_fixture.py`): the test as its `.mme` file, its folder and a `.zip`,
+//! re-encoded in Windows-1252 with CRLF; our ISO-MME output read back; the measures of both;
+//! bad tests refused naming the channel file and line or key.
+
+mod common;
+use common::{fixture, run, tmp};
+use std::path::{Path, PathBuf};
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The rows of a CSV file (header dropped) as numbers.
+fn rows(p: &Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(p)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect()
+}
+
+/// Largest |a − b| over every value, relative to the largest |b| of its column.
+fn max_rel_diff(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let cols = b[0].len();
+    (0..cols)
+        .map(|c| {
+            let scale = b.iter().map(|r| r[c].abs()).fold(1e-300, f64::max);
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| (x[c] - y[c]).abs() / scale)
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max)
+}
+
+fn reconstruct(array: &Path, data: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "reconstruct",
+        "--array",
+        s(array),
+        "--data",
+        s(data),
+        "--out",
+        s(out),
+    ];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
+fn iso_array() -> PathBuf {
+    fixture("isomme/dummy-head-array.json")
+}
+
+/// The fixture test copied into `dir`, its `.mme` and channel files passed through `edit`.
+fn copy_test(dir: &Path, edit: impl Fn(&str, Vec<u8>) -> Vec<u8>) -> PathBuf {
+    let src = fixture("isomme/dummy-head");
+    let dst = dir.join("dummy-head");
+    std::fs::create_dir_all(dst.join("Channel")).unwrap();
+    for rel in std::fs::read_dir(src.join("Channel"))
+        .unwrap()
+        .map(|e| format!("Channel/{}", e.unwrap().file_name().to_string_lossy()))
+        .chain(["DUMMY.mme".to_owned()])
+    {
+        let bytes = std::fs::read(src.join(&rel)).unwrap();
+        std::fs::write(dst.join(&rel), edit(&rel, bytes)).unwrap();
+    }
+    dst
+}
+
+#[test]
+fn a_peer_written_test_reconstructs_as_its_values_in_csv() {
+    let d = tmp("peer");
+    let csv_out = d.join("csv.csv");
+    let o = reconstruct(
+        &fixture("arrays/nine-accelerometer-3222.json"),
+        &fixture("isomme/dummy-head.csv"),
+        &csv_out,
+        &[],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let want = rows(&csv_out);
+    // Windows-1252 text with CRLF line ends, as other tools write it.
+    let latin = copy_test(&d, |_, bytes| {
+        let text = String::from_utf8(bytes).unwrap();
+        let (enc, _, bad) = encoding_lite::to_windows_1252(&text.replace('\n', "\r\n"));
+        assert!(!bad);
+        enc
+    });
+    assert!(std::str::from_utf8(&std::fs::read(latin.join("DUMMY.mme")).unwrap()).is_err());
+    for data in [
+        fixture("isomme/dummy-head/DUMMY.mme"),
+        fixture("isomme/dummy-head"),
+        fixture("isomme/dummy-head.zip"),
+        latin.clone(),
+    ] {
+        let out = d.join("iso.csv");
+        let o = reconstruct(&iso_array(), &data, &out, &[]);
+        assert!(o.status.success(), "{}: {}", data.display(), stderr(&o));
+        assert_eq!(stderr(&o), "");
+        let got = rows(&out);
+        let diff = max_rel_diff(&got, &want);
+        eprintln!("{}: {diff:e}", data.display());
+        assert!(diff <= 1e-12, "{}: {diff:e}", data.display());
+    }
+}
+
+#[test]
+fn our_iso_mme_output_reads_back_and_measures_as_the_csv_output() {
+    let d = tmp("out");
+    let data = fixture("isomme/dummy-head");
+    let csv = d.join("k.csv");
+    let o = reconstruct(&iso_array(), &data, &csv, &["--output-cfc", "180"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let kin = rows(&csv);
+    for out in [d.join("OUT.mme"), d.join("OUT.zip")] {
+        let o = reconstruct(&iso_array(), &data, &out, &["--output-cfc", "180"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        // The measures read the AV, AA and AC channels back: equal to the CSV output's.
+        let m_iso = run(&["metrics", s(&out), "--json"]);
+        let m_csv = run(&["metrics", s(&csv), "--json"]);
+        assert!(m_iso.status.success(), "{}", stderr(&m_iso));
+        assert_eq!(
+            String::from_utf8_lossy(&m_iso.stdout),
+            String::from_utf8_lossy(&m_csv.stdout),
+            "{}",
+            out.display()
+        );
+    }
+    // The folder form: OUT.mme and Channel/OUT.chn, OUT.001 … OUT.012; codes from the input's
+    // object, position and dummy, class C for CFC 180; the input's keys carried.
+    let chn = std::fs::read_to_string(d.join("Channel/OUT.chn")).unwrap();
+    assert!(chn.contains("Number of channels          :12"), "{chn}");
+    for code in ["11HEAD0000H3AVXC", "11HEAD0000H3AARC", "11HEAD0000H3ACZC"] {
+        assert!(chn.contains(code), "{code}: {chn}");
+    }
+    let mme = std::fs::read_to_string(d.join("OUT.mme")).unwrap();
+    assert!(
+        mme.contains("Prüfstand Süd") && mme.contains("Data source                 :calculation")
+    );
+    let ch1 = std::fs::read_to_string(d.join("Channel/OUT.001")).unwrap();
+    assert!(ch1.contains("Unit                        :rad/s\n"));
+    // Values print so they read back to the same f64: the first ω_x equals the CSV's.
+    let first: f64 = ch1
+        .lines()
+        .find(|l| !l.contains(':'))
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(first.to_bits(), kin[0][1].to_bits());
+}
+
+#[test]
+fn bad_tests_are_refused_naming_the_channel_file_and_line_or_key() {
+    let d = tmp("bad");
+    type Edit = Box<dyn Fn(&str, Vec<u8>) -> Vec<u8>>;
+    let on = |file: &'static str, f: fn(String) -> String| -> Edit {
+        Box::new(move |rel: &str, bytes: Vec<u8>| {
+            if rel.ends_with(file) {
+                f(String::from_utf8(bytes).unwrap()).into_bytes()
+            } else {
+                bytes
+            }
+        })
+    };
+    let cases: Vec<(&str, Edit, Vec<&str>)> = vec![
+        (
+            "corrupt value",
+            on("DUMMY.003", |t| t.replacen("\n0.", "\n0.1x", 1)),
+            vec!["DUMMY.003: line 13", "cannot read \"0.1x"],
+        ),
+        (
+            "missing channel",
+            on("DUMMY.chn", |t| {
+                t.replace("11HEADCZ00H3ACYA", "11HEADCZ00H3FOYA")
+            }),
+            vec![
+                "array column \"11HEADCZ00H3ACYA\"",
+                "no channel of the test matches",
+            ],
+        ),
+        (
+            "not an acceleration",
+            on("DUMMY.005", |t| t.replace(":m / s2\n", ":deg/s\n")),
+            vec![
+                "DUMMY.005: line 6, key \"Unit\"",
+                "angular velocity, not an acceleration",
+            ],
+        ),
+        (
+            "different sampling",
+            on("DUMMY.007", |t| {
+                t.lines()
+                    .map(|l| {
+                        if l.starts_with("Sampling interval") {
+                            "Sampling interval           :0.0001".to_owned()
+                        } else {
+                            l.to_owned()
+                        }
+                    })
+                    .collect::<Vec<_>>()
+                    .join("\n")
+            }),
+            vec!["DUMMY.007: line 2, key \"Sampling interval\"", "must share"],
+        ),
+        (
+            "NOVALUE inside",
+            on("DUMMY.002", |t| {
+                t.replacen("\n0.035960\n", "\nNOVALUE\n", 1)
+            }),
+            vec!["DUMMY.002: line 13: NOVALUE inside the record"],
+        ),
+        (
+            "sample count",
+            on("DUMMY.004", |t| {
+                t.replace(
+                    "Number of samples           :1201",
+                    "Number of samples           :1200",
+                )
+            }),
+            vec![
+                "DUMMY.004: line",
+                "key \"Number of samples\"",
+                "1200 samples, the file has 1201",
+            ],
+        ),
+    ];
+    for (what, edit, want) in cases {
+        let case = d.join(what.replace(' ', "-"));
+        std::fs::create_dir_all(&case).unwrap();
+        let test = copy_test(&case, edit);
+        let out = case.join("k.csv");
+        let o = reconstruct(&iso_array(), &test, &out, &[]);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{what}: {e}");
+        assert_eq!(e.lines().count(), 1, "{what}: {e}");
+        for w in want {
+            assert!(e.contains(w), "{what}: want {w:?} in {e}");
+        }
+        assert!(!out.exists(), "{what}");
+    }
+    // An output that would replace the input test's .mme is refused before anything is read.
+    let test = copy_test(&d.join("same"), |_, b| b);
+    let o = reconstruct(&iso_array(), &test, &test.join("DUMMY.mme"), &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("refusing to overwrite"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+/// Windows-1252 encoding of the few non-ASCII characters the fixture has (the test crate has
+/// no encoding dependency).
+mod encoding_lite {
+    pub fn to_windows_1252(text: &str) -> (Vec<u8>, (), bool) {
+        let mut out = Vec::new();
+        let mut bad = false;
+        for c in text.chars() {
+            match c as u32 {
+                0..=0x7F | 0xA0..=0xFF => out.push(c as u32 as u8),
+                _ => bad = true,
+            }
+        }
+        (out, (), bad)
+    }
+}
