@@ -1211,3 +1211,65 @@ pub fn write_test(
     }
     result
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn units_as_tools_write_them() {
+        for u in [
+            "m/s**2", "m/s^2", "m/s2", "m / s2", "M/S**2", "m/sec^2", "m/s²",
+        ] {
+            assert_eq!(unit(u), Some((Dimension::Acceleration, 1.0)), "{u}");
+        }
+        for u in ["g", "g0", "gn", "G"] {
+            assert_eq!(unit(u), Some((Dimension::Acceleration, 9.80665)), "{u}");
+        }
+        assert_eq!(unit("rad/s"), Some((Dimension::AngularVelocity, 1.0)));
+        let deg = std::f64::consts::PI / 180.0;
+        assert_eq!(unit("deg/s"), Some((Dimension::AngularVelocity, deg)));
+        assert_eq!(unit("°/s"), Some((Dimension::AngularVelocity, deg)));
+        for u in ["rad/s**2", "rad/s^2", "rad / s2"] {
+            assert_eq!(unit(u), Some((Dimension::AngularAcceleration, 1.0)), "{u}");
+        }
+        assert_eq!(
+            unit("deg/s**2"),
+            Some((Dimension::AngularAcceleration, deg))
+        );
+        assert_eq!(unit("N"), None);
+        assert_eq!(unit(""), None);
+    }
+
+    #[test]
+    fn keys_and_data_lines() {
+        let text = "Channel code   :11HEAD0000H3ACXA\r\nUnit :m/s**2\r\n\r\nComment : a : b\r\n0.5\r\nNOVALUE\r\n";
+        let (keys, data) = parse_keys(text, true);
+        assert_eq!(keys.len(), 3);
+        assert_eq!(keys[0].value, "11HEAD0000H3ACXA");
+        assert_eq!(keys[2].key, "Comment");
+        assert_eq!(keys[2].value, "a : b");
+        assert_eq!(keys[2].line, 4);
+        assert_eq!(data, Some(5));
+        assert_eq!(find(&keys, "channel   CODE").unwrap().line, 1);
+    }
+
+    #[test]
+    fn windows_1252_and_bom() {
+        assert_eq!(decode(b"Lab :Pr\xfcfstand"), "Lab :Prüfstand");
+        assert_eq!(decode(b"\xEF\xBB\xBFLab :x"), "Lab :x");
+        assert_eq!(decode("Lab :Süd".as_bytes()), "Lab :Süd");
+        // 0x80 is the euro sign in Windows-1252 (undefined in ISO-8859-1).
+        assert_eq!(decode(b"Cost :\x80"), "Cost :€");
+    }
+
+    #[test]
+    fn wildcards_match_one_code() {
+        assert!(code_matches("??HEAD0000??AVX?", "11HEAD0000H3AVXA"));
+        assert!(code_matches("11head0000h3avxa", "11HEAD0000H3AVXA"));
+        assert!(!code_matches("??HEAD0000??AVX", "11HEAD0000H3AVXA"));
+        assert!(!code_matches("??HEAD0000??AVY?", "11HEAD0000H3AVXA"));
+        assert_eq!(class_letter(Some(180)), 'C');
+        assert_eq!(class_letter(None), '0');
+    }
+}

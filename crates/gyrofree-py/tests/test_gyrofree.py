@@ -289,3 +289,37 @@ def test_diagnostics_flag_a_wrong_array_file():
     assert not diag["rigid"] and diag["figure"] > diag["figure_limit"], diag
     assert len(diag["warnings"]) == 1 and "does not fit a rigid motion" in diag["warnings"][0]
     assert bad.quality[diag["worst_index"]] > 1.0
+
+
+def test_iso_mme_output_reads_back_in_the_peer_library(tmp_path):
+    # gyrofree's ISO-MME output (folder and zip) read by pyisomme, an independent reader: its
+    # AV, AA and AC channels equal gyrofree's CSV output of the same record.
+    import pyisomme
+    array = FIXTURES / "isomme" / "dummy-head-array.json"
+    data = FIXTURES / "isomme" / "dummy-head"
+    csv = tmp_path / "k.csv"
+    subprocess.run([cli(), "reconstruct", "--array", str(array), "--data", str(data), "--out", str(csv),
+                    "--output-cfc", "180"], check=True, capture_output=True)
+    header, rows = read_csv(csv)
+    col = {name: rows[:, i] for i, name in enumerate(header)}
+    for out in [tmp_path / "OUT.mme", tmp_path / "zipped" / "OUT.zip"]:
+        out.parent.mkdir(exist_ok=True)
+        subprocess.run([cli(), "reconstruct", "--array", str(array), "--data", str(data), "--out", str(out),
+                        "--output-cfc", "180"], check=True, capture_output=True)
+        test = pyisomme.Isomme().read(out)
+        assert len(test.channels) == 12
+        seen = set()
+        for ch in test.channels:
+            code = str(ch.code)
+            assert code.startswith("11HEAD0000H3") and code.endswith("C"), code
+            quantity = {"AV": "omega", "AA": "alpha", "AC": "acc"}[code[12:14]]
+            direction = code[14]
+            values = ch.data.to_numpy().ravel()
+            if direction == "R":
+                want = np.linalg.norm(np.column_stack([col[f"{quantity}_{a}"] for a in "xyz"]), axis=1)
+            else:
+                want = col[f"{quantity}_{direction.lower()}"]
+            np.testing.assert_allclose(values, want, rtol=1e-14, atol=1e-14 * np.abs(want).max())
+            np.testing.assert_allclose(ch.data.index.to_numpy(), col["t"], rtol=0, atol=1e-15)
+            seen.add(code[12:15])
+        assert len(seen) == 12

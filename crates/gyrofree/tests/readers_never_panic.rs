@@ -1,4 +1,5 @@
-//! Every reader, on valid files mutated (truncated, bytes flipped, lines duplicated or deleted,
+//! Every reader (the ISO-MME test's files one at a time, and its archive, among them), on valid
+//! files mutated (truncated, bytes flipped, lines duplicated or deleted,
 //! huge numbers and long fields inserted) and on arbitrary bytes, returns a value or an error
 //! that names the file — it never panics. The number of cases per reader is
 //! `GYROFREE_PROPTEST_CASES` (default 256: under a second in CI); set it higher for a longer search.
@@ -119,6 +120,44 @@ fn check<T, E: std::fmt::Display>(
     Ok(())
 }
 
+/// The fixture ISO-MME test copied into a fresh folder `fuzz-test` with file `which` (0: the
+/// .mme, 1: the .chn, 2…: a channel file) replaced by `bytes`; `read` gets the folder, and its
+/// error must name the test's folder.
+fn check_test<T, E: std::fmt::Display>(
+    which: usize,
+    bytes: &[u8],
+    read: impl FnOnce(&Path) -> Result<T, E>,
+) -> Result<(), TestCaseError> {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/isomme/dummy-head");
+    let dir = tempfile::tempdir().unwrap();
+    let dst = dir.path().join("fuzz-test");
+    std::fs::create_dir_all(dst.join("Channel")).unwrap();
+    let mut files = vec!["DUMMY.mme".to_owned(), "Channel/DUMMY.chn".to_owned()];
+    files.extend((1..=9).map(|i| format!("Channel/DUMMY.{i:03}")));
+    for (i, f) in files.iter().enumerate() {
+        if i == which % files.len() {
+            std::fs::write(dst.join(f), bytes).unwrap();
+        } else {
+            std::fs::copy(src.join(f), dst.join(f)).unwrap();
+        }
+    }
+    if let Err(e) = read(&dst) {
+        let msg = e.to_string();
+        prop_assert!(
+            msg.contains("fuzz-test"),
+            "error does not name the test: {msg}"
+        );
+        prop_assert!(msg.len() < 2000, "message of {} bytes", msg.len());
+    }
+    Ok(())
+}
+
+fn iso_array() -> ArrayGeometry {
+    let p =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/isomme/dummy-head-array.json");
+    gyrofree_io::read_array(&p).unwrap()
+}
+
 fn array() -> ArrayGeometry {
     gyrofree::builtin::array()
 }
@@ -222,6 +261,34 @@ proptest! {
     #[test]
     fn vtk_reader(bytes in prop_oneof![file_from(VTK.to_vec()), file_from(VTK_GRID.to_vec())]) {
         check("fuzz.vtk", &bytes, gyrofree_mesh::read_mesh)?;
+    }
+
+    #[test]
+    fn isomme_reader(
+        which in 0usize..11,
+        bytes in prop_oneof![
+            file_from(fixture("isomme/dummy-head/DUMMY.mme")),
+            file_from(fixture("isomme/dummy-head/Channel/DUMMY.chn")),
+            file_from(fixture("isomme/dummy-head/Channel/DUMMY.004")),
+        ],
+    ) {
+        check_test(which, &bytes, |p| gyrofree_io::read_data(p, &iso_array()))?;
+        check_test(which, &bytes, gyrofree_io::read_series)?;
+    }
+
+    #[test]
+    fn isomme_zip_reader(bytes in file_from(fixture("isomme/dummy-head.zip"))) {
+        check("fuzz-test.zip", &bytes, |p| gyrofree_io::read_data(p, &iso_array()))?;
+    }
+
+    #[test]
+    fn isomme_key_parser(bytes in prop::collection::vec(any::<u8>(), 0..4096)) {
+        let text = gyrofree_io::isomme::decode(&bytes);
+        let (keys, data) = gyrofree_io::isomme::parse_keys(&text, true);
+        let lines = text.split('\n').count();
+        prop_assert!(keys.iter().all(|e| e.line >= 1 && e.line <= lines));
+        prop_assert!(data.is_none_or(|l| l >= 1 && l <= lines));
+        let _ = gyrofree_io::isomme::unit(&text);
     }
 
     #[test]

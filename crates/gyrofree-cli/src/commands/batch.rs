@@ -45,15 +45,23 @@ struct Row {
     error: Option<String>,
 }
 
-/// The inputs: files as given, folders expanded to their *.csv files sorted by name.
+/// The inputs: files as given; a folder that is an ISO-MME test (one `.mme` in it) as one record;
+/// other folders expanded to their `*.csv` files, ISO-MME `.mme`/`.zip` files and test
+/// sub-folders, sorted by name.
 fn expand(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, CliError> {
     let mut out = Vec::new();
     for p in inputs {
-        if p.is_dir() {
+        if p.is_dir() && gyrofree_io::isomme::mme_path(p).is_none() {
+            let ext_is =
+                |f: &Path, e: &str| f.extension().is_some_and(|x| x.eq_ignore_ascii_case(e));
             let mut files: Vec<PathBuf> = std::fs::read_dir(p)
                 .map_err(|e| gyrofree_io::Error::io(p, &e))?
                 .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|f| f.extension().is_some_and(|x| x.eq_ignore_ascii_case("csv")))
+                .filter(|f| {
+                    ext_is(f, "csv")
+                        || (f.is_dir() && gyrofree_io::isomme::mme_path(f).is_some())
+                        || (!f.is_dir() && (ext_is(f, "mme") || ext_is(f, "zip")))
+                })
                 .collect();
             files.sort();
             out.extend(files);
@@ -117,9 +125,18 @@ fn process(
         ];
         row.sign_margin = kin.sign_margin;
         if let Some(dir) = kin_out {
-            let name = path
-                .file_name()
-                .map_or_else(|| "record.csv".into(), |n| n.to_owned());
+            // A CSV record keeps its name; an ISO-MME test becomes TEST.csv.
+            let name: std::ffi::OsString = if gyrofree_io::isomme::is_test(path) {
+                let stem = path
+                    .file_stem()
+                    .map_or_else(|| "record".into(), |n| n.to_owned());
+                let mut n = stem;
+                n.push(".csv");
+                n
+            } else {
+                path.file_name()
+                    .map_or_else(|| "record.csv".into(), |n| n.to_owned())
+            };
             let mut k = kin;
             k.quality = None;
             write_kinematics(&dir.join(name), &k)?;
