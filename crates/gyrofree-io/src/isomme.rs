@@ -210,8 +210,10 @@ pub struct Channel {
     pub t0: f64,
     /// Sampling interval, s.
     pub dt: f64,
-    /// The values as written (`None` for NOVALUE), in the channel's unit.
-    pub values: Vec<Option<f64>>,
+    /// The values as written, in the channel's unit (NaN for NOVALUE).
+    pub values: Vec<f64>,
+    /// The line of the first NOVALUE, if any.
+    pub missing: Option<usize>,
     /// The file, for messages.
     pub file: PathBuf,
     /// The line of the first value.
@@ -569,6 +571,12 @@ impl Test {
     /// first sample`, `Sampling interval`, `Number of samples`), or a sample count that differs
     /// from the header's.
     pub fn read_channel(&mut self, index: usize) -> Result<Channel, Error> {
+        let (file, code, bytes) = self.channel_bytes(index)?;
+        parse_channel(file, &code, &bytes)
+    }
+
+    /// The file (as shown in messages), the `.chn` code and the bytes of channel `index`.
+    fn channel_bytes(&mut self, index: usize) -> Result<(PathBuf, String, Vec<u8>), Error> {
         let entry = self.channels[index].clone();
         let name = self.channel_file(entry.number).ok_or_else(|| {
             format_err(
@@ -580,125 +588,8 @@ impl Test {
             )
         })?;
         let file = self.shown(&name);
-        let text = decode(&self.read_file(&name)?);
-        let (header, data_line) = parse_keys(&text, true);
-        let key = |k: &str| find(&header, k);
-        let number = |k: &str| -> Result<Option<f64>, Error> {
-            key(k)
-                .filter(|e| !e.value.eq_ignore_ascii_case("novalue"))
-                .map(|e| {
-                    e.value
-                        .trim_start_matches(':')
-                        .trim()
-                        .parse::<f64>()
-                        .ok()
-                        .filter(|v| v.is_finite())
-                        .ok_or_else(|| {
-                            mme_err(
-                                &file,
-                                e.line,
-                                Some(k),
-                                format!("cannot read {} as a number", quote(&e.value)),
-                            )
-                        })
-                })
-                .transpose()
-        };
-        let code = key("Channel code").map_or(entry.code.clone(), |e| e.value.clone());
-        let unit = key("Unit").map_or(String::new(), |e| e.value.clone());
-        let reference = key("Reference channel")
-            .map(|e| e.value.clone())
-            .filter(|v| {
-                !v.eq_ignore_ascii_case("implicit")
-                    && !v.is_empty()
-                    && !v.eq_ignore_ascii_case("novalue")
-            });
-        let t0 = number("Time of first sample")?;
-        let dt = number("Sampling interval")?;
-        let (t0, dt) = match (t0, dt, &reference) {
-            (Some(t0), Some(dt), _) if dt > 0.0 => (t0, dt),
-            (_, Some(dt), None) if dt <= 0.0 => {
-                let e = key("Sampling interval").map_or(0, |e| e.line);
-                return Err(mme_err(
-                    &file,
-                    e,
-                    Some("Sampling interval"),
-                    format!("{dt} is not positive"),
-                ));
-            }
-            (_, _, Some(_)) => (f64::NAN, f64::NAN),
-            _ => {
-                let missing = if t0.is_none() {
-                    "Time of first sample"
-                } else {
-                    "Sampling interval"
-                };
-                return Err(mme_err(
-                    &file,
-                    1,
-                    Some(missing),
-                    "missing key (needed for implicit times)",
-                ));
-            }
-        };
-        let first_line = data_line.unwrap_or(text.split('\n').count() + 1);
-        let mut values = Vec::new();
-        if data_line.is_some() {
-            for (i, line) in text.split('\n').enumerate().skip(first_line - 1) {
-                let v = line.strip_suffix('\r').unwrap_or(line).trim();
-                if v.is_empty() {
-                    continue;
-                }
-                if v.eq_ignore_ascii_case("novalue") {
-                    values.push(None);
-                    continue;
-                }
-                let x = parse_fast(v.as_bytes())
-                    .or_else(|| v.parse::<f64>().ok())
-                    .filter(|x| x.is_finite())
-                    .ok_or_else(|| {
-                        mme_err(
-                            &file,
-                            i + 1,
-                            None,
-                            format!("cannot read {} as a number", quote(v)),
-                        )
-                    })?;
-                values.push(Some(x));
-            }
-        }
-        if let Some(n) = key("Number of samples") {
-            let want: usize = n.value.trim().parse().map_err(|_| {
-                mme_err(
-                    &file,
-                    n.line,
-                    Some("Number of samples"),
-                    format!("cannot read {}", quote(&n.value)),
-                )
-            })?;
-            if want != values.len() {
-                return Err(mme_err(
-                    &file,
-                    n.line,
-                    Some("Number of samples"),
-                    format!(
-                        "the header says {want} samples, the file has {}",
-                        values.len()
-                    ),
-                ));
-            }
-        }
-        Ok(Channel {
-            code,
-            header,
-            unit,
-            t0,
-            dt,
-            values,
-            file,
-            first_line,
-            reference,
-        })
+        let bytes = self.read_file(&name)?;
+        Ok((file, entry.code, bytes))
     }
 
     /// The index in [`Test::channels`] of the one channel matching `pattern` (a 16-character
@@ -724,6 +615,164 @@ impl Test {
             )),
         }
     }
+}
+
+/// Parses a channel file: the header's `Key :Value` lines up to the first line without `:`,
+/// then one value per line (bytes parsed directly: values are ASCII).
+fn parse_channel(file: PathBuf, chn_code: &str, bytes: &[u8]) -> Result<Channel, Error> {
+    // The header: lines up to the first non-blank line without ':'.
+    let mut header_end = bytes.len();
+    let mut data_line = None;
+    let mut pos = 0;
+    let mut line_no = 0;
+    while pos < bytes.len() {
+        let end = bytes[pos..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(bytes.len(), |e| pos + e);
+        line_no += 1;
+        let line = &bytes[pos..end];
+        let blank = line.iter().all(u8::is_ascii_whitespace);
+        if !blank && !line.contains(&b':') {
+            header_end = pos;
+            data_line = Some(line_no);
+            break;
+        }
+        pos = end + 1;
+    }
+    let header_text = decode(&bytes[..header_end.min(bytes.len())]);
+    let (header, _) = parse_keys(&header_text, false);
+    let key = |k: &str| find(&header, k);
+    let number = |k: &str| -> Result<Option<f64>, Error> {
+        key(k)
+            .filter(|e| !e.value.eq_ignore_ascii_case("novalue"))
+            .map(|e| {
+                e.value
+                    .trim_start_matches(':')
+                    .trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| {
+                        mme_err(
+                            &file,
+                            e.line,
+                            Some(k),
+                            format!("cannot read {} as a number", quote(&e.value)),
+                        )
+                    })
+            })
+            .transpose()
+    };
+    let code = key("Channel code").map_or(chn_code.to_owned(), |e| e.value.clone());
+    let unit = key("Unit").map_or(String::new(), |e| e.value.clone());
+    let reference = key("Reference channel")
+        .map(|e| e.value.clone())
+        .filter(|v| {
+            !v.eq_ignore_ascii_case("implicit")
+                && !v.is_empty()
+                && !v.eq_ignore_ascii_case("novalue")
+        });
+    let t0 = number("Time of first sample")?;
+    let dt = number("Sampling interval")?;
+    let (t0, dt) = match (t0, dt, &reference) {
+        (Some(t0), Some(dt), _) if dt > 0.0 => (t0, dt),
+        (_, Some(dt), None) if dt <= 0.0 => {
+            let e = key("Sampling interval").map_or(0, |e| e.line);
+            return Err(mme_err(
+                &file,
+                e,
+                Some("Sampling interval"),
+                format!("{dt} is not positive"),
+            ));
+        }
+        (_, _, Some(_)) => (f64::NAN, f64::NAN),
+        _ => {
+            let missing = if t0.is_none() {
+                "Time of first sample"
+            } else {
+                "Sampling interval"
+            };
+            return Err(mme_err(
+                &file,
+                1,
+                Some(missing),
+                "missing key (needed for implicit times)",
+            ));
+        }
+    };
+    let expected = key("Number of samples")
+        .map(|n| {
+            n.value.trim().parse::<usize>().map_err(|_| {
+                mme_err(
+                    &file,
+                    n.line,
+                    Some("Number of samples"),
+                    format!("cannot read {}", quote(&n.value)),
+                )
+            })
+        })
+        .transpose()?;
+    let first_line = data_line.unwrap_or(line_no + 1);
+    let mut values = Vec::with_capacity(expected.unwrap_or(0).min(1 << 28));
+    let mut missing = None;
+    if data_line.is_some() {
+        let mut line = first_line;
+        for raw in bytes[header_end..].split(|&b| b == b'\n') {
+            let v = raw.trim_ascii();
+            if !v.is_empty() {
+                if let Some(x) = parse_fast(v) {
+                    values.push(x);
+                } else if v.eq_ignore_ascii_case(b"novalue") {
+                    missing.get_or_insert(line);
+                    values.push(f64::NAN);
+                } else {
+                    let x = std::str::from_utf8(v)
+                        .ok()
+                        .and_then(|s| s.parse::<f64>().ok())
+                        .filter(|x| x.is_finite())
+                        .ok_or_else(|| {
+                            mme_err(
+                                &file,
+                                line,
+                                None,
+                                format!(
+                                    "cannot read {} as a number",
+                                    quote(&String::from_utf8_lossy(v))
+                                ),
+                            )
+                        })?;
+                    values.push(x);
+                }
+            }
+            line += 1;
+        }
+    }
+    if let (Some(want), Some(n)) = (expected, key("Number of samples"))
+        && want != values.len()
+    {
+        return Err(mme_err(
+            &file,
+            n.line,
+            Some("Number of samples"),
+            format!(
+                "the header says {want} samples, the file has {}",
+                values.len()
+            ),
+        ));
+    }
+    Ok(Channel {
+        code,
+        header,
+        unit,
+        t0,
+        dt,
+        values,
+        missing,
+        file,
+        first_line,
+        reference,
+    })
 }
 
 /// `true` when `code` matches `pattern` (`?` any character, case ignored, same length).
@@ -755,20 +804,10 @@ fn si_values(ch: &Channel, want: Dimension) -> Result<Vec<f64>, Error> {
             format!("{} is {dim}, not {want}", quote(&ch.unit)),
         ));
     }
-    ch.values
-        .iter()
-        .enumerate()
-        .map(|(i, v)| {
-            v.map(|x| x * k).ok_or_else(|| {
-                mme_err(
-                    &ch.file,
-                    ch.first_line + i,
-                    None,
-                    "NOVALUE inside the record",
-                )
-            })
-        })
-        .collect()
+    if let Some(line) = ch.missing {
+        return Err(mme_err(&ch.file, line, None, "NOVALUE inside the record"));
+    }
+    Ok(ch.values.iter().map(|x| x * k).collect())
 }
 
 fn unit_line(ch: &Channel) -> usize {
@@ -776,8 +815,7 @@ fn unit_line(ch: &Channel) -> usize {
 }
 
 /// The times of a channel: `t0 + i·Δt`, or the named reference channel's values.
-fn times(test: &mut Test, ch: &Channel) -> Result<Vec<f64>, Error> {
-    let n = ch.values.len();
+fn times(test: &mut Test, ch: &Channel, n: usize) -> Result<Vec<f64>, Error> {
     match &ch.reference {
         None => Ok((0..n).map(|i| ch.t0 + i as f64 * ch.dt).collect()),
         Some(code) => {
@@ -829,27 +867,83 @@ pub fn read_data(path: &Path, geometry: &ArrayGeometry) -> Result<Readings, Erro
         })?;
         picked.push(i);
     }
-    let mut t: Vec<f64> = Vec::new();
-    let mut values: Vec<f64> = Vec::new();
-    let mut first: Option<Channel> = None;
-    let mut source = None;
+    // Channel files are read in order by this thread and parsed two at a time by others
+    // (at most three channels in memory), then merged sample-major.
+    let mut merged = Merged {
+        k,
+        values: Vec::new(),
+        first: None,
+    };
+    std::thread::scope(|scope| -> Result<(), Error> {
+        type Parsed = Result<(Channel, Vec<f64>), Error>;
+        let mut pending: std::collections::VecDeque<(
+            usize,
+            std::thread::ScopedJoinHandle<'_, Parsed>,
+        )> = std::collections::VecDeque::new();
+        let join = |h: std::thread::ScopedJoinHandle<'_, Parsed>| {
+            h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))
+        };
+        for (col, &i) in picked.iter().enumerate() {
+            let (file, code, bytes) = test.channel_bytes(i)?;
+            pending.push_back((
+                col,
+                scope.spawn(move || {
+                    let ch = parse_channel(file, &code, &bytes)?;
+                    let v = si_values(&ch, Dimension::Acceleration)?;
+                    Ok((ch, v))
+                }),
+            ));
+            if pending.len() >= 2
+                && let Some((c, h)) = pending.pop_front()
+            {
+                let (ch, v) = join(h)?;
+                merged.add(c, ch, &v)?;
+            }
+        }
+        while let Some((c, h)) = pending.pop_front() {
+            let (ch, v) = join(h)?;
+            merged.add(c, ch, &v)?;
+        }
+        Ok(())
+    })?;
+    let Merged { values, first, .. } = merged;
+    let first = first.ok_or_else(|| format_err(path, "the array reads no channel"))?;
+    let t = times(&mut test, &first, values.len() / k.max(1))?;
+    let source = Some(first.file.clone());
     let mut lines = LineMap::default();
-    for (col, &i) in picked.iter().enumerate() {
-        let ch = test.read_channel(i)?;
-        let v = si_values(&ch, Dimension::Acceleration)?;
-        match &first {
+    lines.push(0, first.first_line);
+    gyrofree_so3::SampleTimes::new(&t)
+        .map_err(|e| format_err(source.as_deref().unwrap_or(path), format!("times: {e}")))?;
+    Ok(Readings {
+        t,
+        values,
+        channels: k,
+        source,
+        lines,
+    })
+}
+
+/// Channels merged into sample-major values, checked against the first one merged.
+struct Merged {
+    k: usize,
+    values: Vec<f64>,
+    /// The first channel merged (its values dropped).
+    first: Option<Channel>,
+}
+
+impl Merged {
+    fn add(&mut self, col: usize, ch: Channel, v: &[f64]) -> Result<(), Error> {
+        let k = self.k;
+        match &self.first {
             None => {
-                t = times(&mut test, &ch)?;
-                values = vec![0.0; v.len() * k];
-                source = Some(ch.file.clone());
-                lines.push(0, ch.first_line);
-                first = Some(Channel {
+                self.values = vec![0.0; v.len() * k];
+                self.first = Some(Channel {
                     values: Vec::new(),
                     ..ch.clone()
                 });
             }
             Some(f) => {
-                let n0 = values.len() / k.max(1);
+                let n0 = self.values.len() / k.max(1);
                 let differ = if v.len() != n0 {
                     Some((
                         "Number of samples",
@@ -887,18 +981,10 @@ pub fn read_data(path: &Path, geometry: &ArrayGeometry) -> Result<Readings, Erro
             }
         }
         for (s, x) in v.iter().enumerate() {
-            values[s * k + col] = *x;
+            self.values[s * k + col] = *x;
         }
+        Ok(())
     }
-    gyrofree_so3::SampleTimes::new(&t)
-        .map_err(|e| format_err(source.as_deref().unwrap_or(path), format!("times: {e}")))?;
-    Ok(Readings {
-        t,
-        values,
-        channels: k,
-        source,
-        lines,
-    })
 }
 
 fn same(a: f64, b: f64, tol: f64) -> bool {
@@ -939,7 +1025,7 @@ pub fn read_series(path: &Path) -> Result<gyrofree::Series, Error> {
             let v = si_values(&ch, dim)?;
             match &reference {
                 None => {
-                    series.t = times(&mut test, &ch)?;
+                    series.t = times(&mut test, &ch, v.len())?;
                     reference = Some(Channel {
                         values: Vec::new(),
                         ..ch.clone()
@@ -1271,5 +1357,38 @@ mod tests {
         assert!(!code_matches("??HEAD0000??AVY?", "11HEAD0000H3AVXA"));
         assert_eq!(class_letter(Some(180)), 'C');
         assert_eq!(class_letter(None), '0');
+    }
+
+    #[test]
+    fn explicit_times_from_the_reference_channel() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        std::fs::create_dir_all(d.join("channel")).unwrap();
+        std::fs::write(d.join("T.mme"), "Test number :T\n").unwrap();
+        std::fs::write(
+            d.join("channel/T.chn"),
+            "Number of channels :2\nName of channel 001 :11HEAD0000H3ACXA / x\nName of channel 002 :11TIME0000000000 / time\n",
+        )
+        .unwrap();
+        std::fs::write(
+            d.join("channel/t.001"),
+            "Channel code :11HEAD0000H3ACXA\r\nUnit :g\r\nReference channel :11TIME0000000000\r\nNumber of samples :3\r\n1\r\n2\r\n-3.5\r\n",
+        )
+        .unwrap();
+        std::fs::write(
+            d.join("channel/T.002"),
+            "Channel code :11TIME0000000000\nUnit :ms\nTime of first sample :0\nSampling interval :1\n0\n0.5\n2\n",
+        )
+        .unwrap();
+        let mut test = Test::open(d).unwrap();
+        assert_eq!(test.channels.len(), 2);
+        let ch = test.read_channel(0).unwrap();
+        assert_eq!(ch.reference.as_deref(), Some("11TIME0000000000"));
+        let t = times(&mut test, &ch, 3).unwrap();
+        assert_eq!(t, vec![0.0, 0.5e-3, 2e-3]);
+        assert_eq!(
+            si_values(&ch, Dimension::Acceleration).unwrap()[2],
+            -3.5 * 9.80665
+        );
     }
 }
