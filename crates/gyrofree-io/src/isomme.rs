@@ -717,8 +717,7 @@ fn parse_channel(file: PathBuf, chn_code: &str, bytes: &[u8]) -> Result<Channel,
     let mut values = Vec::with_capacity(expected.unwrap_or(0).min(1 << 28));
     let mut missing = None;
     if data_line.is_some() {
-        let mut line = first_line;
-        for raw in bytes[header_end..].split(|&b| b == b'\n') {
+        for (line, raw) in (first_line..).zip(bytes[header_end..].split(|&b| b == b'\n')) {
             let v = raw.trim_ascii();
             if !v.is_empty() {
                 if let Some(x) = parse_fast(v) {
@@ -745,7 +744,6 @@ fn parse_channel(file: PathBuf, chn_code: &str, bytes: &[u8]) -> Result<Channel,
                     values.push(x);
                 }
             }
-            line += 1;
         }
     }
     if let (Some(want), Some(n)) = (expected, key("Number of samples"))
