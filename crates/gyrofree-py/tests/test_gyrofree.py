@@ -323,3 +323,18 @@ def test_iso_mme_output_reads_back_in_the_peer_library(tmp_path):
             np.testing.assert_allclose(ch.data.index.to_numpy(), col["t"], rtol=0, atol=1e-15)
             seen.add(code[12:15])
         assert len(seen) == 12
+
+
+def test_read_data_takes_an_iso_mme_test():
+    # The pyisomme-written fixture as folder and zip: the same (t, m) as its values in CSV, m in
+    # the array's unit (m/s² here), to round-off of the implicit times.
+    iso = gf.Array.from_json(FIXTURES / "isomme" / "dummy-head-array.json")
+    csv = gf.Array.from_json(FIXTURES / "arrays" / "nine-accelerometer-3222.json")
+    t_csv, m_csv = gf.read_data(csv, FIXTURES / "isomme" / "dummy-head.csv")
+    for data in [FIXTURES / "isomme" / "dummy-head", FIXTURES / "isomme" / "dummy-head.zip"]:
+        t, m = gf.read_data(iso, data)
+        assert m.shape == m_csv.shape
+        np.testing.assert_array_equal(m, m_csv)
+        np.testing.assert_allclose(t, t_csv, rtol=0, atol=1e-15)
+        kin = gf.reconstruct(iso, t, m)
+        assert kin.diagnostics["warnings"] == []
