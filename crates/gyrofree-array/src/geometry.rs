@@ -25,6 +25,12 @@ pub struct SensorSpec {
     /// Optional per-axis positions (one per axis), for offsets inside a package.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub axis_positions: Option<Vec<[f64; 3]>>,
+    /// Optional per-axis gain (one per axis, default 1): reading used = (raw − offset) / gain.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gain: Option<Vec<f64>>,
+    /// Optional per-axis offset (one per axis, default 0), in the array's acceleration unit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub offset: Option<Vec<f64>>,
 }
 
 /// The array file (FORMATS.md), as written. Unknown fields are an error.
@@ -62,6 +68,10 @@ pub struct Channel {
     pub position: Vec3,
     /// Unit sensing direction, body frame.
     pub direction: Vec3,
+    /// Gain of the channel (1 for an ideal one): reading used = (raw − offset) / gain.
+    pub gain: f64,
+    /// Offset of the channel, m/s² (0 for an ideal one).
+    pub offset: f64,
 }
 
 /// A validated array geometry in SI units.
@@ -159,6 +169,29 @@ impl ArrayGeometry {
                     axes: s.axes.len(),
                 });
             }
+            for (what, v) in [("gain", &s.gain), ("offset", &s.offset)] {
+                if let Some(v) = v {
+                    if v.len() != s.axes.len() {
+                        return Err(ArrayError::CountMismatch {
+                            sensor: path,
+                            what,
+                            found: v.len(),
+                            axes: s.axes.len(),
+                        });
+                    }
+                    if let Some(i) = v
+                        .iter()
+                        .position(|x| !x.is_finite() || (what == "gain" && *x <= 0.0))
+                    {
+                        return Err(ArrayError::NonFinite {
+                            field: format!(
+                                "{path}.{what}[{i}] = {} (a gain must be finite and positive, an offset finite)",
+                                v[i]
+                            ),
+                        });
+                    }
+                }
+            }
             for (ai, axis) in s.axes.iter().enumerate() {
                 let d = finite3(axis, || format!("{path}.axes[{ai}]"))?;
                 let norm = d.norm();
@@ -191,6 +224,8 @@ impl ArrayGeometry {
                     column: col,
                     position: p,
                     direction: d / norm,
+                    gain: s.gain.as_ref().map_or(1.0, |g| g[ai]),
+                    offset: s.offset.as_ref().map_or(0.0, |o| o[ai]) * acceleration_scale,
                 });
             }
         }
@@ -218,6 +253,8 @@ impl ArrayGeometry {
                 .iter()
                 .chain(c.direction.iter())
                 .any(|x| !x.is_finite())
+                || !c.offset.is_finite()
+                || !(c.gain.is_finite() && c.gain > 0.0)
             {
                 return Err(ArrayError::NonFinite {
                     field: format!("channels[{i}]"),
@@ -255,6 +292,8 @@ impl ArrayGeometry {
                     column: format!("s{i}_{c}"),
                     position: *p,
                     direction: n.column(a).into_owned(),
+                    gain: 1.0,
+                    offset: 0.0,
                 });
             }
         }
@@ -271,6 +310,42 @@ impl ArrayGeometry {
     #[must_use]
     pub fn columns(&self) -> Vec<&str> {
         self.channels.iter().map(|c| c.column.as_str()).collect()
+    }
+
+    /// `true` when some channel has a gain other than 1 or an offset other than 0.
+    #[must_use]
+    pub fn is_calibrated(&self) -> bool {
+        self.channels
+            .iter()
+            .any(|c| c.gain != 1.0 || c.offset != 0.0)
+    }
+
+    /// Applies the channels' gains and offsets to raw readings in m/s² (sample-major, one value
+    /// per channel): `reading = (raw − offset) / gain`. Does nothing for an uncalibrated array.
+    pub fn calibrate_readings(&self, values: &mut [f64]) {
+        if !self.is_calibrated() || self.channels.is_empty() {
+            return;
+        }
+        let k = self.channels.len();
+        for row in values.chunks_exact_mut(k) {
+            for (v, c) in row.iter_mut().zip(&self.channels) {
+                *v = (*v - c.offset) / c.gain;
+            }
+        }
+    }
+
+    /// The inverse of [`ArrayGeometry::calibrate_readings`]: what a calibrated array's sensors
+    /// read raw, `raw = gain · reading + offset` (the simulator's readings made raw).
+    pub fn uncalibrate_readings(&self, values: &mut [f64]) {
+        if !self.is_calibrated() || self.channels.is_empty() {
+            return;
+        }
+        let k = self.channels.len();
+        for row in values.chunks_exact_mut(k) {
+            for (v, c) in row.iter_mut().zip(&self.channels) {
+                *v = *v * c.gain + c.offset;
+            }
+        }
     }
 
     /// Number of channels.
@@ -309,6 +384,8 @@ impl ArrayGeometry {
                         axes: vec![],
                         columns: Some(vec![]),
                         axis_positions: Some(vec![]),
+                        gain: Some(vec![]),
+                        offset: Some(vec![]),
                     });
                     sensors.len() - 1
                 }
@@ -321,12 +398,27 @@ impl ArrayGeometry {
             if let Some(ap) = s.axis_positions.as_mut() {
                 ap.push(c.position.into());
             }
+            if let Some(g) = s.gain.as_mut() {
+                g.push(c.gain);
+            }
+            if let Some(o) = s.offset.as_mut() {
+                o.push(c.offset / self.acceleration_scale);
+            }
         }
         for s in &mut sensors {
             if let Some(ap) = &s.axis_positions
                 && ap.iter().all(|p| *p == s.position)
             {
                 s.axis_positions = None;
+            }
+            if s.gain.as_ref().is_some_and(|g| g.iter().all(|&x| x == 1.0)) {
+                s.gain = None;
+            }
+            if s.offset
+                .as_ref()
+                .is_some_and(|o| o.iter().all(|&x| x == 0.0))
+            {
+                s.offset = None;
             }
         }
         let a = &self.anatomical_from_body;

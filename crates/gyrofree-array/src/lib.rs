@@ -15,6 +15,7 @@
 //! - [`Readings`]: a record of channel readings (times, values, source file);
 //! - [`Observability`]: which parts an incomplete array (a 3-2-2-2 package, say) determines.
 
+pub mod calibrate;
 mod error;
 pub mod field;
 mod geometry;

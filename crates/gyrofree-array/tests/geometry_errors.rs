@@ -196,6 +196,8 @@ fn file_errors_name_the_field() {
         column: "c".into(),
         position: Vec3::new(f64::NAN, 0.0, 0.0),
         direction: Vec3::x(),
+        gain: 1.0,
+        offset: 0.0,
     };
     assert!(matches!(
         ArrayGeometry::from_channels("x", vec![bad], Vec3::zeros()),

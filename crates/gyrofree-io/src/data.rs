@@ -444,11 +444,15 @@ fn parse_blocks<R: std::io::Read>(
         next_line += block_lines;
         buf.drain(..end);
     }
+    // The array's per-channel gains and offsets (FORMATS.md), when it has any.
+    geometry.calibrate_readings(&mut out.values);
     Ok(out)
 }
 
 /// Writes a data CSV (`t`, then one column per channel in the array's `acceleration_unit`, then
-/// `clipped`: 1 where any channel of the sample saturated) atomically.
+/// `clipped`: 1 where any channel of the sample saturated) atomically. `values_si` are readings
+/// as used (m/s²); for an array with gains and offsets the file holds them raw,
+/// `gain · reading + offset`, as its sensors would read them.
 ///
 /// # Errors
 /// [`Error::NonFinite`] naming the line of the first non-finite time or reading (nothing is
@@ -479,6 +483,17 @@ pub fn stage_data(
 ) -> Result<(), Error> {
     let k = geometry.len();
     let n = t.len();
+    // A calibrated array's file holds what its sensors read raw (gain · reading + offset), so
+    // that read_data gives the readings back.
+    let raw;
+    let values_si = if geometry.is_calibrated() {
+        let mut v = values_si.to_vec();
+        geometry.uncalibrate_readings(&mut v);
+        raw = v;
+        raw.as_slice()
+    } else {
+        values_si
+    };
     if values_si.len() != n * k || clipped.len() != n * k {
         return Err(Error::io(
             path,

@@ -912,6 +912,8 @@ pub fn read_data(path: &Path, geometry: &ArrayGeometry) -> Result<Readings, Erro
     lines.push(0, first.first_line);
     gyrofree_so3::SampleTimes::new(&t)
         .map_err(|e| format_err(source.as_deref().unwrap_or(path), format!("times: {e}")))?;
+    let mut values = values;
+    geometry.calibrate_readings(&mut values);
     Ok(Readings {
         t,
         values,

@@ -1,0 +1,526 @@
+//! Calibration of an array from its own records (THEORY §8b): the rest stage.
+//!
+//! A channel reads `m = g · n̂·f*(X̂) + o` with gain g, offset o, its sensor's axes turned by a
+//! small rotation `R_s` (`n̂ = R_s n`). At rest `f* = Qᵀ(−g_vec)` is the same vector `u_j`
+//! (|u_j| = standard gravity) at every sensor, so rest poses in several orientations fix, per
+//! channel, g and o, and per sensor `R_s` up to one common rotation (the choice of body frame:
+//! pinned by a zero mean rotation correction). Unknowns: 2 per channel, 3 per sensor, 2 per pose
+//! (the direction of gravity); solved by Levenberg–Marquardt on the weighted residuals of the
+//! pose means, standard deviations from the normal equations.
+//!
+//! Positions are not observable at rest (no rotation, no P): they are left nominal and the result
+//! says so.
+
+use crate::{ArrayGeometry, Readings, STANDARD_GRAVITY};
+use gyrofree_so3::{Mat3, Vec3};
+use nalgebra::{DMatrix, DVector};
+
+/// Options of [`calibrate_rest`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RestOptions {
+    /// Magnitude of gravity, m/s² (default standard gravity).
+    pub gravity: f64,
+    /// Length of the windows rest is detected on, s (default 0.05).
+    pub window: f64,
+    /// Levenberg–Marquardt iteration limit (default 100).
+    pub max_iterations: usize,
+}
+
+impl Default for RestOptions {
+    fn default() -> Self {
+        Self {
+            gravity: STANDARD_GRAVITY,
+            window: 0.05,
+            max_iterations: 100,
+        }
+    }
+}
+
+/// One rest interval of a record: the mean and the standard deviation of the mean per channel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RestPose {
+    /// Index of the record among the inputs.
+    pub record: usize,
+    /// First and one-past-last sample.
+    pub samples: (usize, usize),
+    /// Mean reading per channel, m/s².
+    pub mean: Vec<f64>,
+    /// Standard deviation of that mean per channel, m/s².
+    pub sigma: Vec<f64>,
+}
+
+/// A fitted parameter: its correction from the nominal value and its standard deviation.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Estimate {
+    /// The value.
+    pub value: f64,
+    /// Its standard deviation from the normal equations.
+    pub std: f64,
+}
+
+/// What calibration found for one channel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChannelCalibration {
+    /// The channel's column.
+    pub column: String,
+    /// Gain (nominal 1).
+    pub gain: Estimate,
+    /// Offset, m/s² (nominal 0).
+    pub offset: Estimate,
+}
+
+/// What calibration found for one sensor.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorCalibration {
+    /// The sensor's name.
+    pub name: String,
+    /// The turn of its axes, rotation vector (rad, body frame), with standard deviations.
+    pub rotation: [Estimate; 3],
+    /// Its position shift (m), when the records determine it.
+    pub shift: Option<[Estimate; 3]>,
+}
+
+/// The result of a calibration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Calibration {
+    /// The calibrated geometry: axes turned, gains and offsets set, positions as determined.
+    pub geometry: ArrayGeometry,
+    /// Per channel, in the geometry's order.
+    pub channels: Vec<ChannelCalibration>,
+    /// Per sensor, in order of first appearance.
+    pub sensors: Vec<SensorCalibration>,
+    /// The rest poses used.
+    pub poses: Vec<RestPose>,
+    /// Root-mean-square of the pose residuals over their standard deviations, before (nominal)
+    /// and after.
+    pub rest_rms: (f64, f64),
+    /// What the records could not determine (left nominal), one sentence each.
+    pub undetermined: Vec<String>,
+}
+
+/// Why a calibration cannot be done.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum CalibrationError {
+    /// A record of a different array.
+    #[error("record {record}: {found} channels, the array has {expected}")]
+    Channels {
+        /// Index of the record.
+        record: usize,
+        /// Channels of the record.
+        found: usize,
+        /// Channels of the array.
+        expected: usize,
+    },
+    /// A record without a rest interval.
+    #[error(
+        "record {record}: no rest interval found (the readings never stay constant for {window} s with a specific force of {gravity} m/s² ± 10 %)"
+    )]
+    NoRest {
+        /// Index of the record.
+        record: usize,
+        /// Window length, s.
+        window: f64,
+        /// Gravity, m/s².
+        gravity: f64,
+    },
+    /// Rest poses that do not orient gravity in enough directions.
+    #[error(
+        "{poses} rest pose(s) found, orienting gravity along {spread}: at least 3 orientations not in one plane are needed (turn the body so gravity points along each body axis, say)"
+    )]
+    TooFewOrientations {
+        /// Poses found.
+        poses: usize,
+        /// Description of their spread.
+        spread: String,
+    },
+    /// A record with fewer samples than a window.
+    #[error("record {record}: {samples} samples, shorter than one rest window")]
+    TooShort {
+        /// Index of the record.
+        record: usize,
+        /// Samples.
+        samples: usize,
+    },
+}
+
+/// The rest intervals of a record: windows of `window` s in which every channel stays within
+/// three times the record's quietest noise level, and the readings fit one gravity vector
+/// (`|u|` within 10 % of `gravity`, residual under 5 % of it), merged when consecutive.
+///
+/// # Errors
+/// [`CalibrationError::TooShort`].
+pub fn rest_poses(
+    geometry: &ArrayGeometry,
+    record: usize,
+    readings: &Readings,
+    opts: &RestOptions,
+) -> Result<Vec<RestPose>, CalibrationError> {
+    let k = geometry.len();
+    let n = readings.len();
+    let dt = if n > 1 {
+        (readings.t[n - 1] - readings.t[0]) / (n - 1) as f64
+    } else {
+        f64::INFINITY
+    };
+    let w = ((opts.window / dt).round() as usize).max(8);
+    if n < w {
+        return Err(CalibrationError::TooShort { record, samples: n });
+    }
+    let windows = n / w;
+    let row = |s: usize| &readings.values[s * k..(s + 1) * k];
+    // Per window: the largest channel std and the mean.
+    let mut stats = Vec::with_capacity(windows);
+    for i in 0..windows {
+        let (a, b) = (i * w, (i + 1) * w);
+        let mut mean = vec![0.0; k];
+        for s in a..b {
+            for (m, v) in mean.iter_mut().zip(row(s)) {
+                *m += v;
+            }
+        }
+        mean.iter_mut().for_each(|m| *m /= w as f64);
+        let worst = mean
+            .iter()
+            .enumerate()
+            .map(|(c, m)| {
+                ((a..b).map(|s| (row(s)[c] - m).powi(2)).sum::<f64>() / (w - 1) as f64).sqrt()
+            })
+            .fold(0.0, f64::max);
+        stats.push((worst, mean));
+    }
+    let mut sorted: Vec<f64> = stats.iter().map(|s| s.0).collect();
+    sorted.sort_by(f64::total_cmp);
+    let quiet = sorted[sorted.len() / 20];
+    let limit = (3.0 * quiet).max(1e-9 * opts.gravity);
+    // The directions as a least-squares map from a gravity vector to the readings.
+    let nmat = DMatrix::from_fn(k, 3, |r, c| geometry.channels[r].direction[c]);
+    let pinv = nmat.clone().pseudo_inverse(1e-12).ok();
+    let fits_gravity = |mean: &[f64]| -> bool {
+        let Some(p) = &pinv else { return false };
+        let m = DVector::from_column_slice(mean);
+        let u = p * &m;
+        let resid = (&nmat * &u - &m).norm() / (k as f64).sqrt();
+        (u.norm() - opts.gravity).abs() <= 0.1 * opts.gravity && resid <= 0.05 * opts.gravity
+    };
+    let mut poses = Vec::new();
+    let mut i = 0;
+    while i < windows {
+        if !(stats[i].0 <= limit && fits_gravity(&stats[i].1)) {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        while i < windows && stats[i].0 <= limit && fits_gravity(&stats[i].1) {
+            i += 1;
+        }
+        let (a, b) = (start * w, i * w);
+        let len = (b - a) as f64;
+        let mut mean = vec![0.0; k];
+        for s in a..b {
+            for (m, v) in mean.iter_mut().zip(row(s)) {
+                *m += v;
+            }
+        }
+        mean.iter_mut().for_each(|m| *m /= len);
+        let sigma = (0..k)
+            .map(|c| {
+                let var = (a..b).map(|s| (row(s)[c] - mean[c]).powi(2)).sum::<f64>()
+                    / (len - 1.0).max(1.0);
+                (var / len).sqrt()
+            })
+            .collect();
+        poses.push(RestPose {
+            record,
+            samples: (a, b),
+            mean,
+            sigma,
+        });
+    }
+    Ok(poses)
+}
+
+/// `exp(hat(r))`.
+fn rotation(r: &Vec3) -> Mat3 {
+    let th = r.norm();
+    let k = gyrofree_so3::hat(r);
+    if th < 1e-12 {
+        return Mat3::identity() + k;
+    }
+    Mat3::identity() + k * (th.sin() / th) + k * k * ((1.0 - th.cos()) / (th * th))
+}
+
+/// Two unit vectors orthogonal to `u` and to each other.
+fn tangent_basis(u: &Vec3) -> (Vec3, Vec3) {
+    let a = if u.x.abs() < 0.9 {
+        Vec3::x()
+    } else {
+        Vec3::y()
+    };
+    let e1 = u.cross(&a).normalize();
+    (e1, u.cross(&e1).normalize())
+}
+
+struct RestProblem<'a> {
+    geometry: &'a ArrayGeometry,
+    poses: &'a [RestPose],
+    /// Sensor of each channel.
+    sensor_of: Vec<usize>,
+    sensors: usize,
+    /// The nominal gravity direction of each pose and its tangent basis.
+    base: Vec<(Vec3, Vec3, Vec3)>,
+    gravity: f64,
+    weight_floor: f64,
+}
+
+impl RestProblem<'_> {
+    fn k(&self) -> usize {
+        self.geometry.len()
+    }
+
+    fn params(&self) -> usize {
+        2 * self.k() + 3 * self.sensors + 2 * self.poses.len()
+    }
+
+    /// (gain, offset, rotations, gravity vectors) of a parameter vector.
+    fn unpack(&self, x: &DVector<f64>) -> (Vec<f64>, Vec<f64>, Vec<Mat3>, Vec<Vec3>) {
+        let k = self.k();
+        let gains = (0..k).map(|c| 1.0 + x[c]).collect();
+        let offsets = (0..k).map(|c| x[k + c]).collect();
+        let rots = (0..self.sensors)
+            .map(|s| {
+                let i = 2 * k + 3 * s;
+                rotation(&Vec3::new(x[i], x[i + 1], x[i + 2]))
+            })
+            .collect();
+        let us = self
+            .base
+            .iter()
+            .enumerate()
+            .map(|(j, (u0, e1, e2))| {
+                let i = 2 * k + 3 * self.sensors + 2 * j;
+                (u0 + e1 * x[i] + e2 * x[i + 1]).normalize() * self.gravity
+            })
+            .collect();
+        (gains, offsets, rots, us)
+    }
+
+    /// Weighted residuals: one per (pose, channel), then three rows pinning the mean rotation.
+    fn residuals(&self, x: &DVector<f64>) -> DVector<f64> {
+        let k = self.k();
+        let (g, o, r, u) = self.unpack(x);
+        let mut out = DVector::zeros(self.poses.len() * k + 3);
+        for (j, p) in self.poses.iter().enumerate() {
+            for c in 0..k {
+                let ch = &self.geometry.channels[c];
+                let n = r[self.sensor_of[c]] * ch.direction;
+                let model = g[c] * n.dot(&u[j]) + o[c];
+                out[j * k + c] = (p.mean[c] - model) / p.sigma[c].max(self.weight_floor);
+            }
+        }
+        // Σ_s r_s = 0, weighted far above the data.
+        let w = 1e3 / self.weight_floor;
+        for a in 0..3 {
+            out[self.poses.len() * k + a] =
+                w * (0..self.sensors).map(|s| x[2 * k + 3 * s + a]).sum::<f64>();
+        }
+        out
+    }
+
+    fn jacobian(&self, x: &DVector<f64>, r0: &DVector<f64>) -> DMatrix<f64> {
+        let np = self.params();
+        let mut j = DMatrix::zeros(r0.len(), np);
+        for p in 0..np {
+            let h = 1e-7 * (1.0 + x[p].abs());
+            let mut xp = x.clone();
+            xp[p] += h;
+            let rp = self.residuals(&xp);
+            j.set_column(p, &((rp - r0) / h));
+        }
+        j
+    }
+}
+
+/// The rest stage: gains, offsets and sensor turns from rest poses found in `records` (each
+/// a record of `nominal`'s channels, raw readings in m/s²). Positions stay nominal.
+///
+/// # Errors
+/// [`CalibrationError::Channels`] for a record of another array, [`CalibrationError::NoRest`]
+/// for a record with no rest interval, [`CalibrationError::TooFewOrientations`] when the poses
+/// do not orient gravity along 3 directions out of one plane.
+pub fn calibrate_rest(
+    nominal: &ArrayGeometry,
+    records: &[&Readings],
+    opts: &RestOptions,
+) -> Result<Calibration, CalibrationError> {
+    let k = nominal.len();
+    let mut poses = Vec::new();
+    for (i, r) in records.iter().enumerate() {
+        if r.channels != k {
+            return Err(CalibrationError::Channels {
+                record: i,
+                found: r.channels,
+                expected: k,
+            });
+        }
+        let p = rest_poses(nominal, i, r, opts)?;
+        if p.is_empty() {
+            return Err(CalibrationError::NoRest {
+                record: i,
+                window: opts.window,
+                gravity: opts.gravity,
+            });
+        }
+        poses.extend(p);
+    }
+    // The nominal gravity direction of each pose.
+    let nmat = DMatrix::from_fn(k, 3, |r, c| nominal.channels[r].direction[c]);
+    let pinv = nmat
+        .pseudo_inverse(1e-12)
+        .unwrap_or_else(|_| DMatrix::zeros(3, k));
+    let dirs: Vec<Vec3> = poses
+        .iter()
+        .map(|p| {
+            let u = &pinv * DVector::from_column_slice(&p.mean);
+            Vec3::new(u[0], u[1], u[2]).normalize()
+        })
+        .collect();
+    let spread = {
+        let m = DMatrix::from_fn(dirs.len(), 3, |r, c| dirs[r][c]);
+        let sv = m.singular_values();
+        let smax = sv.max();
+        sv.iter().filter(|&&s| s > 0.15 * smax).count()
+    };
+    if poses.len() < 3 || spread < 3 {
+        return Err(CalibrationError::TooFewOrientations {
+            poses: poses.len(),
+            spread: match spread {
+                0 | 1 => "one direction".into(),
+                2 => "directions in one plane".into(),
+                _ => "3 directions".into(),
+            },
+        });
+    }
+    let mut sensor_names: Vec<String> = Vec::new();
+    let sensor_of: Vec<usize> = nominal
+        .channels
+        .iter()
+        .map(|c| {
+            sensor_names
+                .iter()
+                .position(|s| *s == c.sensor)
+                .unwrap_or_else(|| {
+                    sensor_names.push(c.sensor.clone());
+                    sensor_names.len() - 1
+                })
+        })
+        .collect();
+    let sigma_all: Vec<f64> = poses.iter().flat_map(|p| p.sigma.iter().copied()).collect();
+    let mut sorted = sigma_all.clone();
+    sorted.sort_by(f64::total_cmp);
+    let weight_floor = (sorted[sorted.len() / 2] * 1e-3).max(1e-12 * opts.gravity);
+    let problem = RestProblem {
+        geometry: nominal,
+        poses: &poses,
+        sensor_of,
+        sensors: sensor_names.len(),
+        base: dirs
+            .iter()
+            .map(|u| {
+                let (e1, e2) = tangent_basis(u);
+                (*u, e1, e2)
+            })
+            .collect(),
+        gravity: opts.gravity,
+        weight_floor,
+    };
+    let np = problem.params();
+    let mut x = DVector::zeros(np);
+    let mut r = problem.residuals(&x);
+    let data_rows = poses.len() * k;
+    let rms = |r: &DVector<f64>| (r.rows(0, data_rows).norm_squared() / data_rows as f64).sqrt();
+    let before = rms(&r);
+    let mut cost = r.norm_squared();
+    let mut lambda = 1e-3;
+    for _ in 0..opts.max_iterations {
+        let j = problem.jacobian(&x, &r);
+        let jtj = j.transpose() * &j;
+        let jtr = j.transpose() * &r;
+        let mut improved = false;
+        for _ in 0..20 {
+            let mut a = jtj.clone();
+            for d in 0..np {
+                a[(d, d)] += lambda * jtj[(d, d)].max(1e-12);
+            }
+            let Some(step) = a.cholesky().map(|c| c.solve(&(-&jtr))) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let xt = &x + &step;
+            let rt = problem.residuals(&xt);
+            let ct = rt.norm_squared();
+            if ct.is_finite() && ct < cost {
+                let rel = (cost - ct) / cost.max(f64::MIN_POSITIVE);
+                x = xt;
+                r = rt;
+                cost = ct;
+                lambda = (lambda / 3.0).max(1e-12);
+                improved = rel > 1e-15;
+                break;
+            }
+            lambda *= 4.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    let after = rms(&r);
+    // Standard deviations: (JᵀJ)⁻¹ scaled by the reduced χ² when the fit is worse than its
+    // weights say.
+    let j = problem.jacobian(&x, &r);
+    let jtj = j.transpose() * &j;
+    let dof = data_rows.saturating_sub(np - 2 * poses.len() + 3).max(1);
+    let chi2 = r.rows(0, data_rows).norm_squared() / dof as f64;
+    let cov = jtj
+        .clone()
+        .pseudo_inverse(1e-14 * jtj.norm())
+        .unwrap_or_else(|_| DMatrix::zeros(np, np))
+        * chi2.max(1.0);
+    let est = |i: usize, value: f64| Estimate {
+        value,
+        std: cov[(i, i)].max(0.0).sqrt(),
+    };
+    let (gains, offsets, rots, _) = problem.unpack(&x);
+    let channels: Vec<ChannelCalibration> = (0..k)
+        .map(|c| ChannelCalibration {
+            column: nominal.channels[c].column.clone(),
+            gain: est(c, gains[c]),
+            offset: est(k + c, offsets[c]),
+        })
+        .collect();
+    let sensors = sensor_names
+        .iter()
+        .enumerate()
+        .map(|(s, name)| SensorCalibration {
+            name: name.clone(),
+            rotation: std::array::from_fn(|a| est(2 * k + 3 * s + a, x[2 * k + 3 * s + a])),
+            shift: None,
+        })
+        .collect();
+    let mut geometry = nominal.clone();
+    for (c, ch) in geometry.channels.iter_mut().enumerate() {
+        ch.direction = (rots[problem.sensor_of[c]] * ch.direction).normalize();
+        ch.gain = gains[c];
+        ch.offset = offsets[c];
+    }
+    Ok(Calibration {
+        geometry,
+        channels,
+        sensors,
+        poses,
+        rest_rms: (before, after),
+        undetermined: vec![
+            "sensor positions: a body at rest has no rotation, so rest records cannot place the sensors; left nominal".into(),
+        ],
+    })
+}
