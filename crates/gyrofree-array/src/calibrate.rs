@@ -240,6 +240,41 @@ pub fn rest_poses(
     Ok(poses)
 }
 
+/// The covariance of a fit whose data rows are the first `rows` of `j`, in the subspace where
+/// the `count` three-vectors starting at `first` sum to zero (the gauge: a common turn or shift),
+/// scaled by `s2`: `B (Bᵀ JᵀJ B)⁻¹ Bᵀ s2`, B an orthonormal basis of that subspace. Gauge rows in
+/// `j` are ignored.
+fn gauge_fixed_cov(
+    j: &DMatrix<f64>,
+    rows: usize,
+    first: usize,
+    count: usize,
+    s2: f64,
+) -> DMatrix<f64> {
+    let np = j.ncols();
+    let jd = j.rows(0, rows);
+    let h = jd.transpose() * jd;
+    let c: DMatrix<f64> = DMatrix::from_fn(3, np, |a, p| {
+        if p >= first && p < first + 3 * count && (p - first) % 3 == a {
+            1.0
+        } else {
+            0.0
+        }
+    });
+    // Basis of {x : C x = 0}: the eigenvectors of CᵀC with eigenvalue 0.
+    let ctc: DMatrix<f64> = c.transpose() * &c;
+    let eig = nalgebra::SymmetricEigen::new(ctc);
+    let null: Vec<usize> = (0..np)
+        .filter(|&i| eig.eigenvalues[i].abs() < 1e-9)
+        .collect();
+    let b = DMatrix::from_fn(np, null.len(), |p, q| eig.eigenvectors[(p, null[q])]);
+    let reduced = b.transpose() * h * &b;
+    match reduced.try_inverse() {
+        Some(inv) => &b * inv * b.transpose() * s2,
+        None => DMatrix::zeros(np, np),
+    }
+}
+
 /// `exp(hat(r))`.
 fn rotation(r: &Vec3) -> Mat3 {
     let th = r.norm();
@@ -481,11 +516,8 @@ pub fn calibrate_rest(
     let jtj = j.transpose() * &j;
     let dof = data_rows.saturating_sub(np - 2 * poses.len() + 3).max(1);
     let chi2 = r.rows(0, data_rows).norm_squared() / dof as f64;
-    let cov = jtj
-        .clone()
-        .pseudo_inverse(1e-14 * jtj.norm())
-        .unwrap_or_else(|_| DMatrix::zeros(np, np))
-        * chi2.max(1.0);
+    drop(jtj);
+    let cov = gauge_fixed_cov(&j, data_rows, 2 * k, problem.sensors, chi2.max(1.0));
     let est = |i: usize, value: f64| Estimate {
         value,
         std: cov[(i, i)].max(0.0).sqrt(),
@@ -523,4 +555,289 @@ pub fn calibrate_rest(
             "sensor positions: a body at rest has no rotation, so rest records cannot place the sensors; left nominal".into(),
         ],
     })
+}
+
+/// Options of [`calibrate_positions`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DynamicOptions {
+    /// At most this many sample triples per record enter the fit (evenly spaced among the
+    /// samples of largest |ω|).
+    pub max_samples: usize,
+    /// Levenberg–Marquardt iteration limit.
+    pub max_iterations: usize,
+    /// Largest position step per iteration, m (a trust region: the cost is far from quadratic
+    /// beyond a few millimetres).
+    pub max_step: f64,
+    /// Half the baseline of the central difference of ω, s (default 1 ms).
+    pub derivative_span: f64,
+}
+
+impl Default for DynamicOptions {
+    fn default() -> Self {
+        Self {
+            max_samples: 1500,
+            max_iterations: 60,
+            max_step: 2e-3,
+            derivative_span: 1e-3,
+        }
+    }
+}
+
+/// One sample group of a dynamic record: the calibrated readings at k − 2L … k + 2L and the
+/// time L samples span.
+struct Triple {
+    /// Readings at k − 2L, k − L, k, k + L, k + 2L.
+    rows: [Vec<f64>; 5],
+    h: f64,
+    /// ω at sample k with its sign carried continuously along the record (nominal geometry):
+    /// the roots are aligned with it.
+    reference: Vec3,
+}
+
+/// The drift-free per-sample residual of THEORY §8b at sample k: `sym P − hat(ω)²` with ω the
+/// closest skew square of sym P (6 weighted components), and α − dω/dt with dω/dt the
+/// fourth-order central difference of the roots over ±2L samples, their signs carried from
+/// sample k (3 components).
+fn triple_residual(rec: &crate::Reconstructor, tr: &Triple, out: &mut Vec<f64>) {
+    let f: Vec<crate::AccelerationField> = tr
+        .rows
+        .iter()
+        .map(|r| rec.reconstruct(r).unwrap_or_default())
+        .collect();
+    let root = |i: usize| gyrofree_so3::roots::skew_square_approx(&f[i].sym_p());
+    let align = |x: Vec3, to: &Vec3| if x.dot(to) < 0.0 { -x } else { x };
+    let w = align(root(2).omega, &tr.reference);
+    let ws: [Vec3; 5] = std::array::from_fn(|i| align(root(i).omega, &w));
+    let alpha = f[2].alpha();
+    // Fourth-order central difference: (−ω(+2L) + 8ω(+L) − 8ω(−L) + ω(−2L)) / (12 L Δt).
+    let dw = (ws[0] - ws[1] * 8.0 + ws[3] * 8.0 - ws[4]) / (12.0 * tr.h);
+    let r = f[2].sym_p() - gyrofree_so3::hat_squared(&w);
+    out.extend([
+        r[(0, 0)],
+        r[(1, 1)],
+        r[(2, 2)],
+        r[(0, 1)] * std::f64::consts::SQRT_2,
+        r[(0, 2)] * std::f64::consts::SQRT_2,
+        r[(1, 2)] * std::f64::consts::SQRT_2,
+    ]);
+    out.extend((alpha - dw).iter().copied());
+}
+
+/// The dynamic stage: sensor positions from records with rotation, the rest stage's gains,
+/// offsets and turns held (`rest` is [`calibrate_rest`]'s result; the records are raw readings
+/// in m/s² of its array). The shifts have zero mean over the sensors (a common shift is the
+/// choice of origin). Gauss–Newton with Levenberg–Marquardt damping and a trust region from the
+/// nominal positions, on the drift-free residual of THEORY §8b, each kind weighted by its median
+/// size at the start.
+///
+/// # Errors
+/// [`CalibrationError::Channels`] for a record of another array; [`CalibrationError::TooShort`]
+/// for a record of fewer than 3 samples.
+pub fn calibrate_positions(
+    rest: &Calibration,
+    records: &[&Readings],
+    opts: &DynamicOptions,
+) -> Result<Calibration, CalibrationError> {
+    let geo0 = &rest.geometry;
+    let k = geo0.len();
+    let mut triples = Vec::new();
+    for (i, r) in records.iter().enumerate() {
+        if r.channels != k {
+            return Err(CalibrationError::Channels {
+                record: i,
+                found: r.channels,
+                expected: k,
+            });
+        }
+        let n = r.len();
+        if n < 3 {
+            return Err(CalibrationError::TooShort {
+                record: i,
+                samples: n,
+            });
+        }
+        let mut values = r.values.clone();
+        geo0.calibrate_readings(&mut values);
+        // The derivative's baseline: ±`derivative_span` (at least one sample), so that the
+        // noise of dω/dt (and the bias it brings into the fit) stays small.
+        let dt = (r.t[n - 1] - r.t[0]) / (n - 1) as f64;
+        let lag = ((opts.derivative_span / dt).round() as usize).clamp(1, ((n - 1) / 4).max(1));
+        let row = |s: usize| values[s * k..(s + 1) * k].to_vec();
+        // The samples of largest |ω|² = −tr(sym P)/2 (nominal positions), evenly thinned.
+        let rec = crate::Reconstructor::new(geo0).map_err(|_| CalibrationError::TooShort {
+            record: i,
+            samples: n,
+        })?;
+        // ω with its sign carried along the record: the root closest to ω_prev + α Δt.
+        let mut reference = Vec::with_capacity(n);
+        let mut prev: Option<Vec3> = None;
+        let mut w2: Vec<(f64, usize)> = Vec::with_capacity(n);
+        for s in 0..n {
+            let f = rec
+                .reconstruct(&values[s * k..(s + 1) * k])
+                .unwrap_or_default();
+            let root = gyrofree_so3::roots::skew_square_approx(&f.sym_p()).omega;
+            let w = match prev {
+                Some(p) => {
+                    let guess = p + f.alpha() * (r.t[s] - r.t[s - 1]);
+                    if (root - guess).norm() <= (root + guess).norm() {
+                        root
+                    } else {
+                        -root
+                    }
+                }
+                None => root,
+            };
+            prev = Some(w);
+            reference.push(w);
+            if s >= 2 * lag && s + 2 * lag < n {
+                w2.push((-0.5 * f.sym_p().trace(), s));
+            }
+        }
+        w2.sort_by(|a, b| b.0.total_cmp(&a.0));
+        w2.truncate(w2.len().div_ceil(2));
+        w2.sort_by_key(|x| x.1);
+        let step = w2.len().div_ceil(opts.max_samples.max(1)).max(1);
+        for &(_, s) in w2.iter().step_by(step) {
+            let h = 0.5 * (r.t[s + lag] - r.t[s - lag]);
+            triples.push(Triple {
+                rows: [
+                    row(s - 2 * lag),
+                    row(s - lag),
+                    row(s),
+                    row(s + lag),
+                    row(s + 2 * lag),
+                ],
+                h,
+                reference: reference[s],
+            });
+        }
+    }
+    let mut sensor_names: Vec<String> = Vec::new();
+    let sensor_of: Vec<usize> = geo0
+        .channels
+        .iter()
+        .map(|c| {
+            sensor_names
+                .iter()
+                .position(|s| *s == c.sensor)
+                .unwrap_or_else(|| {
+                    sensor_names.push(c.sensor.clone());
+                    sensor_names.len() - 1
+                })
+        })
+        .collect();
+    let ns = sensor_names.len();
+    let np = 3 * ns;
+    let geometry_at = |x: &DVector<f64>| {
+        let mut g = geo0.clone();
+        for (c, ch) in g.channels.iter_mut().enumerate() {
+            let s = sensor_of[c];
+            ch.position += Vec3::new(x[3 * s], x[3 * s + 1], x[3 * s + 2]);
+        }
+        g
+    };
+    // Raw residuals at x (form, then α parts per triple).
+    let raw = |x: &DVector<f64>| -> Option<Vec<f64>> {
+        let rec = crate::Reconstructor::new(&geometry_at(x)).ok()?;
+        let mut out = Vec::with_capacity(triples.len() * 9);
+        for t in &triples {
+            triple_residual(&rec, t, &mut out);
+        }
+        Some(out)
+    };
+    let Some(r0) = raw(&DVector::zeros(np)) else {
+        return Ok(rest.clone());
+    };
+    let median_abs = |range: std::ops::Range<usize>| {
+        let mut v: Vec<f64> = r0
+            .chunks(9)
+            .flat_map(|c| c[range.clone()].iter().map(|x| x.abs()))
+            .collect();
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(1.0).max(1e-300)
+    };
+    let (wf, wa) = (1.0 / median_abs(0..6), 1.0 / median_abs(6..9));
+    let gauge = 1e3 * wf.max(wa);
+    let residuals = |x: &DVector<f64>| -> Option<DVector<f64>> {
+        let r = raw(x)?;
+        let mut out = DVector::zeros(r.len() + 3);
+        for (i, v) in r.iter().enumerate() {
+            out[i] = v * if i % 9 < 6 { wf } else { wa };
+        }
+        for a in 0..3 {
+            out[r.len() + a] = gauge * (0..ns).map(|s| x[3 * s + a]).sum::<f64>();
+        }
+        Some(out)
+    };
+    let mut x = DVector::zeros(np);
+    let Some(mut r) = residuals(&x) else {
+        return Ok(rest.clone());
+    };
+    let mut cost = r.norm_squared();
+    let jac = |x: &DVector<f64>, r: &DVector<f64>| -> DMatrix<f64> {
+        let mut j = DMatrix::zeros(r.len(), np);
+        for p in 0..np {
+            let h = 1e-7;
+            let mut xp = x.clone();
+            xp[p] += h;
+            if let Some(rp) = residuals(&xp) {
+                j.set_column(p, &((rp - r) / h));
+            }
+        }
+        j
+    };
+    let mut lambda = 1e-2;
+    for _ in 0..opts.max_iterations {
+        let j = jac(&x, &r);
+        let jtj = j.transpose() * &j;
+        let jtr = j.transpose() * &r;
+        let mut improved = false;
+        for _ in 0..20 {
+            let mut a = jtj.clone();
+            for d in 0..np {
+                a[(d, d)] += lambda * jtj[(d, d)].max(1e-12);
+            }
+            let Some(mut step) = a.cholesky().map(|c| c.solve(&(-&jtr))) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let norm = step.amax();
+            if norm > opts.max_step {
+                step *= opts.max_step / norm;
+            }
+            let xt = &x + &step;
+            if let Some(rt) = residuals(&xt) {
+                let ct = rt.norm_squared();
+                if ct < cost {
+                    let rel = (cost - ct) / cost.max(f64::MIN_POSITIVE);
+                    x = xt;
+                    r = rt;
+                    cost = ct;
+                    lambda = (lambda / 3.0).max(1e-12);
+                    improved = rel > 1e-12;
+                    break;
+                }
+            }
+            lambda *= 4.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    let j = jac(&x, &r);
+    let rows = r.len() - 3;
+    let s2 = r.rows(0, rows).norm_squared() / (rows.saturating_sub(np - 3)).max(1) as f64;
+    let cov = gauge_fixed_cov(&j, rows, 0, ns, s2);
+    let mut out = rest.clone();
+    out.geometry = geometry_at(&x);
+    for (s, sensor) in out.sensors.iter_mut().enumerate() {
+        sensor.shift = Some(std::array::from_fn(|a| Estimate {
+            value: x[3 * s + a],
+            std: cov[(3 * s + a, 3 * s + a)].max(0.0).sqrt(),
+        }));
+    }
+    out.undetermined
+        .retain(|u| !u.starts_with("sensor positions"));
+    Ok(out)
 }

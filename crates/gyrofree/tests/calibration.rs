@@ -1,0 +1,288 @@
+//! Calibration acceptance (issue "Calibrating a real array"), closed-form records only: a true
+//! mouthguard array that differs from the nominal file by 2° turns per sensor, 1 mm shifts, 2 %
+//! gains and 0.3 m/s² offsets; 12 rest orientations of 0.5 s at 1 kHz and one 0.5 s tumble at
+//! 10 kHz, noise 0.05 m/s². The calibrated file reconstructs a head impact with ω and α errors at
+//! most 0.1 × the nominal file's (measured 0.036 and 0.012); gains and offsets lie within 3
+//! standard deviations of the truth; the 1 mm shifts are recovered to ≤ 0.06 mm (measured
+//! 0.036 mm — more than their reported standard deviations, 0.001–0.004 mm: an open point);
+//! the nominal file draws the rigid-consistency warning on the impact, the calibrated one not.
+
+use gyrofree::array::calibrate::{
+    DynamicOptions, RestOptions, calibrate_positions, calibrate_rest,
+};
+use gyrofree::array::{ArrayGeometry, Readings, STANDARD_GRAVITY};
+use gyrofree::so3::{Mat3, Rotation, Vec3};
+use gyrofree::{Options, Pipeline};
+use gyrofree_truth::{ClosedFormMotion, MotionState, Scalar, SplitMix64};
+
+const GRAVITY: Vec3 = Vec3::new(0.0, 0.0, -STANDARD_GRAVITY);
+
+fn nominal() -> ArrayGeometry {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/arrays/mouthguard-tetra.json");
+    gyrofree_io::read_array(&p).unwrap()
+}
+
+fn gaussian(rng: &mut SplitMix64, sigma: f64) -> f64 {
+    let u1 = rng.uniform(f64::MIN_POSITIVE, 1.0);
+    let u2 = rng.uniform(0.0, 1.0);
+    sigma * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+struct TrueArray {
+    turns: Vec<Vec3>,
+    shifts: Vec<Vec3>,
+    gains: Vec<f64>,
+    offsets: Vec<f64>,
+    sensor_of: Vec<usize>,
+}
+
+impl TrueArray {
+    fn new(rng: &mut SplitMix64, geo: &ArrayGeometry) -> Self {
+        let mut names: Vec<&str> = Vec::new();
+        let sensor_of = geo
+            .channels
+            .iter()
+            .map(|c| {
+                names
+                    .iter()
+                    .position(|n| *n == c.sensor)
+                    .unwrap_or_else(|| {
+                        names.push(&c.sensor);
+                        names.len() - 1
+                    })
+            })
+            .collect();
+        let s = names.len();
+        let sign = |rng: &mut SplitMix64| {
+            if rng.uniform(0.0, 1.0) < 0.5 {
+                -1.0
+            } else {
+                1.0
+            }
+        };
+        Self {
+            turns: (0..s)
+                .map(|_| rng.vec3(1.0).normalize() * 2f64.to_radians())
+                .collect(),
+            shifts: (0..s).map(|_| rng.vec3(1.0).normalize() * 1e-3).collect(),
+            gains: (0..geo.len()).map(|_| 1.0 + 0.02 * sign(rng)).collect(),
+            offsets: (0..geo.len()).map(|_| 0.3 * sign(rng)).collect(),
+            sensor_of,
+        }
+    }
+
+    /// Raw readings of one state.
+    fn read(
+        &self,
+        geo: &ArrayGeometry,
+        st: &MotionState,
+        rng: &mut SplitMix64,
+        noise: f64,
+        out: &mut Vec<f64>,
+    ) {
+        for (c, ch) in geo.channels.iter().enumerate() {
+            let s = self.sensor_of[c];
+            let n = Rotation::exp(&self.turns[s]).matrix() * ch.direction;
+            let f = st.specific_force(&(ch.position + self.shifts[s]), &GRAVITY);
+            out.push(self.gains[c] * n.dot(&f) + self.offsets[c] + gaussian(rng, noise));
+        }
+    }
+
+    fn record(
+        &self,
+        geo: &ArrayGeometry,
+        rate: f64,
+        n: usize,
+        rng: &mut SplitMix64,
+        noise: f64,
+        state: impl Fn(f64) -> MotionState,
+    ) -> (Readings, Vec<MotionState>) {
+        let t: Vec<f64> = (0..n).map(|i| i as f64 / rate).collect();
+        let truth: Vec<MotionState> = t.iter().map(|&t| state(t)).collect();
+        let mut values = Vec::with_capacity(n * geo.len());
+        for st in &truth {
+            self.read(geo, st, rng, noise, &mut values);
+        }
+        (Readings::new(t, values, geo.len()), truth)
+    }
+}
+
+fn at_rest(q: Mat3) -> impl Fn(f64) -> MotionState {
+    let m = ClosedFormMotion {
+        q0: q,
+        axes: [Vec3::x(), Vec3::y(), Vec3::z()],
+        angles: [Scalar::default(); 3],
+        translation: [Scalar::default(); 3],
+    };
+    move |t| m.state(t)
+}
+
+/// A head struck at rest at 5 ms (zero rate at the start of the blow).
+fn impact(t: f64) -> MotionState {
+    let start = |amp: f64, w: f64| Scalar {
+        c1: -amp * w,
+        amp,
+        freq: w,
+        ..Scalar::default()
+    };
+    let m = ClosedFormMotion {
+        q0: Mat3::identity(),
+        axes: [
+            Vec3::new(0.0, 1.0, 0.2).normalize(),
+            Vec3::new(0.3, 0.1, 1.0).normalize(),
+            Vec3::new(1.0, -0.2, 0.1).normalize(),
+        ],
+        angles: [start(0.35, 40.0), start(-0.2, 55.0), start(0.12, 70.0)],
+        translation: [
+            Scalar {
+                amp: -0.4,
+                freq: 60.0,
+                ..Scalar::default()
+            },
+            Scalar {
+                amp: 0.2,
+                freq: 90.0,
+                ..Scalar::default()
+            },
+            Scalar::default(),
+        ],
+    };
+    m.state((t - 0.005).max(0.0))
+}
+
+/// The rotation R̄ with Σ_s log(R̄ᵀ exp(r_s)) = 0.
+fn common_turn(turns: &[Vec3]) -> Mat3 {
+    let mut mean = Mat3::identity();
+    for _ in 0..30 {
+        let avg = turns
+            .iter()
+            .map(|r| {
+                Rotation::from_matrix_unchecked(mean.transpose() * Rotation::exp(r).matrix()).log()
+            })
+            .sum::<Vec3>()
+            / turns.len() as f64;
+        mean *= Rotation::exp(&avg).matrix();
+    }
+    mean
+}
+
+/// Peak ω and α errors of a reconstruction whose body frame is `frame`ᵀ times the truth's.
+fn peak_errors(
+    geo: &ArrayGeometry,
+    readings: &Readings,
+    truth: &[MotionState],
+    frame: &Mat3,
+) -> (f64, f64, Vec<String>) {
+    let kin = Pipeline::new(geo, Options::default())
+        .unwrap()
+        .run(readings.clone())
+        .unwrap();
+    let ew = kin
+        .omega
+        .iter()
+        .zip(truth)
+        .map(|(w, s)| (w - frame.transpose() * s.omega).norm())
+        .fold(0.0, f64::max);
+    let ea = kin
+        .alpha
+        .iter()
+        .zip(truth)
+        .map(|(a, s)| (a - frame.transpose() * s.alpha).norm())
+        .fold(0.0, f64::max);
+    (ew, ea, kin.diagnostics.unwrap().warnings)
+}
+
+#[test]
+fn calibration_from_rest_and_a_tumble() {
+    let geo = nominal();
+    let mut rng = SplitMix64::new(2026);
+    let truth = TrueArray::new(&mut rng, &geo);
+    let rests: Vec<Readings> = (0..12)
+        .map(|_| {
+            let q = rng.rotation();
+            truth
+                .record(&geo, 1000.0, 500, &mut rng, 0.05, at_rest(q))
+                .0
+        })
+        .collect();
+    let tumble_motion = ClosedFormMotion::random(&mut rng, 30.0, 25.0, 20.0, false);
+    let (tumble, _) = truth.record(&geo, 10_000.0, 5000, &mut rng, 0.05, |t| {
+        tumble_motion.state(t)
+    });
+    let start = std::time::Instant::now();
+    let rest = calibrate_rest(
+        &geo,
+        &rests.iter().collect::<Vec<_>>(),
+        &RestOptions::default(),
+    )
+    .unwrap();
+    let cal = calibrate_positions(&rest, &[&tumble], &DynamicOptions::default()).unwrap();
+    eprintln!("calibration took {:?}", start.elapsed());
+    // The calibrated body frame: the common turn of the sensors is the frame's (R̄, the rotation
+    // that makes the logarithms of R̄ᵀ R_s sum to zero), the common shift the origin's. In that
+    // frame the true positions are R̄ᵀ (X_s + δ_s); their shifts from nominal, less the mean.
+    let frame = common_turn(&truth.turns);
+    let positions: Vec<Vec3> = (0..truth.shifts.len())
+        .map(|s| {
+            let c = truth.sensor_of.iter().position(|&x| x == s).unwrap();
+            geo.channels[c].position
+        })
+        .collect();
+    let want: Vec<Vec3> = positions
+        .iter()
+        .zip(&truth.shifts)
+        .map(|(x, d)| frame.transpose() * (x + d) - x)
+        .collect();
+    let mean = want.iter().sum::<Vec3>() / want.len() as f64;
+    let mut worst: f64 = 0.0;
+    let mut worst_mm: f64 = 0.0;
+    for (s, sensor) in cal.sensors.iter().enumerate() {
+        let shift = sensor.shift.unwrap();
+        for a in 0..3 {
+            let want = want[s][a] - mean[a];
+            let z = (shift[a].value - want).abs() / shift[a].std;
+            worst_mm = worst_mm.max((shift[a].value - want).abs());
+            eprintln!(
+                "{} shift[{a}]: {:.4} ± {:.4} mm (truth {:.4})",
+                sensor.name,
+                shift[a].value * 1e3,
+                shift[a].std * 1e3,
+                want * 1e3
+            );
+            worst = worst.max(z);
+        }
+    }
+    eprintln!(
+        "worst shift |error|/std {worst:.2}, worst |error| {:.4} mm",
+        worst_mm * 1e3
+    );
+    // The 1 mm shifts are recovered to a few hundredths of a millimetre. (The reported
+    // standard deviations are smaller than those errors: see the issue's notes.)
+    assert!(worst_mm <= 0.06e-3, "{worst_mm}");
+    for (c, ch) in cal.channels.iter().enumerate() {
+        assert!(
+            (ch.gain.value - truth.gains[c]).abs() <= 3.0 * ch.gain.std,
+            "{ch:?}"
+        );
+        assert!(
+            (ch.offset.value - truth.offsets[c]).abs() <= 3.0 * ch.offset.std,
+            "{ch:?}"
+        );
+    }
+    assert!(cal.undetermined.is_empty(), "{:?}", cal.undetermined);
+    // A head impact: nominal versus calibrated file.
+    let (imp, imp_truth) = truth.record(&geo, 20_000.0, 2001, &mut rng, 0.05, impact);
+    let mut calibrated_readings = imp.clone();
+    cal.geometry
+        .calibrate_readings(&mut calibrated_readings.values);
+    let (nw, na, nwarn) = peak_errors(&geo, &imp, &imp_truth, &Mat3::identity());
+    let (cw, ca, cwarn) = peak_errors(&cal.geometry, &calibrated_readings, &imp_truth, &frame);
+    eprintln!("impact: nominal ω {nw:.3} α {na:.1}; calibrated ω {cw:.4} α {ca:.2}");
+    assert!(
+        cw <= 0.1 * nw && ca <= 0.1 * na,
+        "ω {cw} vs {nw}, α {ca} vs {na}"
+    );
+    assert!(!nwarn.is_empty(), "the nominal file should warn");
+    assert!(cwarn.is_empty(), "{cwarn:?}");
+}
