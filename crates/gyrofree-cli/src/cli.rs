@@ -35,6 +35,9 @@ pub enum Command {
     /// Many records at once: one summary row per record (measures, quality, errors), records on
     /// all cores, the array factored once.
     Batch(BatchArgs),
+    /// Calibrate an array from its own records: gains, offsets and sensor turns from rest poses,
+    /// sensor positions from records with rotation; writes the calibrated array file.
+    Calibrate(CalibrateArgs),
     /// One self-contained HTML page with the measures and plots of a kinematics file (and, with
     /// a truth or other records, their overlays and errors).
     Report(ReportArgs),
@@ -207,6 +210,27 @@ pub struct MetricsArgs {
     /// (BrIC, DAMAGE); default: the body frame is the anatomical frame.
     #[arg(long, value_name = "A.json")]
     pub array: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub struct CalibrateArgs {
+    /// The nominal array file (JSON); its records are read raw (any gains and offsets it has are
+    /// ignored and fitted anew).
+    #[arg(long, value_name = "NOMINAL.json")]
+    pub array: PathBuf,
+    /// Records of the body at rest in different orientations (repeatable; a record may hold
+    /// several rest intervals separated by motion).
+    #[arg(long = "static", value_name = "REST.csv")]
+    pub statics: Vec<PathBuf>,
+    /// Records with rotation (a tumble, a spin by hand), for the sensor positions (repeatable).
+    #[arg(long = "dynamic", value_name = "MOVING.csv")]
+    pub dynamics: Vec<PathBuf>,
+    /// The calibrated array file (JSON) to write.
+    #[arg(long, value_name = "CALIBRATED.json")]
+    pub out: PathBuf,
+    /// Print the result as one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Args)]

@@ -115,5 +115,6 @@ fn run(cli: Cli, out: &mut Stdout) -> commands::Result {
         Command::Filter(a) => commands::filter::run(&a),
         Command::Report(a) => commands::report::run(&a),
         Command::Batch(a) => commands::batch::run(&a),
+        Command::Calibrate(a) => commands::calibrate::run(&a, out),
     }
 }

@@ -1,6 +1,7 @@
 //! One module per subcommand; each takes its parsed arguments and returns a [`CliError`].
 
 pub mod batch;
+pub mod calibrate;
 pub mod compare;
 pub mod demo;
 pub mod field;
