@@ -775,14 +775,22 @@ pub fn calibrate_positions(
         return Ok(rest.clone());
     };
     let mut cost = r.norm_squared();
+    // Forward differences, the columns on every core.
     let jac = |x: &DVector<f64>, r: &DVector<f64>| -> DMatrix<f64> {
+        use rayon::prelude::*;
+        let h = 1e-7;
+        let cols: Vec<Option<DVector<f64>>> = (0..np)
+            .into_par_iter()
+            .map(|p| {
+                let mut xp = x.clone();
+                xp[p] += h;
+                residuals(&xp).map(|rp| (rp - r) / h)
+            })
+            .collect();
         let mut j = DMatrix::zeros(r.len(), np);
-        for p in 0..np {
-            let h = 1e-7;
-            let mut xp = x.clone();
-            xp[p] += h;
-            if let Some(rp) = residuals(&xp) {
-                j.set_column(p, &((rp - r) / h));
+        for (p, c) in cols.into_iter().enumerate() {
+            if let Some(c) = c {
+                j.set_column(p, &c);
             }
         }
         j
