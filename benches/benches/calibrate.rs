@@ -83,9 +83,23 @@ fn bench(c: &mut Criterion) {
         &RestOptions::default(),
     )
     .unwrap();
+    // The sign reference: ω by the fused method with the rest-calibrated geometry (timed too).
+    let omega_of = |rest: &gyrofree_array::calibrate::Calibration| {
+        let mut r = tumble.clone();
+        rest.geometry.calibrate_readings(&mut r.values);
+        gyrofree::Pipeline::new(&rest.geometry, gyrofree::Options::default())
+            .unwrap()
+            .run(r)
+            .unwrap()
+            .omega
+    };
     g.bench_function("positions_5000_sample_tumble", |b| {
         b.iter(|| {
-            black_box(calibrate_positions(&rest, &[&tumble], &DynamicOptions::default()).unwrap())
+            let omega = omega_of(&rest);
+            black_box(
+                calibrate_positions(&rest, &[&tumble], &[&omega], &DynamicOptions::default())
+                    .unwrap(),
+            )
         })
     });
     g.finish();

@@ -134,6 +134,16 @@ pub enum CalibrationError {
         /// Description of their spread.
         spread: String,
     },
+    /// An ω estimate whose length is not the record's.
+    #[error("record {record}: {found} values of ω for {expected} samples")]
+    OmegaLength {
+        /// Index of the record.
+        record: usize,
+        /// Values given.
+        found: usize,
+        /// Samples of the record.
+        expected: usize,
+    },
     /// A record with fewer samples than a window.
     #[error("record {record}: {samples} samples, shorter than one rest window")]
     TooShort {
@@ -597,7 +607,8 @@ struct Triple {
 /// The drift-free per-sample residual of THEORY §8b at sample k: `sym P − hat(ω)²` with ω the
 /// closest skew square of sym P (6 weighted components), and α − dω/dt with dω/dt the
 /// fourth-order central difference of the roots over ±2L samples, their signs carried from
-/// sample k (3 components).
+/// sample k (3 components), all over |sym P| at k (scale-free: no fit gains by inflating the
+/// array).
 fn triple_residual(rec: &crate::Reconstructor, tr: &Triple, out: &mut Vec<f64>) {
     let f: Vec<crate::AccelerationField> = tr
         .rows
@@ -611,16 +622,23 @@ fn triple_residual(rec: &crate::Reconstructor, tr: &Triple, out: &mut Vec<f64>) 
     let alpha = f[2].alpha();
     // Fourth-order central difference: (−ω(+2L) + 8ω(+L) − 8ω(−L) + ω(−2L)) / (12 L Δt).
     let dw = (ws[0] - ws[1] * 8.0 + ws[3] * 8.0 - ws[4]) / (12.0 * tr.h);
-    let r = f[2].sym_p() - gyrofree_so3::hat_squared(&w);
-    out.extend([
-        r[(0, 0)],
-        r[(1, 1)],
-        r[(2, 2)],
-        r[(0, 1)] * std::f64::consts::SQRT_2,
-        r[(0, 2)] * std::f64::consts::SQRT_2,
-        r[(1, 2)] * std::f64::consts::SQRT_2,
-    ]);
-    out.extend((alpha - dw).iter().copied());
+    let sym = f[2].sym_p();
+    let r = sym - gyrofree_so3::hat_squared(&w);
+    // Relative to |sym P| at the sample: absolute residuals would all shrink as the positions
+    // grow (P ∝ 1/size), and the fit would inflate the array.
+    let scale = 1.0 / sym.norm().max(f64::MIN_POSITIVE);
+    out.extend(
+        [
+            r[(0, 0)],
+            r[(1, 1)],
+            r[(2, 2)],
+            r[(0, 1)] * std::f64::consts::SQRT_2,
+            r[(0, 2)] * std::f64::consts::SQRT_2,
+            r[(1, 2)] * std::f64::consts::SQRT_2,
+        ]
+        .map(|x| x * scale),
+    );
+    out.extend((alpha - dw).iter().map(|x| x * scale));
 }
 
 /// The dynamic stage: sensor positions from records with rotation, the rest stage's gains,
@@ -628,14 +646,19 @@ fn triple_residual(rec: &crate::Reconstructor, tr: &Triple, out: &mut Vec<f64>) 
 /// in m/s² of its array). The shifts have zero mean over the sensors (a common shift is the
 /// choice of origin). Gauss–Newton with Levenberg–Marquardt damping and a trust region from the
 /// nominal positions, on the drift-free residual of THEORY §8b, each kind weighted by its median
-/// size at the start.
+/// size at the start. `omega` holds, per record, an estimate of ω at every sample (the fused
+/// method's with the rest-calibrated geometry, say): only its sign is used, to orient the square
+/// roots of sym P (a sign carried sample to sample breaks where |ω| passes near zero, and a sign
+/// chosen per sample from α biases the fit where α is small).
 ///
 /// # Errors
 /// [`CalibrationError::Channels`] for a record of another array; [`CalibrationError::TooShort`]
-/// for a record of fewer than 3 samples.
+/// for a record of fewer than 3 samples; [`CalibrationError::OmegaLength`] when an ω estimate
+/// does not cover its record.
 pub fn calibrate_positions(
     rest: &Calibration,
     records: &[&Readings],
+    omega: &[&[Vec3]],
     opts: &DynamicOptions,
 ) -> Result<Calibration, CalibrationError> {
     let geo0 = &rest.geometry;
@@ -668,32 +691,22 @@ pub fn calibrate_positions(
             record: i,
             samples: n,
         })?;
-        // ω with its sign carried along the record: the root closest to ω_prev + α Δt.
-        let mut reference = Vec::with_capacity(n);
-        let mut prev: Option<Vec3> = None;
-        let mut w2: Vec<(f64, usize)> = Vec::with_capacity(n);
-        for s in 0..n {
-            let f = rec
-                .reconstruct(&values[s * k..(s + 1) * k])
-                .unwrap_or_default();
-            let root = gyrofree_so3::roots::skew_square_approx(&f.sym_p()).omega;
-            let w = match prev {
-                Some(p) => {
-                    let guess = p + f.alpha() * (r.t[s] - r.t[s - 1]);
-                    if (root - guess).norm() <= (root + guess).norm() {
-                        root
-                    } else {
-                        -root
-                    }
-                }
-                None => root,
-            };
-            prev = Some(w);
-            reference.push(w);
-            if s >= 2 * lag && s + 2 * lag < n {
-                w2.push((-0.5 * f.sym_p().trace(), s));
-            }
+        let reference = omega.get(i).copied().unwrap_or(&[]);
+        if reference.len() != n {
+            return Err(CalibrationError::OmegaLength {
+                record: i,
+                found: reference.len(),
+                expected: n,
+            });
         }
+        let mut w2: Vec<(f64, usize)> = (2 * lag..n.saturating_sub(2 * lag))
+            .map(|s| {
+                let f = rec
+                    .reconstruct(&values[s * k..(s + 1) * k])
+                    .unwrap_or_default();
+                (-0.5 * f.sym_p().trace(), s)
+            })
+            .collect();
         w2.sort_by(|a, b| b.0.total_cmp(&a.0));
         w2.truncate(w2.len().div_ceil(2));
         w2.sort_by_key(|x| x.1);
@@ -848,4 +861,67 @@ pub fn calibrate_positions(
     out.undetermined
         .retain(|u| !u.starts_with("sensor positions"));
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Noise-free: positions alone wrong (no turns, unit gains): the dynamic stage lands on the
+    /// true shifts.
+    #[test]
+    fn positions_alone_are_recovered_exactly_from_exact_data() {
+        let pos = [
+            Vec3::new(0.012, 0.0, 0.0),
+            Vec3::new(-0.01, 0.016, 0.002),
+            Vec3::new(-0.01, -0.016, 0.002),
+            Vec3::new(-0.004, 0.0, 0.022),
+        ];
+        let nominal = ArrayGeometry::triads("t", &pos, &[Mat3::identity(); 4], Vec3::zeros());
+        let shifts = [
+            Vec3::new(0.8e-3, -0.3e-3, 0.2e-3),
+            Vec3::new(-0.5e-3, 0.6e-3, -0.1e-3),
+            Vec3::new(0.1e-3, -0.4e-3, 0.5e-3),
+            Vec3::new(-0.4e-3, 0.1e-3, -0.6e-3),
+        ];
+        let mut rng = gyrofree_truth::SplitMix64::new(4);
+        let motion = gyrofree_truth::ClosedFormMotion::random(&mut rng, 30.0, 25.0, 20.0, false);
+        let n = 5000;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 * 1e-4).collect();
+        let g = Vec3::new(0.0, 0.0, -STANDARD_GRAVITY);
+        let mut values = Vec::new();
+        for &ti in &t {
+            let st = motion.state(ti);
+            for (c, ch) in nominal.channels.iter().enumerate() {
+                values.push(
+                    ch.direction
+                        .dot(&st.specific_force(&(ch.position + shifts[c / 3]), &g)),
+                );
+            }
+        }
+        let rec = Readings::new(t, values, 12);
+        let rest = Calibration {
+            geometry: nominal.clone(),
+            channels: vec![],
+            sensors: (0..4)
+                .map(|i| SensorCalibration {
+                    name: format!("s{i}"),
+                    rotation: [Estimate::default(); 3],
+                    shift: None,
+                })
+                .collect(),
+            poses: vec![],
+            rest_rms: (0.0, 0.0),
+            undetermined: vec![],
+        };
+        let omega: Vec<Vec3> = rec.t.iter().map(|&t| motion.state(t).omega).collect();
+        let cal =
+            calibrate_positions(&rest, &[&rec], &[&omega], &DynamicOptions::default()).unwrap();
+        for (s, sensor) in cal.sensors.iter().enumerate() {
+            let got = sensor.shift.unwrap().map(|e| e.value);
+            let err = (Vec3::from(got) - shifts[s]).norm();
+            eprintln!("s{s}: {:?} error {:.2e} m", got, err);
+            assert!(err < 1e-6, "s{s}: {err:e}");
+        }
+    }
 }

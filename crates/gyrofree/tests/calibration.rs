@@ -2,10 +2,10 @@
 //! mouthguard array that differs from the nominal file by 2° turns per sensor, 1 mm shifts, 2 %
 //! gains and 0.3 m/s² offsets; 12 rest orientations of 0.5 s at 1 kHz and one 0.5 s tumble at
 //! 10 kHz, noise 0.05 m/s². The calibrated file reconstructs a head impact with ω and α errors at
-//! most 0.1 × the nominal file's (measured 0.036 and 0.012); gains and offsets lie within 3
-//! standard deviations of the truth; the 1 mm shifts are recovered to ≤ 0.06 mm (measured
-//! 0.036 mm — more than their reported standard deviations, 0.001–0.004 mm: an open point);
-//! the nominal file draws the rigid-consistency warning on the impact, the calibrated one not.
+//! most 0.1 × the nominal file's (measured 0.036 and 0.012); every gain, offset, turn and shift
+//! lies within 3 standard deviations of the truth (in the calibrated frame: the sensors' common
+//! turn and shift are the frame's); the nominal file draws the rigid-consistency warning on the
+//! impact, the calibrated one not.
 
 use gyrofree::array::calibrate::{
     DynamicOptions, RestOptions, calibrate_positions, calibrate_rest,
@@ -217,7 +217,18 @@ fn calibration_from_rest_and_a_tumble() {
         &RestOptions::default(),
     )
     .unwrap();
-    let cal = calibrate_positions(&rest, &[&tumble], &DynamicOptions::default()).unwrap();
+    // ω of the tumble by the fused method with the rest-calibrated geometry: its sign orients
+    // the dynamic stage's square roots.
+    let mut calibrated_tumble = tumble.clone();
+    rest.geometry
+        .calibrate_readings(&mut calibrated_tumble.values);
+    let omega = Pipeline::new(&rest.geometry, Options::default())
+        .unwrap()
+        .run(calibrated_tumble)
+        .unwrap()
+        .omega;
+    let cal =
+        calibrate_positions(&rest, &[&tumble], &[&omega], &DynamicOptions::default()).unwrap();
     eprintln!("calibration took {:?}", start.elapsed());
     // The calibrated body frame: the common turn of the sensors is the frame's (R̄, the rotation
     // that makes the logarithms of R̄ᵀ R_s sum to zero), the common shift the origin's. In that

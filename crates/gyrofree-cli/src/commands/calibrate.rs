@@ -38,7 +38,8 @@ fn error_naming(
     CliError::Usage(match &e {
         CalibrationError::Channels { record, .. }
         | CalibrationError::NoRest { record, .. }
-        | CalibrationError::TooShort { record, .. } => {
+        | CalibrationError::TooShort { record, .. }
+        | CalibrationError::OmegaLength { record, .. } => {
             let text = e.to_string();
             let rest = text.split_once(": ").map_or(text.as_str(), |(_, r)| r);
             format!("{}: {rest}", name(*record))
@@ -84,9 +85,24 @@ pub fn run(a: &CalibrateArgs, out: &mut Stdout) -> super::Result {
     let cal = if dynamics.is_empty() {
         rest
     } else {
+        // Each record's ω by the fused method with the rest-calibrated geometry: its sign
+        // orients the dynamic stage's square roots.
+        let omega: Vec<Vec<gyrofree::so3::Vec3>> = dynamics
+            .iter()
+            .zip(&a.dynamics)
+            .map(|(r, p)| {
+                let mut r = r.clone();
+                rest.geometry.calibrate_readings(&mut r.values);
+                Pipeline::new(&rest.geometry, Options::default())
+                    .and_then(|mut pl| pl.run(r))
+                    .map(|k| k.omega)
+                    .map_err(|e| CliError::Pipeline(e.in_file(Some(p))))
+            })
+            .collect::<Result<_, _>>()?;
         calibrate_positions(
             &rest,
             &dynamics.iter().collect::<Vec<_>>(),
+            &omega.iter().map(Vec::as_slice).collect::<Vec<_>>(),
             &DynamicOptions::default(),
         )
         .map_err(|e| error_naming(e, &a.statics, &a.dynamics, true))?
