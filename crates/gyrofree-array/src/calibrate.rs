@@ -98,6 +98,51 @@ pub struct Calibration {
     pub undetermined: Vec<String>,
 }
 
+impl Calibration {
+    /// The nominal geometry taken as it is (no rest record): gains, offsets and turns left
+    /// nominal with unknown (NaN) standard deviations and said so in
+    /// [`Calibration::undetermined`]; [`calibrate_positions`] can start from it.
+    #[must_use]
+    pub fn nominal(geometry: &ArrayGeometry) -> Self {
+        let unknown = |value: f64| Estimate {
+            value,
+            std: f64::NAN,
+        };
+        let mut names: Vec<String> = Vec::new();
+        for c in &geometry.channels {
+            if !names.contains(&c.sensor) {
+                names.push(c.sensor.clone());
+            }
+        }
+        Self {
+            geometry: geometry.clone(),
+            channels: geometry
+                .channels
+                .iter()
+                .map(|c| ChannelCalibration {
+                    column: c.column.clone(),
+                    gain: unknown(c.gain),
+                    offset: unknown(c.offset),
+                })
+                .collect(),
+            sensors: names
+                .into_iter()
+                .map(|name| SensorCalibration {
+                    name,
+                    rotation: [unknown(0.0); 3],
+                    shift: None,
+                })
+                .collect(),
+            poses: Vec::new(),
+            rest_rms: (f64::NAN, f64::NAN),
+            undetermined: vec![
+                "gains, offsets and sensor turns: no rest record (rest poses in several orientations fix them); left nominal".into(),
+                "sensor positions: no record with rotation; left nominal".into(),
+            ],
+        }
+    }
+}
+
 /// Why a calibration cannot be done.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]

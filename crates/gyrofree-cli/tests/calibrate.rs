@@ -216,11 +216,11 @@ fn bad_calibration_input_says_what_is_missing() {
     let d = tmp("calibrate-bad");
     let nominal = fixture("arrays/mouthguard-tetra.json");
     let out = d.join("c.json");
-    // No --static.
+    // No record at all.
     let o = run(&["calibrate", "--array", s(&nominal), "--out", s(&out)]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        stderr(&o).contains("at least one --static record"),
+        stderr(&o).contains("no records: give --static"),
         "{}",
         stderr(&o)
     );

@@ -61,9 +61,9 @@ pub fn run(a: &CalibrateArgs, out: &mut Stdout) -> super::Result {
     inputs.extend(a.statics.iter().map(|p| ("--static", p.as_path())));
     inputs.extend(a.dynamics.iter().map(|p| ("--dynamic", p.as_path())));
     refuse_overwriting(&inputs, &[("--out", &a.out)])?;
-    if a.statics.is_empty() {
+    if a.statics.is_empty() && a.dynamics.is_empty() {
         return Err(CliError::Usage(
-            "at least one --static record is needed: rest poses in 3 or more orientations fix the gains, offsets and sensor turns (and the positions build on them)".into(),
+            "no records: give --static records (rest poses in 3 or more orientations fix the gains, offsets and sensor turns) and/or --dynamic records (rotation fixes the sensor positions)".into(),
         ));
     }
     let nominal = gyrofree_io::read_array(&a.array)?;
@@ -76,12 +76,16 @@ pub fn run(a: &CalibrateArgs, out: &mut Stdout) -> super::Result {
     let read = |p: &PathBuf| gyrofree_io::read_data(p, &raw_geometry);
     let statics: Vec<Readings> = a.statics.iter().map(read).collect::<Result<_, _>>()?;
     let dynamics: Vec<Readings> = a.dynamics.iter().map(read).collect::<Result<_, _>>()?;
-    let rest = calibrate_rest(
-        &raw_geometry,
-        &statics.iter().collect::<Vec<_>>(),
-        &RestOptions::default(),
-    )
-    .map_err(|e| error_naming(e, &a.statics, &a.dynamics, false))?;
+    let rest = if statics.is_empty() {
+        Calibration::nominal(&raw_geometry)
+    } else {
+        calibrate_rest(
+            &raw_geometry,
+            &statics.iter().collect::<Vec<_>>(),
+            &RestOptions::default(),
+        )
+        .map_err(|e| error_naming(e, &a.statics, &a.dynamics, false))?
+    };
     let cal = if dynamics.is_empty() {
         rest
     } else {
@@ -138,6 +142,7 @@ pub fn run(a: &CalibrateArgs, out: &mut Stdout) -> super::Result {
     Ok(())
 }
 
+/// A number, or null when unknown (NaN standard deviations of what was left nominal).
 fn num(x: Option<f64>) -> serde_json::Value {
     x.filter(|v| v.is_finite())
         .map_or(serde_json::Value::Null, |v| v.into())
