@@ -108,12 +108,7 @@ impl Calibration {
             value,
             std: f64::NAN,
         };
-        let mut names: Vec<String> = Vec::new();
-        for c in &geometry.channels {
-            if !names.contains(&c.sensor) {
-                names.push(c.sensor.clone());
-            }
-        }
+        let (names, _) = sensors(geometry);
         Self {
             geometry: geometry.clone(),
             channels: geometry
@@ -330,6 +325,25 @@ fn gauge_fixed_cov(
     }
 }
 
+/// The sensors' names in order of first appearance, and the sensor of each channel.
+fn sensors(geometry: &ArrayGeometry) -> (Vec<String>, Vec<usize>) {
+    let mut names: Vec<String> = Vec::new();
+    let of = geometry
+        .channels
+        .iter()
+        .map(|c| {
+            names
+                .iter()
+                .position(|s| *s == c.sensor)
+                .unwrap_or_else(|| {
+                    names.push(c.sensor.clone());
+                    names.len() - 1
+                })
+        })
+        .collect();
+    (names, of)
+}
+
 /// `exp(hat(r))`.
 fn rotation(r: &Vec3) -> Mat3 {
     let th = r.norm();
@@ -491,20 +505,7 @@ pub fn calibrate_rest(
             },
         });
     }
-    let mut sensor_names: Vec<String> = Vec::new();
-    let sensor_of: Vec<usize> = nominal
-        .channels
-        .iter()
-        .map(|c| {
-            sensor_names
-                .iter()
-                .position(|s| *s == c.sensor)
-                .unwrap_or_else(|| {
-                    sensor_names.push(c.sensor.clone());
-                    sensor_names.len() - 1
-                })
-        })
-        .collect();
+    let (sensor_names, sensor_of) = sensors(nominal);
     let sigma_all: Vec<f64> = poses.iter().flat_map(|p| p.sigma.iter().copied()).collect();
     let mut sorted = sigma_all.clone();
     sorted.sort_by(f64::total_cmp);
@@ -771,20 +772,7 @@ pub fn calibrate_positions(
             });
         }
     }
-    let mut sensor_names: Vec<String> = Vec::new();
-    let sensor_of: Vec<usize> = geo0
-        .channels
-        .iter()
-        .map(|c| {
-            sensor_names
-                .iter()
-                .position(|s| *s == c.sensor)
-                .unwrap_or_else(|| {
-                    sensor_names.push(c.sensor.clone());
-                    sensor_names.len() - 1
-                })
-        })
-        .collect();
+    let (sensor_names, sensor_of) = sensors(geo0);
     let ns = sensor_names.len();
     let np = 3 * ns;
     let geometry_at = |x: &DVector<f64>| {
