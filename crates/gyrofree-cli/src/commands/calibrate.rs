@@ -114,6 +114,13 @@ pub fn run(a: &CalibrateArgs, out: &mut Stdout) -> super::Result {
     // The calibrated file: the nominal one's name, units, reference point and frame kept.
     let mut spec = cal.geometry.to_spec();
     spec.name = nominal.name.clone();
+    // Never write a file the readers would refuse (a fit gone non-finite, say).
+    ArrayGeometry::from_spec(&spec).map_err(|e| {
+        CliError::Usage(format!(
+            "{}: the calibration did not give a valid array ({e}); nothing was written",
+            a.out.display()
+        ))
+    })?;
     let mut text =
         serde_json::to_string_pretty(&spec).map_err(|e| CliError::Usage(e.to_string()))?;
     text.push('\n');
