@@ -135,9 +135,15 @@ def reconstruct(
 ) -> Kinematics:
     """Reconstructs the motion from readings ``m`` (N, K) at times ``t`` (N,) in s.
 
+    ``m`` holds the readings as used, in the array's acceleration unit: ``gf.read_data`` applies
+    an array file's per-axis ``gain`` and ``offset``; raw readings from elsewhere need
+    ``(raw − offset) / gain`` first.
+
     - ``method``: ``"fused"`` (default; needs no ω(0)), ``"integrate"`` (∫α from ``omega0``,
-      default rest) or ``"sqrt"`` (square root of sym P, sign from ``omega0``);
-    - ``omega0``: body-frame ω at t[0], rad/s (3 numbers);
+      default rest) or ``"sqrt"`` (square root of sym P, sign from ``omega0``; refused for
+      arrays such as the 3-2-2-2 package that observe only part of sym P);
+    - ``omega0``: body-frame ω at t[0], rad/s (3 numbers); for ``"fused"`` it picks the sign of ω
+      only when the record fixes none (a steady spin about the vertical);
     - ``cfc`` / ``output_cfc``: SAE J211 class (60, 180, 600, 1000) to filter the readings before
       / ω, α and the specific force after, zero phase with ``padding`` (``"odd"``, ``"mirror"``,
       ``"none"``);
