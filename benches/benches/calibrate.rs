@@ -9,12 +9,6 @@ use gyrofree_so3::{Mat3, Rotation, Vec3};
 use gyrofree_truth::{ClosedFormMotion, MotionState, SplitMix64};
 use std::hint::black_box;
 
-fn noise(rng: &mut SplitMix64, sigma: f64) -> f64 {
-    let u1 = rng.uniform(f64::MIN_POSITIVE, 1.0);
-    let u2 = rng.uniform(0.0, 1.0);
-    sigma * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-}
-
 fn record(
     geo: &ArrayGeometry,
     turns: &[Vec3],
@@ -35,7 +29,7 @@ fn record(
             values.push(
                 gain * d.dot(&st.specific_force(&(ch.position + shift), &g))
                     + 0.3
-                    + noise(rng, 0.05),
+                    + rng.gaussian(0.05),
             );
         }
     }

@@ -18,12 +18,6 @@ fn nominal() -> ArrayGeometry {
     ArrayGeometry::from_spec(&serde_json::from_str(&text).unwrap()).unwrap()
 }
 
-fn gaussian(rng: &mut SplitMix64, sigma: f64) -> f64 {
-    let u1 = rng.uniform(f64::MIN_POSITIVE, 1.0);
-    let u2 = rng.uniform(0.0, 1.0);
-    sigma * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-}
-
 /// The true array's errors: per sensor a turn (rad, rotation vector), per channel gain, offset.
 struct Truth {
     turns: Vec<Vec3>,
@@ -88,7 +82,7 @@ fn rest_record(
         for (c, ch) in geo.channels.iter().enumerate() {
             let r = Rotation::exp(&tr.turns[sensor_index(geo, c)]);
             let d = r.matrix() * ch.direction;
-            values.push(tr.gains[c] * d.dot(&f) + tr.offsets[c] + gaussian(rng, noise));
+            values.push(tr.gains[c] * d.dot(&f) + tr.offsets[c] + rng.gaussian(noise));
         }
     }
     Readings::new(t, values, geo.len())

@@ -6,12 +6,6 @@ use gyrofree_array::{AccelerationField, ArrayGeometry, Reconstructor};
 use gyrofree_so3::{Mat3, Vec3};
 use gyrofree_truth::SplitMix64;
 
-fn gaussian(rng: &mut SplitMix64) -> f64 {
-    let u1 = rng.uniform(f64::MIN_POSITIVE, 1.0);
-    let u2 = rng.uniform(0.0, 1.0);
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-}
-
 fn mouthguard(scale: f64, rng: &mut SplitMix64) -> ArrayGeometry {
     let pos = [
         Vec3::new(0.0, 0.0, 0.0),
@@ -40,10 +34,7 @@ fn monte_carlo_spread_matches_noise_gain() {
     let mut sum = [0.0f64; 7];
     let mut sum2 = [0.0f64; 7];
     for _ in 0..n {
-        let noisy: Vec<f64> = clean
-            .iter()
-            .map(|m| m + sigma * gaussian(&mut rng))
-            .collect();
+        let noisy: Vec<f64> = clean.iter().map(|m| m + rng.gaussian(sigma)).collect();
         let f = rec.reconstruct(&noisy).unwrap();
         let a = f.alpha()
             - AccelerationField {

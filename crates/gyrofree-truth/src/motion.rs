@@ -53,6 +53,13 @@ impl SplitMix64 {
     pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
     }
+    /// Gaussian with standard deviation `sigma` (Box–Muller, one value per two draws).
+    pub fn gaussian(&mut self, sigma: f64) -> f64 {
+        let u1 = self.uniform(f64::MIN_POSITIVE, 1.0);
+        let u2 = self.uniform(0.0, 1.0);
+        sigma * ((-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos())
+    }
+
     /// A vector with components uniform in `[−s, s)`.
     pub fn vec3(&mut self, s: f64) -> Vec3 {
         Vec3::new(

@@ -23,12 +23,6 @@ fn nominal() -> ArrayGeometry {
     gyrofree_io::read_array(&p).unwrap()
 }
 
-fn gaussian(rng: &mut SplitMix64, sigma: f64) -> f64 {
-    let u1 = rng.uniform(f64::MIN_POSITIVE, 1.0);
-    let u2 = rng.uniform(0.0, 1.0);
-    sigma * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-}
-
 struct TrueArray {
     turns: Vec<Vec3>,
     shifts: Vec<Vec3>,
@@ -85,7 +79,7 @@ impl TrueArray {
             let s = self.sensor_of[c];
             let n = Rotation::exp(&self.turns[s]).matrix() * ch.direction;
             let f = st.specific_force(&(ch.position + self.shifts[s]), &GRAVITY);
-            out.push(self.gains[c] * n.dot(&f) + self.offsets[c] + gaussian(rng, noise));
+            out.push(self.gains[c] * n.dot(&f) + self.offsets[c] + rng.gaussian(noise));
         }
     }
 

@@ -179,13 +179,6 @@ fn sqrt_is_refused_integrate_runs() {
     assert!(ew <= 1e-6 * pw, "{ew:e} {pw}");
 }
 
-/// Gaussian noise (Box–Muller) of std `sigma`.
-fn gaussian(rng: &mut SplitMix64, sigma: f64) -> f64 {
-    let u1 = rng.uniform(f64::MIN_POSITIVE, 1.0);
-    let u2 = rng.uniform(0.0, 1.0);
-    sigma * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-}
-
 #[test]
 fn noisy_package_beats_padgaonkar_trapezoid_given_true_omega0() {
     // Noise 0.5 m/s² per sample and a bias of ±0.2 m/s² per channel on a 200 ms record; the
@@ -209,7 +202,7 @@ fn noisy_package_beats_padgaonkar_trapezoid_given_true_omega0() {
             })
             .collect();
         for (i, v) in readings.values.iter_mut().enumerate() {
-            *v += bias[i % k] + gaussian(&mut rng, 0.5);
+            *v += bias[i % k] + rng.gaussian(0.5);
         }
         let mut fields = vec![Default::default(); readings.len()];
         reconstructor
