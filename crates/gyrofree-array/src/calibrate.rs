@@ -344,6 +344,100 @@ fn sensors(geometry: &ArrayGeometry) -> (Vec<String>, Vec<usize>) {
     (names, of)
 }
 
+/// How [`least_squares`] runs.
+struct Lm {
+    max_iterations: usize,
+    /// Initial damping.
+    lambda: f64,
+    /// Largest |step component| (a trust region; infinite for none).
+    max_step: f64,
+    /// Stop when a step improves the cost by less than this fraction.
+    rel_tol: f64,
+    /// Finite-difference step of parameter value x.
+    h: fn(f64) -> f64,
+}
+
+/// Forward-difference Jacobian of `f` at `x` (`r0 = f(x)`), the columns on every core; a column
+/// where `f` fails stays zero.
+fn fd_jacobian<F>(f: &F, x: &DVector<f64>, r0: &DVector<f64>, h: fn(f64) -> f64) -> DMatrix<f64>
+where
+    F: Fn(&DVector<f64>) -> Option<DVector<f64>> + Sync,
+{
+    use rayon::prelude::*;
+    let np = x.len();
+    let cols: Vec<Option<DVector<f64>>> = (0..np)
+        .into_par_iter()
+        .map(|p| {
+            let step = h(x[p]);
+            let mut xp = x.clone();
+            xp[p] += step;
+            f(&xp).map(|rp| (rp - r0) / step)
+        })
+        .collect();
+    let mut j = DMatrix::zeros(r0.len(), np);
+    for (p, c) in cols.into_iter().enumerate() {
+        if let Some(c) = c {
+            j.set_column(p, &c);
+        }
+    }
+    j
+}
+
+/// Levenberg–Marquardt on `f` from `x` with residuals `r = f(x)`: damped Gauss–Newton steps
+/// (capped at `lm.max_step`), kept only when the cost falls. Returns the solution and its
+/// residuals.
+fn least_squares<F>(
+    f: &F,
+    mut x: DVector<f64>,
+    mut r: DVector<f64>,
+    lm: &Lm,
+) -> (DVector<f64>, DVector<f64>)
+where
+    F: Fn(&DVector<f64>) -> Option<DVector<f64>> + Sync,
+{
+    let np = x.len();
+    let mut cost = r.norm_squared();
+    let mut lambda = lm.lambda;
+    for _ in 0..lm.max_iterations {
+        let j = fd_jacobian(f, &x, &r, lm.h);
+        let jtj = j.transpose() * &j;
+        let jtr = j.transpose() * &r;
+        let mut improved = false;
+        for _ in 0..20 {
+            let mut a = jtj.clone();
+            for d in 0..np {
+                a[(d, d)] += lambda * jtj[(d, d)].max(1e-12);
+            }
+            let Some(mut step) = a.cholesky().map(|c| c.solve(&(-&jtr))) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let norm = step.amax();
+            if norm > lm.max_step {
+                step *= lm.max_step / norm;
+            }
+            let xt = &x + &step;
+            if let Some(rt) = f(&xt) {
+                let ct = rt.norm_squared();
+                if ct.is_finite() && ct < cost {
+                    let rel = (cost - ct) / cost.max(f64::MIN_POSITIVE);
+                    x = xt;
+                    r = rt;
+                    cost = ct;
+                    lambda = (lambda / 3.0).max(1e-12);
+                    improved = rel > lm.rel_tol;
+                    break;
+                }
+            }
+            lambda *= 4.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    (x, r)
+}
+
 /// `exp(hat(r))`.
 fn rotation(r: &Vec3) -> Mat3 {
     let th = r.norm();
@@ -430,19 +524,6 @@ impl RestProblem<'_> {
         }
         out
     }
-
-    fn jacobian(&self, x: &DVector<f64>, r0: &DVector<f64>) -> DMatrix<f64> {
-        let np = self.params();
-        let mut j = DMatrix::zeros(r0.len(), np);
-        for p in 0..np {
-            let h = 1e-7 * (1.0 + x[p].abs());
-            let mut xp = x.clone();
-            xp[p] += h;
-            let rp = self.residuals(&xp);
-            j.set_column(p, &((rp - r0) / h));
-        }
-        j
-    }
 }
 
 /// The rest stage: gains, offsets and sensor turns from rest poses found in `records` (each
@@ -526,53 +607,27 @@ pub fn calibrate_rest(
         weight_floor,
     };
     let np = problem.params();
-    let mut x = DVector::zeros(np);
-    let mut r = problem.residuals(&x);
+    let x0 = DVector::zeros(np);
+    let r0 = problem.residuals(&x0);
     let data_rows = poses.len() * k;
     let rms = |r: &DVector<f64>| (r.rows(0, data_rows).norm_squared() / data_rows as f64).sqrt();
-    let before = rms(&r);
-    let mut cost = r.norm_squared();
-    let mut lambda = 1e-3;
-    for _ in 0..opts.max_iterations {
-        let j = problem.jacobian(&x, &r);
-        let jtj = j.transpose() * &j;
-        let jtr = j.transpose() * &r;
-        let mut improved = false;
-        for _ in 0..20 {
-            let mut a = jtj.clone();
-            for d in 0..np {
-                a[(d, d)] += lambda * jtj[(d, d)].max(1e-12);
-            }
-            let Some(step) = a.cholesky().map(|c| c.solve(&(-&jtr))) else {
-                lambda *= 10.0;
-                continue;
-            };
-            let xt = &x + &step;
-            let rt = problem.residuals(&xt);
-            let ct = rt.norm_squared();
-            if ct.is_finite() && ct < cost {
-                let rel = (cost - ct) / cost.max(f64::MIN_POSITIVE);
-                x = xt;
-                r = rt;
-                cost = ct;
-                lambda = (lambda / 3.0).max(1e-12);
-                improved = rel > 1e-15;
-                break;
-            }
-            lambda *= 4.0;
-        }
-        if !improved {
-            break;
-        }
-    }
+    let before = rms(&r0);
+    let f = |x: &DVector<f64>| Some(problem.residuals(x));
+    let rest_h: fn(f64) -> f64 = |x| 1e-7 * (1.0 + x.abs());
+    let lm = Lm {
+        max_iterations: opts.max_iterations,
+        lambda: 1e-3,
+        max_step: f64::INFINITY,
+        rel_tol: 1e-15,
+        h: rest_h,
+    };
+    let (x, r) = least_squares(&f, x0, r0, &lm);
     let after = rms(&r);
     // Standard deviations: (JᵀJ)⁻¹ scaled by the reduced χ² when the fit is worse than its
     // weights say.
-    let j = problem.jacobian(&x, &r);
-    let jtj = j.transpose() * &j;
+    let j = fd_jacobian(&f, &x, &r, rest_h);
     let dof = data_rows.saturating_sub(np - 2 * poses.len() + 3).max(1);
     let chi2 = r.rows(0, data_rows).norm_squared() / dof as f64;
-    drop(jtj);
     let cov = gauge_fixed_cov(&j, data_rows, 2 * k, problem.sensors, chi2.max(1.0));
     let est = |i: usize, value: f64| Estimate {
         value,
@@ -656,11 +711,8 @@ struct Triple {
 /// sample k (3 components), all over |sym P| at k (scale-free: no fit gains by inflating the
 /// array).
 fn triple_residual(rec: &crate::Reconstructor, tr: &Triple, out: &mut Vec<f64>) {
-    let f: Vec<crate::AccelerationField> = tr
-        .rows
-        .iter()
-        .map(|r| rec.reconstruct(r).unwrap_or_default())
-        .collect();
+    let f: [crate::AccelerationField; 5] =
+        std::array::from_fn(|i| rec.reconstruct(&tr.rows[i]).unwrap_or_default());
     let root = |i: usize| gyrofree_so3::roots::skew_square_approx(&f[i].sym_p());
     let align = |x: Vec3, to: &Vec3| if x.dot(to) < 0.0 { -x } else { x };
     let w = align(root(2).omega, &tr.reference);
@@ -816,70 +868,20 @@ pub fn calibrate_positions(
         }
         Some(out)
     };
-    let mut x = DVector::zeros(np);
-    let Some(mut r) = residuals(&x) else {
+    let x0 = DVector::zeros(np);
+    let Some(r0) = residuals(&x0) else {
         return Ok(rest.clone());
     };
-    let mut cost = r.norm_squared();
-    // Forward differences, the columns on every core.
-    let jac = |x: &DVector<f64>, r: &DVector<f64>| -> DMatrix<f64> {
-        use rayon::prelude::*;
-        let h = 1e-7;
-        let cols: Vec<Option<DVector<f64>>> = (0..np)
-            .into_par_iter()
-            .map(|p| {
-                let mut xp = x.clone();
-                xp[p] += h;
-                residuals(&xp).map(|rp| (rp - r) / h)
-            })
-            .collect();
-        let mut j = DMatrix::zeros(r.len(), np);
-        for (p, c) in cols.into_iter().enumerate() {
-            if let Some(c) = c {
-                j.set_column(p, &c);
-            }
-        }
-        j
+    let dynamic_h: fn(f64) -> f64 = |_| 1e-7;
+    let lm = Lm {
+        max_iterations: opts.max_iterations,
+        lambda: 1e-2,
+        max_step: opts.max_step,
+        rel_tol: 1e-12,
+        h: dynamic_h,
     };
-    let mut lambda = 1e-2;
-    for _ in 0..opts.max_iterations {
-        let j = jac(&x, &r);
-        let jtj = j.transpose() * &j;
-        let jtr = j.transpose() * &r;
-        let mut improved = false;
-        for _ in 0..20 {
-            let mut a = jtj.clone();
-            for d in 0..np {
-                a[(d, d)] += lambda * jtj[(d, d)].max(1e-12);
-            }
-            let Some(mut step) = a.cholesky().map(|c| c.solve(&(-&jtr))) else {
-                lambda *= 10.0;
-                continue;
-            };
-            let norm = step.amax();
-            if norm > opts.max_step {
-                step *= opts.max_step / norm;
-            }
-            let xt = &x + &step;
-            if let Some(rt) = residuals(&xt) {
-                let ct = rt.norm_squared();
-                if ct < cost {
-                    let rel = (cost - ct) / cost.max(f64::MIN_POSITIVE);
-                    x = xt;
-                    r = rt;
-                    cost = ct;
-                    lambda = (lambda / 3.0).max(1e-12);
-                    improved = rel > 1e-12;
-                    break;
-                }
-            }
-            lambda *= 4.0;
-        }
-        if !improved {
-            break;
-        }
-    }
-    let j = jac(&x, &r);
+    let (x, r) = least_squares(&residuals, x0, r0, &lm);
+    let j = fd_jacobian(&residuals, &x, &r, dynamic_h);
     let rows = r.len() - 3;
     let s2 = r.rows(0, rows).norm_squared() / (rows.saturating_sub(np - 3)).max(1) as f64;
     let cov = gauge_fixed_cov(&j, rows, 0, ns, s2);
