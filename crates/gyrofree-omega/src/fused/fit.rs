@@ -39,6 +39,15 @@ pub(super) struct Problem<'a> {
     pub(super) mask: [bool; 6],
 }
 
+/// `x` with its ω(0) part set to `w0`.
+pub(super) fn with_omega0(x: &V12, w0: &Vec3) -> V12 {
+    let mut out = *x;
+    out[0] = w0.x;
+    out[1] = w0.y;
+    out[2] = w0.z;
+    out
+}
+
 pub(super) fn unpack(x: &V12) -> (Vec3, Vec3, Sym3) {
     let w0 = Vec3::new(x[0], x[1], x[2]);
     let b = Vec3::new(x[3], x[4], x[5]);
@@ -305,6 +314,19 @@ pub(super) struct Fitted {
 }
 
 impl Fitted {
+    /// The constants of a fit `x` whose residual's root-mean-square is `rms_residual`, times
+    /// measured from `t0`.
+    pub(super) fn new(t0: f64, x: &V12, rms_residual: f64) -> Self {
+        let (w0, b, s0) = unpack(x);
+        Self {
+            t0,
+            w0,
+            b,
+            s0,
+            floor: rms_residual.max(f64::MIN_POSITIVE),
+        }
+    }
+
     /// `ω_fit = ω₀ + I − b (t − t₀)`.
     #[inline]
     pub(super) fn omega(&self, integral: &Vec3, t: f64) -> Vec3 {

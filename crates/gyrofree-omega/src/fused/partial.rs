@@ -128,12 +128,7 @@ pub fn fused_partial(
     let mut seeds = vec![V12::zeros()];
     for w in sample_roots(&ws.fit_s[best], &observed) {
         for sign in [1.0, -1.0] {
-            let w0 = w * sign - i_star;
-            let mut x = V12::zeros();
-            x[0] = w0.x;
-            x[1] = w0.y;
-            x[2] = w0.z;
-            seeds.push(x);
+            seeds.push(with_omega0(&V12::zeros(), &(w * sign - i_star)));
         }
     }
     let (mut x, mut cost, mut iterations) = seeds
@@ -166,15 +161,9 @@ pub fn fused_partial(
         },
     );
     let (x, cost, iterations) = (settled.x, settled.cost, settled.iterations);
-    let (w0, b, s0) = unpack(&x);
     let rms_residual = (cost / samples_used as f64).sqrt();
-    let fitted = Fitted {
-        t0,
-        w0,
-        b,
-        s0,
-        floor: rms_residual.max(f64::MIN_POSITIVE),
-    };
+    let fitted = Fitted::new(t0, &x, rms_residual);
+    let (w0, b, s0) = (fitted.w0, fitted.b, fitted.s0);
     // Noise levels from the record's high-frequency content: second differences of the observed
     // components (white noise: variance 6σ²) and of α, centred on the fitted samples.
     ws.scratch.clear();

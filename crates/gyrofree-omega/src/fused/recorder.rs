@@ -225,14 +225,7 @@ impl<'a> FusedRecorder<'a> {
         let best_i = ws.fit_idx[best];
         let i_star = ws.fit_i[best];
         let root = skew_square_approx(&ws.fit_s[best].to_mat());
-        let seed = |sign: f64| {
-            let w0 = root.omega * sign - i_star;
-            let mut x = V12::zeros();
-            x[0] = w0.x;
-            x[1] = w0.y;
-            x[2] = w0.z;
-            x
-        };
+        let seed = |sign: f64| with_omega0(&V12::zeros(), &(root.omega * sign - i_star));
         let plus = coarse.solve(seed(1.0));
         let minus = coarse.solve(seed(-1.0));
         let (mut x, mut cost, mut iterations) = if minus.1 < plus.1 { minus } else { plus };
@@ -265,15 +258,9 @@ impl<'a> FusedRecorder<'a> {
             },
         );
         let (x, cost, iterations) = (settled.x, settled.cost, settled.iterations);
-        let (w0, b, s0) = unpack(&x);
         let rms_residual = (cost / samples_used as f64).sqrt();
-        let fitted = Fitted {
-            t0,
-            w0,
-            b,
-            s0,
-            floor: rms_residual.max(f64::MIN_POSITIVE),
-        };
+        let fitted = Fitted::new(t0, &x, rms_residual);
+        let (w0, b, s0) = (fitted.w0, fitted.b, fitted.s0);
         let mut noise = None;
         if opts.smooth {
             let amax = self.amax2.sqrt();

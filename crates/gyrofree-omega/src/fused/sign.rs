@@ -176,12 +176,7 @@ pub(super) fn settle(
     let mirror_of = |x: &V12| {
         let (w0, b, _) = unpack(x);
         let w_star = w0 + i_star - b * t_star;
-        let w0m = -w_star - i_star + b * t_star;
-        let mut m = *x;
-        m[0] = w0m.x;
-        m[1] = w0m.y;
-        m[2] = w0m.z;
-        m
+        with_omega0(x, &(-w_star - i_star + b * t_star))
     };
     let mut mirror = mirror_of(&x);
     let alpha_margin = super::partial::margin(cost, problem.cost(&mirror), problem.len(), scale);
