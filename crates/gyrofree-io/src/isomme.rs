@@ -942,48 +942,65 @@ impl Merged {
                     ..ch.clone()
                 });
             }
-            Some(f) => {
-                let n0 = self.values.len() / k.max(1);
-                let differ = if v.len() != n0 {
-                    Some((
-                        "Number of samples",
-                        format!("{} samples, {} has {n0}", v.len(), f.code),
-                    ))
-                } else if ch.reference != f.reference {
-                    Some((
-                        "Reference channel",
-                        format!("{:?}, {} has {:?}", ch.reference, f.code, f.reference),
-                    ))
-                } else if ch.reference.is_none() && !same(ch.t0, f.t0, f.dt) {
-                    Some((
-                        "Time of first sample",
-                        format!("{} s, {} has {} s", ch.t0, f.code, f.t0),
-                    ))
-                } else if ch.reference.is_none() && !same(ch.dt, f.dt, f.dt * 1e-6) {
-                    Some((
-                        "Sampling interval",
-                        format!("{} s, {} has {} s", ch.dt, f.code, f.dt),
-                    ))
-                } else {
-                    None
-                };
-                if let Some((key, what)) = differ {
-                    let line = find(&ch.header, key).map_or(1, |e| e.line);
-                    return Err(mme_err(
-                        &ch.file,
-                        line,
-                        Some(key),
-                        format!(
-                            "{what}: every channel the array uses must share the first time, the interval and the length"
-                        ),
-                    ));
-                }
-            }
+            Some(f) => same_sampling(
+                f,
+                self.values.len() / k.max(1),
+                &ch,
+                v.len(),
+                "the array uses",
+            )?,
         }
         for (s, x) in v.iter().enumerate() {
             self.values[s * k + col] = *x;
         }
         Ok(())
+    }
+}
+
+/// Checks that `ch` (with `n` values) shares the first time, the interval, the time reference
+/// and the length of `first` (with `n0`): an error naming `ch`'s file, the line of the key that
+/// differs, and what: "every channel {purpose} must share …".
+fn same_sampling(
+    first: &Channel,
+    n0: usize,
+    ch: &Channel,
+    n: usize,
+    purpose: &str,
+) -> Result<(), Error> {
+    let f = first;
+    let differ = if n != n0 {
+        Some((
+            "Number of samples",
+            format!("{n} samples, {} has {n0}", f.code),
+        ))
+    } else if ch.reference != f.reference {
+        Some((
+            "Reference channel",
+            format!("{:?}, {} has {:?}", ch.reference, f.code, f.reference),
+        ))
+    } else if ch.reference.is_none() && !same(ch.t0, f.t0, f.dt) {
+        Some((
+            "Time of first sample",
+            format!("{} s, {} has {} s", ch.t0, f.code, f.t0),
+        ))
+    } else if ch.reference.is_none() && !same(ch.dt, f.dt, f.dt * 1e-6) {
+        Some((
+            "Sampling interval",
+            format!("{} s, {} has {} s", ch.dt, f.code, f.dt),
+        ))
+    } else {
+        None
+    };
+    match differ {
+        Some((key, what)) => Err(mme_err(
+            &ch.file,
+            find(&ch.header, key).map_or(1, |e| e.line),
+            Some(key),
+            format!(
+                "{what}: every channel {purpose} must share the first time, the interval and the length"
+            ),
+        )),
+        None => Ok(()),
     }
 }
 
@@ -1031,19 +1048,7 @@ pub fn read_series(path: &Path) -> Result<gyrofree::Series, Error> {
                         ..ch.clone()
                     });
                 }
-                Some(f) => {
-                    if v.len() != series.t.len()
-                        || (ch.reference.is_none()
-                            && (!same(ch.t0, f.t0, f.dt) || !same(ch.dt, f.dt, f.dt * 1e-6)))
-                    {
-                        return Err(mme_err(
-                            &ch.file,
-                            find(&ch.header, "Sampling interval").map_or(1, |e| e.line),
-                            Some("Sampling interval"),
-                            format!("{} and {} are sampled differently", ch.code, f.code),
-                        ));
-                    }
-                }
+                Some(f) => same_sampling(f, series.t.len(), &ch, v.len(), "of the head's series")?,
             }
             comps.push(v);
         }
