@@ -108,6 +108,28 @@ impl Sym3 {
         self.xx + self.yy + self.zz
     }
 
+    /// The weight of each component (xx, yy, zz, xy, xz, yz) in the squared Frobenius norm.
+    pub const FROBENIUS_WEIGHTS: [f64; 6] = [1.0, 1.0, 1.0, 2.0, 2.0, 2.0];
+
+    /// The components in the order xx, yy, zz, xy, xz, yz.
+    #[inline]
+    #[must_use]
+    pub fn components(&self) -> [f64; 6] {
+        [self.xx, self.yy, self.zz, self.xy, self.xz, self.yz]
+    }
+
+    /// The squared Frobenius norm over the components flagged in `mask` (xx, yy, zz, xy, xz,
+    /// yz): what a partial array observes of sym P.
+    #[inline]
+    #[must_use]
+    pub fn masked_norm_squared(&self, mask: &[bool; 6]) -> f64 {
+        let c = self.components();
+        (0..6)
+            .filter(|&i| mask[i])
+            .map(|i| Self::FROBENIUS_WEIGHTS[i] * c[i] * c[i])
+            .sum()
+    }
+
     /// The squared Frobenius norm `Σᵢⱼ Sᵢⱼ²` (off-diagonal components count twice).
     #[inline]
     #[must_use]

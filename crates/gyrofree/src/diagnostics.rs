@@ -170,23 +170,6 @@ pub(crate) struct Inputs<'a> {
     pub(crate) integrate: bool,
 }
 
-const W2: [f64; 6] = [1.0, 1.0, 1.0, 2.0, 2.0, 2.0];
-
-/// The Frobenius weights of the components in `mask`, 0 elsewhere.
-fn weights(mask: &[bool; 6]) -> [f64; 6] {
-    std::array::from_fn(|i| if mask[i] { W2[i] } else { 0.0 })
-}
-
-#[inline]
-fn weighted_norm2(s: &Sym3, w: &[f64; 6]) -> f64 {
-    w[0] * s.xx * s.xx
-        + w[1] * s.yy * s.yy
-        + w[2] * s.zz * s.zz
-        + w[3] * s.xy * s.xy
-        + w[4] * s.xz * s.xz
-        + w[5] * s.yz * s.yz
-}
-
 /// The figures, the warnings and, when `quality` is given (every sample examined), the
 /// per-sample quality `max(figures) / FIGURE_LIMIT`.
 pub(crate) fn diagnose(inp: &Inputs<'_>, quality: Option<&mut Vec<f64>>) -> Diagnostics {
@@ -194,21 +177,20 @@ pub(crate) fn diagnose(inp: &Inputs<'_>, quality: Option<&mut Vec<f64>>) -> Diag
     let noise = inp.projector.output_noise(inp.sigma);
     let sym_var: f64 = (0..6)
         .filter(|&c| inp.observed[c])
-        .map(|c| W2[c] * noise[c] * noise[c])
+        .map(|c| Sym3::FROBENIUS_WEIGHTS[c] * noise[c] * noise[c])
         .sum();
-    let weights = weights(&inp.observed);
     let mut scale2: f64 = 0.0;
     let mut observed_peak2: f64 = 0.0;
     for s in inp.sym {
         scale2 = scale2.max(s.norm_squared());
-        observed_peak2 = observed_peak2.max(weighted_norm2(s, &weights));
+        observed_peak2 = observed_peak2.max(s.masked_norm_squared(&inp.observed));
     }
     let floor2 = 1e-18 * scale2 + f64::MIN_POSITIVE;
     let res_var = inp.reconstructor.residual_noise2(inp.sigma);
     let eps2 = MODEL_TOLERANCE * MODEL_TOLERANCE;
     let form = |j: usize| {
         let w = inp.omega[j * inp.stride];
-        let r2 = weighted_norm2(&(inp.sym[j] - inp.s0 - Sym3::hat_squared(&w)), &weights);
+        let r2 = (inp.sym[j] - inp.s0 - Sym3::hat_squared(&w)).masked_norm_squared(&inp.observed);
         let w2 = w.norm_squared();
         (r2 / (sym_var + eps2 * 2.0 * w2 * w2 + floor2)).sqrt()
     };

@@ -16,11 +16,7 @@ pub(super) fn d_hat_squared(w: &Vec3) -> [Vec3; 6] {
 }
 
 /// Squared Frobenius weights of the components xx, yy, zz, xy, xz, yz.
-pub(super) const W2: [f64; 6] = [1.0, 1.0, 1.0, 2.0, 2.0, 2.0];
-
-pub(super) fn sym_components(s: &Sym3) -> [f64; 6] {
-    [s.xx, s.yy, s.zz, s.xy, s.xz, s.yz]
-}
+pub(super) const W2: [f64; 6] = Sym3::FROBENIUS_WEIGHTS;
 
 /// `M = 2 a I + 6 F` for a scalar `a` and a symmetric `F`: with `H = ∂ hat(ω)²/∂ω` in the
 /// Frobenius metric, `HᵀH = 2|ω|² I + 6 ω ωᵀ`, so sums of `HᵀH` need only `Σ|ω|²` and `Σ ω ωᵀ`.
@@ -96,7 +92,7 @@ impl Problem<'_> {
     /// `S₀ = sym P − hat(ω)²`, and the fit would keep whatever ω its seed had.
     fn prior(&self, s0: &Sym3) -> f64 {
         if self.opts.fit_sym_offset {
-            super::partial::masked_norm2(&self.mask, s0)
+            s0.masked_norm_squared(&self.mask)
         } else {
             0.0
         }
@@ -113,10 +109,7 @@ impl Problem<'_> {
             return self
                 .samples()
                 .map(|((&t, s), i)| {
-                    super::partial::masked_norm2(
-                        &self.mask,
-                        &(*s - s0 - Sym3::hat_squared(&(w0 + i - b * t))),
-                    )
+                    (*s - s0 - Sym3::hat_squared(&(w0 + i - b * t))).masked_norm_squared(&self.mask)
                 })
                 .sum();
         }
@@ -143,7 +136,7 @@ impl Problem<'_> {
         // The prior's rows √W2_c S₀_c.
         let (_, _, s0) = unpack(x);
         if self.opts.fit_sym_offset {
-            let sc = sym_components(&s0);
+            let sc = s0.components();
             for c in (0..6).filter(|&c| self.mask[c]) {
                 jtj[(6 + c, 6 + c)] += W2[c];
                 jtr[6 + c] += W2[c] * sc[c];
@@ -191,7 +184,7 @@ impl Problem<'_> {
             jtr[3 + i] = 2.0 * g[1][i];
         }
         let (d0, d1) = (d_hat_squared(&sf[0]), d_hat_squared(&sf[1]));
-        let rc = sym_components(&sr);
+        let rc = sr.components();
         for c in 0..6 {
             for k in 0..3 {
                 jtj[(k, 6 + c)] = W2[c] * d0[c][k];
@@ -214,7 +207,7 @@ impl Problem<'_> {
         let mut cost = 0.0;
         for ((&t, s), i) in self.samples() {
             let w = w0 + i - b * t;
-            let r = sym_components(&(*s - s0 - Sym3::hat_squared(&w)));
+            let r = (*s - s0 - Sym3::hat_squared(&w)).components();
             let d = d_hat_squared(&w);
             for c in (0..6).filter(|&c| self.mask[c]) {
                 let mut row = [0.0; 12];

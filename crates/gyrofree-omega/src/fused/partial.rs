@@ -120,7 +120,9 @@ pub fn fused_partial(
     // is largest, every ω that fits it (each sign).
     let best = (0..ws.fit_s.len())
         .max_by(|&a, &b| {
-            masked_norm2(&observed, &ws.fit_s[a]).total_cmp(&masked_norm2(&observed, &ws.fit_s[b]))
+            ws.fit_s[a]
+                .masked_norm_squared(&observed)
+                .total_cmp(&ws.fit_s[b].masked_norm_squared(&observed))
         })
         .unwrap_or(0);
     let best_i = ws.fit_idx[best];
@@ -172,7 +174,7 @@ pub fn fused_partial(
             continue;
         }
         let d = sym_p[k + 1] - sym_p[k] * 2.0 + sym_p[k - 1];
-        ws.scratch.push(masked_norm2(&observed, &d));
+        ws.scratch.push(d.masked_norm_squared(&observed));
         let da = alpha[k + 1] - alpha[k] * 2.0 + alpha[k - 1];
         ws.d2.push(da.norm_squared());
     }
@@ -203,7 +205,7 @@ pub fn fused_partial(
             let (mut hh, mut hr) = (Mat3::zeros(), Vec3::zeros());
             for k in start..end {
                 let f = fitted.omega(&integral[k], t[k]);
-                let r = sym_components(&(sym_p[k] - s0 - Sym3::hat_squared(&f)));
+                let r = (sym_p[k] - s0 - Sym3::hat_squared(&f)).components();
                 let d = d_hat_squared(&f);
                 for c in (0..6).filter(|&c| observed[c]) {
                     hh += d[c] * d[c].transpose() * W2[c];
@@ -235,7 +237,7 @@ pub fn fused_partial(
         alpha[k] = a;
         if opts.quality {
             let r = sym_p[k] - s0 - Sym3::hat_squared(&w);
-            quality.push(masked_norm2(&observed, &r).sqrt() / (w.norm_squared() + floor));
+            quality.push(r.masked_norm_squared(&observed).sqrt() / (w.norm_squared() + floor));
         }
         sink(k, &w, &a);
     });
@@ -293,7 +295,7 @@ pub(super) fn margin(best: f64, other: f64, samples: usize, scale: f64) -> f64 {
 /// distinct minima kept (the closed form `|ω_x| = √(s_xy s_xz / s_yz)` … of the 3-2-2-2 package
 /// is among them when it exists).
 fn sample_roots(s: &Sym3, observed: &[bool; 6]) -> Vec<Vec3> {
-    let sc = sym_components(s);
+    let sc = s.components();
     let size = (0..6)
         .filter(|&c| observed[c])
         .map(|c| sc[c].abs())
@@ -302,13 +304,7 @@ fn sample_roots(s: &Sym3, observed: &[bool; 6]) -> Vec<Vec3> {
     if size.is_nan() || size <= 0.0 {
         return vec![];
     }
-    let cost = |w: &Vec3| -> f64 {
-        let r = sym_components(&(*s - Sym3::hat_squared(w)));
-        (0..6)
-            .filter(|&c| observed[c])
-            .map(|c| W2[c] * r[c] * r[c])
-            .sum()
-    };
+    let cost = |w: &Vec3| (*s - Sym3::hat_squared(w)).masked_norm_squared(observed);
     let mut starts: Vec<Vec3> = (0..3)
         .flat_map(|i| {
             let mut e = Vec3::zeros();
@@ -330,7 +326,7 @@ fn sample_roots(s: &Sym3, observed: &[bool; 6]) -> Vec<Vec3> {
         let mut c = cost(&w);
         let mut lambda = 1e-3;
         for _ in 0..100 {
-            let r = sym_components(&(*s - Sym3::hat_squared(&w)));
+            let r = (*s - Sym3::hat_squared(&w)).components();
             let d = d_hat_squared(&w);
             let (mut a, mut g) = (Mat3::zeros(), Vec3::zeros());
             for k in (0..6).filter(|&k| observed[k]) {
@@ -373,13 +369,4 @@ fn sample_roots(s: &Sym3, observed: &[bool; 6]) -> Vec<Vec3> {
     roots.sort_by(|a, b| a.1.total_cmp(&b.1));
     roots.truncate(3);
     roots.into_iter().map(|(w, _)| w).collect()
-}
-
-/// `Σ_c∈mask W2_c r_c²` of a residual.
-pub(super) fn masked_norm2(mask: &[bool; 6], r: &Sym3) -> f64 {
-    let rc = sym_components(r);
-    (0..6)
-        .filter(|&c| mask[c])
-        .map(|c| W2[c] * rc[c] * rc[c])
-        .sum()
 }

@@ -77,7 +77,7 @@ fn closed_form_normal_matrices_match_the_jacobian() {
         let w = vec_random(k);
         let rho = Sym3::from_mat(&(hat_squared(&vec_random(k + 100)) * 0.01));
         let d = d_hat_squared(&w);
-        let rc = sym_components(&rho);
+        let rc = rho.components();
         let (mut hh, mut hr) = (Mat3::zeros(), Vec3::zeros());
         for c in 0..6 {
             hh += d[c] * d[c].transpose() * W2[c];
