@@ -49,17 +49,26 @@ pub fn is_output(path: &Path) -> bool {
 /// when a folder holds no single `.mme`): what an output must not replace.
 #[must_use]
 pub fn mme_path(path: &Path) -> Option<PathBuf> {
-    let is_mme = |p: &Path| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("mme"));
     if is_mme(path) {
         return Some(path.to_owned());
     }
-    let found: Vec<PathBuf> = std::fs::read_dir(path)
-        .ok()?
+    let mut found = mme_files(path).ok()?;
+    (found.len() == 1).then(|| found.remove(0))
+}
+
+fn is_mme(p: &Path) -> bool {
+    p.extension().is_some_and(|e| e.eq_ignore_ascii_case("mme"))
+}
+
+/// The `.mme` files in folder `dir`, sorted.
+fn mme_files(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
+    let mut found: Vec<PathBuf> = std::fs::read_dir(dir)?
         .filter_map(Result::ok)
         .map(|e| e.path())
         .filter(|p| p.is_file() && is_mme(p))
         .collect();
-    (found.len() == 1).then(|| found[0].clone())
+    found.sort();
+    Ok(found)
 }
 
 /// One `Key :Value` line.
@@ -309,17 +318,7 @@ impl Test {
         let mme = if ext.as_deref() == Some("mme") {
             path.to_owned()
         } else {
-            let mut found: Vec<PathBuf> = std::fs::read_dir(path)
-                .map_err(|e| Error::io(path, &e))?
-                .filter_map(Result::ok)
-                .map(|e| e.path())
-                .filter(|p| {
-                    p.is_file()
-                        && p.extension()
-                            .is_some_and(|e| lower(&e.to_string_lossy()) == "mme")
-                })
-                .collect();
-            found.sort();
+            let mut found = mme_files(path).map_err(|e| Error::io(path, &e))?;
             match found.len() {
                 1 => found.remove(0),
                 0 => {
