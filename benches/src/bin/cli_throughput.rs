@@ -22,6 +22,18 @@ fn peak_rss_mb() -> f64 {
         .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
+/// CPU time of the process (all threads, user + system) so far, s (clock ticks of 10 ms).
+fn cpu_s() -> f64 {
+    std::fs::read_to_string("/proc/self/stat")
+        .ok()
+        .and_then(|s| {
+            let rest = s.rsplit_once(')')?.1;
+            let f: Vec<&str> = rest.split_whitespace().collect();
+            Some((f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?) / 100.0)
+        })
+        .unwrap_or(f64::NAN)
+}
+
 /// SplitMix64 → uniform in [−1, 1).
 struct Rng(gyrofree_truth::SplitMix64);
 impl Rng {
@@ -70,9 +82,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         t0.elapsed().as_secs_f64()
     );
     let base = peak_rss_mb();
+    let c1 = cpu_s();
     let t1 = Instant::now();
     let readings = read_data(&data_path, &array)?;
     let t_parse = t1.elapsed().as_secs_f64();
+    let c2 = cpu_s();
     let t2 = Instant::now();
     let mut pipeline = Pipeline::new(
         &array,
@@ -83,10 +97,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     )?;
     let kin = pipeline.run(readings)?;
     let t_compute = t2.elapsed().as_secs_f64();
+    let c3 = cpu_s();
     let out = dir.join("kin.csv");
+    let t7 = Instant::now();
+    gyrofree_io::write_kinematics_to(&mut std::io::sink(), &kin)?;
+    eprintln!(
+        "format only (to io::sink) {:.3} s",
+        t7.elapsed().as_secs_f64()
+    );
+    let _ = std::fs::remove_file(&out);
     let t3 = Instant::now();
     write_kinematics(&out, &kin)?;
     let t_write = t3.elapsed().as_secs_f64();
+    let c4 = cpu_s();
+    println!(
+        "CPU time: parse {:.2} s, compute {:.2} s, write {:.2} s",
+        c2 - c1,
+        c3 - c2,
+        c4 - c3
+    );
     println!(
         "in-process: parse {t_parse:.3} s, compute {t_compute:.3} s, write {t_write:.3} s, total {:.3} s; peak RSS {:.0} MB (before parsing {base:.0} MB)",
         t_parse + t_compute + t_write,

@@ -3,7 +3,7 @@
 use crate::Error;
 use crate::atomic::Outputs;
 use crate::error::require_column;
-use crate::number::{parse_fast, parse_value, push_f64};
+use crate::number::{parse_fast, parse_value, push_f64, scan_decimal};
 use gyrofree_array::{ArrayGeometry, LineMap, Readings};
 use std::fs::File;
 use std::io::Write;
@@ -43,14 +43,21 @@ struct DataLayout<'a> {
     scale: f64,
 }
 
-/// One parsed block: times, values (SI), the line of its first row and the lines it spans.
+/// Rows parsed from a part of the file: times, values (SI) and the line of each row.
+#[derive(Default)]
 struct Parsed {
-    /// The line of each row (relative to the part's own numbering until shifted).
-    rows: LineMap,
     t: Vec<f64>,
     values: Vec<f64>,
-    first_line: usize,
-    lines: usize,
+    /// The line of each row (relative to the part's own numbering until shifted).
+    rows: LineMap,
+}
+
+impl Parsed {
+    fn clear(&mut self) {
+        self.t.clear();
+        self.values.clear();
+        self.rows = LineMap::default();
+    }
 }
 
 fn is_skipped(line: &[u8]) -> bool {
@@ -62,67 +69,46 @@ fn strip_cr(line: &[u8]) -> &[u8] {
 }
 
 impl DataLayout<'_> {
-    /// Parses complete lines (`bytes` ends at a line end or the end of the file); the first line is
-    /// line `first_line` of the file.
-    fn parse(&self, bytes: &[u8], first_line: usize) -> Result<Parsed, Error> {
-        let k = self.channels;
-        let approx_rows = bytes.len() / (8 * (k + 1)).max(1);
-        let mut out = Parsed {
-            rows: LineMap::default(),
-            t: Vec::with_capacity(approx_rows),
-            values: Vec::with_capacity(approx_rows * k),
-            first_line: 0,
-            lines: 0,
-        };
-        let mut row = vec![0.0; k + 1];
-        let mut prev_t = f64::NEG_INFINITY;
+    /// Parses complete lines (`bytes` ends at a line end or the end of the file), the first being
+    /// line `first_line`, appending the rows to `out` (times after `prev_t`); returns the number
+    /// of lines.
+    fn parse_into(
+        &self,
+        bytes: &[u8],
+        first_line: usize,
+        out: &mut Parsed,
+        prev_t: f64,
+    ) -> Result<usize, Error> {
+        let mut row = vec![0.0; self.channels + 1];
+        let mut prev_t = prev_t;
         let len = bytes.len();
         let mut pos = 0;
         let mut i = 0; // line index within the block
-        // One pass over the bytes: each line is cut into fields as it is scanned, and only the
-        // needed fields are parsed.
         while pos < len {
             let line_no = first_line + i;
             i += 1;
-            let start = pos;
-            let end = bytes[pos..]
-                .iter()
-                .position(|&b| b == b'\n')
-                .map_or(len, |e| pos + e);
-            pos = end + 1;
-            let line = strip_cr(&bytes[start..end]);
-            if is_skipped(line) {
-                continue;
-            }
-            if out.t.is_empty() {
-                out.first_line = line_no;
-            }
-            let mut fields = 0;
-            let mut f_start = 0;
-            let n = line.len();
-            while f_start <= n {
-                let f = fields;
-                let f_end = line[f_start..]
+            // The common row (numbers the fast path reads, separated by commas) in one pass;
+            // anything else (comments, blank lines, spaces, other number forms, errors) by the
+            // general path below, which re-reads the line.
+            let fast = if bytes[pos] == b'#' {
+                None
+            } else {
+                self.fast_row(bytes, pos, &mut row)
+            };
+            if let Some(next) = fast {
+                pos = next;
+            } else {
+                let start = pos;
+                let end = bytes[pos..]
                     .iter()
-                    .position(|&b| b == b',')
-                    .map_or(n, |e| f_start + e);
-                fields += 1;
-                if f > self.last_needed {
-                    break;
+                    .position(|&b| b == b'\n')
+                    .map_or(len, |e| pos + e);
+                pos = end + 1;
+                let line = strip_cr(&bytes[start..end]);
+                if is_skipped(line) {
+                    continue;
                 }
-                let s = self.slot[f];
-                if s != usize::MAX {
-                    row[s] = self.value(line_no, f, &line[f_start..f_end])?;
-                }
-                f_start = f_end + 1;
-            }
-            if fields <= self.last_needed {
-                return Err(Error::csv(
-                    self.path,
-                    line_no,
-                    Some(&self.header[fields]),
-                    format!("row has {fields} fields, the header {}", self.header.len()),
-                ));
+                self.general_row(line, line_no, &mut row)?;
             }
             let t = row[0];
             if t <= prev_t {
@@ -138,8 +124,79 @@ impl DataLayout<'_> {
             out.t.push(t);
             out.values.extend(row[1..].iter().map(|v| v * self.scale));
         }
-        out.lines = i;
-        Ok(out)
+        Ok(i)
+    }
+
+    /// The row starting at `bytes[pos]` when every needed field is a number of the fast path
+    /// ([`scan_decimal`]) followed directly by a comma or the line end: the row's values in
+    /// `row` and the position after its line end; `None` for any other line.
+    #[inline]
+    fn fast_row(&self, bytes: &[u8], mut pos: usize, row: &mut [f64]) -> Option<usize> {
+        let len = bytes.len();
+        for (f, &s) in self.slot[..=self.last_needed].iter().enumerate() {
+            if s == usize::MAX {
+                while pos < len && bytes[pos] != b',' && bytes[pos] != b'\n' {
+                    pos += 1;
+                }
+            } else {
+                let (v, used) = scan_decimal(&bytes[pos..])?;
+                row[s] = v;
+                pos += used;
+            }
+            let last = f == self.last_needed;
+            match bytes.get(pos) {
+                Some(b',') if !last => pos += 1,
+                Some(b',') => {
+                    // Columns after the last needed one are not read.
+                    return Some(
+                        bytes[pos..]
+                            .iter()
+                            .position(|&b| b == b'\n')
+                            .map_or(len, |e| pos + e + 1),
+                    );
+                }
+                Some(b'\n') if last => return Some(pos + 1),
+                None if last => return Some(len),
+                Some(b'\r') if last && matches!(bytes.get(pos + 1), None | Some(b'\n')) => {
+                    return Some((pos + 2).min(len));
+                }
+                _ => return None,
+            }
+        }
+        None
+    }
+
+    /// A data line (without its line end) by the general path: every field trimmed, numbers
+    /// other than the fast path's by `str::parse`, errors naming line and column.
+    fn general_row(&self, line: &[u8], line_no: usize, row: &mut [f64]) -> Result<(), Error> {
+        let mut fields = 0;
+        let mut f_start = 0;
+        let n = line.len();
+        while f_start <= n {
+            let f = fields;
+            let f_end = line[f_start..]
+                .iter()
+                .position(|&b| b == b',')
+                .map_or(n, |e| f_start + e);
+            fields += 1;
+            if f > self.last_needed {
+                break;
+            }
+            let s = self.slot[f];
+            if s != usize::MAX {
+                row[s] = self.value(line_no, f, &line[f_start..f_end])?;
+            }
+            f_start = f_end + 1;
+        }
+        if fields <= self.last_needed {
+            return Err(Error::csv(
+                self.path,
+                line_no,
+                Some(&self.header[fields]),
+                format!("row has {fields} fields, the header {}", self.header.len()),
+            ));
+        }
+        Ok(())
     }
 
     fn value(&self, line: usize, field_index: usize, field: &[u8]) -> Result<f64, Error> {
@@ -178,145 +235,182 @@ fn read_data_sized<R: std::io::Read + Send>(
     geometry: &ArrayGeometry,
     size: usize,
 ) -> Result<Readings, Error> {
-    read_data_blocks(reader, path, geometry, size, BLOCK)
+    read_data_blocks(reader, path, geometry, size, BLOCK, PARALLEL_BLOCK)
 }
 
-/// The block reader behind [`read_data`], with the block size as a parameter (tests use tiny
-/// blocks to exercise every boundary).
+/// The block reader behind [`read_data`], with the block size and the smallest block parsed by
+/// two threads as parameters (tests use tiny blocks to exercise every boundary).
+///
+/// A reader thread reads the file ahead in blocks (straight into reused buffers); each block's
+/// complete lines are parsed in two halves by two threads, and the incomplete last line is
+/// carried to the next block.
 fn read_data_blocks<R: std::io::Read + Send>(
     reader: R,
     path: &Path,
     geometry: &ArrayGeometry,
     size: usize,
     block_size: usize,
+    parallel_from: usize,
 ) -> Result<Readings, Error> {
-    // A reader thread prefetches the next megabytes while the current block is parsed.
     // Small files (a season's impact records are ~100 KB) get small buffers: no megabytes
     // zero-filled per record.
-    let chunk = if size > 0 {
-        (size + 1).clamp(4096, PREFETCH_CHUNK)
+    let block_size = if size > 0 {
+        block_size.min(size + 1).max(4096.min(block_size))
     } else {
-        PREFETCH_CHUNK
+        block_size
     };
     std::thread::scope(|s| {
-        let prefetch = Prefetch::spawn(s, reader, chunk);
-        parse_blocks(prefetch, path, geometry, size, block_size)
+        let blocks = Blocks::spawn(s, reader, block_size);
+        parse_blocks(blocks, path, geometry, size, parallel_from)
     })
 }
 
-/// Chunks read ahead by the prefetch thread.
-const PREFETCH_CHUNK: usize = 1 << 20;
-
-/// A `Read` fed by a thread that reads the underlying reader ahead, in chunks; buffers are
-/// returned to it for reuse.
-struct Prefetch {
+/// Blocks of the file, read ahead by a thread; buffers are returned to it for reuse.
+struct Blocks {
     rx: std::sync::mpsc::Receiver<std::io::Result<Vec<u8>>>,
     back: std::sync::mpsc::Sender<Vec<u8>>,
-    cur: Vec<u8>,
-    pos: usize,
 }
 
-impl Prefetch {
+impl Blocks {
     fn spawn<'s, R: std::io::Read + Send + 's>(
         s: &'s std::thread::Scope<'s, '_>,
         mut reader: R,
-        chunk: usize,
+        block_size: usize,
     ) -> Self {
-        let (tx, rx) = std::sync::mpsc::sync_channel(4);
+        let (tx, rx) = std::sync::mpsc::sync_channel(2);
         let (back, returned) = std::sync::mpsc::channel::<Vec<u8>>();
         s.spawn(move || {
             loop {
                 let mut v = returned.try_recv().unwrap_or_default();
-                v.resize(chunk, 0);
-                match reader.read(&mut v) {
-                    Ok(0) => break,
-                    Ok(n) => {
-                        v.truncate(n);
-                        if tx.send(Ok(v)).is_err() {
-                            break;
-                        }
+                // A reused buffer is zero-filled only past what it held before.
+                v.resize(block_size, 0);
+                let mut n = 0;
+                let result = loop {
+                    if n == v.len() {
+                        break Ok(());
                     }
-                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-                    Err(e) => {
-                        let _ = tx.send(Err(e));
-                        break;
+                    match reader.read(&mut v[n..]) {
+                        Ok(0) => break Ok(()),
+                        Ok(k) => n += k,
+                        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                        Err(e) => break Err(e),
                     }
+                };
+                v.truncate(n);
+                let last = n < block_size || result.is_err();
+                let sent = match result {
+                    Ok(()) if n > 0 => tx.send(Ok(v)),
+                    Ok(()) => Ok(()),
+                    Err(e) => tx.send(Err(e)),
+                };
+                if last || sent.is_err() {
+                    break;
                 }
             }
         });
-        Self {
-            rx,
-            back,
-            cur: Vec::new(),
-            pos: 0,
-        }
+        Self { rx, back }
+    }
+
+    /// The next block (`None` at the end of the file).
+    fn next(&self) -> Option<std::io::Result<Vec<u8>>> {
+        self.rx.recv().ok()
+    }
+
+    fn give_back(&self, v: Vec<u8>) {
+        let _ = self.back.send(v);
     }
 }
 
-impl std::io::Read for Prefetch {
-    fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
-        if self.pos == self.cur.len() {
-            match self.rx.recv() {
-                Ok(Ok(v)) => {
-                    let old = std::mem::replace(&mut self.cur, v);
-                    let _ = self.back.send(old);
-                    self.pos = 0;
-                }
-                Ok(Err(e)) => return Err(e),
-                Err(_) => return Ok(0),
-            }
+/// Blocks smaller than this are parsed by one thread.
+const PARALLEL_BLOCK: usize = 1 << 20;
+
+/// The parsing state across blocks: the rows so far, the next line's number, the half parsed by
+/// the second thread (its buffers reused).
+struct Rows<'a> {
+    layout: DataLayout<'a>,
+    out: Parsed,
+    next_line: usize,
+    second: Parsed,
+    /// Blocks from this size on are parsed by two threads.
+    parallel_from: usize,
+}
+
+impl Rows<'_> {
+    /// Parses complete lines (`bytes` ends at a line end or the end of the file).
+    fn parse(&mut self, bytes: &[u8]) -> Result<(), Error> {
+        if bytes.len() < self.parallel_from {
+            let prev = self.out.t.last().copied().unwrap_or(f64::NEG_INFINITY);
+            self.next_line += self
+                .layout
+                .parse_into(bytes, self.next_line, &mut self.out, prev)?;
+            return Ok(());
         }
-        let n = out.len().min(self.cur.len() - self.pos);
-        out[..n].copy_from_slice(&self.cur[self.pos..self.pos + n]);
-        self.pos += n;
-        Ok(n)
+        // Two halves split at a line end, parsed in parallel. The second half is parsed with
+        // line numbers relative to its start; they are shifted by the lines of the first
+        // afterwards (so no thread has to count lines first).
+        let mid = bytes[..bytes.len() / 2]
+            .iter()
+            .rposition(|&b| b == b'\n')
+            .map_or(0, |i| i + 1);
+        let (a, b) = bytes.split_at(mid);
+        let Self {
+            layout,
+            out,
+            next_line,
+            second,
+            ..
+        } = self;
+        second.clear();
+        let prev = out.t.last().copied().unwrap_or(f64::NEG_INFINITY);
+        let (ra, rb) = std::thread::scope(|s| {
+            let hb = s.spawn(|| layout.parse_into(b, 0, second, f64::NEG_INFINITY));
+            let ra = layout.parse_into(a, *next_line, out, prev);
+            (ra, hb.join())
+        });
+        let rb = rb.unwrap_or_else(|p| std::panic::resume_unwind(p));
+        let offset = *next_line + ra?;
+        let lines_b = rb.map_err(|e| e.shift_line(offset))?;
+        if let (Some(&first), Some(&last)) = (second.t.first(), out.t.last())
+            && first <= last
+        {
+            let line = second.rows.line(0).map_or(offset, |l| l + offset);
+            return Err(Error::csv(
+                layout.path,
+                line,
+                Some("t"),
+                format!("time {first} does not increase (previous {last})"),
+            ));
+        }
+        out.rows.extend_shifted(&second.rows, out.t.len(), offset);
+        out.t.extend_from_slice(&second.t);
+        out.values.extend_from_slice(&second.values);
+        *next_line = offset + lines_b;
+        Ok(())
     }
 }
 
-fn parse_blocks<R: std::io::Read>(
-    mut reader: R,
+fn parse_blocks(
+    blocks: Blocks,
     path: &Path,
     geometry: &ArrayGeometry,
     size: usize,
-    block_size: usize,
+    parallel_from: usize,
 ) -> Result<Readings, Error> {
-    // A block at most the file's size (when known), so a small file is not read into a
-    // zero-filled 8 MB buffer.
-    let block_size = if size > 0 {
-        block_size.min(size + 1).max(4096)
-    } else {
-        block_size
-    };
-    let mut buf: Vec<u8> = Vec::with_capacity(block_size + 4096);
-    let mut eof = false;
-    // The block grows (doubling) while a single line does not fit in it.
-    let mut want = block_size;
-    let fill =
-        |buf: &mut Vec<u8>, reader: &mut R, eof: &mut bool, want: usize| -> Result<(), Error> {
-            while buf.len() < want && !*eof {
-                let start = buf.len();
-                buf.resize(start + (want - start).max(want.min(65536)), 0);
-                let n = reader
-                    .read(&mut buf[start..])
-                    .map_err(|e| Error::io(path, &e))?;
-                buf.truncate(start + n);
-                if n == 0 {
-                    *eof = true;
-                }
-            }
-            Ok(())
-        };
-    // Header: the first non-comment, non-blank line.
+    let io = |e: std::io::Error| Error::io(path, &e);
+    // Header: the first non-comment, non-blank line (whole lines gathered until there is one).
+    let mut head: Vec<u8> = Vec::new();
     let mut line_no = 0usize;
+    let mut pos = 0;
+    let mut eof = false;
     let header: Vec<String>;
     let header_line;
     loop {
-        fill(&mut buf, &mut reader, &mut eof, want)?;
-        let Some(nl) = buf
+        let Some(nl) = head[pos..]
             .iter()
             .position(|&b| b == b'\n')
-            .or(if eof && !buf.is_empty() {
-                Some(buf.len())
+            .map(|i| pos + i)
+            .or(if eof && pos < head.len() {
+                Some(head.len())
             } else {
                 None
             })
@@ -329,7 +423,7 @@ fn parse_blocks<R: std::io::Read>(
                     "empty file: no header line",
                 ));
             }
-            if want >= MAX_LINE {
+            if head.len() - pos > MAX_LINE {
                 return Err(Error::csv(
                     path,
                     line_no + 1,
@@ -337,24 +431,34 @@ fn parse_blocks<R: std::io::Read>(
                     "header line longer than 256 MB",
                 ));
             }
-            want *= 2;
+            match blocks.next() {
+                Some(block) => {
+                    let block = block.map_err(io)?;
+                    if head.is_empty() {
+                        head = block;
+                    } else {
+                        head.extend_from_slice(&block);
+                        blocks.give_back(block);
+                    }
+                }
+                None => eof = true,
+            }
             continue;
         };
         line_no += 1;
-        let mut line = strip_cr(&buf[..nl]);
+        let mut line = strip_cr(&head[pos..nl]);
         if line_no == 1 {
             // A UTF-8 byte-order mark (Excel writes one) is not part of the first column's name.
             line = line.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(line);
         }
+        pos = (nl + 1).min(head.len());
         if !is_skipped(line) {
             let text = std::str::from_utf8(line)
                 .map_err(|_| Error::csv(path, line_no, None, "header is not valid UTF-8 text"))?;
             header = text.split(',').map(|s| s.trim().to_owned()).collect();
             header_line = line_no;
-            buf.drain(..(nl + 1).min(buf.len()));
             break;
         }
-        buf.drain(..(nl + 1).min(buf.len()));
     }
     let find = |name: &str| require_column(&header, name, path, header_line);
     let mut slot = vec![usize::MAX; header.len()];
@@ -363,90 +467,95 @@ fn parse_blocks<R: std::io::Read>(
         slot[find(&c.column)?] = 1 + ch;
     }
     let last_needed = slot.iter().rposition(|&s| s != usize::MAX).unwrap_or(0);
-    let layout = DataLayout {
-        path,
-        header,
-        slot,
-        last_needed,
-        channels: geometry.len(),
-        scale: geometry.acceleration_scale,
+    let mut rows = Rows {
+        layout: DataLayout {
+            path,
+            header,
+            slot,
+            last_needed,
+            channels: geometry.len(),
+            scale: geometry.acceleration_scale,
+        },
+        out: Parsed::default(),
+        next_line: line_no + 1,
+        second: Parsed::default(),
+        parallel_from,
     };
-    let mut out = Readings {
-        t: Vec::new(),
-        values: Vec::new(),
-        channels: geometry.len(),
-        source: Some(path.to_owned()),
-        lines: LineMap::default(),
-    };
-    let mut next_line = line_no + 1;
-    loop {
-        fill(&mut buf, &mut reader, &mut eof, want)?;
-        if buf.is_empty() {
-            break;
+    // The incomplete last line of the bytes seen so far.
+    let mut carry: Vec<u8> = Vec::new();
+    let mut reserved = false;
+    let mut feed = |rows: &mut Rows<'_>, data: &[u8], eof: bool| -> Result<(), Error> {
+        let mut data = data;
+        if !carry.is_empty() {
+            match data.iter().position(|&b| b == b'\n') {
+                Some(i) => {
+                    carry.extend_from_slice(&data[..=i]);
+                    data = &data[i + 1..];
+                    rows.parse(&carry)?;
+                    carry.clear();
+                }
+                None => {
+                    carry.extend_from_slice(data);
+                    if carry.len() > MAX_LINE {
+                        return Err(Error::csv(
+                            path,
+                            rows.next_line,
+                            None,
+                            "line longer than 256 MB",
+                        ));
+                    }
+                    if eof {
+                        rows.parse(&carry)?;
+                        carry.clear();
+                    }
+                    return Ok(());
+                }
+            }
         }
         let end = if eof {
-            buf.len()
+            data.len()
         } else {
-            match buf.iter().rposition(|&b| b == b'\n') {
-                Some(i) => i + 1,
-                None if want < MAX_LINE => {
-                    want *= 2;
-                    continue;
-                }
-                None => return Err(Error::csv(path, next_line, None, "line longer than 256 MB")),
-            }
+            data.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1)
         };
-        want = block_size;
-        let block = &buf[..end];
-        // Two halves split at a line end, parsed in parallel.
-        let mid = block[..block.len() / 2]
-            .iter()
-            .rposition(|&b| b == b'\n')
-            .map_or(0, |i| i + 1);
-        let (a, b) = block.split_at(mid);
-        // Half B is parsed with line numbers relative to its start; they are shifted by the lines
-        // of half A afterwards (so no thread has to count lines first).
-        let (ra, rb) = std::thread::scope(|s| {
-            let hb = s.spawn(|| layout.parse(b, 0));
-            let ra = layout.parse(a, next_line);
-            (ra, hb.join())
-        });
-        let rb = rb.unwrap_or_else(|p| std::panic::resume_unwind(p));
-        let ra = ra?;
-        let offset = next_line + ra.lines;
-        let mut rb = rb.map_err(|e| e.shift_line(offset))?;
-        rb.first_line += offset;
-        let b_rows = std::mem::take(&mut rb.rows);
-        rb.rows.extend_shifted(&b_rows, 0, offset);
-        let block_lines = ra.lines + rb.lines;
-        if out.t.is_empty() && size > 0 && !eof {
+        carry.extend_from_slice(&data[end..]);
+        rows.parse(&data[..end])?;
+        if !reserved && size > 0 && !eof && end > 0 {
             // Reserve for the whole file from the first block's density of rows (+5 %).
-            let rows = ra.t.len() + rb.t.len();
-            let est = (size as f64 / block.len() as f64 * rows as f64 * 1.05) as usize;
-            out.t.reserve(est);
-            out.values.reserve(est * geometry.len());
+            reserved = true;
+            let est = (size as f64 / end as f64 * rows.out.t.len() as f64 * 1.05) as usize;
+            rows.out.t.reserve(est.saturating_sub(rows.out.t.len()));
+            rows.out
+                .values
+                .reserve((est * geometry.len()).saturating_sub(rows.out.values.len()));
         }
-        for part in [ra, rb] {
-            if let (Some(&first), Some(&last)) = (part.t.first(), out.t.last())
-                && first <= last
-            {
-                return Err(Error::csv(
-                    path,
-                    part.first_line,
-                    Some("t"),
-                    format!("time {first} does not increase (previous {last})"),
-                ));
-            }
-            out.lines.extend_shifted(&part.rows, out.t.len(), 0);
-            out.t.extend_from_slice(&part.t);
-            out.values.extend_from_slice(&part.values);
+        Ok(())
+    };
+    if !eof {
+        feed(&mut rows, &head[pos..], false)?;
+        blocks.give_back(head);
+        while let Some(block) = blocks.next() {
+            let block = block.map_err(io)?;
+            feed(&mut rows, &block, false)?;
+            blocks.give_back(block);
         }
-        next_line += block_lines;
-        buf.drain(..end);
+        feed(&mut rows, &[], true)?;
+    } else {
+        feed(&mut rows, &head[pos..], true)?;
     }
+    let Parsed {
+        t,
+        mut values,
+        rows: lines,
+    } = rows.out;
     // The array's per-channel gains and offsets (FORMATS.md), when it has any.
-    geometry.calibrate_readings(&mut out.values);
-    Ok(out)
+    geometry.calibrate_readings(&mut values);
+    Ok(Readings {
+        t,
+        values,
+        channels: geometry.len(),
+        source: Some(path.to_owned()),
+        lines,
+    })
 }
 
 /// Writes a data CSV (`t`, then one column per channel in the array's `acceleration_unit`, then
@@ -576,20 +685,124 @@ mod tests {
         s
     }
 
+    /// The one-pass row reader gives what the general path gives, value for value and error for
+    /// error, on rows of every form: numbers it reads and numbers it leaves to `str::parse`,
+    /// spaces, empty and extra fields, CR LF, a missing line end at the end.
+    #[test]
+    fn fast_rows_equal_the_general_path() {
+        use rand_xoshiro::SplitMix64;
+        use rand_xoshiro::rand_core::{Rng, SeedableRng};
+        let header: Vec<String> = ["skip", "t", "a", "b", "c", "more"]
+            .iter()
+            .map(|s| (*s).to_owned())
+            .collect();
+        let layout = DataLayout {
+            path: Path::new("d.csv"),
+            header: header.clone(),
+            slot: vec![usize::MAX, 0, 1, 3, 2, usize::MAX],
+            last_needed: 4,
+            channels: 3,
+            scale: 1.0,
+        };
+        let forms: [&dyn Fn(f64) -> String; 12] = [
+            &|x| format!("{x}"),
+            &|x| format!("{x:e}"),
+            &|x| format!("{x:.6e}"),
+            &|x| format!("{x:.3E}"),
+            &|x| format!("{x:+.4}"),
+            &|x| format!(" {x:.2}"),
+            &|x| format!("{x:.2} "),
+            &|x| format!("{:.25}", x * 1e-9),
+            &|_| "1e400".to_owned(),
+            &|_| "0x1F".to_owned(),
+            &|_| String::new(),
+            &|x| format!("{x:.1}\t"),
+        ];
+        let mut rng = SplitMix64::seed_from_u64(7);
+        let mut fast_taken = 0;
+        for case in 0..20_000 {
+            let mut fields: Vec<String> = Vec::new();
+            let n_fields = 4 + (rng.next_u64() % 4) as usize; // 4..7: some rows too short
+            for f in 0..n_fields {
+                let x = (rng.next_u64() % 2_000_001) as f64 / 1000.0 - 1000.0;
+                let form = rng.next_u64() % 40;
+                let text = if f == 1 {
+                    format!("{}", case as f64 * 1e-3)
+                } else if form < forms.len() as u64 {
+                    forms[form as usize](x)
+                } else {
+                    format!("{x}")
+                };
+                fields.push(text);
+            }
+            let mut line = fields.join(",");
+            let ending = ["\n", "\r\n", ""][(rng.next_u64() % 3) as usize];
+            line.push_str(ending);
+            let bytes = line.as_bytes();
+            let mut fast_row = vec![f64::NAN; 4];
+            let fast = layout.fast_row(bytes, 0, &mut fast_row);
+            let mut general = vec![f64::NAN; 4];
+            let body = strip_cr(bytes.strip_suffix(b"\n").unwrap_or(bytes));
+            let want = layout.general_row(body, 9, &mut general);
+            if let Some(next) = fast {
+                fast_taken += 1;
+                assert_eq!(next, bytes.len(), "{line:?}");
+                assert!(want.is_ok(), "{line:?}: the general path says {want:?}");
+                let bits = |r: &[f64]| r.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&fast_row), bits(&general), "{line:?}");
+            }
+            // Whole blocks: the fast and the general path together equal the general path alone.
+            let mut p = Parsed::default();
+            let parsed = layout
+                .parse_into(bytes, 9, &mut p, f64::NEG_INFINITY)
+                .map(|_| p);
+            match (parsed, want) {
+                (Ok(p), Ok(())) => {
+                    let mut got = p.t.clone();
+                    got.extend_from_slice(&p.values);
+                    let exp = general.clone();
+                    assert_eq!(
+                        got.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                        exp.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                        "{line:?}"
+                    );
+                }
+                (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string(), "{line:?}"),
+                (a, b) => panic!("{line:?}: block {:?}, general {b:?}", a.map(|p| p.values)),
+            }
+        }
+        assert!(fast_taken > 2_000, "fast path taken {fast_taken} times");
+    }
+
     #[test]
     fn every_block_size_reads_the_same() {
         let g = geometry();
         for crlf in [false, true] {
             let text = csv(200, crlf);
-            let whole =
-                read_data_blocks(text.as_bytes(), Path::new("d.csv"), &g, 0, 1 << 20).unwrap();
+            let whole = read_data_blocks(
+                text.as_bytes(),
+                Path::new("d.csv"),
+                &g,
+                0,
+                1 << 20,
+                usize::MAX,
+            )
+            .unwrap();
             assert_eq!(whole.len(), 200);
             assert_eq!(whole.values[12 * 5 + 3], 2.5 + 3.0);
-            for block in [200usize, 333, 1024, 4096] {
-                let r =
-                    read_data_blocks(text.as_bytes(), Path::new("d.csv"), &g, text.len(), block)
-                        .unwrap();
-                assert_eq!(r, whole, "block {block}");
+            for block in [200usize, 333, 1024, 4096, 1 << 20] {
+                for parallel_from in [usize::MAX, 1, 150, 700] {
+                    let r = read_data_blocks(
+                        text.as_bytes(),
+                        Path::new("d.csv"),
+                        &g,
+                        text.len(),
+                        block,
+                        parallel_from,
+                    )
+                    .unwrap();
+                    assert_eq!(r, whole, "block {block}, parallel from {parallel_from}");
+                }
             }
         }
     }
@@ -648,16 +861,25 @@ mod tests {
         ];
         for (text, want) in cases {
             for block in [64usize, 150, 1 << 20] {
-                let e = read_data_blocks(text.as_bytes(), Path::new("d.csv"), &g, 0, block)
+                for parallel_from in [usize::MAX, 1, 100, 2000] {
+                    let e = read_data_blocks(
+                        text.as_bytes(),
+                        Path::new("d.csv"),
+                        &g,
+                        0,
+                        block,
+                        parallel_from,
+                    )
                     .unwrap_err()
                     .to_string();
-                assert!(
-                    e.starts_with("d.csv: ") && e.contains(&want),
-                    "block {block}: got {e:?}, want {want:?}"
-                );
+                    assert!(
+                        e.starts_with("d.csv: ") && e.contains(&want),
+                        "block {block}, parallel from {parallel_from}: got {e:?}, want {want:?}"
+                    );
+                }
             }
         }
-        let e = read_data_blocks("t,a\n1,2\n".as_bytes(), Path::new("d.csv"), &g, 0, 64)
+        let e = read_data_blocks("t,a\n1,2\n".as_bytes(), Path::new("d.csv"), &g, 0, 64, 1)
             .unwrap_err()
             .to_string();
         assert!(e.contains("line 1, column \"s0_x\": missing column"), "{e}");
@@ -667,6 +889,7 @@ mod tests {
             &g,
             0,
             64,
+            1,
         )
         .unwrap_err()
         .to_string();
@@ -678,7 +901,7 @@ mod tests {
         let mut g = geometry();
         g.acceleration_scale = gyrofree_array::STANDARD_GRAVITY;
         let text = csv(3, false);
-        let r = read_data_blocks(text.as_bytes(), Path::new("d.csv"), &g, 0, 1 << 20).unwrap();
+        let r = read_data_blocks(text.as_bytes(), Path::new("d.csv"), &g, 0, 1 << 20, 1).unwrap();
         assert_eq!(r.values[1], 1.0 * gyrofree_array::STANDARD_GRAVITY);
     }
 }

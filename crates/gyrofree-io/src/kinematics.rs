@@ -75,8 +75,9 @@ impl<R: BufRead> CsvLines<R> {
 pub const KINEMATICS_HEADER: &str =
     "t,omega_x,omega_y,omega_z,alpha_x,alpha_y,alpha_z,q_w,q_x,q_y,q_z,acc_x,acc_y,acc_z,acc_mag";
 
-/// Rows formatted per block by each of the two writer threads.
-const WRITE_BLOCK: usize = 8192;
+/// Rows formatted per block (≈ 0.6 MB of text: a block and the one being written stay in the
+/// caches).
+const WRITE_BLOCK: usize = 2048;
 
 /// Writes a kinematics CSV atomically, every value at full precision (see
 /// [`write_kinematics_to`] for how rows are formatted and written).
@@ -99,56 +100,76 @@ pub fn stage_kinematics(outputs: &mut Outputs, path: &Path, k: &Kinematics) -> R
     outputs.stage(path, |w| write_kinematics_to(w, k))
 }
 
-/// Writes a kinematics CSV to any writer: two threads format blocks of rows while a third writes
-/// the previous ones, in order. Values are written as they are (non-finite ones as `NaN`/`inf`);
-/// [`write_kinematics`] checks them first.
+/// Writes a kinematics CSV to any writer. Values are written as they are (non-finite ones as
+/// `NaN`/`inf`); [`write_kinematics`] checks them first.
+///
+/// Rows are formatted in blocks by two threads that take turns at the writer: while one writes
+/// its block (the kernel's copy into the page cache), the other formats the next, so both cores
+/// work and the blocks reach the writer in order.
 ///
 /// # Errors
-/// The writer's I/O errors.
+/// The writer's I/O errors (the first one; nothing is written after it).
 pub fn write_kinematics_to(w: &mut (impl Write + Send), k: &Kinematics) -> std::io::Result<()> {
-    use std::sync::mpsc;
-    let header = format!(
-        "{KINEMATICS_HEADER}{}\n",
-        if k.quality.is_some() { ",quality" } else { "" }
-    );
+    use std::sync::{Condvar, Mutex, PoisonError};
+    w.write_all(KINEMATICS_HEADER.as_bytes())?;
+    w.write_all(if k.quality.is_some() {
+        b",quality\n"
+    } else {
+        b"\n"
+    })?;
     let n = k.t.len();
-    // Two threads format blocks of rows while a third writes the previous ones, in order; the
-    // strings travel back for reuse so no block allocates anew.
-    let (to_writer, from_formatters) = mpsc::sync_channel::<String>(4);
-    let (recycle, recycled) = mpsc::channel::<String>();
-    std::thread::scope(|s| {
-        let writer = s.spawn(move || -> std::io::Result<()> {
-            w.write_all(header.as_bytes())?;
-            for block in from_formatters {
-                let r = w.write_all(block.as_bytes());
-                let _ = recycle.send(block);
-                r?;
+    let blocks = n.div_ceil(WRITE_BLOCK);
+    let rows = |b: usize| b * WRITE_BLOCK..((b + 1) * WRITE_BLOCK).min(n);
+    if blocks <= 1 {
+        let mut text = String::new();
+        format_kinematics_rows(k, 0..n, &mut text);
+        return w.write_all(text.as_bytes());
+    }
+    // The block whose turn it is to be written, the writer, and the first error.
+    struct Turn<'w, W> {
+        next: usize,
+        w: &'w mut W,
+        error: Option<std::io::Error>,
+    }
+    let turn = Mutex::new(Turn {
+        next: 0,
+        w,
+        error: None,
+    });
+    let changed = Condvar::new();
+    // Thread `first` (0 or 1) formats and writes blocks first, first + 2, …
+    let work = |first: usize| {
+        let mut text = String::with_capacity(WRITE_BLOCK * 320);
+        for b in (first..blocks).step_by(2) {
+            text.clear();
+            format_kinematics_rows(k, rows(b), &mut text);
+            let mut t = turn.lock().unwrap_or_else(PoisonError::into_inner);
+            while t.next != b && t.error.is_none() {
+                t = changed.wait(t).unwrap_or_else(PoisonError::into_inner);
             }
-            Ok(())
-        });
-        let take = || recycled.try_recv().unwrap_or_default();
-        let mut start = 0;
-        let mut failed = false;
-        while start < n && !failed {
-            let mid = (start + WRITE_BLOCK).min(n);
-            let end = (mid + WRITE_BLOCK).min(n);
-            let (mut a, mut b) = (take(), take());
-            a.clear();
-            b.clear();
-            std::thread::scope(|s2| {
-                let h = s2.spawn(|| format_kinematics_rows(k, mid..end, &mut b));
-                format_kinematics_rows(k, start..mid, &mut a);
-                h.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
-            });
-            // A send fails only when the writer stopped on an error, reported below.
-            failed = to_writer.send(a).is_err() || to_writer.send(b).is_err();
-            start = end;
+            if t.error.is_some() {
+                return;
+            }
+            if let Err(e) = t.w.write_all(text.as_bytes()) {
+                t.error = Some(e);
+            }
+            t.next += 1;
+            drop(t);
+            changed.notify_all();
         }
-        drop(to_writer);
-        writer
-            .join()
-            .unwrap_or_else(|p| std::panic::resume_unwind(p))
-    })
+    };
+    std::thread::scope(|s| {
+        s.spawn(|| work(1));
+        work(0);
+    });
+    match turn
+        .into_inner()
+        .unwrap_or_else(PoisonError::into_inner)
+        .error
+    {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
 }
 
 /// The first non-finite value of `k`, as the error of writing it to `path`.
@@ -398,4 +419,96 @@ pub fn read_series(path: &Path) -> Result<gyrofree::Series, Error> {
         acc_mag: mag_col.map(|_| mag),
         source: Some(path.to_owned()),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(n: usize, quality: bool) -> Kinematics {
+        let f = |i: usize, c: f64| ((i as f64) * 0.37 + c).sin() * 10f64.powi((i % 7) as i32 - 3);
+        Kinematics {
+            t: (0..n).map(|i| i as f64 * 5e-5).collect(),
+            omega: (0..n)
+                .map(|i| Vec3::new(f(i, 0.), f(i, 1.), f(i, 2.)))
+                .collect(),
+            alpha: (0..n)
+                .map(|i| Vec3::new(f(i, 3.), f(i, 4.), f(i, 5.)))
+                .collect(),
+            orientation: (0..n)
+                .map(|i| [f(i, 6.), f(i, 7.), f(i, 8.), f(i, 9.)])
+                .collect(),
+            acc: (0..n)
+                .map(|i| Vec3::new(f(i, 10.), f(i, 11.), f(i, 12.)))
+                .collect(),
+            quality: quality.then(|| (0..n).map(|i| f(i, 13.).abs()).collect()),
+            ..Kinematics::default()
+        }
+    }
+
+    /// Every record length around the block size: the two threads' blocks arrive in order, and
+    /// the text equals the rows formatted one after the other.
+    #[test]
+    fn threads_write_the_rows_in_order() {
+        for n in [
+            0,
+            1,
+            WRITE_BLOCK - 1,
+            WRITE_BLOCK,
+            WRITE_BLOCK + 1,
+            2 * WRITE_BLOCK,
+            5 * WRITE_BLOCK + 17,
+        ] {
+            for quality in [false, true] {
+                let k = record(n, quality);
+                let mut want = String::from(KINEMATICS_HEADER);
+                want.push_str(if quality { ",quality\n" } else { "\n" });
+                format_kinematics_rows(&k, 0..n, &mut want);
+                let mut got = Vec::new();
+                write_kinematics_to(&mut got, &k).unwrap();
+                assert_eq!(got.len(), want.len(), "n = {n}");
+                assert!(got == want.as_bytes(), "n = {n}");
+                assert_eq!(want.lines().count(), n + 1);
+            }
+        }
+    }
+
+    /// A writer that fails after some bytes: the first error comes back, nothing is written
+    /// after it, and neither thread waits forever for a turn.
+    #[test]
+    fn the_first_write_error_is_returned() {
+        struct Failing {
+            written: usize,
+            limit: usize,
+            calls_after_error: usize,
+        }
+        impl Write for Failing {
+            fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+                if self.written >= self.limit {
+                    self.calls_after_error += 1;
+                    return Err(std::io::Error::other(format!(
+                        "disk full at {}",
+                        self.written
+                    )));
+                }
+                let n = buf.len().min(self.limit - self.written);
+                self.written += n;
+                Ok(n)
+            }
+            fn flush(&mut self) -> std::io::Result<()> {
+                Ok(())
+            }
+        }
+        let k = record(7 * WRITE_BLOCK, false);
+        for limit in [10, 500_000, 1_500_000] {
+            let mut w = Failing {
+                written: 0,
+                limit,
+                calls_after_error: 0,
+            };
+            let e = write_kinematics_to(&mut w, &k).unwrap_err();
+            assert_eq!(e.to_string(), format!("disk full at {limit}"));
+            assert_eq!(w.calls_after_error, 1, "limit {limit}");
+        }
+    }
 }

@@ -20,61 +20,79 @@ const POW10: [f64; 23] = [
 /// operands exact, so one IEEE operation rounds it correctly — the same `f64` as `str::parse`.
 /// Anything else returns `None` (and goes to `str::parse`).
 pub(crate) fn parse_fast(s: &[u8]) -> Option<f64> {
-    let (neg, mut i) = match s.first()? {
-        b'-' => (true, 1),
-        b'+' => (false, 1),
+    match scan_decimal(s) {
+        Some((v, used)) if used == s.len() => Some(v),
+        _ => None,
+    }
+}
+
+/// The decimal at the start of `s` by the fast path of [`parse_fast`]: its value and the bytes it
+/// spans (the caller checks what follows), or `None` when the text there is not such a decimal
+/// (more than 19 digits, a power of ten past 10²², no digits). One pass over the bytes, no
+/// overflow checks in the digit loops: at most 19 digits are accepted, which fit in a `u64`.
+#[inline]
+pub(crate) fn scan_decimal(s: &[u8]) -> Option<(f64, usize)> {
+    let n = s.len();
+    let (neg, mut i) = match s.first() {
+        Some(b'-') => (true, 1),
+        Some(b'+') => (false, 1),
         _ => (false, 0),
     };
     let mut m: u64 = 0;
-    let mut digits = 0u32;
-    let mut exp: i32 = 0;
-    let start = i;
-    while i < s.len() && s[i].is_ascii_digit() {
-        if m == 0 && s[i] == b'0' {
-            i += 1;
-            continue;
+    let int_start = i;
+    while i < n {
+        let d = s[i].wrapping_sub(b'0');
+        if d >= 10 {
+            break;
         }
-        m = m.checked_mul(10)?.checked_add(u64::from(s[i] - b'0'))?;
-        digits += 1;
+        m = m.wrapping_mul(10).wrapping_add(u64::from(d));
         i += 1;
     }
-    let int_end = i;
-    if i < s.len() && s[i] == b'.' {
+    let mut digits = i - int_start;
+    let mut exp: i32 = 0;
+    if i < n && s[i] == b'.' {
         i += 1;
-        while i < s.len() && s[i].is_ascii_digit() {
-            if !(m == 0 && s[i] == b'0') {
-                m = m.checked_mul(10)?.checked_add(u64::from(s[i] - b'0'))?;
-                digits += 1;
+        let frac_start = i;
+        while i < n {
+            let d = s[i].wrapping_sub(b'0');
+            if d >= 10 {
+                break;
             }
-            exp -= 1;
+            m = m.wrapping_mul(10).wrapping_add(u64::from(d));
             i += 1;
         }
-        if i == int_end + 1 && int_end == start {
-            return None; // "." alone
-        }
-    } else if int_end == start {
+        let f = i - frac_start;
+        digits += f;
+        exp = -(f.min(1 << 20) as i32);
+    }
+    if digits == 0 {
         return None;
     }
-    if i < s.len() && (s[i] == b'e' || s[i] == b'E') {
+    if i < n && (s[i] | 0x20) == b'e' {
         i += 1;
-        let (eneg, j) = match s.get(i)? {
-            b'-' => (true, i + 1),
-            b'+' => (false, i + 1),
+        let (eneg, j) = match s.get(i) {
+            Some(b'-') => (true, i + 1),
+            Some(b'+') => (false, i + 1),
             _ => (false, i),
         };
         i = j;
         let es = i;
         let mut e: i32 = 0;
-        while i < s.len() && s[i].is_ascii_digit() {
-            e = e.checked_mul(10)?.checked_add(i32::from(s[i] - b'0'))?;
+        while i < n {
+            let d = s[i].wrapping_sub(b'0');
+            if d >= 10 {
+                break;
+            }
+            // Saturates far beyond any exponent the fast path accepts.
+            e = (e * 10 + i32::from(d)).min(1 << 20);
             i += 1;
         }
         if i == es {
             return None;
         }
-        exp = exp.checked_add(if eneg { -e } else { e })?;
+        exp += if eneg { -e } else { e };
     }
-    if i != s.len() || digits > 19 || m >= 1 << 53 {
+    if digits > 19 || m >= 1 << 53 {
         return None;
     }
     let v = m as f64;
@@ -87,7 +105,7 @@ pub(crate) fn parse_fast(s: &[u8]) -> Option<f64> {
     } else {
         return None;
     };
-    Some(if neg { -v } else { v })
+    Some((if neg { -v } else { v }, i))
 }
 
 pub(crate) fn parse_value(
@@ -162,6 +180,8 @@ pub fn push_f64(out: &mut String, x: f64) {
 
 /// Appends `values` as one CSV row (comma separated, shortest round-trip digits, newline).
 pub fn push_row(out: &mut String, values: &[f64]) {
+    // At most 24 bytes a value and a separator: one capacity check per row.
+    out.reserve(values.len() * 25);
     let mut b = zmij::Buffer::new();
     for (j, v) in values.iter().enumerate() {
         if j > 0 {
