@@ -56,10 +56,10 @@ fn bench(c: &mut Criterion) {
         .flat_map(|d| ["X", "Y", "Z", "R"].map(|x| format!("11HEAD000000{d}{x}0")))
         .collect();
     let csv = dir.path().join("bench.csv");
-    let mut text = String::with_capacity(N * 13 * 22);
-    text.push_str("t,");
-    text.push_str(&codes.join(","));
-    text.push('\n');
+    let mut text = Vec::with_capacity(N * 13 * 22);
+    text.extend_from_slice(b"t,");
+    text.extend_from_slice(codes.join(",").as_bytes());
+    text.push(b'\n');
     for s in 0..N {
         let mut row = vec![t[s]];
         for series in [&kin.omega, &kin.alpha, &kin.acc] {

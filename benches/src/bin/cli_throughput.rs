@@ -146,6 +146,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let _ = std::process::Command::new("sync").status();
         std::thread::sleep(std::time::Duration::from_secs(2));
         for _ in 0..9 {
+            // A new output each run (a first run's case): replacing an existing 300 MB file
+            // costs the rename more (below).
+            let _ = std::fs::remove_file(dir.join("kin_cli.csv"));
+            // Each run starts with the page cache written back, as a single run would.
+            let _ = std::process::Command::new("sync").status();
             let t4 = Instant::now();
             let status = std::process::Command::new(&bin)
                 .args(["reconstruct", "--array"])
@@ -154,6 +159,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .arg(&data_path)
                 .arg("--out")
                 .arg(dir.join("kin_cli.csv"))
+                .stderr(std::process::Stdio::null())
                 .status()?;
             if !status.success() {
                 return Err(format!("gyrofree reconstruct failed: {status}").into());

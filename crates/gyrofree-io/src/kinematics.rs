@@ -121,9 +121,9 @@ pub fn write_kinematics_to(w: &mut (impl Write + Send), k: &Kinematics) -> std::
     let blocks = n.div_ceil(WRITE_BLOCK);
     let rows = |b: usize| b * WRITE_BLOCK..((b + 1) * WRITE_BLOCK).min(n);
     if blocks <= 1 {
-        let mut text = String::new();
+        let mut text = Vec::new();
         format_kinematics_rows(k, 0..n, &mut text);
-        return w.write_all(text.as_bytes());
+        return w.write_all(&text);
     }
     // The block whose turn it is to be written, the writer, and the first error.
     struct Turn<'w, W> {
@@ -139,7 +139,7 @@ pub fn write_kinematics_to(w: &mut (impl Write + Send), k: &Kinematics) -> std::
     let changed = Condvar::new();
     // Thread `first` (0 or 1) formats and writes blocks first, first + 2, …
     let work = |first: usize| {
-        let mut text = String::with_capacity(WRITE_BLOCK * 320);
+        let mut text = Vec::with_capacity(WRITE_BLOCK * 320);
         for b in (first..blocks).step_by(2) {
             text.clear();
             format_kinematics_rows(k, rows(b), &mut text);
@@ -150,7 +150,7 @@ pub fn write_kinematics_to(w: &mut (impl Write + Send), k: &Kinematics) -> std::
             if t.error.is_some() {
                 return;
             }
-            if let Err(e) = t.w.write_all(text.as_bytes()) {
+            if let Err(e) = t.w.write_all(&text) {
                 t.error = Some(e);
             }
             t.next += 1;
@@ -183,6 +183,21 @@ fn check_finite_kinematics(path: &Path, k: &Kinematics) -> Result<(), Error> {
         })
     };
     let finite = |v: &Vec3| v.iter().all(|x| x.is_finite());
+    // One pass without early exit first (it vectorises); the offender's line only when there is
+    // one.
+    let nf = |x: f64| !x.is_finite();
+    let nf3 = |a: bool, v: &Vec3| a | nf(v.x) | nf(v.y) | nf(v.z);
+    let any = k.t.iter().fold(false, |a, &x| a | nf(x))
+        || k.omega.iter().fold(false, nf3)
+        || k.alpha.iter().fold(false, nf3)
+        || k.acc.iter().fold(false, nf3)
+        || k.orientation
+            .iter()
+            .fold(false, |a, q| a | nf(q[0]) | nf(q[1]) | nf(q[2]) | nf(q[3]))
+        || k.quality.iter().flatten().fold(false, |a, &x| a | nf(x));
+    if !any {
+        return Ok(());
+    }
     for i in 0..k.t.len() {
         if !k.t[i].is_finite() {
             return bad("t", i);
@@ -206,7 +221,7 @@ fn check_finite_kinematics(path: &Path, k: &Kinematics) -> Result<(), Error> {
     Ok(())
 }
 
-fn format_kinematics_rows(k: &Kinematics, rows: std::ops::Range<usize>, out: &mut String) {
+fn format_kinematics_rows(k: &Kinematics, rows: std::ops::Range<usize>, out: &mut Vec<u8>) {
     let quality = k.quality.as_ref();
     for i in rows {
         let acc = k.acc[i];
@@ -461,14 +476,14 @@ mod tests {
         ] {
             for quality in [false, true] {
                 let k = record(n, quality);
-                let mut want = String::from(KINEMATICS_HEADER);
-                want.push_str(if quality { ",quality\n" } else { "\n" });
+                let mut want = KINEMATICS_HEADER.as_bytes().to_vec();
+                want.extend_from_slice(if quality { b",quality\n" } else { b"\n" });
                 format_kinematics_rows(&k, 0..n, &mut want);
                 let mut got = Vec::new();
                 write_kinematics_to(&mut got, &k).unwrap();
                 assert_eq!(got.len(), want.len(), "n = {n}");
-                assert!(got == want.as_bytes(), "n = {n}");
-                assert_eq!(want.lines().count(), n + 1);
+                assert!(got == want, "n = {n}");
+                assert_eq!(want.iter().filter(|&&b| b == b'\n').count(), n + 1);
             }
         }
     }

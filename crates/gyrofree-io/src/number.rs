@@ -179,17 +179,49 @@ pub fn push_f64(out: &mut String, x: f64) {
 }
 
 /// Appends `values` as one CSV row (comma separated, shortest round-trip digits, newline).
-pub fn push_row(out: &mut String, values: &[f64]) {
-    // At most 24 bytes a value and a separator: one capacity check per row.
-    out.reserve(values.len() * 25);
+pub fn push_row(out: &mut Vec<u8>, values: &[f64]) {
+    // The row is assembled in a stack buffer with fixed-size copies (a libc call per value
+    // costs more than the copy) and appended in one piece.
+    const MAX: usize = 25; // a value's digits (≤ 24) and its separator
+    let mut row = [0u8; 16 * MAX + 1]; // and the newline
+    let mut pos = 0;
     let mut b = zmij::Buffer::new();
     for (j, v) in values.iter().enumerate() {
-        if j > 0 {
-            out.push(',');
+        if pos + MAX > row.len() {
+            out.extend_from_slice(&row[..pos]);
+            pos = 0;
         }
-        out.push_str(b.format(*v));
+        if j > 0 {
+            row[pos] = b',';
+            pos += 1;
+        }
+        let s = b.format(*v).as_bytes();
+        copy_short(&mut row[pos..pos + MAX - 1], s);
+        pos += s.len();
     }
-    out.push('\n');
+    row[pos] = b'\n';
+    out.extend_from_slice(&row[..=pos]);
+}
+
+/// Copies `s` (at most 24 bytes) to the start of `dst` (at least 24 bytes) with two overlapping
+/// copies of a fixed size.
+#[inline]
+fn copy_short(dst: &mut [u8], s: &[u8]) {
+    let n = s.len();
+    if n >= 16 {
+        dst[..16].copy_from_slice(&s[..16]);
+        dst[n - 16..n].copy_from_slice(&s[n - 16..]);
+    } else if n >= 8 {
+        dst[..8].copy_from_slice(&s[..8]);
+        dst[n - 8..n].copy_from_slice(&s[n - 8..]);
+    } else if n >= 4 {
+        dst[..4].copy_from_slice(&s[..4]);
+        dst[n - 4..n].copy_from_slice(&s[n - 4..]);
+    } else {
+        for (d, c) in dst.iter_mut().zip(s) {
+            *d = *c;
+        }
+    }
 }
 
 #[cfg(test)]
@@ -245,6 +277,48 @@ mod tests {
                 "{text}"
             );
         }
+    }
+
+    /// Rows of any length and values of every printed length (1 to 24 bytes) equal the values
+    /// printed one by one and joined.
+    #[test]
+    fn rows_equal_the_values_joined() {
+        let mut rng = SplitMix64::seed_from_u64(5);
+        let mut lengths = [false; 25];
+        for case in 0..20_000 {
+            let len = case % 41;
+            let values: Vec<f64> = (0..len)
+                .map(|_| {
+                    let r = rng.next_u64();
+                    let digits = 10f64.powi(((r >> 8) % 9) as i32);
+                    match r % 6 {
+                        0 => f64::from_bits(r >> 2),
+                        1 => (r % 1000) as f64,
+                        2 => -((r >> 20) as f64) * 1e-9,
+                        3 => ((r >> 12) % 100_000_000) as f64 / digits,
+                        4 => -(((r >> 12) % 1000) as f64) / digits,
+                        _ => f64::from_bits(r ^ (1 << 62)),
+                    }
+                })
+                .filter(|v| v.is_finite())
+                .collect();
+            let mut want = String::new();
+            for (j, v) in values.iter().enumerate() {
+                if j > 0 {
+                    want.push(',');
+                }
+                let before = want.len();
+                push_f64(&mut want, *v);
+                lengths[want.len() - before] = true;
+            }
+            want.push('\n');
+            let mut got = b"prefix".to_vec();
+            push_row(&mut got, &values);
+            assert_eq!(&got[..6], b"prefix");
+            assert_eq!(std::str::from_utf8(&got[6..]).unwrap(), want);
+        }
+        // Every length a shortest representation has ("0.0" is the shortest).
+        assert!(lengths[3..=24].iter().all(|&l| l), "{lengths:?}");
     }
 
     #[test]

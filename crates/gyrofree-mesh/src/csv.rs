@@ -73,11 +73,11 @@ pub fn write_field_csv(
     check_values(path, mesh, peak, t_peak)?;
     Ok(write_atomic(path, |w| {
         w.write_all(b"x,y,z,peak,t_peak\n")?;
-        let mut line = String::new();
+        let mut line = Vec::new();
         for ((p, a), t) in mesh.points.iter().zip(peak).zip(t_peak) {
             line.clear();
             push_row(&mut line, &[p.x, p.y, p.z, *a, *t]);
-            w.write_all(line.as_bytes())?;
+            w.write_all(&line)?;
         }
         Ok(())
     })?)

@@ -434,7 +434,17 @@ impl Pipeline {
         // Readings so large that the field overflows (1e300 m/s², say) are refused at the
         // first such sample, before the estimators spread the overflow over the record.
         let big = |v: &Vec3| v.iter().any(|x| overflows(*x));
-        let first = (0..n).find(|&i| {
+        let any_big = any3(alpha, overflows)
+            || any3(acc, overflows)
+            || sym_p.iter().fold(false, |a, s| {
+                a | overflows(s.xx)
+                    | overflows(s.yy)
+                    | overflows(s.zz)
+                    | overflows(s.xy)
+                    | overflows(s.xz)
+                    | overflows(s.yz)
+            });
+        let first = (0..n).filter(|_| any_big).find(|&i| {
             big(&alpha[i])
                 || big(&acc[i])
                 || sym_p.get(i).is_some_and(|s| {
@@ -557,18 +567,32 @@ pub const VALUE_LIMIT: f64 = 1e100;
 /// `true` for NaN, an infinity or a magnitude beyond [`VALUE_LIMIT`].
 #[inline]
 pub(crate) fn overflows(x: f64) -> bool {
-    x.is_nan() || x.abs() > VALUE_LIMIT
+    // One comparison that NaN fails, without a branch, so scans over records vectorise.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    let over = !(x.abs() <= VALUE_LIMIT);
+    over
+}
+
+/// `true` when a component of any of `vs` is `bad`. Every value is visited (no early exit), so
+/// the loop vectorises; the first offender is looked for only when there is one.
+#[inline]
+pub(crate) fn any3(vs: &[Vec3], bad: impl Fn(f64) -> bool) -> bool {
+    vs.iter()
+        .fold(false, |a, v| a | bad(v.x) | bad(v.y) | bad(v.z))
 }
 
 /// The first sample of `k` with a non-finite value, as an error naming its line.
 fn check_finite(k: &Kinematics) -> Result<(), Error> {
     let finite3 = |v: &Vec3| v.iter().all(|x| x.is_finite());
-    let all = k.omega.iter().all(finite3)
-        && k.alpha.iter().all(finite3)
-        && k.acc.iter().all(finite3)
-        && k.orientation.iter().flatten().all(|x| x.is_finite())
-        && k.quality.iter().flatten().all(|x| x.is_finite());
-    if all {
+    let bad = |x: f64| !x.is_finite();
+    let any_bad = any3(&k.omega, bad)
+        || any3(&k.alpha, bad)
+        || any3(&k.acc, bad)
+        || k.orientation.iter().fold(false, |a, q| {
+            a | bad(q[0]) | bad(q[1]) | bad(q[2]) | bad(q[3])
+        })
+        || k.quality.iter().flatten().fold(false, |a, &x| a | bad(x));
+    if !any_bad {
         return Ok(());
     }
     for i in 0..k.t.len() {
