@@ -1,18 +1,23 @@
-//! Bench binary for the `gyrofree reconstruct` target (issue: 10⁶ samples, 12 channels, 7
-//! significant digits, ≈ 150 MB): generates the file, then times the CLI's own code path phase by
-//! phase (parse, compute, write) in-process and reports the peak resident memory, and finally
-//! times the real binary when `target/release/gyrofree` exists.
+//! Bench binary for the single-file target of issue "Many records at once" (`reconstruct` on
+//! 10⁶ samples × 12 channels, 7 significant digits, ≈ 150 MB, in ≤ 0.6 s wall at ≤ 250 MB):
+//! generates the file ([`gyrofree_benches::write_throughput_record`]), times the CLI's code path
+//! stage by stage in-process (parse, compute, format alone, write) with the CPU time of each,
+//! against a plain read of the input's bytes and a plain write of as many bytes as the output
+//! has, measured in the same run; then times the real binary (when `target/release/gyrofree`
+//! exists) on a new output and on an existing one, with its peak resident memory.
 //!
 //! `cargo run --release -p gyrofree-benches --bin cli_throughput [-- SAMPLES]`
 
 use gyrofree::{Method, Options, Pipeline};
 use gyrofree_io::{read_data, write_kinematics};
-use std::io::Write;
-use std::path::PathBuf;
-use std::time::Instant;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
-fn peak_rss_mb() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
+fn peak_rss_mb(pid: Option<u32>) -> f64 {
+    let file = pid.map_or("/proc/self/status".to_owned(), |p| {
+        format!("/proc/{p}/status")
+    });
+    std::fs::read_to_string(file)
         .ok()
         .and_then(|s| {
             s.lines()
@@ -34,12 +39,57 @@ fn cpu_s() -> f64 {
         .unwrap_or(f64::NAN)
 }
 
-/// SplitMix64 → uniform in [−1, 1).
-struct Rng(gyrofree_truth::SplitMix64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0.uniform(-1.0, 1.0)
+fn sync() {
+    // The page cache written back, as before a single run.
+    let _ = std::process::Command::new("sync").status();
+}
+
+/// One run of the binary: wall time, and its peak resident memory polled from /proc every
+/// 2 ms (the high-water mark only grows; the last poll is within 2 ms of the exit).
+fn run_binary(bin: &Path, args: &[&Path]) -> Result<(f64, f64), Box<dyn std::error::Error>> {
+    let start = Instant::now();
+    let mut child = std::process::Command::new(bin)
+        .args(["reconstruct", "--array"])
+        .arg(args[0])
+        .arg("--data")
+        .arg(args[1])
+        .arg("--out")
+        .arg(args[2])
+        .stderr(std::process::Stdio::piped())
+        .spawn()?;
+    let mut peak = 0.0f64;
+    let status = loop {
+        let m = peak_rss_mb(Some(child.id()));
+        if m.is_finite() {
+            peak = peak.max(m);
+        }
+        if let Some(status) = child.try_wait()? {
+            break status;
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    };
+    let wall = start.elapsed().as_secs_f64();
+    let mut err = String::new();
+    if let Some(mut e) = child.stderr.take() {
+        std::io::Read::read_to_string(&mut e, &mut err)?;
     }
+    if !status.success() {
+        return Err(format!("gyrofree reconstruct failed: {status}: {err}").into());
+    }
+    if !err.is_empty() {
+        return Err(format!("gyrofree reconstruct warned on the bench record: {err}").into());
+    }
+    Ok((wall, peak))
+}
+
+fn summary(v: &mut [f64]) -> String {
+    v.sort_by(f64::total_cmp);
+    format!(
+        "min {:.3} s, median {:.3} s, max {:.3} s",
+        v[0],
+        v[v.len() / 2],
+        v[v.len() - 1]
+    )
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -53,27 +103,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let array = gyrofree::builtin::array();
     let data_path = dir.join("data.csv");
     let t0 = Instant::now();
-    {
-        // A spinning, shaking body: readings with 7 significant digits.
-        let mut w = std::io::BufWriter::new(std::fs::File::create(&data_path)?);
-        write!(w, "t")?;
-        for c in array.columns() {
-            write!(w, ",{c}")?;
-        }
-        writeln!(w)?;
-        let mut rng = Rng(gyrofree_truth::SplitMix64::new(1));
-        for k in 0..n {
-            let t = k as f64 / 20_000.0;
-            write!(w, "{t:.7e}")?;
-            for ch in 0..array.len() {
-                let v = 9.80665 * (3.0 * t + ch as f64).sin()
-                    + 40.0 * (50.0 * t).cos()
-                    + 0.5 * rng.next();
-                write!(w, ",{v:.6e}")?;
-            }
-            writeln!(w)?;
-        }
-    }
+    gyrofree_benches::write_throughput_record(&data_path, n)?;
     let size = std::fs::metadata(&data_path)?.len();
     println!(
         "generated {n} samples × {} channels: {:.1} MB in {:.2} s",
@@ -81,13 +111,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         size as f64 / 1e6,
         t0.elapsed().as_secs_f64()
     );
-    let base = peak_rss_mb();
-    let c1 = cpu_s();
-    let t1 = Instant::now();
+    sync();
+    let base = peak_rss_mb(None);
+    let (c1, t1) = (cpu_s(), Instant::now());
     let readings = read_data(&data_path, &array)?;
-    let t_parse = t1.elapsed().as_secs_f64();
-    let c2 = cpu_s();
-    let t2 = Instant::now();
+    let (t_parse, c2, t2) = (t1.elapsed().as_secs_f64(), cpu_s(), Instant::now());
     let mut pipeline = Pipeline::new(
         &array,
         Options {
@@ -96,81 +124,84 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         },
     )?;
     let kin = pipeline.run(readings)?;
-    let t_compute = t2.elapsed().as_secs_f64();
-    let c3 = cpu_s();
-    let out = dir.join("kin.csv");
-    let t7 = Instant::now();
+    let (t_compute, c3, t3) = (t2.elapsed().as_secs_f64(), cpu_s(), Instant::now());
     gyrofree_io::write_kinematics_to(&mut std::io::sink(), &kin)?;
-    eprintln!(
-        "format only (to io::sink) {:.3} s",
-        t7.elapsed().as_secs_f64()
-    );
+    let (t_format, c4) = (t3.elapsed().as_secs_f64(), cpu_s());
+    let out = dir.join("kin.csv");
     let _ = std::fs::remove_file(&out);
-    let t3 = Instant::now();
+    sync();
+    let (c5, t5) = (cpu_s(), Instant::now());
     write_kinematics(&out, &kin)?;
-    let t_write = t3.elapsed().as_secs_f64();
-    let c4 = cpu_s();
+    let (t_write, c6) = (t5.elapsed().as_secs_f64(), cpu_s());
     println!(
-        "CPU time: parse {:.2} s, compute {:.2} s, write {:.2} s",
+        "in-process: parse {t_parse:.3} s (CPU {:.2} s), compute {t_compute:.3} s (CPU {:.2} s), \
+         format alone {t_format:.3} s (CPU {:.2} s), write {t_write:.3} s (CPU {:.2} s); \
+         parse + compute + write {:.3} s; peak RSS {:.0} MB (before parsing {base:.0} MB)",
         c2 - c1,
         c3 - c2,
-        c4 - c3
-    );
-    println!(
-        "in-process: parse {t_parse:.3} s, compute {t_compute:.3} s, write {t_write:.3} s, total {:.3} s; peak RSS {:.0} MB (before parsing {base:.0} MB)",
+        c4 - c3,
+        c6 - c5,
         t_parse + t_compute + t_write,
-        peak_rss_mb()
+        peak_rss_mb(None)
     );
+    drop(kin);
     // The I/O limit, in the same run: a plain read of the input's bytes and a plain write of as
     // many bytes as the output has (the work is parsing and printing, not the I/O).
     let out_len = std::fs::metadata(&out)?.len() as usize;
-    let t5 = Instant::now();
-    let bytes = std::fs::read(&data_path)?;
-    let t_read = t5.elapsed().as_secs_f64();
-    let filler = vec![b'7'; out_len];
     let t6 = Instant::now();
-    std::fs::write(dir.join("plain.bin"), &filler)?;
-    let t_plain_write = t6.elapsed().as_secs_f64();
+    let bytes = std::fs::read(&data_path)?;
+    let t_read = t6.elapsed().as_secs_f64();
+    let filler = vec![b'7'; out_len];
+    let plain = dir.join("plain.bin");
+    let _ = std::fs::remove_file(&plain);
+    sync();
+    let t7 = Instant::now();
+    {
+        // In pieces of 1 MB, as a buffered writer writes.
+        let mut f = std::fs::File::create(&plain)?;
+        for piece in filler.chunks(1 << 20) {
+            std::io::Write::write_all(&mut f, piece)?;
+        }
+    }
+    let t_plain_write = t7.elapsed().as_secs_f64();
     println!(
-        "plain read of the {:.0} MB input {t_read:.3} s (parse: {:.1}×); plain write of the {:.0} MB output {t_plain_write:.3} s (write: {:.1}×)",
+        "plain read of the {:.0} MB input {t_read:.3} s (parse / plain read: {:.1}); plain write of \
+         the {:.0} MB output {t_plain_write:.3} s (write / plain write: {:.1})",
         bytes.len() as f64 / 1e6,
         t_parse / t_read,
         out_len as f64 / 1e6,
         t_write / t_plain_write
     );
     drop((bytes, filler));
+    let _ = std::fs::remove_file(&plain);
     let bin = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/release/gyrofree");
     if bin.exists() {
-        let mut walls = Vec::new();
-        // Let the page cache write back what the steps above wrote, so it does not compete.
-        let _ = std::process::Command::new("sync").status();
-        std::thread::sleep(std::time::Duration::from_secs(2));
+        let cli_out = dir.join("kin_cli.csv");
+        let args = [array_path.as_path(), data_path.as_path(), cli_out.as_path()];
+        let (mut new, mut existing, mut peaks) = (Vec::new(), Vec::new(), Vec::new());
         for _ in 0..9 {
-            // A new output each run (a first run's case): replacing an existing 300 MB file
-            // costs the rename more (below).
-            let _ = std::fs::remove_file(dir.join("kin_cli.csv"));
-            // Each run starts with the page cache written back, as a single run would.
-            let _ = std::process::Command::new("sync").status();
-            let t4 = Instant::now();
-            let status = std::process::Command::new(&bin)
-                .args(["reconstruct", "--array"])
-                .arg(&array_path)
-                .arg("--data")
-                .arg(&data_path)
-                .arg("--out")
-                .arg(dir.join("kin_cli.csv"))
-                .stderr(std::process::Stdio::null())
-                .status()?;
-            if !status.success() {
-                return Err(format!("gyrofree reconstruct failed: {status}").into());
-            }
-            walls.push(t4.elapsed().as_secs_f64());
+            let _ = std::fs::remove_file(&cli_out);
+            sync();
+            let (wall, peak) = run_binary(&bin, &args)?;
+            new.push(wall);
+            peaks.push(peak);
         }
-        walls.sort_by(f64::total_cmp);
+        for _ in 0..5 {
+            sync();
+            existing.push(run_binary(&bin, &args)?.0);
+        }
         println!(
-            "gyrofree reconstruct (binary), 9 runs: min {:.3} s, median {:.3} s, max {:.3} s wall",
-            walls[0], walls[4], walls[8]
+            "gyrofree reconstruct (binary), new output, 9 runs: {} wall; peak RSS {:.0} MB",
+            summary(&mut new),
+            peaks.iter().copied().fold(0.0, f64::max)
         );
+        println!(
+            "gyrofree reconstruct (binary), replacing the previous output, 5 runs: {} wall",
+            summary(&mut existing)
+        );
+        let _ = std::fs::remove_file(&cli_out);
+    } else {
+        println!("(build the binary with `cargo build --release -p gyrofree-cli` to time it)");
     }
     Ok(())
 }

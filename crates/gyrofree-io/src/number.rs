@@ -180,27 +180,31 @@ pub fn push_f64(out: &mut String, x: f64) {
 
 /// Appends `values` as one CSV row (comma separated, shortest round-trip digits, newline).
 pub fn push_row(out: &mut Vec<u8>, values: &[f64]) {
-    // The row is assembled in a stack buffer with fixed-size copies (a libc call per value
-    // costs more than the copy) and appended in one piece.
+    // Up to 16 values are printed into 16 buffers first and copied into a stack row afterwards,
+    // with fixed-size copies: a copy right after the printing would wait for the printer's
+    // stores (a failed store-to-load forwarding, ~40 % of the time of a row), and a libc call
+    // per value costs more than the copy. The row is appended in one piece.
     const MAX: usize = 25; // a value's digits (≤ 24) and its separator
-    let mut row = [0u8; 16 * MAX + 1]; // and the newline
-    let mut pos = 0;
-    let mut b = zmij::Buffer::new();
-    for (j, v) in values.iter().enumerate() {
-        if pos + MAX > row.len() {
-            out.extend_from_slice(&row[..pos]);
-            pos = 0;
+    const GROUP: usize = 16;
+    let mut row = [0u8; GROUP * MAX + 1]; // and the newline
+    for (g, group) in values.chunks(GROUP).enumerate() {
+        let mut bufs: [zmij::Buffer; GROUP] = std::array::from_fn(|_| zmij::Buffer::new());
+        let mut printed: [&str; GROUP] = [""; GROUP];
+        for (p, (b, v)) in printed.iter_mut().zip(bufs.iter_mut().zip(group)) {
+            *p = b.format(*v);
         }
-        if j > 0 {
-            row[pos] = b',';
-            pos += 1;
+        let mut pos = 0;
+        for (j, p) in printed[..group.len()].iter().enumerate() {
+            if j > 0 || g > 0 {
+                row[pos] = b',';
+                pos += 1;
+            }
+            copy_short(&mut row[pos..pos + MAX - 1], p.as_bytes());
+            pos += p.len();
         }
-        let s = b.format(*v).as_bytes();
-        copy_short(&mut row[pos..pos + MAX - 1], s);
-        pos += s.len();
+        out.extend_from_slice(&row[..pos]);
     }
-    row[pos] = b'\n';
-    out.extend_from_slice(&row[..=pos]);
+    out.push(b'\n');
 }
 
 /// Copies `s` (at most 24 bytes) to the start of `dst` (at least 24 bytes) with two overlapping
