@@ -412,6 +412,7 @@ impl Pipeline {
             omega0_hint: options.omega0,
             ..FusedOptions::default()
         };
+        let mut any_big = false;
         // The fused method takes the samples straight into its first pass.
         let mut recorder = if streaming {
             Some(FusedRecorder::new(t, &fopts, &mut self.fused)?)
@@ -423,9 +424,17 @@ impl Pipeline {
                 if let Some(r) = recorder.as_mut() {
                     r.push(&s, &a);
                 }
+                // The overflow check below only runs when this pass met an overflow.
+                any_big |= overflows3(&a) | overflows3(&f);
                 alpha.push(a);
                 acc.push(f);
                 if keep_sym {
+                    any_big |= overflows(s.xx)
+                        | overflows(s.yy)
+                        | overflows(s.zz)
+                        | overflows(s.xy)
+                        | overflows(s.xz)
+                        | overflows(s.yz);
                     sym_p.push(s);
                 }
             })
@@ -434,16 +443,6 @@ impl Pipeline {
         // Readings so large that the field overflows (1e300 m/s², say) are refused at the
         // first such sample, before the estimators spread the overflow over the record.
         let big = |v: &Vec3| v.iter().any(|x| overflows(*x));
-        let any_big = any3(alpha, overflows)
-            || any3(acc, overflows)
-            || sym_p.iter().fold(false, |a, s| {
-                a | overflows(s.xx)
-                    | overflows(s.yy)
-                    | overflows(s.zz)
-                    | overflows(s.xy)
-                    | overflows(s.xz)
-                    | overflows(s.yz)
-            });
         let first = (0..n).filter(|_| any_big).find(|&i| {
             big(&alpha[i])
                 || big(&acc[i])
@@ -462,11 +461,22 @@ impl Pipeline {
             });
         }
         let mut fitted = None;
+        // Whether the estimator's last pass saw every output value (ω, α, Q, the specific
+        // force), and whether one was not finite.
+        let (mut checked_in_pass, mut any_non_finite) = (false, false);
         if let Some(recorder) = recorder {
             orientation.reserve(n);
-            let fit = recorder.solve(alpha, omega, None, &mut q, Some(acc), |k, w, a| {
-                orientation.push(integ.push_quaternion(t[k], w, a))
+            let acc_ro: &[Vec3] = acc;
+            let fit = recorder.solve(alpha, omega, None, &mut q, Some(acc_ro), |k, w, a| {
+                let o = integ.push_quaternion(t[k], w, a);
+                // The final check below only runs when this pass met a non-finite value.
+                any_non_finite |= non_finite3(w)
+                    | non_finite3(a)
+                    | non_finite3(&acc_ro[k])
+                    | !(o[0].is_finite() & o[1].is_finite() & o[2].is_finite() & o[3].is_finite());
+                orientation.push(o);
             })?;
+            checked_in_pass = true;
             *sign_margin = Some(fit.sign_margin);
             fitted = Some(fit);
         } else if options.method == Method::Fused {
@@ -539,6 +549,9 @@ impl Pipeline {
         );
         *diagnostics = Some(d);
         *quality = (!options.skip_quality).then_some(q);
+        if checked_in_pass && !any_non_finite && !partial && out.quality.is_none() {
+            return Ok(());
+        }
         check_finite(out)
     }
 }
@@ -571,6 +584,18 @@ pub(crate) fn overflows(x: f64) -> bool {
     #[allow(clippy::neg_cmp_op_on_partial_ord)]
     let over = !(x.abs() <= VALUE_LIMIT);
     over
+}
+
+/// `true` when a component of `v` [`overflows`] (without a branch).
+#[inline]
+fn overflows3(v: &Vec3) -> bool {
+    overflows(v.x) | overflows(v.y) | overflows(v.z)
+}
+
+/// `true` when a component of `v` is not finite (without a branch).
+#[inline]
+fn non_finite3(v: &Vec3) -> bool {
+    !(v.x.is_finite() & v.y.is_finite() & v.z.is_finite())
 }
 
 /// `true` when a component of any of `vs` is `bad`. Every value is visited (no early exit), so
