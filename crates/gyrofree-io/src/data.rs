@@ -324,20 +324,42 @@ impl Blocks {
 /// Blocks smaller than this are parsed by one thread.
 const PARALLEL_BLOCK: usize = 1 << 20;
 
-/// The parsing state across blocks: the rows so far, the next line's number, the half parsed by
-/// the second thread (its buffers reused).
+/// The parsing state across blocks: the rows so far, the next line's number, and each parsing
+/// thread's buffers for the piece it parses (reused from piece to piece).
 struct Rows<'a> {
     layout: DataLayout<'a>,
     out: Parsed,
     next_line: usize,
-    second: Parsed,
+    pieces: [Parsed; 2],
     /// Blocks from this size on are parsed by two threads.
     parallel_from: usize,
 }
 
+/// The smallest piece of a block a parsing thread takes at a time.
+const MIN_PIECE: usize = 64 << 10;
+/// Pieces a block is cut into (at most).
+const PIECES: usize = 16;
+
+/// The rows of a block so far (pieces appended in order), shared by the parsing threads.
+struct Turn<'o> {
+    /// The piece whose turn it is to be appended.
+    next: usize,
+    out: &'o mut Parsed,
+    next_line: usize,
+    error: Option<Error>,
+}
+
 impl Rows<'_> {
     /// Parses complete lines (`bytes` ends at a line end or the end of the file).
+    ///
+    /// A large block is cut into pieces at line ends; two threads take the pieces in order as
+    /// they are free, parse each into their own buffers (line numbers relative to the piece) and
+    /// take turns appending them to the rows, in order, shifting the line numbers by the lines
+    /// before. While one appends, the other parses: no thread waits for a half that happened to
+    /// be slower, and the first error in the file is the one reported.
     fn parse(&mut self, bytes: &[u8]) -> Result<(), Error> {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        use std::sync::{Condvar, Mutex, PoisonError};
         if bytes.len() < self.parallel_from {
             let prev = self.out.t.last().copied().unwrap_or(f64::NEG_INFINITY);
             self.next_line += self
@@ -345,47 +367,97 @@ impl Rows<'_> {
                 .parse_into(bytes, self.next_line, &mut self.out, prev)?;
             return Ok(());
         }
-        // Two halves split at a line end, parsed in parallel. The second half is parsed with
-        // line numbers relative to its start; they are shifted by the lines of the first
-        // afterwards (so no thread has to count lines first).
-        let mid = bytes[..bytes.len() / 2]
-            .iter()
-            .rposition(|&b| b == b'\n')
-            .map_or(0, |i| i + 1);
-        let (a, b) = bytes.split_at(mid);
+        let target = (bytes.len() / PIECES).max(MIN_PIECE.min(self.parallel_from));
+        let mut cuts = vec![0];
+        let mut at = 0;
+        while at < bytes.len() {
+            let from = (at + target).min(bytes.len());
+            at = bytes[from..]
+                .iter()
+                .position(|&b| b == b'\n')
+                .map_or(bytes.len(), |i| from + i + 1);
+            cuts.push(at);
+        }
         let Self {
             layout,
             out,
             next_line,
-            second,
+            pieces,
             ..
         } = self;
-        second.clear();
-        let prev = out.t.last().copied().unwrap_or(f64::NEG_INFINITY);
-        let (ra, rb) = std::thread::scope(|s| {
-            let hb = s.spawn(|| layout.parse_into(b, 0, second, f64::NEG_INFINITY));
-            let ra = layout.parse_into(a, *next_line, out, prev);
-            (ra, hb.join())
+        let turn = Mutex::new(Turn {
+            next: 0,
+            out,
+            next_line: *next_line,
+            error: None,
         });
-        let rb = rb.unwrap_or_else(|p| std::panic::resume_unwind(p));
-        let offset = *next_line + ra?;
-        let lines_b = rb.map_err(|e| e.shift_line(offset))?;
-        if let (Some(&first), Some(&last)) = (second.t.first(), out.t.last())
-            && first <= last
-        {
-            let line = second.rows.line(0).map_or(offset, |l| l + offset);
-            return Err(Error::csv(
-                layout.path,
-                line,
-                Some("t"),
-                format!("time {first} does not increase (previous {last})"),
-            ));
+        let changed = Condvar::new();
+        let claimed = AtomicUsize::new(0);
+        let work = |local: &mut Parsed| {
+            loop {
+                let i = claimed.fetch_add(1, Ordering::Relaxed);
+                if i + 1 >= cuts.len() {
+                    return;
+                }
+                local.clear();
+                let piece = &bytes[cuts[i]..cuts[i + 1]];
+                let parsed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    layout.parse_into(piece, 0, local, f64::NEG_INFINITY)
+                }))
+                .unwrap_or_else(|p| {
+                    // The other thread must not wait for this piece's turn forever.
+                    let mut t = turn.lock().unwrap_or_else(PoisonError::into_inner);
+                    t.error = Some(Error::csv(layout.path, t.next_line, None, "parser failed"));
+                    drop(t);
+                    changed.notify_all();
+                    std::panic::resume_unwind(p)
+                });
+                let mut t = turn.lock().unwrap_or_else(PoisonError::into_inner);
+                while t.next != i && t.error.is_none() {
+                    t = changed.wait(t).unwrap_or_else(PoisonError::into_inner);
+                }
+                if t.error.is_some() {
+                    return;
+                }
+                let offset = t.next_line;
+                match parsed {
+                    Err(e) => t.error = Some(e.shift_line(offset)),
+                    Ok(lines) => {
+                        if let (Some(&first), Some(&last)) = (local.t.first(), t.out.t.last())
+                            && first <= last
+                        {
+                            let line = local.rows.line(0).map_or(offset, |l| l + offset);
+                            t.error = Some(Error::csv(
+                                layout.path,
+                                line,
+                                Some("t"),
+                                format!("time {first} does not increase (previous {last})"),
+                            ));
+                        } else {
+                            let samples = t.out.t.len();
+                            t.out.rows.extend_shifted(&local.rows, samples, offset);
+                            t.out.t.extend_from_slice(&local.t);
+                            t.out.values.extend_from_slice(&local.values);
+                            t.next_line += lines;
+                        }
+                    }
+                }
+                t.next += 1;
+                drop(t);
+                changed.notify_all();
+            }
+        };
+        let [first, second] = pieces;
+        std::thread::scope(|s| {
+            s.spawn(|| work(second));
+            work(first);
+        });
+        let t = turn.into_inner().unwrap_or_else(PoisonError::into_inner);
+        *next_line = t.next_line;
+        match t.error {
+            Some(e) => Err(e),
+            None => Ok(()),
         }
-        out.rows.extend_shifted(&second.rows, out.t.len(), offset);
-        out.t.extend_from_slice(&second.t);
-        out.values.extend_from_slice(&second.values);
-        *next_line = offset + lines_b;
-        Ok(())
     }
 }
 
@@ -478,7 +550,7 @@ fn parse_blocks(
         },
         out: Parsed::default(),
         next_line: line_no + 1,
-        second: Parsed::default(),
+        pieces: [Parsed::default(), Parsed::default()],
         parallel_from,
     };
     // The incomplete last line of the bytes seen so far.
