@@ -96,8 +96,30 @@ pub fn write_kinematics(path: &Path, k: &Kinematics) -> Result<(), Error> {
 /// # Errors
 /// As [`write_kinematics`].
 pub fn stage_kinematics(outputs: &mut Outputs, path: &Path, k: &Kinematics) -> Result<(), Error> {
-    check_finite_kinematics(path, k)?;
-    outputs.stage(path, |w| write_kinematics_to(w, k))
+    if !matches!(
+        crate::atomic::resolve(path)?,
+        crate::atomic::Target::File(_)
+    ) {
+        // Standard output and devices are written directly: nothing before the whole check.
+        check_finite_kinematics(path, k, 0..k.t.len())?;
+        return outputs.stage(path, |w| write_kinematics_to(w, k));
+    }
+    // A file is written to a temporary: each block is checked by the thread that formats it,
+    // and a non-finite value stops the writing and removes the temporary.
+    let check = |rows| check_finite_kinematics(path, k, rows);
+    let mut refused = None;
+    let staged = outputs.stage(path, |w| match write_rows(w, k, Some(&check)) {
+        Ok(()) => Ok(()),
+        Err(WriteError::Io(e)) => Err(e),
+        Err(WriteError::Refused(e)) => {
+            refused = Some(e);
+            Err(std::io::Error::other("a value is not finite"))
+        }
+    });
+    match refused {
+        Some(e) => Err(e),
+        None => staged,
+    }
 }
 
 /// Writes a kinematics CSV to any writer. Values are written as they are (non-finite ones as
@@ -110,26 +132,53 @@ pub fn stage_kinematics(outputs: &mut Outputs, path: &Path, k: &Kinematics) -> R
 /// # Errors
 /// The writer's I/O errors (the first one; nothing is written after it).
 pub fn write_kinematics_to(w: &mut (impl Write + Send), k: &Kinematics) -> std::io::Result<()> {
+    write_rows(w, k, None).map_err(|e| match e {
+        WriteError::Io(e) => e,
+        WriteError::Refused(e) => std::io::Error::other(e.to_string()),
+    })
+}
+
+/// Why [`write_rows`] stopped.
+enum WriteError {
+    Io(std::io::Error),
+    /// The check refused a block's rows.
+    Refused(Error),
+}
+
+/// A check of rows before they are written.
+type RowCheck<'c> = &'c (dyn Fn(std::ops::Range<usize>) -> Result<(), Error> + Sync);
+
+/// [`write_kinematics_to`], each block passed through `check` (when given) before it is
+/// written: the first block refused stops the writing, so no row after it is written either.
+fn write_rows(
+    w: &mut (impl Write + Send),
+    k: &Kinematics,
+    check: Option<RowCheck<'_>>,
+) -> Result<(), WriteError> {
     use std::sync::{Condvar, Mutex, PoisonError};
-    w.write_all(KINEMATICS_HEADER.as_bytes())?;
+    let n = k.t.len();
+    let checked = |rows: std::ops::Range<usize>| check.map_or(Ok(()), |c| c(rows));
+    let io = WriteError::Io;
+    w.write_all(KINEMATICS_HEADER.as_bytes()).map_err(io)?;
     w.write_all(if k.quality.is_some() {
         b",quality\n"
     } else {
         b"\n"
-    })?;
-    let n = k.t.len();
+    })
+    .map_err(io)?;
     let blocks = n.div_ceil(WRITE_BLOCK);
     let rows = |b: usize| b * WRITE_BLOCK..((b + 1) * WRITE_BLOCK).min(n);
     if blocks <= 1 {
+        checked(0..n).map_err(WriteError::Refused)?;
         let mut text = Vec::new();
         format_kinematics_rows(k, 0..n, &mut text);
-        return w.write_all(&text);
+        return w.write_all(&text).map_err(io);
     }
     // The block whose turn it is to be written, the writer, and the first error.
     struct Turn<'w, W> {
         next: usize,
         w: &'w mut W,
-        error: Option<std::io::Error>,
+        error: Option<WriteError>,
     }
     let turn = Mutex::new(Turn {
         next: 0,
@@ -137,12 +186,15 @@ pub fn write_kinematics_to(w: &mut (impl Write + Send), k: &Kinematics) -> std::
         error: None,
     });
     let changed = Condvar::new();
-    // Thread `first` (0 or 1) formats and writes blocks first, first + 2, …
+    // Thread `first` (0 or 1) checks, formats and writes blocks first, first + 2, …
     let work = |first: usize| {
         let mut text = Vec::with_capacity(WRITE_BLOCK * 320);
         for b in (first..blocks).step_by(2) {
             text.clear();
-            format_kinematics_rows(k, rows(b), &mut text);
+            let verdict = checked(rows(b));
+            if verdict.is_ok() {
+                format_kinematics_rows(k, rows(b), &mut text);
+            }
             let mut t = turn.lock().unwrap_or_else(PoisonError::into_inner);
             while t.next != b && t.error.is_none() {
                 t = changed.wait(t).unwrap_or_else(PoisonError::into_inner);
@@ -150,8 +202,13 @@ pub fn write_kinematics_to(w: &mut (impl Write + Send), k: &Kinematics) -> std::
             if t.error.is_some() {
                 return;
             }
-            if let Err(e) = t.w.write_all(&text) {
-                t.error = Some(e);
+            match verdict {
+                Err(e) => t.error = Some(WriteError::Refused(e)),
+                Ok(()) => {
+                    if let Err(e) = t.w.write_all(&text) {
+                        t.error = Some(WriteError::Io(e));
+                    }
+                }
             }
             t.next += 1;
             drop(t);
@@ -172,8 +229,12 @@ pub fn write_kinematics_to(w: &mut (impl Write + Send), k: &Kinematics) -> std::
     }
 }
 
-/// The first non-finite value of `k`, as the error of writing it to `path`.
-fn check_finite_kinematics(path: &Path, k: &Kinematics) -> Result<(), Error> {
+/// The first non-finite value of `k` in `rows`, as the error of writing it to `path`.
+fn check_finite_kinematics(
+    path: &Path,
+    k: &Kinematics,
+    rows: std::ops::Range<usize>,
+) -> Result<(), Error> {
     let bad = |quantity: &'static str, i: usize| {
         Err(Error::NonFinite {
             path: path.to_owned(),
@@ -187,18 +248,22 @@ fn check_finite_kinematics(path: &Path, k: &Kinematics) -> Result<(), Error> {
     // one.
     let nf = |x: f64| !x.is_finite();
     let nf3 = |a: bool, v: &Vec3| a | nf(v.x) | nf(v.y) | nf(v.z);
-    let any = k.t.iter().fold(false, |a, &x| a | nf(x))
-        || k.omega.iter().fold(false, nf3)
-        || k.alpha.iter().fold(false, nf3)
-        || k.acc.iter().fold(false, nf3)
-        || k.orientation
+    let r = rows.clone();
+    let any = k.t[r.clone()].iter().fold(false, |a, &x| a | nf(x))
+        || k.omega[r.clone()].iter().fold(false, nf3)
+        || k.alpha[r.clone()].iter().fold(false, nf3)
+        || k.acc[r.clone()].iter().fold(false, nf3)
+        || k.orientation[r.clone()]
             .iter()
             .fold(false, |a, q| a | nf(q[0]) | nf(q[1]) | nf(q[2]) | nf(q[3]))
-        || k.quality.iter().flatten().fold(false, |a, &x| a | nf(x));
+        || k.quality
+            .iter()
+            .flat_map(|q| &q[r.clone()])
+            .fold(false, |a, &x| a | nf(x));
     if !any {
         return Ok(());
     }
-    for i in 0..k.t.len() {
+    for i in rows {
         if !k.t[i].is_finite() {
             return bad("t", i);
         }
@@ -486,6 +551,47 @@ mod tests {
                 assert_eq!(want.iter().filter(|&&b| b == b'\n').count(), n + 1);
             }
         }
+    }
+
+    /// A non-finite value anywhere refuses the whole file: the error names the first one in
+    /// the file (whichever thread met it), nothing is written, an existing file is untouched;
+    /// to a device the check comes before any byte.
+    #[test]
+    fn a_non_finite_value_writes_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("kin.csv");
+        std::fs::write(&path, "previous\n").unwrap();
+        let n = 9 * WRITE_BLOCK + 5;
+        for bad_rows in [
+            vec![0],
+            vec![3 * WRITE_BLOCK + 7],
+            vec![5 * WRITE_BLOCK + 1, 2 * WRITE_BLOCK + 9],
+            vec![n - 1],
+        ] {
+            let mut k = record(n, true);
+            for &r in &bad_rows {
+                k.alpha[r].y = f64::NAN;
+            }
+            k.quality.as_mut().unwrap()[bad_rows[0]] = f64::INFINITY;
+            let first = *bad_rows.iter().min().unwrap();
+            let e = write_kinematics(&path, &k).unwrap_err().to_string();
+            let want = format!(
+                "line {} (t = {}): alpha is not finite; nothing was written",
+                first + 2,
+                k.t[first]
+            );
+            assert!(e.contains(&want), "{e}, want {want}");
+            assert_eq!(std::fs::read_to_string(&path).unwrap(), "previous\n");
+            let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+            assert_eq!(left.len(), 1, "a temporary was left: {left:?}");
+            let e = write_kinematics(Path::new("/dev/null"), &k)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(&want), "{e}");
+        }
+        write_kinematics(&path, &record(n, true)).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(text.lines().count(), n + 1);
     }
 
     /// A writer that fails after some bytes: the first error comes back, nothing is written
