@@ -13,7 +13,9 @@ use std::path::Path;
 /// column per channel (other columns ignored, not parsed), values in the array's
 /// `acceleration_unit`, converted to m/s².
 ///
-/// The file is read in blocks of a few megabytes (never whole), each block parsed by two threads.
+/// The file is read in blocks of a few megabytes (never whole) by a reader thread, each block
+/// parsed by two threads; a row of numbers is read in one pass over its bytes (other lines, and
+/// numbers with more than 19 digits or exponents past ±22, by `str::parse`, with the same result).
 ///
 /// # Errors
 /// [`Error::Io`]; [`Error::Csv`] naming the line and column for a missing column, a row with too
@@ -242,8 +244,8 @@ fn read_data_sized<R: std::io::Read + Send>(
 /// two threads as parameters (tests use tiny blocks to exercise every boundary).
 ///
 /// A reader thread reads the file ahead in blocks (straight into reused buffers); each block's
-/// complete lines are parsed in two halves by two threads, and the incomplete last line is
-/// carried to the next block.
+/// complete lines are parsed by two threads taking pieces of it in turn ([`Rows::parse`]), and
+/// the incomplete last line is carried to the next block.
 fn read_data_blocks<R: std::io::Read + Send>(
     reader: R,
     path: &Path,
