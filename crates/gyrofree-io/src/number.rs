@@ -26,6 +26,20 @@ pub(crate) fn parse_fast(s: &[u8]) -> Option<f64> {
     }
 }
 
+/// The run of ASCII digits of `s` from `i` accumulated into `m` (`m · 10ᵏ + digits`, wrapping:
+/// the caller refuses more than 19 digits); returns where the run ends.
+#[inline]
+fn digit_run(s: &[u8], mut i: usize, m: &mut u64) -> usize {
+    while let Some(d) = s.get(i).map(|c| c.wrapping_sub(b'0')) {
+        if d >= 10 {
+            break;
+        }
+        *m = m.wrapping_mul(10).wrapping_add(u64::from(d));
+        i += 1;
+    }
+    i
+}
+
 /// The decimal at the start of `s` by the fast path of [`parse_fast`]: its value and the bytes it
 /// spans (the caller checks what follows), or `None` when the text there is not such a decimal
 /// (more than 19 digits, a power of ten past 10²², no digits). One pass over the bytes, no
@@ -40,27 +54,13 @@ pub(crate) fn scan_decimal(s: &[u8]) -> Option<(f64, usize)> {
     };
     let mut m: u64 = 0;
     let int_start = i;
-    while i < n {
-        let d = s[i].wrapping_sub(b'0');
-        if d >= 10 {
-            break;
-        }
-        m = m.wrapping_mul(10).wrapping_add(u64::from(d));
-        i += 1;
-    }
+    i = digit_run(s, i, &mut m);
     let mut digits = i - int_start;
     let mut exp: i32 = 0;
     if i < n && s[i] == b'.' {
         i += 1;
         let frac_start = i;
-        while i < n {
-            let d = s[i].wrapping_sub(b'0');
-            if d >= 10 {
-                break;
-            }
-            m = m.wrapping_mul(10).wrapping_add(u64::from(d));
-            i += 1;
-        }
+        i = digit_run(s, i, &mut m);
         let f = i - frac_start;
         digits += f;
         exp = -(f.min(1 << 20) as i32);
