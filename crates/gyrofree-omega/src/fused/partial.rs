@@ -133,23 +133,18 @@ pub fn fused_partial(
             seeds.push(with_omega0(&V12::zeros(), &(w * sign - i_star)));
         }
     }
-    let (mut x, mut cost, mut iterations) = seeds
+    let best_coarse = seeds
         .iter()
         .map(|s| coarse.solve(*s))
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .unwrap_or((V12::zeros(), f64::INFINITY, 0));
-    if coarse_step > 1 {
-        let (xf, cf, itf) = fine.solve(x);
-        (x, cost, iterations) = (xf, cf, iterations + itf);
-    }
-    let samples_used = fine.len();
-    let scale = ws.fit_s.iter().map(Sym3::norm).fold(0.0, f64::max);
     let segments = &mut ws.segments;
-    let settled = sign::settle(
+    let solved = sign::Solved::new(
         &fine,
-        (x, cost, iterations),
+        best_coarse,
+        coarse_step,
         (i_star, t[best_i] - t0),
-        scale,
+        t0,
         opts.omega0_hint.as_ref(),
         |x, mirror| {
             let f = specific_force.filter(|f| f.len() == n)?;
@@ -162,10 +157,8 @@ pub fn fused_partial(
             ))
         },
     );
-    let (x, cost, iterations) = (settled.x, settled.cost, settled.iterations);
-    let rms_residual = (cost / samples_used as f64).sqrt();
-    let fitted = Fitted::new(t0, &x, rms_residual);
-    let (w0, b, s0) = (fitted.w0, fitted.b, fitted.s0);
+    let (fitted, rms_residual, scale) = (&solved.fitted, solved.rms_residual, solved.scale);
+    let (b, s0) = (fitted.b, fitted.s0);
     // Noise levels from the record's high-frequency content: second differences of the observed
     // components (white noise: variance 6σ²) and of α, centred on the fitted samples.
     ws.scratch.clear();
@@ -258,28 +251,19 @@ pub fn fused_partial(
             *v = 0.0;
         }
     }
-    Ok(FusedFit {
-        omega0: w0,
-        alpha_bias: b,
-        sym_offset: s0m.to_mat(),
-        rms_residual,
-        sign_margin: settled.margin,
-        sign_evidence: settled.evidence,
-        gravity_margin: settled.gravity_margin,
-        mirror_omega0: unpack(&settled.mirror).0,
-        samples_used,
-        iterations,
-        sym_noise: if opts.smooth {
+    Ok(solved.report(
+        s0m.to_mat(),
+        if opts.smooth {
             noise.sym_var.sqrt()
         } else {
             0.0
         },
-        alpha_noise: if opts.smooth {
+        if opts.smooth {
             noise.alpha_var.sqrt()
         } else {
             0.0
         },
-    })
+    ))
 }
 
 /// The sign margin `(other + ε) / (best + ε)`, ε the round-off level of `samples` residuals of

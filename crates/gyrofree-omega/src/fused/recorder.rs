@@ -228,20 +228,13 @@ impl<'a> FusedRecorder<'a> {
         let seed = |sign: f64| with_omega0(&V12::zeros(), &(root.omega * sign - i_star));
         let plus = coarse.solve(seed(1.0));
         let minus = coarse.solve(seed(-1.0));
-        let (mut x, mut cost, mut iterations) = if minus.1 < plus.1 { minus } else { plus };
-        if coarse_step > 1 {
-            let (xf, cf, itf) = fine.solve(x);
-            (x, cost, iterations) = (xf, cf, iterations + itf);
-        }
-        let problem = fine;
-        let samples_used = problem.len();
-        let scale = ws.fit_s.iter().map(Sym3::norm).fold(0.0, f64::max);
         let (steps0, segments) = (&self.steps, &mut ws.segments);
-        let settled = sign::settle(
-            &problem,
-            (x, cost, iterations),
+        let solved = sign::Solved::new(
+            &fine,
+            if minus.1 < plus.1 { minus } else { plus },
+            coarse_step,
             (i_star, t[best_i] - t0),
-            scale,
+            t0,
             opts.omega0_hint.as_ref(),
             |x, mirror| {
                 let f = specific_force.filter(|f| f.len() == n)?;
@@ -257,10 +250,8 @@ impl<'a> FusedRecorder<'a> {
                 Some(sign::gravity_margin(segments, &w0, &unpack(mirror).0))
             },
         );
-        let (x, cost, iterations) = (settled.x, settled.cost, settled.iterations);
-        let rms_residual = (cost / samples_used as f64).sqrt();
-        let fitted = Fitted::new(t0, &x, rms_residual);
-        let (w0, b, s0) = (fitted.w0, fitted.b, fitted.s0);
+        let (fitted, rms_residual) = (&solved.fitted, solved.rms_residual);
+        let (b, s0) = (fitted.b, fitted.s0);
         let mut noise = None;
         if opts.smooth {
             let amax = self.amax2.sqrt();
@@ -268,7 +259,7 @@ impl<'a> FusedRecorder<'a> {
             // The fit's own residual bounds how well the model explains sym P (quadrature,
             // rounding): never trust a single component more than that.
             nz.sym_var = nz.sym_var.max(rms_residual * rms_residual / 6.0);
-            smooth(t, &fitted, &nz, self.cell, ws);
+            smooth(t, fitted, &nz, self.cell, ws);
             noise = Some(nz);
         } else {
             ws.cells.clear();
@@ -300,19 +291,10 @@ impl<'a> FusedRecorder<'a> {
             }
             sink(k, &w, &a);
         });
-        Ok(FusedFit {
-            omega0: w0,
-            alpha_bias: b,
-            sym_offset: s0.to_mat(),
-            rms_residual,
-            sign_margin: settled.margin,
-            sign_evidence: settled.evidence,
-            gravity_margin: settled.gravity_margin,
-            mirror_omega0: unpack(&settled.mirror).0,
-            samples_used,
-            iterations,
-            sym_noise: noise.map_or(0.0, |n| n.sym_var.sqrt()),
-            alpha_noise: noise.map_or(0.0, |n| n.alpha_var.sqrt()),
-        })
+        Ok(solved.report(
+            s0.to_mat(),
+            noise.map_or(0.0, |n| n.sym_var.sqrt()),
+            noise.map_or(0.0, |n| n.alpha_var.sqrt()),
+        ))
     }
 }

@@ -160,6 +160,70 @@ pub(super) struct Settled {
     pub(super) gravity_margin: Option<f64>,
 }
 
+/// A fit refined on every fitted sample, its sign settled, and its constants: what the complete
+/// and the partial estimator share between their seeds and their smoothers.
+pub(super) struct Solved {
+    pub(super) settled: Settled,
+    pub(super) fitted: Fitted,
+    /// Root-mean-square residual of the fit over the fitted samples.
+    pub(super) rms_residual: f64,
+    /// How many samples the fit used.
+    pub(super) samples_used: usize,
+    /// The largest ‖sym P‖ of the fitted samples.
+    pub(super) scale: f64,
+}
+
+impl Solved {
+    /// The coarse problem's best fit `coarse` refined on every sample of `fine` (when the coarse
+    /// problem took every `coarse_step`-th), its sign settled ([`settle`], with the largest
+    /// ‖sym P‖ of the fitted samples as the scale), and the constants of the result (times from
+    /// `t0`).
+    pub(super) fn new(
+        fine: &Problem<'_>,
+        (mut x, mut cost, mut iterations): (V12, f64, usize),
+        coarse_step: usize,
+        pivot: (Vec3, f64),
+        t0: f64,
+        hint: Option<&Vec3>,
+        gravity: impl FnOnce(&V12, &V12) -> Option<(f64, bool)>,
+    ) -> Self {
+        if coarse_step > 1 {
+            let (xf, cf, itf) = fine.solve(x);
+            (x, cost, iterations) = (xf, cf, iterations + itf);
+        }
+        let samples_used = fine.len();
+        let scale = fine.s.iter().map(Sym3::norm).fold(0.0, f64::max);
+        let settled = settle(fine, (x, cost, iterations), pivot, scale, hint, gravity);
+        let rms_residual = (settled.cost / samples_used as f64).sqrt();
+        Self {
+            fitted: Fitted::new(t0, &settled.x, rms_residual),
+            settled,
+            rms_residual,
+            samples_used,
+            scale,
+        }
+    }
+
+    /// The estimator's report of this fit, with the sym P offset and the noise levels the caller
+    /// settled.
+    pub(super) fn report(&self, sym_offset: Mat3, sym_noise: f64, alpha_noise: f64) -> FusedFit {
+        FusedFit {
+            omega0: self.fitted.w0,
+            alpha_bias: self.fitted.b,
+            sym_offset,
+            rms_residual: self.rms_residual,
+            sign_margin: self.settled.margin,
+            sign_evidence: self.settled.evidence,
+            gravity_margin: self.settled.gravity_margin,
+            mirror_omega0: unpack(&self.settled.mirror).0,
+            samples_used: self.samples_used,
+            iterations: self.settled.iterations,
+            sym_noise,
+            alpha_noise,
+        }
+    }
+}
+
 /// Decides the sign of a fit `(x, cost, iterations)` of `problem`: α's margin (the same fit with
 /// ω mirrored at the pivot sample, `ω(t*) → −ω(t*)`, `i_star` the integral of α there and
 /// `t_star` its time from the first sample), else gravity's — `gravity(x, mirror)` gives
