@@ -114,12 +114,7 @@ impl DataLayout<'_> {
             }
             let t = row[0];
             if t <= prev_t {
-                return Err(Error::csv(
-                    self.path,
-                    line_no,
-                    Some("t"),
-                    format!("time {t} does not increase (previous {prev_t})"),
-                ));
+                return Err(self.not_increasing(line_no, t, prev_t));
             }
             prev_t = t;
             out.rows.push(out.t.len(), line_no);
@@ -199,6 +194,16 @@ impl DataLayout<'_> {
             ));
         }
         Ok(())
+    }
+
+    /// The error of a time `t` on `line` that does not increase over the previous one.
+    fn not_increasing(&self, line: usize, t: f64, previous: f64) -> Error {
+        Error::csv(
+            self.path,
+            line,
+            Some("t"),
+            format!("time {t} does not increase (previous {previous})"),
+        )
     }
 
     fn value(&self, line: usize, field_index: usize, field: &[u8]) -> Result<f64, Error> {
@@ -342,15 +347,6 @@ const MIN_PIECE: usize = 64 << 10;
 /// Pieces a block is cut into (at most).
 const PIECES: usize = 16;
 
-/// The rows of a block so far (pieces appended in order), shared by the parsing threads.
-struct Turn<'o> {
-    /// The piece whose turn it is to be appended.
-    next: usize,
-    out: &'o mut Parsed,
-    next_line: usize,
-    error: Option<Error>,
-}
-
 impl Rows<'_> {
     /// Parses complete lines (`bytes` ends at a line end or the end of the file).
     ///
@@ -360,8 +356,6 @@ impl Rows<'_> {
     /// before. While one appends, the other parses: no thread waits for a half that happened to
     /// be slower, and the first error in the file is the one reported.
     fn parse(&mut self, bytes: &[u8]) -> Result<(), Error> {
-        use std::sync::atomic::{AtomicUsize, Ordering};
-        use std::sync::{Condvar, Mutex, PoisonError};
         if bytes.len() < self.parallel_from {
             let prev = self.out.t.last().copied().unwrap_or(f64::NEG_INFINITY);
             self.next_line += self
@@ -384,82 +378,38 @@ impl Rows<'_> {
             layout,
             out,
             next_line,
-            pieces,
+            pieces: [first, second],
             ..
         } = self;
-        let turn = Mutex::new(Turn {
-            next: 0,
-            out,
-            next_line: *next_line,
-            error: None,
-        });
-        let changed = Condvar::new();
-        let claimed = AtomicUsize::new(0);
-        let work = |local: &mut Parsed| {
-            loop {
-                let i = claimed.fetch_add(1, Ordering::Relaxed);
-                if i + 1 >= cuts.len() {
-                    return;
-                }
+        // The rows so far and the next line's number, which the pieces are shifted by.
+        let mut appended = (out, *next_line);
+        let result = crate::ordered::in_order(
+            cuts.len() - 1,
+            &mut appended,
+            [first, second],
+            |i, local: &mut Parsed| {
                 local.clear();
-                let piece = &bytes[cuts[i]..cuts[i + 1]];
-                let parsed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    layout.parse_into(piece, 0, local, f64::NEG_INFINITY)
-                }))
-                .unwrap_or_else(|p| {
-                    // The other thread must not wait for this piece's turn forever.
-                    let mut t = turn.lock().unwrap_or_else(PoisonError::into_inner);
-                    t.error = Some(Error::csv(layout.path, t.next_line, None, "parser failed"));
-                    drop(t);
-                    changed.notify_all();
-                    std::panic::resume_unwind(p)
-                });
-                let mut t = turn.lock().unwrap_or_else(PoisonError::into_inner);
-                while t.next != i && t.error.is_none() {
-                    t = changed.wait(t).unwrap_or_else(PoisonError::into_inner);
+                layout.parse_into(&bytes[cuts[i]..cuts[i + 1]], 0, local, f64::NEG_INFINITY)
+            },
+            |(out, next_line), parsed, local| {
+                let offset = *next_line;
+                let lines = parsed.map_err(|e| e.shift_line(offset))?;
+                if let (Some(&first), Some(&last)) = (local.t.first(), out.t.last())
+                    && first <= last
+                {
+                    let line = local.rows.line(0).map_or(offset, |l| l + offset);
+                    return Err(layout.not_increasing(line, first, last));
                 }
-                if t.error.is_some() {
-                    return;
-                }
-                let offset = t.next_line;
-                match parsed {
-                    Err(e) => t.error = Some(e.shift_line(offset)),
-                    Ok(lines) => {
-                        if let (Some(&first), Some(&last)) = (local.t.first(), t.out.t.last())
-                            && first <= last
-                        {
-                            let line = local.rows.line(0).map_or(offset, |l| l + offset);
-                            t.error = Some(Error::csv(
-                                layout.path,
-                                line,
-                                Some("t"),
-                                format!("time {first} does not increase (previous {last})"),
-                            ));
-                        } else {
-                            let samples = t.out.t.len();
-                            t.out.rows.extend_shifted(&local.rows, samples, offset);
-                            t.out.t.extend_from_slice(&local.t);
-                            t.out.values.extend_from_slice(&local.values);
-                            t.next_line += lines;
-                        }
-                    }
-                }
-                t.next += 1;
-                drop(t);
-                changed.notify_all();
-            }
-        };
-        let [first, second] = pieces;
-        std::thread::scope(|s| {
-            s.spawn(|| work(second));
-            work(first);
-        });
-        let t = turn.into_inner().unwrap_or_else(PoisonError::into_inner);
-        *next_line = t.next_line;
-        match t.error {
-            Some(e) => Err(e),
-            None => Ok(()),
-        }
+                let samples = out.t.len();
+                out.rows.extend_shifted(&local.rows, samples, offset);
+                out.t.extend_from_slice(&local.t);
+                out.values.extend_from_slice(&local.values);
+                *next_line += lines;
+                Ok(())
+            },
+        );
+        *next_line = appended.1;
+        result
     }
 }
 

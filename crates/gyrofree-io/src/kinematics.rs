@@ -155,7 +155,6 @@ fn write_rows(
     k: &Kinematics,
     check: Option<RowCheck<'_>>,
 ) -> Result<(), WriteError> {
-    use std::sync::{Condvar, Mutex, PoisonError};
     let n = k.t.len();
     let checked = |rows: std::ops::Range<usize>| check.map_or(Ok(()), |c| c(rows));
     let io = WriteError::Io;
@@ -174,59 +173,26 @@ fn write_rows(
         format_kinematics_rows(k, 0..n, &mut text);
         return w.write_all(&text).map_err(io);
     }
-    // The block whose turn it is to be written, the writer, and the first error.
-    struct Turn<'w, W> {
-        next: usize,
-        w: &'w mut W,
-        error: Option<WriteError>,
-    }
-    let turn = Mutex::new(Turn {
-        next: 0,
+    // Both threads check and format a block, then take turns at the writer.
+    let mut texts = [(); 2].map(|()| Vec::with_capacity(WRITE_BLOCK * 320));
+    let [a, b] = &mut texts;
+    crate::ordered::in_order(
+        blocks,
         w,
-        error: None,
-    });
-    let changed = Condvar::new();
-    // Thread `first` (0 or 1) checks, formats and writes blocks first, first + 2, …
-    let work = |first: usize| {
-        let mut text = Vec::with_capacity(WRITE_BLOCK * 320);
-        for b in (first..blocks).step_by(2) {
+        [a, b],
+        |block, text: &mut Vec<u8>| {
             text.clear();
-            let verdict = checked(rows(b));
+            let verdict = checked(rows(block));
             if verdict.is_ok() {
-                format_kinematics_rows(k, rows(b), &mut text);
+                format_kinematics_rows(k, rows(block), text);
             }
-            let mut t = turn.lock().unwrap_or_else(PoisonError::into_inner);
-            while t.next != b && t.error.is_none() {
-                t = changed.wait(t).unwrap_or_else(PoisonError::into_inner);
-            }
-            if t.error.is_some() {
-                return;
-            }
-            match verdict {
-                Err(e) => t.error = Some(WriteError::Refused(e)),
-                Ok(()) => {
-                    if let Err(e) = t.w.write_all(&text) {
-                        t.error = Some(WriteError::Io(e));
-                    }
-                }
-            }
-            t.next += 1;
-            drop(t);
-            changed.notify_all();
-        }
-    };
-    std::thread::scope(|s| {
-        s.spawn(|| work(1));
-        work(0);
-    });
-    match turn
-        .into_inner()
-        .unwrap_or_else(PoisonError::into_inner)
-        .error
-    {
-        Some(e) => Err(e),
-        None => Ok(()),
-    }
+            verdict
+        },
+        |w, verdict, text| {
+            verdict.map_err(WriteError::Refused)?;
+            w.write_all(text).map_err(WriteError::Io)
+        },
+    )
 }
 
 /// The first non-finite value of `k` in `rows`, as the error of writing it to `path`.

@@ -21,6 +21,7 @@ pub mod isomme;
 pub mod json;
 pub mod kinematics;
 pub mod number;
+mod ordered;
 pub mod table;
 
 pub use atomic::{
