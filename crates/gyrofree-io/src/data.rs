@@ -66,6 +66,15 @@ fn is_skipped(line: &[u8]) -> bool {
     line.first() == Some(&b'#') || line.iter().all(u8::is_ascii_whitespace)
 }
 
+/// The position of the first line end of `bytes` at or after `from` (`bytes.len()` when there
+/// is none).
+fn line_end(bytes: &[u8], from: usize) -> usize {
+    bytes[from..]
+        .iter()
+        .position(|&b| b == b'\n')
+        .map_or(bytes.len(), |e| from + e)
+}
+
 fn strip_cr(line: &[u8]) -> &[u8] {
     line.strip_suffix(b"\r").unwrap_or(line)
 }
@@ -101,10 +110,7 @@ impl DataLayout<'_> {
                 pos = next;
             } else {
                 let start = pos;
-                let end = bytes[pos..]
-                    .iter()
-                    .position(|&b| b == b'\n')
-                    .map_or(len, |e| pos + e);
+                let end = line_end(bytes, pos);
                 pos = end + 1;
                 let line = strip_cr(&bytes[start..end]);
                 if is_skipped(line) {
@@ -145,12 +151,7 @@ impl DataLayout<'_> {
                 Some(b',') if !last => pos += 1,
                 Some(b',') => {
                     // Columns after the last needed one are not read.
-                    return Some(
-                        bytes[pos..]
-                            .iter()
-                            .position(|&b| b == b'\n')
-                            .map_or(len, |e| pos + e + 1),
-                    );
+                    return Some((line_end(bytes, pos) + 1).min(len));
                 }
                 Some(b'\n') if last => return Some(pos + 1),
                 None if last => return Some(len),
@@ -368,10 +369,7 @@ impl Rows<'_> {
         let mut at = 0;
         while at < bytes.len() {
             let from = (at + target).min(bytes.len());
-            at = bytes[from..]
-                .iter()
-                .position(|&b| b == b'\n')
-                .map_or(bytes.len(), |i| from + i + 1);
+            at = (line_end(bytes, from) + 1).min(bytes.len());
             cuts.push(at);
         }
         let Self {
