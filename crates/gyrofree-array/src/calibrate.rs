@@ -526,6 +526,19 @@ impl RestProblem<'_> {
     }
 }
 
+/// Record `i` has the array's `k` channels.
+fn same_channels(i: usize, r: &Readings, k: usize) -> Result<(), CalibrationError> {
+    if r.channels == k {
+        Ok(())
+    } else {
+        Err(CalibrationError::Channels {
+            record: i,
+            found: r.channels,
+            expected: k,
+        })
+    }
+}
+
 /// The rest stage: gains, offsets and sensor turns from rest poses found in `records` (each
 /// a record of `nominal`'s channels, raw readings in m/s²). Positions stay nominal.
 ///
@@ -541,13 +554,7 @@ pub fn calibrate_rest(
     let k = nominal.len();
     let mut poses = Vec::new();
     for (i, r) in records.iter().enumerate() {
-        if r.channels != k {
-            return Err(CalibrationError::Channels {
-                record: i,
-                found: r.channels,
-                expected: k,
-            });
-        }
+        same_channels(i, r, k)?;
         let p = rest_poses(nominal, i, r, opts)?;
         if p.is_empty() {
             return Err(CalibrationError::NoRest {
@@ -763,13 +770,7 @@ pub fn calibrate_positions(
     let k = geo0.len();
     let mut triples = Vec::new();
     for (i, r) in records.iter().enumerate() {
-        if r.channels != k {
-            return Err(CalibrationError::Channels {
-                record: i,
-                found: r.channels,
-                expected: k,
-            });
-        }
+        same_channels(i, r, k)?;
         let n = r.len();
         if n < 3 {
             return Err(CalibrationError::TooShort {

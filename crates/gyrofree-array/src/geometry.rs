@@ -323,27 +323,23 @@ impl ArrayGeometry {
     /// Applies the channels' gains and offsets to raw readings in m/s² (sample-major, one value
     /// per channel): `reading = (raw − offset) / gain`. Does nothing for an uncalibrated array.
     pub fn calibrate_readings(&self, values: &mut [f64]) {
-        if !self.is_calibrated() || self.channels.is_empty() {
-            return;
-        }
-        let k = self.channels.len();
-        for row in values.chunks_exact_mut(k) {
-            for (v, c) in row.iter_mut().zip(&self.channels) {
-                *v = (*v - c.offset) / c.gain;
-            }
-        }
+        self.per_channel(values, |v, c| (v - c.offset) / c.gain);
     }
 
     /// The inverse of [`ArrayGeometry::calibrate_readings`]: what a calibrated array's sensors
     /// read raw, `raw = gain · reading + offset` (the simulator's readings made raw).
     pub fn uncalibrate_readings(&self, values: &mut [f64]) {
+        self.per_channel(values, |v, c| v * c.gain + c.offset);
+    }
+
+    /// `f(value, its channel)` on every value of sample-major readings of a calibrated array.
+    fn per_channel(&self, values: &mut [f64], f: impl Fn(f64, &Channel) -> f64) {
         if !self.is_calibrated() || self.channels.is_empty() {
             return;
         }
-        let k = self.channels.len();
-        for row in values.chunks_exact_mut(k) {
+        for row in values.chunks_exact_mut(self.channels.len()) {
             for (v, c) in row.iter_mut().zip(&self.channels) {
-                *v = *v * c.gain + c.offset;
+                *v = f(*v, c);
             }
         }
     }
