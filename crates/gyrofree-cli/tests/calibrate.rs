@@ -3,7 +3,7 @@
 //! from the nominal file; the calibrated file reads them back as the true one does.
 
 mod common;
-use common::{fixture, run, tmp};
+use common::{fixture, run, simulate, tmp};
 use std::path::{Path, PathBuf};
 
 fn s(p: &Path) -> &str {
@@ -99,29 +99,11 @@ fn calibrate_from_simulated_rest_poses_and_a_tumble() {
         let n = q.iter().map(|x| x * x).sum::<f64>().sqrt();
         let sc = rest_scenario(&d, i, q.map(|x| x / n));
         let data = d.join(format!("rest{i}.csv"));
-        let o = run(&[
-            "simulate",
-            "--scenario",
-            s(&sc),
-            "--array",
-            s(&truth),
-            "--data",
-            s(&data),
-        ]);
-        assert!(o.status.success(), "{}", stderr(&o));
+        simulate(&sc, &truth, &data);
         statics.push(data);
     }
     let tumble = d.join("tumble.csv");
-    let o = run(&[
-        "simulate",
-        "--scenario",
-        s(&fixture("scenarios/fast-tumble.json")),
-        "--array",
-        s(&truth),
-        "--data",
-        s(&tumble),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    simulate(&fixture("scenarios/fast-tumble.json"), &truth, &tumble);
     let out = d.join("calibrated.json");
     let mut args = vec![
         "calibrate",
@@ -226,16 +208,7 @@ fn bad_calibration_input_says_what_is_missing() {
     );
     // A record in motion only: no rest interval, naming the file.
     let moving = d.join("moving.csv");
-    let o = run(&[
-        "simulate",
-        "--scenario",
-        s(&fixture("scenarios/fast-tumble.json")),
-        "--array",
-        s(&nominal),
-        "--data",
-        s(&moving),
-    ]);
-    assert!(o.status.success());
+    simulate(&fixture("scenarios/fast-tumble.json"), &nominal, &moving);
     let o = run(&[
         "calibrate",
         "--array",
@@ -254,19 +227,7 @@ fn bad_calibration_input_says_what_is_missing() {
     // One orientation only.
     let rest = rest_scenario(&d, 0, [1.0, 0.0, 0.0, 0.0]);
     let data = d.join("rest.csv");
-    assert!(
-        run(&[
-            "simulate",
-            "--scenario",
-            s(&rest),
-            "--array",
-            s(&nominal),
-            "--data",
-            s(&data)
-        ])
-        .status
-        .success()
-    );
+    simulate(&rest, &nominal, &data);
     let o = run(&[
         "calibrate",
         "--array",
@@ -284,19 +245,7 @@ fn bad_calibration_input_says_what_is_missing() {
     );
     // Records of another array.
     let other = d.join("other.csv");
-    assert!(
-        run(&[
-            "simulate",
-            "--scenario",
-            s(&rest),
-            "--array",
-            s(&fixture("arrays/helmet-six-triad.json")),
-            "--data",
-            s(&other),
-        ])
-        .status
-        .success()
-    );
+    simulate(&rest, &fixture("arrays/helmet-six-triad.json"), &other);
     let o = run(&[
         "calibrate",
         "--array",

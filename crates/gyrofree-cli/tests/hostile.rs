@@ -52,16 +52,7 @@ fn small_data(dir: &Path) -> (PathBuf, PathBuf) {
     let array = dir.join("a.json");
     std::fs::copy(fixture("arrays/mouthguard-tetra.json"), &array).unwrap();
     let data = dir.join("d.csv");
-    let o = run(&[
-        "simulate",
-        "--scenario",
-        s(&scenario),
-        "--array",
-        s(&array),
-        "--data",
-        s(&data),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    simulate(&scenario, &array, &data);
     (array, data)
 }
 

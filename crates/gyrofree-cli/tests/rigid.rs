@@ -2,7 +2,7 @@
 //! user runs it: `warning:` lines on stderr, exit 0, the quality column above 1 there.
 
 mod common;
-use common::{fixture, run, tmp};
+use common::{fixture, run, simulate, tmp};
 
 fn s(p: &std::path::Path) -> &str {
     p.to_str().unwrap()
@@ -17,16 +17,7 @@ fn a_turned_sensor_in_the_array_file_warns_and_the_right_file_does_not() {
     let d = tmp("turned");
     let right = fixture("arrays/mouthguard-tetra.json");
     let data = d.join("d.csv");
-    let o = run(&[
-        "simulate",
-        "--scenario",
-        s(&fixture("scenarios/helmet-impact.json")),
-        "--array",
-        s(&right),
-        "--data",
-        s(&data),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    simulate(&fixture("scenarios/helmet-impact.json"), &right, &data);
     let out = d.join("k.csv");
     let args = |array: &std::path::Path| {
         [

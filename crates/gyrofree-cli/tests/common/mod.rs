@@ -49,3 +49,17 @@ pub fn s(p: &Path) -> &str {
 pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
+
+/// `gyrofree simulate --scenario SCENARIO --array ARRAY --data DATA`, which must succeed.
+pub fn simulate(scenario: &Path, array: &Path, data: &Path) {
+    let o = run(&[
+        "simulate",
+        "--scenario",
+        s(scenario),
+        "--array",
+        s(array),
+        "--data",
+        s(data),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
