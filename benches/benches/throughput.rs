@@ -8,7 +8,6 @@
 use criterion::{BatchSize, Criterion, SamplingMode, criterion_group, criterion_main};
 use gyrofree::{Options, Pipeline};
 use std::hint::black_box;
-use std::io::Write;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -54,12 +53,7 @@ fn bench(c: &mut Criterion) {
     g.bench_function("plain_write", |b| {
         b.iter_batched(
             || fresh(&plain),
-            |()| {
-                let mut f = std::fs::File::create(&plain).unwrap();
-                for piece in filler.chunks(1 << 20) {
-                    f.write_all(piece).unwrap();
-                }
-            },
+            |()| gyrofree_benches::plain_write(&plain, &filler).unwrap(),
             BatchSize::PerIteration,
         )
     });

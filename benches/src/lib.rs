@@ -52,3 +52,16 @@ pub fn write_throughput_record(path: &Path, n: usize) -> std::io::Result<()> {
     }
     w.flush()
 }
+
+/// The plain write of the throughput references: `bytes` to a new file at `path` in pieces of
+/// 1 MB, as a buffered writer writes them.
+///
+/// # Errors
+/// The file's I/O errors.
+pub fn plain_write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let mut f = std::fs::File::create(path)?;
+    for piece in bytes.chunks(1 << 20) {
+        f.write_all(piece)?;
+    }
+    Ok(())
+}

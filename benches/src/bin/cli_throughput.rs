@@ -156,13 +156,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let _ = std::fs::remove_file(&plain);
     sync();
     let t7 = Instant::now();
-    {
-        // In pieces of 1 MB, as a buffered writer writes.
-        let mut f = std::fs::File::create(&plain)?;
-        for piece in filler.chunks(1 << 20) {
-            std::io::Write::write_all(&mut f, piece)?;
-        }
-    }
+    gyrofree_benches::plain_write(&plain, &filler)?;
     let t_plain_write = t7.elapsed().as_secs_f64();
     println!(
         "plain read of the {:.0} MB input {t_read:.3} s (parse / plain read: {:.1}); plain write of \
