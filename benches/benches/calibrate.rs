@@ -3,8 +3,9 @@
 //! real array": well under a second).
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use gyrofree_array::ArrayGeometry;
 use gyrofree_array::calibrate::{DynamicOptions, RestOptions, calibrate_positions, calibrate_rest};
-use gyrofree_array::{ArrayGeometry, Readings, STANDARD_GRAVITY};
+use gyrofree_record::{Readings, STANDARD_GRAVITY};
 use gyrofree_so3::{Mat3, Rotation, Vec3};
 use gyrofree_truth::{ClosedFormMotion, MotionState, SplitMix64};
 use std::hint::black_box;
@@ -37,7 +38,7 @@ fn record(
 }
 
 fn bench(c: &mut Criterion) {
-    let geo = gyrofree::builtin::array();
+    let geo = gyrofree_io::builtin::array();
     let mut rng = SplitMix64::new(1);
     let turns: Vec<Vec3> = (0..4)
         .map(|_| rng.vec3(1.0).normalize() * 2f64.to_radians())
@@ -85,6 +86,7 @@ fn bench(c: &mut Criterion) {
             .unwrap()
             .run(r)
             .unwrap()
+            .kinematics
             .omega
     };
     g.bench_function("positions_5000_sample_tumble", |b| {

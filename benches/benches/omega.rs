@@ -4,7 +4,7 @@
 //! is per core: run pinned, `taskset -c 0 cargo bench -p gyrofree-benches --bench omega`.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use gyrofree::{Kinematics, Method, Options, Pipeline, Readings};
+use gyrofree::{Method, Options, Pipeline, Readings, Reconstruction};
 use gyrofree_omega::fused::{FusedOptions, FusedSeries, FusedWorkspace, fused, fused_in_place};
 use gyrofree_omega::integrate::cumulative_fourth_order;
 use gyrofree_omega::orientation::{Order, OrientationIntegrator};
@@ -100,7 +100,7 @@ fn bench(c: &mut Criterion) {
         })
     });
     // Whole chain from raw readings of the mouthguard array.
-    let array = gyrofree::builtin::array();
+    let array = gyrofree_io::builtin::array();
     let ref_q = Vec3::new(1.0, -2.0, 9.0);
     let mut values = Vec::with_capacity(N * array.len());
     for pk in &p {
@@ -118,7 +118,7 @@ fn bench(c: &mut Criterion) {
                 ..Options::default()
             };
             let mut pipeline = Pipeline::new(&array, opts).unwrap();
-            let mut out = Kinematics::default();
+            let mut out = Reconstruction::default();
             let name = if skip_quality {
                 format!("whole_chain_{method}")
             } else {
@@ -137,7 +137,7 @@ fn bench(c: &mut Criterion) {
         let mut pipeline = Pipeline::new(&array, opts).unwrap();
         g.bench_function(format!("whole_chain_{method}_fresh_allocation"), |b| {
             b.iter(|| {
-                let mut out = Kinematics::default();
+                let mut out = Reconstruction::default();
                 pipeline.run_into(black_box(&readings), &mut out).unwrap();
                 out
             });

@@ -18,13 +18,13 @@ fn bench(c: &mut Criterion) {
     let data = dir.path().join("data.csv");
     gyrofree_benches::write_throughput_record(&data, N).unwrap();
     let array_path = dir.path().join("array.json");
-    std::fs::write(&array_path, gyrofree::builtin::ARRAY_JSON).unwrap();
-    let array = gyrofree::builtin::array();
+    std::fs::write(&array_path, gyrofree_io::builtin::ARRAY_JSON).unwrap();
+    let array = gyrofree_io::builtin::array();
     let readings = gyrofree_io::read_data(&data, &array).unwrap();
     let mut pipeline = Pipeline::new(&array, Options::default()).unwrap();
     let kin = pipeline.run(readings.clone()).unwrap();
     let out = dir.path().join("kin.csv");
-    gyrofree_io::write_kinematics(&out, &kin).unwrap();
+    gyrofree_io::write_kinematics(&out, &kin.kinematics).unwrap();
     let out_len = std::fs::metadata(&out).unwrap().len() as usize;
     let filler = vec![b'7'; out_len];
     let fresh = |p: &PathBuf| {
@@ -60,7 +60,7 @@ fn bench(c: &mut Criterion) {
     g.bench_function("write_kinematics", |b| {
         b.iter_batched(
             || fresh(&out),
-            |()| gyrofree_io::write_kinematics(&out, &kin).unwrap(),
+            |()| gyrofree_io::write_kinematics(&out, &kin.kinematics).unwrap(),
             BatchSize::PerIteration,
         )
     });

@@ -9,7 +9,7 @@ use std::path::Path;
 pub const THROUGHPUT_RATE_HZ: f64 = 20_000.0;
 
 /// Writes the single-file throughput record (issue "Many records at once"): `n` samples at
-/// 20 kHz of the built-in array ([`gyrofree::builtin::array`]) on a tumbling body (ω up to
+/// 20 kHz of the built-in array ([`gyrofree_io::builtin::array`]) on a tumbling body (ω up to
 /// ≈ 28 rad/s, a 50 Hz vibration in the specific force), each reading with uniform noise of
 /// ±0.5 m/s² and printed with 7 significant digits (times with 8), as a data CSV. A rigid motion,
 /// so the diagnostics find nothing to warn about, as on a good real record.
@@ -17,7 +17,7 @@ pub const THROUGHPUT_RATE_HZ: f64 = 20_000.0;
 /// # Errors
 /// The file's I/O errors.
 pub fn write_throughput_record(path: &Path, n: usize) -> std::io::Result<()> {
-    let array = gyrofree::builtin::array();
+    let array = gyrofree_io::builtin::array();
     let mut w = std::io::BufWriter::with_capacity(1 << 20, std::fs::File::create(path)?);
     write!(w, "t")?;
     for c in array.columns() {

@@ -22,11 +22,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let recs = dir.join("recs");
     std::fs::create_dir_all(&recs)?;
     let array = dir.join("array.json");
-    std::fs::write(&array, gyrofree::builtin::ARRAY_JSON)?;
+    std::fs::write(&array, gyrofree_io::builtin::ARRAY_JSON)?;
     // One simulated impact, scaled a little per record, printed with 7 significant digits.
-    let mut scenario = gyrofree::builtin::scenario();
+    let mut scenario = gyrofree_io::builtin::scenario();
     scenario.duration = 0.06;
-    let geo = gyrofree::builtin::array();
+    let geo = gyrofree_io::builtin::array();
     let (_, r) = gyrofree::simulate_readings(&scenario, &geo)?;
     let k = r.channels;
     let names = geo.columns().join(",");

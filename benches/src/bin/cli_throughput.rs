@@ -99,8 +99,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = std::env::temp_dir().join("gyrofree-cli-throughput");
     std::fs::create_dir_all(&dir)?;
     let array_path = dir.join("array.json");
-    std::fs::write(&array_path, gyrofree::builtin::ARRAY_JSON)?;
-    let array = gyrofree::builtin::array();
+    std::fs::write(&array_path, gyrofree_io::builtin::ARRAY_JSON)?;
+    let array = gyrofree_io::builtin::array();
     let data_path = dir.join("data.csv");
     let t0 = Instant::now();
     gyrofree_benches::write_throughput_record(&data_path, n)?;
@@ -125,13 +125,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     )?;
     let kin = pipeline.run(readings)?;
     let (t_compute, c3, t3) = (t2.elapsed().as_secs_f64(), cpu_s(), Instant::now());
-    gyrofree_io::write_kinematics_to(&mut std::io::sink(), &kin)?;
+    gyrofree_io::write_kinematics_to(&mut std::io::sink(), &kin.kinematics)?;
     let (t_format, c4) = (t3.elapsed().as_secs_f64(), cpu_s());
     let out = dir.join("kin.csv");
     let _ = std::fs::remove_file(&out);
     sync();
     let (c5, t5) = (cpu_s(), Instant::now());
-    write_kinematics(&out, &kin)?;
+    write_kinematics(&out, &kin.kinematics)?;
     let (t_write, c6) = (t5.elapsed().as_secs_f64(), cpu_s());
     println!(
         "in-process: parse {t_parse:.3} s (CPU {:.2} s), compute {t_compute:.3} s (CPU {:.2} s), \

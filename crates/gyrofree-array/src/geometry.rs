@@ -1,7 +1,8 @@
 //! The array file of FORMATS.md and the validated geometry it describes.
 
 use crate::ArrayError;
-use crate::units::{AccelerationUnit, LengthUnit, STANDARD_GRAVITY};
+use crate::units::{AccelerationUnit, LengthUnit};
+use gyrofree_record::STANDARD_GRAVITY;
 use gyrofree_so3::{Mat3, Vec3};
 use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
@@ -318,6 +319,18 @@ impl ArrayGeometry {
         self.channels
             .iter()
             .any(|c| c.gain != 1.0 || c.offset != 0.0)
+    }
+
+    /// The same array with every channel's gain 1 and offset 0: what raw records (the input of
+    /// calibration) are read with.
+    #[must_use]
+    pub fn without_gains_and_offsets(&self) -> Self {
+        let mut g = self.clone();
+        for c in &mut g.channels {
+            c.gain = 1.0;
+            c.offset = 0.0;
+        }
+        g
     }
 
     /// Applies the channels' gains and offsets to raw readings in m/s² (sample-major, one value

@@ -6,6 +6,19 @@
 //! - [`map_batch`]: the reconstruction mat-vec `Σₖ columns[k] · readings[s·K + k]` per sample;
 //! - [`field_block`]: `max_t |P(t) X + q(t)|²` over a block of points (SoA).
 
+use crate::theta::{Q, UNKNOWNS, p_index};
+
+// θ's entries of P the field kernel reads (row, column), from the one layout in `theta`.
+const P00: usize = p_index(0, 0);
+const P01: usize = p_index(0, 1);
+const P02: usize = p_index(0, 2);
+const P10: usize = p_index(1, 0);
+const P11: usize = p_index(1, 1);
+const P12: usize = p_index(1, 2);
+const P20: usize = p_index(2, 0);
+const P21: usize = p_index(2, 1);
+const P22: usize = p_index(2, 2);
+
 /// Instruction set used by the field kernel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Isa {
@@ -107,7 +120,7 @@ pub(crate) fn map_batch<const N: usize>(
 
 #[inline(always)]
 fn field_kernel<const FMA: bool>(
-    c: &[[f64; 12]],
+    c: &[[f64; UNKNOWNS]],
     x: &[f64],
     y: &[f64],
     z: &[f64],
@@ -127,9 +140,10 @@ fn field_kernel<const FMA: bool>(
             .zip(peak.iter_mut())
             .zip(idx.iter_mut())
         {
-            let fx = fma(k[0], xi, fma(k[3], yi, fma(k[6], zi, k[9])));
-            let fy = fma(k[1], xi, fma(k[4], yi, fma(k[7], zi, k[10])));
-            let fz = fma(k[2], xi, fma(k[5], yi, fma(k[8], zi, k[11])));
+            // f = P x + q, θ's layout from `theta` (indices are constants: no cost).
+            let fx = fma(k[P00], xi, fma(k[P01], yi, fma(k[P02], zi, k[Q])));
+            let fy = fma(k[P10], xi, fma(k[P11], yi, fma(k[P12], zi, k[Q + 1])));
+            let fz = fma(k[P20], xi, fma(k[P21], yi, fma(k[P22], zi, k[Q + 2])));
             let m = fma(fx, fx, fma(fy, fy, fz * fz));
             let better = m > *pk;
             *pk = if better { m } else { *pk };
@@ -141,7 +155,7 @@ fn field_kernel<const FMA: bool>(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn field_kernel_avx2(
-    c: &[[f64; 12]],
+    c: &[[f64; UNKNOWNS]],
     x: &[f64],
     y: &[f64],
     z: &[f64],
@@ -154,7 +168,7 @@ fn field_kernel_avx2(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx2,fma")]
 fn field_kernel_avx512(
-    c: &[[f64; 12]],
+    c: &[[f64; UNKNOWNS]],
     x: &[f64],
     y: &[f64],
     z: &[f64],
@@ -166,7 +180,7 @@ fn field_kernel_avx512(
 
 pub(crate) fn field_block(
     isa: Isa,
-    c: &[[f64; 12]],
+    c: &[[f64; UNKNOWNS]],
     x: &[f64],
     y: &[f64],
     z: &[f64],

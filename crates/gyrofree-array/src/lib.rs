@@ -12,7 +12,6 @@
 //!   into a 12×K matrix, with a batch API that allocates nothing per sample;
 //! - [`four_triad_field`]: the research note's reciprocal-vector method with the corrected P;
 //! - [`NoiseGain`]: standard deviations of P, α and the specific force per unit channel noise;
-//! - [`Readings`]: a record of channel readings (times, values, source file);
 //! - [`Observability`]: which parts an incomplete array (a 3-2-2-2 package, say) determines.
 
 pub mod calibrate;
@@ -20,17 +19,16 @@ mod error;
 pub mod field;
 mod geometry;
 mod kernels;
-mod readings;
 mod reconstruct;
 mod theta;
 mod units;
 
 pub use error::ArrayError;
 pub use geometry::{AXIS_UNIT_TOLERANCE, ArrayGeometry, ArraySpec, Channel, SensorSpec};
-pub use readings::{LineMap, Readings};
+
 pub use reconstruct::{
     AccelerationField, CONDITION_LIMIT, CONDITION_WARNING, MIN_BASELINE, NoiseGain, Observability,
     RANK_TOLERANCE, Reconstructor, SampleProjector, four_triad_field,
 };
 pub use theta::UNKNOWNS;
-pub use units::{AccelerationUnit, LengthUnit, STANDARD_GRAVITY};
+pub use units::{AccelerationUnit, LengthUnit};

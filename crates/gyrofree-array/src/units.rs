@@ -3,8 +3,7 @@
 
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-/// Standard gravity, m/s² (the `"g"` unit).
-pub const STANDARD_GRAVITY: f64 = 9.80665;
+use gyrofree_record::STANDARD_GRAVITY;
 
 macro_rules! unit_enum {
     ($(#[$doc:meta])* $name:ident, $field:literal, $expected:literal, $( $(#[$vdoc:meta])* $variant:ident = $text:literal => $scale:expr ),+ $(,)?) => {

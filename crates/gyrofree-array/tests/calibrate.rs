@@ -4,8 +4,9 @@
 //! offset and turn lies within 3 of its reported standard deviations of the truth; positions stay
 //! nominal and the result says so; bad input is a clear error.
 
+use gyrofree_array::ArrayGeometry;
 use gyrofree_array::calibrate::{CalibrationError, RestOptions, calibrate_rest};
-use gyrofree_array::{ArrayGeometry, Readings, STANDARD_GRAVITY};
+use gyrofree_record::{Readings, STANDARD_GRAVITY};
 use gyrofree_so3::{Mat3, Rotation, Vec3};
 use gyrofree_truth::SplitMix64;
 

@@ -218,12 +218,13 @@ pub struct CalibrateArgs {
     /// ignored and fitted anew).
     #[arg(long, value_name = "NOMINAL.json")]
     pub array: PathBuf,
-    /// Records of the body at rest in different orientations (repeatable; a record may hold
-    /// several rest intervals separated by motion).
-    #[arg(long = "static", value_name = "REST.csv")]
+    /// Records of the body at rest in different orientations (several after one flag, or the
+    /// flag repeated; a record may hold several rest intervals separated by motion).
+    #[arg(long = "static", value_name = "REST.csv", num_args = 1..)]
     pub statics: Vec<PathBuf>,
-    /// Records with rotation (a tumble, a spin by hand), for the sensor positions (repeatable).
-    #[arg(long = "dynamic", value_name = "MOVING.csv")]
+    /// Records with rotation (a tumble, a spin by hand), for the sensor positions (several
+    /// after one flag, or the flag repeated).
+    #[arg(long = "dynamic", value_name = "MOVING.csv", num_args = 1..)]
     pub dynamics: Vec<PathBuf>,
     /// The calibrated array file (JSON) to write.
     #[arg(long, value_name = "CALIBRATED.json")]
@@ -268,8 +269,9 @@ pub struct ReportArgs {
     /// The ground truth (kinematics CSV at the same times): overlaid, errors against it.
     #[arg(long, value_name = "T.csv", conflicts_with = "compare")]
     pub truth: Option<PathBuf>,
-    /// Other kinematics files to overlay and compare with (repeatable).
-    #[arg(long, value_name = "OTHER.csv")]
+    /// Other kinematics files to overlay and compare with (several after one flag, or the flag
+    /// repeated).
+    #[arg(long, value_name = "OTHER.csv", num_args = 1..)]
     pub compare: Vec<PathBuf>,
     /// Array file whose `anatomical_from_body` gives the SAE J211 head frame (BrIC, DAMAGE).
     #[arg(long, value_name = "A.json")]

@@ -35,16 +35,36 @@ fn same(a: &Path, b: &Path) -> bool {
 }
 
 /// Refuses (exit 2) when an output names an input or another output. Each path comes with the
-/// flag that gave it, for the message.
+/// flag that gave it, for the message. Every file is compared: an input is the files it consists
+/// of ([`gyrofree_io::input_paths`]: an ISO-MME test's `.mme` and channel files), an output the
+/// files it writes ([`gyrofree_io::output_paths`]: a folder-form test's `Channel/` files).
 pub fn refuse_overwriting(
     inputs: &[(&str, &Path)],
     outputs: &[(&str, &Path)],
 ) -> Result<(), CliError> {
-    for (i, &(oflag, out)) in outputs.iter().enumerate() {
+    let inputs: Vec<(&str, PathBuf)> = inputs
+        .iter()
+        .flat_map(|&(flag, p)| {
+            gyrofree_io::input_paths(p)
+                .into_iter()
+                .map(move |f| (flag, f))
+        })
+        .collect();
+    let outputs: Vec<(&str, PathBuf)> = outputs
+        .iter()
+        .flat_map(|&(flag, p)| {
+            gyrofree_io::output_paths(p)
+                .into_iter()
+                .map(move |f| (flag, f))
+        })
+        .collect();
+    for (i, (oflag, out)) in outputs.iter().enumerate() {
+        let (oflag, out) = (*oflag, out.as_path());
         if file_target(out).is_none() {
             continue;
         }
-        for &(iflag, input) in inputs {
+        for (iflag, input) in &inputs {
+            let (iflag, input) = (*iflag, input.as_path());
             if same(out, input) {
                 return Err(CliError::SameFile {
                     output: out.to_owned(),
@@ -55,7 +75,8 @@ pub fn refuse_overwriting(
                 });
             }
         }
-        for &(flag2, out2) in &outputs[i + 1..] {
+        for (flag2, out2) in &outputs[i + 1..] {
+            let (flag2, out2) = (*flag2, out2.as_path());
             if same(out, out2) {
                 return Err(CliError::SameFile {
                     output: out.to_owned(),

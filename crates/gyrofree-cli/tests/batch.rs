@@ -166,3 +166,51 @@ fn mixed_records_give_one_row_each_and_good_rows_equal_the_single_file_commands(
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("same file"));
 }
+
+/// `--kinematics-dir K m/r.csv m/r.zip` (and names differing only in case) would write both
+/// records to `K/r.csv`: refused before anything is written, the folder not even created.
+#[test]
+fn kinematics_files_that_would_collide_are_refused_before_writing() {
+    let d = tmp("batch-collide");
+    let m = d.join("m");
+    std::fs::create_dir_all(&m).unwrap();
+    let array = fixture("isomme/dummy-head-array.json");
+    std::fs::copy(fixture("isomme/dummy-head.csv"), m.join("r.csv")).unwrap();
+    std::fs::copy(fixture("isomme/dummy-head.zip"), m.join("r.zip")).unwrap();
+    std::fs::copy(fixture("isomme/dummy-head.csv"), m.join("R.CSV")).unwrap();
+    let k = d.join("K");
+    let summary = d.join("sum.csv");
+    for pair in [["r.csv", "r.zip"], ["r.csv", "R.CSV"]] {
+        let o = run(&[
+            "batch",
+            "--array",
+            s(&array),
+            "--out",
+            s(&summary),
+            "--kinematics-dir",
+            s(&k),
+            s(&m.join(pair[0])),
+            s(&m.join(pair[1])),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("would both write"), "{}", stderr(&o));
+        assert!(!k.exists(), "the kinematics folder was created");
+        assert!(!summary.exists(), "the summary was written");
+    }
+    // Alone, the test is written under its documented name.
+    for input in ["r.zip"] {
+        let o = run(&[
+            "batch",
+            "--array",
+            s(&array),
+            "--out",
+            s(&summary),
+            "--kinematics-dir",
+            s(&k),
+            s(&m.join(input)),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(k.join("r.csv").is_file());
+        std::fs::remove_file(k.join("r.csv")).unwrap();
+    }
+}

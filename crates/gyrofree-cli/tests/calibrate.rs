@@ -191,6 +191,27 @@ fn calibrate_from_simulated_rest_poses_and_a_tumble() {
         table.contains("12 rest poses") && table.contains("not determined: sensor positions"),
         "{table}"
     );
+    // What the rest records did not determine is printed as nominal, never as ±NaN.
+    assert!(!table.contains("NaN"), "{table}");
+    assert!(table.contains("nominal"), "{table}");
+    // Several files after one --static: the same array file, byte for byte.
+    let once = d.join("once.json");
+    let mut args = vec![
+        "calibrate",
+        "--array",
+        s(&nominal),
+        "--out",
+        s(&once),
+        "--static",
+    ];
+    args.extend(statics.iter().map(|p| s(p)));
+    let o = run(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read(&once).unwrap(),
+        std::fs::read(&again).unwrap(),
+        "--static a b c and --static a --static b --static c differ"
+    );
 }
 
 #[test]

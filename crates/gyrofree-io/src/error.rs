@@ -59,7 +59,8 @@ pub enum Error {
         /// What is wrong.
         source: gyrofree_array::ArrayError,
     },
-    /// A well-formed scenario file whose values are invalid.
+    /// A well-formed scenario file whose values are invalid (feature `sim`).
+    #[cfg(feature = "sim")]
     #[error("{}: {source}", path.display())]
     Scenario {
         /// The file.

@@ -6,6 +6,7 @@
 
 use crate::Error;
 use gyrofree_array::{ArrayGeometry, ArraySpec};
+#[cfg(feature = "sim")]
 use gyrofree_sim::Scenario;
 use std::io::Read;
 use std::path::Path;
@@ -60,10 +61,11 @@ pub fn array_from_str(text: &str, path: &Path) -> Result<ArrayGeometry, Error> {
     })
 }
 
-/// Parses and validates the text of a scenario file; `path` names it in errors.
+/// Parses and validates the text of a scenario file (feature `sim`); `path` names it in errors.
 ///
 /// # Errors
 /// [`Error::Json`] for malformed JSON or unknown fields, [`Error::Scenario`] for invalid values.
+#[cfg(feature = "sim")]
 pub fn scenario_from_str(text: &str, path: &Path) -> Result<Scenario, Error> {
     let scenario: Scenario = serde_json::from_str(text).map_err(|e| json_error(path, &e))?;
     scenario.validate().map_err(|source| Error::Scenario {
@@ -81,10 +83,33 @@ pub fn read_array(path: &Path) -> Result<ArrayGeometry, Error> {
     array_from_str(&read_text_capped(path, MAX_JSON_BYTES)?, path)
 }
 
-/// Reads and validates a scenario file.
+/// Reads and validates a scenario file (feature `sim`).
 ///
 /// # Errors
 /// [`Error::Io`], [`Error::Json`] or [`Error::Scenario`] naming the file (and line/column or field).
+#[cfg(feature = "sim")]
 pub fn read_scenario(path: &Path) -> Result<Scenario, Error> {
     scenario_from_str(&read_text_capped(path, MAX_JSON_BYTES)?, path)
+}
+
+/// The text of an array file for `geometry` (pretty JSON, a final newline), as
+/// [`read_array`] reads it back.
+#[must_use]
+pub fn array_to_string(geometry: &ArrayGeometry) -> String {
+    let mut text = serde_json::to_string_pretty(&geometry.to_spec())
+        .unwrap_or_else(|e| unreachable!("an array spec always serialises: {e}"));
+    text.push('\n');
+    text
+}
+
+/// Writes `geometry` as an array file at `path`, atomically; refuses a geometry the readers
+/// would refuse (it is validated again from the text that would be written).
+///
+/// # Errors
+/// [`Error::Array`] naming `path` when the text does not read back as a valid array (nothing is
+/// written); [`Error::Io`] naming the file.
+pub fn write_array(path: &Path, geometry: &ArrayGeometry) -> Result<(), Error> {
+    let text = array_to_string(geometry);
+    array_from_str(&text, path)?;
+    crate::write_text(path, &text)
 }

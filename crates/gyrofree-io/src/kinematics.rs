@@ -4,7 +4,7 @@ use crate::Error;
 use crate::atomic::Outputs;
 use crate::error::{find_column, require_column};
 use crate::number::{parse_value, push_row};
-use gyrofree::Kinematics;
+use gyrofree_record::Kinematics;
 use gyrofree_so3::Vec3;
 use std::fs::File;
 use std::io::{BufRead, BufReader, Read, Write};
@@ -369,7 +369,7 @@ const GROUPS: [(&str, [&str; 3]); 3] = [
 /// # Errors
 /// [`Error::Io`]; [`Error::Csv`] naming the line and column (a group with only some of its
 /// columns, none of the groups, a bad value, a time that does not increase).
-pub fn read_series(path: &Path) -> Result<gyrofree::Series, Error> {
+pub fn read_series(path: &Path) -> Result<gyrofree_record::Series, Error> {
     if crate::isomme::is_test(path) {
         return crate::isomme::read_series(path);
     }
@@ -457,7 +457,7 @@ pub fn read_series(path: &Path) -> Result<gyrofree::Series, Error> {
         }
     }
     let [omega, alpha, acc] = vecs;
-    Ok(gyrofree::Series {
+    Ok(gyrofree_record::Series {
         t,
         omega: groups[0].map(|_| omega),
         alpha: groups[1].map(|_| alpha),

@@ -2,10 +2,12 @@
 //!
 //! | module | format |
 //! |---|---|
-//! | [`json`] | array file and scenario file (capped size, serde, validated) |
+//! | [`json`] | array file and scenario file (capped size, serde, validated; scenarios with the feature `sim`) |
+//! | [`builtin`] | the demo's built-in array and scenario |
 //! | [`isomme`] | ISO-MME tests (ISO/TS 13499): `.mme`, folder or `.zip`, in and out |
 //! | [`data`] | data CSV: what the sensors read (streamed in blocks, two parser threads) |
 //! | [`kinematics`] | kinematics CSV: what `reconstruct` writes (formatted by two threads) |
+//! | [`formats`] | every record format behind one entry each way: open, write, the files of an output |
 //! | [`atomic`] | atomic output (temporary file beside the target, then rename) |
 //! | [`table`] | any CSV with `t`, whole, written back with the same header and rows |
 //! | [`number`] | exact decimal parsing (fast path) and shortest round-trip printing |
@@ -15,8 +17,10 @@
 //! half-written file reaches a user.
 
 pub mod atomic;
+pub mod builtin;
 pub mod data;
 mod error;
+pub mod formats;
 pub mod isomme;
 pub mod json;
 pub mod kinematics;
@@ -29,7 +33,12 @@ pub use atomic::{
 };
 pub use data::{read_data, read_data_from, stage_data, write_data};
 pub use error::Error;
-pub use json::{array_from_str, read_array, read_scenario, scenario_from_str};
+pub use formats::{
+    OpenedRecord, Origin, batch_output, input_paths, open_record, output_paths, write_output,
+};
+pub use json::{array_from_str, array_to_string, read_array, write_array};
+#[cfg(feature = "sim")]
+pub use json::{read_scenario, scenario_from_str};
 pub use kinematics::{
     KINEMATICS_HEADER, read_kinematics, read_series, stage_kinematics, write_kinematics,
     write_kinematics_to,

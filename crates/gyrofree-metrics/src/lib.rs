@@ -26,7 +26,7 @@ use gyrofree_so3::{Mat3, Vec3};
 use serde::Serialize;
 
 /// Standard gravity, m/s².
-pub const G: f64 = 9.80665;
+pub const G: f64 = gyrofree_record::STANDARD_GRAVITY;
 
 /// Errors of the measures and filters.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -68,7 +68,7 @@ pub enum MetricsError {
     },
     /// Sample times that are not finite and strictly increasing.
     #[error(transparent)]
-    Times(#[from] gyrofree_so3::TimeError),
+    Times(#[from] gyrofree_record::TimeError),
     /// An unknown channel frequency class.
     #[error("unknown channel frequency class {0} (expected 60, 180, 600 or 1000)")]
     UnknownCfc(u32),
@@ -87,10 +87,10 @@ fn check_length(t: &[f64], n: usize, what: &'static str) -> Result<(), MetricsEr
     }
 }
 
-/// [`check_length`] and the times checked ([`gyrofree_so3::SampleTimes`]).
+/// [`check_length`] and the times checked ([`gyrofree_record::SampleTimes`]).
 pub(crate) fn check_series(t: &[f64], n: usize, what: &'static str) -> Result<(), MetricsError> {
     check_length(t, n, what)?;
-    gyrofree_so3::SampleTimes::new(t)?;
+    gyrofree_record::SampleTimes::new(t)?;
     Ok(())
 }
 
@@ -395,7 +395,7 @@ pub fn measures_of(
             found: t.len(),
         });
     }
-    gyrofree_so3::SampleTimes::new(t)?;
+    gyrofree_record::SampleTimes::new(t)?;
     let a_g: Option<Vec<f64>> = match (inputs.acc, inputs.acc_mag) {
         (Some(acc), _) => {
             check_length(t, acc.len(), "acc")?;
@@ -552,12 +552,11 @@ pub fn differentiate_j1727(t: &[f64], omega: &[Vec3]) -> Result<Vec<Vec3>, Metri
             found: n,
         });
     }
-    let h =
-        gyrofree_so3::SampleTimes::new(t)?
-            .uniform_step()
-            .ok_or(MetricsError::NonUniformTimes {
-                what: "the SAE J1727 differentiation",
-            })?;
+    let h = gyrofree_record::SampleTimes::new(t)?.uniform_step().ok_or(
+        MetricsError::NonUniformTimes {
+            what: "the SAE J1727 differentiation",
+        },
+    )?;
     let f = omega;
     let d = 12.0 * h;
     Ok((0..n)

@@ -24,7 +24,7 @@ pub enum OmegaError {
     },
     /// Sample times that are not finite and strictly increasing.
     #[error(transparent)]
-    Times(#[from] gyrofree_so3::TimeError),
+    Times(#[from] gyrofree_record::TimeError),
     /// A non-finite value in an input series.
     #[error("sample {}: {what} is not finite", index + 1)]
     NonFinite {

@@ -2,9 +2,10 @@
 //! fourth-order rule for uniform sampling.
 
 use crate::{OmegaError, check_times};
-use gyrofree_so3::{SampleTimes, Vec3};
+use gyrofree_record::SampleTimes;
+use gyrofree_so3::Vec3;
 
-pub use gyrofree_so3::UNIFORM_TOLERANCE;
+pub use gyrofree_record::UNIFORM_TOLERANCE;
 
 /// The common sample interval when `t` is finite, increasing and uniform within
 /// [`UNIFORM_TOLERANCE`], else `None` (see [`SampleTimes`]).
@@ -289,7 +290,7 @@ mod tests {
         bad[9] = f64::NAN;
         assert!(matches!(
             checked_uniform_step(&bad),
-            Err(OmegaError::Times(gyrofree_so3::TimeError::NonFinite {
+            Err(OmegaError::Times(gyrofree_record::TimeError::NonFinite {
                 index: 9,
                 ..
             }))
@@ -297,16 +298,15 @@ mod tests {
         bad[9] = bad[8];
         assert!(matches!(
             checked_uniform_step(&bad),
-            Err(OmegaError::Times(gyrofree_so3::TimeError::NotIncreasing {
-                index: 9,
-                ..
-            }))
+            Err(OmegaError::Times(
+                gyrofree_record::TimeError::NotIncreasing { index: 9, .. }
+            ))
         ));
         bad[9] = 4.5;
         bad[19] = f64::INFINITY;
         assert!(matches!(
             checked_uniform_step(&bad),
-            Err(OmegaError::Times(gyrofree_so3::TimeError::NonFinite {
+            Err(OmegaError::Times(gyrofree_record::TimeError::NonFinite {
                 index: 19,
                 ..
             }))

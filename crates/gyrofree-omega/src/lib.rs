@@ -41,7 +41,7 @@ pub(crate) fn check_len(
 }
 
 pub(crate) fn check_times(t: &[f64]) -> Result<(), OmegaError> {
-    gyrofree_so3::SampleTimes::new(t)?;
+    gyrofree_record::SampleTimes::new(t)?;
     Ok(())
 }
 

@@ -5,11 +5,13 @@
 //! `ValueError`) with the library's one-line messages; the GIL is released while records are
 //! processed.
 
-use gyrofree::array::{ArrayGeometry, Readings};
+use gyrofree::array::ArrayGeometry;
 use gyrofree::metrics::filter::{Cfc, Padding, filter};
 use gyrofree::metrics::{BricConstants, DamageConvention, MeasureOptions};
-use gyrofree::so3::{Mat3, SampleTimes, Vec3};
-use gyrofree::{Kinematics, Method, Options, Pipeline};
+use gyrofree::record::Readings;
+use gyrofree::record::SampleTimes;
+use gyrofree::so3::{Mat3, Vec3};
+use gyrofree::{Kinematics, Method, Options, Pipeline, Reconstruction};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
@@ -105,6 +107,17 @@ impl PyArrayGeometry {
         std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
     }
 
+    /// Writes the array as an array file (JSON) at `path`, atomically (as `calibrate --out`
+    /// does). Raises InputError naming the file.
+    fn to_json(&self, path: PathBuf) -> PyResult<()> {
+        gyrofree_io::write_array(&path, &self.geometry).map_err(input_error)
+    }
+
+    /// The array file's JSON text.
+    fn to_json_text(&self) -> String {
+        gyrofree_io::array_to_string(&self.geometry)
+    }
+
     fn __len__(&self) -> usize {
         self.geometry.len()
     }
@@ -173,7 +186,7 @@ fn check_record(geometry: &ArrayGeometry, t: &[f64], shape: &[usize], m: &[f64])
 
 /// What `reconstruct` computes, before it becomes Python objects.
 struct Reconstructed {
-    kin: Kinematics,
+    kin: Reconstruction,
     warnings: Vec<String>,
     condition: f64,
     alpha_noise_gain: [f64; 3],
@@ -219,11 +232,7 @@ fn reconstruct_native(
         warnings.extend(filters.iter().map(ToString::to_string));
         kin
     };
-    warnings.extend(
-        kin.diagnostics
-            .iter()
-            .flat_map(|d| d.warnings.iter().cloned()),
-    );
+    warnings.extend(kin.diagnostics.warnings.iter().cloned());
     Ok(Reconstructed {
         kin,
         warnings,
@@ -246,8 +255,8 @@ fn diagnostics_items(d: &Bound<'_, PyDict>, diag: &gyrofree::Diagnostics) -> PyR
     d.set_item(
         "worst_test",
         match diag.worst_test {
-            gyrofree::Test::Form => "form",
-            gyrofree::Test::Residual => "residual",
+            gyrofree::ConsistencyTest::Form => "form",
+            gyrofree::ConsistencyTest::Residual => "residual",
         },
     )?;
     d.set_item("channel_noise", diag.channel_noise)?;
@@ -279,7 +288,6 @@ fn kinematics_dict<'py>(py: Python<'py>, kin: Kinematics) -> PyResult<Bound<'py,
         Some(q) => d.set_item("quality", PyArray1::from_vec(py, q))?,
         None => d.set_item("quality", py.None())?,
     }
-    d.set_item("sign_margin", kin.sign_margin)?;
     Ok(d)
 }
 
@@ -322,13 +330,16 @@ fn reconstruct<'py>(
             )
         })
         .map_err(input_error)?;
-    let diagnostics = r.kin.diagnostics.clone();
-    let d = kinematics_dict(py, r.kin)?;
+    let Reconstruction {
+        kinematics,
+        diagnostics,
+        sign_margin,
+    } = r.kin;
+    let d = kinematics_dict(py, kinematics)?;
+    d.set_item("sign_margin", sign_margin)?;
     let diag = PyDict::new(py);
-    if let Some(x) = &diagnostics {
-        diagnostics_items(&diag, x)?;
-    }
-    diag.set_item("sign_margin", d.get_item("sign_margin")?)?;
+    diagnostics_items(&diag, &diagnostics)?;
+    diag.set_item("sign_margin", sign_margin)?;
     diag.set_item("method", method.name())?;
     diag.set_item("condition_number", r.condition)?;
     diag.set_item("alpha_noise_gain", r.alpha_noise_gain)?;
@@ -600,6 +611,40 @@ fn _write_kinematics(
     gyrofree_io::write_kinematics(&path, &kin).map_err(input_error)
 }
 
+/// Calibrates `array` from raw rest records `static` and records with rotation `dynamic`
+/// (paths of data CSVs or ISO-MME tests): the calibrated array and the report of
+/// `calibrate --json` as JSON text. The GIL is released while the records are fitted.
+#[pyfunction]
+#[pyo3(signature = (array, r#static = Vec::new(), dynamic = Vec::new()))]
+fn _calibrate(
+    py: Python<'_>,
+    array: &PyArrayGeometry,
+    r#static: Vec<PathBuf>,
+    dynamic: Vec<PathBuf>,
+) -> PyResult<(PyArrayGeometry, String)> {
+    let nominal = &array.geometry;
+    let result = py.detach(|| -> Result<_, String> {
+        let raw = gyrofree::raw_geometry(nominal);
+        let read = |paths: &[PathBuf]| -> Result<Vec<Readings>, String> {
+            paths
+                .iter()
+                .map(|p| {
+                    gyrofree_io::open_record(p, &raw)
+                        .map(|r| r.readings)
+                        .map_err(|e| e.to_string())
+                })
+                .collect()
+        };
+        let (statics, dynamics) = (read(&r#static)?, read(&dynamic)?);
+        let cal =
+            gyrofree::calibrate_array(nominal, &statics, &dynamics).map_err(|e| e.to_string())?;
+        let report = serde_json::to_string(&cal.report).map_err(|e| e.to_string())?;
+        Ok((cal.geometry, report))
+    });
+    let (geometry, report) = result.map_err(input_error)?;
+    Ok((PyArrayGeometry { geometry }, report))
+}
+
 #[pymodule]
 fn _gyrofree(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("InputError", m.py().get_type::<InputError>())?;
@@ -611,5 +656,6 @@ fn _gyrofree(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(field, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(_write_kinematics, m)?)?;
+    m.add_function(wrap_pyfunction!(_calibrate, m)?)?;
     Ok(())
 }

@@ -338,3 +338,64 @@ def test_read_data_takes_an_iso_mme_test():
         np.testing.assert_allclose(t, t_csv, rtol=0, atol=1e-15)
         kin = gf.reconstruct(iso, t, m)
         assert kin.diagnostics["warnings"] == []
+
+
+def _rotation(axis, angle):
+    a = np.asarray(axis, float)
+    a = a / np.linalg.norm(a)
+    k = hat(a)
+    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
+
+
+def test_calibrate_recovers_a_gain_and_offset_and_equals_the_command_line(tmp_path):
+    # Rest records of the tetra in nine orientations, exact gravity plus 0.01 m/s² noise; the
+    # raw channel 0 reads 1.02 × its input + 0.3 m/s² (the truth the fit must find).
+    spec = tetra()
+    array = gf.Array.from_dict(spec)
+    rng = np.random.default_rng(5)
+    g = np.array([0.0, 0.0, 9.80665])
+    turns = [([1, 0, 0], 0), ([1, 0, 0], np.pi), ([1, 0, 0], np.pi / 2), ([1, 0, 0], -np.pi / 2),
+             ([0, 1, 0], np.pi / 2), ([0, 1, 0], -np.pi / 2), ([1, 1, 0], 0.7), ([0, 1, 1], 2.1),
+             ([1, -1, 1], -1.3)]
+    paths = []
+    for i, (axis, angle) in enumerate(turns):
+        f = _rotation(axis, angle).T @ g  # specific force of gravity in the body frame
+        m = np.tile(np.tile(f, 4), (500, 1)) + rng.normal(0, 0.01, (500, 12))
+        m[:, 0] = 1.02 * m[:, 0] + 0.3
+        t = np.arange(500) / 1000.0
+        p = tmp_path / f"rest{i}.csv"
+        with open(p, "w") as fh:
+            fh.write("t," + ",".join(array.channels) + "\n")
+            for k in range(500):
+                fh.write(f"{t[k]!r}," + ",".join(repr(float(x)) for x in m[k]) + "\n")
+        paths.append(p)
+    calibrated, report = gf.calibrate(array, static=paths)
+    assert isinstance(calibrated, gf.Array)
+    assert report["rest_poses"] == 9
+    ch0 = report["channels"][0]
+    assert abs(ch0["gain"] - 1.02) < 2e-3, ch0
+    assert abs(ch0["offset"] - 0.3) < 0.02, ch0
+    assert ch0["gain_std"] is not None and ch0["gain_std"] > 0
+    for c in report["channels"][1:]:
+        assert abs(c["gain"] - 1.0) < 2e-3 and abs(c["offset"]) < 0.02, c
+    # Positions were not determined (no record with rotation): null, never NaN or 0.
+    assert all(s["shift_mm"] is None for s in report["sensors"])
+    assert any("position" in u for u in report["undetermined"])
+    # The same files through the command line: the same report and the same array file.
+    nominal = tmp_path / "nominal.json"
+    nominal.write_text(json.dumps(spec))
+    out = tmp_path / "cli.json"
+    o = subprocess.run(
+        [cli(), "calibrate", "--array", str(nominal), "--out", str(out), "--json", "--static"]
+        + [str(p) for p in paths],
+        capture_output=True, text=True,
+    )
+    assert o.returncode == 0, o.stderr
+    assert json.loads(o.stdout) == report
+    mine = tmp_path / "py.json"
+    calibrated.to_json(mine)
+    assert mine.read_text() == out.read_text()
+    with pytest.raises(gf.InputError):
+        gf.calibrate(array)
+    with pytest.raises(gf.InputError):
+        gf.calibrate(array, static=str(paths[0]))

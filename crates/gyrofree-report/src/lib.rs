@@ -59,7 +59,7 @@ pub struct ReportInput<'a> {
     pub others: Vec<Trace<'a>>,
 }
 
-const G: f64 = 9.80665;
+const G: f64 = gyrofree::record::STANDARD_GRAVITY;
 const WIDTH: u32 = 1100;
 const HEIGHT: u32 = 360;
 const FONT: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");

@@ -25,7 +25,8 @@ pub use scenario::{
 };
 pub use sensors::{ChannelErrors, Rng, SensorModel};
 
-use gyrofree_array::{ArrayGeometry, Readings};
+use gyrofree_array::ArrayGeometry;
+use gyrofree_record::Readings;
 use gyrofree_so3::Vec3;
 
 /// Ground truth at every output sample.

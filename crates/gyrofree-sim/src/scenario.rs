@@ -51,7 +51,7 @@ fn identity_quaternion() -> [f64; 4] {
 }
 
 fn default_gravity() -> [f64; 3] {
-    [0.0, 0.0, -gyrofree_array::STANDARD_GRAVITY]
+    [0.0, 0.0, -gyrofree_record::STANDARD_GRAVITY]
 }
 
 /// Integration scheme.

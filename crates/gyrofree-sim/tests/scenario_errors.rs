@@ -97,7 +97,7 @@ fn fixtures_are_valid_and_realistic() {
     let tr = gyrofree_sim::simulate(&sc).unwrap();
     let peak =
         |f: &dyn Fn(&gyrofree_sim::Kinematics) -> f64| tr.samples.iter().map(f).fold(0.0, f64::max);
-    let g = gyrofree_array::STANDARD_GRAVITY;
+    let g = gyrofree_record::STANDARD_GRAVITY;
     let pla = peak(&|s| (s.acceleration - tr.gravity).norm()) / g;
     let prv = peak(&|s| s.omega.norm());
     let pra = peak(&|s| s.alpha.norm());

@@ -11,8 +11,6 @@
 //!   `UnitQuaternion` and `Rotation3`;
 //! - [`UnitQuaternion`]: `[w, x, y, z]` with the exponential map, the Hamilton product and the
 //!   angle between two orientations;
-//! - [`SampleTimes`]: sample times checked once (finite, strictly increasing, uniform step
-//!   known), shared by every time series;
 //! - square roots of real symmetric tensors ([`roots`]): the PSD root, the ± pair of skew roots of
 //!   `S = Ω²` (exact path, no eigensolver), the Frobenius-best skew-square approximant of a noisy `S`,
 //!   and the existence test for a real square root.
@@ -24,13 +22,11 @@ mod quaternion;
 pub mod roots;
 mod rotation;
 mod sym3;
-mod times;
 
 pub use error::So3Error;
 pub use quaternion::UnitQuaternion;
 pub use rotation::Rotation;
 pub use sym3::Sym3;
-pub use times::{SampleTimes, TimeError, UNIFORM_TOLERANCE};
 
 /// 3-vector of `f64` (nalgebra).
 pub type Vec3 = nalgebra::Vector3<f64>;

@@ -1,6 +1,7 @@
 //! Errors of an estimate against a truth (the `gyrofree compare` JSON).
 
-use crate::{Error, Kinematics};
+use crate::Error;
+use gyrofree_record::Kinematics;
 use gyrofree_so3::{UnitQuaternion, Vec3};
 use serde::Serialize;
 

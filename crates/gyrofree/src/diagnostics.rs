@@ -19,8 +19,9 @@
 //! [`MODEL_TOLERANCE`] covers quadrature and round-off. A figure above [`FIGURE_LIMIT`] at any
 //! sample is a warning.
 
-use gyrofree_array::{LineMap, Reconstructor, SampleProjector};
+use gyrofree_array::{Reconstructor, SampleProjector};
 use gyrofree_omega::fused::{FusedFit, SignEvidence};
+use gyrofree_record::LineMap;
 use gyrofree_so3::{Sym3, Vec3};
 
 /// A figure above this at any sample warns (white noise alone stays below ≈ 3.7 over 10⁶
@@ -48,7 +49,7 @@ pub const SIGN_WARNING: &str = "the sign of ω is undetermined";
 
 /// Which consistency test a figure comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Test {
+pub enum ConsistencyTest {
     /// `sym P − S₀` against `hat(ω)²`.
     #[default]
     Form,
@@ -73,8 +74,8 @@ pub struct Diagnostics {
     pub worst_index: usize,
     /// Time of `worst_index`.
     pub worst_time: f64,
-    /// Test of the largest figure.
-    pub worst_test: Test,
+    /// ConsistencyTest of the largest figure.
+    pub worst_test: ConsistencyTest,
     /// Samples examined (all of them when the quality was asked for).
     pub examined: usize,
     /// What fixed the sign of ω (fused method only).
@@ -224,8 +225,8 @@ pub(crate) fn diagnose(inp: &Inputs<'_>, quality: Option<&mut Vec<f64>>) -> Diag
             *best = best.max(r);
         }
         let (v, test) = match r {
-            Some(r) if r > f => (r, Test::Residual),
-            _ => (f, Test::Form),
+            Some(r) if r > f => (r, ConsistencyTest::Residual),
+            _ => (f, ConsistencyTest::Form),
         };
         if v > worst {
             worst = v;
@@ -240,13 +241,13 @@ pub(crate) fn diagnose(inp: &Inputs<'_>, quality: Option<&mut Vec<f64>>) -> Diag
     if !d.is_rigid() {
         let where_ = inp.lines.describe(d.worst_index);
         let what = match d.worst_test {
-            Test::Form => format!(
+            ConsistencyTest::Form => format!(
                 "sym P departs from hat(ω)² by {:.1} times what the noise (σ ≈ {:.3} m/s² per channel) and {:.1} % of |ω|² explain",
                 d.form_figure,
                 d.channel_noise,
                 MODEL_TOLERANCE * 100.0
             ),
-            Test::Residual => format!(
+            ConsistencyTest::Residual => format!(
                 "the readings depart from every rigid field by {:.1} times what the noise (σ ≈ {:.3} m/s² per channel) explains",
                 d.residual_figure.unwrap_or(0.0),
                 d.channel_noise,

@@ -163,6 +163,15 @@ pub enum Error {
         /// The estimate's file.
         path: Option<PathBuf>,
     },
+    /// Records that cannot give a calibration (none, too few rest poses, a record of the wrong
+    /// width).
+    #[error("{}{message}", at(path))]
+    Calibration {
+        /// The record's file, when one record is at fault.
+        path: Option<PathBuf>,
+        /// What is wrong.
+        message: String,
+    },
     /// An invalid scenario (simulation support).
     #[cfg(feature = "sim")]
     #[error("{}{source}", at(path))]
@@ -190,7 +199,8 @@ impl Error {
             | Self::Metrics { path, .. }
             | Self::NotAtRest { path, .. }
             | Self::NonFinite { path, .. }
-            | Self::CompareEmpty { path } => path,
+            | Self::CompareEmpty { path }
+            | Self::Calibration { path, .. } => path,
             Self::CompareLength { estimate_path, .. } | Self::CompareTime { estimate_path, .. } => {
                 estimate_path
             }

@@ -2,8 +2,9 @@
 
 use crate::pipeline::overflows;
 use crate::{Error, Options, Pipeline};
+use gyrofree_array::AccelerationField;
 use gyrofree_array::field::{PeakField, Points, peak_field};
-use gyrofree_array::{AccelerationField, Readings};
+use gyrofree_record::Readings;
 use gyrofree_so3::{Mat3, UnitQuaternion, Vec3};
 
 /// Length of the pre-event rest window used to find gravity for gravity removal, s.
@@ -77,11 +78,11 @@ impl Pipeline {
                 skip_quality: true,
                 ..base
             });
-            let mut kin = crate::Kinematics::default();
+            let mut kin = crate::Reconstruction::default();
             let done = self.run_into(readings, &mut kin);
             self.set_options(saved);
             done?;
-            Some(kin)
+            Some(kin.kinematics)
         } else {
             None
         };

@@ -20,7 +20,8 @@
 //! Reconstruct a record made in memory: four triads, a body spinning up about a tilted axis.
 //! ```
 //! use gyrofree::{Method, Options, Pipeline};
-//! use gyrofree::array::{ArrayGeometry, Readings};
+//! use gyrofree::array::ArrayGeometry;
+//! use gyrofree::record::Readings;
 //! use gyrofree::so3::{hat, Mat3, Vec3};
 //! let pos = [Vec3::zeros(), Vec3::x() * 0.04, Vec3::y() * 0.04, Vec3::z() * 0.04];
 //! let array = ArrayGeometry::triads("tetra", &pos, &[Mat3::identity(); 4], Vec3::zeros());
@@ -34,38 +35,44 @@
 //!     values.extend(array.ideal_readings(&p, &Vec3::new(0.0, 0.0, 9.81)));
 //! }
 //! let mut pipeline = Pipeline::new(&array, Options { method: Method::Integrate, ..Options::default() }).unwrap();
-//! let kin = pipeline.run(Readings::new(t, values, array.len())).unwrap();
+//! let kin = pipeline.run(Readings::new(t, values, array.len())).unwrap().kinematics;
 //! let want = axis * a * (n - 1) as f64 * dt;
 //! assert!((kin.omega[n - 1] - want).norm() < 1e-9 * want.norm());
 //! ```
 
+mod calibration;
 mod compare;
 mod conditioning;
 mod diagnostics;
 mod error;
 mod field;
+mod measures;
 mod pipeline;
 #[cfg(feature = "sim")]
 mod simulation;
 
-pub use compare::{Comparison, compare};
-pub use conditioning::{
-    Series, filter_kinematics, filter_readings, kinematics_measures, series_measures,
+pub use calibration::{
+    ArrayCalibration, CalibrationReport, ChannelReport, RecordReport, SensorReport,
+    calibrate_array, raw_geometry,
 };
+pub use compare::{Comparison, compare};
+pub use conditioning::{filter_kinematics, filter_readings};
 pub use diagnostics::{
-    DIAGNOSTIC_SAMPLES, Diagnostics, FIGURE_LIMIT, MODEL_TOLERANCE, SIGN_WARNING, Test,
+    ConsistencyTest, DIAGNOSTIC_SAMPLES, Diagnostics, FIGURE_LIMIT, MODEL_TOLERANCE, SIGN_WARNING,
 };
 pub use error::Error;
 pub use field::REST_WINDOW;
-pub use gyrofree_array::Readings;
 pub use gyrofree_omega::fused::SignEvidence;
-pub use pipeline::{Kinematics, Method, Options, Pipeline, UnknownMethod, VALUE_LIMIT};
+pub use gyrofree_record::{Kinematics, Readings, Series};
+pub use measures::{kinematics_measures, series_measures};
+pub use pipeline::{Method, Options, Pipeline, Reconstruction, UnknownMethod, VALUE_LIMIT};
 #[cfg(feature = "sim")]
-pub use simulation::{builtin, simulate_readings, simulate_record, truth_kinematics};
+pub use simulation::{simulate_readings, simulate_record, truth_kinematics};
 
 pub use gyrofree_array as array;
 pub use gyrofree_metrics as metrics;
 pub use gyrofree_omega as omega;
+pub use gyrofree_record as record;
 #[cfg(feature = "sim")]
 pub use gyrofree_sim as sim;
 pub use gyrofree_so3 as so3;

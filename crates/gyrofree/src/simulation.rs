@@ -1,8 +1,10 @@
-//! Simulation support (cargo feature `sim`): the demo's built-in inputs, simulated readings and
-//! the ground truth as kinematics. The pipeline itself never needs the simulator.
+//! Simulation support (cargo feature `sim`): simulated readings and the ground truth as
+//! kinematics (the demo's built-in inputs are read by `gyrofree-io`). The pipeline itself never needs the simulator.
 
-use crate::{Error, Kinematics};
-use gyrofree_array::{ArrayGeometry, Readings};
+use crate::Error;
+use gyrofree_array::ArrayGeometry;
+use gyrofree_record::Kinematics;
+use gyrofree_record::Readings;
 use gyrofree_sim::{Record, Scenario, Trajectory};
 use gyrofree_so3::{Mat3, Rotation, Vec3};
 
@@ -56,38 +58,6 @@ pub fn truth_kinematics(trajectory: &Trajectory, reference_point: &Vec3) -> Kine
             .collect(),
         quality: None,
         source: None,
-        lines: gyrofree_array::LineMap::default(),
-        sign_margin: None,
-        diagnostics: None,
-    }
-}
-
-/// The built-in scenario and array of `gyrofree demo` (the fixtures `helmet-impact.json` and
-/// `mouthguard-tetra.json`, compiled in).
-pub mod builtin {
-    use gyrofree_array::{ArrayGeometry, ArraySpec};
-    use gyrofree_sim::Scenario;
-
-    /// Text of the built-in scenario file.
-    pub const SCENARIO_JSON: &str = include_str!("../../../fixtures/scenarios/helmet-impact.json");
-    /// Text of the built-in array file.
-    pub const ARRAY_JSON: &str = include_str!("../../../fixtures/arrays/mouthguard-tetra.json");
-
-    /// The built-in helmet impact: 4.5 kg head, 60 ms at 20 kHz, realistic sensor errors.
-    #[must_use]
-    pub fn scenario() -> Scenario {
-        let s: Scenario = serde_json::from_str(SCENARIO_JSON)
-            .unwrap_or_else(|e| unreachable!("built-in scenario: {e}"));
-        s.validate()
-            .unwrap_or_else(|e| unreachable!("built-in scenario: {e}"));
-        s
-    }
-
-    /// The built-in mouthguard four-triad array (≈ 3 cm baseline, sensors rotated arbitrarily).
-    #[must_use]
-    pub fn array() -> ArrayGeometry {
-        let spec: ArraySpec = serde_json::from_str(ARRAY_JSON)
-            .unwrap_or_else(|e| unreachable!("built-in array: {e}"));
-        ArrayGeometry::from_spec(&spec).unwrap_or_else(|e| unreachable!("built-in array: {e}"))
+        lines: gyrofree_record::LineMap::default(),
     }
 }

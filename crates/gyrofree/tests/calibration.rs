@@ -7,10 +7,11 @@
 //! turn and shift are the frame's); the nominal file draws the rigid-consistency warning on the
 //! impact, the calibrated one not.
 
+use gyrofree::array::ArrayGeometry;
 use gyrofree::array::calibrate::{
     DynamicOptions, RestOptions, calibrate_positions, calibrate_rest,
 };
-use gyrofree::array::{ArrayGeometry, Readings, STANDARD_GRAVITY};
+use gyrofree::record::{Readings, STANDARD_GRAVITY};
 use gyrofree::so3::{Mat3, Rotation, Vec3};
 use gyrofree::{Options, Pipeline};
 use gyrofree_truth::{ClosedFormMotion, MotionState, Scalar, SplitMix64};
@@ -168,10 +169,11 @@ fn peak_errors(
     truth: &[MotionState],
     frame: &Mat3,
 ) -> (f64, f64, Vec<String>) {
-    let kin = Pipeline::new(geo, Options::default())
+    let rec = Pipeline::new(geo, Options::default())
         .unwrap()
         .run(readings.clone())
         .unwrap();
+    let kin = &rec.kinematics;
     let ew = kin
         .omega
         .iter()
@@ -184,7 +186,7 @@ fn peak_errors(
         .zip(truth)
         .map(|(a, s)| (a - frame.transpose() * s.alpha).norm())
         .fold(0.0, f64::max);
-    (ew, ea, kin.diagnostics.unwrap().warnings)
+    (ew, ea, rec.diagnostics.warnings)
 }
 
 #[test]
@@ -220,6 +222,7 @@ fn calibration_from_rest_and_a_tumble() {
         .unwrap()
         .run(calibrated_tumble)
         .unwrap()
+        .kinematics
         .omega;
     let cal =
         calibrate_positions(&rest, &[&tumble], &[&omega], &DynamicOptions::default()).unwrap();

@@ -5,10 +5,11 @@
 //! The records come from the simulator, which shares no code with the diagnostics (they read
 //! only the pipeline's reconstruction), and from closed-form spins.
 
-use gyrofree::array::{ArrayGeometry, ArraySpec, Readings};
+use gyrofree::array::{ArrayGeometry, ArraySpec};
+use gyrofree::record::Readings;
 use gyrofree::sim::{Scenario, SensorErrors};
 use gyrofree::so3::{Mat3, Vec3};
-use gyrofree::{FIGURE_LIMIT, Kinematics, Options, Pipeline, SignEvidence, simulate_readings};
+use gyrofree::{FIGURE_LIMIT, Options, Pipeline, Reconstruction, SignEvidence, simulate_readings};
 use std::path::Path;
 
 fn fixture(path: &str) -> String {
@@ -32,7 +33,7 @@ fn scenario(name: &str) -> Scenario {
     .unwrap()
 }
 
-fn run(geo: &ArrayGeometry, readings: &Readings, quality: bool) -> Kinematics {
+fn run(geo: &ArrayGeometry, readings: &Readings, quality: bool) -> Reconstruction {
     Pipeline::new(
         geo,
         Options {
@@ -68,7 +69,7 @@ fn correct_arrays_do_not_warn() {
                 let (_, readings) = simulate_readings(sc, &geo).unwrap();
                 for quality in [false, true] {
                     let kin = run(&geo, &readings, quality);
-                    let d = kin.diagnostics.as_ref().unwrap();
+                    let d = &kin.diagnostics;
                     eprintln!(
                         "{sname} × {aname} {label}: figure {:.3} (form {:.3}, residual {:?}), noise {:.3}, sign {:?}",
                         d.figure(),
@@ -82,7 +83,7 @@ fn correct_arrays_do_not_warn() {
                         "{sname} × {aname} {label}: {:?}",
                         d.warnings
                     );
-                    if let Some(q) = &kin.quality {
+                    if let Some(q) = &kin.kinematics.quality {
                         assert!(q.iter().all(|&x| x <= 1.0), "{sname} × {aname} {label}");
                     }
                 }
@@ -102,7 +103,7 @@ fn a_sensor_turned_by_three_degrees_warns() {
             let (_, readings) = simulate_readings(&sc, &truth).unwrap();
             // The right file: no warning.
             let kin = run(&truth, &readings, true);
-            assert!(kin.diagnostics.as_ref().unwrap().warnings.is_empty());
+            assert!(kin.diagnostics.warnings.is_empty());
             // A file in which sensor 2 is turned by 3° about a tilted axis.
             let mut wrong = truth_spec.clone();
             let r = rotation_about(Vec3::new(1.0, 1.0, 0.3), 3.0);
@@ -112,7 +113,7 @@ fn a_sensor_turned_by_three_degrees_warns() {
             }
             let geo = ArrayGeometry::from_spec(&wrong).unwrap();
             let kin = run(&geo, &readings, true);
-            let d = kin.diagnostics.as_ref().unwrap();
+            let d = &kin.diagnostics;
             eprintln!(
                 "{sname}: turned sensor: figure {:.2} at t = {}",
                 d.figure(),
@@ -128,7 +129,7 @@ fn a_sensor_turned_by_three_degrees_warns() {
                 w.contains("orientation") && w.contains("line") || w.contains("sample"),
                 "{w}"
             );
-            let q = kin.quality.as_ref().unwrap();
+            let q = kin.kinematics.quality.as_ref().unwrap();
             assert!(q[d.worst_index] > 1.0 && d.figure() > FIGURE_LIMIT);
         }
     }
@@ -145,7 +146,7 @@ fn redundant_channels_catch_a_shifted_sensor() {
     wrong.sensors[4].position[0] += 0.004 / wrong.length_unit.scale();
     let geo = ArrayGeometry::from_spec(&wrong).unwrap();
     let kin = run(&geo, &readings, false);
-    let d = kin.diagnostics.as_ref().unwrap();
+    let d = &kin.diagnostics;
     eprintln!("shifted: {d:?}");
     assert!(d.residual_figure.unwrap() > FIGURE_LIMIT, "{d:?}");
 
@@ -171,13 +172,13 @@ fn sign_of_a_spin_about_the_vertical_is_undetermined() {
         .collect();
     let readings = Readings::new(t, values, geo.len());
     let kin = run(&geo, &readings, false);
-    let d = kin.diagnostics.as_ref().unwrap();
+    let d = &kin.diagnostics;
     assert_eq!(d.sign_evidence, Some(SignEvidence::Undetermined));
     assert_eq!(d.warnings.len(), 1, "{:?}", d.warnings);
     assert!(
         d.warnings[0].contains("sign of ω is undetermined") && d.warnings[0].contains("omega0")
     );
-    assert!((kin.omega[1000].norm() - 30.0).abs() < 1e-6);
+    assert!((kin.kinematics.omega[1000].norm() - 30.0).abs() < 1e-6);
     // --omega0 with the right sign fixes it, either way.
     for sign in [1.0, -1.0] {
         let kin = Pipeline::new(
@@ -190,13 +191,13 @@ fn sign_of_a_spin_about_the_vertical_is_undetermined() {
         .unwrap()
         .run(readings.clone())
         .unwrap();
-        let d = kin.diagnostics.as_ref().unwrap();
+        let d = &kin.diagnostics;
         assert_eq!(d.sign_evidence, Some(SignEvidence::Hint));
         assert!(d.warnings.is_empty(), "{:?}", d.warnings);
         assert!(
-            (kin.omega[1000] - w * sign).norm() < 1e-6,
+            (kin.kinematics.omega[1000] - w * sign).norm() < 1e-6,
             "{}",
-            kin.omega[1000]
+            kin.kinematics.omega[1000]
         );
     }
 }

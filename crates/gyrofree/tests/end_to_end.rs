@@ -7,8 +7,8 @@ use gyrofree::array::{ArrayError, ArrayGeometry, Reconstructor};
 use gyrofree::sim::{Scenario, SensorErrors};
 use gyrofree::so3::Vec3;
 use gyrofree::{
-    Comparison, Error, Kinematics, Method, Options, Pipeline, Readings, compare, simulate_readings,
-    truth_kinematics,
+    Comparison, Error, Kinematics, Method, Options, Pipeline, Readings, Reconstruction, compare,
+    simulate_readings, truth_kinematics,
 };
 use std::path::Path;
 
@@ -18,7 +18,7 @@ fn reconstruct(
     readings: &Readings,
     opts: &Options,
 ) -> Result<Kinematics, Error> {
-    Pipeline::new(geo, *opts)?.run(readings.clone())
+    Ok(Pipeline::new(geo, *opts)?.run(readings.clone())?.kinematics)
 }
 
 fn scenario(text: &str) -> Scenario {
@@ -158,7 +158,7 @@ type Golden = (&'static str, [f64; 3], [f64; 3], [f64; 3]);
 
 #[test]
 fn golden_summary_numbers() {
-    let geo = gyrofree::builtin::array();
+    let geo = gyrofree_io::builtin::array();
     let golden: &[Golden] = &[
         // (scenario, truth peaks [acc m/s², |ω| rad/s, |α| rad/s²], their times [s], fused peaks)
         (
@@ -237,15 +237,15 @@ fn golden_summary_numbers() {
 /// exactly what fresh pipelines give: no state leaks from one record into the next.
 #[test]
 fn reused_pipeline_equals_fresh_pipelines() {
-    let geo = gyrofree::builtin::array();
-    let mut sc = gyrofree::builtin::scenario();
+    let geo = gyrofree_io::builtin::array();
+    let mut sc = gyrofree_io::builtin::scenario();
     let mut records = Vec::new();
     for duration in [0.2, 0.01, 0.05] {
         sc.duration = duration;
         records.push(simulate_readings(&sc, &geo).unwrap().1);
     }
     let mut pipeline = Pipeline::new(&geo, Options::default()).unwrap();
-    let mut out = Kinematics::default();
+    let mut out = Reconstruction::default();
     for method in [Method::Fused, Method::Integrate, Method::Sqrt] {
         for skip_quality in [false, true] {
             let opts = Options {
@@ -256,7 +256,10 @@ fn reused_pipeline_equals_fresh_pipelines() {
             pipeline.set_options(opts);
             for readings in &records {
                 pipeline.run_into(readings, &mut out).unwrap();
-                let fresh = reconstruct(&geo, readings, &opts).unwrap();
+                let fresh = Pipeline::new(&geo, opts)
+                    .unwrap()
+                    .run(readings.clone())
+                    .unwrap();
                 assert_eq!(out, fresh, "{method} (quality skipped: {skip_quality})");
                 assert_eq!(pipeline.run(readings.clone()).unwrap(), fresh);
             }

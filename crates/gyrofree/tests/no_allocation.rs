@@ -3,7 +3,8 @@
 //! allocations are counted by a counting global allocator (allocation-counter), so the test fails
 //! on the first allocation any method makes.
 
-use gyrofree::{Kinematics, Method, Options, Pipeline, builtin, simulate_readings};
+use gyrofree::{Method, Options, Pipeline, Reconstruction, simulate_readings};
+use gyrofree_io::builtin;
 
 #[test]
 fn repeated_records_allocate_nothing() {
@@ -15,7 +16,7 @@ fn repeated_records_allocate_nothing() {
     // The counter sees allocations: a fresh output has to be allocated.
     let mut pipeline = Pipeline::new(&array, Options::default()).unwrap();
     let fresh = allocation_counter::measure(|| {
-        let mut out = Kinematics::default();
+        let mut out = Reconstruction::default();
         pipeline.run_into(&short, &mut out).unwrap();
     });
     assert!(fresh.count_total >= 4, "{fresh:?}");
@@ -27,7 +28,7 @@ fn repeated_records_allocate_nothing() {
                 ..Options::default()
             };
             let mut pipeline = Pipeline::new(&array, options).unwrap();
-            let mut out = Kinematics::default();
+            let mut out = Reconstruction::default();
             // The first record sizes every buffer.
             pipeline.run_into(&long, &mut out).unwrap();
             for record in [&long, &short, &long] {

@@ -2,7 +2,8 @@
 //! reference point away from the origin triad) on closed-form motions: nothing is integrated to
 //! make the truth, and the readings are `n · f*(X)` of the exact state, formed here.
 
-use gyrofree::array::{ArrayGeometry, Readings};
+use gyrofree::array::ArrayGeometry;
+use gyrofree::record::Readings;
 use gyrofree::so3::{Mat3, Vec3};
 use gyrofree::{Error, Method, Options, Pipeline};
 use gyrofree_truth::{ClosedFormMotion, MotionState, Scalar, SplitMix64};
@@ -125,7 +126,7 @@ fn head_struck_at_rest_exact() {
     let (readings, truth) = record(&geo, 2001, struck_at_rest);
     let mut p = Pipeline::new(&geo, Options::default()).unwrap();
     let kin = p.run(readings).unwrap();
-    let (ew, pw, ea, pa, ef, pf) = errors(&kin, &truth, &geo.reference_point);
+    let (ew, pw, ea, pa, ef, pf) = errors(&kin.kinematics, &truth, &geo.reference_point);
     eprintln!("ω {ew:.3e}/{pw:.1}, α {ea:.3e}/{pa:.1}, f {ef:.3e}/{pf:.1}");
     assert!(pw > 10.0 && pa > 500.0, "{pw} {pa}");
     assert!(ew <= 1e-6 * pw, "ω error {ew:e} of peak {pw}");
@@ -147,7 +148,7 @@ fn tumble_already_spinning_exact() {
         .unwrap()
         .run(readings)
         .unwrap();
-    let (ew, pw, ..) = errors(&kin, &truth, &geo.reference_point);
+    let (ew, pw, ..) = errors(&kin.kinematics, &truth, &geo.reference_point);
     eprintln!("ω(0) {w0:.1}: ω {ew:.3e}/{pw:.1}");
     assert!(ew <= 1e-6 * pw, "ω error {ew:e} of peak {pw}");
 }
@@ -175,7 +176,7 @@ fn sqrt_is_refused_integrate_runs() {
         .unwrap()
         .run(readings)
         .unwrap();
-    let (ew, pw, ..) = errors(&kin, &truth, &geo.reference_point);
+    let (ew, pw, ..) = errors(&kin.kinematics, &truth, &geo.reference_point);
     assert!(ew <= 1e-6 * pw, "{ew:e} {pw}");
 }
 
@@ -219,7 +220,7 @@ fn noisy_package_beats_padgaonkar_trapezoid_given_true_omega0() {
             .unwrap()
             .run(readings)
             .unwrap();
-        let (ew, pw, ..) = errors(&kin, &truth, &geo.reference_point);
+        let (ew, pw, ..) = errors(&kin.kinematics, &truth, &geo.reference_point);
         eprintln!("seed {seed}: fused {ew:.4} trapezoid {trap_err:.4} (peak {pw:.1})");
         assert!(ew <= 0.5 * trap_err, "seed {seed}: {ew} vs {trap_err}");
     }
@@ -264,7 +265,7 @@ fn steady_spin_sign_from_gravity() {
             .unwrap()
             .run(readings)
             .unwrap();
-        let (ew, pw, ..) = errors(&kin, &truth, &geo.reference_point);
+        let (ew, pw, ..) = errors(&kin.kinematics, &truth, &geo.reference_point);
         eprintln!("rate {rate}: ω error {ew:.3e} margin {:?}", kin.sign_margin);
         assert!(ew <= 1e-6 * pw, "rate {rate}: {ew:e}");
         assert!(kin.sign_margin.unwrap() >= 1.5, "{:?}", kin.sign_margin);

@@ -159,12 +159,12 @@ fn iso_array() -> ArrayGeometry {
 }
 
 fn array() -> ArrayGeometry {
-    gyrofree::builtin::array()
+    gyrofree_io::builtin::array()
 }
 
 /// A small valid data file of the built-in array.
 fn data_file() -> Vec<u8> {
-    let mut scenario = gyrofree::builtin::scenario();
+    let mut scenario = gyrofree_io::builtin::scenario();
     scenario.duration = 0.002;
     let (_, rec) = gyrofree::simulate_record(&scenario, &array()).unwrap();
     let dir = tempfile::tempdir().unwrap();
@@ -175,7 +175,7 @@ fn data_file() -> Vec<u8> {
 }
 
 fn kinematics_file() -> Vec<u8> {
-    let mut scenario = gyrofree::builtin::scenario();
+    let mut scenario = gyrofree_io::builtin::scenario();
     scenario.duration = 0.002;
     let (tr, _) = gyrofree::simulate_readings(&scenario, &array()).unwrap();
     let kin = gyrofree::truth_kinematics(&tr, &array().reference_point);

@@ -6,7 +6,7 @@ use crate::error::CliError;
 use crate::guard::refuse_overwriting;
 use gyrofree::metrics::{MeasureOptions, Measures};
 use gyrofree::{Options, Pipeline};
-use gyrofree_io::{read_array, read_data, write_kinematics, write_text};
+use gyrofree_io::{batch_output, read_array, write_kinematics, write_text};
 use rayon::prelude::*;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -84,16 +84,14 @@ fn process(
         ..Row::default()
     };
     let result = (|| -> Result<(), CliError> {
-        let readings = read_data(path, array)?;
+        let readings = gyrofree_io::open_record(path, array)?.readings;
         let padding = gyrofree::metrics::filter::Padding::default();
-        let (kin, warnings) = pipeline.run_filtered(readings, a.cfc, a.output_cfc, padding)?;
+        let (rec, warnings) = pipeline.run_filtered(readings, a.cfc, a.output_cfc, padding)?;
         row.warnings
             .extend(warnings.iter().map(ToString::to_string));
-        row.warnings.extend(
-            kin.diagnostics
-                .iter()
-                .flat_map(|d| d.warnings.iter().cloned()),
-        );
+        row.warnings
+            .extend(rec.diagnostics.warnings.iter().cloned());
+        let kin = rec.kinematics;
         let m: Measures = gyrofree::kinematics_measures(
             &kin,
             &array.anatomical_from_body,
@@ -123,23 +121,11 @@ fn process(
             m.damage,
             quality_max,
         ];
-        row.sign_margin = kin.sign_margin;
+        row.sign_margin = rec.sign_margin;
         if let Some(dir) = kin_out {
-            // A CSV record keeps its name; an ISO-MME test becomes TEST.csv.
-            let name: std::ffi::OsString = if gyrofree_io::isomme::is_test(path) {
-                let stem = path
-                    .file_stem()
-                    .map_or_else(|| "record".into(), |n| n.to_owned());
-                let mut n = stem;
-                n.push(".csv");
-                n
-            } else {
-                path.file_name()
-                    .map_or_else(|| "record.csv".into(), |n| n.to_owned())
-            };
             let mut k = kin;
             k.quality = None;
-            write_kinematics(&dir.join(name), &k)?;
+            write_kinematics(&batch_output(dir, path), &k)?;
         }
         Ok(())
     })();
@@ -171,26 +157,29 @@ pub fn run(a: &BatchArgs) -> super::Result {
     inputs.extend(files.iter().map(|f| ("INPUT", f.as_path())));
     let mut outputs = vec![("--out", a.out.as_path())];
     let kin_paths: Vec<PathBuf> = match &a.kinematics_dir {
-        Some(dir) => {
-            std::fs::create_dir_all(dir).map_err(|e| gyrofree_io::Error::io(dir, &e))?;
-            files
-                .iter()
-                .map(|f| dir.join(f.file_name().unwrap_or_default()))
-                .collect()
-        }
+        Some(dir) => files.iter().map(|f| batch_output(dir, f)).collect(),
         None => Vec::new(),
     };
-    // Two inputs of one name would write one kinematics file: refuse, as for an input.
-    for (i, p) in kin_paths.iter().enumerate() {
-        if kin_paths[..i].contains(p) {
+    // Two inputs whose kinematics files get one name (`r.csv` and `r.zip`, or `a/r.csv` and
+    // `b/r.csv`; compared without case, as a case-folding file system would): refused before
+    // anything is written.
+    let mut seen = std::collections::HashMap::new();
+    for (f, p) in files.iter().zip(&kin_paths) {
+        let key = p.to_string_lossy().to_lowercase();
+        if let Some(first) = seen.insert(key, f) {
             return Err(CliError::Usage(format!(
-                "--kinematics-dir: two inputs are named {:?}; their kinematics files would collide",
-                p.file_name().unwrap_or_default()
+                "--kinematics-dir: {} and {} would both write {}; nothing was written",
+                first.display(),
+                f.display(),
+                p.display()
             )));
         }
     }
     outputs.extend(kin_paths.iter().map(|p| ("--kinematics-dir", p.as_path())));
     refuse_overwriting(&inputs, &outputs)?;
+    if let Some(dir) = &a.kinematics_dir {
+        std::fs::create_dir_all(dir).map_err(|e| gyrofree_io::Error::io(dir, &e))?;
+    }
     let ext = a
         .out
         .extension()

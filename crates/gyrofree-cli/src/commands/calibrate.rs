@@ -1,60 +1,14 @@
 //! `gyrofree calibrate`: an array's gains, offsets, sensor turns and positions from its own
-//! records (THEORY §8b).
+//! records (THEORY §8b). The workflow is the library's ([`gyrofree::calibrate_array`]); this
+//! command reads the files, writes the array with [`gyrofree_io::write_array`] and prints.
 
 use crate::cli::CalibrateArgs;
 use crate::error::CliError;
 use crate::guard::refuse_overwriting;
 use crate::stdout::{Stdout, outln};
-use gyrofree::array::calibrate::{
-    Calibration, CalibrationError, DynamicOptions, RestOptions, calibrate_positions, calibrate_rest,
-};
-use gyrofree::array::{ArrayGeometry, Readings};
-use gyrofree::{Options, Pipeline};
+use gyrofree::record::Readings;
+use gyrofree::{CalibrationReport, calibrate_array, raw_geometry};
 use std::path::{Path, PathBuf};
-
-/// The rigid-consistency figure of a record (raw readings) read with `geometry`.
-fn figure(geometry: &ArrayGeometry, raw: &Readings) -> Option<f64> {
-    let mut r = raw.clone();
-    geometry.calibrate_readings(&mut r.values);
-    let kin = Pipeline::new(geometry, Options::default())
-        .ok()?
-        .run(r)
-        .ok()?;
-    kin.diagnostics.map(|d| d.figure())
-}
-
-fn error_naming(
-    e: CalibrationError,
-    statics: &[PathBuf],
-    dynamics: &[PathBuf],
-    dynamic: bool,
-) -> CliError {
-    let files = if dynamic { dynamics } else { statics };
-    let name = |i: usize| {
-        files
-            .get(i)
-            .map_or_else(String::new, |p| p.display().to_string())
-    };
-    CliError::Usage(match &e {
-        CalibrationError::Channels { record, .. }
-        | CalibrationError::NoRest { record, .. }
-        | CalibrationError::TooShort { record, .. }
-        | CalibrationError::OmegaLength { record, .. } => {
-            let text = e.to_string();
-            let rest = text.split_once(": ").map_or(text.as_str(), |(_, r)| r);
-            format!("{}: {rest}", name(*record))
-        }
-        _ => format!(
-            "{} ({}): {e}",
-            if dynamic { "--dynamic" } else { "--static" },
-            files
-                .iter()
-                .map(|p| p.display().to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-    })
-}
 
 pub fn run(a: &CalibrateArgs, out: &mut Stdout) -> super::Result {
     let mut inputs: Vec<(&str, &Path)> = vec![("--array", &a.array)];
@@ -67,203 +21,85 @@ pub fn run(a: &CalibrateArgs, out: &mut Stdout) -> super::Result {
         ));
     }
     let nominal = gyrofree_io::read_array(&a.array)?;
-    // The records are raw: read them with the nominal geometry stripped of gains and offsets.
-    let mut raw_geometry = nominal.clone();
-    for c in &mut raw_geometry.channels {
-        c.gain = 1.0;
-        c.offset = 0.0;
-    }
-    let read = |p: &PathBuf| gyrofree_io::read_data(p, &raw_geometry);
+    // The records are raw: read with the nominal geometry stripped of gains and offsets.
+    let raw = raw_geometry(&nominal);
+    let read = |p: &PathBuf| gyrofree_io::open_record(p, &raw).map(|r| r.readings);
     let statics: Vec<Readings> = a.statics.iter().map(read).collect::<Result<_, _>>()?;
     let dynamics: Vec<Readings> = a.dynamics.iter().map(read).collect::<Result<_, _>>()?;
-    let rest = if statics.is_empty() {
-        Calibration::nominal(&raw_geometry)
-    } else {
-        calibrate_rest(
-            &raw_geometry,
-            &statics.iter().collect::<Vec<_>>(),
-            &RestOptions::default(),
-        )
-        .map_err(|e| error_naming(e, &a.statics, &a.dynamics, false))?
-    };
-    let cal = if dynamics.is_empty() {
-        rest
-    } else {
-        // Each record's ω by the fused method with the rest-calibrated geometry: its sign
-        // orients the dynamic stage's square roots.
-        let omega: Vec<Vec<gyrofree::so3::Vec3>> = dynamics
-            .iter()
-            .zip(&a.dynamics)
-            .map(|(r, p)| {
-                let mut r = r.clone();
-                rest.geometry.calibrate_readings(&mut r.values);
-                Pipeline::new(&rest.geometry, Options::default())
-                    .and_then(|mut pl| pl.run(r))
-                    .map(|k| k.omega)
-                    .map_err(|e| CliError::Pipeline(e.in_file(Some(p))))
-            })
-            .collect::<Result<_, _>>()?;
-        calibrate_positions(
-            &rest,
-            &dynamics.iter().collect::<Vec<_>>(),
-            &omega.iter().map(Vec::as_slice).collect::<Vec<_>>(),
-            &DynamicOptions::default(),
-        )
-        .map_err(|e| error_naming(e, &a.statics, &a.dynamics, true))?
-    };
-    // The calibrated file: the nominal one's name, units, reference point and frame kept.
-    let mut spec = cal.geometry.to_spec();
-    spec.name = nominal.name.clone();
-    // Never write a file the readers would refuse (a fit gone non-finite, say).
-    ArrayGeometry::from_spec(&spec).map_err(|e| {
-        CliError::Usage(format!(
-            "{}: the calibration did not give a valid array ({e}); nothing was written",
-            a.out.display()
-        ))
-    })?;
-    let mut text =
-        serde_json::to_string_pretty(&spec).map_err(|e| CliError::Usage(e.to_string()))?;
-    text.push('\n');
-    gyrofree_io::write_text(&a.out, &text)?;
-    let records: Vec<(&Path, &Readings, &str)> = a
-        .statics
-        .iter()
-        .zip(&statics)
-        .map(|(p, r)| (p.as_path(), r, "static"))
-        .chain(
-            a.dynamics
-                .iter()
-                .zip(&dynamics)
-                .map(|(p, r)| (p.as_path(), r, "dynamic")),
-        )
-        .collect();
-    let figures: Vec<(Option<f64>, Option<f64>)> = records
-        .iter()
-        .map(|(_, r, _)| (figure(&raw_geometry, r), figure(&cal.geometry, r)))
-        .collect();
+    let cal = calibrate_array(&nominal, &statics, &dynamics)?;
+    gyrofree_io::write_array(&a.out, &cal.geometry)?;
     if a.json {
-        print_json(out, &cal, &records, &figures);
+        outln!(
+            out,
+            "{}",
+            serde_json::to_string_pretty(&cal.report).unwrap_or_default()
+        );
     } else {
-        print_table(out, &cal, &records, &figures);
+        print_table(out, &cal.report);
     }
     Ok(())
 }
 
-/// A number, or null when unknown (NaN standard deviations of what was left nominal).
-fn num(x: Option<f64>) -> serde_json::Value {
-    x.filter(|v| v.is_finite())
-        .map_or(serde_json::Value::Null, |v| v.into())
+/// `value±std` with `digits` decimals, or `value (nominal)` when the records did not determine
+/// it.
+fn with_std(value: f64, std: Option<f64>, digits: usize, sign: bool) -> String {
+    match (std, sign) {
+        (Some(s), true) => format!("{value:+.digits$}±{s:.digits$}"),
+        (Some(s), false) => format!("{value:.digits$}±{s:.digits$}"),
+        (None, true) => format!("{value:+.digits$} (nominal)"),
+        (None, false) => format!("{value:.digits$} (nominal)"),
+    }
 }
 
-fn print_json(
-    out: &mut Stdout,
-    cal: &Calibration,
-    records: &[(&Path, &Readings, &str)],
-    figures: &[(Option<f64>, Option<f64>)],
-) {
-    use serde_json::json;
-    let channels: Vec<_> = cal
-        .channels
-        .iter()
-        .map(|c| {
-            json!({"column": c.column, "gain": c.gain.value, "gain_std": c.gain.std,
-                   "offset": c.offset.value, "offset_std": c.offset.std})
-        })
-        .collect();
-    let deg = 180.0 / std::f64::consts::PI;
-    let sensors: Vec<_> = cal
-        .sensors
-        .iter()
-        .map(|s| {
-            json!({
-                "name": s.name,
-                "turn_deg": s.rotation.map(|e| e.value * deg),
-                "turn_std_deg": s.rotation.map(|e| e.std * deg),
-                "shift_mm": s.shift.map(|v| v.map(|e| e.value * 1e3)),
-                "shift_std_mm": s.shift.map(|v| v.map(|e| e.std * 1e3)),
-            })
-        })
-        .collect();
-    let recs: Vec<_> = records
-        .iter()
-        .zip(figures)
-        .map(|((p, _, kind), (b, a))| {
-            json!({"file": p.display().to_string(), "kind": kind,
-                   "figure_before": num(*b), "figure_after": num(*a)})
-        })
-        .collect();
-    let v = json!({
-        "channels": channels,
-        "sensors": sensors,
-        "rest_poses": cal.poses.len(),
-        "rest_rms_before": cal.rest_rms.0,
-        "rest_rms_after": cal.rest_rms.1,
-        "undetermined": cal.undetermined,
-        "records": recs,
-    });
+fn print_table(out: &mut Stdout, r: &CalibrationReport) {
+    let rms = |x: Option<f64>| x.map_or_else(|| "–".to_owned(), |v| format!("{v:.3}"));
     outln!(
         out,
-        "{}",
-        serde_json::to_string_pretty(&v).unwrap_or_default()
-    );
-}
-
-fn print_table(
-    out: &mut Stdout,
-    cal: &Calibration,
-    records: &[(&Path, &Readings, &str)],
-    figures: &[(Option<f64>, Option<f64>)],
-) {
-    outln!(
-        out,
-        "{} rest poses; rest residual (over its noise) rms {:.3} → {:.3}",
-        cal.poses.len(),
-        cal.rest_rms.0,
-        cal.rest_rms.1
+        "{} rest poses; rest residual (over its noise) rms {} → {}",
+        r.rest_poses,
+        rms(r.rest_rms_before),
+        rms(r.rest_rms_after)
     );
     outln!(
         out,
-        "\n{:<24} {:>12} {:>10} {:>14} {:>10}",
+        "\n{:<24} {:>24} {:>26}",
         "channel",
-        "gain",
-        "± std",
-        "offset [m/s²]",
-        "± std"
+        "gain ± std",
+        "offset [m/s²] ± std"
     );
-    for c in &cal.channels {
+    for c in &r.channels {
+        let std = |s: Option<f64>| s.map_or_else(|| "nominal".to_owned(), |v| format!("{v:.2e}"));
         outln!(
             out,
-            "{:<24} {:>12.6} {:>10.2e} {:>14.5} {:>10.2e}",
+            "{:<24} {:>13.6} ± {:>8} {:>15.5} ± {:>8}",
             c.column,
-            c.gain.value,
-            c.gain.std,
-            c.offset.value,
-            c.offset.std
+            c.gain,
+            std(c.gain_std),
+            c.offset,
+            std(c.offset_std)
         );
     }
-    let deg = 180.0 / std::f64::consts::PI;
     outln!(
         out,
-        "\n{:<16} {:>32} {:>32}",
+        "\n{:<16} {:>44} {:>44}",
         "sensor",
         "turn [deg] (x, y, z) ± std",
         "shift [mm] (x, y, z) ± std"
     );
-    for s in &cal.sensors {
-        let turn = s
-            .rotation
-            .map(|e| format!("{:+.4}±{:.4}", e.value * deg, e.std * deg))
-            .join(" ");
-        let shift = s.shift.map_or_else(
-            || "nominal".to_owned(),
-            |v| {
-                v.map(|e| format!("{:+.3}±{:.3}", e.value * 1e3, e.std * 1e3))
-                    .join(" ")
-            },
-        );
-        outln!(out, "{:<16} {:>32} {:>32}", s.name, turn, shift);
+    for s in &r.sensors {
+        let turn: Vec<String> = (0..3)
+            .map(|i| with_std(s.turn_deg[i], s.turn_std_deg[i], 4, true))
+            .collect();
+        let shift = match (s.shift_mm, s.shift_std_mm) {
+            (Some(v), Some(sd)) => (0..3)
+                .map(|i| with_std(v[i], sd[i], 3, true))
+                .collect::<Vec<_>>()
+                .join(" "),
+            _ => "nominal".to_owned(),
+        };
+        outln!(out, "{:<16} {:>44} {:>44}", s.name, turn.join(" "), shift);
     }
-    for u in &cal.undetermined {
+    for u in &r.undetermined {
         outln!(out, "\nnot determined: {u}");
     }
     outln!(
@@ -275,14 +111,14 @@ fn print_table(
         "figure calibrated"
     );
     let f = |x: &Option<f64>| x.map_or_else(|| "–".to_owned(), |v| format!("{v:.3}"));
-    for ((p, _, kind), (b, a)) in records.iter().zip(figures) {
+    for rec in &r.records {
         outln!(
             out,
             "{:<40} {:>8} {:>16} {:>16}",
-            p.display().to_string(),
-            kind,
-            f(b),
-            f(a)
+            rec.file,
+            rec.kind,
+            f(&rec.figure_before),
+            f(&rec.figure_after)
         );
     }
     outln!(

@@ -3,10 +3,11 @@
 use super::{print_measures, print_measures_header, progress};
 use crate::cli::DemoArgs;
 use crate::stdout::{Stdout, outln};
-use gyrofree::array::STANDARD_GRAVITY;
 use gyrofree::metrics::MeasureOptions;
+use gyrofree::record::STANDARD_GRAVITY;
 use gyrofree::so3::Vec3;
-use gyrofree::{Kinematics, Method, Options, Pipeline, builtin, compare, truth_kinematics};
+use gyrofree::{Kinematics, Method, Options, Pipeline, Reconstruction, compare, truth_kinematics};
+use gyrofree_io::builtin;
 use gyrofree_io::{Outputs, stage_data, stage_kinematics, stage_text};
 
 fn peaks(k: &Kinematics) -> (f64, f64, f64) {
@@ -75,9 +76,13 @@ pub fn run(a: &DemoArgs, out: &mut Stdout) -> super::Result {
             skip_quality: true,
             ..Options::default()
         });
-        let mut kin = Kinematics::default();
-        pipeline.run_into(readings, &mut kin)?;
-        super::warn_diagnostics(&kin, std::path::Path::new(&format!("demo ({method})")));
+        let mut rec = Reconstruction::default();
+        pipeline.run_into(readings, &mut rec)?;
+        super::warn_diagnostics(
+            &rec.diagnostics,
+            std::path::Path::new(&format!("demo ({method})")),
+        );
+        let kin = rec.kinematics;
         let c = compare(&kin, &truth)?;
         let (pla, prv, pra) = peaks(&kin);
         outln!(

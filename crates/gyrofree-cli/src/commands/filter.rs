@@ -63,7 +63,7 @@ fn uniform_step(t: &[f64], table: &gyrofree_io::Table) -> Result<f64, CliError> 
                 table.lines[k + 1],
             ));
         }
-        if (d - h).abs() > gyrofree::so3::UNIFORM_TOLERANCE * h {
+        if (d - h).abs() > gyrofree::record::UNIFORM_TOLERANCE * h {
             return Err(named(
                 format!(
                     "sampling interval {d} s differs from the record's {h} s: filtering needs uniform sampling"

@@ -60,8 +60,8 @@ pub fn warn_all(warnings: &[gyrofree::metrics::filter::LowRateWarning]) {
 
 /// The diagnostics' warnings of a reconstructed record (it does not fit a rigid motion, the
 /// sign of ω is undetermined), each naming the data file.
-pub fn warn_diagnostics(kin: &gyrofree::Kinematics, data: &std::path::Path) {
-    for w in kin.diagnostics.iter().flat_map(|d| &d.warnings) {
+pub fn warn_diagnostics(diagnostics: &gyrofree::Diagnostics, data: &std::path::Path) {
+    for w in &diagnostics.warnings {
         let how = if w.starts_with(gyrofree::SIGN_WARNING) {
             "; on the command line: --omega0 WX,WY,WZ"
         } else {

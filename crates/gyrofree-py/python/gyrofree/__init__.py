@@ -38,6 +38,7 @@ __all__ = [
     "cfc_filter",
     "field",
     "simulate",
+    "calibrate",
 ]
 
 __version__ = "0.1.0"
@@ -237,3 +238,19 @@ def simulate(scenario, array: Array):
         name = path
     t, m, truth = _gyrofree.simulate(text, array, name)
     return t, m, Kinematics(truth)
+
+
+def calibrate(array: Array, static=(), dynamic=()) -> tuple[Array, dict]:
+    """Calibrates ``array`` from its own records, as ``gyrofree calibrate`` does: ``static``
+    are paths of records at rest in three or more orientations (gains, offsets, sensor turns),
+    ``dynamic`` paths of records with rotation (sensor positions); data CSVs or ISO-MME tests,
+    raw (any gains and offsets of ``array`` are fitted anew). Returns the calibrated array
+    (``array.to_json(path)`` writes it) and the report that ``calibrate --json`` prints as a
+    dict; a standard deviation the records did not determine is ``None``. Raises InputError
+    naming the file."""
+    if isinstance(static, (str, bytes, _os.PathLike)) or isinstance(dynamic, (str, bytes, _os.PathLike)):
+        raise InputError("calibrate: static and dynamic take lists of paths")
+    calibrated, report = _gyrofree._calibrate(
+        array, [_os.fspath(p) for p in static], [_os.fspath(p) for p in dynamic]
+    )
+    return calibrated, _json.loads(report)

@@ -26,7 +26,7 @@ pub struct Readings {
 ///
 /// # Examples
 /// ```
-/// use gyrofree_array::LineMap;
+/// use gyrofree_record::LineMap;
 /// let mut m = LineMap::default();
 /// for (sample, line) in [(0, 2), (1, 3), (2, 5), (3, 6)] {
 ///     m.push(sample, line);

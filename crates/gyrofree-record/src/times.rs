@@ -32,7 +32,7 @@ pub enum TimeError {
 ///
 /// # Examples
 /// ```
-/// use gyrofree_so3::SampleTimes;
+/// use gyrofree_record::SampleTimes;
 /// let t = [0.0, 0.5, 1.0, 1.5];
 /// assert_eq!(SampleTimes::new(&t).unwrap().uniform_step(), Some(0.5));
 /// assert!(SampleTimes::new(&[0.0, 1.0, 0.5]).is_err());
@@ -106,6 +106,27 @@ impl<'a> SampleTimes<'a> {
     pub fn uniform_step(&self) -> Option<f64> {
         self.step
     }
+}
+
+/// A time for messages, as the sample's time reads: rounded to 12 significant digits, then
+/// printed shortest, so that a time computed as `i · dt` prints as `14.35`, not
+/// `14.350000000000001`.
+///
+/// # Examples
+/// ```
+/// use gyrofree_record::describe_time;
+/// assert_eq!(describe_time(14.350000000000001), "14.35");
+/// assert_eq!(describe_time(0.1 + 0.2), "0.3");
+/// assert_eq!(describe_time(-2.5e-5), "-0.000025");
+/// assert_eq!(describe_time(0.0), "0");
+/// ```
+#[must_use]
+pub fn describe_time(t: f64) -> String {
+    if !t.is_finite() || t == 0.0 {
+        return format!("{t}");
+    }
+    let rounded: f64 = format!("{t:.11e}").parse().unwrap_or(t);
+    format!("{rounded}")
 }
 
 #[cfg(test)]

@@ -1,0 +1,272 @@
+//! The architecture's rules, checked (docs/ARCHITECTURE.md): run with
+//! `cargo test --workspace architecture`.
+//!
+//! - no file under a crate's `src/` over [`MAX_LINES`] lines;
+//! - `unsafe` only in the kernel module (`crates/gyrofree-array/src/kernels.rs`);
+//! - every normal or build dependency of a workspace crate on another workspace crate is an
+//!   edge of the crate map in ARCHITECTURE.md (section "Crate map"), read from
+//!   `cargo metadata`. Dev-dependencies may reach up (tests of a low crate use the formats).
+//!
+//! Each checker is a function of a tree, so the tests below also run it on a made-up tree that
+//! breaks the rule, and see it fail.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// The most lines a source file under a crate's `src/` may have.
+const MAX_LINES: usize = 800;
+
+/// The one file where `unsafe` may appear (relative to the workspace root).
+const UNSAFE_HOME: &str = "crates/gyrofree-array/src/kernels.rs";
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Every `.rs` file under `crates/*/src`, relative to `root`.
+fn sources(root: &Path) -> Vec<PathBuf> {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            return;
+        };
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push(p);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    for krate in std::fs::read_dir(root.join("crates")).unwrap().flatten() {
+        walk(&krate.path().join("src"), &mut out);
+    }
+    out.sort();
+    out.into_iter()
+        .map(|p| p.strip_prefix(root).unwrap().to_owned())
+        .collect()
+}
+
+/// Files over the line limit, with their line counts.
+fn long_files(root: &Path) -> Vec<(PathBuf, usize)> {
+    sources(root)
+        .into_iter()
+        .filter_map(|p| {
+            let n = std::fs::read_to_string(root.join(&p))
+                .unwrap()
+                .lines()
+                .count();
+            (n > MAX_LINES).then_some((p, n))
+        })
+        .collect()
+}
+
+/// A line's code: comments and the contents of string and character literals blanked.
+fn code_of(line: &str) -> String {
+    let mut out = String::new();
+    let mut chars = line.chars().peekable();
+    let mut in_str = false;
+    while let Some(c) = chars.next() {
+        if in_str {
+            match c {
+                '\\' => {
+                    chars.next();
+                }
+                '"' => {
+                    in_str = false;
+                    out.push('"');
+                }
+                _ => {}
+            }
+            continue;
+        }
+        match c {
+            '/' if chars.peek() == Some(&'/') => break,
+            '"' => {
+                in_str = true;
+                out.push('"');
+            }
+            _ => out.push(c),
+        }
+    }
+    out
+}
+
+/// `file:line` of each `unsafe` outside [`UNSAFE_HOME`].
+fn stray_unsafe(root: &Path) -> Vec<String> {
+    let mut found = Vec::new();
+    for p in sources(root) {
+        if p == Path::new(UNSAFE_HOME) {
+            continue;
+        }
+        let text = std::fs::read_to_string(root.join(&p)).unwrap();
+        for (i, line) in text.lines().enumerate() {
+            let code = code_of(line);
+            let word = code
+                .split(|c: char| !(c.is_alphanumeric() || c == '_'))
+                .any(|w| w == "unsafe" || w == "unsafe_code");
+            if word {
+                found.push(format!("{}:{}", p.display(), i + 1));
+            }
+        }
+    }
+    found
+}
+
+/// The crate map of ARCHITECTURE.md: the fenced block after the heading "## Crate map", one
+/// line per crate, `crate → dep, dep` (nothing after the arrow: no workspace dependency).
+fn crate_map(architecture: &str) -> BTreeMap<String, BTreeSet<String>> {
+    let section = architecture
+        .split_once("## Crate map")
+        .expect("ARCHITECTURE.md has a section \"## Crate map\"")
+        .1;
+    let block = section
+        .split_once("```text\n")
+        .expect("the crate map is a ```text block")
+        .1
+        .split_once("```")
+        .unwrap()
+        .0;
+    block
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            let (name, deps) = l.split_once('→').unwrap_or_else(|| panic!("no → in {l:?}"));
+            let deps = deps
+                .split(',')
+                .map(|d| d.split_whitespace().next().unwrap_or("").to_owned())
+                .filter(|d| !d.is_empty())
+                .collect();
+            (name.trim().to_owned(), deps)
+        })
+        .collect()
+}
+
+/// Each workspace crate's normal and build dependencies on workspace crates, from
+/// `cargo metadata` (optional ones included: a feature may turn them on).
+fn workspace_edges(root: &Path) -> BTreeMap<String, BTreeSet<String>> {
+    let out = std::process::Command::new(env!("CARGO"))
+        .args([
+            "metadata",
+            "--format-version",
+            "1",
+            "--no-deps",
+            "--offline",
+        ])
+        .current_dir(root)
+        .output()
+        .expect("cargo metadata runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let meta: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let packages = meta["packages"].as_array().unwrap();
+    let names: BTreeSet<String> = packages
+        .iter()
+        .map(|p| p["name"].as_str().unwrap().to_owned())
+        .collect();
+    packages
+        .iter()
+        .map(|p| {
+            let deps = p["dependencies"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter(|d| d["kind"].as_str() != Some("dev"))
+                .map(|d| d["name"].as_str().unwrap().to_owned())
+                .filter(|d| names.contains(d))
+                .collect();
+            (p["name"].as_str().unwrap().to_owned(), deps)
+        })
+        .collect()
+}
+
+/// Edges the map does not allow, and crates it does not list.
+fn forbidden_edges(
+    map: &BTreeMap<String, BTreeSet<String>>,
+    edges: &BTreeMap<String, BTreeSet<String>>,
+) -> Vec<String> {
+    let mut bad = Vec::new();
+    for (krate, deps) in edges {
+        let Some(allowed) = map.get(krate) else {
+            bad.push(format!("{krate} is not in the crate map"));
+            continue;
+        };
+        for d in deps.difference(allowed) {
+            bad.push(format!("{krate} → {d}"));
+        }
+    }
+    bad
+}
+
+mod architecture {
+    use super::*;
+
+    #[test]
+    fn no_source_file_over_the_line_limit() {
+        let long = long_files(&root());
+        assert!(
+            long.is_empty(),
+            "files over {MAX_LINES} lines (split them along their concepts): {long:?}"
+        );
+    }
+
+    #[test]
+    fn unsafe_only_in_the_kernel_module() {
+        let stray = stray_unsafe(&root());
+        assert!(stray.is_empty(), "unsafe outside {UNSAFE_HOME}: {stray:?}");
+    }
+
+    #[test]
+    fn every_crate_edge_is_in_the_map() {
+        let text = std::fs::read_to_string(root().join("docs/ARCHITECTURE.md")).unwrap();
+        let map = crate_map(&text);
+        let edges = workspace_edges(&root());
+        let bad = forbidden_edges(&map, &edges);
+        assert!(
+            bad.is_empty(),
+            "dependencies ARCHITECTURE.md's crate map does not allow: {bad:?}"
+        );
+        // The map lists no crate that does not exist.
+        for k in map.keys() {
+            assert!(
+                edges.contains_key(k),
+                "the crate map lists {k}, which is not a workspace crate"
+            );
+        }
+    }
+
+    /// The checkers fail on a tree that breaks each rule.
+    #[test]
+    fn checkers_catch_a_broken_tree() {
+        let dir = tempfile::tempdir().unwrap();
+        let src = dir.path().join("crates/demo/src");
+        std::fs::create_dir_all(&src).unwrap();
+        std::fs::write(src.join("ok.rs"), "fn f() {}\n".repeat(MAX_LINES)).unwrap();
+        assert!(long_files(dir.path()).is_empty());
+        std::fs::write(src.join("long.rs"), "fn f() {}\n".repeat(MAX_LINES + 1)).unwrap();
+        let long = long_files(dir.path());
+        assert_eq!(
+            long,
+            vec![(PathBuf::from("crates/demo/src/long.rs"), MAX_LINES + 1)]
+        );
+        // unsafe in code is found; in a comment or a string it is not.
+        std::fs::write(
+            src.join("ok.rs"),
+            "// unsafe here is prose\nconst S: &str = \"unsafe\";\n",
+        )
+        .unwrap();
+        assert!(stray_unsafe(dir.path()).is_empty());
+        std::fs::write(src.join("bad.rs"), "fn g() { unsafe { h() } }\n").unwrap();
+        assert_eq!(stray_unsafe(dir.path()), vec!["crates/demo/src/bad.rs:1"]);
+        // An edge the map does not have.
+        let map = crate_map("## Crate map\n```text\na →\nb → a\n```\n");
+        let mut edges = BTreeMap::new();
+        edges.insert("a".to_owned(), BTreeSet::from(["b".to_owned()]));
+        edges.insert("b".to_owned(), BTreeSet::from(["a".to_owned()]));
+        assert_eq!(forbidden_edges(&map, &edges), vec!["a → b"]);
+    }
+}

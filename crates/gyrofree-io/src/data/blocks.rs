@@ -1,0 +1,360 @@
+//! Reading a data CSV in blocks: a reader thread, pieces parsed by two threads in turn.
+
+#[allow(unused_imports)]
+use super::*;
+
+/// [`read_data`] from any reader (`path` is used in messages only).
+///
+/// # Errors
+/// As [`read_data`].
+pub fn read_data_from<R: std::io::Read + Send>(
+    reader: R,
+    path: &Path,
+    geometry: &ArrayGeometry,
+) -> Result<Readings, Error> {
+    read_data_sized(reader, path, geometry, 0)
+}
+
+/// [`read_data_from`] with the total size in bytes when known (0 if not), to reserve the output once.
+pub(super) fn read_data_sized<R: std::io::Read + Send>(
+    reader: R,
+    path: &Path,
+    geometry: &ArrayGeometry,
+    size: usize,
+) -> Result<Readings, Error> {
+    read_data_blocks(reader, path, geometry, size, BLOCK, PARALLEL_BLOCK)
+}
+
+/// The block reader behind [`read_data`], with the block size and the smallest block parsed by
+/// two threads as parameters (tests use tiny blocks to exercise every boundary).
+///
+/// A reader thread reads the file ahead in blocks (straight into reused buffers); each block's
+/// complete lines are parsed by two threads taking pieces of it in turn ([`Rows::parse`]), and
+/// the incomplete last line is carried to the next block.
+pub(super) fn read_data_blocks<R: std::io::Read + Send>(
+    reader: R,
+    path: &Path,
+    geometry: &ArrayGeometry,
+    size: usize,
+    block_size: usize,
+    parallel_from: usize,
+) -> Result<Readings, Error> {
+    // Small files (a season's impact records are ~100 KB) get small buffers: no megabytes
+    // zero-filled per record.
+    let block_size = if size > 0 {
+        block_size.min(size + 1).max(4096.min(block_size))
+    } else {
+        block_size
+    };
+    std::thread::scope(|s| {
+        let blocks = Blocks::spawn(s, reader, block_size);
+        parse_blocks(blocks, path, geometry, size, parallel_from)
+    })
+}
+
+/// Blocks of the file, read ahead by a thread; buffers are returned to it for reuse.
+struct Blocks {
+    rx: std::sync::mpsc::Receiver<std::io::Result<Vec<u8>>>,
+    back: std::sync::mpsc::Sender<Vec<u8>>,
+}
+
+impl Blocks {
+    fn spawn<'s, R: std::io::Read + Send + 's>(
+        s: &'s std::thread::Scope<'s, '_>,
+        mut reader: R,
+        block_size: usize,
+    ) -> Self {
+        let (tx, rx) = std::sync::mpsc::sync_channel(2);
+        let (back, returned) = std::sync::mpsc::channel::<Vec<u8>>();
+        s.spawn(move || {
+            loop {
+                let mut v = returned.try_recv().unwrap_or_default();
+                // A reused buffer is zero-filled only past what it held before.
+                v.resize(block_size, 0);
+                let mut n = 0;
+                let result = loop {
+                    if n == v.len() {
+                        break Ok(());
+                    }
+                    match reader.read(&mut v[n..]) {
+                        Ok(0) => break Ok(()),
+                        Ok(k) => n += k,
+                        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                        Err(e) => break Err(e),
+                    }
+                };
+                v.truncate(n);
+                let last = n < block_size || result.is_err();
+                let sent = match result {
+                    Ok(()) if n > 0 => tx.send(Ok(v)),
+                    Ok(()) => Ok(()),
+                    Err(e) => tx.send(Err(e)),
+                };
+                if last || sent.is_err() {
+                    break;
+                }
+            }
+        });
+        Self { rx, back }
+    }
+
+    /// The next block (`None` at the end of the file).
+    fn next(&self) -> Option<std::io::Result<Vec<u8>>> {
+        self.rx.recv().ok()
+    }
+
+    fn give_back(&self, v: Vec<u8>) {
+        let _ = self.back.send(v);
+    }
+}
+
+/// Blocks smaller than this are parsed by one thread.
+const PARALLEL_BLOCK: usize = 1 << 20;
+
+/// The parsing state across blocks: the rows so far, the next line's number, and each parsing
+/// thread's buffers for the piece it parses (reused from piece to piece).
+struct Rows<'a> {
+    layout: DataLayout<'a>,
+    out: Parsed,
+    next_line: usize,
+    pieces: [Parsed; 2],
+    /// Blocks from this size on are parsed by two threads.
+    parallel_from: usize,
+}
+
+/// The smallest piece of a block a parsing thread takes at a time.
+const MIN_PIECE: usize = 64 << 10;
+/// Pieces a block is cut into (at most).
+const PIECES: usize = 16;
+
+impl Rows<'_> {
+    /// Parses complete lines (`bytes` ends at a line end or the end of the file).
+    ///
+    /// A large block is cut into pieces at line ends; two threads take the pieces in order as
+    /// they are free, parse each into their own buffers (line numbers relative to the piece) and
+    /// take turns appending them to the rows, in order, shifting the line numbers by the lines
+    /// before. While one appends, the other parses: no thread waits for a half that happened to
+    /// be slower, and the first error in the file is the one reported.
+    fn parse(&mut self, bytes: &[u8]) -> Result<(), Error> {
+        if bytes.len() < self.parallel_from {
+            let prev = self.out.t.last().copied().unwrap_or(f64::NEG_INFINITY);
+            self.next_line += self
+                .layout
+                .parse_into(bytes, self.next_line, &mut self.out, prev)?;
+            return Ok(());
+        }
+        let target = (bytes.len() / PIECES).max(MIN_PIECE.min(self.parallel_from));
+        let mut cuts = vec![0];
+        let mut at = 0;
+        while at < bytes.len() {
+            let from = (at + target).min(bytes.len());
+            at = (line_end(bytes, from) + 1).min(bytes.len());
+            cuts.push(at);
+        }
+        let Self {
+            layout,
+            out,
+            next_line,
+            pieces: [first, second],
+            ..
+        } = self;
+        // The rows so far and the next line's number, which the pieces are shifted by.
+        let mut appended = (out, *next_line);
+        let result = crate::ordered::in_order(
+            cuts.len() - 1,
+            &mut appended,
+            [first, second],
+            |i, local: &mut Parsed| {
+                local.clear();
+                layout.parse_into(&bytes[cuts[i]..cuts[i + 1]], 0, local, f64::NEG_INFINITY)
+            },
+            |(out, next_line), parsed, local| {
+                let offset = *next_line;
+                let lines = parsed.map_err(|e| e.shift_line(offset))?;
+                if let (Some(&first), Some(&last)) = (local.t.first(), out.t.last())
+                    && first <= last
+                {
+                    let line = local.rows.line(0).map_or(offset, |l| l + offset);
+                    return Err(layout.not_increasing(line, first, last));
+                }
+                let samples = out.t.len();
+                out.rows.extend_shifted(&local.rows, samples, offset);
+                out.t.extend_from_slice(&local.t);
+                out.values.extend_from_slice(&local.values);
+                *next_line += lines;
+                Ok(())
+            },
+        );
+        *next_line = appended.1;
+        result
+    }
+}
+
+fn parse_blocks(
+    blocks: Blocks,
+    path: &Path,
+    geometry: &ArrayGeometry,
+    size: usize,
+    parallel_from: usize,
+) -> Result<Readings, Error> {
+    let io = |e: std::io::Error| Error::io(path, &e);
+    // Header: the first non-comment, non-blank line (whole lines gathered until there is one).
+    let mut head: Vec<u8> = Vec::new();
+    let mut line_no = 0usize;
+    let mut pos = 0;
+    let mut eof = false;
+    let header: Vec<String>;
+    let header_line;
+    loop {
+        let Some(nl) = head[pos..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map(|i| pos + i)
+            .or(if eof && pos < head.len() {
+                Some(head.len())
+            } else {
+                None
+            })
+        else {
+            if eof {
+                return Err(Error::csv(
+                    path,
+                    line_no.max(1),
+                    None,
+                    "empty file: no header line",
+                ));
+            }
+            if head.len() - pos > MAX_LINE {
+                return Err(Error::csv(
+                    path,
+                    line_no + 1,
+                    None,
+                    "header line longer than 256 MB",
+                ));
+            }
+            match blocks.next() {
+                Some(block) => {
+                    let block = block.map_err(io)?;
+                    if head.is_empty() {
+                        head = block;
+                    } else {
+                        head.extend_from_slice(&block);
+                        blocks.give_back(block);
+                    }
+                }
+                None => eof = true,
+            }
+            continue;
+        };
+        line_no += 1;
+        let mut line = strip_cr(&head[pos..nl]);
+        if line_no == 1 {
+            // A UTF-8 byte-order mark (Excel writes one) is not part of the first column's name.
+            line = line.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(line);
+        }
+        pos = (nl + 1).min(head.len());
+        if !is_skipped(line) {
+            let text = std::str::from_utf8(line)
+                .map_err(|_| Error::csv(path, line_no, None, "header is not valid UTF-8 text"))?;
+            header = text.split(',').map(|s| s.trim().to_owned()).collect();
+            header_line = line_no;
+            break;
+        }
+    }
+    let find = |name: &str| require_column(&header, name, path, header_line);
+    let mut slot = vec![usize::MAX; header.len()];
+    slot[find("t")?] = 0;
+    for (ch, c) in geometry.channels.iter().enumerate() {
+        slot[find(&c.column)?] = 1 + ch;
+    }
+    let last_needed = slot.iter().rposition(|&s| s != usize::MAX).unwrap_or(0);
+    let mut rows = Rows {
+        layout: DataLayout {
+            path,
+            header,
+            slot,
+            last_needed,
+            channels: geometry.len(),
+            scale: geometry.acceleration_scale,
+        },
+        out: Parsed::default(),
+        next_line: line_no + 1,
+        pieces: [Parsed::default(), Parsed::default()],
+        parallel_from,
+    };
+    // The incomplete last line of the bytes seen so far.
+    let mut carry: Vec<u8> = Vec::new();
+    let mut reserved = false;
+    let mut feed = |rows: &mut Rows<'_>, data: &[u8], eof: bool| -> Result<(), Error> {
+        let mut data = data;
+        if !carry.is_empty() {
+            match data.iter().position(|&b| b == b'\n') {
+                Some(i) => {
+                    carry.extend_from_slice(&data[..=i]);
+                    data = &data[i + 1..];
+                    rows.parse(&carry)?;
+                    carry.clear();
+                }
+                None => {
+                    carry.extend_from_slice(data);
+                    if carry.len() > MAX_LINE {
+                        return Err(Error::csv(
+                            path,
+                            rows.next_line,
+                            None,
+                            "line longer than 256 MB",
+                        ));
+                    }
+                    if eof {
+                        rows.parse(&carry)?;
+                        carry.clear();
+                    }
+                    return Ok(());
+                }
+            }
+        }
+        let end = if eof {
+            data.len()
+        } else {
+            data.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1)
+        };
+        carry.extend_from_slice(&data[end..]);
+        rows.parse(&data[..end])?;
+        if !reserved && size > 0 && !eof && end > 0 {
+            // Reserve for the whole file from the first block's density of rows (+5 %).
+            reserved = true;
+            let est = (size as f64 / end as f64 * rows.out.t.len() as f64 * 1.05) as usize;
+            rows.out.t.reserve(est.saturating_sub(rows.out.t.len()));
+            rows.out
+                .values
+                .reserve((est * geometry.len()).saturating_sub(rows.out.values.len()));
+        }
+        Ok(())
+    };
+    if !eof {
+        feed(&mut rows, &head[pos..], false)?;
+        blocks.give_back(head);
+        while let Some(block) = blocks.next() {
+            let block = block.map_err(io)?;
+            feed(&mut rows, &block, false)?;
+            blocks.give_back(block);
+        }
+        feed(&mut rows, &[], true)?;
+    } else {
+        feed(&mut rows, &head[pos..], true)?;
+    }
+    let Parsed {
+        t,
+        mut values,
+        rows: lines,
+    } = rows.out;
+    // The array's per-channel gains and offsets (FORMATS.md), when it has any.
+    geometry.calibrate_readings(&mut values);
+    Ok(Readings {
+        t,
+        values,
+        channels: geometry.len(),
+        source: Some(path.to_owned()),
+        lines,
+    })
+}

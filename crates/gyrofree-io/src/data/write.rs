@@ -1,0 +1,101 @@
+//! Writing data CSVs (what `simulate` writes).
+
+#[allow(unused_imports)]
+use super::*;
+
+/// Writes a data CSV (`t`, then one column per channel in the array's `acceleration_unit`, then
+/// `clipped`: 1 where any channel of the sample saturated) atomically. `values_si` are readings
+/// as used (m/s²); for an array with gains and offsets the file holds them raw,
+/// `gain · reading + offset`, as its sensors would read them.
+///
+/// # Errors
+/// [`Error::NonFinite`] naming the line of the first non-finite time or reading (nothing is
+/// written); [`Error::Io`] naming the file.
+pub fn write_data(
+    path: &Path,
+    geometry: &ArrayGeometry,
+    t: &[f64],
+    values_si: &[f64],
+    clipped: &[bool],
+) -> Result<(), Error> {
+    let mut outputs = Outputs::new();
+    stage_data(&mut outputs, path, geometry, t, values_si, clipped)?;
+    outputs.commit()
+}
+
+/// [`write_data`] into a set of outputs renamed together.
+///
+/// # Errors
+/// As [`write_data`].
+pub fn stage_data(
+    outputs: &mut Outputs,
+    path: &Path,
+    geometry: &ArrayGeometry,
+    t: &[f64],
+    values_si: &[f64],
+    clipped: &[bool],
+) -> Result<(), Error> {
+    let k = geometry.len();
+    let n = t.len();
+    // A calibrated array's file holds what its sensors read raw (gain · reading + offset), so
+    // that read_data gives the readings back.
+    let raw;
+    let values_si = if geometry.is_calibrated() {
+        let mut v = values_si.to_vec();
+        geometry.uncalibrate_readings(&mut v);
+        raw = v;
+        raw.as_slice()
+    } else {
+        values_si
+    };
+    if values_si.len() != n * k || clipped.len() != n * k {
+        return Err(Error::io(
+            path,
+            &std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                format!(
+                    "{} values and {} flags do not make {n} samples of {k} channels",
+                    values_si.len(),
+                    clipped.len()
+                ),
+            ),
+        ));
+    }
+    for (i, &ti) in t.iter().enumerate() {
+        let bad = |quantity| {
+            Err(Error::NonFinite {
+                path: path.to_owned(),
+                line: i + 2,
+                t: ti,
+                quantity,
+            })
+        };
+        if !ti.is_finite() {
+            return bad("t");
+        }
+        if values_si[i * k..(i + 1) * k].iter().any(|v| !v.is_finite()) {
+            return bad("a reading");
+        }
+    }
+    outputs.stage(path, |w| {
+        let mut line = String::from("t");
+        for c in &geometry.channels {
+            line.push(',');
+            line.push_str(&c.column);
+        }
+        line.push_str(",clipped\n");
+        w.write_all(line.as_bytes())?;
+        for (i, &ti) in t.iter().enumerate() {
+            line.clear();
+            push_f64(&mut line, ti);
+            for v in &values_si[i * k..(i + 1) * k] {
+                line.push(',');
+                push_f64(&mut line, v / geometry.acceleration_scale);
+            }
+            let any = clipped[i * k..(i + 1) * k].iter().any(|&c| c);
+            line.push_str(if any { ",1\n" } else { ",0\n" });
+            w.write_all(line.as_bytes())?;
+        }
+        Ok(())
+    })
+}

@@ -1,0 +1,122 @@
+//! ISO-MME (ISO/TS 13499) tests: the exchange format of crash-test data.
+//!
+//! ```text
+//! TEST/  or  TEST.zip
+//!   TEST.mme            "Key :Value" lines (every key kept)
+//!   Channel/            (any case)
+//!     TEST.chn          "Number of channels :N", "Name of channel 001 :<16-char code>[ / text]"
+//!     TEST.001 …        "Key :Value" header lines, then one value per line (NOVALUE = missing)
+//! ```
+//!
+//! A test is given as its `.mme` file, its folder or a `.zip` of it. Text is UTF-8 (a byte-order
+//! mark is skipped) or, when it is not valid UTF-8, Windows-1252 (a superset of ISO-8859-1 in
+//! its printable range); CRLF or LF. Channels are read one at a time ([`Test::read_channel`]):
+//! at most one channel file is in memory. Every error names the file (`TEST.003`, or
+//! `TEST.zip/Channel/TEST.003` inside an archive) and the line or the key.
+
+use crate::error::Error;
+use crate::number::{parse_fast, quote};
+use gyrofree_array::ArrayGeometry;
+use gyrofree_record::Kinematics;
+use gyrofree_record::{LineMap, Readings};
+use gyrofree_so3::Vec3;
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+
+/// Largest `.mme`, `.chn` or channel file read, bytes.
+const MAX_FILE: u64 = 1 << 30;
+
+/// `true` when `path` names an ISO-MME test: a `.mme` or `.zip` file, or a folder holding a
+/// `.mme` file.
+#[must_use]
+pub fn is_test(path: &Path) -> bool {
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("mme" | "zip") => true,
+        _ => path.is_dir(),
+    }
+}
+
+/// `true` when an output path asks for an ISO-MME test (`NAME.mme` or `NAME.zip`).
+#[must_use]
+pub fn is_output(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("mme") || e.eq_ignore_ascii_case("zip"))
+}
+
+/// The `.mme` file of a test given as a folder or as the file itself (`None` otherwise, or
+/// when a folder holds no single `.mme`): what an output must not replace.
+#[must_use]
+pub fn mme_path(path: &Path) -> Option<PathBuf> {
+    if is_mme(path) {
+        return Some(path.to_owned());
+    }
+    let mut found = mme_files(path).ok()?;
+    (found.len() == 1).then(|| found.remove(0))
+}
+
+fn is_mme(p: &Path) -> bool {
+    p.extension().is_some_and(|e| e.eq_ignore_ascii_case("mme"))
+}
+
+/// The `.mme` files in folder `dir`, sorted.
+fn mme_files(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
+    let mut found: Vec<PathBuf> = std::fs::read_dir(dir)?
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| p.is_file() && is_mme(p))
+        .collect();
+    found.sort();
+    Ok(found)
+}
+
+mod keys;
+mod read;
+mod test;
+#[cfg(test)]
+mod tests;
+mod write;
+
+pub use keys::{Dimension, Entry, decode, find, parse_keys, unit};
+pub use read::{read_data, read_series, read_test};
+use test::parse_channel;
+pub use test::{Channel, ChannelEntry, Test, code_matches};
+pub use write::{Meta, OUTPUT_CHANNELS, class_letter, meta, output_files, write_test};
+
+fn mme_err(path: &Path, line: usize, key: Option<&str>, message: impl Into<String>) -> Error {
+    Error::Mme {
+        path: path.to_owned(),
+        line,
+        key: key.map(str::to_owned),
+        message: message.into(),
+    }
+}
+
+fn format_err(path: &Path, message: impl Into<String>) -> Error {
+    Error::Io {
+        path: path.to_owned(),
+        kind: std::io::ErrorKind::InvalidData,
+        message: message.into(),
+    }
+}
+
+fn read_capped(mut r: impl Read, path: &Path) -> Result<Vec<u8>, Error> {
+    let mut buf = Vec::new();
+    (&mut r)
+        .take(MAX_FILE + 1)
+        .read_to_end(&mut buf)
+        .map_err(|e| Error::io(path, &e))?;
+    if buf.len() as u64 > MAX_FILE {
+        return Err(format_err(
+            path,
+            format!("larger than {} MB", MAX_FILE >> 20),
+        ));
+    }
+    Ok(buf)
+}
+
+fn lower(s: &str) -> String {
+    s.to_ascii_lowercase()
+}

@@ -1,0 +1,558 @@
+//! An ISO-MME test opened as a folder, a `.mme` file or a `.zip`: its keys, its channel list, and
+//! its channels read one at a time.
+
+use super::*;
+
+/// A channel as the `.chn` file lists it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ChannelEntry {
+    /// Its number (`001` → 1).
+    pub number: usize,
+    /// The 16-character channel code.
+    pub code: String,
+    /// The text after ` / `, if any.
+    pub text: String,
+}
+
+/// One channel read in full.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Channel {
+    /// The channel code (from the channel file's header, else the `.chn`).
+    pub code: String,
+    /// The header's `Key :Value` lines.
+    pub header: Vec<Entry>,
+    /// Unit text as written.
+    pub unit: String,
+    /// Time of the first sample, s.
+    pub t0: f64,
+    /// Sampling interval, s.
+    pub dt: f64,
+    /// The values as written, in the channel's unit (NaN for NOVALUE).
+    pub values: Vec<f64>,
+    /// The line of the first NOVALUE, if any.
+    pub missing: Option<usize>,
+    /// The file, for messages.
+    pub file: PathBuf,
+    /// The line of the first value.
+    pub first_line: usize,
+    /// The channel code of the times when they are explicit (`Reference channel`).
+    pub reference: Option<String>,
+}
+
+enum Store {
+    Dir(PathBuf),
+    Zip {
+        archive: Box<zip::ZipArchive<std::fs::File>>,
+        path: PathBuf,
+        /// Entry names in the channel folder.
+        names: Vec<String>,
+        dir: String,
+    },
+}
+
+/// An opened ISO-MME test: its `.mme` keys and its channel list; channels are read on demand.
+pub struct Test {
+    /// The test's name (the `.mme` file's stem).
+    pub name: String,
+    /// The path given.
+    pub source: PathBuf,
+    /// The `.mme` file's `Key :Value` lines.
+    pub keys: Vec<Entry>,
+    /// The channels of the `.chn` file.
+    pub channels: Vec<ChannelEntry>,
+    store: Store,
+    /// The channel files present (names).
+    files: Vec<String>,
+}
+
+impl std::fmt::Debug for Test {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Test")
+            .field("name", &self.name)
+            .field("source", &self.source)
+            .field("channels", &self.channels)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Test {
+    /// Opens the test at `path`: its `.mme` file, its folder, or a `.zip` of it.
+    ///
+    /// # Errors
+    /// [`Error::Io`] naming the path when no (or more than one) `.mme` file, no channel folder
+    /// or no `.chn` file is found, or a file cannot be read; [`Error::Csv`] naming the `.chn`
+    /// file and line for a malformed channel list.
+    pub fn open(path: &Path) -> Result<Self, Error> {
+        let ext = path.extension().map(|e| lower(&e.to_string_lossy()));
+        if ext.as_deref() == Some("zip") {
+            return Self::open_zip(path);
+        }
+        let mme = if ext.as_deref() == Some("mme") {
+            path.to_owned()
+        } else {
+            let mut found = mme_files(path).map_err(|e| Error::io(path, &e))?;
+            match found.len() {
+                1 => found.remove(0),
+                0 => {
+                    return Err(format_err(
+                        path,
+                        "no .mme file in this folder: not an ISO-MME test",
+                    ));
+                }
+                _ => {
+                    return Err(format_err(
+                        path,
+                        format!(
+                            "{} .mme files in this folder: give one of them",
+                            found.len()
+                        ),
+                    ));
+                }
+            }
+        };
+        let file = std::fs::File::open(&mme).map_err(|e| Error::io(&mme, &e))?;
+        let keys = parse_keys(&decode(&read_capped(file, &mme)?), false).0;
+        let dir = mme.parent().unwrap_or(Path::new("."));
+        let dir = if dir.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            dir
+        };
+        let name = mme
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let chan_dir = std::fs::read_dir(dir)
+            .map_err(|e| Error::io(dir, &e))?
+            .filter_map(Result::ok)
+            .map(|e| e.path())
+            .find(|p| {
+                p.is_dir()
+                    && p.file_name()
+                        .is_some_and(|n| lower(&n.to_string_lossy()) == "channel")
+            })
+            .ok_or_else(|| format_err(&mme, "no Channel folder beside the .mme file"))?;
+        let mut files: Vec<String> = std::fs::read_dir(&chan_dir)
+            .map_err(|e| Error::io(&chan_dir, &e))?
+            .filter_map(Result::ok)
+            .filter(|e| e.path().is_file())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        files.sort();
+        let mut test = Self {
+            name,
+            source: path.to_owned(),
+            keys,
+            channels: Vec::new(),
+            store: Store::Dir(chan_dir),
+            files,
+        };
+        test.read_chn()?;
+        Ok(test)
+    }
+
+    fn open_zip(path: &Path) -> Result<Self, Error> {
+        let file = std::fs::File::open(path).map_err(|e| Error::io(path, &e))?;
+        let mut archive = zip::ZipArchive::new(file)
+            .map_err(|e| format_err(path, format!("not a readable zip archive: {e}")))?;
+        let names: Vec<String> = archive
+            .file_names()
+            .filter_map(Result::ok)
+            .map(|n| n.into_owned())
+            .collect();
+        let mut mmes: Vec<&String> = names
+            .iter()
+            .filter(|n| lower(n).ends_with(".mme") && !n.ends_with('/'))
+            .collect();
+        mmes.sort();
+        let mme = match mmes.len() {
+            1 => mmes[0].clone(),
+            0 => {
+                return Err(format_err(
+                    path,
+                    "no .mme file in the archive: not an ISO-MME test",
+                ));
+            }
+            n => return Err(format_err(path, format!("{n} .mme files in the archive"))),
+        };
+        let prefix = mme
+            .rsplit_once('/')
+            .map_or(String::new(), |(p, _)| format!("{p}/"));
+        let name = mme
+            .rsplit('/')
+            .next()
+            .unwrap_or(&mme)
+            .rsplit_once('.')
+            .map_or(mme.clone(), |(s, _)| s.to_owned());
+        let shown = path.join(&mme);
+        let keys = {
+            let f = archive
+                .by_name(&mme)
+                .map_err(|e| format_err(&shown, e.to_string()))?;
+            parse_keys(&decode(&read_capped(f, &shown)?), false).0
+        };
+        let dir = names
+            .iter()
+            .filter_map(|n| n.strip_prefix(&prefix))
+            .filter_map(|rest| rest.split_once('/').map(|(d, _)| d))
+            .find(|d| lower(d) == "channel")
+            .map(|d| format!("{prefix}{d}/"))
+            .ok_or_else(|| {
+                format_err(
+                    path,
+                    "no Channel folder in the archive beside the .mme file",
+                )
+            })?;
+        let files: Vec<String> = names
+            .iter()
+            .filter_map(|n| n.strip_prefix(&dir))
+            .filter(|rest| !rest.is_empty() && !rest.contains('/'))
+            .map(str::to_owned)
+            .collect();
+        let mut test = Self {
+            name,
+            source: path.to_owned(),
+            keys,
+            channels: Vec::new(),
+            store: Store::Zip {
+                archive: Box::new(archive),
+                path: path.to_owned(),
+                names,
+                dir,
+            },
+            files,
+        };
+        test.read_chn()?;
+        Ok(test)
+    }
+
+    /// The path shown in messages for the channel-folder file `name`.
+    fn shown(&self, name: &str) -> PathBuf {
+        match &self.store {
+            Store::Dir(d) => d.join(name),
+            Store::Zip { path, dir, .. } => path.join(dir).join(name),
+        }
+    }
+
+    /// The bytes of the channel-folder file `name`.
+    fn read_file(&mut self, name: &str) -> Result<Vec<u8>, Error> {
+        let shown = self.shown(name);
+        match &mut self.store {
+            Store::Dir(d) => {
+                let p = d.join(name);
+                let f = std::fs::File::open(&p).map_err(|e| Error::io(&p, &e))?;
+                read_capped(f, &p)
+            }
+            Store::Zip {
+                archive,
+                dir,
+                names,
+                ..
+            } => {
+                let full = format!("{dir}{name}");
+                if !names.contains(&full) {
+                    return Err(format_err(&shown, "missing from the archive"));
+                }
+                let f = archive
+                    .by_name(&full)
+                    .map_err(|e| format_err(&shown, e.to_string()))?;
+                read_capped(f, &shown)
+            }
+        }
+    }
+
+    fn read_chn(&mut self) -> Result<(), Error> {
+        let stem = lower(&self.name);
+        let chn = self
+            .files
+            .iter()
+            .filter(|f| lower(f).ends_with(".chn"))
+            .min_by_key(|f| lower(f) != format!("{stem}.chn"))
+            .cloned()
+            .ok_or_else(|| format_err(&self.shown(""), "no .chn file in the Channel folder"))?;
+        let shown = self.shown(&chn);
+        let text = decode(&self.read_file(&chn)?);
+        let (entries, _) = parse_keys(&text, false);
+        let mut channels = Vec::new();
+        for e in &entries {
+            let k = lower(&e.key);
+            if let Some(num) = k.strip_prefix("name of channel") {
+                let number: usize = num.trim().parse().map_err(|_| {
+                    mme_err(
+                        &shown,
+                        e.line,
+                        None,
+                        format!("cannot read the channel number in {}", quote(&e.key)),
+                    )
+                })?;
+                let (code, text) = e
+                    .value
+                    .split_once('/')
+                    .map_or((e.value.trim(), ""), |(c, t)| (c.trim(), t.trim()));
+                channels.push(ChannelEntry {
+                    number,
+                    code: code.to_owned(),
+                    text: text.to_owned(),
+                });
+            }
+        }
+        if let Some(n) = find(&entries, "Number of channels") {
+            let want: usize = n.value.parse().map_err(|_| {
+                mme_err(
+                    &shown,
+                    n.line,
+                    None,
+                    format!("Number of channels: cannot read {}", quote(&n.value)),
+                )
+            })?;
+            if want != channels.len() {
+                return Err(mme_err(
+                    &shown,
+                    n.line,
+                    None,
+                    format!(
+                        "Number of channels is {want}, but {} channels are named",
+                        channels.len()
+                    ),
+                ));
+            }
+        }
+        self.channels = channels;
+        Ok(())
+    }
+
+    /// The file name of channel number `number` (`TEST.003`), found ignoring case.
+    fn channel_file(&self, number: usize) -> Option<String> {
+        let want = format!("{}.{number:03}", lower(&self.name));
+        self.files
+            .iter()
+            .find(|f| lower(f) == want)
+            .or_else(|| {
+                let ext = format!(".{number:03}");
+                self.files.iter().find(|f| lower(f).ends_with(&ext))
+            })
+            .cloned()
+    }
+
+    /// Reads channel `index` of [`Test::channels`] whole.
+    ///
+    /// # Errors
+    /// [`Error::Io`] for a missing or unreadable file; [`Error::Csv`] naming the channel file
+    /// and line for a value that is not a number, a missing or malformed header key (`Time of
+    /// first sample`, `Sampling interval`, `Number of samples`), or a sample count that differs
+    /// from the header's.
+    pub fn read_channel(&mut self, index: usize) -> Result<Channel, Error> {
+        let (file, code, bytes) = self.channel_bytes(index)?;
+        parse_channel(file, &code, &bytes)
+    }
+
+    /// The file (as shown in messages), the `.chn` code and the bytes of channel `index`.
+    pub(super) fn channel_bytes(
+        &mut self,
+        index: usize,
+    ) -> Result<(PathBuf, String, Vec<u8>), Error> {
+        let entry = self.channels[index].clone();
+        let name = self.channel_file(entry.number).ok_or_else(|| {
+            format_err(
+                &self.shown(&format!("{}.{:03}", self.name, entry.number)),
+                format!(
+                    "channel {:03} ({}) is listed in the .chn file but its file is missing",
+                    entry.number, entry.code
+                ),
+            )
+        })?;
+        let file = self.shown(&name);
+        let bytes = self.read_file(&name)?;
+        Ok((file, entry.code, bytes))
+    }
+
+    /// The index in [`Test::channels`] of the one channel matching `pattern` (a 16-character
+    /// code, `?` matching any character; case ignored).
+    ///
+    /// # Errors
+    /// A message saying that no channel, or which several, match.
+    pub fn find_channel(&self, pattern: &str) -> Result<usize, String> {
+        let matching: Vec<usize> = (0..self.channels.len())
+            .filter(|&i| code_matches(pattern, &self.channels[i].code))
+            .collect();
+        match matching.as_slice() {
+            [i] => Ok(*i),
+            [] => Err(format!("no channel of the test matches {}", quote(pattern))),
+            many => Err(format!(
+                "{} channels match {}: {}",
+                many.len(),
+                quote(pattern),
+                many.iter()
+                    .map(|&i| self.channels[i].code.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )),
+        }
+    }
+}
+
+/// Parses a channel file: the header's `Key :Value` lines up to the first line without `:`,
+/// then one value per line (bytes parsed directly: values are ASCII).
+pub(super) fn parse_channel(file: PathBuf, chn_code: &str, bytes: &[u8]) -> Result<Channel, Error> {
+    // The header: lines up to the first non-blank line without ':'.
+    let mut header_end = bytes.len();
+    let mut data_line = None;
+    let mut pos = 0;
+    let mut line_no = 0;
+    while pos < bytes.len() {
+        let end = bytes[pos..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(bytes.len(), |e| pos + e);
+        line_no += 1;
+        let line = &bytes[pos..end];
+        let blank = line.iter().all(u8::is_ascii_whitespace);
+        if !blank && !line.contains(&b':') {
+            header_end = pos;
+            data_line = Some(line_no);
+            break;
+        }
+        pos = end + 1;
+    }
+    let header_text = decode(&bytes[..header_end.min(bytes.len())]);
+    let (header, _) = parse_keys(&header_text, false);
+    let key = |k: &str| find(&header, k);
+    let number = |k: &str| -> Result<Option<f64>, Error> {
+        key(k)
+            .filter(|e| !e.value.eq_ignore_ascii_case("novalue"))
+            .map(|e| {
+                e.value
+                    .trim_start_matches(':')
+                    .trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| {
+                        mme_err(
+                            &file,
+                            e.line,
+                            Some(k),
+                            format!("cannot read {} as a number", quote(&e.value)),
+                        )
+                    })
+            })
+            .transpose()
+    };
+    let code = key("Channel code").map_or(chn_code.to_owned(), |e| e.value.clone());
+    let unit = key("Unit").map_or(String::new(), |e| e.value.clone());
+    let reference = key("Reference channel")
+        .map(|e| e.value.clone())
+        .filter(|v| {
+            !v.eq_ignore_ascii_case("implicit")
+                && !v.is_empty()
+                && !v.eq_ignore_ascii_case("novalue")
+        });
+    let t0 = number("Time of first sample")?;
+    let dt = number("Sampling interval")?;
+    let (t0, dt) = match (t0, dt, &reference) {
+        (Some(t0), Some(dt), _) if dt > 0.0 => (t0, dt),
+        (_, Some(dt), None) if dt <= 0.0 => {
+            let e = key("Sampling interval").map_or(0, |e| e.line);
+            return Err(mme_err(
+                &file,
+                e,
+                Some("Sampling interval"),
+                format!("{dt} is not positive"),
+            ));
+        }
+        (_, _, Some(_)) => (f64::NAN, f64::NAN),
+        _ => {
+            let missing = if t0.is_none() {
+                "Time of first sample"
+            } else {
+                "Sampling interval"
+            };
+            return Err(mme_err(
+                &file,
+                1,
+                Some(missing),
+                "missing key (needed for implicit times)",
+            ));
+        }
+    };
+    let expected = key("Number of samples")
+        .map(|n| {
+            n.value.trim().parse::<usize>().map_err(|_| {
+                mme_err(
+                    &file,
+                    n.line,
+                    Some("Number of samples"),
+                    format!("cannot read {}", quote(&n.value)),
+                )
+            })
+        })
+        .transpose()?;
+    let first_line = data_line.unwrap_or(line_no + 1);
+    let mut values = Vec::with_capacity(expected.unwrap_or(0).min(1 << 28));
+    let mut missing = None;
+    if data_line.is_some() {
+        for (line, raw) in (first_line..).zip(bytes[header_end..].split(|&b| b == b'\n')) {
+            let v = raw.trim_ascii();
+            if !v.is_empty() {
+                if let Some(x) = parse_fast(v) {
+                    values.push(x);
+                } else if v.eq_ignore_ascii_case(b"novalue") {
+                    missing.get_or_insert(line);
+                    values.push(f64::NAN);
+                } else {
+                    let x = std::str::from_utf8(v)
+                        .ok()
+                        .and_then(|s| s.parse::<f64>().ok())
+                        .filter(|x| x.is_finite())
+                        .ok_or_else(|| {
+                            mme_err(
+                                &file,
+                                line,
+                                None,
+                                format!(
+                                    "cannot read {} as a number",
+                                    quote(&String::from_utf8_lossy(v))
+                                ),
+                            )
+                        })?;
+                    values.push(x);
+                }
+            }
+        }
+    }
+    if let (Some(want), Some(n)) = (expected, key("Number of samples"))
+        && want != values.len()
+    {
+        return Err(mme_err(
+            &file,
+            n.line,
+            Some("Number of samples"),
+            format!(
+                "the header says {want} samples, the file has {}",
+                values.len()
+            ),
+        ));
+    }
+    Ok(Channel {
+        code,
+        header,
+        unit,
+        t0,
+        dt,
+        values,
+        missing,
+        file,
+        first_line,
+        reference,
+    })
+}
+
+/// `true` when `code` matches `pattern` (`?` any character, case ignored, same length).
+#[must_use]
+pub fn code_matches(pattern: &str, code: &str) -> bool {
+    let (p, c): (Vec<char>, Vec<char>) = (pattern.chars().collect(), code.chars().collect());
+    p.len() == c.len()
+        && p.iter()
+            .zip(&c)
+            .all(|(a, b)| *a == '?' || a.eq_ignore_ascii_case(b))
+}

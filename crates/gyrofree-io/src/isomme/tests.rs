@@ -1,0 +1,94 @@
+//! Unit tests of the ISO-MME reader and writer.
+
+use super::read::{si_values, times};
+use super::*;
+
+#[test]
+fn units_as_tools_write_them() {
+    for u in [
+        "m/s**2", "m/s^2", "m/s2", "m / s2", "M/S**2", "m/sec^2", "m/s²",
+    ] {
+        assert_eq!(unit(u), Some((Dimension::Acceleration, 1.0)), "{u}");
+    }
+    for u in ["g", "g0", "gn", "G"] {
+        assert_eq!(unit(u), Some((Dimension::Acceleration, 9.80665)), "{u}");
+    }
+    assert_eq!(unit("rad/s"), Some((Dimension::AngularVelocity, 1.0)));
+    let deg = std::f64::consts::PI / 180.0;
+    assert_eq!(unit("deg/s"), Some((Dimension::AngularVelocity, deg)));
+    assert_eq!(unit("°/s"), Some((Dimension::AngularVelocity, deg)));
+    for u in ["rad/s**2", "rad/s^2", "rad / s2"] {
+        assert_eq!(unit(u), Some((Dimension::AngularAcceleration, 1.0)), "{u}");
+    }
+    assert_eq!(
+        unit("deg/s**2"),
+        Some((Dimension::AngularAcceleration, deg))
+    );
+    assert_eq!(unit("N"), None);
+    assert_eq!(unit(""), None);
+}
+
+#[test]
+fn keys_and_data_lines() {
+    let text = "Channel code   :11HEAD0000H3ACXA\r\nUnit :m/s**2\r\n\r\nComment : a : b\r\n0.5\r\nNOVALUE\r\n";
+    let (keys, data) = parse_keys(text, true);
+    assert_eq!(keys.len(), 3);
+    assert_eq!(keys[0].value, "11HEAD0000H3ACXA");
+    assert_eq!(keys[2].key, "Comment");
+    assert_eq!(keys[2].value, "a : b");
+    assert_eq!(keys[2].line, 4);
+    assert_eq!(data, Some(5));
+    assert_eq!(find(&keys, "channel   CODE").unwrap().line, 1);
+}
+
+#[test]
+fn windows_1252_and_bom() {
+    assert_eq!(decode(b"Lab :Pr\xfcfstand"), "Lab :Prüfstand");
+    assert_eq!(decode(b"\xEF\xBB\xBFLab :x"), "Lab :x");
+    assert_eq!(decode("Lab :Süd".as_bytes()), "Lab :Süd");
+    // 0x80 is the euro sign in Windows-1252 (undefined in ISO-8859-1).
+    assert_eq!(decode(b"Cost :\x80"), "Cost :€");
+}
+
+#[test]
+fn wildcards_match_one_code() {
+    assert!(code_matches("??HEAD0000??AVX?", "11HEAD0000H3AVXA"));
+    assert!(code_matches("11head0000h3avxa", "11HEAD0000H3AVXA"));
+    assert!(!code_matches("??HEAD0000??AVX", "11HEAD0000H3AVXA"));
+    assert!(!code_matches("??HEAD0000??AVY?", "11HEAD0000H3AVXA"));
+    assert_eq!(class_letter(Some(180)), 'C');
+    assert_eq!(class_letter(None), '0');
+}
+
+#[test]
+fn explicit_times_from_the_reference_channel() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::create_dir_all(d.join("channel")).unwrap();
+    std::fs::write(d.join("T.mme"), "Test number :T\n").unwrap();
+    std::fs::write(
+        d.join("channel/T.chn"),
+        "Number of channels :2\nName of channel 001 :11HEAD0000H3ACXA / x\nName of channel 002 :11TIME0000000000 / time\n",
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("channel/t.001"),
+        "Channel code :11HEAD0000H3ACXA\r\nUnit :g\r\nReference channel :11TIME0000000000\r\nNumber of samples :3\r\n1\r\n2\r\n-3.5\r\n",
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("channel/T.002"),
+        "Channel code :11TIME0000000000\nUnit :ms\nTime of first sample :0\nSampling interval :1\n0\n0.5\n2\n",
+    )
+    .unwrap();
+    let mut test = Test::open(d).unwrap();
+    assert_eq!(test.channels.len(), 2);
+    let ch = test.read_channel(0).unwrap();
+    assert_eq!(ch.reference.as_deref(), Some("11TIME0000000000"));
+    let t = times(&mut test, &ch, 3).unwrap();
+    assert_eq!(t, vec![0.0, 0.5e-3, 2e-3]);
+    assert_eq!(
+        si_values(&ch, Dimension::Acceleration).unwrap()[2],
+        -3.5 * 9.80665
+    );
+}

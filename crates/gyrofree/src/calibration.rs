@@ -1,0 +1,247 @@
+//! An array calibrated from its own records (THEORY §8b): the workflow of `gyrofree calibrate`
+//! and of Python's `gf.calibrate`, as one library call.
+//!
+//! Rest records (the body still in three or more orientations) give the gains, offsets and
+//! sensor turns; records with rotation then give the sensor positions, each record's ω taken
+//! from the fused method with the rest-calibrated geometry (its sign orients the dynamic stage's
+//! square roots). The records are raw: read them with [`raw_geometry`] of the nominal array.
+
+use crate::{Error, Options, Pipeline};
+use gyrofree_array::ArrayGeometry;
+use gyrofree_array::calibrate::{
+    Calibration, CalibrationError, DynamicOptions, RestOptions, calibrate_positions, calibrate_rest,
+};
+use gyrofree_record::Readings;
+use serde::Serialize;
+
+/// The nominal geometry without its gains and offsets: what raw records are read with.
+#[must_use]
+pub fn raw_geometry(nominal: &ArrayGeometry) -> ArrayGeometry {
+    nominal.without_gains_and_offsets()
+}
+
+/// An array calibrated from its records, with what the records determined.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArrayCalibration {
+    /// The calibrated array: the nominal one's name, units, reference point and frame, with the
+    /// fitted gains, offsets, axes and positions; validated.
+    pub geometry: ArrayGeometry,
+    /// The fit: estimates with standard deviations, rest poses, what was left nominal.
+    pub calibration: Calibration,
+    /// The report (`calibrate --json`, Python's dict).
+    pub report: CalibrationReport,
+}
+
+/// What `calibrate --json` prints. A standard deviation the records did not determine (a
+/// quantity left nominal) is `None` (JSON `null`), never NaN or a zero.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CalibrationReport {
+    /// Per channel, in the array's order.
+    pub channels: Vec<ChannelReport>,
+    /// Per sensor.
+    pub sensors: Vec<SensorReport>,
+    /// Rest poses found in the rest records.
+    pub rest_poses: usize,
+    /// Root-mean-square of the rest residuals over their noise with the nominal array.
+    pub rest_rms_before: Option<f64>,
+    /// The same with the calibrated array.
+    pub rest_rms_after: Option<f64>,
+    /// What the records could not determine (left nominal), one sentence each.
+    pub undetermined: Vec<String>,
+    /// Each record's rigid-consistency figure before and after.
+    pub records: Vec<RecordReport>,
+}
+
+/// One channel's gain and offset (m/s²).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[allow(missing_docs)]
+pub struct ChannelReport {
+    pub column: String,
+    pub gain: f64,
+    pub gain_std: Option<f64>,
+    pub offset: f64,
+    pub offset_std: Option<f64>,
+}
+
+/// One sensor's turn (degrees, rotation vector) and position shift (mm; `None` when the records
+/// did not determine it).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[allow(missing_docs)]
+pub struct SensorReport {
+    pub name: String,
+    pub turn_deg: [f64; 3],
+    pub turn_std_deg: [Option<f64>; 3],
+    pub shift_mm: Option<[f64; 3]>,
+    pub shift_std_mm: Option<[Option<f64>; 3]>,
+}
+
+/// One record's figure (the rigid-consistency figure of `reconstruct`) with the nominal and the
+/// calibrated array.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RecordReport {
+    /// The record's file (empty for a record made in memory).
+    pub file: String,
+    /// `"static"` or `"dynamic"`.
+    pub kind: &'static str,
+    /// The figure with the nominal array.
+    pub figure_before: Option<f64>,
+    /// The figure with the calibrated array.
+    pub figure_after: Option<f64>,
+}
+
+fn known(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+/// Calibrates `nominal` from raw rest records `statics` and records with rotation `dynamics`
+/// (read with [`raw_geometry`]). With no rest record the gains, offsets and turns stay
+/// nominal (and are said to be undetermined); with no dynamic record, the positions.
+///
+/// # Errors
+/// [`Error::Calibration`] when there is no record or the records cannot give a calibration
+/// (naming the record's file where one is at fault); [`Error::Array`] when the fit does not
+/// give a valid array; the pipeline's errors for a dynamic record it cannot reconstruct.
+pub fn calibrate_array(
+    nominal: &ArrayGeometry,
+    statics: &[Readings],
+    dynamics: &[Readings],
+) -> Result<ArrayCalibration, Error> {
+    if statics.is_empty() && dynamics.is_empty() {
+        return Err(Error::Calibration {
+            path: None,
+            message: "no records: rest poses in 3 or more orientations fix the gains, offsets and sensor turns; records with rotation fix the sensor positions".into(),
+        });
+    }
+    let raw = raw_geometry(nominal);
+    let rest = if statics.is_empty() {
+        Calibration::nominal(&raw)
+    } else {
+        calibrate_rest(
+            &raw,
+            &statics.iter().collect::<Vec<_>>(),
+            &RestOptions::default(),
+        )
+        .map_err(|e| naming(&e, statics, "rest"))?
+    };
+    let cal = if dynamics.is_empty() {
+        rest
+    } else {
+        let omega: Vec<Vec<gyrofree_so3::Vec3>> = dynamics
+            .iter()
+            .map(|r| {
+                let mut r = r.clone();
+                rest.geometry.calibrate_readings(&mut r.values);
+                let source = r.source.clone();
+                Pipeline::new(&rest.geometry, Options::default())
+                    .and_then(|mut p| p.run(r))
+                    .map(|out| out.kinematics.omega)
+                    .map_err(|e| e.in_file(source.as_deref()))
+            })
+            .collect::<Result<_, _>>()?;
+        calibrate_positions(
+            &rest,
+            &dynamics.iter().collect::<Vec<_>>(),
+            &omega.iter().map(Vec::as_slice).collect::<Vec<_>>(),
+            &DynamicOptions::default(),
+        )
+        .map_err(|e| naming(&e, dynamics, "dynamic"))?
+    };
+    // The calibrated file: the nominal one's name, units, reference point and frame kept; never
+    // an array the readers would refuse (a fit gone non-finite, say).
+    let mut spec = cal.geometry.to_spec();
+    spec.name.clone_from(&nominal.name);
+    let geometry = ArrayGeometry::from_spec(&spec).map_err(Error::array)?;
+    let figures = statics
+        .iter()
+        .map(|r| (r, "static"))
+        .chain(dynamics.iter().map(|r| (r, "dynamic")))
+        .map(|(r, kind)| RecordReport {
+            file: r
+                .source
+                .as_ref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_default(),
+            kind,
+            figure_before: figure(&raw, r),
+            figure_after: figure(&cal.geometry, r),
+        })
+        .collect();
+    let report = report(&cal, figures);
+    Ok(ArrayCalibration {
+        geometry,
+        calibration: cal,
+        report,
+    })
+}
+
+/// The rigid-consistency figure of a raw record read with `geometry`.
+fn figure(geometry: &ArrayGeometry, raw: &Readings) -> Option<f64> {
+    let mut r = raw.clone();
+    geometry.calibrate_readings(&mut r.values);
+    let out = Pipeline::new(geometry, Options::default())
+        .ok()?
+        .run(r)
+        .ok()?;
+    known(out.diagnostics.figure())
+}
+
+/// A calibration error naming the record at fault, or the records of the stage.
+fn naming(e: &CalibrationError, records: &[Readings], stage: &str) -> Error {
+    let name = |i: usize| records.get(i).and_then(|r| r.source.clone());
+    match e {
+        CalibrationError::Channels { record, .. }
+        | CalibrationError::NoRest { record, .. }
+        | CalibrationError::TooShort { record, .. }
+        | CalibrationError::OmegaLength { record, .. } => {
+            let text = e.to_string();
+            let rest = text.split_once(": ").map_or(text.as_str(), |(_, r)| r);
+            Error::Calibration {
+                path: name(*record),
+                message: rest.to_owned(),
+            }
+        }
+        _ => {
+            let files: Vec<String> = records
+                .iter()
+                .filter_map(|r| r.source.as_ref().map(|p| p.display().to_string()))
+                .collect();
+            Error::Calibration {
+                path: None,
+                message: format!("the {stage} records ({}): {e}", files.join(", ")),
+            }
+        }
+    }
+}
+
+fn report(cal: &Calibration, records: Vec<RecordReport>) -> CalibrationReport {
+    let deg = 180.0 / std::f64::consts::PI;
+    CalibrationReport {
+        channels: cal
+            .channels
+            .iter()
+            .map(|c| ChannelReport {
+                column: c.column.clone(),
+                gain: c.gain.value,
+                gain_std: known(c.gain.std),
+                offset: c.offset.value,
+                offset_std: known(c.offset.std),
+            })
+            .collect(),
+        sensors: cal
+            .sensors
+            .iter()
+            .map(|s| SensorReport {
+                name: s.name.clone(),
+                turn_deg: s.rotation.map(|e| e.value * deg),
+                turn_std_deg: s.rotation.map(|e| known(e.std * deg)),
+                shift_mm: s.shift.map(|v| v.map(|e| e.value * 1e3)),
+                shift_std_mm: s.shift.map(|v| v.map(|e| known(e.std * 1e3))),
+            })
+            .collect(),
+        rest_poses: cal.poses.len(),
+        rest_rms_before: known(cal.rest_rms.0),
+        rest_rms_after: known(cal.rest_rms.1),
+        undetermined: cal.undetermined.clone(),
+        records,
+    }
+}

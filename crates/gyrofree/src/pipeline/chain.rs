@@ -1,0 +1,394 @@
+//! The reconstruction chain of one record, stage by stage:
+//!
+//! 1. [`Plan`]: what the method and the array need kept (sym P for all samples or only at the
+//!    examined ones, the fused method streaming or not);
+//! 2. `examine`: the diagnostics' inputs from the raw readings (noise per channel, the
+//!    redundant-channel residual, sym P at the examined samples);
+//! 3. `project`: the readings through the projected kernel once (sym P, α and the specific
+//!    force at the reference point), the fused method's first pass fed on the way, overflows
+//!    refused at their first sample; the readings are released after it;
+//! 4. `estimate`: ω and the orientation by the chosen method;
+//! 5. `complete`: a partial array's specific force completed from hat(ω)²;
+//! 6. the diagnostics and the quality column, then the final finiteness check.
+
+use super::{Method, Options, Pipeline, Reconstruction, check_finite, overflows, overflows3};
+use crate::Error;
+use crate::diagnostics::{self, DIAGNOSTIC_SAMPLES, NOISE_SAMPLES, channel_noise, diagnose};
+use gyrofree_array::SampleProjector;
+use gyrofree_omega::fused::{
+    FusedFit, FusedOptions, FusedRecorder, FusedSeries, FusedWorkspace, fused_partial,
+};
+use gyrofree_omega::integrate::cumulative_into;
+use gyrofree_omega::orientation::OrientationIntegrator;
+use gyrofree_omega::sqrt::sqrt_record_into;
+use gyrofree_record::{Kinematics, LineMap};
+use gyrofree_so3::{Sym3, Vec3};
+use std::borrow::Cow;
+
+/// What one record's run keeps, decided from the method and the array before any pass.
+#[derive(Debug, Clone, Copy)]
+struct Plan {
+    /// A partial array (sym P not fully observed: completed from hat(ω)²).
+    partial: bool,
+    /// The sym-P components the array observes.
+    observed: [bool; 6],
+    /// The fused method on a complete array: samples go straight into its first pass.
+    streaming: bool,
+    /// sym P is kept for every sample (the quality column, or a method that needs it).
+    keep_sym: bool,
+    /// Every `stride`-th sample is examined by the diagnostics.
+    stride: usize,
+}
+
+/// The per-sample outputs the stages write (the kinematics' columns but its times).
+struct Series<'a> {
+    omega: &'a mut Vec<Vec3>,
+    alpha: &'a mut Vec<Vec3>,
+    orientation: &'a mut Vec<[f64; 4]>,
+    acc: &'a mut Vec<Vec3>,
+}
+
+/// Where ω comes from, with what each estimator borrows for the projection pass. One lives on
+/// the stack per run: boxing the large variant would allocate on every record (the reused
+/// pipeline allocates nothing).
+#[allow(clippy::large_enum_variant)]
+enum Estimator<'a> {
+    /// The fused estimator fed during the projection (complete arrays).
+    Streaming(FusedRecorder<'a>),
+    /// The fused estimator on stored sym P (partial arrays).
+    Partial(&'a mut FusedWorkspace),
+    /// Algorithm II or I.
+    Plain(&'a mut Vec<f64>),
+}
+
+impl Pipeline {
+    /// The chain on a record whose times are already in `out.kinematics.t`.
+    pub(super) fn chain(
+        &mut self,
+        values: Cow<'_, [f64]>,
+        out: &mut Reconstruction,
+    ) -> Result<(), Error> {
+        let n = out.kinematics.t.len();
+        let plan = self.plan(n)?;
+        self.examine(&values, plan)?;
+        let options = self.options;
+        let Reconstruction {
+            kinematics: k,
+            diagnostics: out_diagnostics,
+            sign_margin,
+        } = out;
+        *sign_margin = None;
+        let Kinematics {
+            t,
+            omega,
+            alpha,
+            orientation,
+            acc,
+            quality,
+            lines,
+            ..
+        } = k;
+        let mut series = Series {
+            omega,
+            alpha,
+            orientation,
+            acc,
+        };
+        let mut q = quality.take().unwrap_or_default();
+        q.clear();
+        let fopts = FusedOptions {
+            // The pipeline's quality comes from the diagnostics.
+            quality: false,
+            omega0_hint: options.omega0,
+            ..FusedOptions::default()
+        };
+        let mut estimator = if plan.streaming {
+            Estimator::Streaming(FusedRecorder::new(t, &fopts, &mut self.fused)?)
+        } else if options.method == Method::Fused {
+            Estimator::Partial(&mut self.fused)
+        } else {
+            Estimator::Plain(&mut self.scratch)
+        };
+        project(
+            &self.projector,
+            &values,
+            plan,
+            &mut estimator,
+            (t, lines),
+            &mut series,
+            &mut self.sym_p,
+        )?;
+        drop(values);
+        let mut integ = OrientationIntegrator::new(options.order);
+        let (fitted, checked_in_pass) = estimate(
+            estimator,
+            t,
+            &mut series,
+            &self.sym_p,
+            &mut q,
+            plan.observed,
+            &fopts,
+            options,
+            &mut integ,
+        )?;
+        *sign_margin = fitted.as_ref().map(|f| f.sign_margin);
+        if plan.partial {
+            complete(&self.projector, &mut series);
+        }
+        let s0 = fitted
+            .as_ref()
+            .map_or(Sym3::default(), |f| Sym3::from_mat(&f.sym_offset));
+        *out_diagnostics = diagnose(
+            &diagnostics::Inputs {
+                t,
+                lines,
+                omega: series.omega,
+                stride: plan.stride,
+                sym: if plan.keep_sym {
+                    &self.sym_p
+                } else {
+                    &self.diag_sym
+                },
+                residual: &self.diag_residual,
+                s0,
+                observed: plan.observed,
+                sigma: &self.sigma,
+                reconstructor: &self.reconstructor,
+                projector: &self.projector,
+                fit: fitted.as_ref(),
+                integrate: options.method == Method::Integrate,
+            },
+            (!options.skip_quality).then_some(&mut q),
+        );
+        *quality = (!options.skip_quality).then_some(q);
+        if checked_in_pass == Some(false) && !plan.partial && k.quality.is_none() {
+            return Ok(());
+        }
+        check_finite(k)
+    }
+
+    /// Stage 1: what the run keeps. A partial array cannot take Algorithm I.
+    fn plan(&self, n: usize) -> Result<Plan, Error> {
+        let method = self.options.method;
+        let partial = self.projector.is_partial();
+        if partial && method == Method::Sqrt {
+            return Err(Error::PartialArray {
+                path: None,
+                method,
+                observable: self.reconstructor.observability(),
+            });
+        }
+        let streaming = method == Method::Fused && !partial;
+        let keep_sym = !self.options.skip_quality || !streaming;
+        let stride = if keep_sym {
+            1
+        } else {
+            n.div_ceil(DIAGNOSTIC_SAMPLES).max(1)
+        };
+        Ok(Plan {
+            partial,
+            observed: self.reconstructor.observability().sym_p,
+            streaming,
+            keep_sym,
+            stride,
+        })
+    }
+
+    /// Stage 2: the diagnostics' inputs from the raw readings: noise per channel, and for arrays
+    /// with redundant channels the part no rigid field explains, at the examined samples; sym P
+    /// there when it is not kept for all (one row each, so the record's pass stays as it is).
+    fn examine(&mut self, values: &[f64], plan: Plan) -> Result<(), Error> {
+        let k_ch = self.reconstructor.channels();
+        let n = values.len() / k_ch.max(1);
+        channel_noise(
+            values,
+            k_ch,
+            n.div_ceil(NOISE_SAMPLES).max(1),
+            &mut self.sigma,
+            &mut self.scratch,
+        );
+        self.diag_residual.clear();
+        if !self.reconstructor.residual_basis().is_empty() {
+            let r = &self.reconstructor;
+            self.diag_residual.extend(
+                values
+                    .chunks_exact(k_ch)
+                    .step_by(plan.stride)
+                    .map(|m| (r.residual_norm2(m), m.iter().map(|x| x * x).sum())),
+            );
+        }
+        let diag_sym = &mut self.diag_sym;
+        diag_sym.clear();
+        if !plan.keep_sym {
+            for row in values.chunks_exact(k_ch).step_by(plan.stride) {
+                self.projector
+                    .project_each(row, |s, _, _| diag_sym.push(s))
+                    .map_err(Error::array)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Stage 3: the kernel pass. α and the specific force go to `k`, sym P to `sym_p` when the plan
+/// keeps it, every sample to a streaming estimator. Readings so large that the field overflows
+/// (1e300 m/s², say) are refused at the first such sample, before the estimators spread the
+/// overflow over the record.
+fn project(
+    projector: &SampleProjector,
+    values: &[f64],
+    plan: Plan,
+    estimator: &mut Estimator<'_>,
+    (t, lines): (&[f64], &LineMap),
+    series: &mut Series<'_>,
+    sym_p: &mut Vec<Sym3>,
+) -> Result<(), Error> {
+    let n = t.len();
+    let (alpha, acc) = (&mut *series.alpha, &mut *series.acc);
+    alpha.clear();
+    alpha.reserve(n);
+    acc.clear();
+    acc.reserve(n);
+    sym_p.clear();
+    if plan.keep_sym {
+        sym_p.reserve(n);
+    }
+    let mut recorder = match estimator {
+        Estimator::Streaming(r) => Some(r),
+        _ => None,
+    };
+    let mut any_big = false;
+    projector
+        .project_each(values, |s, a, f| {
+            if let Some(r) = recorder.as_mut() {
+                r.push(&s, &a);
+            }
+            // The overflow search below only runs when this pass met an overflow.
+            any_big |= overflows3(&a) | overflows3(&f);
+            alpha.push(a);
+            acc.push(f);
+            if plan.keep_sym {
+                any_big |= s.components().iter().fold(false, |b, &x| b | overflows(x));
+                sym_p.push(s);
+            }
+        })
+        .map_err(Error::array)?;
+    if !any_big {
+        return Ok(());
+    }
+    let big = |v: &Vec3| v.iter().any(|x| overflows(*x));
+    let first = (0..n).find(|&i| {
+        big(&alpha[i])
+            || big(&acc[i])
+            || sym_p
+                .get(i)
+                .is_some_and(|s| s.components().iter().any(|x| overflows(*x)))
+    });
+    match first {
+        Some(i) => Err(overflow(lines, t, i)),
+        None => Ok(()),
+    }
+}
+
+fn overflow(lines: &LineMap, t: &[f64], i: usize) -> Error {
+    Error::NonFinite {
+        path: None,
+        where_: lines.describe(i),
+        t: t[i],
+        quantity: "the acceleration field",
+    }
+}
+
+/// Stage 4: ω and the orientation. Returns the fused fit (fused method) and, when the
+/// estimator's last pass saw every output value, whether one of them was not finite.
+#[allow(clippy::too_many_arguments)]
+fn estimate(
+    estimator: Estimator<'_>,
+    t: &[f64],
+    series: &mut Series<'_>,
+    sym_p: &[Sym3],
+    q: &mut Vec<f64>,
+    observed: [bool; 6],
+    fopts: &FusedOptions,
+    options: Options,
+    integ: &mut OrientationIntegrator,
+) -> Result<(Option<FusedFit>, Option<bool>), Error> {
+    let n = t.len();
+    let Series {
+        omega,
+        alpha,
+        orientation,
+        acc,
+    } = series;
+    orientation.clear();
+    orientation.reserve(n);
+    match estimator {
+        Estimator::Streaming(recorder) => {
+            let acc_ro: &[Vec3] = acc;
+            let mut any_non_finite = false;
+            let fit = recorder.solve(alpha, omega, None, q, Some(acc_ro), |i, w, a| {
+                let o = integ.push_quaternion(t[i], w, a);
+                // The final check only runs when this pass met a non-finite value.
+                any_non_finite |= non_finite3(w)
+                    | non_finite3(a)
+                    | non_finite3(&acc_ro[i])
+                    | !(o[0].is_finite() & o[1].is_finite() & o[2].is_finite() & o[3].is_finite());
+                orientation.push(o);
+            })?;
+            Ok((Some(fit), Some(any_non_finite)))
+        }
+        Estimator::Partial(ws) => {
+            let fit = fused_partial(
+                FusedSeries {
+                    t,
+                    sym_p,
+                    alpha,
+                    omega,
+                    quality: q,
+                    specific_force: Some(acc),
+                },
+                observed,
+                fopts,
+                ws,
+                |i, w, a| orientation.push(integ.push_quaternion(t[i], w, a)),
+            )?;
+            Ok((Some(fit), None))
+        }
+        Estimator::Plain(scratch) => {
+            let guess = options.omega0.unwrap_or_else(Vec3::zeros);
+            if options.method == Method::Integrate {
+                cumulative_into(t, alpha, omega)?;
+                omega.iter_mut().for_each(|w| *w += guess);
+            } else {
+                omega.clear();
+                omega.reserve(n);
+                sqrt_record_into(t, sym_p, alpha, &guess, scratch, |s| {
+                    omega.push(s.omega);
+                })?;
+            }
+            orientation.extend(
+                t.iter()
+                    .zip(omega.iter())
+                    .zip(alpha.iter())
+                    .map(|((&tk, w), a)| integ.push_quaternion(tk, w, a)),
+            );
+            Ok((None, None))
+        }
+    }
+}
+
+/// Stage 5: a partial array's specific force lacks the unobserved part of sym P times the
+/// reference point: completed from hat(ω)² of the estimate.
+fn complete(projector: &SampleProjector, series: &mut Series<'_>) {
+    for (f, w) in series.acc.iter_mut().zip(series.omega.iter()) {
+        if let Some((_, _, df)) = projector.completion(w) {
+            *f += df;
+        }
+    }
+}
+
+/// `true` when a component of `v` is not finite (without a branch).
+#[inline]
+fn non_finite3(v: &Vec3) -> bool {
+    !(v.x.is_finite() & v.y.is_finite() & v.z.is_finite())
+}

@@ -1,0 +1,412 @@
+//! The end-to-end pipeline: readings → (P, q) → α, ω, Q, specific force at the reference point.
+
+mod chain;
+
+use crate::Error;
+use crate::conditioning::{filter_kinematics, filter_readings};
+use crate::diagnostics::Diagnostics;
+use gyrofree_array::{ArrayGeometry, Reconstructor, SampleProjector};
+use gyrofree_metrics::filter::{Cfc, LowRateWarning, Padding};
+use gyrofree_omega::fused::FusedWorkspace;
+use gyrofree_omega::orientation::Order;
+use gyrofree_record::{Kinematics, Readings};
+use gyrofree_so3::{Sym3, Vec3};
+use std::borrow::Cow;
+
+/// How ω is obtained.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Method {
+    /// The fused estimator: needs no ω(0), resolves the sign, removes constant biases.
+    #[default]
+    Fused,
+    /// Algorithm II: integrate α from `omega0` (default 0, a body at rest).
+    Integrate,
+    /// Algorithm I: the square root of sym P with the sign carried continuously.
+    Sqrt,
+}
+
+impl Method {
+    /// Every method, in the order the command line lists them.
+    pub const ALL: [Self; 3] = [Self::Fused, Self::Integrate, Self::Sqrt];
+
+    /// The method's name as the command line and the files spell it.
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Fused => "fused",
+            Self::Integrate => "integrate",
+            Self::Sqrt => "sqrt",
+        }
+    }
+
+    /// Fewest samples the method can process.
+    #[must_use]
+    pub const fn min_samples(self) -> usize {
+        match self {
+            Self::Fused => 8,
+            Self::Integrate | Self::Sqrt => 2,
+        }
+    }
+}
+
+/// A method name that is not `fused`, `integrate` or `sqrt`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown method {name:?} (expected fused, integrate or sqrt)")]
+pub struct UnknownMethod {
+    /// The name given.
+    pub name: String,
+}
+
+impl std::str::FromStr for Method {
+    type Err = UnknownMethod;
+    fn from_str(s: &str) -> Result<Self, UnknownMethod> {
+        Self::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| UnknownMethod { name: s.to_owned() })
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Pipeline options.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Options {
+    /// How ω is obtained.
+    pub method: Method,
+    /// ω at the first sample for [`Method::Integrate`] (default 0), the initial sign guess of
+    /// [`Method::Sqrt`], and for [`Method::Fused`] the sign of ω when the record fixes none
+    /// (neither α nor gravity: a steady spin about the vertical).
+    pub omega0: Option<Vec3>,
+    /// Order of the orientation integration (default fourth).
+    pub order: Order,
+    /// Skip the per-sample quality figure ([`Kinematics::quality`] is then `None`).
+    pub skip_quality: bool,
+}
+
+/// What a run of the pipeline gives: the motion as a kinematics file holds it, how well the
+/// record fits a rigid motion, and (fused method) how clearly the sign of ω was decided.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Reconstruction {
+    /// The reconstructed motion, one entry per sample.
+    pub kinematics: Kinematics,
+    /// How well the record fits a rigid motion and what fixed the sign of ω, with the warnings.
+    pub diagnostics: Diagnostics,
+    /// The fused method's sign margin: the cost of the fit with ω mirrored over the best cost
+    /// (≫ 1: the sign of ω is clear); `None` for the other methods.
+    pub sign_margin: Option<f64>,
+}
+
+/// The reconstruction chain bound to one array: the geometry is factored once (SVD, the 12×K
+/// pseudo-inverse and its projection onto sym P, α and the specific force at the reference
+/// point), and every record run through the pipeline reuses that factorisation and the
+/// estimators' buffers.
+///
+/// Every record gets [`Diagnostics`] (how far it is from a rigid motion, what fixed the sign of
+/// ω, warnings); the quality figure ([`Kinematics::quality`]) is, per sample, the larger of the
+/// diagnostics' figures over [`crate::FIGURE_LIMIT`]: above 1 where the record does not fit a
+/// rigid motion beyond its noise (see the `diagnostics` module of the source for the formulas).
+///
+/// # Examples
+/// ```
+/// use gyrofree::{Options, Pipeline};
+/// use gyrofree::array::ArrayGeometry;
+/// use gyrofree::record::Readings;
+/// use gyrofree::so3::{Mat3, Vec3};
+/// // Four triads at the corners of a tetrahedron, a body spinning steadily at 10 rad/s about z.
+/// let pos = [Vec3::zeros(), Vec3::new(0.05, 0.0, 0.0), Vec3::new(0.0, 0.05, 0.0), Vec3::new(0.0, 0.0, 0.05)];
+/// let array = ArrayGeometry::triads("tetra", &pos, &[Mat3::identity(); 4], Vec3::zeros());
+/// let w = Vec3::new(0.0, 0.0, 10.0);
+/// let p = w * w.transpose() - Mat3::identity() * w.norm_squared(); // hat(ω)², α = 0
+/// let t: Vec<f64> = (0..100).map(|i| i as f64 * 1e-3).collect();
+/// let values = t.iter().flat_map(|_| array.ideal_readings(&p, &Vec3::zeros())).collect();
+/// let mut pipeline = Pipeline::new(&array, Options::default()).unwrap();
+/// let kin = pipeline.run(Readings::new(t, values, array.len())).unwrap().kinematics;
+/// assert!((kin.omega[50].z.abs() - 10.0).abs() < 1e-9);
+/// ```
+#[derive(Debug, Clone)]
+pub struct Pipeline {
+    reconstructor: Reconstructor,
+    projector: SampleProjector,
+    options: Options,
+    sym_p: Vec<Sym3>,
+    fused: FusedWorkspace,
+    scratch: Vec<f64>,
+    /// Per-channel noise, sym P and the redundant-channel residual at the examined samples.
+    sigma: Vec<f64>,
+    diag_sym: Vec<Sym3>,
+    diag_residual: Vec<(f64, f64)>,
+}
+
+impl Pipeline {
+    /// Factors `geometry` for reconstruction with `options`.
+    ///
+    /// # Errors
+    /// [`Error::Array`] when the geometry cannot determine P and q.
+    pub fn new(geometry: &ArrayGeometry, options: Options) -> Result<Self, Error> {
+        let reconstructor = Reconstructor::new(geometry).map_err(Error::array)?;
+        let projector = reconstructor.projector(&geometry.reference_point);
+        Ok(Self {
+            reconstructor,
+            projector,
+            options,
+            sym_p: Vec::new(),
+            fused: FusedWorkspace::default(),
+            scratch: Vec::new(),
+            sigma: Vec::new(),
+            diag_sym: Vec::new(),
+            diag_residual: Vec::new(),
+        })
+    }
+
+    /// The options records are reconstructed with.
+    #[must_use]
+    pub fn options(&self) -> &Options {
+        &self.options
+    }
+
+    /// Changes the options (the factorisation is kept).
+    pub fn set_options(&mut self, options: Options) {
+        self.options = options;
+    }
+
+    /// The factored array.
+    #[must_use]
+    pub fn reconstructor(&self) -> &Reconstructor {
+        &self.reconstructor
+    }
+
+    /// Reconstructs a record taken by value: its readings are released as soon as the kernel has
+    /// passed over them and its times become the output's, so a large record costs its readings
+    /// or its outputs in memory, never both at once.
+    ///
+    /// # Errors
+    /// [`Error::ChannelCount`] or [`Error::Layout`] for readings that do not fit the array;
+    /// [`Error::TooFewSamples`]; [`Error::Omega`] for times that are not finite and increasing or
+    /// non-finite values. Every error names the record's source file.
+    pub fn run(&mut self, readings: Readings) -> Result<Reconstruction, Error> {
+        let source = readings.source.clone();
+        self.check(&readings)
+            .map_err(|e| e.in_file(source.as_deref()))?;
+        let Readings {
+            t, values, lines, ..
+        } = readings;
+        let mut out = Reconstruction {
+            kinematics: Kinematics {
+                t,
+                source,
+                lines,
+                ..Kinematics::default()
+            },
+            ..Reconstruction::default()
+        };
+        self.chain(Cow::Owned(values), &mut out)
+            .map_err(|e| at_line(e, &out.kinematics).in_file(out.kinematics.source.as_deref()))?;
+        Ok(out)
+    }
+
+    /// Reconstructs a record into a reused output: every buffer of `out` is overwritten (its
+    /// capacity reused), so repeated calls on records of similar length allocate nothing. One
+    /// thread. On an error `out` holds unspecified values.
+    ///
+    /// # Errors
+    /// As [`Pipeline::run`].
+    ///
+    /// # Examples
+    /// ```
+    /// # use gyrofree::{Options, Pipeline, Reconstruction};
+    /// # use gyrofree::array::ArrayGeometry;
+    /// # use gyrofree::record::Readings;
+    /// # use gyrofree::so3::{Mat3, Vec3};
+    /// # let pos = [Vec3::zeros(), Vec3::x() * 0.05, Vec3::y() * 0.05, Vec3::z() * 0.05];
+    /// # let array = ArrayGeometry::triads("tetra", &pos, &[Mat3::identity(); 4], Vec3::zeros());
+    /// # let t: Vec<f64> = (0..100).map(|i| i as f64 * 1e-3).collect();
+    /// # let values = t.iter().flat_map(|_| array.ideal_readings(&Mat3::zeros(), &Vec3::z())).collect();
+    /// let readings = Readings::new(t, values, array.len());
+    /// let mut pipeline = Pipeline::new(&array, Options::default()).unwrap();
+    /// let mut out = Reconstruction::default();
+    /// for _ in 0..2 {
+    ///     pipeline.run_into(&readings, &mut out).unwrap();
+    /// }
+    /// assert_eq!(out, pipeline.run(readings.clone()).unwrap());
+    /// ```
+    pub fn run_into(&mut self, readings: &Readings, out: &mut Reconstruction) -> Result<(), Error> {
+        let source = readings.source.as_deref();
+        self.check(readings).map_err(|e| e.in_file(source))?;
+        let k = &mut out.kinematics;
+        k.t.clear();
+        k.t.extend_from_slice(&readings.t);
+        k.source.clone_from(&readings.source);
+        k.lines.clone_from(&readings.lines);
+        self.chain(Cow::Borrowed(&readings.values), out)
+            .map_err(|e| at_line(e, &out.kinematics).in_file(source))
+    }
+
+    /// Reconstructs a record held by someone else (a numpy array, say) without copying its
+    /// readings: `t` (s) and `values` (sample-major, `values[s·K + k]`, m/s²) are borrowed, the
+    /// output is fresh. Gives what [`Pipeline::run`] gives on the same numbers, bit for bit.
+    ///
+    /// # Errors
+    /// As [`Pipeline::run`] (errors name no file: the record was made in memory).
+    pub fn run_borrowed(&mut self, t: &[f64], values: &[f64]) -> Result<Reconstruction, Error> {
+        self.check_layout(self.reconstructor.channels(), t.len(), values.len())?;
+        let mut out = Reconstruction {
+            kinematics: Kinematics {
+                t: t.to_vec(),
+                ..Kinematics::default()
+            },
+            ..Reconstruction::default()
+        };
+        self.chain(Cow::Borrowed(values), &mut out)
+            .map_err(|e| at_line(e, &out.kinematics))?;
+        Ok(out)
+    }
+
+    fn check(&self, readings: &Readings) -> Result<(), Error> {
+        self.check_layout(readings.channels, readings.len(), readings.values.len())
+    }
+
+    /// Channels, samples × channels = values, and enough samples for the method.
+    fn check_layout(&self, channels: usize, samples: usize, values: usize) -> Result<(), Error> {
+        let k = self.reconstructor.channels();
+        if channels != k {
+            return Err(Error::ChannelCount {
+                path: None,
+                expected: k,
+                found: channels,
+            });
+        }
+        if values != samples * k {
+            return Err(Error::Layout {
+                path: None,
+                values,
+                samples,
+                channels: k,
+            });
+        }
+        let method = self.options.method;
+        if samples < method.min_samples() {
+            return Err(Error::TooFewSamples {
+                path: None,
+                method,
+                needed: method.min_samples(),
+                found: samples,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The conditioning around a run.
+impl Pipeline {
+    /// A record as `gyrofree reconstruct` processes it: the readings filtered with `cfc`,
+    /// reconstructed, then ω, α and the specific force filtered with `output_cfc` (both zero
+    /// phase, ends padded as `padding` says), with the filters' low-rate warnings. The one code
+    /// path of the command line, the batch and the Python package.
+    ///
+    /// # Errors
+    /// As [`filter_readings`], [`Pipeline::run`] and [`filter_kinematics`].
+    pub fn run_filtered(
+        &mut self,
+        mut readings: Readings,
+        cfc: Option<Cfc>,
+        output_cfc: Option<Cfc>,
+        padding: Padding,
+    ) -> Result<(Reconstruction, Vec<LowRateWarning>), Error> {
+        let mut warnings = Vec::new();
+        if let Some(c) = cfc {
+            warnings.extend(filter_readings(&mut readings, c, padding)?);
+        }
+        let mut out = self.run(readings)?;
+        if let Some(c) = output_cfc {
+            warnings.extend(filter_kinematics(&mut out.kinematics, c, padding)?);
+        }
+        Ok((out, warnings))
+    }
+}
+
+/// A non-finite value met by an estimator, as [`Error::NonFinite`] naming the sample's line.
+fn at_line(e: Error, k: &Kinematics) -> Error {
+    match e {
+        Error::Omega {
+            source: gyrofree_omega::OmegaError::NonFinite { index, what },
+            ..
+        } if index < k.t.len() => Error::NonFinite {
+            path: None,
+            where_: k.lines.describe(index),
+            t: k.t[index],
+            quantity: what,
+        },
+        other => other,
+    }
+}
+
+/// Largest magnitude accepted for a reconstructed quantity (P in 1/s², α in rad/s², the specific
+/// force in m/s²): far above any motion, low enough that the estimators' squares and products
+/// of it cannot overflow.
+pub const VALUE_LIMIT: f64 = 1e100;
+
+/// `true` for NaN, an infinity or a magnitude beyond [`VALUE_LIMIT`].
+#[inline]
+pub(crate) fn overflows(x: f64) -> bool {
+    // One comparison that NaN fails, without a branch, so scans over records vectorise.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    let over = !(x.abs() <= VALUE_LIMIT);
+    over
+}
+
+/// `true` when a component of `v` [`overflows`] (without a branch).
+#[inline]
+fn overflows3(v: &Vec3) -> bool {
+    overflows(v.x) | overflows(v.y) | overflows(v.z)
+}
+
+/// `true` when a component of any of `vs` is `bad`. Every value is visited (no early exit), so
+/// the loop vectorises; the first offender is looked for only when there is one.
+#[inline]
+pub(crate) fn any3(vs: &[Vec3], bad: impl Fn(f64) -> bool) -> bool {
+    vs.iter()
+        .fold(false, |a, v| a | bad(v.x) | bad(v.y) | bad(v.z))
+}
+
+/// The first sample of `k` with a non-finite value, as an error naming its line.
+fn check_finite(k: &Kinematics) -> Result<(), Error> {
+    let finite3 = |v: &Vec3| v.iter().all(|x| x.is_finite());
+    let bad = |x: f64| !x.is_finite();
+    let any_bad = any3(&k.omega, bad)
+        || any3(&k.alpha, bad)
+        || any3(&k.acc, bad)
+        || k.orientation.iter().fold(false, |a, q| {
+            a | bad(q[0]) | bad(q[1]) | bad(q[2]) | bad(q[3])
+        })
+        || k.quality.iter().flatten().fold(false, |a, &x| a | bad(x));
+    if !any_bad {
+        return Ok(());
+    }
+    for i in 0..k.t.len() {
+        let quantity = if !finite3(&k.acc[i]) {
+            "the specific force"
+        } else if !finite3(&k.alpha[i]) {
+            "alpha"
+        } else if !finite3(&k.omega[i]) {
+            "omega"
+        } else if k.orientation[i].iter().any(|x| !x.is_finite()) {
+            "the orientation"
+        } else if k.quality.as_ref().is_some_and(|q| !q[i].is_finite()) {
+            "the quality"
+        } else {
+            continue;
+        };
+        return Err(Error::NonFinite {
+            path: None,
+            where_: k.lines.describe(i),
+            t: k.t[i],
+            quantity,
+        });
+    }
+    Ok(())
+}
