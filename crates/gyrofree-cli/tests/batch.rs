@@ -105,8 +105,26 @@ fn mixed_records_give_one_row_each_and_good_rows_equal_the_single_file_commands(
             let got: f64 = fields[col].parse().unwrap();
             assert_eq!(got, m[key].as_f64().unwrap(), "{name} {key}");
         }
-        assert!(fields[16].parse::<f64>().unwrap() > 0.0);
-        assert!(fields[17].parse::<f64>().unwrap() > 1.0);
+        // quality_max and sign_margin as the library gives them for the same file: the largest
+        // per-sample figure and the fit's sign margin, exactly; the demo impact read by its own
+        // array is a rigid motion (every figure ≤ 1) whose α fixes the sign of ω clearly.
+        let geo = gyrofree_io::read_array(&array).unwrap();
+        let readings = gyrofree_io::read_data(&recs.join(name), &geo).unwrap();
+        let rec = gyrofree::Pipeline::new(&geo, gyrofree::Options::default())
+            .unwrap()
+            .run(readings)
+            .unwrap();
+        let q = rec.kinematics.quality.as_ref().unwrap();
+        let quality_max = q.iter().copied().fold(0.0, f64::max);
+        let margin = rec.sign_margin.unwrap();
+        eprintln!("{name}: quality_max {quality_max}, sign margin {margin}");
+        assert_eq!(fields[16].parse::<f64>().unwrap(), quality_max, "{name}");
+        assert_eq!(fields[17].parse::<f64>().unwrap(), margin, "{name}");
+        assert!(
+            quality_max > 0.0 && quality_max <= 1.0,
+            "{name}: {quality_max}"
+        );
+        assert!(margin > 100.0, "{name}: {margin}");
     }
     // --jobs 1 gives the same summary; JSON has the same keys.
     let one = d.join("one.csv");

@@ -126,11 +126,57 @@ fn demo_out_dir_lets_every_step_be_rerun() {
     ]);
     assert!(out.status.success());
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    for key in ["omega", "alpha", "acc", "orientation_rad"] {
-        let x = v[key].as_f64().unwrap_or(f64::NAN);
-        assert!(x.is_finite() && x >= 0.0, "{key}: {x}");
+    // The figures as computed here from the two files (peak error norm over peak true norm;
+    // the largest angle between the orientations, 2 atan2(|vec(q̄ q_true)|, |w|)): `compare`
+    // must give them, and the fused estimate on the noisy demo impact is within 2 % (ω), 3 %
+    // (α), 2 % (specific force) and 10 mrad of the truth.
+    let read = |p: &std::path::Path| -> Vec<Vec<f64>> {
+        std::fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect()
+    };
+    let (est, truth) = (read(&d.join("kin_fused.csv")), read(&d.join("truth.csv")));
+    assert_eq!(est.len(), truth.len());
+    let norm =
+        |r: &[f64], c: usize| (r[c] * r[c] + r[c + 1] * r[c + 1] + r[c + 2] * r[c + 2]).sqrt();
+    let ratio = |c: usize| {
+        let (mut err, mut peak) = (0.0f64, 0.0f64);
+        for (e, t) in est.iter().zip(&truth) {
+            let d: Vec<f64> = (0..3).map(|i| e[c + i] - t[c + i]).collect();
+            err = err.max(norm(&d, 0));
+            peak = peak.max(norm(t, c));
+        }
+        err / peak
+    };
+    let angle = est
+        .iter()
+        .zip(&truth)
+        .map(|(e, t)| {
+            // conj(q_e) · q_t, q = (w, x, y, z) at columns 7..11.
+            let (a, b) = (&e[7..11], &t[7..11]);
+            let w = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3];
+            let x = a[0] * b[1] - a[1] * b[0] - a[2] * b[3] + a[3] * b[2];
+            let y = a[0] * b[2] + a[1] * b[3] - a[2] * b[0] - a[3] * b[1];
+            let z = a[0] * b[3] - a[1] * b[2] + a[2] * b[1] - a[3] * b[0];
+            2.0 * (x * x + y * y + z * z).sqrt().atan2(w.abs())
+        })
+        .fold(0.0, f64::max);
+    for (key, want, bound) in [
+        ("omega", ratio(1), 0.02),
+        ("alpha", ratio(4), 0.03),
+        ("acc", ratio(11), 0.02),
+        ("orientation_rad", angle, 0.01),
+    ] {
+        let got = v[key].as_f64().unwrap_or(f64::NAN);
+        assert!(
+            (got - want).abs() <= 1e-9 * want.max(1e-12),
+            "{key}: compare {got}, the files {want}"
+        );
+        assert!(got <= bound, "{key}: {got} > {bound}");
     }
-    assert!(v["omega"].as_f64().unwrap() < 0.02, "{v}");
 }
 
 #[test]

@@ -1,7 +1,9 @@
-//! `gyrofree report` rendered in a real browser: headless Chromium takes a screenshot of the
-//! page, which must not be blank; the page holds the expected plots and the measures exactly as
-//! `metrics --json` computes them; `--png` writes every plot; `demo --out-dir` writes the report
-//! with the truth and every method. Without a Chromium the browser part is skipped, saying so.
+//! `gyrofree report` rendered in a real browser: headless Chromium parses the page (the first
+//! plot's title and axis labels are SVG text in its DOM), draws the first plot alone with ink
+//! across its box and none outside it, and a screenshot of the whole page is not blank; the
+//! page holds the measures exactly as `metrics --json` computes them; `--png` writes every plot;
+//! `demo --out-dir` writes the report with the truth and every method. Without a Chromium the
+//! browser part is skipped, saying so — except in CI (`CI` set), where that is a failure.
 
 mod common;
 use common::*;
@@ -48,24 +50,71 @@ fn chromium() -> Option<String> {
         .map(str::to_owned)
 }
 
-/// The fraction of pixels that are not near-white, and the number of distinct colours.
-fn ink(png_path: &Path) -> (f64, usize) {
+/// A decoded PNG: width, height, RGB(A) samples per pixel, the samples.
+fn decode(png_path: &Path) -> (usize, usize, usize, Vec<u8>) {
     let decoder = png::Decoder::new(std::fs::File::open(png_path).unwrap());
     let mut reader = decoder.read_info().unwrap();
     let mut buf = vec![0; reader.output_buffer_size()];
     let info = reader.next_frame(&mut buf).unwrap();
-    let channels = info.color_type.samples();
-    let px = &buf[..info.buffer_size()];
+    buf.truncate(info.buffer_size());
+    (
+        info.width as usize,
+        info.height as usize,
+        info.color_type.samples(),
+        buf,
+    )
+}
+
+/// Within the pixel rectangle `[x0, x1) × [y0, y1)` of a PNG: the fraction of pixels that are
+/// not near-white, the number of distinct colours, and the fraction of its columns that hold
+/// ink.
+fn ink_in(png_path: &Path, x0: usize, y0: usize, x1: usize, y1: usize) -> (f64, usize, f64) {
+    let (w, h, ch, px) = decode(png_path);
+    let (x1, y1) = (x1.min(w), y1.min(h));
     let mut inked = 0usize;
     let mut colours = std::collections::HashSet::new();
-    let n = px.len() / channels;
-    for p in px.chunks_exact(channels) {
-        if p[..3].iter().any(|&c| c < 200) {
-            inked += 1;
+    let mut columns = vec![false; x1.saturating_sub(x0)];
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let p = &px[(y * w + x) * ch..(y * w + x) * ch + 3];
+            if p.iter().any(|&c| c < 200) {
+                inked += 1;
+                columns[x - x0] = true;
+            }
+            colours.insert([p[0] / 16, p[1] / 16, p[2] / 16]);
         }
-        colours.insert([p[0] / 16, p[1] / 16, p[2] / 16]);
     }
-    (inked as f64 / n as f64, colours.len())
+    let n = ((x1 - x0) * (y1 - y0)).max(1);
+    let cols = columns.iter().filter(|&&c| c).count() as f64 / columns.len().max(1) as f64;
+    (inked as f64 / n as f64, colours.len(), cols)
+}
+
+/// [`ink_in`] over the whole picture.
+fn ink(png_path: &Path) -> (f64, usize) {
+    let (w, h, _, _) = decode(png_path);
+    let (f, c, _) = ink_in(png_path, 0, 0, w, h);
+    (f, c)
+}
+
+/// Headless Chromium on `page`: a screenshot of `width` × `height` pixels at `shot`.
+fn screenshot(browser: &str, page: &Path, shot: &Path, width: u32, height: u32) {
+    let o = Command::new(browser)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--hide-scrollbars",
+            &format!("--screenshot={}", shot.display()),
+            &format!("--window-size={width},{height}"),
+            &format!("file://{}", page.display()),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        shot.exists(),
+        "no screenshot: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
 }
 
 #[test]
@@ -183,28 +232,80 @@ fn the_report_renders_in_a_browser_with_its_plots_and_measures() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert!(!d.join("x.html").exists());
-    // In a real browser.
+    // In a real browser. CI installs Chromium (.ci/run): there its absence is a failure.
     let Some(browser) = chromium() else {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "no chromium on this CI machine: .ci/run must install Debian's chromium"
+        );
         println!("skipped: no chromium on this machine (.ci/run installs Debian's chromium)");
         return;
     };
-    let shot = d.join("shot.png");
+    // The page as the browser parsed it shows the plots: the first plot's title and axis
+    // labels are text of an SVG in the DOM.
     let o = Command::new(&browser)
         .args([
             "--headless",
             "--no-sandbox",
             "--disable-gpu",
-            &format!("--screenshot={}", shot.display()),
-            "--window-size=1280,1600",
+            "--dump-dom",
             &format!("file://{}", report.display()),
         ])
         .output()
         .unwrap();
+    let dom = String::from_utf8_lossy(&o.stdout);
     assert!(
-        shot.exists(),
-        "no screenshot: {}",
-        String::from_utf8_lossy(&o.stderr)
+        dom.matches("<svg").count() >= 4,
+        "fewer than 4 plots in the DOM"
     );
+    for label in [
+        "Resultant specific force at the reference point",
+        "|f| [g]",
+        "t [ms]",
+    ] {
+        assert!(
+            dom.contains(label),
+            "the DOM lacks the first plot's {label:?}"
+        );
+    }
+    // The first plot alone at the page's corner (its own 1100 × 360 box): ink inside, across
+    // the plot's width, in many colours (axes, one line per record); none outside.
+    let html = std::fs::read_to_string(&report).unwrap();
+    let first = &html[html.find("<svg").unwrap()..];
+    let first = &first[..first.find("</svg>").unwrap() + 6];
+    assert!(
+        first.contains("width=\"1100\" height=\"360\""),
+        "first plot's size changed"
+    );
+    let page = d.join("first-plot.html");
+    std::fs::write(
+        &page,
+        format!(
+            "<!DOCTYPE html><html><body style=\"margin:0;background:#fff\">{first}</body></html>"
+        ),
+    )
+    .unwrap();
+    let shot = d.join("first-plot.png");
+    screenshot(&browser, &page, &shot, 1280, 600);
+    let (inside, colours, columns) = ink_in(&shot, 0, 0, 1100, 360);
+    let (below, _, _) = ink_in(&shot, 0, 380, 1280, 600);
+    let (right, _, _) = ink_in(&shot, 1120, 0, 1280, 600);
+    println!(
+        "first plot: {:.1} % inked in its box, {colours} colours, ink in {:.0} % of its columns; outside {below:.4} / {right:.4}",
+        100.0 * inside,
+        100.0 * columns
+    );
+    assert!(
+        inside > 0.01 && colours > 8 && columns > 0.8,
+        "the first plot's box is (nearly) blank: {inside} inked, {colours} colours, {columns} of columns"
+    );
+    assert!(
+        below < 1e-3 && right < 1e-3,
+        "ink outside the plot: {below} {right}"
+    );
+    // The whole report: ink and colour throughout.
+    let shot = d.join("shot.png");
+    screenshot(&browser, &report, &shot, 1280, 1600);
     let (fraction, colours) = ink(&shot);
     println!(
         "screenshot: {:.1} % inked, {colours} colours",

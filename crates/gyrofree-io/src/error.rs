@@ -69,7 +69,7 @@ pub enum Error {
         source: gyrofree_sim::SimError,
     },
     /// A value to be written that is not finite: nothing was written.
-    #[error("{}: line {line} (t = {t}): {quantity} is not finite; nothing was written", path.display())]
+    #[error("{}: line {line} (t = {} s): {quantity} is not finite; nothing was written", path.display(), gyrofree_record::describe_time(*t))]
     NonFinite {
         /// The file that was to be written.
         path: PathBuf,

@@ -542,9 +542,9 @@ mod tests {
             let first = *bad_rows.iter().min().unwrap();
             let e = write_kinematics(&path, &k).unwrap_err().to_string();
             let want = format!(
-                "line {} (t = {}): alpha is not finite; nothing was written",
+                "line {} (t = {} s): alpha is not finite; nothing was written",
                 first + 2,
-                k.t[first]
+                gyrofree_record::describe_time(k.t[first])
             );
             assert!(e.contains(&want), "{e}, want {want}");
             assert_eq!(std::fs::read_to_string(&path).unwrap(), "previous\n");

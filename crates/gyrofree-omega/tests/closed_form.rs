@@ -77,7 +77,9 @@ fn algorithm_one_tracker_keeps_the_sign() {
 
 #[test]
 fn algorithm_one_flags_samples_below_the_noise_floor() {
-    // ω = 0 exactly with noise in sym P: every sample is untrusted and ω stays the prediction.
+    // ω = 0 exactly, sym P pure noise (|S| ≈ 1e-4 1/s²): every sample is below the record's
+    // noise floor, untrusted, and holds the prediction ω_prev + α Δt = ω_prev exactly (α = 0),
+    // so ω stays the truth, 0, exactly. (Were a noise root trusted, |ω| ≤ √(2 ‖S‖_F).)
     let mut rng = SplitMix64::new(5);
     let t: Vec<f64> = (0..100).map(|i| i as f64 * 1e-3).collect();
     let symp: Vec<Mat3> = t
@@ -91,8 +93,28 @@ fn algorithm_one_flags_samples_below_the_noise_floor() {
     let alpha = vec![Vec3::zeros(); t.len()];
     let out = sqrt_record(&t, &symp, &alpha, &Vec3::zeros());
     let trusted = out.iter().filter(|o| o.trusted).count();
-    assert!(trusted < 10, "{trusted} of 100 noise-only samples trusted");
-    assert!(out.iter().all(|o| o.omega.iter().all(|x| x.is_finite())));
+    assert_eq!(trusted, 0, "{trusted} of 100 noise-only samples trusted");
+    let bound = symp
+        .iter()
+        .map(|s| (2.0 * s.norm()).sqrt())
+        .fold(0.0, f64::max);
+    let mut prev = Vec3::zeros();
+    for (i, o) in out.iter().enumerate() {
+        assert!(o.omega.iter().all(|x| x.is_finite()));
+        if !o.trusted {
+            assert_eq!(
+                o.omega, prev,
+                "sample {i}: untrusted but not the prediction"
+            );
+        }
+        assert!(
+            o.omega.norm() <= bound,
+            "sample {i}: |ω| {} > {bound}",
+            o.omega.norm()
+        );
+        prev = o.omega;
+    }
+    assert!(out.iter().all(|o| o.omega == Vec3::zeros()));
 }
 
 /// A motion with |ω| ≈ 60 rad/s and |α| ≈ 8000 rad/s² over 60 ms (starts at Q = I).

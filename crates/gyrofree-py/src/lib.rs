@@ -173,9 +173,9 @@ fn check_record(geometry: &ArrayGeometry, t: &[f64], shape: &[usize], m: &[f64])
     if let Some(i) = m.iter().position(|x| !x.is_finite()) {
         let (s, c) = (i / k, i % k);
         return Err(input_error(format!(
-            "m: sample {} (t = {}), channel {} ({:?}): the reading {} is not finite",
+            "m: sample {} (t = {} s), channel {} ({:?}): the reading {} is not finite",
             s + 1,
-            t[s],
+            gyrofree::record::describe_time(t[s]),
             c,
             geometry.channels[c].column,
             m[i]
@@ -561,7 +561,7 @@ fn simulate<'py>(
                 return Err(format!(
                     "{name}: the readings overflow at sample {} (t = {} s)",
                     s + 1,
-                    rec.readings.t[s]
+                    gyrofree::record::describe_time(rec.readings.t[s])
                 ));
             }
             let truth = gyrofree::truth_kinematics(&tr, &geometry.reference_point);

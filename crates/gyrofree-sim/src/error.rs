@@ -79,7 +79,7 @@ pub enum SimError {
         limit: u64,
     },
     /// A simulation that overflowed (ω = 1e300 rad/s, say).
-    #[error("the simulated motion is not finite from sample {} (t = {t} s) on: the scenario's values are too large to simulate", sample + 1)]
+    #[error("the simulated motion is not finite from sample {} (t = {} s) on: the scenario's values are too large to simulate", sample + 1, gyrofree_record::describe_time(*t))]
     Diverged {
         /// 0-based sample index.
         sample: usize,

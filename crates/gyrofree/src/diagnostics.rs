@@ -260,7 +260,7 @@ pub(crate) fn diagnose(inp: &Inputs<'_>, quality: Option<&mut Vec<f64>>) -> Diag
         };
         d.warnings.push(format!(
             "the record does not fit a rigid motion: worst at t = {} s ({where_}), where {what}; likely causes: a sensor's position, orientation or scale in the array file is wrong, a sensor is loose or saturated{omega0}",
-            d.worst_time
+            gyrofree_record::describe_time(d.worst_time)
         ));
     }
     if let Some(fit) = inp.fit {

@@ -102,8 +102,9 @@ pub enum Error {
     /// A value that overflows: not finite, or beyond [`crate::VALUE_LIMIT`] (no motion comes
     /// near it, and squares of larger values overflow).
     #[error(
-        "{}{where_} (t = {t}): {quantity} overflows (not finite, or beyond {:e}): the readings are too large to reconstruct; nothing was written",
+        "{}{where_} (t = {} s): {quantity} overflows (not finite, or beyond {:e}): the readings are too large to reconstruct; nothing was written",
         at(path),
+        gyrofree_record::describe_time(*t),
         crate::VALUE_LIMIT
     )]
     NonFinite {

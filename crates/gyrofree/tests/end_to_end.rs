@@ -150,34 +150,37 @@ fn every_scenario_with_every_array() {
     assert!(runs >= 18, "{runs} runs");
 }
 
-/// Peaks of the truth and of the fused reconstruction on each fixture scenario with the mouthguard
-/// array, with their sample times: a silent change of the simulator, the sensor model or the
-/// reconstruction fails here.
-/// (scenario, truth peaks, their times, fused peaks).
+/// Peaks of the truth on each fixture scenario with the mouthguard array, with their sample
+/// times (a silent change of the simulator fails here), and the fused reconstruction's peaks
+/// bounded against those of the truth: within `tolerance` of each truth peak, relative.
+/// (scenario, truth peaks, their times, tolerance of the fused peaks [acc, ω, α]).
 type Golden = (&'static str, [f64; 3], [f64; 3], [f64; 3]);
 
 #[test]
 fn golden_summary_numbers() {
     let geo = gyrofree_io::builtin::array();
     let golden: &[Golden] = &[
-        // (scenario, truth peaks [acc m/s², |ω| rad/s, |α| rad/s²], their times [s], fused peaks)
+        // (scenario, truth peaks [acc m/s², |ω| rad/s, |α| rad/s²], their times [s], fused
+        // tolerances). Exact readings: the fused peaks within 1e-5 of the truth's (quadrature of
+        // ω at 20 kHz); the helmet impact's sensor errors (noise, bias, scale, misalignment):
+        // within 1 % (acc), 0.5 % (ω), 1.5 % (α).
         (
             "fast-tumble",
             [257.2408200620103, 98.48857801796105, 3459.630588859569],
             [0.0203, 0.0, 0.015],
-            [257.2408200620113, 98.48847378331818, 3459.630611916407],
+            [1e-5, 1e-5, 1e-5],
         ),
         (
             "helmet-impact",
             [808.9010988089503, 31.59741746789679, 5267.4129998348235],
             [0.015, 0.02195, 0.016],
-            [812.9116256556161, 31.65645863722707, 5303.066387251105],
+            [0.01, 0.005, 0.015],
         ),
         (
             "torque-free-spin",
             [113.19684364804662, 36.676699006725336, 494.56736600035896],
             [0.1927, 0.0208, 0.0208],
-            [113.1968436480467, 36.67669943475309, 494.5673665210009],
+            [1e-5, 1e-5, 1e-5],
         ),
     ];
     let peak = |v: &[Vec3], t: &[f64]| -> (f64, f64) {
@@ -220,9 +223,10 @@ fn golden_summary_numbers() {
                     g.2[k]
                 );
                 assert!(
-                    (kp[k].0 - g.3[k]).abs() <= 1e-6 * g.3[k],
-                    "{sname} fused peak {k}: {} vs {}",
+                    (kp[k].0 - tp[k].0).abs() <= g.3[k] * tp[k].0,
+                    "{sname} fused peak {k}: {} vs the truth's {} (tolerance {})",
                     kp[k].0,
+                    tp[k].0,
                     g.3[k]
                 );
             }

@@ -35,7 +35,7 @@ pub fn run(a: &SimulateArgs) -> super::Result {
             a.scenario.display(),
             a.array.display(),
             s + 1,
-            rec.readings.t[s],
+            gyrofree::record::describe_time(rec.readings.t[s]),
             s + 2,
             a.data.display()
         )));
