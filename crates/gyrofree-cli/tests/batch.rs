@@ -216,19 +216,16 @@ fn kinematics_files_that_would_collide_are_refused_before_writing() {
         assert!(!summary.exists(), "the summary was written");
     }
     // Alone, the test is written under its documented name.
-    for input in ["r.zip"] {
-        let o = run(&[
-            "batch",
-            "--array",
-            s(&array),
-            "--out",
-            s(&summary),
-            "--kinematics-dir",
-            s(&k),
-            s(&m.join(input)),
-        ]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        assert!(k.join("r.csv").is_file());
-        std::fs::remove_file(k.join("r.csv")).unwrap();
-    }
+    let o = run(&[
+        "batch",
+        "--array",
+        s(&array),
+        "--out",
+        s(&summary),
+        "--kinematics-dir",
+        s(&k),
+        s(&m.join("r.zip")),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(k.join("r.csv").is_file());
 }

@@ -31,10 +31,46 @@ fn assert_measures_match(html: &str, kin: &Path) {
     assert!(obj.len() > 20, "{v}");
     for (key, value) in obj {
         let cell = format!(
-            "data-key=\"{key}\">{}<",
+            "data-key=\"{key}\" data-value=\"{}\">",
             html_escape(&serde_json::to_string(value).unwrap())
         );
         assert!(html.contains(&cell), "{key} = {value} is not in the page");
+        // Shown with 4 significant digits and the unit.
+        if let Some(x) = value.as_f64() {
+            let at = html.find(&cell).unwrap() + cell.len();
+            let text = &html[at..at + html[at..].find('<').unwrap()];
+            let number: f64 = text.split_whitespace().next().unwrap().parse().unwrap();
+            assert!(
+                (number - x).abs() <= 5e-4 * x.abs(),
+                "{key}: shown {text:?} for {x}"
+            );
+            let digits = text
+                .split_whitespace()
+                .next()
+                .unwrap()
+                .split('e')
+                .next()
+                .unwrap()
+                .trim_start_matches('-')
+                .replace('.', "")
+                .trim_start_matches('0')
+                .len();
+            assert!(
+                x == 0.0 || digits == 4,
+                "{key}: {text:?} has not 4 significant digits"
+            );
+            let unit = if key.ends_with("_g") {
+                " g"
+            } else if key.ends_with("_time") || key.ends_with("_t1") || key.ends_with("_t2") {
+                " s"
+            } else {
+                ""
+            };
+            assert!(
+                text.ends_with(unit),
+                "{key}: {text:?} lacks its unit {unit:?}"
+            );
+        }
     }
 }
 
