@@ -1,7 +1,9 @@
 //! The command line's flags (clap). Nothing here knows about files or errors beyond parsing.
 
+use clap::builder::TypedValueParser as _;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use gyrofree::Method;
+use gyrofree::metrics::choice::Choice;
 use gyrofree::metrics::filter::{Cfc, Padding};
 use gyrofree::metrics::{BricConstants, DamageConvention};
 use gyrofree::so3::Vec3;
@@ -49,86 +51,15 @@ pub enum Command {
     Field(FieldArgs),
 }
 
-/// How ω is obtained (`--method`).
-#[derive(Clone, Copy, ValueEnum)]
-pub enum MethodArg {
-    /// The fused estimator: needs no ω(0).
-    Fused,
-    /// Algorithm II: integrate α from --omega0.
-    Integrate,
-    /// Algorithm I: the square root of sym P.
-    Sqrt,
-}
-
-impl From<MethodArg> for Method {
-    fn from(m: MethodArg) -> Self {
-        match m {
-            MethodArg::Fused => Self::Fused,
-            MethodArg::Integrate => Self::Integrate,
-            MethodArg::Sqrt => Self::Sqrt,
-        }
-    }
-}
-
-/// BrIC critical values (`--bric`).
-#[derive(Clone, Copy, ValueEnum)]
-pub enum BricArg {
-    /// 66.30, 53.80, 41.50 rad/s (MPS).
-    Mps,
-    /// 66.20, 59.10, 44.25 rad/s (CSDM).
-    Csdm,
-    /// 66.25, 56.45, 42.87 rad/s (the average of the two; crashmetrics' default).
-    Average,
-}
-
-impl From<BricArg> for BricConstants {
-    fn from(b: BricArg) -> Self {
-        match b {
-            BricArg::Mps => Self::Mps,
-            BricArg::Csdm => Self::Csdm,
-            BricArg::Average => Self::Average,
-        }
-    }
-}
-
-/// How α drives the DAMAGE model (`--damage-convention`).
-#[derive(Clone, Copy, ValueEnum)]
-pub enum DamageArg {
-    /// F = (αx, αy, −αz) of the SAE J211 frame: the model developers' reference implementation.
-    Reference,
-    /// F = α unmodified.
-    #[value(name = "as-is")]
-    AsIs,
-}
-
-impl From<DamageArg> for DamageConvention {
-    fn from(d: DamageArg) -> Self {
-        match d {
-            DamageArg::Reference => Self::Reference,
-            DamageArg::AsIs => Self::AsIs,
-        }
-    }
-}
-
-/// End padding of the CFC filters (`--padding`).
-#[derive(Clone, Copy, ValueEnum)]
-pub enum PaddingArg {
-    /// 10 ms odd extension (keeps level and slope).
-    Odd,
-    /// 10 ms even extension.
-    Mirror,
-    /// No padding.
-    None,
-}
-
-impl From<PaddingArg> for Padding {
-    fn from(p: PaddingArg) -> Self {
-        match p {
-            PaddingArg::Odd => Self::Odd(0.010),
-            PaddingArg::Mirror => Self::Mirror(0.010),
-            PaddingArg::None => Self::None,
-        }
-    }
+/// A library [`Choice`] as a flag's value: its names are the possible values (with their
+/// help), parsed by the library's own parser — the one the Python package uses.
+fn choice<T: Choice + Send + Sync>() -> impl clap::builder::TypedValueParser<Value = T> {
+    clap::builder::PossibleValuesParser::new(
+        T::ALL
+            .iter()
+            .map(|c| clap::builder::PossibleValue::new(c.name()).help(c.help())),
+    )
+    .map(|name| T::from_name(&name).unwrap_or_default())
 }
 
 /// Length unit of a points file (`--unit`).
@@ -181,8 +112,8 @@ pub struct MetricsArgs {
     /// acc_mag).
     pub kinematics: PathBuf,
     /// BrIC critical values.
-    #[arg(long, value_enum, default_value_t = BricArg::Mps)]
-    pub bric: BricArg,
+    #[arg(long, value_parser = choice::<BricConstants>(), default_value = "mps")]
+    pub bric: BricConstants,
     /// BrIC critical values about x, y, z, rad/s (instead of a named set).
     #[arg(long, value_name = "WX,WY,WZ", value_parser = parse_positive3)]
     pub bric_critical: Option<Vec3>,
@@ -194,8 +125,8 @@ pub struct MetricsArgs {
     #[arg(long, value_name = "MS", value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub hic_window: Vec<u32>,
     /// How α drives DAMAGE: reference (default: the developers' convention, α_z negated) or as-is.
-    #[arg(long, value_enum, default_value_t = DamageArg::Reference)]
-    pub damage_convention: DamageArg,
+    #[arg(long, value_parser = choice::<DamageConvention>(), default_value = "reference")]
+    pub damage_convention: DamageConvention,
     /// DAMAGE evaluation window T0,T1 in seconds (the model starts at rest at T0).
     #[arg(long, value_name = "T0,T1", value_parser = parse_window, allow_hyphen_values = true)]
     pub damage_window: Option<(f64, f64)>,
@@ -249,8 +180,8 @@ pub struct BatchArgs {
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub jobs: Option<u32>,
     /// How ω is obtained.
-    #[arg(long, value_enum, default_value_t = MethodArg::Fused)]
-    pub method: MethodArg,
+    #[arg(long, value_parser = choice::<Method>(), default_value = "fused")]
+    pub method: Method,
     /// Filter the raw channels with this SAE J211 class before reconstruction.
     #[arg(long, value_name = "CLASS", value_parser = parse_cfc, allow_hyphen_values = true)]
     pub cfc: Option<Cfc>,
@@ -302,8 +233,8 @@ pub struct FilterArgs {
     #[arg(long, value_name = "a,b", value_delimiter = ',')]
     pub columns: Option<Vec<String>>,
     /// End padding.
-    #[arg(long, value_enum, default_value_t = PaddingArg::Odd)]
-    pub padding: PaddingArg,
+    #[arg(long, value_parser = choice::<Padding>(), default_value = "odd")]
+    pub padding: Padding,
 }
 
 #[derive(Args)]
@@ -344,8 +275,8 @@ pub struct ReconstructArgs {
     #[arg(long, value_name = "kin.csv|NAME.mme|NAME.zip")]
     pub out: PathBuf,
     /// How ω is obtained.
-    #[arg(long, value_enum, default_value_t = MethodArg::Fused)]
-    pub method: MethodArg,
+    #[arg(long, value_parser = choice::<Method>(), default_value = "fused")]
+    pub method: Method,
     /// Body-frame ω at the first sample, rad/s, for --method integrate (default 0, a body at
     /// rest); the initial sign guess for --method sqrt; for fused, the sign of ω when the
     /// record fixes none (a steady spin about the vertical).
@@ -359,8 +290,8 @@ pub struct ReconstructArgs {
     #[arg(long, value_name = "CLASS", value_parser = parse_cfc, allow_hyphen_values = true)]
     pub output_cfc: Option<Cfc>,
     /// End padding for --cfc/--output-cfc.
-    #[arg(long, value_enum, default_value_t = PaddingArg::Odd)]
-    pub padding: PaddingArg,
+    #[arg(long, value_parser = choice::<Padding>(), default_value = "odd")]
+    pub padding: Padding,
     /// Append a `quality` column: per sample, the rigid-consistency figure over its limit
     /// (sym P − S₀ against hat(ω)², and with redundant channels the readings against every
     /// rigid field, over what the record's noise explains); above 1 where the record does not

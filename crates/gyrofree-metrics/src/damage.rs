@@ -136,6 +136,24 @@ pub enum DamageConvention {
     AsIs,
 }
 
+impl crate::choice::Choice for DamageConvention {
+    const KIND: &'static str = "convention";
+    const ALL: &'static [Self] = &[Self::Reference, Self::AsIs];
+
+    fn name(self) -> &'static str {
+        Self::name(self)
+    }
+
+    fn help(self) -> &'static str {
+        match self {
+            Self::Reference => {
+                "F = (α_x, α_y, −α_z), the model developers' reference implementation"
+            }
+            Self::AsIs => "F = α, the SAE J211 α unmodified",
+        }
+    }
+}
+
 impl DamageConvention {
     /// The name used on the command line and in the JSON.
     #[must_use]

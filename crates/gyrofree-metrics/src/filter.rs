@@ -104,9 +104,37 @@ pub enum Padding {
     Odd(f64),
 }
 
+/// Length of the padded extension at each end when none is given, s (10 ms).
+pub const DEFAULT_PADDING_S: f64 = 0.010;
+
 impl Default for Padding {
     fn default() -> Self {
-        Self::Odd(0.010)
+        Self::Odd(DEFAULT_PADDING_S)
+    }
+}
+
+impl crate::choice::Choice for Padding {
+    const KIND: &'static str = "padding";
+    const ALL: &'static [Self] = &[
+        Self::Odd(DEFAULT_PADDING_S),
+        Self::Mirror(DEFAULT_PADDING_S),
+        Self::None,
+    ];
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::Odd(_) => "odd",
+            Self::Mirror(_) => "mirror",
+            Self::None => "none",
+        }
+    }
+
+    fn help(self) -> &'static str {
+        match self {
+            Self::Odd(_) => "10 ms odd extension (keeps level and slope)",
+            Self::Mirror(_) => "10 ms even extension",
+            Self::None => "no padding",
+        }
     }
 }
 

@@ -15,6 +15,7 @@
 //! - [`measures_of`]: every measure a record's inputs allow ([`Measures`]);
 //! - [`differentiate_j1727`]: α from ω by the SAE J1727 five-point differentiation.
 
+pub mod choice;
 pub mod clip;
 pub mod damage;
 pub mod filter;
@@ -137,6 +138,24 @@ pub enum BricConstants {
     Average,
     /// Given by the user (rad/s, each positive and finite).
     Custom([f64; 3]),
+}
+
+impl crate::choice::Choice for BricConstants {
+    const KIND: &'static str = "constants";
+    const ALL: &'static [Self] = &[Self::Mps, Self::Csdm, Self::Average];
+
+    fn name(self) -> &'static str {
+        Self::name(self)
+    }
+
+    fn help(self) -> &'static str {
+        match self {
+            Self::Mps => "MPS-based critical velocities 66.30, 53.80, 41.50 rad/s",
+            Self::Csdm => "CSDM-based 66.20, 59.10, 44.25 rad/s",
+            Self::Average => "the average of the two, 66.25, 56.45, 42.87 rad/s",
+            Self::Custom(_) => "critical velocities given by the user",
+        }
+    }
 }
 
 impl BricConstants {

@@ -59,7 +59,7 @@ impl OrientationIntegrator {
             self.q = self.q * UnitQuaternion::exp(&theta);
         }
         self.prev = Some((t, *omega, *alpha));
-        self.q.with_non_negative_w().wxyz
+        self.q.with_non_negative_w().wxyz()
     }
 
     /// Takes the sample `(t, ω, α)` and returns `Q(t)`.

@@ -6,6 +6,7 @@
 //! processed.
 
 use gyrofree::array::ArrayGeometry;
+use gyrofree::metrics::choice::Choice;
 use gyrofree::metrics::filter::{Cfc, Padding, filter};
 use gyrofree::metrics::{BricConstants, DamageConvention, MeasureOptions};
 use gyrofree::record::Readings;
@@ -143,15 +144,13 @@ fn parse_cfc(n: Option<u32>) -> PyResult<Option<Cfc>> {
         .transpose()
 }
 
+/// A named choice as the command line parses it, the message naming the keyword argument.
+fn parse_choice<T: Choice>(keyword: &str, name: &str) -> PyResult<T> {
+    T::from_name(name).map_err(|e| input_error(format!("{keyword}: {e}")))
+}
+
 fn parse_padding(p: &str) -> PyResult<Padding> {
-    match p {
-        "odd" => Ok(Padding::Odd(0.010)),
-        "mirror" => Ok(Padding::Mirror(0.010)),
-        "none" => Ok(Padding::None),
-        other => Err(input_error(format!(
-            "padding: unknown padding {other:?} (expected \"odd\", \"mirror\" or \"none\")"
-        ))),
-    }
+    parse_choice("padding", p)
 }
 
 /// Checks a record from numpy: shapes, times, finite readings.
@@ -308,7 +307,7 @@ fn reconstruct<'py>(
     padding: &str,
     quality: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let method: Method = method.parse().map_err(input_error)?;
+    let method: Method = parse_choice("method", method)?;
     if let Some(w) = omega0
         && w.iter().any(|x| !x.is_finite())
     {
@@ -418,24 +417,9 @@ fn metrics_json(
                 "bric_critical: {c:?} must be three positive numbers"
             )));
         }
-        ("mps", None) => BricConstants::Mps,
-        ("csdm", None) => BricConstants::Csdm,
-        ("average", None) => BricConstants::Average,
-        (other, None) => {
-            return Err(input_error(format!(
-                "bric: unknown constants {other:?} (expected \"mps\", \"csdm\" or \"average\")"
-            )));
-        }
+        (name, None) => parse_choice::<BricConstants>("bric", name)?,
     };
-    let damage_convention = match damage_convention {
-        "reference" => DamageConvention::Reference,
-        "as-is" => DamageConvention::AsIs,
-        other => {
-            return Err(input_error(format!(
-                "damage_convention: unknown convention {other:?} (expected \"reference\" or \"as-is\")"
-            )));
-        }
-    };
+    let damage_convention: DamageConvention = parse_choice("damage_convention", damage_convention)?;
     let frame = anatomical_from_body.map_or_else(Mat3::identity, |r| Mat3::from_fn(|i, j| r[i][j]));
     let options = MeasureOptions {
         bric,

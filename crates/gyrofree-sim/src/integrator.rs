@@ -20,7 +20,7 @@ pub struct State {
 
 /// Exact kinematics at one step (ground truth).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Kinematics {
+pub struct TrueState {
     /// Time, s.
     pub t: f64,
     /// Orientation Q (body → space).
@@ -37,7 +37,7 @@ pub struct Kinematics {
     pub acceleration: Vec3,
 }
 
-impl Kinematics {
+impl TrueState {
     /// `true` when every quantity of the sample is finite.
     #[must_use]
     pub fn is_finite(&self) -> bool {
@@ -174,11 +174,11 @@ impl Integrator {
 
     /// The exact kinematics at the current state (α from Euler's equations).
     #[must_use]
-    pub fn kinematics(&self) -> Kinematics {
+    pub fn kinematics(&self) -> TrueState {
         let s = &self.state;
         let omega = self.body.inertia_inverse * s.body_momentum;
         let alpha = self.body.inertia_inverse * (self.torque - omega.cross(&s.body_momentum));
-        Kinematics {
+        TrueState {
             t: s.t,
             orientation: s.orientation,
             omega,

@@ -18,7 +18,7 @@ mod scenario;
 mod sensors;
 
 pub use error::SimError;
-pub use integrator::{InitialConditions, Integrator, Kinematics, State};
+pub use integrator::{InitialConditions, Integrator, State, TrueState};
 pub use scenario::{
     BodySpec, Frame, InitialSpec, Load, LoadKind, MAX_TRAJECTORY_BYTES, RigidBody, Scenario,
     Scheme, SensorErrors, Shape,
@@ -38,8 +38,8 @@ pub struct Trajectory {
     pub gravity: Vec3,
     /// Output sample rate, Hz.
     pub sample_rate: f64,
-    /// Kinematics at t = 0, 1/fs, 2/fs, … (inclusive of `duration` when it falls on a sample).
-    pub samples: Vec<Kinematics>,
+    /// The true state at t = 0, 1/fs, 2/fs, … (inclusive of `duration` when it falls on a sample).
+    pub samples: Vec<TrueState>,
 }
 
 impl Trajectory {

@@ -296,7 +296,7 @@ impl Scenario {
     /// [`MAX_TRAJECTORY_BYTES`] (the simulator keeps it in memory).
     pub fn samples(&self) -> Result<usize, SimError> {
         let n = (self.duration * self.sample_rate * (1.0 + 1e-12)).floor() + 1.0;
-        let per_sample = std::mem::size_of::<crate::Kinematics>() as f64;
+        let per_sample = std::mem::size_of::<crate::TrueState>() as f64;
         let bytes = n * per_sample;
         if bytes.is_nan() || bytes > MAX_TRAJECTORY_BYTES as f64 {
             return Err(SimError::TooLarge {

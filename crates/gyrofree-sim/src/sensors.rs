@@ -1,6 +1,6 @@
 //! The accelerometer model: noise, bias, scale factor, misalignment, quantisation, saturation.
 
-use crate::integrator::Kinematics;
+use crate::integrator::TrueState;
 use crate::scenario::SensorErrors;
 use gyrofree_array::ArrayGeometry;
 use gyrofree_so3::{Rotation, Vec3};
@@ -128,7 +128,7 @@ impl SensorModel {
     /// `clipped`. Draws the sample's noise.
     pub fn read_into(
         &mut self,
-        k: &Kinematics,
+        k: &TrueState,
         com: &Vec3,
         g: &Vec3,
         out: &mut [f64],

@@ -96,7 +96,7 @@ fn fixtures_are_valid_and_realistic() {
     let sc = parse(&std::fs::read_to_string(format!("{dir}/helmet-impact.json")).unwrap()).unwrap();
     let tr = gyrofree_sim::simulate(&sc).unwrap();
     let peak =
-        |f: &dyn Fn(&gyrofree_sim::Kinematics) -> f64| tr.samples.iter().map(f).fold(0.0, f64::max);
+        |f: &dyn Fn(&gyrofree_sim::TrueState) -> f64| tr.samples.iter().map(f).fold(0.0, f64::max);
     let g = gyrofree_record::STANDARD_GRAVITY;
     let pla = peak(&|s| (s.acceleration - tr.gravity).norm()) / g;
     let prv = peak(&|s| s.omega.norm());

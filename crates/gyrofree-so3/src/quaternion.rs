@@ -7,8 +7,9 @@ use crate::{Mat3, Vec3};
 /// drift); [`UnitQuaternion::exp`] and products of unit quaternions stay unit to round-off.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UnitQuaternion {
-    /// The components `[w, x, y, z]`.
-    pub wxyz: [f64; 4],
+    /// The components `[w, x, y, z]`: private, so that a quaternion is only made by the
+    /// constructors below.
+    wxyz: [f64; 4],
 }
 
 impl UnitQuaternion {
@@ -22,6 +23,12 @@ impl UnitQuaternion {
     #[must_use]
     pub const fn from_wxyz(wxyz: [f64; 4]) -> Self {
         Self { wxyz }
+    }
+
+    /// The components `[w, x, y, z]`.
+    #[must_use]
+    pub const fn wxyz(&self) -> [f64; 4] {
+        self.wxyz
     }
 
     /// `exp(hat(θ))` as a unit quaternion: `(cos h, sin h · θ/|θ|)` with `h = |θ|/2`.

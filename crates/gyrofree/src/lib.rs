@@ -65,7 +65,7 @@ pub use field::REST_WINDOW;
 pub use gyrofree_omega::fused::SignEvidence;
 pub use gyrofree_record::{Kinematics, Readings, Series};
 pub use measures::{kinematics_measures, series_measures};
-pub use pipeline::{Method, Options, Pipeline, Reconstruction, UnknownMethod, VALUE_LIMIT};
+pub use pipeline::{Method, Options, Pipeline, Reconstruction, VALUE_LIMIT};
 #[cfg(feature = "sim")]
 pub use simulation::{simulate_readings, simulate_record, truth_kinematics};
 

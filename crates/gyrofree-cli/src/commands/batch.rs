@@ -193,7 +193,7 @@ pub fn run(a: &BatchArgs) -> super::Result {
     }
     let array = read_array(&a.array)?;
     let options = Options {
-        method: a.method.into(),
+        method: a.method,
         skip_quality: false,
         ..Options::default()
     };

@@ -33,7 +33,7 @@ pub fn run(a: &FilterArgs) -> super::Result {
     let mut low_rate = None;
     for c in columns {
         let x = table.numbers(c)?;
-        let (y, w) = filter(&x, dt, a.cfc, a.padding.into())
+        let (y, w) = filter(&x, dt, a.cfc, a.padding)
             .map_err(|e| gyrofree::Error::from(e).in_file(Some(&a.data)))?;
         low_rate = low_rate.or(w);
         replaced.push((c, y));

@@ -18,11 +18,11 @@ pub fn run(a: &MetricsArgs, out: &mut Stdout) -> super::Result {
     };
     let bric = match a.bric_critical {
         Some(c) => BricConstants::Custom([c.x, c.y, c.z]),
-        None => a.bric.into(),
+        None => a.bric,
     };
     let options = MeasureOptions {
         bric,
-        damage_convention: a.damage_convention.into(),
+        damage_convention: a.damage_convention,
         damage_window: a.damage_window,
         hic_interpolate: a.hic_interpolate,
         hic_windows_ms: a.hic_window.clone(),

@@ -13,7 +13,7 @@ pub fn run(a: &ReconstructArgs) -> super::Result {
     )?;
     let array = read_array(&a.array)?;
     let options = Options {
-        method: a.method.into(),
+        method: a.method,
         omega0: a.omega0,
         skip_quality: !a.quality,
         ..Options::default()
@@ -22,7 +22,7 @@ pub fn run(a: &ReconstructArgs) -> super::Result {
     let mut pipeline = Pipeline::new(&array, options).map_err(|e| e.in_file(Some(&a.array)))?;
     super::warn_conditioning(&pipeline, &a.array);
     let OpenedRecord { readings, origin } = open_record(&a.data, &array)?;
-    let (kin, warnings) = pipeline.run_filtered(readings, a.cfc, a.output_cfc, a.padding.into())?;
+    let (kin, warnings) = pipeline.run_filtered(readings, a.cfc, a.output_cfc, a.padding)?;
     warn_all(&warnings);
     super::warn_diagnostics(&kin.diagnostics, &a.data);
     let cfc = a.output_cfc.map(|c| c.number() as u32);

@@ -82,7 +82,7 @@ mod write;
 pub use keys::{Dimension, Entry, decode, find, parse_keys, unit};
 pub use read::{read_data, read_series, read_test};
 use test::parse_channel;
-pub use test::{Channel, ChannelEntry, Test, code_matches};
+pub use test::{ChannelEntry, ChannelFile, Test, code_matches};
 pub use write::{Meta, OUTPUT_CHANNELS, class_letter, meta, output_files, write_test};
 
 fn mme_err(path: &Path, line: usize, key: Option<&str>, message: impl Into<String>) -> Error {

@@ -4,7 +4,7 @@ use super::*;
 
 /// A channel's values in SI after checking its unit is `want`: NOVALUE is an error naming the
 /// channel file and line.
-pub(super) fn si_values(ch: &Channel, want: Dimension) -> Result<Vec<f64>, Error> {
+pub(super) fn si_values(ch: &ChannelFile, want: Dimension) -> Result<Vec<f64>, Error> {
     let (dim, k) = unit(&ch.unit).ok_or_else(|| {
         mme_err(
             &ch.file,
@@ -27,12 +27,12 @@ pub(super) fn si_values(ch: &Channel, want: Dimension) -> Result<Vec<f64>, Error
     Ok(ch.values.iter().map(|x| x * k).collect())
 }
 
-fn unit_line(ch: &Channel) -> usize {
+fn unit_line(ch: &ChannelFile) -> usize {
     find(&ch.header, "Unit").map_or(1, |e| e.line)
 }
 
 /// The times of a channel: `t0 + i·Δt`, or the named reference channel's values.
-pub(super) fn times(test: &mut Test, ch: &Channel, n: usize) -> Result<Vec<f64>, Error> {
+pub(super) fn times(test: &mut Test, ch: &ChannelFile, n: usize) -> Result<Vec<f64>, Error> {
     match &ch.reference {
         None => Ok((0..n).map(|i| ch.t0 + i as f64 * ch.dt).collect()),
         Some(code) => {
@@ -102,7 +102,7 @@ pub fn read_test(path: &Path, geometry: &ArrayGeometry) -> Result<(Readings, Met
         first: None,
     };
     std::thread::scope(|scope| -> Result<(), Error> {
-        type Parsed = Result<(Channel, Vec<f64>), Error>;
+        type Parsed = Result<(ChannelFile, Vec<f64>), Error>;
         let mut pending: std::collections::VecDeque<(
             usize,
             std::thread::ScopedJoinHandle<'_, Parsed>,
@@ -158,16 +158,16 @@ struct Merged {
     k: usize,
     values: Vec<f64>,
     /// The first channel merged (its values dropped).
-    first: Option<Channel>,
+    first: Option<ChannelFile>,
 }
 
 impl Merged {
-    fn add(&mut self, col: usize, ch: Channel, v: &[f64]) -> Result<(), Error> {
+    fn add(&mut self, col: usize, ch: ChannelFile, v: &[f64]) -> Result<(), Error> {
         let k = self.k;
         match &self.first {
             None => {
                 self.values = vec![0.0; v.len() * k];
-                self.first = Some(Channel {
+                self.first = Some(ChannelFile {
                     values: Vec::new(),
                     ..ch.clone()
                 });
@@ -191,9 +191,9 @@ impl Merged {
 /// and the length of `first` (with `n0`): an error naming `ch`'s file, the line of the key that
 /// differs, and what: "every channel {purpose} must share …".
 fn same_sampling(
-    first: &Channel,
+    first: &ChannelFile,
     n0: usize,
-    ch: &Channel,
+    ch: &ChannelFile,
     n: usize,
     purpose: &str,
 ) -> Result<(), Error> {
@@ -249,7 +249,7 @@ pub fn read_series(path: &Path) -> Result<gyrofree_record::Series, Error> {
         source: Some(path.to_owned()),
         ..gyrofree_record::Series::default()
     };
-    let mut reference: Option<Channel> = None;
+    let mut reference: Option<ChannelFile> = None;
     let groups = [
         ("AV", Dimension::AngularVelocity),
         ("AA", Dimension::AngularAcceleration),
@@ -273,7 +273,7 @@ pub fn read_series(path: &Path) -> Result<gyrofree_record::Series, Error> {
             match &reference {
                 None => {
                     series.t = times(&mut test, &ch, v.len())?;
-                    reference = Some(Channel {
+                    reference = Some(ChannelFile {
                         values: Vec::new(),
                         ..ch.clone()
                     });

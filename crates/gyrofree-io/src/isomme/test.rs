@@ -16,7 +16,7 @@ pub struct ChannelEntry {
 
 /// One channel read in full.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Channel {
+pub struct ChannelFile {
     /// The channel code (from the channel file's header, else the `.chn`).
     pub code: String,
     /// The header's `Key :Value` lines.
@@ -341,7 +341,7 @@ impl Test {
     /// and line for a value that is not a number, a missing or malformed header key (`Time of
     /// first sample`, `Sampling interval`, `Number of samples`), or a sample count that differs
     /// from the header's.
-    pub fn read_channel(&mut self, index: usize) -> Result<Channel, Error> {
+    pub fn read_channel(&mut self, index: usize) -> Result<ChannelFile, Error> {
         let (file, code, bytes) = self.channel_bytes(index)?;
         parse_channel(file, &code, &bytes)
     }
@@ -393,7 +393,11 @@ impl Test {
 
 /// Parses a channel file: the header's `Key :Value` lines up to the first line without `:`,
 /// then one value per line (bytes parsed directly: values are ASCII).
-pub(super) fn parse_channel(file: PathBuf, chn_code: &str, bytes: &[u8]) -> Result<Channel, Error> {
+pub(super) fn parse_channel(
+    file: PathBuf,
+    chn_code: &str,
+    bytes: &[u8],
+) -> Result<ChannelFile, Error> {
     // The header: lines up to the first non-blank line without ':'.
     let mut header_end = bytes.len();
     let mut data_line = None;
@@ -533,7 +537,7 @@ pub(super) fn parse_channel(file: PathBuf, chn_code: &str, bytes: &[u8]) -> Resu
             ),
         ));
     }
-    Ok(Channel {
+    Ok(ChannelFile {
         code,
         header,
         unit,

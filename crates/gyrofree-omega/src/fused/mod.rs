@@ -50,6 +50,10 @@ mod smoother;
 #[cfg(test)]
 mod tests;
 
+/// Fewest samples the fused estimator processes (the pipeline's `Method::min_samples` for the
+/// fused method).
+pub const MIN_FUSED_SAMPLES: usize = 8;
+
 pub use noise::MAX_SMOOTH_CELLS;
 pub use partial::fused_partial;
 pub use recorder::FusedRecorder;
@@ -179,7 +183,7 @@ pub struct FusedWorkspace {
 /// A convenience form of [`fused_in_place`] (which it calls) that allocates its outputs.
 ///
 /// # Errors
-/// [`OmegaError::TooFewSamples`] below 8 samples, and the input errors of
+/// [`OmegaError::TooFewSamples`] below [`MIN_FUSED_SAMPLES`], and the input errors of
 /// [`crate::integrate::cumulative`] and of mismatched lengths or non-finite `sym P`.
 ///
 /// # Examples

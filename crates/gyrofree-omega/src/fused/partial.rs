@@ -57,10 +57,10 @@ pub fn fused_partial(
         specific_force,
     } = series;
     let n = t.len();
-    if n < 8 {
+    if n < super::MIN_FUSED_SAMPLES {
         return Err(OmegaError::TooFewSamples {
             method: "the fused estimator",
-            needed: 8,
+            needed: super::MIN_FUSED_SAMPLES,
             found: n,
         });
     }

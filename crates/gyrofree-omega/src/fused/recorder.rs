@@ -43,7 +43,7 @@ impl<'a> FusedRecorder<'a> {
     /// Starts the first pass over a record with sample times `t`.
     ///
     /// # Errors
-    /// [`OmegaError::TooFewSamples`] below 8 samples; [`OmegaError::Times`] and
+    /// [`OmegaError::TooFewSamples`] below [`super::MIN_FUSED_SAMPLES`]; [`OmegaError::Times`] and
     /// [`OmegaError::NonFinite`] for bad times.
     pub fn new(
         t: &'a [f64],
@@ -51,10 +51,10 @@ impl<'a> FusedRecorder<'a> {
         ws: &'a mut FusedWorkspace,
     ) -> Result<Self, OmegaError> {
         let n = t.len();
-        if n < 8 {
+        if n < super::MIN_FUSED_SAMPLES {
             return Err(OmegaError::TooFewSamples {
                 method: "the fused estimator",
-                needed: 8,
+                needed: super::MIN_FUSED_SAMPLES,
                 found: n,
             });
         }

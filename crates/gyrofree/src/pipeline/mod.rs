@@ -6,6 +6,7 @@ use crate::Error;
 use crate::conditioning::{filter_kinematics, filter_readings};
 use crate::diagnostics::Diagnostics;
 use gyrofree_array::{ArrayGeometry, Reconstructor, SampleProjector};
+use gyrofree_metrics::choice::UnknownChoice;
 use gyrofree_metrics::filter::{Cfc, LowRateWarning, Padding};
 use gyrofree_omega::fused::FusedWorkspace;
 use gyrofree_omega::orientation::Order;
@@ -43,27 +44,37 @@ impl Method {
     #[must_use]
     pub const fn min_samples(self) -> usize {
         match self {
-            Self::Fused => 8,
+            Self::Fused => gyrofree_omega::fused::MIN_FUSED_SAMPLES,
             Self::Integrate | Self::Sqrt => 2,
         }
     }
 }
 
-/// A method name that is not `fused`, `integrate` or `sqrt`.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown method {name:?} (expected fused, integrate or sqrt)")]
-pub struct UnknownMethod {
-    /// The name given.
-    pub name: String,
+impl gyrofree_metrics::choice::Choice for Method {
+    const KIND: &'static str = "method";
+    const ALL: &'static [Self] = &Self::ALL;
+
+    fn name(self) -> &'static str {
+        Self::name(self)
+    }
+
+    fn help(self) -> &'static str {
+        match self {
+            Self::Fused => {
+                "the fused estimator: needs no ω(0), resolves the sign, removes constant biases"
+            }
+            Self::Integrate => {
+                "Algorithm II: integrate α from --omega0 (default 0, a body at rest)"
+            }
+            Self::Sqrt => "Algorithm I: the square root of sym P, the sign carried continuously",
+        }
+    }
 }
 
 impl std::str::FromStr for Method {
-    type Err = UnknownMethod;
-    fn from_str(s: &str) -> Result<Self, UnknownMethod> {
-        Self::ALL
-            .into_iter()
-            .find(|m| m.name() == s)
-            .ok_or_else(|| UnknownMethod { name: s.to_owned() })
+    type Err = UnknownChoice;
+    fn from_str(s: &str) -> Result<Self, UnknownChoice> {
+        <Self as gyrofree_metrics::choice::Choice>::from_name(s)
     }
 }
 
