@@ -23,7 +23,7 @@ fn record(
     let mut values = Vec::with_capacity(n * geo.len());
     for &ti in &t {
         let st = state(ti);
-        for (c, ch) in geo.channels.iter().enumerate() {
+        for (c, ch) in geo.channels().iter().enumerate() {
             let d = Rotation::exp(&turns[c / 3]).matrix() * ch.direction;
             let shift = Vec3::new(1e-3, -0.5e-3, 0.7e-3) * if c / 3 % 2 == 0 { 1.0 } else { -1.0 };
             let gain = if c % 2 == 0 { 1.02 } else { 0.98 };
@@ -34,7 +34,7 @@ fn record(
             );
         }
     }
-    Readings::new(t, values, geo.len())
+    Readings::new(t, values, geo.len()).unwrap()
 }
 
 fn bench(c: &mut Criterion) {
@@ -81,7 +81,7 @@ fn bench(c: &mut Criterion) {
     // The sign reference: ω by the fused method with the rest-calibrated geometry (timed too).
     let omega_of = |rest: &gyrofree_array::calibrate::Calibration| {
         let mut r = tumble.clone();
-        rest.geometry.calibrate_readings(&mut r.values);
+        rest.geometry.calibrate_readings(r.values_mut());
         gyrofree::Pipeline::new(&rest.geometry, gyrofree::Options::default())
             .unwrap()
             .run(r)

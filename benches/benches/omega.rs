@@ -106,7 +106,7 @@ fn bench(c: &mut Criterion) {
     for pk in &p {
         values.extend(array.ideal_readings(pk, &ref_q));
     }
-    let readings = Readings::new(t.clone(), values, array.len());
+    let readings = Readings::new(t.clone(), values, array.len()).unwrap();
     // The chain as a caller processing record after record runs it: one thread, the pipeline
     // (factored array, buffers) and the output reused (no allocation, no page faults), with and
     // without the quality figure; and a fresh output per call for comparison.
@@ -157,10 +157,10 @@ fn bench(c: &mut Criterion) {
     g.bench_function("memory_traffic_of_the_fused_chain", |b| {
         b.iter(|| {
             tt.clear();
-            tt.extend_from_slice(black_box(&readings.t));
+            tt.extend_from_slice(black_box(readings.t()));
             a1.clear();
             f1.clear();
-            for r in black_box(&readings.values).chunks_exact(k) {
+            for r in black_box(readings.values()).chunks_exact(k) {
                 let x: f64 = r.iter().sum();
                 a1.push(Vec3::new(x, r[1], r[2]));
                 f1.push(Vec3::new(r[3], x, r[5]));

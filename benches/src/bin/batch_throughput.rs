@@ -28,16 +28,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     scenario.duration = 0.06;
     let geo = gyrofree_io::builtin::array();
     let (_, r) = gyrofree::simulate_readings(&scenario, &geo)?;
-    let k = r.channels;
+    let k = r.channels();
     let names = geo.columns().join(",");
     for i in 0..records {
         let s = 1.0 + 0.001 * (i % 50) as f64;
         let mut w =
             std::io::BufWriter::new(std::fs::File::create(recs.join(format!("r{i:05}.csv")))?);
         writeln!(w, "t,{names}")?;
-        for (n, t) in r.t.iter().enumerate() {
+        for (n, t) in r.t().iter().enumerate() {
             write!(w, "{t:.7e}")?;
-            for v in &r.values[n * k..(n + 1) * k] {
+            for v in &r.values()[n * k..(n + 1) * k] {
                 write!(w, ",{:.6e}", v * s)?;
             }
             writeln!(w)?;

@@ -75,19 +75,22 @@ pub struct Channel {
     pub offset: f64,
 }
 
-/// A validated array geometry in SI units.
+/// A validated array geometry in SI units. Its fields are read through accessors and set only by
+/// the constructors ([`ArrayGeometry::from_spec`], [`ArrayGeometry::from_channels`],
+/// [`ArrayGeometry::triads`]), which validate them: no caller can give a channel a zero gain or
+/// a non-unit axis after the fact.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArrayGeometry {
     /// Array name.
-    pub name: String,
+    pub(crate) name: String,
     /// Channels in file order.
-    pub channels: Vec<Channel>,
+    pub(crate) channels: Vec<Channel>,
     /// Reference point (m, body frame) where outputs report the specific force.
-    pub reference_point: Vec3,
+    pub(crate) reference_point: Vec3,
     /// Factor converting the data file's readings to m/s² (1 or 9.80665).
-    pub acceleration_scale: f64,
+    pub(crate) acceleration_scale: f64,
     /// Rotation body → anatomical frame (identity unless the file gives one).
-    pub anatomical_from_body: Mat3,
+    pub(crate) anatomical_from_body: Mat3,
 }
 
 fn finite3(v: &[f64; 3], field: impl FnOnce() -> String) -> Result<Vec3, ArrayError> {
@@ -305,6 +308,43 @@ impl ArrayGeometry {
             acceleration_scale: 1.0,
             anatomical_from_body: Mat3::identity(),
         }
+    }
+
+    /// The array's name.
+    #[must_use]
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The channels in file order.
+    #[must_use]
+    pub fn channels(&self) -> &[Channel] {
+        &self.channels
+    }
+
+    /// The reference point (m, body frame) where outputs report the specific force.
+    #[must_use]
+    pub fn reference_point(&self) -> Vec3 {
+        self.reference_point
+    }
+
+    /// The factor converting the data file's readings to m/s² (1 for m/s², 9.80665 for g).
+    #[must_use]
+    pub fn acceleration_scale(&self) -> f64 {
+        self.acceleration_scale
+    }
+
+    /// The rotation body → anatomical frame (identity unless the file gives one).
+    #[must_use]
+    pub fn anatomical_from_body(&self) -> Mat3 {
+        self.anatomical_from_body
+    }
+
+    /// The same array under another name (a calibrated file keeps the nominal one's name).
+    #[must_use]
+    pub fn with_name(mut self, name: &str) -> Self {
+        name.clone_into(&mut self.name);
+        self
     }
 
     /// The data-file columns in channel order.

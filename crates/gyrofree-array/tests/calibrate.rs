@@ -58,7 +58,7 @@ fn truth(rng: &mut SplitMix64, geo: &ArrayGeometry) -> Truth {
 
 fn sensor_index(geo: &ArrayGeometry, c: usize) -> usize {
     let mut names: Vec<&str> = Vec::new();
-    for ch in &geo.channels[..=c] {
+    for ch in &geo.channels()[..=c] {
         if !names.contains(&ch.sensor.as_str()) {
             names.push(&ch.sensor);
         }
@@ -80,13 +80,13 @@ fn rest_record(
     let t: Vec<f64> = (0..n).map(|i| i as f64 * 1e-3).collect();
     let mut values = Vec::with_capacity(n * geo.len());
     for _ in 0..n {
-        for (c, ch) in geo.channels.iter().enumerate() {
+        for (c, ch) in geo.channels().iter().enumerate() {
             let r = Rotation::exp(&tr.turns[sensor_index(geo, c)]);
             let d = r.matrix() * ch.direction;
             values.push(tr.gains[c] * d.dot(&f) + tr.offsets[c] + rng.gaussian(noise));
         }
     }
-    Readings::new(t, values, geo.len())
+    Readings::new(t, values, geo.len()).unwrap()
 }
 
 /// The true turns expressed in the calibration's frame: `R̄ᵀ R_s` with R̄ the rotation that
@@ -168,7 +168,7 @@ fn rest_records_recover_gains_offsets_and_turns_within_three_sigma() {
     eprintln!("worst |error| / std: {worst:.2}");
     assert!(cal.undetermined.iter().any(|u| u.contains("positions")));
     // The calibrated geometry keeps the nominal positions.
-    for (a, b) in cal.geometry.channels.iter().zip(&geo.channels) {
+    for (a, b) in cal.geometry.channels().iter().zip(geo.channels()) {
         assert_eq!(a.position, b.position);
     }
 }
@@ -187,19 +187,19 @@ fn several_rest_intervals_in_one_record_are_found() {
     let k = geo.len();
     let mut values = Vec::new();
     for (i, p) in parts.iter().enumerate() {
-        values.extend_from_slice(&p.values);
+        values.extend_from_slice(p.values());
         if let Some(next) = parts.get(i + 1) {
             for s in 0..200 {
                 let w = s as f64 / 200.0;
                 let swing = (std::f64::consts::PI * w).sin() * 20.0;
                 for c in 0..k {
-                    values.push(p.values[c] * (1.0 - w) + next.values[c] * w + swing);
+                    values.push(p.values()[c] * (1.0 - w) + next.values()[c] * w + swing);
                 }
             }
         }
     }
     let n = values.len() / k;
-    let r = Readings::new((0..n).map(|i| i as f64 * 1e-3).collect(), values, k);
+    let r = Readings::new((0..n).map(|i| i as f64 * 1e-3).collect(), values, k).unwrap();
     let poses =
         gyrofree_array::calibrate::rest_poses(&geo, 0, &r, &RestOptions::default()).unwrap();
     assert_eq!(
@@ -225,7 +225,8 @@ fn bad_input_says_what_is_missing() {
             .map(|i| (i as f64 * 0.37).sin() * 30.0)
             .collect(),
         geo.len(),
-    );
+    )
+    .unwrap();
     let err = calibrate_rest(&geo, &[&moving], &RestOptions::default()).unwrap_err();
     assert!(
         matches!(err, CalibrationError::NoRest { record: 0, .. }),
@@ -243,7 +244,7 @@ fn bad_input_says_what_is_missing() {
     );
     assert!(err.to_string().contains("at least 3 orientations"), "{err}");
     // A record of another array.
-    let other = Readings::new(vec![0.0, 1e-3], vec![0.0; 2 * 9], 9);
+    let other = Readings::new(vec![0.0, 1e-3], vec![0.0; 2 * 9], 9).unwrap();
     let err = calibrate_rest(&geo, &[&other], &RestOptions::default()).unwrap_err();
     assert!(
         matches!(

@@ -26,7 +26,7 @@ fn random_array(rng: &mut SplitMix64, n: usize, size: f64) -> (Vec<Vec3>, Vec<Ma
 
 /// The exact readings of every channel of `geo` in the state `st` under gravity `g`.
 fn exact_readings(geo: &ArrayGeometry, st: &MotionState, g: &Vec3) -> Vec<f64> {
-    geo.channels
+    geo.channels()
         .iter()
         .map(|c| c.direction.dot(&st.specific_force(&c.position, g)))
         .collect()

@@ -39,16 +39,16 @@ fn valid_file_with_units_and_defaults() {
         {"name": "s3", "position": [0, 0, 30], "axes": [[1,0,0],[0,1,0],[0,0,1]]}
       ]}"#;
     let g = geo(text).unwrap();
-    assert_eq!(g.acceleration_scale, 9.80665);
-    assert_eq!(g.reference_point, Vec3::new(0.02, 0.01, 0.05));
+    assert_eq!(g.acceleration_scale(), 9.80665);
+    assert_eq!(g.reference_point(), Vec3::new(0.02, 0.01, 0.05));
     assert_eq!(g.columns()[..6], ["s0_x", "s0_y", "s0_z", "a", "b", "c"]);
-    assert_eq!(g.channels[7].position, Vec3::new(0.001, 0.03, 0.0));
+    assert_eq!(g.channels()[7].position, Vec3::new(0.001, 0.03, 0.0));
     let rec = Reconstructor::new(&g).unwrap();
     assert!(rec.condition().is_finite());
     // Round trip through the spec.
     let back = ArrayGeometry::from_spec(&g.to_spec()).unwrap();
     assert_eq!(back.columns(), g.columns());
-    assert!((back.channels[7].position - g.channels[7].position).norm() < 1e-18);
+    assert!((back.channels()[7].position - g.channels()[7].position).norm() < 1e-18);
 }
 
 #[test]

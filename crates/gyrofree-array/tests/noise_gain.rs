@@ -42,7 +42,7 @@ fn monte_carlo_spread_matches_noise_gain() {
                 q: q_true,
             }
             .alpha();
-        let s = f.at(&geo.reference_point) - (p_true * geo.reference_point + q_true);
+        let s = f.at(&geo.reference_point()) - (p_true * geo.reference_point() + q_true);
         let v = [a.x, a.y, a.z, s.x, s.y, s.z, f.p[(0, 1)] - p_true[(0, 1)]];
         for i in 0..7 {
             sum[i] += v[i];

@@ -39,14 +39,14 @@ fn errors_with(duration: f64, seed: u64, opts: &FusedOptions) -> (f64, f64, f64,
     let tr = simulate(&sc).unwrap();
     let rec = record(&tr, &geo, &sc.sensor_errors);
     let r = Reconstructor::new(&geo).unwrap();
-    let mut fields = vec![AccelerationField::default(); rec.readings.t.len()];
-    r.reconstruct_into(&rec.readings.values, &mut fields)
+    let mut fields = vec![AccelerationField::default(); rec.readings.t().len()];
+    r.reconstruct_into(rec.readings.values(), &mut fields)
         .unwrap();
     let symp: Vec<Mat3> = fields.iter().map(|f| f.sym_p()).collect();
     let alpha: Vec<Vec3> = fields.iter().map(|f| f.alpha()).collect();
-    let est = fused(&rec.readings.t, &symp, &alpha, opts).unwrap();
+    let est = fused(rec.readings.t(), &symp, &alpha, opts).unwrap();
     let w2 = integrate_alpha(
-        &rec.readings.t,
+        rec.readings.t(),
         &alpha,
         &tr.samples[0].omega,
         Rule::FourthOrder,

@@ -77,7 +77,7 @@ impl PyArrayGeometry {
     #[getter]
     fn channels(&self) -> Vec<String> {
         self.geometry
-            .channels
+            .channels()
             .iter()
             .map(|c| c.column.clone())
             .collect()
@@ -86,25 +86,25 @@ impl PyArrayGeometry {
     /// Where the specific force is reported, body frame, m.
     #[getter]
     fn reference_point(&self) -> [f64; 3] {
-        self.geometry.reference_point.into()
+        self.geometry.reference_point().into()
     }
 
     /// The array's name.
     #[getter]
     fn name(&self) -> String {
-        self.geometry.name.clone()
+        self.geometry.name().to_owned()
     }
 
     /// The array's acceleration unit in m/s² (1 for m/s², 9.80665 for g): `m` is in that unit.
     #[getter]
     fn acceleration_scale(&self) -> f64 {
-        self.geometry.acceleration_scale
+        self.geometry.acceleration_scale()
     }
 
     /// The rotation (rows) from the body frame to the SAE J211 head frame.
     #[getter]
     fn anatomical_from_body(&self) -> [[f64; 3]; 3] {
-        let m = self.geometry.anatomical_from_body;
+        let m = self.geometry.anatomical_from_body();
         std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
     }
 
@@ -126,7 +126,7 @@ impl PyArrayGeometry {
     fn __repr__(&self) -> String {
         format!(
             "gyrofree.Array({:?}, {} channels)",
-            self.geometry.name,
+            self.geometry.name(),
             self.geometry.len()
         )
     }
@@ -176,7 +176,7 @@ fn check_record(geometry: &ArrayGeometry, t: &[f64], shape: &[usize], m: &[f64])
             s + 1,
             gyrofree::record::describe_time(t[s]),
             c,
-            geometry.channels[c].column,
+            geometry.channels()[c].column,
             m[i]
         )));
     }
@@ -215,7 +215,7 @@ fn reconstruct_native(
     let (condition, gain) = (r.condition(), r.noise_gain());
     let mut warnings: Vec<String> = r.conditioning_warning().into_iter().collect();
     // The readings in SI (the array's unit applies to m), as the data reader gives them.
-    let scale = geometry.acceleration_scale;
+    let scale = geometry.acceleration_scale();
     let kin = if cfc.is_none() && output_cfc.is_none() && scale == 1.0 {
         // Nothing to filter or convert: the readings borrowed from numpy, no copy.
         pipeline.run_borrowed(t, m).map_err(|e| e.to_string())?
@@ -224,7 +224,8 @@ fn reconstruct_native(
             t.to_vec(),
             m.iter().map(|v| v * scale).collect(),
             geometry.len(),
-        );
+        )
+        .map_err(|e| format!("m: {e}"))?;
         let (kin, filters) = pipeline
             .run_filtered(readings, cfc, output_cfc, padding)
             .map_err(|e| e.to_string())?;
@@ -359,14 +360,14 @@ fn read_data<'py>(
     let r = py
         .detach(|| gyrofree_io::read_data(&path, geometry))
         .map_err(input_error)?;
-    let (n, k) = (r.len(), r.channels);
-    let scale = geometry.acceleration_scale;
-    let mut values = r.values;
+    let (n, k) = (r.len(), r.channels());
+    let scale = geometry.acceleration_scale();
+    let (t, mut values, _, _) = r.into_parts();
     if scale != 1.0 {
         values.iter_mut().for_each(|v| *v /= scale);
     }
     Ok((
-        PyArray1::from_vec(py, r.t).into_any(),
+        PyArray1::from_vec(py, t).into_any(),
         PyArray1::from_vec(py, values).reshape([n, k])?.into_any(),
     ))
 }
@@ -496,7 +497,7 @@ fn field<'py>(
     if ps.iter().any(|x| !x.is_finite()) {
         return Err(input_error("points: a coordinate is not finite"));
     }
-    let scale = geometry.acceleration_scale;
+    let scale = geometry.acceleration_scale();
     let result = py
         .detach(|| -> Result<_, String> {
             let mut pipeline =
@@ -505,7 +506,8 @@ fn field<'py>(
                 ts.to_vec(),
                 ms.iter().map(|v| v * scale).collect(),
                 geometry.len(),
-            );
+            )
+            .map_err(|e| format!("m: {e}"))?;
             let body: Vec<Vec3> = ps
                 .chunks_exact(3)
                 .map(|c| Vec3::new(c[0], c[1], c[2]))
@@ -545,18 +547,18 @@ fn simulate<'py>(
                 return Err(format!(
                     "{name}: the readings overflow at sample {} (t = {} s)",
                     s + 1,
-                    gyrofree::record::describe_time(rec.readings.t[s])
+                    gyrofree::record::describe_time(rec.readings.t()[s])
                 ));
             }
-            let truth = gyrofree::truth_kinematics(&tr, &geometry.reference_point);
+            let truth = gyrofree::truth_kinematics(&tr, &geometry.reference_point());
             Ok((rec, truth))
         })
         .map_err(input_error)?;
-    let (n, k) = (rec.readings.len(), rec.readings.channels);
-    let scale = geometry.acceleration_scale;
-    let values: Vec<f64> = rec.readings.values.iter().map(|v| v / scale).collect();
+    let (n, k) = (rec.readings.len(), rec.readings.channels());
+    let scale = geometry.acceleration_scale();
+    let values: Vec<f64> = rec.readings.values().iter().map(|v| v / scale).collect();
     Ok((
-        PyArray1::from_vec(py, rec.readings.t).into_any(),
+        PyArray1::from_vec(py, rec.readings.t().to_vec()).into_any(),
         PyArray1::from_vec(py, values).reshape([n, k])?.into_any(),
         kinematics_dict(py, truth)?,
     ))

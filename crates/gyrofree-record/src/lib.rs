@@ -18,7 +18,7 @@ mod readings;
 mod times;
 
 pub use kinematics::{Kinematics, Series};
-pub use readings::{LineMap, Readings};
+pub use readings::{LayoutError, LineMap, Readings};
 pub use times::{SampleTimes, TimeError, UNIFORM_TOLERANCE, describe_time};
 
 /// Standard gravity, m/s² (the unit `g` of array files, data files and the measures).

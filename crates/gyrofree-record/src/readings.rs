@@ -1,23 +1,39 @@
 //! A record of channel readings: the one type the simulator produces, the readers fill and the
 //! pipeline consumes.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-/// Channel readings of an array over a record, in SI units (m/s²).
+/// Channel readings of an array over a record, in SI units (m/s²): `K` values per sample,
+/// sample-major. The layout (values = samples × channels) is checked by the constructor and
+/// cannot be broken afterwards: the fields are private, the values can be changed in place only.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Readings {
-    /// Sample times, s (strictly increasing).
-    pub t: Vec<f64>,
+    /// Sample times, s.
+    t: Vec<f64>,
     /// Readings, sample-major: `values[s·K + k]` is channel `k` of sample `s`, m/s².
-    pub values: Vec<f64>,
+    values: Vec<f64>,
     /// Channels per sample, K.
-    pub channels: usize,
+    channels: usize,
     /// The file the record was read from (`None` for a record made in memory), so that errors
     /// about the record name it.
-    pub source: Option<PathBuf>,
+    source: Option<PathBuf>,
     /// The line of the source file each sample was read from (empty for a record made in
     /// memory), so that errors about a sample name its line.
-    pub lines: LineMap,
+    lines: LineMap,
+}
+
+/// Readings whose count is not samples × channels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "{values} readings for {samples} samples of {channels} channels (expected samples × channels)"
+)]
+pub struct LayoutError {
+    /// Samples (times).
+    pub samples: usize,
+    /// Channels per sample.
+    pub channels: usize,
+    /// Values given.
+    pub values: usize,
 }
 
 /// The line of a file each sample of a record came from, stored as the points where the
@@ -93,16 +109,84 @@ impl LineMap {
 }
 
 impl Readings {
-    /// A record made in memory (no source file).
-    #[must_use]
-    pub fn new(t: Vec<f64>, values: Vec<f64>, channels: usize) -> Self {
-        Self {
+    /// A record made in memory (no source file): times `t` (s), `values` sample-major
+    /// (`values[s·K + k]`, m/s²), `channels` = K.
+    ///
+    /// # Errors
+    /// [`LayoutError`] when `values` does not hold `t.len() × channels` readings.
+    ///
+    /// # Examples
+    /// ```
+    /// use gyrofree_record::Readings;
+    /// let r = Readings::new(vec![0.0, 0.1], vec![1.0, 2.0, 3.0, 4.0], 2).unwrap();
+    /// assert_eq!(r.sample(1), &[3.0, 4.0]);
+    /// assert!(Readings::new(vec![0.0, 0.1], vec![1.0, 2.0, 3.0], 2).is_err());
+    /// ```
+    pub fn new(t: Vec<f64>, values: Vec<f64>, channels: usize) -> Result<Self, LayoutError> {
+        if t.len().checked_mul(channels) != Some(values.len()) {
+            return Err(LayoutError {
+                samples: t.len(),
+                channels,
+                values: values.len(),
+            });
+        }
+        Ok(Self {
             t,
             values,
             channels,
             source: None,
             lines: LineMap::default(),
-        }
+        })
+    }
+
+    /// The same record as read from the file `source`, sample `s` from line `lines.line(s)`.
+    #[must_use]
+    pub fn from_file(mut self, source: PathBuf, lines: LineMap) -> Self {
+        self.source = Some(source);
+        self.lines = lines;
+        self
+    }
+
+    /// Sample times, s.
+    #[must_use]
+    pub fn t(&self) -> &[f64] {
+        &self.t
+    }
+
+    /// The readings, sample-major (`values[s·K + k]`), m/s².
+    #[must_use]
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// The readings, to change in place (calibration, filtering): the layout stays.
+    pub fn values_mut(&mut self) -> &mut [f64] {
+        &mut self.values
+    }
+
+    /// Channels per sample, K.
+    #[must_use]
+    pub fn channels(&self) -> usize {
+        self.channels
+    }
+
+    /// The file the record was read from (`None` for a record made in memory).
+    #[must_use]
+    pub fn source(&self) -> Option<&Path> {
+        self.source.as_deref()
+    }
+
+    /// The line of the source file of each sample (empty for a record made in memory).
+    #[must_use]
+    pub fn lines(&self) -> &LineMap {
+        &self.lines
+    }
+
+    /// The parts, moved out: times, values, source, lines (the pipeline takes a record by value
+    /// and frees its readings early).
+    #[must_use]
+    pub fn into_parts(self) -> (Vec<f64>, Vec<f64>, Option<PathBuf>, LineMap) {
+        (self.t, self.values, self.source, self.lines)
     }
 
     /// Number of samples.
@@ -120,7 +204,7 @@ impl Readings {
     /// The readings of sample `s` (K values).
     ///
     /// # Panics
-    /// When `s` is out of range or the record's layout is inconsistent.
+    /// When `s` is out of range.
     #[must_use]
     pub fn sample(&self, s: usize) -> &[f64] {
         &self.values[s * self.channels..(s + 1) * self.channels]

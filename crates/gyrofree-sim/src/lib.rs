@@ -64,9 +64,9 @@ impl Record {
     /// overflows), if any.
     #[must_use]
     pub fn first_non_finite(&self) -> Option<usize> {
-        let k = self.readings.channels.max(1);
+        let k = self.readings.channels().max(1);
         self.readings
-            .values
+            .values()
             .chunks_exact(k)
             .position(|s| s.iter().any(|x| !x.is_finite()))
     }
@@ -167,7 +167,8 @@ pub fn record(trajectory: &Trajectory, geometry: &ArrayGeometry, errors: &Sensor
         );
     }
     Record {
-        readings: Readings::new(trajectory.samples.iter().map(|s| s.t).collect(), values, k),
+        readings: Readings::new(trajectory.samples.iter().map(|s| s.t).collect(), values, k)
+            .unwrap_or_else(|e| unreachable!("the recorder writes K values per sample: {e}")),
         clipped,
     }
 }

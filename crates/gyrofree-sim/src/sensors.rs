@@ -86,7 +86,7 @@ impl SensorModel {
     pub fn new(geometry: &ArrayGeometry, errors: &SensorErrors) -> Self {
         let mut rng = Rng::new(errors.seed);
         let channels = geometry
-            .channels
+            .channels()
             .iter()
             .map(|c| {
                 let n = c.direction;
@@ -113,7 +113,7 @@ impl SensorModel {
         Self {
             errors: errors.clone(),
             channels,
-            positions: geometry.channels.iter().map(|c| c.position).collect(),
+            positions: geometry.channels().iter().map(|c| c.position).collect(),
             rng,
         }
     }

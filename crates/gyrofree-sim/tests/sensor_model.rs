@@ -33,7 +33,10 @@ fn tetra() -> ArrayGeometry {
 }
 
 fn ideal(tr: &Trajectory, geo: &ArrayGeometry) -> Vec<f64> {
-    record(tr, geo, &SensorErrors::default()).readings.values
+    record(tr, geo, &SensorErrors::default())
+        .readings
+        .values()
+        .to_vec()
 }
 
 #[test]
@@ -53,7 +56,7 @@ fn noise_has_the_requested_mean_and_std() {
     let clean = ideal(&tr, &geo);
     let e: Vec<f64> = rec
         .readings
-        .values
+        .values()
         .iter()
         .zip(&clean)
         .map(|(a, b)| a - b)
@@ -84,7 +87,7 @@ fn bias_scale_and_misalignment_are_exact() {
         },
     );
     let mut signs = [0usize; 2];
-    for (c, ch) in m.channel_errors().iter().zip(&geo.channels) {
+    for (c, ch) in m.channel_errors().iter().zip(geo.channels()) {
         assert_eq!(c.bias.abs(), 0.2);
         assert_eq!(c.scale.abs(), 0.01);
         signs[(c.bias > 0.0) as usize] += 1;
@@ -110,7 +113,7 @@ fn bias_scale_and_misalignment_are_exact() {
     for (k, c) in m.channel_errors().iter().enumerate() {
         let want = (1.0 + c.scale) * c.direction.dot(&f) + c.bias;
         assert!(
-            (rec.readings.values[k] - want).abs() < 1e-14 * 10.0,
+            (rec.readings.values()[k] - want).abs() < 1e-14 * 10.0,
             "channel {k}"
         );
     }
@@ -134,7 +137,7 @@ fn quantisation_and_clipping_are_exact() {
         },
     );
     let mut clipped = 0;
-    for ((v, c), flag) in rec.readings.values.iter().zip(&clean).zip(&rec.clipped) {
+    for ((v, c), flag) in rec.readings.values().iter().zip(&clean).zip(&rec.clipped) {
         let q = (c / lsb).round() * lsb;
         if q.abs() > range {
             assert_eq!(*v, range.copysign(q));
@@ -167,7 +170,7 @@ fn same_seed_same_bytes() {
     let b = record(&tr, &geo, &errs);
     let bits = |r: &gyrofree_sim::Record| {
         r.readings
-            .values
+            .values()
             .iter()
             .map(|v| v.to_bits())
             .collect::<Vec<_>>()

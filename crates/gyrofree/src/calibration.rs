@@ -13,6 +13,7 @@ use gyrofree_array::calibrate::{
 };
 use gyrofree_record::Readings;
 use serde::Serialize;
+use std::path::Path;
 
 /// The nominal geometry without its gains and offsets: what raw records are read with.
 #[must_use]
@@ -130,8 +131,8 @@ pub fn calibrate_array(
             .iter()
             .map(|r| {
                 let mut r = r.clone();
-                rest.geometry.calibrate_readings(&mut r.values);
-                let source = r.source.clone();
+                rest.geometry.calibrate_readings(r.values_mut());
+                let source = r.source().map(Path::to_path_buf);
                 Pipeline::new(&rest.geometry, Options::default())
                     .and_then(|mut p| p.run(r))
                     .map(|out| out.kinematics.omega)
@@ -149,7 +150,7 @@ pub fn calibrate_array(
     // The calibrated file: the nominal one's name, units, reference point and frame kept; never
     // an array the readers would refuse (a fit gone non-finite, say).
     let mut spec = cal.geometry.to_spec();
-    spec.name.clone_from(&nominal.name);
+    nominal.name().clone_into(&mut spec.name);
     let geometry = ArrayGeometry::from_spec(&spec).map_err(Error::array)?;
     let figures = statics
         .iter()
@@ -157,7 +158,7 @@ pub fn calibrate_array(
         .chain(dynamics.iter().map(|r| (r, "dynamic")))
         .map(|(r, kind)| RecordReport {
             file: r
-                .source
+                .source()
                 .as_ref()
                 .map(|p| p.display().to_string())
                 .unwrap_or_default(),
@@ -177,7 +178,7 @@ pub fn calibrate_array(
 /// The rigid-consistency figure of a raw record read with `geometry`.
 fn figure(geometry: &ArrayGeometry, raw: &Readings) -> Option<f64> {
     let mut r = raw.clone();
-    geometry.calibrate_readings(&mut r.values);
+    geometry.calibrate_readings(r.values_mut());
     let out = Pipeline::new(geometry, Options::default())
         .ok()?
         .run(r)
@@ -187,7 +188,11 @@ fn figure(geometry: &ArrayGeometry, raw: &Readings) -> Option<f64> {
 
 /// A calibration error naming the record at fault, or the records of the stage.
 fn naming(e: &CalibrationError, records: &[Readings], stage: &str) -> Error {
-    let name = |i: usize| records.get(i).and_then(|r| r.source.clone());
+    let name = |i: usize| {
+        records
+            .get(i)
+            .and_then(|r| r.source().map(Path::to_path_buf))
+    };
     match e {
         CalibrationError::Channels { record, .. }
         | CalibrationError::NoRest { record, .. }
@@ -203,7 +208,7 @@ fn naming(e: &CalibrationError, records: &[Readings], stage: &str) -> Error {
         _ => {
             let files: Vec<String> = records
                 .iter()
-                .filter_map(|r| r.source.as_ref().map(|p| p.display().to_string()))
+                .filter_map(|r| r.source().map(|p| p.display().to_string()))
                 .collect();
             Error::Calibration {
                 path: None,

@@ -7,6 +7,7 @@ use gyrofree_record::Kinematics;
 use gyrofree_record::Readings;
 use gyrofree_record::SampleTimes;
 use gyrofree_so3::Vec3;
+use std::path::Path;
 
 pub(crate) fn step(t: &[f64]) -> Result<f64, Error> {
     SampleTimes::new(t)
@@ -30,7 +31,7 @@ pub fn filter_readings(
     cfc: Cfc,
     padding: Padding,
 ) -> Result<Option<LowRateWarning>, Error> {
-    let source = readings.source.clone();
+    let source = readings.source().map(Path::to_path_buf);
     filter_readings_inner(readings, cfc, padding).map_err(|e| e.in_file(source.as_deref()))
 }
 
@@ -39,19 +40,19 @@ fn filter_readings_inner(
     cfc: Cfc,
     padding: Padding,
 ) -> Result<Option<LowRateWarning>, Error> {
-    let dt = step(&readings.t)?;
-    let k = readings.channels;
+    let dt = step(readings.t())?;
+    let k = readings.channels();
     let n = readings.len();
     let mut warning = None;
     let mut column = vec![0.0; n];
     for ch in 0..k {
         for (s, c) in column.iter_mut().enumerate() {
-            *c = readings.values[s * k + ch];
+            *c = readings.values()[s * k + ch];
         }
         let (y, w) = filter(&column, dt, cfc, padding)?;
         warning = warning.or(w);
         for (s, v) in y.into_iter().enumerate() {
-            readings.values[s * k + ch] = v;
+            readings.values_mut()[s * k + ch] = v;
         }
     }
     Ok(warning)

@@ -32,7 +32,7 @@ impl Pipeline {
         points: &Points,
         gravity_removed: bool,
     ) -> Result<PeakField, Error> {
-        let source = readings.source.as_deref();
+        let source = readings.source();
         self.field_peaks_inner(readings, points, gravity_removed)
             .map_err(|e| e.in_file(source))
     }
@@ -49,7 +49,7 @@ impl Pipeline {
         }
         let mut fields = vec![AccelerationField::default(); n];
         self.reconstructor()
-            .reconstruct_into(&readings.values, &mut fields)
+            .reconstruct_into(readings.values(), &mut fields)
             .map_err(Error::array)?;
         // Readings so large that the field overflows (1e300 m/s², say) are refused at the first
         // such sample, not written as infinite peaks.
@@ -59,8 +59,8 @@ impl Pipeline {
         {
             return Err(Error::NonFinite {
                 path: None,
-                where_: readings.lines.describe(k),
-                t: readings.t[k],
+                where_: readings.lines().describe(k),
+                t: readings.t()[k],
                 quantity: "the acceleration field",
             });
         }
@@ -97,9 +97,9 @@ impl Pipeline {
                 .iter()
                 .map(|w| UnitQuaternion::from_wxyz(*w).to_matrix())
                 .collect();
-            let t0 = readings.t[0];
+            let t0 = readings.t()[0];
             let rest = readings
-                .t
+                .t()
                 .iter()
                 .take_while(|&&t| t - t0 <= REST_WINDOW)
                 .count();
@@ -121,7 +121,7 @@ impl Pipeline {
                 f.q += qi.transpose() * g_space;
             }
         }
-        let peaks = peak_field(points, &fields, &readings.t);
+        let peaks = peak_field(points, &fields, readings.t());
         if let Some(i) = peaks.peak.iter().position(|p| !p.is_finite()) {
             // A point so far out that |P X + q| overflows: name the first sample where it does.
             let x = Vec3::new(points.x[i], points.y[i], points.z[i]);
@@ -131,8 +131,8 @@ impl Pipeline {
                 .unwrap_or(0);
             return Err(Error::NonFinite {
                 path: None,
-                where_: readings.lines.describe(k),
-                t: readings.t[k],
+                where_: readings.lines().describe(k),
+                t: readings.t()[k],
                 quantity: "the field at a point of the mesh",
             });
         }

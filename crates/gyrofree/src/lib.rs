@@ -35,7 +35,7 @@
 //!     values.extend(array.ideal_readings(&p, &Vec3::new(0.0, 0.0, 9.81)));
 //! }
 //! let mut pipeline = Pipeline::new(&array, Options { method: Method::Integrate, ..Options::default() }).unwrap();
-//! let kin = pipeline.run(Readings::new(t, values, array.len())).unwrap().kinematics;
+//! let kin = pipeline.run(Readings::new(t, values, array.len()).unwrap()).unwrap().kinematics;
 //! let want = axis * a * (n - 1) as f64 * dt;
 //! assert!((kin.omega[n - 1] - want).norm() < 1e-9 * want.norm());
 //! ```

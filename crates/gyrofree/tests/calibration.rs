@@ -36,7 +36,7 @@ impl TrueArray {
     fn new(rng: &mut SplitMix64, geo: &ArrayGeometry) -> Self {
         let mut names: Vec<&str> = Vec::new();
         let sensor_of = geo
-            .channels
+            .channels()
             .iter()
             .map(|c| {
                 names
@@ -76,7 +76,7 @@ impl TrueArray {
         noise: f64,
         out: &mut Vec<f64>,
     ) {
-        for (c, ch) in geo.channels.iter().enumerate() {
+        for (c, ch) in geo.channels().iter().enumerate() {
             let s = self.sensor_of[c];
             let n = Rotation::exp(&self.turns[s]).matrix() * ch.direction;
             let f = st.specific_force(&(ch.position + self.shifts[s]), &GRAVITY);
@@ -99,7 +99,7 @@ impl TrueArray {
         for st in &truth {
             self.read(geo, st, rng, noise, &mut values);
         }
-        (Readings::new(t, values, geo.len()), truth)
+        (Readings::new(t, values, geo.len()).unwrap(), truth)
     }
 }
 
@@ -217,7 +217,7 @@ fn calibration_from_rest_and_a_tumble() {
     // the dynamic stage's square roots.
     let mut calibrated_tumble = tumble.clone();
     rest.geometry
-        .calibrate_readings(&mut calibrated_tumble.values);
+        .calibrate_readings(calibrated_tumble.values_mut());
     let omega = Pipeline::new(&rest.geometry, Options::default())
         .unwrap()
         .run(calibrated_tumble)
@@ -234,7 +234,7 @@ fn calibration_from_rest_and_a_tumble() {
     let positions: Vec<Vec3> = (0..truth.shifts.len())
         .map(|s| {
             let c = truth.sensor_of.iter().position(|&x| x == s).unwrap();
-            geo.channels[c].position
+            geo.channels()[c].position
         })
         .collect();
     let want: Vec<Vec3> = positions
@@ -283,7 +283,7 @@ fn calibration_from_rest_and_a_tumble() {
     let (imp, imp_truth) = truth.record(&geo, 20_000.0, 2001, &mut rng, 0.05, impact);
     let mut calibrated_readings = imp.clone();
     cal.geometry
-        .calibrate_readings(&mut calibrated_readings.values);
+        .calibrate_readings(calibrated_readings.values_mut());
     let (nw, na, nwarn) = peak_errors(&geo, &imp, &imp_truth, &Mat3::identity());
     let (cw, ca, cwarn) = peak_errors(&cal.geometry, &calibrated_readings, &imp_truth, &frame);
     eprintln!("impact: nominal ω {nw:.3} α {na:.1}; calibrated ω {cw:.4} α {ca:.2}");

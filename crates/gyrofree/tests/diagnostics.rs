@@ -165,12 +165,12 @@ fn sign_of_a_spin_about_the_vertical_is_undetermined() {
     let values = t
         .iter()
         .flat_map(|_| {
-            geo.channels
+            geo.channels()
                 .iter()
                 .map(|c| c.direction.dot(&(p * c.position + g_body)))
         })
         .collect();
-    let readings = Readings::new(t, values, geo.len());
+    let readings = Readings::new(t, values, geo.len()).unwrap();
     let kin = run(&geo, &readings, false);
     let d = &kin.diagnostics;
     assert_eq!(d.sign_evidence, Some(SignEvidence::Undetermined));

@@ -60,7 +60,7 @@ fn run(sc: &Scenario, geo: &ArrayGeometry, method: Method) -> Comparison {
         },
     )
     .unwrap();
-    compare(&kin, &truth_kinematics(&tr, &geo.reference_point)).unwrap()
+    compare(&kin, &truth_kinematics(&tr, &geo.reference_point())).unwrap()
 }
 
 /// Bounds as [`exact_bound`] for the 3-2-2-2 package: the specific force at its reference point
@@ -195,7 +195,7 @@ fn golden_summary_numbers() {
     for (sname, stext) in load_all("scenarios") {
         let sc = scenario(&stext);
         let (tr, readings) = simulate_readings(&sc, &geo).unwrap();
-        let truth = truth_kinematics(&tr, &geo.reference_point);
+        let truth = truth_kinematics(&tr, &geo.reference_point());
         let kin = reconstruct(&geo, &readings, &Options::default()).unwrap();
         let t = &truth.t;
         let tp = [

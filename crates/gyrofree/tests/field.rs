@@ -258,7 +258,7 @@ fn absurd_counts_do_not_allocate_and_empty_records_are_errors() {
     let e = read_mesh(&write("huge2.vtk", b"# vtk DataFile Version 3.0\nt\nASCII\nDATASET POLYDATA\nPOINTS 1 double\n0 0 0\nPOLYGONS 1000000000000 4\n3 0 0 0\n")).unwrap_err().to_string();
     assert!(e.contains("huge2.vtk"), "{e}");
     let geo = gyrofree_io::builtin::array();
-    let empty = gyrofree::Readings::new(vec![], vec![], geo.len());
+    let empty = gyrofree::Readings::new(vec![], vec![], geo.len()).unwrap();
     let pts = Points::from_vecs(&[Vec3::zeros()]);
     let mut pipeline = gyrofree::Pipeline::new(&geo, gyrofree::Options::default()).unwrap();
     let e = pipeline

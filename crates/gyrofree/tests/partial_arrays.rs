@@ -80,12 +80,12 @@ fn record(
     let values = truth
         .iter()
         .flat_map(|s| {
-            geo.channels
+            geo.channels()
                 .iter()
                 .map(|c| c.direction.dot(&s.specific_force(&c.position, &GRAVITY)))
         })
         .collect();
-    (Readings::new(t, values, geo.len()), truth)
+    (Readings::new(t, values, geo.len()).unwrap(), truth)
 }
 
 fn peak(v: impl Iterator<Item = f64>) -> f64 {
@@ -122,11 +122,11 @@ fn errors(
 #[test]
 fn head_struck_at_rest_exact() {
     let geo = package();
-    assert!(geo.reference_point.norm() > 0.01);
+    assert!(geo.reference_point().norm() > 0.01);
     let (readings, truth) = record(&geo, 2001, struck_at_rest);
     let mut p = Pipeline::new(&geo, Options::default()).unwrap();
     let kin = p.run(readings).unwrap();
-    let (ew, pw, ea, pa, ef, pf) = errors(&kin.kinematics, &truth, &geo.reference_point);
+    let (ew, pw, ea, pa, ef, pf) = errors(&kin.kinematics, &truth, &geo.reference_point());
     eprintln!("ω {ew:.3e}/{pw:.1}, α {ea:.3e}/{pa:.1}, f {ef:.3e}/{pf:.1}");
     assert!(pw > 10.0 && pa > 500.0, "{pw} {pa}");
     assert!(ew <= 1e-6 * pw, "ω error {ew:e} of peak {pw}");
@@ -148,7 +148,7 @@ fn tumble_already_spinning_exact() {
         .unwrap()
         .run(readings)
         .unwrap();
-    let (ew, pw, ..) = errors(&kin.kinematics, &truth, &geo.reference_point);
+    let (ew, pw, ..) = errors(&kin.kinematics, &truth, &geo.reference_point());
     eprintln!("ω(0) {w0:.1}: ω {ew:.3e}/{pw:.1}");
     assert!(ew <= 1e-6 * pw, "ω error {ew:e} of peak {pw}");
 }
@@ -176,7 +176,7 @@ fn sqrt_is_refused_integrate_runs() {
         .unwrap()
         .run(readings)
         .unwrap();
-    let (ew, pw, ..) = errors(&kin.kinematics, &truth, &geo.reference_point);
+    let (ew, pw, ..) = errors(&kin.kinematics, &truth, &geo.reference_point());
     assert!(ew <= 1e-6 * pw, "{ew:e} {pw}");
 }
 
@@ -202,17 +202,17 @@ fn noisy_package_beats_padgaonkar_trapezoid_given_true_omega0() {
                 }
             })
             .collect();
-        for (i, v) in readings.values.iter_mut().enumerate() {
+        for (i, v) in readings.values_mut().iter_mut().enumerate() {
             *v += bias[i % k] + rng.gaussian(0.5);
         }
         let mut fields = vec![Default::default(); readings.len()];
         reconstructor
-            .reconstruct_into(&readings.values, &mut fields)
+            .reconstruct_into(readings.values(), &mut fields)
             .unwrap();
         let mut w = truth[0].omega;
         let mut trap_err: f64 = 0.0;
         for i in 1..fields.len() {
-            let h = readings.t[i] - readings.t[i - 1];
+            let h = readings.t()[i] - readings.t()[i - 1];
             w += (fields[i - 1].alpha() + fields[i].alpha()) * (0.5 * h);
             trap_err = trap_err.max((w - truth[i].omega).norm());
         }
@@ -220,7 +220,7 @@ fn noisy_package_beats_padgaonkar_trapezoid_given_true_omega0() {
             .unwrap()
             .run(readings)
             .unwrap();
-        let (ew, pw, ..) = errors(&kin.kinematics, &truth, &geo.reference_point);
+        let (ew, pw, ..) = errors(&kin.kinematics, &truth, &geo.reference_point());
         eprintln!("seed {seed}: fused {ew:.4} trapezoid {trap_err:.4} (peak {pw:.1})");
         assert!(ew <= 0.5 * trap_err, "seed {seed}: {ew} vs {trap_err}");
     }
@@ -265,7 +265,7 @@ fn steady_spin_sign_from_gravity() {
             .unwrap()
             .run(readings)
             .unwrap();
-        let (ew, pw, ..) = errors(&kin.kinematics, &truth, &geo.reference_point);
+        let (ew, pw, ..) = errors(&kin.kinematics, &truth, &geo.reference_point());
         eprintln!("rate {rate}: ω error {ew:.3e} margin {:?}", kin.sign_margin);
         assert!(ew <= 1e-6 * pw, "rate {rate}: {ew:e}");
         assert!(kin.sign_margin.unwrap() >= 1.5, "{:?}", kin.sign_margin);

@@ -170,7 +170,7 @@ fn data_file() -> Vec<u8> {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("d.csv");
     let r = &rec.readings;
-    gyrofree_io::write_data(&p, &array(), &r.t, &r.values, &rec.clipped).unwrap();
+    gyrofree_io::write_data(&p, &array(), r.t(), r.values(), &rec.clipped).unwrap();
     std::fs::read(p).unwrap()
 }
 
@@ -178,7 +178,7 @@ fn kinematics_file() -> Vec<u8> {
     let mut scenario = gyrofree_io::builtin::scenario();
     scenario.duration = 0.002;
     let (tr, _) = gyrofree::simulate_readings(&scenario, &array()).unwrap();
-    let kin = gyrofree::truth_kinematics(&tr, &array().reference_point);
+    let kin = gyrofree::truth_kinematics(&tr, &array().reference_point());
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("k.csv");
     gyrofree_io::write_kinematics(&p, &kin).unwrap();

@@ -106,11 +106,11 @@ pub fn calibrate_positions(
                 samples: n,
             });
         }
-        let mut values = r.values.clone();
+        let mut values = r.values().to_vec();
         geo0.calibrate_readings(&mut values);
         // The derivative's baseline: ±`derivative_span` (at least one sample), so that the
         // noise of dω/dt (and the bias it brings into the fit) stays small.
-        let dt = (r.t[n - 1] - r.t[0]) / (n - 1) as f64;
+        let dt = (r.t()[n - 1] - r.t()[0]) / (n - 1) as f64;
         let lag = ((opts.derivative_span / dt).round() as usize).clamp(1, ((n - 1) / 4).max(1));
         let row = |s: usize| values[s * k..(s + 1) * k].to_vec();
         // The samples of largest |ω|² = −tr(sym P)/2 (nominal positions), evenly thinned.
@@ -139,7 +139,7 @@ pub fn calibrate_positions(
         w2.sort_by_key(|x| x.1);
         let step = w2.len().div_ceil(opts.max_samples.max(1)).max(1);
         for &(_, s) in w2.iter().step_by(step) {
-            let h = 0.5 * (r.t[s + lag] - r.t[s - lag]);
+            let h = 0.5 * (r.t()[s + lag] - r.t()[s - lag]);
             triples.push(Triple {
                 rows: [
                     row(s - 2 * lag),

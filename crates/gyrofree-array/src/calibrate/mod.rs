@@ -210,7 +210,7 @@ pub fn rest_poses(
     let k = geometry.len();
     let n = readings.len();
     let dt = if n > 1 {
-        (readings.t[n - 1] - readings.t[0]) / (n - 1) as f64
+        (readings.t()[n - 1] - readings.t()[0]) / (n - 1) as f64
     } else {
         f64::INFINITY
     };
@@ -219,7 +219,7 @@ pub fn rest_poses(
         return Err(CalibrationError::TooShort { record, samples: n });
     }
     let windows = n / w;
-    let row = |s: usize| &readings.values[s * k..(s + 1) * k];
+    let row = |s: usize| &readings.values()[s * k..(s + 1) * k];
     // Per window: the largest channel std and the mean.
     let mut stats = Vec::with_capacity(windows);
     for i in 0..windows {

@@ -72,12 +72,12 @@ impl RestProblem<'_> {
 
 /// Record `i` has the array's `k` channels.
 pub(super) fn same_channels(i: usize, r: &Readings, k: usize) -> Result<(), CalibrationError> {
-    if r.channels == k {
+    if r.channels() == k {
         Ok(())
     } else {
         Err(CalibrationError::Channels {
             record: i,
-            found: r.channels,
+            found: r.channels(),
             expected: k,
         })
     }

@@ -34,7 +34,7 @@ fn positions_alone_are_recovered_exactly_from_exact_data() {
             );
         }
     }
-    let rec = Readings::new(t, values, 12);
+    let rec = Readings::new(t, values, 12).unwrap();
     let rest = Calibration {
         geometry: nominal.clone(),
         channels: vec![],
@@ -49,7 +49,7 @@ fn positions_alone_are_recovered_exactly_from_exact_data() {
         rest_rms: (0.0, 0.0),
         undetermined: vec![],
     };
-    let omega: Vec<Vec3> = rec.t.iter().map(|&t| motion.state(t).omega).collect();
+    let omega: Vec<Vec3> = rec.t().iter().map(|&t| motion.state(t).omega).collect();
     let cal = calibrate_positions(&rest, &[&rec], &[&omega], &DynamicOptions::default()).unwrap();
     for (s, sensor) in cal.sensors.iter().enumerate() {
         let got = sensor.shift.unwrap().map(|e| e.value);

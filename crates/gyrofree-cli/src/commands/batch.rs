@@ -94,7 +94,7 @@ fn process(
         let kin = rec.kinematics;
         let m: Measures = gyrofree::kinematics_measures(
             &kin,
-            &array.anatomical_from_body,
+            &array.anatomical_from_body(),
             &MeasureOptions::default(),
         )?;
         let n = kin.len();

@@ -23,7 +23,7 @@ pub fn run(a: &DemoArgs, out: &mut Stdout) -> super::Result {
         .map_err(|source| gyrofree::Error::Scenario { path: None, source })?;
     let rec = gyrofree::sim::record(&tr, &array, &scenario.sensor_errors);
     let readings = &rec.readings;
-    let truth = truth_kinematics(&tr, &array.reference_point);
+    let truth = truth_kinematics(&tr, &array.reference_point());
     let e = &scenario.sensor_errors;
     outln!(
         out,
@@ -109,7 +109,7 @@ pub fn run(a: &DemoArgs, out: &mut Stdout) -> super::Result {
         "\nhead-impact measures (PLA of the specific force; 3 ms cumulative clip; BrIC with the MPS constants; DAMAGE in the reference convention):"
     );
     print_measures_header(out);
-    let frame = array.anatomical_from_body;
+    let frame = array.anatomical_from_body();
     print_measures(
         out,
         "truth",
@@ -136,8 +136,8 @@ pub fn run(a: &DemoArgs, out: &mut Stdout) -> super::Result {
             &mut files,
             &dir.join("data.csv"),
             &array,
-            &readings.t,
-            &readings.values,
+            readings.t(),
+            readings.values(),
             &rec.clipped,
         )?;
         stage_kinematics(&mut files, &dir.join("truth.csv"), &truth)?;

@@ -13,7 +13,7 @@ const HIC_COARSE_STEP: f64 = 1e-4;
 pub fn run(a: &MetricsArgs, out: &mut Stdout) -> super::Result {
     let series = read_series(&a.kinematics)?;
     let frame = match &a.array {
-        Some(p) => read_array(p)?.anatomical_from_body,
+        Some(p) => read_array(p)?.anatomical_from_body(),
         None => gyrofree::so3::Mat3::identity(),
     };
     let bric = match a.bric_critical {

@@ -32,7 +32,7 @@ pub fn run(a: &ReportArgs) -> super::Result {
         .map(|p| read_kinematics(p))
         .collect::<Result<Vec<_>, _>>()?;
     let frame = match &a.array {
-        Some(p) => read_array(p)?.anatomical_from_body,
+        Some(p) => read_array(p)?.anatomical_from_body(),
         None => gyrofree::so3::Mat3::identity(),
     };
     let measures = gyrofree::kinematics_measures(&kin, &frame, &MeasureOptions::default())?;

@@ -35,7 +35,7 @@ pub fn run(a: &SimulateArgs) -> super::Result {
             a.scenario.display(),
             a.array.display(),
             s + 1,
-            gyrofree::record::describe_time(rec.readings.t[s]),
+            gyrofree::record::describe_time(rec.readings.t()[s]),
             s + 2,
             a.data.display()
         )));
@@ -43,12 +43,12 @@ pub fn run(a: &SimulateArgs) -> super::Result {
     // Both files or neither: each is staged in a temporary file, both are renamed at the end.
     let mut out = Outputs::new();
     let r = &rec.readings;
-    stage_data(&mut out, &a.data, &array, &r.t, &r.values, &rec.clipped)?;
+    stage_data(&mut out, &a.data, &array, r.t(), r.values(), &rec.clipped)?;
     if let Some(truth) = &a.truth {
         stage_kinematics(
             &mut out,
             truth,
-            &truth_kinematics(&tr, &array.reference_point),
+            &truth_kinematics(&tr, &array.reference_point()),
         )?;
     }
     out.commit()?;

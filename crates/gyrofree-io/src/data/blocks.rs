@@ -264,7 +264,7 @@ fn parse_blocks(
     let find = |name: &str| require_column(&header, name, path, header_line);
     let mut slot = vec![usize::MAX; header.len()];
     slot[find("t")?] = 0;
-    for (ch, c) in geometry.channels.iter().enumerate() {
+    for (ch, c) in geometry.channels().iter().enumerate() {
         slot[find(&c.column)?] = 1 + ch;
     }
     let last_needed = slot.iter().rposition(|&s| s != usize::MAX).unwrap_or(0);
@@ -275,7 +275,7 @@ fn parse_blocks(
             slot,
             last_needed,
             channels: geometry.len(),
-            scale: geometry.acceleration_scale,
+            scale: geometry.acceleration_scale(),
         },
         out: Parsed::default(),
         next_line: line_no + 1,
@@ -350,11 +350,11 @@ fn parse_blocks(
     } = rows.out;
     // The array's per-channel gains and offsets (FORMATS.md), when it has any.
     geometry.calibrate_readings(&mut values);
-    Ok(Readings {
-        t,
-        values,
-        channels: geometry.len(),
-        source: Some(path.to_owned()),
-        lines,
-    })
+    let readings = Readings::new(t, values, geometry.len()).map_err(|e| {
+        Error::io(
+            path,
+            &std::io::Error::new(std::io::ErrorKind::InvalidData, e),
+        )
+    })?;
+    Ok(readings.from_file(path.to_owned(), lines))
 }

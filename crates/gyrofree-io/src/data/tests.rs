@@ -132,7 +132,7 @@ fn every_block_size_reads_the_same() {
         )
         .unwrap();
         assert_eq!(whole.len(), 200);
-        assert_eq!(whole.values[12 * 5 + 3], 2.5 + 3.0);
+        assert_eq!(whole.values()[12 * 5 + 3], 2.5 + 3.0);
         for block in [200usize, 333, 1024, 4096, 1 << 20] {
             for parallel_from in [usize::MAX, 1, 150, 700] {
                 let r = read_data_blocks(
@@ -241,9 +241,11 @@ fn errors_name_line_and_column_at_any_block_size() {
 
 #[test]
 fn units_convert_once() {
-    let mut g = geometry();
-    g.acceleration_scale = gyrofree_record::STANDARD_GRAVITY;
+    let mut spec = geometry().to_spec();
+    spec.acceleration_unit = gyrofree_array::AccelerationUnit::StandardGravity;
+    let g = ArrayGeometry::from_spec(&spec).unwrap();
+    assert_eq!(g.acceleration_scale(), gyrofree_record::STANDARD_GRAVITY);
     let text = csv(3, false);
     let r = read_data_blocks(text.as_bytes(), Path::new("d.csv"), &g, 0, 1 << 20, 1).unwrap();
-    assert_eq!(r.values[1], 1.0 * gyrofree_record::STANDARD_GRAVITY);
+    assert_eq!(r.values()[1], 1.0 * gyrofree_record::STANDARD_GRAVITY);
 }

@@ -79,7 +79,7 @@ pub fn stage_data(
     }
     outputs.stage(path, |w| {
         let mut line = String::from("t");
-        for c in &geometry.channels {
+        for c in geometry.channels() {
             line.push(',');
             line.push_str(&c.column);
         }
@@ -90,7 +90,7 @@ pub fn stage_data(
             push_f64(&mut line, ti);
             for v in &values_si[i * k..(i + 1) * k] {
                 line.push(',');
-                push_f64(&mut line, v / geometry.acceleration_scale);
+                push_f64(&mut line, v / geometry.acceleration_scale());
             }
             let any = clipped[i * k..(i + 1) * k].iter().any(|&c| c);
             line.push_str(if any { ",1\n" } else { ",0\n" });

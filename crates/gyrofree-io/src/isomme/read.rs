@@ -136,20 +136,16 @@ pub fn read_test(path: &Path, geometry: &ArrayGeometry) -> Result<(Readings, Met
     let Merged { values, first, .. } = merged;
     let first = first.ok_or_else(|| format_err(path, "the array reads no channel"))?;
     let t = times(&mut test, &first, values.len() / k.max(1))?;
-    let source = Some(first.file.clone());
+    let source = first.file.clone();
     let mut lines = LineMap::default();
     lines.push(0, first.first_line);
     gyrofree_record::SampleTimes::new(&t)
-        .map_err(|e| format_err(source.as_deref().unwrap_or(path), format!("times: {e}")))?;
+        .map_err(|e| format_err(&source, format!("times: {e}")))?;
     let mut values = values;
     geometry.calibrate_readings(&mut values);
-    let readings = Readings {
-        t,
-        values,
-        channels: k,
-        source,
-        lines,
-    };
+    let readings = Readings::new(t, values, k)
+        .map_err(|e| format_err(&source, e.to_string()))?
+        .from_file(source, lines);
     Ok((readings, meta))
 }
 

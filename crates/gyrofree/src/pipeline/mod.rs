@@ -13,6 +13,7 @@ use gyrofree_omega::orientation::Order;
 use gyrofree_record::{Kinematics, Readings};
 use gyrofree_so3::{Sym3, Vec3};
 use std::borrow::Cow;
+use std::path::Path;
 
 /// How ω is obtained.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -136,7 +137,7 @@ pub struct Reconstruction {
 /// let t: Vec<f64> = (0..100).map(|i| i as f64 * 1e-3).collect();
 /// let values = t.iter().flat_map(|_| array.ideal_readings(&p, &Vec3::zeros())).collect();
 /// let mut pipeline = Pipeline::new(&array, Options::default()).unwrap();
-/// let kin = pipeline.run(Readings::new(t, values, array.len())).unwrap().kinematics;
+/// let kin = pipeline.run(Readings::new(t, values, array.len()).unwrap()).unwrap().kinematics;
 /// assert!((kin.omega[50].z.abs() - 10.0).abs() < 1e-9);
 /// ```
 #[derive(Debug, Clone)]
@@ -160,7 +161,7 @@ impl Pipeline {
     /// [`Error::Array`] when the geometry cannot determine P and q.
     pub fn new(geometry: &ArrayGeometry, options: Options) -> Result<Self, Error> {
         let reconstructor = Reconstructor::new(geometry).map_err(Error::array)?;
-        let projector = reconstructor.projector(&geometry.reference_point);
+        let projector = reconstructor.projector(&geometry.reference_point());
         Ok(Self {
             reconstructor,
             projector,
@@ -200,12 +201,9 @@ impl Pipeline {
     /// [`Error::TooFewSamples`]; [`Error::Omega`] for times that are not finite and increasing or
     /// non-finite values. Every error names the record's source file.
     pub fn run(&mut self, readings: Readings) -> Result<Reconstruction, Error> {
-        let source = readings.source.clone();
         self.check(&readings)
-            .map_err(|e| e.in_file(source.as_deref()))?;
-        let Readings {
-            t, values, lines, ..
-        } = readings;
+            .map_err(|e| e.in_file(readings.source()))?;
+        let (t, values, source, lines) = readings.into_parts();
         let mut out = Reconstruction {
             kinematics: Kinematics {
                 t,
@@ -237,7 +235,7 @@ impl Pipeline {
     /// # let array = ArrayGeometry::triads("tetra", &pos, &[Mat3::identity(); 4], Vec3::zeros());
     /// # let t: Vec<f64> = (0..100).map(|i| i as f64 * 1e-3).collect();
     /// # let values = t.iter().flat_map(|_| array.ideal_readings(&Mat3::zeros(), &Vec3::z())).collect();
-    /// let readings = Readings::new(t, values, array.len());
+    /// let readings = Readings::new(t, values, array.len()).unwrap();
     /// let mut pipeline = Pipeline::new(&array, Options::default()).unwrap();
     /// let mut out = Reconstruction::default();
     /// for _ in 0..2 {
@@ -246,14 +244,17 @@ impl Pipeline {
     /// assert_eq!(out, pipeline.run(readings.clone()).unwrap());
     /// ```
     pub fn run_into(&mut self, readings: &Readings, out: &mut Reconstruction) -> Result<(), Error> {
-        let source = readings.source.as_deref();
+        let source = readings.source();
         self.check(readings).map_err(|e| e.in_file(source))?;
         let k = &mut out.kinematics;
         k.t.clear();
-        k.t.extend_from_slice(&readings.t);
-        k.source.clone_from(&readings.source);
-        k.lines.clone_from(&readings.lines);
-        self.chain(Cow::Borrowed(&readings.values), out)
+        k.t.extend_from_slice(readings.t());
+        match (&mut k.source, readings.source()) {
+            (Some(s), Some(r)) if s == r => {}
+            (slot, r) => *slot = r.map(Path::to_path_buf),
+        }
+        k.lines.clone_from(readings.lines());
+        self.chain(Cow::Borrowed(readings.values()), out)
             .map_err(|e| at_line(e, &out.kinematics).in_file(source))
     }
 
@@ -278,7 +279,7 @@ impl Pipeline {
     }
 
     fn check(&self, readings: &Readings) -> Result<(), Error> {
-        self.check_layout(readings.channels, readings.len(), readings.values.len())
+        self.check_layout(readings.channels(), readings.len(), readings.values().len())
     }
 
     /// Channels, samples × channels = values, and enough samples for the method.
