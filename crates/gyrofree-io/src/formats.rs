@@ -49,7 +49,7 @@ pub struct OpenedRecord {
 /// once), else a data CSV.
 ///
 /// # Errors
-/// As [`crate::read_data`] and [`isomme::read_data`].
+/// As [`crate::data::read_data`] and [`isomme::read_data`].
 pub fn open_record(path: &Path, geometry: &ArrayGeometry) -> Result<OpenedRecord, Error> {
     if isomme::is_test(path) {
         let (readings, meta) = isomme::read_test(path, geometry)?;
@@ -62,6 +62,15 @@ pub fn open_record(path: &Path, geometry: &ArrayGeometry) -> Result<OpenedRecord
         readings: crate::data::read_data(path, geometry)?,
         origin: Origin::Csv,
     })
+}
+
+/// The readings of any data input ([`open_record`] without the origin): what `--data` of
+/// `reconstruct`, `field` and `batch` read.
+///
+/// # Errors
+/// As [`open_record`].
+pub fn read_data(path: &Path, geometry: &ArrayGeometry) -> Result<Readings, Error> {
+    open_record(path, geometry).map(|r| r.readings)
 }
 
 /// Writes `kin` to `path` in the form its name asks for: an ISO-MME test for `NAME.mme`

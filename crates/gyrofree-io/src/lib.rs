@@ -31,10 +31,11 @@ pub mod table;
 pub use atomic::{
     Outputs, Sink, Target, remove_temporaries, resolve, stage_text, write_atomic, write_text,
 };
-pub use data::{read_data, read_data_from, stage_data, write_data};
+pub use data::{read_data_from, stage_data, write_data};
 pub use error::Error;
 pub use formats::{
-    OpenedRecord, Origin, batch_output, input_paths, open_record, output_paths, write_output,
+    OpenedRecord, Origin, batch_output, input_paths, open_record, output_paths, read_data,
+    write_output,
 };
 pub use json::{array_from_str, array_to_string, read_array, write_array};
 #[cfg(feature = "sim")]

@@ -6,7 +6,7 @@ use crate::guard::refuse_overwriting;
 use gyrofree::array::field::Points;
 use gyrofree::so3::Vec3;
 use gyrofree::{Options, Pipeline};
-use gyrofree_io::{read_array, read_data};
+use gyrofree_io::{open_record, read_array};
 
 pub fn run(a: &FieldArgs) -> super::Result {
     let ext = a
@@ -37,7 +37,7 @@ pub fn run(a: &FieldArgs) -> super::Result {
     let scale = a.unit.metres();
     let body: Vec<Vec3> = mesh.points.iter().map(|p| p * scale).collect();
     let points = Points::from_vecs(&body);
-    let readings = read_data(&a.data, &array)?;
+    let readings = open_record(&a.data, &array)?.readings;
     let peaks = pipeline.field_peaks(&readings, &points, a.gravity_removed)?;
     if ext == "vtk" {
         gyrofree_mesh::write_field_vtk(&a.out, &mesh, &peaks.peak, &peaks.t_peak)?;

@@ -21,10 +21,9 @@ use std::path::Path;
 /// # Errors
 /// [`Error::Io`]; [`Error::Csv`] naming the line and column for a missing column, a row with too
 /// few fields, an unparsable or non-finite value, or a time that does not increase.
+///
+/// This reads CSV only; [`crate::read_data`] (and [`crate::open_record`]) take any input form.
 pub fn read_data(path: &Path, geometry: &ArrayGeometry) -> Result<Readings, Error> {
-    if crate::isomme::is_test(path) {
-        return crate::isomme::read_data(path, geometry);
-    }
     let file = File::open(path).map_err(|e| Error::io(path, &e))?;
     let size = file.metadata().map_or(0, |m| m.len() as usize);
     read_data_sized(file, path, geometry, size)
