@@ -198,34 +198,22 @@ fn kinematics_files_that_would_collide_are_refused_before_writing() {
     std::fs::copy(fixture("isomme/dummy-head.csv"), m.join("R.CSV")).unwrap();
     let k = d.join("K");
     let summary = d.join("sum.csv");
+    let batch = |inputs: &[&str]| {
+        let paths: Vec<std::path::PathBuf> = inputs.iter().map(|i| m.join(i)).collect();
+        let mut args = vec!["batch", "--array", s(&array), "--out", s(&summary)];
+        args.extend(["--kinematics-dir", s(&k)]);
+        args.extend(paths.iter().map(|p| s(p)));
+        run(&args)
+    };
     for pair in [["r.csv", "r.zip"], ["r.csv", "R.CSV"]] {
-        let o = run(&[
-            "batch",
-            "--array",
-            s(&array),
-            "--out",
-            s(&summary),
-            "--kinematics-dir",
-            s(&k),
-            s(&m.join(pair[0])),
-            s(&m.join(pair[1])),
-        ]);
+        let o = batch(&pair);
         assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
         assert!(stderr(&o).contains("would both write"), "{}", stderr(&o));
         assert!(!k.exists(), "the kinematics folder was created");
         assert!(!summary.exists(), "the summary was written");
     }
     // Alone, the test is written under its documented name.
-    let o = run(&[
-        "batch",
-        "--array",
-        s(&array),
-        "--out",
-        s(&summary),
-        "--kinematics-dir",
-        s(&k),
-        s(&m.join("r.zip")),
-    ]);
+    let o = batch(&["r.zip"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(k.join("r.csv").is_file());
 }

@@ -271,3 +271,88 @@ mod encoding_lite {
         (out, (), bad)
     }
 }
+
+/// Every file of a folder, with its bytes.
+fn snapshot(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_owned()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.push((p.clone(), std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// An ISO-MME output never replaces a file of the input test: not its `.mme` under another
+/// case of the extension (`DUMMY.MME`), not its channel files (the output's `Channel/NAME.00N`),
+/// not a channel file given as the input. Each is refused before anything is written, and the
+/// input test is left byte for byte as it was.
+#[test]
+fn an_output_test_never_replaces_a_file_of_the_input_test() {
+    let d = tmp("iso-guard");
+    let t = d.join("T");
+    copy_dir(&fixture("isomme/dummy-head"), &t);
+    let array = fixture("isomme/dummy-head-array.json");
+    let mme = std::fs::read_dir(&t)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .find(|p| p.extension().is_some_and(|x| x == "mme"))
+        .unwrap();
+    let stem = mme.file_stem().unwrap().to_str().unwrap().to_owned();
+    let before = snapshot(&t);
+    let channel = t.join("Channel").join(format!("{stem}.001"));
+    assert!(channel.is_file());
+    for (data, out) in [
+        (t.clone(), t.join(format!("{stem}.MME"))),
+        (t.clone(), t.join(format!("{stem}.mme"))),
+        (mme.clone(), t.join(format!("{stem}.mme"))),
+        (channel.clone(), t.join(format!("{stem}.MME"))),
+    ] {
+        let o = run(&[
+            "reconstruct",
+            "--array",
+            s(&array),
+            "--data",
+            s(&data),
+            "--out",
+            s(&out),
+        ]);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{} → {}: {}",
+            data.display(),
+            out.display(),
+            stderr(&o)
+        );
+        assert!(stderr(&o).contains("same file"), "{}", stderr(&o));
+        assert_eq!(
+            snapshot(&t),
+            before,
+            "{} → {} changed the input",
+            data.display(),
+            out.display()
+        );
+    }
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap().flatten() {
+        let p = e.path();
+        let q = to.join(e.file_name());
+        if p.is_dir() {
+            copy_dir(&p, &q);
+        } else {
+            std::fs::copy(&p, &q).unwrap();
+        }
+    }
+}
