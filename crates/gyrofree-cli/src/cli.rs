@@ -176,8 +176,8 @@ pub struct BatchArgs {
     /// Also write each record's kinematics CSV into this folder (named after the input).
     #[arg(long, value_name = "DIR")]
     pub kinematics_dir: Option<PathBuf>,
-    /// Records processed at once (default: every core).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
+    /// Records processed at once (default: every core; at most 4 per core and one per record).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024), allow_hyphen_values = true)]
     pub jobs: Option<u32>,
     /// How ω is obtained.
     #[arg(long, value_parser = choice::<Method>(), default_value = "fused")]

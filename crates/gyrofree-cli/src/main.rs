@@ -95,7 +95,8 @@ fn usage_error(e: &clap::Error) -> ExitCode {
 fn install_signal_cleanup() {
     use signal_hook::consts::{SIGINT, SIGTERM};
     if let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) {
-        std::thread::spawn(move || {
+        // A thread that cannot be started (a process limit) leaves the default handlers.
+        let _ = std::thread::Builder::new().spawn(move || {
             if let Some(sig) = signals.forever().next() {
                 gyrofree_io::remove_temporaries();
                 std::process::exit(128 + sig);

@@ -217,3 +217,106 @@ fn kinematics_files_that_would_collide_are_refused_before_writing() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(k.join("r.csv").is_file());
 }
+
+/// A FIFO named like a record in an input folder is not opened (f85aa45 blocked on it forever):
+/// its row says it was skipped, the good record's row is complete, the run ends (exit 2: a row
+/// carries an error).
+#[test]
+fn a_fifo_in_an_input_folder_is_skipped_not_waited_for() {
+    let d = tmp("batch-fifo");
+    let o = run(&["demo", "--out-dir", s(&d.join("demo"))]);
+    assert!(o.status.success());
+    let recs = d.join("recs");
+    std::fs::create_dir_all(&recs).unwrap();
+    std::fs::copy(d.join("demo/data.csv"), recs.join("a.csv")).unwrap();
+    let made = std::process::Command::new("mkfifo")
+        .arg(recs.join("p.csv"))
+        .status()
+        .unwrap();
+    assert!(made.success());
+    let sum = d.join("sum.csv");
+    let mut child = bin()
+        .args([
+            "batch",
+            "--array",
+            s(&d.join("demo/array.json")),
+            "--out",
+            s(&sum),
+            s(&recs),
+        ])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    let status = loop {
+        if let Some(st) = child.try_wait().unwrap() {
+            break st;
+        }
+        if start.elapsed() > std::time::Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("batch still waiting on the FIFO after 60 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    assert_eq!(status.code(), Some(2));
+    let text = std::fs::read_to_string(&sum).unwrap();
+    let rows: Vec<&str> = text.lines().collect();
+    assert_eq!(rows.len(), 3, "{text}");
+    assert!(
+        rows[1].contains("a.csv") && rows[1].ends_with(','),
+        "{}",
+        rows[1]
+    );
+    assert!(
+        rows[2].contains("p.csv") && rows[2].contains("not a regular file"),
+        "{}",
+        rows[2]
+    );
+}
+
+/// `--jobs 1024` under a 3 GiB address-space limit: capped (4 workers per core, one per
+/// record), so no thread spawn fails and nothing panics (f85aa45 panicked); `--jobs -1` is a
+/// usage error that names `--jobs`.
+#[test]
+fn many_jobs_are_capped_and_bad_jobs_are_named() {
+    let d = tmp("batch-jobs");
+    let o = run(&["demo", "--out-dir", s(&d.join("demo"))]);
+    assert!(o.status.success());
+    let recs = d.join("recs");
+    std::fs::create_dir_all(&recs).unwrap();
+    for i in 0..3 {
+        std::fs::copy(d.join("demo/data.csv"), recs.join(format!("r{i}.csv"))).unwrap();
+    }
+    let array = d.join("demo/array.json");
+    let sum = d.join("sum.csv");
+    let o = std::process::Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -v 3000000 && exec \"$0\" \"$@\"")
+        .arg(env!("CARGO_BIN_EXE_gyrofree"))
+        .args([
+            "batch",
+            "--array",
+            s(&array),
+            "--out",
+            s(&sum),
+            "--jobs",
+            "1024",
+            s(&recs),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&sum).unwrap().lines().count(), 4);
+    let o = run(&[
+        "batch",
+        "--array",
+        s(&array),
+        "--out",
+        s(&sum),
+        "--jobs",
+        "-1",
+        s(&recs),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--jobs"), "{}", stderr(&o));
+}

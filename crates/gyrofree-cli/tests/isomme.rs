@@ -356,3 +356,118 @@ fn copy_dir(from: &Path, to: &Path) {
         }
     }
 }
+
+/// A declared sample count is not trusted: `Number of samples :99999999999` in a 30 KB channel
+/// file, read under a 1.5 GiB address-space limit, is refused naming the key (f85aa45 reserved
+/// 2 GiB up front and aborted).
+#[test]
+fn a_huge_declared_sample_count_reserves_nothing_and_is_refused() {
+    let d = tmp("iso-count");
+    let t = d.join("T");
+    copy_dir(&fixture("isomme/dummy-head"), &t);
+    let ch = t.join("Channel/DUMMY.001");
+    let text = std::fs::read_to_string(&ch).unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("Number of samples"))
+        .unwrap()
+        .to_owned();
+    let (key, _) = line.split_once(':').unwrap();
+    std::fs::write(&ch, text.replace(&line, &format!("{key}:99999999999"))).unwrap();
+    let array = fixture("isomme/dummy-head-array.json");
+    let out = d.join("k.csv");
+    let o = std::process::Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -v 1500000 && exec \"$0\" \"$@\"")
+        .arg(env!("CARGO_BIN_EXE_gyrofree"))
+        .args([
+            "reconstruct",
+            "--array",
+            s(&array),
+            "--data",
+            s(&t),
+            "--out",
+            s(&out),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("Number of samples"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("DUMMY.001"), "{}", stderr(&o));
+    assert!(!out.exists());
+}
+
+/// A test reads its own channel list and channel files only: with `DUMMY.chn` or `DUMMY.006`
+/// missing, another test's `OTHER.chn` / `OTHER.006` in the same `Channel/` folder is not taken
+/// (f85aa45 used them, exit 0); of two tests whose names differ only in case, each reads its own
+/// files (f85aa45 gave `h.mme` the channels of `H.mme`).
+#[test]
+fn a_test_reads_only_its_own_channel_files() {
+    let d = tmp("iso-own");
+    let array = fixture("isomme/dummy-head-array.json");
+    let with_other = |name: &str| {
+        let t = d.join(name);
+        copy_dir(&fixture("isomme/dummy-head"), &t);
+        let ch = t.join("Channel");
+        for e in std::fs::read_dir(&ch).unwrap().flatten() {
+            let n = e.file_name().to_string_lossy().into_owned();
+            if let Some(rest) = n.strip_prefix("DUMMY.") {
+                std::fs::copy(e.path(), ch.join(format!("OTHER.{rest}"))).unwrap();
+            }
+        }
+        t
+    };
+    let a = with_other("A");
+    std::fs::remove_file(a.join("Channel/DUMMY.chn")).unwrap();
+    let b = with_other("B");
+    std::fs::remove_file(b.join("Channel/DUMMY.006")).unwrap();
+    for (t, want) in [(&a, "DUMMY.chn"), (&b, "006")] {
+        let out = d.join("k.csv");
+        let o = run(&[
+            "reconstruct",
+            "--array",
+            s(&array),
+            "--data",
+            s(t),
+            "--out",
+            s(&out),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(want), "{}", stderr(&o));
+        assert!(!out.exists());
+    }
+    // H.mme and h.mme side by side (our own output tests, h filtered at CFC 60): each test's
+    // measures are those of the same test alone in a folder.
+    let u = d.join("U");
+    std::fs::create_dir_all(&u).unwrap();
+    let src = fixture("isomme/dummy-head.zip");
+    let write = |out: &Path, cfc: Option<&str>| {
+        let mut args = vec![
+            "reconstruct",
+            "--array",
+            s(&array),
+            "--data",
+            s(&src),
+            "--out",
+            s(out),
+        ];
+        if let Some(c) = cfc {
+            args.extend(["--output-cfc", c]);
+        }
+        let o = run(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
+    write(&u.join("H.mme"), None);
+    write(&u.join("h.mme"), Some("60"));
+    let alone = d.join("alone");
+    std::fs::create_dir_all(&alone).unwrap();
+    write(&alone.join("h.mme"), Some("60"));
+    let metrics = |p: &Path| {
+        let o = run(&["metrics", s(p), "--json"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    let (side, own) = (metrics(&u.join("h.mme")), metrics(&alone.join("h.mme")));
+    assert_eq!(side, own, "h.mme beside H.mme reads other channels");
+    assert_ne!(metrics(&u.join("H.mme"))["pla_g"], own["pla_g"]);
+}

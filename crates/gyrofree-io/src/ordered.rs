@@ -75,7 +75,8 @@ pub(crate) fn in_order<S: Send, B: Send, R, E: Send>(
     };
     let [first, second] = buffers;
     std::thread::scope(|s| {
-        s.spawn(|| work(second));
+        // When no second thread can be started (a process limit), the first takes every item.
+        let _ = std::thread::Builder::new().spawn_scoped(s, || work(second));
         work(first);
     });
     match turn

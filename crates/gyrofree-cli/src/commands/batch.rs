@@ -35,6 +35,9 @@ pub const COLUMNS: [&str; 20] = [
     "error",
 ];
 
+/// `--jobs` is capped at this many workers per core (and at the number of records).
+const JOBS_PER_CORE: usize = 4;
+
 /// One record's row: numbers (or none), the warnings and the error.
 #[derive(Debug, Default)]
 struct Row {
@@ -84,6 +87,14 @@ fn process(
         ..Row::default()
     };
     let result = (|| -> Result<(), CliError> {
+        // A FIFO, socket or device would block the worker or never end: not read.
+        let regular = std::fs::metadata(path).map(|m| m.is_file() || m.is_dir());
+        if matches!(regular, Ok(false)) {
+            return Err(CliError::Usage(format!(
+                "{}: not a regular file (a FIFO, socket or device): skipped, not read",
+                path.display()
+            )));
+        }
         let readings = gyrofree_io::open_record(path, array)?.readings;
         let padding = gyrofree::metrics::filter::Padding::default();
         let (rec, warnings) = pipeline.run_filtered(readings, a.cfc, a.output_cfc, padding)?;
@@ -199,10 +210,15 @@ pub fn run(a: &BatchArgs) -> super::Result {
     };
     // The array is factored once; each worker clones the factored pipeline.
     let pipeline = Pipeline::new(&array, options).map_err(|e| e.in_file(Some(&a.array)))?;
-    let jobs = a.jobs.map_or_else(
-        || std::thread::available_parallelism().map_or(1, usize::from),
-        |j| j as usize,
-    );
+    // Each worker is CPU-bound and starts up to two reader threads of its own: more workers than
+    // JOBS_PER_CORE × cores, or than records, only add threads (and, under a process limit,
+    // threads that cannot start).
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    let jobs = a
+        .jobs
+        .map_or(cores, |j| j as usize)
+        .min(JOBS_PER_CORE * cores)
+        .min(files.len().max(1));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .build()

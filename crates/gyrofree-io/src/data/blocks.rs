@@ -47,7 +47,7 @@ pub(super) fn read_data_blocks<R: std::io::Read + Send>(
         block_size
     };
     std::thread::scope(|s| {
-        let blocks = Blocks::spawn(s, reader, block_size);
+        let blocks = Blocks::spawn(s, reader, block_size).map_err(|e| Error::io(path, &e))?;
         parse_blocks(blocks, path, geometry, size, parallel_from)
     })
 }
@@ -63,10 +63,10 @@ impl Blocks {
         s: &'s std::thread::Scope<'s, '_>,
         mut reader: R,
         block_size: usize,
-    ) -> Self {
+    ) -> std::io::Result<Self> {
         let (tx, rx) = std::sync::mpsc::sync_channel(2);
         let (back, returned) = std::sync::mpsc::channel::<Vec<u8>>();
-        s.spawn(move || {
+        std::thread::Builder::new().spawn_scoped(s, move || {
             loop {
                 let mut v = returned.try_recv().unwrap_or_default();
                 // A reused buffer is zero-filled only past what it held before.
@@ -94,8 +94,8 @@ impl Blocks {
                     break;
                 }
             }
-        });
-        Self { rx, back }
+        })?;
+        Ok(Self { rx, back })
     }
 
     /// The next block (`None` at the end of the file).

@@ -112,14 +112,14 @@ pub fn read_test(path: &Path, geometry: &ArrayGeometry) -> Result<(Readings, Met
         };
         for (col, &i) in picked.iter().enumerate() {
             let (file, code, bytes) = test.channel_bytes(i)?;
-            pending.push_back((
-                col,
-                scope.spawn(move || {
+            let parse = std::thread::Builder::new()
+                .spawn_scoped(scope, move || {
                     let ch = parse_channel(file, &code, &bytes)?;
                     let v = si_values(&ch, Dimension::Acceleration)?;
                     Ok((ch, v))
-                }),
-            ));
+                })
+                .map_err(|e| Error::io(path, &e))?;
+            pending.push_back((col, parse));
             if pending.len() >= 2
                 && let Some((c, h)) = pending.pop_front()
             {

@@ -63,6 +63,9 @@ pub struct Test {
     store: Store,
     /// The channel files present (names).
     files: Vec<String>,
+    /// The stem of the `.chn` file read: the channel files are `<stem>.001` … (the test's name,
+    /// or the one `.chn` of a folder that holds no file of that name).
+    channel_stem: String,
 }
 
 impl std::fmt::Debug for Test {
@@ -146,6 +149,7 @@ impl Test {
             channels: Vec::new(),
             store: Store::Dir(chan_dir),
             files,
+            channel_stem: String::new(),
         };
         test.read_chn()?;
         Ok(test)
@@ -221,6 +225,7 @@ impl Test {
                 dir,
             },
             files,
+            channel_stem: String::new(),
         };
         test.read_chn()?;
         Ok(test)
@@ -262,14 +267,54 @@ impl Test {
     }
 
     fn read_chn(&mut self) -> Result<(), Error> {
+        // The test's own `NAME.chn` (the name as it is, else the one `.chn` that differs from it
+        // in case only); another name only when the folder holds one `.chn` and no file of the
+        // test's name (never another test's files beside this one's).
         let stem = lower(&self.name);
-        let chn = self
+        let chns: Vec<&String> = self
             .files
             .iter()
             .filter(|f| lower(f).ends_with(".chn"))
-            .min_by_key(|f| lower(f) != format!("{stem}.chn"))
-            .cloned()
-            .ok_or_else(|| format_err(&self.shown(""), "no .chn file in the Channel folder"))?;
+            .collect();
+        let named = self.files.iter().any(|f| {
+            lower(f)
+                .strip_prefix(&stem)
+                .is_some_and(|r| r.starts_with('.'))
+        });
+        let folded: Vec<&String> = chns
+            .iter()
+            .copied()
+            .filter(|f| lower(f) == format!("{stem}.chn"))
+            .collect();
+        let own: Option<&String> = chns
+            .iter()
+            .copied()
+            .find(|f| f.rsplit_once('.').is_some_and(|(s, _)| s == self.name))
+            .or((folded.len() == 1).then(|| folded[0]));
+        let chn = match own {
+            Some(f) => f.clone(),
+            None if chns.len() == 1 && !named => chns[0].clone(),
+            None if chns.is_empty() => {
+                return Err(format_err(
+                    &self.shown(""),
+                    "no .chn file in the Channel folder",
+                ));
+            }
+            None => {
+                let list: Vec<&str> = chns.iter().map(|f| f.as_str()).collect();
+                return Err(format_err(
+                    &self.shown(""),
+                    format!(
+                        "no {}.chn in the Channel folder (it has {}): the test's channel list is missing",
+                        self.name,
+                        list.join(", ")
+                    ),
+                ));
+            }
+        };
+        chn.rsplit_once('.')
+            .map_or(chn.as_str(), |(s, _)| s)
+            .clone_into(&mut self.channel_stem);
         let shown = self.shown(&chn);
         let text = decode(&self.read_file(&chn)?);
         let (entries, _) = parse_keys(&text, false);
@@ -321,17 +366,21 @@ impl Test {
         Ok(())
     }
 
-    /// The file name of channel number `number` (`TEST.003`), found ignoring case.
+    /// The file name of channel number `number` (`TEST.003`, the `.chn` file's stem), found
+    /// ignoring case.
     fn channel_file(&self, number: usize) -> Option<String> {
-        let want = format!("{}.{number:03}", lower(&self.name));
-        self.files
+        // Only the `.chn` file's own channel files, never another test's `OTHER.00N`: the name
+        // as it is, else the one file that differs from it in case only.
+        let want = format!("{}.{number:03}", self.channel_stem);
+        if let Some(f) = self.files.iter().find(|f| **f == want) {
+            return Some(f.clone());
+        }
+        let folded: Vec<&String> = self
+            .files
             .iter()
-            .find(|f| lower(f) == want)
-            .or_else(|| {
-                let ext = format!(".{number:03}");
-                self.files.iter().find(|f| lower(f).ends_with(&ext))
-            })
-            .cloned()
+            .filter(|f| lower(f) == lower(&want))
+            .collect();
+        (folded.len() == 1).then(|| folded[0].clone())
     }
 
     /// Reads channel `index` of [`Test::channels`] whole.
@@ -492,7 +541,11 @@ pub(super) fn parse_channel(
         })
         .transpose()?;
     let first_line = data_line.unwrap_or(line_no + 1);
-    let mut values = Vec::with_capacity(expected.unwrap_or(0).min(1 << 28));
+    // Trust no declared count: reserve at most what the data lines can hold (a value and its
+    // line end take at least two bytes), so `Number of samples :99999999999` in a small file
+    // reserves nothing large; a count that differs from the lines is refused below.
+    let room = bytes.len().saturating_sub(header_end) / 2 + 1;
+    let mut values = Vec::with_capacity(expected.unwrap_or(0).min(room));
     let mut missing = None;
     if data_line.is_some() {
         for (line, raw) in (first_line..).zip(bytes[header_end..].split(|&b| b == b'\n')) {
