@@ -471,3 +471,33 @@ fn a_test_reads_only_its_own_channel_files() {
     assert_eq!(side, own, "h.mme beside H.mme reads other channels");
     assert_ne!(metrics(&u.join("H.mme"))["pla_g"], own["pla_g"]);
 }
+
+/// Two array columns that reach one channel (an exact code and a wildcard) are refused naming
+/// both (f85aa45 accepted them and counted the sensor twice), as an exact duplicate is.
+#[test]
+fn two_columns_reading_one_channel_are_refused() {
+    let d = tmp("iso-twice");
+    let text = std::fs::read_to_string(fixture("isomme/dummy-head-array.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["sensors"][1]["columns"][1] = "11HEAD0000H3ACX?".into();
+    let array = d.join("a.json");
+    std::fs::write(&array, v.to_string()).unwrap();
+    let out = d.join("k.csv");
+    let data = fixture("isomme/dummy-head.zip");
+    let o = run(&[
+        "reconstruct",
+        "--array",
+        s(&array),
+        "--data",
+        s(&data),
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("11HEAD0000H3ACXA") && e.contains("11HEAD0000H3ACX?") && e.contains("both read"),
+        "{e}"
+    );
+    assert!(!out.exists());
+}

@@ -352,3 +352,90 @@ fn the_report_renders_in_a_browser_with_its_plots_and_measures() {
         "blank page? {fraction} inked, {colours} colours"
     );
 }
+
+/// `--png` is inside the all-or-none rule and the guard: a PNG name that links to an input, an
+/// input named like a PNG, and a page that cannot be written each leave every file as it was and
+/// no PNG behind (f85aa45 turned the linked input into a PNG, overwrote `acc.png`, and left 4
+/// PNGs after the failed page).
+#[test]
+fn pngs_never_replace_an_input_and_come_with_the_page_or_not_at_all() {
+    let d = tmp("report-png");
+    ok(&run(&["demo", "--out-dir", s(&d.join("demo"))]));
+    let kin = d.join("demo/kin_fused.csv");
+    let original = std::fs::read(&kin).unwrap();
+    // DIR/omega.png is a link to the kinematics input.
+    let dir = d.join("P");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::os::unix::fs::symlink(&kin, dir.join("omega.png")).unwrap();
+    let o = run(&[
+        "report",
+        s(&kin),
+        "--png",
+        s(&dir),
+        "--out",
+        s(&d.join("r.html")),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("same file"));
+    assert_eq!(std::fs::read(&kin).unwrap(), original);
+    assert!(!d.join("r.html").exists());
+    // The input itself is named acc.png, and --png is its folder.
+    let q = d.join("Q");
+    std::fs::create_dir_all(&q).unwrap();
+    std::fs::copy(&kin, q.join("acc.png")).unwrap();
+    let o = run_in(&q, &["report", "acc.png", "--png", ".", "--out", "r.html"]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(std::fs::read(q.join("acc.png")).unwrap(), original);
+    // The page cannot be written (its folder does not exist): no PNG, no PNG folder.
+    let fresh = d.join("fresh");
+    let o = run(&[
+        "report",
+        s(&kin),
+        "--png",
+        s(&fresh),
+        "--out",
+        s(&d.join("nodir/r.html")),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(!fresh.exists(), "PNGs left behind");
+    // And when all is well, the page and every PNG are there.
+    let o = run(&[
+        "report",
+        s(&kin),
+        "--png",
+        s(&fresh),
+        "--out",
+        s(&d.join("r.html")),
+    ]);
+    ok(&o);
+    let mut names: Vec<String> = std::fs::read_dir(&fresh)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        ["acc.png", "alpha.png", "omega.png", "orientation.png"]
+    );
+    for n in &names {
+        assert!(gyrofree_report::PNG_NAMES.contains(&n.as_str()));
+        let (fraction, colours) = ink(&fresh.join(n));
+        assert!(fraction > 0.01 && colours > 4, "{n}: {fraction} {colours}");
+    }
+}

@@ -14,7 +14,6 @@ use gyrofree::so3::{UnitQuaternion, Vec3};
 use gyrofree::{Comparison, Kinematics};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use std::path::{Path, PathBuf};
 
 /// Errors of rendering a report.
 #[derive(Debug, thiserror::Error)]
@@ -663,25 +662,52 @@ pub fn render_html(input: &ReportInput<'_>) -> Result<String, ReportError> {
     Ok(h)
 }
 
-/// Writes every plot of the report as `DIR/<plot>.png`; returns the files written.
+/// The file names `--png DIR` may write, one per plot the report can have (`DIR/acc.png` is
+/// the plot whose page element is `plot-acc`): what a command's guard checks before anything is
+/// written.
+pub const PNG_NAMES: [&str; 9] = [
+    "acc.png",
+    "omega.png",
+    "alpha.png",
+    "orientation.png",
+    "quality.png",
+    "err_omega.png",
+    "err_alpha.png",
+    "err_acc.png",
+    "err_orientation.png",
+];
+
+/// Every plot of the report as a PNG file in memory, `(file name, bytes)`, named `<plot>.png`
+/// (the page element of the plot is `plot-<plot>`); nothing is written.
 ///
 /// # Errors
-/// [`ReportError::Plot`] when a PNG cannot be written; as [`render_html`].
-pub fn write_pngs(input: &ReportInput<'_>, dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
+/// [`ReportError::Plot`] when a plot cannot be drawn or encoded; as [`render_html`].
+pub fn render_pngs(input: &ReportInput<'_>) -> Result<Vec<(String, Vec<u8>)>, ReportError> {
     register_font();
-    let mut written = Vec::new();
+    let mut files = Vec::new();
     for p in plots(input)? {
-        let path = dir.join(format!("{}.png", p.id));
+        let failed = |message: String| ReportError::Plot {
+            plot: p.id.clone(),
+            message,
+        };
+        let mut rgb = vec![255u8; WIDTH as usize * HEIGHT as usize * 3];
         {
-            let root = BitMapBackend::new(&path, (WIDTH, HEIGHT)).into_drawing_area();
-            draw(&root, &p).map_err(|message| ReportError::Plot {
-                plot: p.id.clone(),
-                message,
-            })?;
+            let root = BitMapBackend::with_buffer(&mut rgb, (WIDTH, HEIGHT)).into_drawing_area();
+            draw(&root, &p).map_err(failed)?;
         }
-        written.push(path);
+        let mut bytes = Vec::new();
+        {
+            let mut encoder = png::Encoder::new(&mut bytes, WIDTH, HEIGHT);
+            encoder.set_color(png::ColorType::Rgb);
+            encoder.set_depth(png::BitDepth::Eight);
+            let mut writer = encoder.write_header().map_err(|e| failed(e.to_string()))?;
+            writer
+                .write_image_data(&rgb)
+                .map_err(|e| failed(e.to_string()))?;
+        }
+        files.push((format!("{}.png", p.id), bytes));
     }
-    Ok(written)
+    Ok(files)
 }
 
 #[cfg(test)]

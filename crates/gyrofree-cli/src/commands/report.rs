@@ -4,8 +4,9 @@ use crate::cli::ReportArgs;
 use crate::error::CliError;
 use crate::guard::refuse_overwriting;
 use gyrofree::metrics::MeasureOptions;
-use gyrofree_io::{read_array, read_kinematics, write_text};
-use gyrofree_report::{ReportInput, Trace, render_html, write_pngs};
+use gyrofree_io::{Outputs, read_array, read_kinematics, stage_text};
+use gyrofree_report::{PNG_NAMES, ReportInput, Trace, render_html, render_pngs};
+use std::io::Write as _;
 
 fn label(p: &std::path::Path) -> String {
     p.file_name().map_or_else(
@@ -23,7 +24,15 @@ pub fn run(a: &ReportArgs) -> super::Result {
     if let Some(p) = &a.array {
         inputs.push(("--array", p.as_path()));
     }
-    refuse_overwriting(&inputs, &[("--out", &a.out)])?;
+    // Every file the command may write, the PNGs of every plot it can have included.
+    let pngs: Vec<std::path::PathBuf> = a
+        .png
+        .iter()
+        .flat_map(|dir| PNG_NAMES.iter().map(move |n| dir.join(n)))
+        .collect();
+    let mut outputs = vec![("--out", a.out.as_path())];
+    outputs.extend(pngs.iter().map(|p| ("--png", p.as_path())));
+    refuse_overwriting(&inputs, &outputs)?;
     let kin = read_kinematics(&a.kinematics)?;
     let truth = a.truth.as_ref().map(|p| read_kinematics(p)).transpose()?;
     let others = a
@@ -61,10 +70,36 @@ pub fn run(a: &ReportArgs) -> super::Result {
             .collect(),
     };
     let html = render_html(&input).map_err(|e| CliError::Usage(e.to_string()))?;
-    if let Some(dir) = &a.png {
-        std::fs::create_dir_all(dir).map_err(|e| gyrofree_io::Error::io(dir, &e))?;
-        write_pngs(&input, dir).map_err(|e| CliError::Usage(format!("{}: {e}", dir.display())))?;
+    let pngs = match &a.png {
+        Some(dir) => render_pngs(&input)
+            .map_err(|e| CliError::Usage(format!("{}: {e}", dir.display())))?
+            .into_iter()
+            .map(|(name, bytes)| (dir.join(name), bytes))
+            .collect(),
+        None => Vec::new(),
+    };
+    // The page and the PNGs together: all of them, or none (an output that fails, a full disk,
+    // leaves every previous file as it was and no PNG behind).
+    let created = match &a.png {
+        Some(dir) if !dir.exists() => {
+            std::fs::create_dir_all(dir).map_err(|e| gyrofree_io::Error::io(dir, &e))?;
+            Some(dir.clone())
+        }
+        _ => None,
+    };
+    let written = (|| {
+        let mut files = Outputs::new();
+        for (path, bytes) in &pngs {
+            files.stage(path, |w| w.write_all(bytes))?;
+        }
+        stage_text(&mut files, &a.out, &html)?;
+        files.commit()
+    })();
+    if written.is_err()
+        && let Some(dir) = created
+    {
+        let _ = std::fs::remove_dir(dir);
     }
-    write_text(&a.out, &html)?;
+    written?;
     Ok(())
 }

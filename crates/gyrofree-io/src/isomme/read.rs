@@ -87,11 +87,23 @@ pub fn read_test(path: &Path, geometry: &ArrayGeometry) -> Result<(Readings, Met
     let meta = super::write::meta_of(&test, geometry);
     let columns = geometry.columns();
     let k = columns.len();
-    let mut picked = Vec::with_capacity(k);
+    let mut picked: Vec<usize> = Vec::with_capacity(k);
     for c in &columns {
         let i = test.find_channel(c).map_err(|m| {
             format_err(path, format!("array column {}: {m} (the array file's columns must name the test's channels by their 16-character codes)", quote(c)))
         })?;
+        // Two columns reading one channel (`…ACXA` and `…ACX?`) would count one sensor twice.
+        if let Some(j) = picked.iter().position(|&p| p == i) {
+            return Err(format_err(
+                path,
+                format!(
+                    "array columns {} and {} both read channel {}: each channel may be read once",
+                    quote(columns[j]),
+                    quote(c),
+                    quote(&test.channels[i].code)
+                ),
+            ));
+        }
         picked.push(i);
     }
     // Channel files are read in order by this thread and parsed two at a time by others
