@@ -53,6 +53,16 @@ pub enum ArrayError {
         /// Path of the field.
         field: String,
     },
+    /// A finite value outside what the field allows (a gain of 0 or below).
+    #[error("{field} = {value}: {rule}")]
+    OutOfRange {
+        /// Path of the field.
+        field: String,
+        /// The value.
+        value: f64,
+        /// What the field must be.
+        rule: &'static str,
+    },
     /// A sensing axis whose length is not 1 within 1e-6.
     #[error("sensor \"{sensor}\": axes[{axis}] has length {norm} (must be 1 within 1e-6)")]
     NonUnitAxis {

@@ -75,6 +75,12 @@ pub struct Channel {
     pub offset: f64,
 }
 
+/// The gains an array file may give (reading used = (raw − offset) / gain).
+pub const GAIN_RANGE: (f64, f64) = (1e-6, 1e6);
+
+/// The largest offset magnitude an array file may give, in its acceleration unit.
+pub const OFFSET_LIMIT: f64 = 1e6;
+
 /// A validated array geometry in SI units. Its fields are read through accessors and set only by
 /// the constructors ([`ArrayGeometry::from_spec`], [`ArrayGeometry::from_channels`],
 /// [`ArrayGeometry::triads`]), which validate them: no caller can give a channel a zero gain or
@@ -183,15 +189,30 @@ impl ArrayGeometry {
                             axes: s.axes.len(),
                         });
                     }
-                    if let Some(i) = v
-                        .iter()
-                        .position(|x| !x.is_finite() || (what == "gain" && *x <= 0.0))
-                    {
+                    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
                         return Err(ArrayError::NonFinite {
-                            field: format!(
-                                "{path}.{what}[{i}] = {} (a gain must be finite and positive, an offset finite)",
-                                v[i]
-                            ),
+                            field: format!("{path}.{what}[{i}]"),
+                        });
+                    }
+                    // No sensor is this far from nominal: such a value would turn every reading
+                    // into an overflow blamed on the data file.
+                    let (bad, rule) = if what == "gain" {
+                        (
+                            v.iter()
+                                .position(|x| !(GAIN_RANGE.0..=GAIN_RANGE.1).contains(x)),
+                            "a gain must be between 1e-6 and 1e6 (reading used = (raw − offset) / gain)",
+                        )
+                    } else {
+                        (
+                            v.iter().position(|x| x.abs() > OFFSET_LIMIT),
+                            "an offset must be within ±1e6 in the array's acceleration unit",
+                        )
+                    };
+                    if let Some(i) = bad {
+                        return Err(ArrayError::OutOfRange {
+                            field: format!("{path}.{what}[{i}]"),
+                            value: v[i],
+                            rule,
                         });
                     }
                 }

@@ -24,7 +24,9 @@ mod theta;
 mod units;
 
 pub use error::ArrayError;
-pub use geometry::{AXIS_UNIT_TOLERANCE, ArrayGeometry, ArraySpec, Channel, SensorSpec};
+pub use geometry::{
+    AXIS_UNIT_TOLERANCE, ArrayGeometry, ArraySpec, Channel, GAIN_RANGE, OFFSET_LIMIT, SensorSpec,
+};
 
 pub use reconstruct::{
     AccelerationField, CONDITION_LIMIT, CONDITION_WARNING, MIN_BASELINE, NoiseGain, Observability,

@@ -827,3 +827,43 @@ fn compare_mismatches_name_both_files() {
     let o = run(&["compare", s(&k1), s(&d.join("k3.csv"))]);
     assert_refused(&o, &["k1.csv", "k3.csv", "line 4"]);
 }
+
+/// A gain of 0 or −1, or an offset of 1e308, is refused as the array file's value that it is,
+/// naming the field and the rule (f85aa45 called a zero gain "not finite" and blamed the offset
+/// on the data file's line 2).
+#[test]
+fn out_of_range_gains_and_offsets_are_named_as_such() {
+    let d = tmp("gain-range");
+    let (array, data) = small_data(&d);
+    let spec: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&array).unwrap()).unwrap();
+    for (what, value, rule) in [
+        ("gain", 0.0, "between 1e-6 and 1e6"),
+        ("gain", -1.0, "between 1e-6 and 1e6"),
+        ("offset", 1e308, "within ±1e6"),
+    ] {
+        let mut v = spec.clone();
+        v["sensors"][0][what] = serde_json::json!([value, 0.5, 0.5]);
+        if what == "gain" {
+            v["sensors"][0][what] = serde_json::json!([value, 1.0, 1.0]);
+        }
+        let bad = d.join("bad.json");
+        std::fs::write(&bad, v.to_string()).unwrap();
+        let o = run(&[
+            "reconstruct",
+            "--array",
+            s(&bad),
+            "--data",
+            s(&data),
+            "--out",
+            s(&d.join("k.csv")),
+        ]);
+        assert_eq!(o.status.code(), Some(2));
+        let e = stderr(&o);
+        assert!(e.contains(&format!("{what}[0]")) && e.contains(rule), "{e}");
+        assert!(
+            e.contains("bad.json") && !e.contains("d.csv") && !e.contains("not finite"),
+            "{e}"
+        );
+    }
+}

@@ -46,6 +46,20 @@ pub(super) fn times(test: &mut Test, ch: &ChannelFile, n: usize) -> Result<Vec<f
             })?;
             let tc = test.read_channel(idx)?;
             let t = si_values(&tc, Dimension::Time)?;
+            // Explicit times are checked where they are: the time channel's file and line.
+            if let Err(e) = gyrofree_record::SampleTimes::new(&t) {
+                let index = match e {
+                    gyrofree_record::TimeError::NonFinite { index, .. }
+                    | gyrofree_record::TimeError::NotIncreasing { index, .. } => index,
+                    _ => 0,
+                };
+                return Err(mme_err(
+                    &tc.file,
+                    tc.first_line + index,
+                    None,
+                    format!("times: {e}"),
+                ));
+            }
             if t.len() != n {
                 return Err(mme_err(
                     &tc.file,
@@ -212,10 +226,18 @@ fn same_sampling(
             format!("{n} samples, {} has {n0}", f.code),
         ))
     } else if ch.reference != f.reference {
-        Some((
-            "Reference channel",
-            format!("{:?}, {} has {:?}", ch.reference, f.code, f.reference),
-        ))
+        Some(("Reference channel", {
+            let shown = |r: &Option<String>| {
+                r.as_deref()
+                    .map_or_else(|| "none (implicit times)".to_owned(), quote)
+            };
+            format!(
+                "{}, {} has {}",
+                shown(&ch.reference),
+                f.code,
+                shown(&f.reference)
+            )
+        }))
     } else if ch.reference.is_none() && !same(ch.t0, f.t0, f.dt) {
         Some((
             "Time of first sample",
@@ -298,6 +320,10 @@ pub fn read_series(path: &Path) -> Result<gyrofree_record::Series, Error> {
             1 => series.alpha = Some(vecs),
             _ => series.acc = Some(vecs),
         }
+    }
+    // Later errors about the series (times a measure cannot use) name its first channel file.
+    if let Some(r) = &reference {
+        series.source = Some(r.file.clone());
     }
     if series.omega.is_none() && series.alpha.is_none() && series.acc.is_none() {
         return Err(format_err(
