@@ -867,3 +867,77 @@ fn out_of_range_gains_and_offsets_are_named_as_such() {
         );
     }
 }
+
+/// SIGTERM at many moments of a folder-form ISO-MME output (13 files staged one after the
+/// other): never a temporary left in the folder or its `Channel/` (f85aa45 left
+/// `Channel/.H.00N.*.tmp` in about half the kills: a temporary created but not yet registered
+/// when the handler ran).
+#[test]
+fn sigterm_during_a_folder_form_output_leaves_no_temporary() {
+    let d = tmp("signal-mme");
+    let array = d.join("a.json");
+    std::fs::copy(fixture("arrays/mouthguard-tetra.json"), &array).unwrap();
+    let mut text = String::from("t,s0_x,s0_y,s0_z,s1_x,s1_y,s1_z,s2_x,s2_y,s2_z,s3_x,s3_y,s3_z\n");
+    for i in 0..200_000 {
+        let t = f64::from(i) * 1e-4;
+        text.push_str(&format!(
+            "{t},0.1,0.2,9.8,0.1,0.2,9.8,0.1,0.2,9.8,0.1,0.2,9.8\n"
+        ));
+    }
+    let data = d.join("d.csv");
+    std::fs::write(&data, text).unwrap();
+    let out_dir = d.join("out");
+    let temporaries = |dir: &Path| -> Vec<String> {
+        let mut left = Vec::new();
+        for sub in [dir.to_owned(), dir.join("Channel")] {
+            if let Ok(entries) = std::fs::read_dir(&sub) {
+                left.extend(
+                    entries
+                        .flatten()
+                        .map(|e| e.file_name().to_string_lossy().into_owned())
+                        .filter(|n| n.starts_with('.')),
+                );
+            }
+        }
+        left
+    };
+    let mut signalled = 0;
+    for attempt in 0..16u64 {
+        let _ = std::fs::remove_dir_all(&out_dir);
+        std::fs::create_dir_all(&out_dir).unwrap();
+        let out = out_dir.join("H.mme");
+        let mut child = bin()
+            .args([
+                "reconstruct",
+                "--array",
+                s(&array),
+                "--data",
+                s(&data),
+                "--out",
+                s(&out),
+            ])
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        // Once the first temporary exists, wait a little longer each attempt, then signal.
+        let start = std::time::Instant::now();
+        while temporaries(&out_dir).is_empty()
+            && child.try_wait().unwrap().is_none()
+            && start.elapsed().as_secs() < 60
+        {
+            std::thread::sleep(std::time::Duration::from_micros(200));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(attempt * 3));
+        let _ = Command::new("kill")
+            .args(["-15", &child.id().to_string()])
+            .status();
+        let status = child.wait().unwrap();
+        if status.code() == Some(143) {
+            signalled += 1;
+        }
+        let left = temporaries(&out_dir);
+        assert!(left.is_empty(), "attempt {attempt}: left behind {left:?}");
+    }
+    println!("{signalled} of 16 runs ended by the signal");
+    assert!(signalled > 0, "every run finished before its signal: nothing was tested");
+}

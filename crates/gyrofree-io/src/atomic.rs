@@ -44,11 +44,14 @@ impl Sink {
 /// Temporary files being written, for [`remove_temporaries`].
 static TEMPORARIES: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
-fn register(path: &Path) {
-    TEMPORARIES
-        .lock()
-        .unwrap_or_else(PoisonError::into_inner)
-        .push(path.to_owned());
+/// A temporary beside `target`, created and registered under one lock, so that a signal
+/// handler running [`remove_temporaries`] sees every temporary that exists (none is created
+/// between its removal and the exit).
+fn registered_temporary(target: &Path) -> std::io::Result<tempfile::NamedTempFile> {
+    let mut list = TEMPORARIES.lock().unwrap_or_else(PoisonError::into_inner);
+    let tmp = temporary_beside(target)?;
+    list.push(tmp.path().to_owned());
+    Ok(tmp)
 }
 
 fn unregister(path: &Path) {
@@ -58,13 +61,16 @@ fn unregister(path: &Path) {
         .retain(|p| p != path);
 }
 
-/// Removes every temporary file an output is being written to (for a SIGINT/SIGTERM handler,
-/// which then exits). Safe to call from any thread at any time.
+/// Removes every temporary file an output is being written to, for a SIGINT/SIGTERM handler
+/// that then exits: safe to call from any thread at any time, and after it no output can create
+/// a temporary any more (the registry stays locked until the process ends, so none is created
+/// between the removal and the exit).
 pub fn remove_temporaries() {
     let mut list = TEMPORARIES.lock().unwrap_or_else(PoisonError::into_inner);
     for p in list.drain(..) {
         let _ = std::fs::remove_file(p);
     }
+    std::mem::forget(list);
 }
 
 /// What an output path names.
@@ -170,7 +176,7 @@ impl Outputs {
                 sink.flush().map_err(|e| io(&e))
             }
             Target::File(target) => {
-                let tmp = temporary_beside(&target).map_err(|e| {
+                let tmp = registered_temporary(&target).map_err(|e| {
                     // The operating system's error, without tempfile's name of the temporary.
                     let e = e
                         .raw_os_error()
@@ -178,7 +184,6 @@ impl Outputs {
                     io(&e)
                 })?;
                 let path_of_tmp = tmp.path().to_owned();
-                register(&path_of_tmp);
                 let result = (|| {
                     let file: File = tmp.as_file().try_clone()?;
                     let mut sink = Sink::new(Box::new(file));
