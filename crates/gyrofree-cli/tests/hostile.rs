@@ -939,5 +939,8 @@ fn sigterm_during_a_folder_form_output_leaves_no_temporary() {
         assert!(left.is_empty(), "attempt {attempt}: left behind {left:?}");
     }
     println!("{signalled} of 16 runs ended by the signal");
-    assert!(signalled > 0, "every run finished before its signal: nothing was tested");
+    assert!(
+        signalled > 0,
+        "every run finished before its signal: nothing was tested"
+    );
 }

@@ -501,3 +501,42 @@ fn two_columns_reading_one_channel_are_refused() {
     );
     assert!(!out.exists());
 }
+
+/// Header lines and ISO-MME files are capped (FORMATS.md): a 200 KB `Unit` value in a channel
+/// file and a 200 KB `Comments` line in the `.mme` are refused naming the file, the line and
+/// the cap (f85aa45 held several copies of such a line: 905 MB of memory for a 100 MB `Unit`).
+#[test]
+fn huge_header_lines_are_refused_naming_the_cap() {
+    let d = tmp("iso-caps");
+    let array = fixture("isomme/dummy-head-array.json");
+    let long = "x".repeat(200 << 10);
+    for (file, key) in [("Channel/DUMMY.001", "Unit"), ("DUMMY.mme", "Comments")] {
+        let t = d.join(key);
+        copy_dir(&fixture("isomme/dummy-head"), &t);
+        let p = t.join(file);
+        let text = std::fs::read_to_string(&p).unwrap();
+        let mut lines: Vec<String> = text.lines().map(str::to_owned).collect();
+        let at = lines.iter().position(|l| l.starts_with(key)).unwrap_or(1);
+        lines.insert(at + 1, format!("{key:<28}:{long}"));
+        std::fs::write(&p, lines.join("\r\n") + "\r\n").unwrap();
+        let out = d.join("k.csv");
+        let o = run(&[
+            "reconstruct",
+            "--array",
+            s(&array),
+            "--data",
+            s(&t),
+            "--out",
+            s(&out),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        let e = stderr(&o);
+        assert!(
+            e.contains(file.rsplit('/').next().unwrap())
+                && e.contains(&format!("line {}", at + 2))
+                && e.contains("64 KB cap"),
+            "{e}"
+        );
+        assert!(!out.exists());
+    }
+}

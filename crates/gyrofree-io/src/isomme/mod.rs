@@ -23,8 +23,15 @@ use gyrofree_so3::Vec3;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
-/// Largest `.mme`, `.chn` or channel file read, bytes.
-const MAX_FILE: u64 = 1 << 30;
+/// Largest channel file read, bytes (a channel of 10⁷ samples at 20 bytes a line fits); a larger
+/// file, or a zip entry that expands past it, is refused naming the cap.
+pub const MAX_CHANNEL_FILE: u64 = 256 << 20;
+
+/// Largest `.mme` or `.chn` file read, bytes (keys only: a few kilobytes in practice).
+pub const MAX_KEYS_FILE: u64 = 16 << 20;
+
+/// Longest header line (`Key :Value`) of a `.mme`, `.chn` or channel file, bytes.
+pub const MAX_HEADER_LINE: usize = 64 << 10;
 
 /// `true` when `path` names an ISO-MME test: a `.mme` or `.zip` file, or a folder holding a
 /// `.mme` file.
@@ -102,19 +109,50 @@ fn format_err(path: &Path, message: impl Into<String>) -> Error {
     }
 }
 
-fn read_capped(mut r: impl Read, path: &Path) -> Result<Vec<u8>, Error> {
+/// Reads at most `cap` bytes; more is refused naming the cap (a zip entry that expands past it
+/// stops there, never filling memory).
+fn read_capped(mut r: impl Read, path: &Path, cap: u64) -> Result<Vec<u8>, Error> {
     let mut buf = Vec::new();
     (&mut r)
-        .take(MAX_FILE + 1)
+        .take(cap + 1)
         .read_to_end(&mut buf)
         .map_err(|e| Error::io(path, &e))?;
-    if buf.len() as u64 > MAX_FILE {
+    if buf.len() as u64 > cap {
         return Err(format_err(
             path,
-            format!("larger than {} MB", MAX_FILE >> 20),
+            format!(
+                "larger than {} MB, the cap for this ISO-MME file",
+                cap >> 20
+            ),
         ));
     }
     Ok(buf)
+}
+
+/// Refuses a header line longer than [`MAX_HEADER_LINE`] in `bytes` (a header), naming it.
+fn check_header_lines(bytes: &[u8], path: &Path) -> Result<(), Error> {
+    for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
+        if line.len() > MAX_HEADER_LINE {
+            return Err(mme_err(
+                path,
+                i + 1,
+                None,
+                format!(
+                    "a header line of {} KB: longer than the {} KB cap for a Key :Value line",
+                    line.len() >> 10,
+                    MAX_HEADER_LINE >> 10
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A `.mme` or `.chn` file read (capped), its lines checked, decoded.
+fn read_keys_text(r: impl Read, path: &Path) -> Result<String, Error> {
+    let bytes = read_capped(r, path, MAX_KEYS_FILE)?;
+    check_header_lines(&bytes, path)?;
+    Ok(decode(&bytes))
 }
 
 fn lower(s: &str) -> String {

@@ -114,7 +114,7 @@ impl Test {
             }
         };
         let file = std::fs::File::open(&mme).map_err(|e| Error::io(&mme, &e))?;
-        let keys = parse_keys(&decode(&read_capped(file, &mme)?), false).0;
+        let keys = parse_keys(&read_keys_text(file, &mme)?, false).0;
         let dir = mme.parent().unwrap_or(Path::new("."));
         let dir = if dir.as_os_str().is_empty() {
             Path::new(".")
@@ -193,7 +193,7 @@ impl Test {
             let f = archive
                 .by_name(&mme)
                 .map_err(|e| format_err(&shown, e.to_string()))?;
-            parse_keys(&decode(&read_capped(f, &shown)?), false).0
+            parse_keys(&read_keys_text(f, &shown)?, false).0
         };
         let dir = names
             .iter()
@@ -246,7 +246,7 @@ impl Test {
             Store::Dir(d) => {
                 let p = d.join(name);
                 let f = std::fs::File::open(&p).map_err(|e| Error::io(&p, &e))?;
-                read_capped(f, &p)
+                read_capped(f, &p, MAX_CHANNEL_FILE)
             }
             Store::Zip {
                 archive,
@@ -261,7 +261,7 @@ impl Test {
                 let f = archive
                     .by_name(&full)
                     .map_err(|e| format_err(&shown, e.to_string()))?;
-                read_capped(f, &shown)
+                read_capped(f, &shown, MAX_CHANNEL_FILE)
             }
         }
     }
@@ -316,7 +316,18 @@ impl Test {
             .map_or(chn.as_str(), |(s, _)| s)
             .clone_into(&mut self.channel_stem);
         let shown = self.shown(&chn);
-        let text = decode(&self.read_file(&chn)?);
+        let bytes = self.read_file(&chn)?;
+        if bytes.len() as u64 > MAX_KEYS_FILE {
+            return Err(format_err(
+                &shown,
+                format!(
+                    "larger than {} MB, the cap for a .chn file",
+                    MAX_KEYS_FILE >> 20
+                ),
+            ));
+        }
+        check_header_lines(&bytes, &shown)?;
+        let text = decode(&bytes);
         let (entries, _) = parse_keys(&text, false);
         let mut channels = Vec::new();
         for e in &entries {
@@ -467,7 +478,9 @@ pub(super) fn parse_channel(
         }
         pos = end + 1;
     }
-    let header_text = decode(&bytes[..header_end.min(bytes.len())]);
+    let header = &bytes[..header_end.min(bytes.len())];
+    check_header_lines(header, &file)?;
+    let header_text = decode(header);
     let (header, _) = parse_keys(&header_text, false);
     let key = |k: &str| find(&header, k);
     let number = |k: &str| -> Result<Option<f64>, Error> {

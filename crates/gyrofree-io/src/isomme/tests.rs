@@ -92,3 +92,37 @@ fn explicit_times_from_the_reference_channel() {
         -3.5 * 9.80665
     );
 }
+
+/// A zip entry that expands past the channel-file cap is refused naming the cap, after reading
+/// at most the cap (a zip bomb never fills memory).
+#[test]
+fn a_zip_entry_past_the_cap_is_refused_naming_it() {
+    use std::io::Write as _;
+    let dir = tempfile::tempdir().unwrap();
+    let zip_path = dir.path().join("bomb.zip");
+    let mut z = zip::ZipWriter::new(std::fs::File::create(&zip_path).unwrap());
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated);
+    z.start_file("T.mme", opts).unwrap();
+    z.write_all(b"Data format edition number  :1.6\r\n")
+        .unwrap();
+    z.start_file("Channel/T.chn", opts).unwrap();
+    z.write_all(
+        b"Number of channels          :1\r\nName of channel 001         :11HEAD0000H3ACXA / x\r\n",
+    )
+    .unwrap();
+    z.start_file("Channel/T.001", opts).unwrap();
+    z.write_all(b"Channel code                :11HEAD0000H3ACXA\r\nUnit                        :g\r\nTime of first sample        :0\r\nSampling interval           :0.0001\r\n")
+        .unwrap();
+    let block = b"0\r\n".repeat(1 << 20);
+    let mut written = 0u64;
+    while written <= MAX_CHANNEL_FILE {
+        z.write_all(&block).unwrap();
+        written += block.len() as u64;
+    }
+    z.finish().unwrap();
+    assert!(std::fs::metadata(&zip_path).unwrap().len() < 8 << 20);
+    let mut test = Test::open(&zip_path).unwrap();
+    let e = test.read_channel(0).unwrap_err().to_string();
+    assert!(e.contains("256 MB") && e.contains("T.001"), "{e}");
+}
