@@ -15,6 +15,10 @@ use gyrofree_record::Readings;
 use serde::Serialize;
 use std::path::Path;
 
+/// The least peak |ω| (rad/s) of a record given for the sensor positions: below it the
+/// centripetal terms that place the sensors (|ω|² × a few cm) are under any sensor's noise.
+pub const MIN_ROTATION: f64 = 1.0;
+
 /// The nominal geometry without its gains and offsets: what raw records are read with.
 #[must_use]
 pub fn raw_geometry(nominal: &ArrayGeometry) -> ArrayGeometry {
@@ -133,12 +137,24 @@ pub fn calibrate_array(
                 let mut r = r.clone();
                 rest.geometry.calibrate_readings(r.values_mut());
                 let source = r.source().map(Path::to_path_buf);
-                Pipeline::new(&rest.geometry, Options::default())
+                let omega = Pipeline::new(&rest.geometry, Options::default())
                     .and_then(|mut p| p.run(r))
                     .map(|out| out.kinematics.omega)
-                    .map_err(|e| e.in_file(source.as_deref()))
+                    .map_err(|e| e.in_file(source.as_deref()))?;
+                // Positions come from ω² and α: a record without rotation carries nothing
+                // on them, and fitting it would move the sensors on noise.
+                let peak = omega.iter().map(|w| w.norm()).fold(0.0, f64::max);
+                if peak < MIN_ROTATION {
+                    return Err(Error::Calibration {
+                        path: source,
+                        message: format!(
+                            "a record with rotation is needed to place the sensors, but this one turns at most {peak:.3} rad/s (below {MIN_ROTATION} rad/s): give it with --static if it is at rest"
+                        ),
+                    });
+                }
+                Ok(omega)
             })
-            .collect::<Result<_, _>>()?;
+            .collect::<Result<_, Error>>()?;
         calibrate_positions(
             &rest,
             &dynamics.iter().collect::<Vec<_>>(),

@@ -294,3 +294,71 @@ fn calibration_from_rest_and_a_tumble() {
     assert!(!nwarn.is_empty(), "the nominal file should warn");
     assert!(cwarn.is_empty(), "{cwarn:?}");
 }
+
+/// What the records cannot determine is reported as undetermined, never as known exactly: with
+/// exactly three rest orientations no standard deviation is 0 (f85aa45 gave 15 of them as 0.0,
+/// s1_z's offset 0.2925 where the truth is 0.1), and whatever has none is listed; a record at
+/// rest given for the positions is refused naming it (f85aa45 moved every sensor by 14–18 mm).
+#[test]
+fn zero_information_directions_are_undetermined_not_exact() {
+    let geo = nominal();
+    let mut rng = SplitMix64::new(77);
+    let truth = TrueArray::new(&mut rng, &geo);
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    let turns = [
+        Mat3::identity(),
+        *Rotation::exp(&(Vec3::x() * std::f64::consts::FRAC_PI_2)).matrix(),
+        *Rotation::exp(&(Vec3::new(0.0, h, h) * 1.2)).matrix(),
+    ];
+    let rests: Vec<Readings> = turns
+        .iter()
+        .map(|q| {
+            truth
+                .record(&geo, 1000.0, 500, &mut rng, 0.05, at_rest(*q))
+                .0
+        })
+        .collect();
+    let rest = calibrate_rest(
+        &geo,
+        &rests.iter().collect::<Vec<_>>(),
+        &RestOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(rest.poses.len(), 3);
+    let stds: Vec<f64> = rest
+        .channels
+        .iter()
+        .flat_map(|c| [c.gain.std, c.offset.std])
+        .chain(rest.sensors.iter().flat_map(|s| s.rotation.map(|e| e.std)))
+        .collect();
+    assert!(
+        stds.iter().all(|&s| s != 0.0),
+        "a standard deviation of exactly 0: {stds:?}"
+    );
+    // 36 mean readings against 39 unknowns (gains, offsets, turns less the common one, two
+    // angles of gravity per pose): the normal matrix is singular, and its null directions move
+    // every parameter. All are reported undetermined and listed.
+    let unknown = stds.iter().filter(|s| s.is_nan()).count();
+    eprintln!(
+        "{unknown} of {} parameters undetermined by 3 orientations",
+        stds.len()
+    );
+    assert!(unknown > 0);
+    assert!(
+        rest.undetermined
+            .iter()
+            .any(|u| u.contains("carry no information")),
+        "{:?}",
+        rest.undetermined
+    );
+    // A record at rest given for the positions.
+    let mut raw = rests[0].clone();
+    raw = raw.from_file("still.csv".into(), Default::default());
+    let err = gyrofree::calibrate_array(&geo, &rests, &[raw])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("still.csv") && err.contains("rotation"),
+        "{err}"
+    );
+}

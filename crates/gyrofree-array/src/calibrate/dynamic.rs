@@ -213,14 +213,28 @@ pub fn calibrate_positions(
     let j = fd_jacobian(&residuals, &x, &r, dynamic_h);
     let rows = r.len() - 3;
     let s2 = r.rows(0, rows).norm_squared() / (rows.saturating_sub(np - 3)).max(1) as f64;
-    let cov = gauge_fixed_cov(&j, rows, 0, ns, s2);
+    let (cov, blind) = gauge_fixed_cov(&j, rows, 0, ns, s2);
     let mut out = rest.clone();
     out.geometry = geometry_at(&x);
+    let mut unplaced = Vec::new();
     for (s, sensor) in out.sensors.iter_mut().enumerate() {
+        if (0..3).any(|a| blind[3 * s + a]) {
+            unplaced.push(sensor.name.clone());
+        }
         sensor.shift = Some(std::array::from_fn(|a| Estimate {
             value: x[3 * s + a],
-            std: cov[(3 * s + a, 3 * s + a)].max(0.0).sqrt(),
+            std: if blind[3 * s + a] {
+                f64::NAN
+            } else {
+                cov[(3 * s + a, 3 * s + a)].max(0.0).sqrt()
+            },
         }));
+    }
+    if !unplaced.is_empty() {
+        out.undetermined.push(format!(
+            "positions of {}: the records with rotation carry no information on them (standard deviations unknown)",
+            unplaced.join(", ")
+        ));
     }
     out.undetermined
         .retain(|u| !u.starts_with("sensor positions"));

@@ -291,17 +291,23 @@ pub fn rest_poses(
     Ok(poses)
 }
 
+/// Relative size below which an eigenvalue of the gauge-fixed normal matrix carries no
+/// information (the records do not determine that direction).
+const NO_INFORMATION: f64 = 1e-9;
+
 /// The covariance of a fit whose data rows are the first `rows` of `j`, in the subspace where
 /// the `count` three-vectors starting at `first` sum to zero (the gauge: a common turn or shift),
-/// scaled by `s2`: `B (Bᵀ JᵀJ B)⁻¹ Bᵀ s2`, B an orthonormal basis of that subspace. Gauge rows in
-/// `j` are ignored.
+/// scaled by `s2`: `B V Λ⁻¹ Vᵀ Bᵀ s2` over the informative eigen-directions of `Bᵀ JᵀJ B`, B an
+/// orthonormal basis of that subspace; and per parameter whether it moves along a direction the
+/// records carry no information on (its standard deviation is then unknown, not zero). Gauge
+/// rows in `j` are ignored.
 fn gauge_fixed_cov(
     j: &DMatrix<f64>,
     rows: usize,
     first: usize,
     count: usize,
     s2: f64,
-) -> DMatrix<f64> {
+) -> (DMatrix<f64>, Vec<bool>) {
     let np = j.ncols();
     let jd = j.rows(0, rows);
     let h = jd.transpose() * jd;
@@ -320,10 +326,24 @@ fn gauge_fixed_cov(
         .collect();
     let b = DMatrix::from_fn(np, null.len(), |p, q| eig.eigenvectors[(p, null[q])]);
     let reduced = b.transpose() * h * &b;
-    match reduced.try_inverse() {
-        Some(inv) => &b * inv * b.transpose() * s2,
-        None => DMatrix::zeros(np, np),
+    let e = nalgebra::SymmetricEigen::new(reduced);
+    let largest = e.eigenvalues.iter().copied().fold(0.0, f64::max);
+    let mut inv = DMatrix::zeros(null.len(), null.len());
+    let mut blind = vec![0.0; np];
+    for (i, &l) in e.eigenvalues.iter().enumerate() {
+        let v = e.eigenvectors.column(i);
+        if l > NO_INFORMATION * largest && l > 0.0 {
+            inv += v * v.transpose() / l;
+        } else {
+            // A direction without information: every parameter it moves is undetermined.
+            let dir = &b * v;
+            for (p, d) in dir.iter().enumerate() {
+                blind[p] += d * d;
+            }
+        }
     }
+    let cov = &b * inv * b.transpose() * s2;
+    (cov, blind.iter().map(|&w| w > 1e-6).collect())
 }
 
 /// The sensors' names in order of first appearance, and the sensor of each channel.

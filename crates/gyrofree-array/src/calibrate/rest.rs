@@ -179,10 +179,14 @@ pub fn calibrate_rest(
     let j = fd_jacobian(&f, &x, &r, rest_h);
     let dof = data_rows.saturating_sub(np - 2 * poses.len() + 3).max(1);
     let chi2 = r.rows(0, data_rows).norm_squared() / dof as f64;
-    let cov = gauge_fixed_cov(&j, data_rows, 2 * k, problem.sensors, chi2.max(1.0));
+    let (cov, blind) = gauge_fixed_cov(&j, data_rows, 2 * k, problem.sensors, chi2.max(1.0));
     let est = |i: usize, value: f64| Estimate {
         value,
-        std: cov[(i, i)].max(0.0).sqrt(),
+        std: if blind[i] {
+            f64::NAN
+        } else {
+            cov[(i, i)].max(0.0).sqrt()
+        },
     };
     let (gains, offsets, rots, _) = problem.unpack(&x);
     let channels: Vec<ChannelCalibration> = (0..k)
@@ -207,14 +211,43 @@ pub fn calibrate_rest(
         ch.gain = gains[c];
         ch.offset = offsets[c];
     }
+    let pose_count = poses.len();
+    let undetermined = {
+        let mut u = vec![
+                "sensor positions: a body at rest has no rotation, so rest records cannot place the sensors; left nominal".to_owned(),
+            ];
+        let names: Vec<String> = (0..np)
+            .filter(|&i| blind[i])
+            .map(|i| match i {
+                i if i < k => format!("{} gain", nominal.channels[i].column),
+                i if i < 2 * k => format!("{} offset", nominal.channels[i - k].column),
+                i if i < 2 * k + 3 * problem.sensors => {
+                    let s = (i - 2 * k) / 3;
+                    format!(
+                        "{} turn about {}",
+                        sensor_names[s],
+                        ["x", "y", "z"][(i - 2 * k) % 3]
+                    )
+                }
+                _ => String::new(),
+            })
+            .filter(|n| !n.is_empty())
+            .collect();
+        if !names.is_empty() {
+            u.push(format!(
+                    "{}: the {} rest orientations carry no information on them (standard deviations unknown; more orientations, not in one plane, determine them)",
+                    names.join(", "),
+                    pose_count
+                ));
+        }
+        u
+    };
     Ok(Calibration {
         geometry,
         channels,
         sensors,
         poses,
         rest_rms: (before, after),
-        undetermined: vec![
-            "sensor positions: a body at rest has no rotation, so rest records cannot place the sensors; left nominal".into(),
-        ],
+        undetermined,
     })
 }
