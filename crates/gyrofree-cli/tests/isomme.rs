@@ -540,3 +540,31 @@ fn huge_header_lines_are_refused_naming_the_cap() {
         assert!(!out.exists());
     }
 }
+
+/// `--out X/DUMMY.mme` where `X/Channel` is a link to the input test's `Channel/` would write the
+/// input's channel files through the link: refused by identity (device and inode), the input
+/// left as it was.
+#[test]
+fn an_output_through_a_linked_channel_folder_is_refused() {
+    let d = tmp("iso-link");
+    let t = d.join("T");
+    copy_dir(&fixture("isomme/dummy-head"), &t);
+    let x = d.join("X");
+    std::fs::create_dir_all(&x).unwrap();
+    std::os::unix::fs::symlink(t.join("Channel"), x.join("Channel")).unwrap();
+    let before = snapshot(&t);
+    let array = fixture("isomme/dummy-head-array.json");
+    let o = run(&[
+        "reconstruct",
+        "--array",
+        s(&array),
+        "--data",
+        s(&t),
+        "--out",
+        s(&x.join("DUMMY.mme")),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("same file"), "{}", stderr(&o));
+    assert_eq!(snapshot(&t), before);
+    assert!(!x.join("DUMMY.mme").exists());
+}
