@@ -289,11 +289,9 @@ fn many_jobs_are_capped_and_bad_jobs_are_named() {
     }
     let array = d.join("demo/array.json");
     let sum = d.join("sum.csv");
-    let o = std::process::Command::new("sh")
-        .arg("-c")
-        .arg("ulimit -v 3000000 && exec \"$0\" \"$@\"")
-        .arg(env!("CARGO_BIN_EXE_gyrofree"))
-        .args([
+    let o = run_limited(
+        3000000,
+        &[
             "batch",
             "--array",
             s(&array),
@@ -302,9 +300,8 @@ fn many_jobs_are_capped_and_bad_jobs_are_named() {
             "--jobs",
             "1024",
             s(&recs),
-        ])
-        .output()
-        .unwrap();
+        ],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(std::fs::read_to_string(&sum).unwrap().lines().count(), 4);
     let o = run(&[

@@ -243,18 +243,8 @@ fn several_outputs_are_written_all_or_none() {
 #[test]
 fn a_signal_while_writing_removes_the_temporary_file() {
     let d = tmp("signal");
-    let array = d.join("a.json");
-    std::fs::copy(fixture("arrays/mouthguard-tetra.json"), &array).unwrap();
     // A record long enough that writing its kinematics takes a while: 4·10⁵ samples.
-    let mut text = String::from("t,s0_x,s0_y,s0_z,s1_x,s1_y,s1_z,s2_x,s2_y,s2_z,s3_x,s3_y,s3_z\n");
-    for i in 0..400_000 {
-        let t = f64::from(i) * 1e-4;
-        text.push_str(&format!(
-            "{t},0.1,0.2,9.8,0.1,0.2,9.8,0.1,0.2,9.8,0.1,0.2,9.8\n"
-        ));
-    }
-    let data = d.join("d.csv");
-    std::fs::write(&data, text).unwrap();
+    let (array, data) = still_record(&d, 400_000);
     for (signal, code) in [(libc_sigint(), 130), (libc_sigterm(), 143)] {
         let out = d.join("kin.csv");
         let mut child = bin()
@@ -318,6 +308,22 @@ fn a_signal_while_writing_removes_the_temporary_file() {
     }
 }
 
+/// The mouthguard array and a record of `samples` samples of a body at rest (10 kHz), in `dir`.
+fn still_record(dir: &Path, samples: u32) -> (PathBuf, PathBuf) {
+    let array = dir.join("a.json");
+    std::fs::copy(fixture("arrays/mouthguard-tetra.json"), &array).unwrap();
+    let mut text = String::from("t,s0_x,s0_y,s0_z,s1_x,s1_y,s1_z,s2_x,s2_y,s2_z,s3_x,s3_y,s3_z\n");
+    for i in 0..samples {
+        let t = f64::from(i) * 1e-4;
+        text.push_str(&format!(
+            "{t},0.1,0.2,9.8,0.1,0.2,9.8,0.1,0.2,9.8,0.1,0.2,9.8\n"
+        ));
+    }
+    let data = dir.join("d.csv");
+    std::fs::write(&data, text).unwrap();
+    (array, data)
+}
+
 fn libc_sigint() -> i32 {
     2
 }
@@ -331,15 +337,7 @@ fn a_closed_pipe_ends_quietly_and_a_full_disk_is_one_line() {
     let d = tmp("pipes");
     let (array, data) = small_data(&d);
     let kin = d.join("k.csv");
-    let o = run(&[
-        "reconstruct",
-        "--array",
-        s(&array),
-        "--data",
-        s(&data),
-        "--out",
-        s(&kin),
-    ]);
+    let o = reconstruct(&array, &data, &kin);
     assert!(o.status.success());
     let commands: Vec<Vec<String>> = vec![
         vec!["metrics".into(), s(&kin).into()],
@@ -802,15 +800,7 @@ fn compare_mismatches_name_both_files() {
     let d = tmp("compare");
     let (array, data) = small_data(&d);
     let k1 = d.join("k1.csv");
-    let o = run(&[
-        "reconstruct",
-        "--array",
-        s(&array),
-        "--data",
-        s(&data),
-        "--out",
-        s(&k1),
-    ]);
+    let o = reconstruct(&array, &data, &k1);
     assert!(o.status.success());
     let text = std::fs::read_to_string(&k1).unwrap();
     let shorter: String = text.lines().take(10).map(|l| format!("{l}\n")).collect();
@@ -875,17 +865,7 @@ fn out_of_range_gains_and_offsets_are_named_as_such() {
 #[test]
 fn sigterm_during_a_folder_form_output_leaves_no_temporary() {
     let d = tmp("signal-mme");
-    let array = d.join("a.json");
-    std::fs::copy(fixture("arrays/mouthguard-tetra.json"), &array).unwrap();
-    let mut text = String::from("t,s0_x,s0_y,s0_z,s1_x,s1_y,s1_z,s2_x,s2_y,s2_z,s3_x,s3_y,s3_z\n");
-    for i in 0..200_000 {
-        let t = f64::from(i) * 1e-4;
-        text.push_str(&format!(
-            "{t},0.1,0.2,9.8,0.1,0.2,9.8,0.1,0.2,9.8,0.1,0.2,9.8\n"
-        ));
-    }
-    let data = d.join("d.csv");
-    std::fs::write(&data, text).unwrap();
+    let (array, data) = still_record(&d, 200_000);
     let out_dir = d.join("out");
     let temporaries = |dir: &Path| -> Vec<String> {
         let mut left = Vec::new();

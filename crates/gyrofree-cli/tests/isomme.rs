@@ -4,16 +4,8 @@
 //! bad tests refused naming the channel file and line or key.
 
 mod common;
-use common::{fixture, run, tmp};
+use common::{fixture, run, run_limited, s, stderr, tmp};
 use std::path::{Path, PathBuf};
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn stderr(o: &std::process::Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 /// The rows of a CSV file (header dropped) as numbers.
 fn rows(p: &Path) -> Vec<Vec<f64>> {
@@ -316,15 +308,7 @@ fn an_output_test_never_replaces_a_file_of_the_input_test() {
         (mme.clone(), t.join(format!("{stem}.mme"))),
         (channel.clone(), t.join(format!("{stem}.MME"))),
     ] {
-        let o = run(&[
-            "reconstruct",
-            "--array",
-            s(&array),
-            "--data",
-            s(&data),
-            "--out",
-            s(&out),
-        ]);
+        let o = reconstruct(&array, &data, &out, &[]);
         assert_eq!(
             o.status.code(),
             Some(2),
@@ -376,11 +360,9 @@ fn a_huge_declared_sample_count_reserves_nothing_and_is_refused() {
     std::fs::write(&ch, text.replace(&line, &format!("{key}:99999999999"))).unwrap();
     let array = fixture("isomme/dummy-head-array.json");
     let out = d.join("k.csv");
-    let o = std::process::Command::new("sh")
-        .arg("-c")
-        .arg("ulimit -v 1500000 && exec \"$0\" \"$@\"")
-        .arg(env!("CARGO_BIN_EXE_gyrofree"))
-        .args([
+    let o = run_limited(
+        1500000,
+        &[
             "reconstruct",
             "--array",
             s(&array),
@@ -388,9 +370,8 @@ fn a_huge_declared_sample_count_reserves_nothing_and_is_refused() {
             s(&t),
             "--out",
             s(&out),
-        ])
-        .output()
-        .unwrap();
+        ],
+    );
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("Number of samples"), "{}", stderr(&o));
     assert!(stderr(&o).contains("DUMMY.001"), "{}", stderr(&o));
@@ -423,15 +404,7 @@ fn a_test_reads_only_its_own_channel_files() {
     std::fs::remove_file(b.join("Channel/DUMMY.006")).unwrap();
     for (t, want) in [(&a, "DUMMY.chn"), (&b, "006")] {
         let out = d.join("k.csv");
-        let o = run(&[
-            "reconstruct",
-            "--array",
-            s(&array),
-            "--data",
-            s(t),
-            "--out",
-            s(&out),
-        ]);
+        let o = reconstruct(&array, &t, &out, &[]);
         assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
         assert!(stderr(&o).contains(want), "{}", stderr(&o));
         assert!(!out.exists());
@@ -484,15 +457,7 @@ fn two_columns_reading_one_channel_are_refused() {
     std::fs::write(&array, v.to_string()).unwrap();
     let out = d.join("k.csv");
     let data = fixture("isomme/dummy-head.zip");
-    let o = run(&[
-        "reconstruct",
-        "--array",
-        s(&array),
-        "--data",
-        s(&data),
-        "--out",
-        s(&out),
-    ]);
+    let o = reconstruct(&array, &data, &out, &[]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let e = stderr(&o);
     assert!(
@@ -520,15 +485,7 @@ fn huge_header_lines_are_refused_naming_the_cap() {
         lines.insert(at + 1, format!("{key:<28}:{long}"));
         std::fs::write(&p, lines.join("\r\n") + "\r\n").unwrap();
         let out = d.join("k.csv");
-        let o = run(&[
-            "reconstruct",
-            "--array",
-            s(&array),
-            "--data",
-            s(&t),
-            "--out",
-            s(&out),
-        ]);
+        let o = reconstruct(&array, &t, &out, &[]);
         assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
         let e = stderr(&o);
         assert!(

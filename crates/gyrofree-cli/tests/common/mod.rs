@@ -63,3 +63,27 @@ pub fn simulate(scenario: &Path, array: &Path, data: &Path) {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+/// `gyrofree reconstruct --array ARRAY --data DATA --out OUT`.
+pub fn reconstruct(array: &Path, data: &Path, out: &Path) -> Output {
+    run(&[
+        "reconstruct",
+        "--array",
+        s(array),
+        "--data",
+        s(data),
+        "--out",
+        s(out),
+    ])
+}
+
+/// The binary run with `args` under an address-space limit of `kib` KiB (`ulimit -v`).
+pub fn run_limited(kib: u64, args: &[&str]) -> Output {
+    Command::new("sh")
+        .arg("-c")
+        .arg(format!("ulimit -v {kib} && exec \"$0\" \"$@\""))
+        .arg(env!("CARGO_BIN_EXE_gyrofree"))
+        .args(args)
+        .output()
+        .unwrap()
+}
