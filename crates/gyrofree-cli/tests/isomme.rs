@@ -404,7 +404,7 @@ fn a_test_reads_only_its_own_channel_files() {
     std::fs::remove_file(b.join("Channel/DUMMY.006")).unwrap();
     for (t, want) in [(&a, "DUMMY.chn"), (&b, "006")] {
         let out = d.join("k.csv");
-        let o = reconstruct(&array, &t, &out, &[]);
+        let o = reconstruct(&array, t, &out, &[]);
         assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
         assert!(stderr(&o).contains(want), "{}", stderr(&o));
         assert!(!out.exists());
