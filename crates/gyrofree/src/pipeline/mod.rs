@@ -65,7 +65,7 @@ impl gyrofree_metrics::choice::Choice for Method {
                 "the fused estimator: needs no ω(0), resolves the sign, removes constant biases"
             }
             Self::Integrate => {
-                "Algorithm II: integrate α from --omega0 (default 0, a body at rest)"
+                "Algorithm II: integrate α from the given ω(0) (default 0, a body at rest)"
             }
             Self::Sqrt => "Algorithm I: the square root of sym P, the sign carried continuously",
         }
