@@ -102,12 +102,12 @@ pub fn output_paths(path: &Path) -> Vec<PathBuf> {
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("mme"));
     if let (true, Some(stem)) = (folder_form, path.file_stem()) {
-        let chan = path.parent().unwrap_or(Path::new("")).join("Channel");
-        let stem = stem.to_string_lossy();
-        files.push(chan.join(format!("{stem}.chn")));
-        for i in 1..=isomme::OUTPUT_CHANNELS {
-            files.push(chan.join(format!("{stem}.{i:03}")));
-        }
+        let dir = path.parent().unwrap_or(Path::new(""));
+        files.extend(
+            isomme::channel_file_names(&stem.to_string_lossy())
+                .iter()
+                .map(|n| dir.join(n)),
+        );
     }
     files
 }

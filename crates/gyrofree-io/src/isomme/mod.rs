@@ -90,7 +90,9 @@ pub use keys::{Dimension, Entry, decode, find, parse_keys, unit};
 pub use read::{read_data, read_series, read_test};
 use test::parse_channel;
 pub use test::{ChannelEntry, ChannelFile, Test, code_matches};
-pub use write::{Meta, OUTPUT_CHANNELS, class_letter, meta, output_files, write_test};
+pub use write::{
+    Meta, OUTPUT_CHANNELS, channel_file_names, class_letter, meta, output_files, write_test,
+};
 
 fn mme_err(path: &Path, line: usize, key: Option<&str>, message: impl Into<String>) -> Error {
     Error::Mme {

@@ -126,3 +126,28 @@ fn a_zip_entry_past_the_cap_is_refused_naming_it() {
     let e = test.read_channel(0).unwrap_err().to_string();
     assert!(e.contains("256 MB") && e.contains("T.001"), "{e}");
 }
+
+/// The writer's file names are the guard's: `NAME.mme`, then `channel_file_names`.
+#[test]
+fn the_writer_names_the_files_the_guard_checks() {
+    let n = 3;
+    let kin = Kinematics {
+        t: (0..n).map(|i| i as f64 * 1e-3).collect(),
+        omega: vec![Vec3::x(); n],
+        alpha: vec![Vec3::y(); n],
+        orientation: vec![[1.0, 0.0, 0.0, 0.0]; n],
+        acc: vec![Vec3::z(); n],
+        ..Kinematics::default()
+    };
+    let files = output_files("H", &kin, &Meta::default(), None).unwrap();
+    let names: Vec<&str> = files.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names[0], "H.mme");
+    assert_eq!(
+        names[1..],
+        channel_file_names("H")
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>()[..]
+    );
+    assert_eq!(names.len(), 2 + OUTPUT_CHANNELS);
+}

@@ -83,6 +83,15 @@ fn key_line(out: &mut String, key: &str, value: &str) {
 /// Channel files of an output test: ω, α and the specific force, each X, Y, Z and R.
 pub const OUTPUT_CHANNELS: usize = 12;
 
+/// The files of an output test `name` beside its `.mme`, relative to it: `Channel/NAME.chn`,
+/// then `Channel/NAME.001` … `.012` — the one naming the writer and the commands' guard share.
+#[must_use]
+pub fn channel_file_names(name: &str) -> Vec<String> {
+    std::iter::once(format!("Channel/{name}.chn"))
+        .chain((1..=OUTPUT_CHANNELS).map(|i| format!("Channel/{name}.{i:03}")))
+        .collect()
+}
+
 /// The files of an output test for `kin`: (relative name, contents) — `NAME.mme`,
 /// `Channel/NAME.chn`, `Channel/NAME.001` … `.012` with ω, α and the specific force at the
 /// reference point (X, Y, Z and the resultant R) in rad/s, rad/s², m/s².
@@ -135,6 +144,7 @@ pub fn output_files(
         ("AA", "rad/s**2", "angular acceleration", &kin.alpha),
         ("AC", "m/s**2", "specific force", &kin.acc),
     ];
+    let names = channel_file_names(name);
     let mut number = 0;
     for (dim, unit_text, what, series) in groups {
         for (d, dir) in ["X", "Y", "Z", "R"].iter().enumerate() {
@@ -179,10 +189,10 @@ pub fn output_files(
                 crate::number::push_f64(&mut f, x);
                 f.push('\n');
             }
-            files.push((format!("Channel/{name}.{number:03}"), f));
+            files.push((names[number].clone(), f));
         }
     }
-    files.insert(1, (format!("Channel/{name}.chn"), chn));
+    files.insert(1, (names[0].clone(), chn));
     Ok(files)
 }
 
