@@ -5,6 +5,7 @@
 
 mod common;
 use common::*;
+use std::path::{Path, PathBuf};
 
 const COLUMNS: &str = "file,samples,rate_hz,duration_s,pla_g,pla_t,prv,prv_t,pra,pra_t,hic15,hic15_t1,hic15_t2,hic36,bric,damage,quality_max,sign_margin,warnings,error";
 
@@ -224,11 +225,7 @@ fn kinematics_files_that_would_collide_are_refused_before_writing() {
 #[test]
 fn a_fifo_in_an_input_folder_is_skipped_not_waited_for() {
     let d = tmp("batch-fifo");
-    let o = run(&["demo", "--out-dir", s(&d.join("demo"))]);
-    assert!(o.status.success());
-    let recs = d.join("recs");
-    std::fs::create_dir_all(&recs).unwrap();
-    std::fs::copy(d.join("demo/data.csv"), recs.join("a.csv")).unwrap();
+    let recs = demo_records(&d, &["a.csv"]);
     let made = std::process::Command::new("mkfifo")
         .arg(recs.join("p.csv"))
         .status()
@@ -280,13 +277,7 @@ fn a_fifo_in_an_input_folder_is_skipped_not_waited_for() {
 #[test]
 fn many_jobs_are_capped_and_bad_jobs_are_named() {
     let d = tmp("batch-jobs");
-    let o = run(&["demo", "--out-dir", s(&d.join("demo"))]);
-    assert!(o.status.success());
-    let recs = d.join("recs");
-    std::fs::create_dir_all(&recs).unwrap();
-    for i in 0..3 {
-        std::fs::copy(d.join("demo/data.csv"), recs.join(format!("r{i}.csv"))).unwrap();
-    }
+    let recs = demo_records(&d, &["r0.csv", "r1.csv", "r2.csv"]);
     let array = d.join("demo/array.json");
     let sum = d.join("sum.csv");
     let o = run_limited(
@@ -316,4 +307,16 @@ fn many_jobs_are_capped_and_bad_jobs_are_named() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--jobs"), "{}", stderr(&o));
+}
+
+/// `demo --out-dir DIR/demo`, and its data file copied to `DIR/recs/<name>` for each name.
+fn demo_records(dir: &Path, names: &[&str]) -> PathBuf {
+    let o = run(&["demo", "--out-dir", s(&dir.join("demo"))]);
+    assert!(o.status.success());
+    let recs = dir.join("recs");
+    std::fs::create_dir_all(&recs).unwrap();
+    for n in names {
+        std::fs::copy(dir.join("demo/data.csv"), recs.join(n)).unwrap();
+    }
+    recs
 }

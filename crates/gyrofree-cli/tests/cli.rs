@@ -321,7 +321,7 @@ fn bad_data_files_fail_cleanly() {
             .unwrap()
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .collect();
-        let out = reconstruct(&array, &input, &out_path);
+        let out = reconstruct(&array, &input, &out_path, &[]);
         let keep: Vec<&str> = keep.iter().map(String::as_str).collect();
         assert_bad(&out, &want, &d, &keep);
     }

@@ -247,16 +247,7 @@ fn a_signal_while_writing_removes_the_temporary_file() {
     let (array, data) = still_record(&d, 400_000);
     for (signal, code) in [(libc_sigint(), 130), (libc_sigterm(), 143)] {
         let out = d.join("kin.csv");
-        let mut child = bin()
-            .args([
-                "reconstruct",
-                "--array",
-                s(&array),
-                "--data",
-                s(&data),
-                "--out",
-                s(&out),
-            ])
+        let mut child = reconstruct_command(&array, &data, &out)
             .stderr(Stdio::piped())
             .spawn()
             .unwrap();
@@ -337,7 +328,7 @@ fn a_closed_pipe_ends_quietly_and_a_full_disk_is_one_line() {
     let d = tmp("pipes");
     let (array, data) = small_data(&d);
     let kin = d.join("k.csv");
-    let o = reconstruct(&array, &data, &kin);
+    let o = reconstruct(&array, &data, &kin, &[]);
     assert!(o.status.success());
     let commands: Vec<Vec<String>> = vec![
         vec!["metrics".into(), s(&kin).into()],
@@ -800,7 +791,7 @@ fn compare_mismatches_name_both_files() {
     let d = tmp("compare");
     let (array, data) = small_data(&d);
     let k1 = d.join("k1.csv");
-    let o = reconstruct(&array, &data, &k1);
+    let o = reconstruct(&array, &data, &k1, &[]);
     assert!(o.status.success());
     let text = std::fs::read_to_string(&k1).unwrap();
     let shorter: String = text.lines().take(10).map(|l| format!("{l}\n")).collect();
@@ -886,16 +877,7 @@ fn sigterm_during_a_folder_form_output_leaves_no_temporary() {
         let _ = std::fs::remove_dir_all(&out_dir);
         std::fs::create_dir_all(&out_dir).unwrap();
         let out = out_dir.join("H.mme");
-        let mut child = bin()
-            .args([
-                "reconstruct",
-                "--array",
-                s(&array),
-                "--data",
-                s(&data),
-                "--out",
-                s(&out),
-            ])
+        let mut child = reconstruct_command(&array, &data, &out)
             .stderr(Stdio::null())
             .spawn()
             .unwrap();

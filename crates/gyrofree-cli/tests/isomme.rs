@@ -4,7 +4,7 @@
 //! bad tests refused naming the channel file and line or key.
 
 mod common;
-use common::{fixture, run, run_limited, s, stderr, tmp};
+use common::{fixture, reconstruct, run, run_limited, s, stderr, tmp};
 use std::path::{Path, PathBuf};
 
 /// The rows of a CSV file (header dropped) as numbers.
@@ -30,20 +30,6 @@ fn max_rel_diff(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
                 .fold(0.0, f64::max)
         })
         .fold(0.0, f64::max)
-}
-
-fn reconstruct(array: &Path, data: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
-    let mut args = vec![
-        "reconstruct",
-        "--array",
-        s(array),
-        "--data",
-        s(data),
-        "--out",
-        s(out),
-    ];
-    args.extend_from_slice(extra);
-    run(&args)
 }
 
 fn iso_array() -> PathBuf {

@@ -15,6 +15,16 @@ fn ok(o: &Output) {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
+/// Exit 2: the input refused.
+fn refused(o: &Output) {
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
 fn html_escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
@@ -261,12 +271,7 @@ fn the_report_renders_in_a_browser_with_its_plots_and_measures() {
         "--out",
         s(&d.join("x.html")),
     ]);
-    assert_eq!(
-        o.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    refused(&o);
     assert!(!d.join("x.html").exists());
     // In a real browser. CI installs Chromium (.ci/run): there its absence is a failure.
     let Some(browser) = chromium() else {
@@ -375,12 +380,7 @@ fn pngs_never_replace_an_input_and_come_with_the_page_or_not_at_all() {
         "--out",
         s(&d.join("r.html")),
     ]);
-    assert_eq!(
-        o.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    refused(&o);
     assert!(String::from_utf8_lossy(&o.stderr).contains("same file"));
     assert_eq!(std::fs::read(&kin).unwrap(), original);
     assert!(!d.join("r.html").exists());
@@ -389,12 +389,7 @@ fn pngs_never_replace_an_input_and_come_with_the_page_or_not_at_all() {
     std::fs::create_dir_all(&q).unwrap();
     std::fs::copy(&kin, q.join("acc.png")).unwrap();
     let o = run_in(&q, &["report", "acc.png", "--png", ".", "--out", "r.html"]);
-    assert_eq!(
-        o.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    refused(&o);
     assert_eq!(std::fs::read(q.join("acc.png")).unwrap(), original);
     // The page cannot be written (its folder does not exist): no PNG, no PNG folder.
     let fresh = d.join("fresh");
@@ -406,12 +401,7 @@ fn pngs_never_replace_an_input_and_come_with_the_page_or_not_at_all() {
         "--out",
         s(&d.join("nodir/r.html")),
     ]);
-    assert_eq!(
-        o.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    refused(&o);
     assert!(!fresh.exists(), "PNGs left behind");
     // And when all is well, the page and every PNG are there.
     let o = run(&[

@@ -64,9 +64,11 @@ pub fn simulate(scenario: &Path, array: &Path, data: &Path) {
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
-/// `gyrofree reconstruct --array ARRAY --data DATA --out OUT`.
-pub fn reconstruct(array: &Path, data: &Path, out: &Path) -> Output {
-    run(&[
+/// The command `gyrofree reconstruct --array ARRAY --data DATA --out OUT`, to add flags to or
+/// to spawn.
+pub fn reconstruct_command(array: &Path, data: &Path, out: &Path) -> Command {
+    let mut c = bin();
+    c.args([
         "reconstruct",
         "--array",
         s(array),
@@ -74,7 +76,16 @@ pub fn reconstruct(array: &Path, data: &Path, out: &Path) -> Output {
         s(data),
         "--out",
         s(out),
-    ])
+    ]);
+    c
+}
+
+/// `gyrofree reconstruct --array ARRAY --data DATA --out OUT EXTRA…`, run.
+pub fn reconstruct(array: &Path, data: &Path, out: &Path, extra: &[&str]) -> Output {
+    reconstruct_command(array, data, out)
+        .args(extra)
+        .output()
+        .unwrap()
 }
 
 /// The binary run with `args` under an address-space limit of `kib` KiB (`ulimit -v`).
