@@ -160,6 +160,11 @@ pub struct CalibrateArgs {
     /// The calibrated array file (JSON) to write.
     #[arg(long, value_name = "CALIBRATED.json")]
     pub out: PathBuf,
+    /// The channels were already filtered with this SAE J211 class before gyrofree read them
+    /// (60, 180, 600, 1000): their noise and the motion are modelled as filtered (over what an
+    /// ISO-MME test's `Channel frequency class` says).
+    #[arg(long, value_name = "CLASS", value_parser = parse_cfc, allow_hyphen_values = true)]
+    pub input_cfc: Option<Cfc>,
     /// Print the result as one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -182,6 +187,11 @@ pub struct BatchArgs {
     /// How ω is obtained.
     #[arg(long, value_parser = choice::<Method>(), default_value = "fused")]
     pub method: Method,
+    /// The channels were already filtered with this SAE J211 class before gyrofree read them
+    /// (60, 180, 600, 1000): their noise and the motion are modelled as filtered (over what an
+    /// ISO-MME test's `Channel frequency class` says).
+    #[arg(long, value_name = "CLASS", value_parser = parse_cfc, allow_hyphen_values = true)]
+    pub input_cfc: Option<Cfc>,
     /// Filter the raw channels with this SAE J211 class before reconstruction.
     #[arg(long, value_name = "CLASS", value_parser = parse_cfc, allow_hyphen_values = true)]
     pub cfc: Option<Cfc>,
@@ -282,6 +292,11 @@ pub struct ReconstructArgs {
     /// record fixes none (a steady spin about the vertical).
     #[arg(long, value_name = "WX,WY,WZ", value_parser = parse_vec3, allow_hyphen_values = true)]
     pub omega0: Option<Vec3>,
+    /// The channels were already filtered with this SAE J211 class before gyrofree read them
+    /// (60, 180, 600, 1000): their noise and the motion are modelled as filtered (over what an
+    /// ISO-MME test's `Channel frequency class` says).
+    #[arg(long, value_name = "CLASS", value_parser = parse_cfc, allow_hyphen_values = true)]
+    pub input_cfc: Option<Cfc>,
     /// Filter the raw channels with this SAE J211 channel frequency class (60, 180, 600, 1000)
     /// before reconstruction.
     #[arg(long, value_name = "CLASS", value_parser = parse_cfc, allow_hyphen_values = true)]

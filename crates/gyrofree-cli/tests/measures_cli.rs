@@ -225,7 +225,11 @@ fn filter_equals_the_reconstruct_cfc_path_and_has_its_minus_3db_point() {
             "--data",
             s(&filtered),
             "--out",
-            s(&a)
+            s(&a),
+            // The channels reach reconstruct filtered: declared, they are modelled as
+            // `--cfc` models its own filtering.
+            "--input-cfc",
+            "600"
         ])
         .status
         .success()

@@ -80,7 +80,15 @@ pub struct Coefficients {
 /// ```
 #[must_use]
 pub fn coefficients(cfc: Cfc, dt: f64) -> Coefficients {
-    let wd = 2.0 * PI * cfc.number() * 2.0775;
+    class_coefficients(cfc.number(), dt)
+}
+
+/// The J211 design formulas for any class number `class` (Hz), not only the four classes: the
+/// noise model of records filtered by an unknown low-pass filter ([`filter_class`]) searches
+/// over them.
+#[must_use]
+pub fn class_coefficients(class: f64, dt: f64) -> Coefficients {
+    let wd = 2.0 * PI * class * 2.0775;
     let wa = (wd * dt / 2.0).tan();
     let den = 1.0 + SQRT_2 * wa + wa * wa;
     let a0 = wa * wa / den;
@@ -198,9 +206,22 @@ pub fn filter(
             message: "value is not finite".into(),
         });
     }
+    let out = filter_class(x, dt, cfc.number(), padding);
+    let fs = 1.0 / dt;
+    let warning = (fs < 10.0 * cfc.number()).then_some(LowRateWarning {
+        sample_rate: fs,
+        cfc: cfc.number(),
+    });
+    Ok((out, warning))
+}
+
+/// [`filter`] with the J211 design at any class number `class` (Hz) below `0.24 / dt`, on
+/// finite samples at interval `dt` (not checked: the caller's).
+#[must_use]
+pub fn filter_class(x: &[f64], dt: f64, class: f64, padding: Padding) -> Vec<f64> {
     let n = x.len();
     if n == 0 {
-        return Ok((Vec::new(), None));
+        return Vec::new();
     }
     let pad_len = |s: f64| ((s / dt).round() as usize).min(n - 1);
     let (pad, odd) = match padding {
@@ -217,18 +238,14 @@ pub fn filter(
         let v = x[n - 1 - k];
         y.push(if odd { 2.0 * x[n - 1] - v } else { v });
     }
-    let c = coefficients(cfc, dt);
+    let c = class_coefficients(class, dt);
     pass(&c, &mut y);
     y.reverse();
     pass(&c, &mut y);
     y.reverse();
-    let out = y[pad..pad + n].to_vec();
-    let fs = 1.0 / dt;
-    let warning = (fs < 10.0 * cfc.number()).then_some(LowRateWarning {
-        sample_rate: fs,
-        cfc: cfc.number(),
-    });
-    Ok((out, warning))
+    y.drain(..pad);
+    y.truncate(n);
+    y
 }
 
 /// The amplitude response of the forward–backward filter at frequency `f` (Hz): `|H(e^{iωT})|²`

@@ -260,8 +260,7 @@ fn reconstruct_native(
     m: &[f64],
     method: Method,
     omega0: Option<[f64; 3]>,
-    cfc: Option<Cfc>,
-    output_cfc: Option<Cfc>,
+    (input_cfc, cfc, output_cfc): (Option<Cfc>, Option<Cfc>, Option<Cfc>),
     padding: Padding,
     quality: bool,
 ) -> Result<Reconstructed, String> {
@@ -281,13 +280,17 @@ fn reconstruct_native(
     // The readings in SI (the array's unit applies to m), as the data reader gives them.
     let scale = geometry.acceleration_scale();
     let no_rates = geometry.rate_channels().is_empty();
-    let kin = if cfc.is_none() && output_cfc.is_none() && scale == 1.0 && no_rates {
+    let plain = input_cfc.is_none() && cfc.is_none() && output_cfc.is_none();
+    let kin = if plain && scale == 1.0 && no_rates {
         // Nothing to filter, convert or split: the readings borrowed from numpy, no copy.
         pipeline
             .run_borrowed(t, m, &[])
             .map_err(|e| e.to_string())?
     } else {
-        let readings = readings_from(geometry, t, m)?;
+        let mut readings = readings_from(geometry, t, m)?;
+        if let Some(c) = input_cfc {
+            readings.set_filters(vec![c.number()]);
+        }
         let (kin, filters) = pipeline
             .run_filtered(readings, cfc, output_cfc, padding)
             .map_err(|e| e.to_string())?;
@@ -356,7 +359,7 @@ fn kinematics_dict<'py>(py: Python<'py>, kin: Kinematics) -> PyResult<Bound<'py,
 /// Reconstructs ω, α, orientation and the specific force at the reference point from readings
 /// `m` (N, K) at times `t` (N,): see `gyrofree.reconstruct`.
 #[pyfunction]
-#[pyo3(signature = (array, t, m, method = "fused", omega0 = None, cfc = None, output_cfc = None, padding = "odd", quality = true))]
+#[pyo3(signature = (array, t, m, method = "fused", omega0 = None, cfc = None, output_cfc = None, padding = "odd", quality = true, input_cfc = None))]
 #[allow(clippy::too_many_arguments)]
 fn reconstruct<'py>(
     py: Python<'py>,
@@ -369,8 +372,10 @@ fn reconstruct<'py>(
     output_cfc: Option<u32>,
     padding: &str,
     quality: bool,
+    input_cfc: Option<u32>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let method: Method = parse_choice("method", method)?;
+    let input_cfc = parse_cfc(input_cfc)?;
     if let Some(w) = omega0
         && w.iter().any(|x| !x.is_finite())
     {
@@ -388,7 +393,14 @@ fn reconstruct<'py>(
     let r = py
         .detach(|| {
             reconstruct_native(
-                geometry, ts, ms, method, omega0, cfc, output_cfc, padding, quality,
+                geometry,
+                ts,
+                ms,
+                method,
+                omega0,
+                (input_cfc, cfc, output_cfc),
+                padding,
+                quality,
             )
         })
         .map_err(input_error)?;

@@ -25,6 +25,11 @@ pub struct Readings {
     rates: Vec<f64>,
     /// Rate channels per sample, R.
     rate_channels: usize,
+    /// The SAE J211 classes (Hz) the accelerometer channels were filtered with before these
+    /// readings, in order (empty: as recorded).
+    filters: Vec<f64>,
+    /// What the reader noticed about the record (a warning each).
+    notes: Vec<String>,
 }
 
 /// Readings whose count is not samples × channels.
@@ -143,7 +148,40 @@ impl Readings {
             lines: LineMap::default(),
             rates: Vec::new(),
             rate_channels: 0,
+            filters: Vec::new(),
+            notes: Vec::new(),
         })
+    }
+
+    /// What the reader noticed about the record, one warning each (the reconstruction passes
+    /// them on with its own).
+    #[must_use]
+    pub fn notes(&self) -> &[String] {
+        &self.notes
+    }
+
+    /// Adds a warning about the record.
+    pub fn push_note(&mut self, note: String) {
+        self.notes.push(note);
+    }
+
+    /// The SAE J211 channel frequency classes (Hz) the accelerometer channels were filtered
+    /// with before these readings, in the order applied (empty: the channels are as recorded).
+    /// The reconstruction models their noise and the filtered motion with them.
+    #[must_use]
+    pub fn filters(&self) -> &[f64] {
+        &self.filters
+    }
+
+    /// Declares that the accelerometer channels were (further) filtered with class `cfc` (Hz):
+    /// appended to [`Readings::filters`].
+    pub fn push_filter(&mut self, cfc: f64) {
+        self.filters.push(cfc);
+    }
+
+    /// Replaces what [`Readings::filters`] says (a user's declaration over the file's).
+    pub fn set_filters(&mut self, classes: Vec<f64>) {
+        self.filters = classes;
     }
 
     /// The same record with angular-rate readings: `rate_channels` values per sample,

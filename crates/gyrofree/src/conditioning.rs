@@ -6,7 +6,7 @@ use gyrofree_metrics::filter::{Cfc, LowRateWarning, Padding, filter};
 use gyrofree_record::Kinematics;
 use gyrofree_record::Readings;
 use gyrofree_record::SampleTimes;
-use gyrofree_so3::Vec3;
+use gyrofree_so3::{Sym3, Vec3};
 use std::path::Path;
 
 pub(crate) fn step(t: &[f64]) -> Result<f64, Error> {
@@ -56,6 +56,7 @@ fn filter_readings_inner(
             readings.values_mut()[s * k + ch] = v;
         }
     }
+    readings.push_filter(cfc.number());
     Ok(warning)
 }
 
@@ -94,3 +95,72 @@ pub fn filter_kinematics(
     let w3 = filter_vectors(&mut kin.acc, dt, cfc, padding).map_err(named)?;
     Ok(w1.or(w2).or(w3))
 }
+
+/// The filtered model of sym P for channels filtered with the J211 classes `classes` (Hz, in
+/// order) at sampling interval `dt` (THEORY §8d). Filtering is linear on P but `hat(ω)²` is not:
+/// a filtered record's sym P is `F[hat(ω_u)²] + S₀`, ω_u the unfiltered motion, while its α
+/// integrates to the filtered ω. Given `omega`, an estimate of the filtered ω, and the
+/// record's (filtered) `alpha`, the unfiltered ω is estimated as `ω + ∫(α_u − α)`, α_u
+/// recovered from α by [`UNFILTER_ITERATIONS`] Van Cittert steps `α_u ← α_u + (α − F α_u)`
+/// (what the filter left above the noise comes back; what it removed does not), and
+/// `out[k] = hat(ω_k)² − F[hat(ω_u)²]_k` (ends padded as [`Padding::default`]): adding it to
+/// sym P gives what a rigid motion with the filtered ω predicts. `column` is scratch.
+pub(crate) fn filtered_model_correction(
+    omega: &[Vec3],
+    alpha: &[Vec3],
+    dt: f64,
+    classes: &[f64],
+    out: &mut Vec<Sym3>,
+    column: &mut Vec<f64>,
+) {
+    let n = omega.len();
+    let apply = |x: &[f64]| -> Vec<f64> {
+        let mut y = x.to_vec();
+        for &class in classes {
+            y = gyrofree_metrics::filter::filter_class(&y, dt, class, Padding::default());
+        }
+        y
+    };
+    // The unfiltered ω: ω + ∫(α_u − α), trapezoids.
+    let mut unfiltered: Vec<Vec3> = omega.to_vec();
+    for axis in 0..3 {
+        let a: Vec<f64> = alpha.iter().map(|v| v[axis]).collect();
+        let mut u = a.clone();
+        for _ in 0..UNFILTER_ITERATIONS {
+            let fu = apply(&u);
+            for ((u, fu), a) in u.iter_mut().zip(&fu).zip(&a) {
+                *u += a - fu;
+            }
+        }
+        let mut acc = 0.0;
+        for k in 1..n {
+            acc += 0.5 * ((u[k] - a[k]) + (u[k - 1] - a[k - 1])) * dt;
+            unfiltered[k][axis] += acc;
+        }
+    }
+    out.clear();
+    out.extend(unfiltered.iter().map(Sym3::hat_squared));
+    let mut filtered = vec![[0.0; 6]; n];
+    for c in 0..6 {
+        column.clear();
+        column.extend(out.iter().map(|s| s.components()[c]));
+        let y = apply(column);
+        for (f, v) in filtered.iter_mut().zip(&y) {
+            f[c] = *v;
+        }
+    }
+    for ((s, f), w) in out.iter_mut().zip(&filtered).zip(omega) {
+        *s = Sym3::hat_squared(w)
+            - Sym3 {
+                xx: f[0],
+                yy: f[1],
+                zz: f[2],
+                xy: f[3],
+                xz: f[4],
+                yz: f[5],
+            };
+    }
+}
+
+/// Van Cittert steps that recover the unfiltered α for the filtered model.
+pub(crate) const UNFILTER_ITERATIONS: usize = 100;

@@ -19,6 +19,7 @@
 //! [`MODEL_TOLERANCE`] covers quadrature and round-off. A figure above [`FIGURE_LIMIT`] at any
 //! sample is a warning.
 
+use crate::noise::NoiseModel;
 use gyrofree_array::{Reconstructor, SampleProjector};
 use gyrofree_omega::fused::{FusedFit, SignEvidence};
 use gyrofree_record::LineMap;
@@ -35,13 +36,14 @@ pub const FIGURE_LIMIT: f64 = 5.0;
 /// round-off, 10⁻⁹ of the readings, is allowed there.)
 pub const MODEL_TOLERANCE: f64 = 5e-4;
 
+/// Part of the filtered model's correction of sym P (a record filtered before us, THEORY §8d)
+/// taken as its own uncertainty: the unfiltered motion it rests on is recovered only where the
+/// filter left it above the noise.
+pub const FILTER_MODEL_TOLERANCE: f64 = 0.1;
+
 /// At most this many evenly spaced samples are examined when the quality column is not asked
 /// for.
 pub const DIAGNOSTIC_SAMPLES: usize = 20_000;
-
-/// At most this many evenly spaced samples estimate each channel's noise (the median of 4000
-/// χ²₁ draws is within ≈ 5 % of its value).
-pub const NOISE_SAMPLES: usize = 4_000;
 
 /// The start of the warning that the sign of ω is undetermined (callers may add how to give
 /// ω(0) in their own terms).
@@ -63,6 +65,9 @@ pub struct Diagnostics {
     /// Channel noise std estimated from the record's high-frequency content, root mean square
     /// over the channels (m/s²).
     pub channel_noise: f64,
+    /// The class number (Hz) of the low-pass filter the channels' noise shows or the record
+    /// declares (the noise model's; `None`: white noise).
+    pub input_filter: Option<f64>,
     /// The noise level the form figure is measured against: the expected Frobenius norm of the
     /// sym-P noise over the observed components (1/s²).
     pub sym_noise: f64,
@@ -101,55 +106,6 @@ impl Diagnostics {
     }
 }
 
-/// Per-channel noise std from squared second differences `x[s+L] − 2x[s] + x[s−L]` of every
-/// `stride`-th sample at lags L = 1, 2, 4 (each: median / (6 × median of χ²₁); white noise gives
-/// the same at every lag, noise that a filter left correlated over a few samples shows only at
-/// the longer lags), the largest of the three; readings sample-major with `k` channels.
-pub(crate) fn channel_noise(
-    values: &[f64],
-    k: usize,
-    stride: usize,
-    out: &mut Vec<f64>,
-    d2: &mut Vec<f64>,
-) {
-    const MEDIAN_CHI2_1: f64 = 0.454_936_423_119_572_8;
-    const LAGS: [usize; 3] = [1, 2, 4];
-    out.clear();
-    let n = values.len() / k.max(1);
-    let stride = stride.max(1);
-    // Samples s = 4, 4 + stride, … with all lags inside the record; row by row (each row's K
-    // values are contiguous), into one block per (lag, channel).
-    let m = if n >= 9 { (n - 9) / stride + 1 } else { 0 };
-    d2.clear();
-    d2.resize(LAGS.len() * k * m, 0.0);
-    for j in 0..m {
-        let s = 4 + j * stride;
-        let row = |r: usize| &values[r * k..(r + 1) * k];
-        let mid = row(s);
-        for (l, &lag) in LAGS.iter().enumerate() {
-            let (lo, hi) = (row(s - lag), row(s + lag));
-            for c in 0..k {
-                let d = hi[c] - 2.0 * mid[c] + lo[c];
-                d2[(l * k + c) * m + j] = d * d;
-            }
-        }
-    }
-    for c in 0..k {
-        let var = (0..LAGS.len())
-            .map(|l| median(&mut d2[(l * k + c) * m..(l * k + c + 1) * m]) / (6.0 * MEDIAN_CHI2_1))
-            .fold(0.0, f64::max);
-        out.push(var.sqrt());
-    }
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    let mid = v.len() / 2;
-    *v.select_nth_unstable_by(mid, f64::total_cmp).1
-}
-
 /// The inputs of [`diagnose`].
 pub(crate) struct Inputs<'a> {
     pub(crate) t: &'a [f64],
@@ -163,23 +119,72 @@ pub(crate) struct Inputs<'a> {
     pub(crate) residual: &'a [(f64, f64)],
     pub(crate) s0: Sym3,
     pub(crate) observed: [bool; 6],
-    /// Channel noise std per channel.
-    pub(crate) sigma: &'a [f64],
     pub(crate) reconstructor: &'a Reconstructor,
     pub(crate) projector: &'a SampleProjector,
     pub(crate) fit: Option<&'a FusedFit>,
     pub(crate) integrate: bool,
+    /// The uniform sampling interval, s (`None`: not uniform).
+    pub(crate) dt: Option<f64>,
+    /// For a record filtered before us, per sample the filtered model's correction of sym P
+    /// (already applied to `sym`), [`FILTER_MODEL_TOLERANCE`] of it allowed for (empty
+    /// otherwise).
+    pub(crate) filtering: &'a [Sym3],
 }
 
 /// The figures, the warnings and, when `quality` is given (every sample examined), the
 /// per-sample quality `max(figures) / FIGURE_LIMIT`.
-pub(crate) fn diagnose(inp: &Inputs<'_>, quality: Option<&mut Vec<f64>>) -> Diagnostics {
+pub(crate) fn diagnose(
+    inp: &Inputs<'_>,
+    model: &mut NoiseModel,
+    scratch: &mut Vec<f64>,
+    quality: Option<&mut Vec<f64>>,
+) -> Diagnostics {
     let m = inp.sym.len();
-    let noise = inp.projector.output_noise(inp.sigma);
-    let sym_var: f64 = (0..6)
-        .filter(|&c| inp.observed[c])
-        .map(|c| Sym3::FROBENIUS_WEIGHTS[c] * noise[c] * noise[c])
-        .sum();
+    let n = inp.t.len();
+    let channel_vars = |model: &NoiseModel| {
+        let noise = inp.projector.output_noise(&model.sigma);
+        let sym_var: f64 = (0..6)
+            .filter(|&c| inp.observed[c])
+            .map(|c| Sym3::FROBENIUS_WEIGHTS[c] * noise[c] * noise[c])
+            .sum();
+        (sym_var, inp.reconstructor.residual_noise2(&model.sigma))
+    };
+    let (mut sym_var, mut res_var) = channel_vars(model);
+    if model.correlated {
+        // Filtered noise is as smooth as the motion, so the channels alone cannot tell them
+        // apart: the noise is measured on what no rigid motion explains.
+        let mut comps = [0usize; 6];
+        let d = (0..6).filter(|&c| inp.observed[c]).fold(0, |d, c| {
+            comps[d] = c;
+            d + 1
+        });
+        let resid = |j: usize, i: usize| {
+            let w = inp.omega[j * inp.stride];
+            let c = comps[i];
+            let r = (inp.sym[j] - inp.s0 - Sym3::hat_squared(&w)).components()[c];
+            r * Sym3::FROBENIUS_WEIGHTS[c].sqrt()
+        };
+        match model.refine(m, d, inp.stride, resid, inp.dt, scratch) {
+            Some(measured) => {
+                // The channels' std as the residual measures them (their lags, which the
+                // motion also raises, only bound them).
+                if sym_var > 0.0 {
+                    let scale = (measured / sym_var).sqrt().min(1.0);
+                    model.sigma.iter_mut().for_each(|s| *s *= scale);
+                    res_var *= scale * scale;
+                }
+                sym_var = measured;
+                let dim = inp.reconstructor.residual_basis().len();
+                if dim > 0 && !inp.residual.is_empty() {
+                    scratch.clear();
+                    scratch.extend(inp.residual.iter().map(|r| r.0));
+                    res_var = median(scratch) / chi2_median_over_mean(dim);
+                }
+            }
+            // The residual shows no filter: the channels' noise is white after all.
+            None => (sym_var, res_var) = channel_vars(model),
+        }
+    }
     let mut scale2: f64 = 0.0;
     let mut observed_peak2: f64 = 0.0;
     for s in inp.sym {
@@ -187,23 +192,29 @@ pub(crate) fn diagnose(inp: &Inputs<'_>, quality: Option<&mut Vec<f64>>) -> Diag
         observed_peak2 = observed_peak2.max(s.masked_norm_squared(&inp.observed));
     }
     let floor2 = 1e-18 * scale2 + f64::MIN_POSITIVE;
-    let res_var = inp.reconstructor.residual_noise2(inp.sigma);
     let eps2 = MODEL_TOLERANCE * MODEL_TOLERANCE;
     let form = |j: usize| {
         let w = inp.omega[j * inp.stride];
         let r2 = (inp.sym[j] - inp.s0 - Sym3::hat_squared(&w)).masked_norm_squared(&inp.observed);
         let w2 = w.norm_squared();
-        (r2 / (sym_var + eps2 * 2.0 * w2 * w2 + floor2)).sqrt()
+        let f = model.factor(j * inp.stride, n);
+        let filtered = inp
+            .filtering
+            .get(j * inp.stride)
+            .map_or(0.0, |c| c.masked_norm_squared(&inp.observed))
+            * FILTER_MODEL_TOLERANCE
+            * FILTER_MODEL_TOLERANCE;
+        (r2 / (sym_var * f + eps2 * 2.0 * w2 * w2 + filtered + floor2)).sqrt()
     };
     let ls = |j: usize| {
+        let f = model.factor(j * inp.stride, n);
         inp.residual
             .get(j)
-            .map(|&(r2, m2)| (r2 / (res_var + 1e-18 * m2 + f64::MIN_POSITIVE)).sqrt())
+            .map(|&(r2, m2)| (r2 / (res_var * f + 1e-18 * m2 + f64::MIN_POSITIVE)).sqrt())
     };
     let mut d = Diagnostics {
-        channel_noise: (inp.sigma.iter().map(|s| s * s).sum::<f64>()
-            / inp.sigma.len().max(1) as f64)
-            .sqrt(),
+        channel_noise: model.rms(),
+        input_filter: model.class_ratio.zip(inp.dt).map(|(c, dt)| c / dt),
         sym_noise: sym_var.sqrt(),
         examined: m,
         residual_figure: (!inp.residual.is_empty()).then_some(0.0),
@@ -274,4 +285,18 @@ pub(crate) fn diagnose(inp: &Inputs<'_>, quality: Option<&mut Vec<f64>>) -> Diag
         }
     }
     d
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let mid = v.len() / 2;
+    *v.select_nth_unstable_by(mid, f64::total_cmp).1
+}
+
+/// The median of χ²_d over its mean d (Wilson–Hilferty: `(1 − 2/(9d))³`, within 1 % for d ≥ 1).
+fn chi2_median_over_mean(d: usize) -> f64 {
+    let d = d.max(1) as f64;
+    (1.0 - 2.0 / (9.0 * d)).powi(3)
 }

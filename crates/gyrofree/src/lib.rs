@@ -47,6 +47,7 @@ mod diagnostics;
 mod error;
 mod field;
 mod measures;
+mod noise;
 mod pipeline;
 #[cfg(feature = "sim")]
 mod simulation;

@@ -95,7 +95,8 @@ fn process(
                 path.display()
             )));
         }
-        let readings = gyrofree_io::open_record(path, array)?.readings;
+        let mut readings = gyrofree_io::open_record(path, array)?.readings;
+        super::declare_input_cfc(&mut readings, a.input_cfc);
         let padding = gyrofree::metrics::filter::Padding::default();
         let (rec, warnings) = pipeline.run_filtered(readings, a.cfc, a.output_cfc, padding)?;
         row.warnings

@@ -23,7 +23,13 @@ pub fn run(a: &CalibrateArgs, out: &mut Stdout) -> super::Result {
     let nominal = gyrofree_io::read_array(&a.array)?;
     // The records are raw: read with the nominal geometry stripped of gains and offsets.
     let raw = raw_geometry(&nominal);
-    let read = |p: &PathBuf| gyrofree_io::open_record(p, &raw).map(|r| r.readings);
+    let read = |p: &PathBuf| {
+        gyrofree_io::open_record(p, &raw).map(|r| {
+            let mut readings = r.readings;
+            super::declare_input_cfc(&mut readings, a.input_cfc);
+            readings
+        })
+    };
     let statics: Vec<Readings> = a.statics.iter().map(read).collect::<Result<_, _>>()?;
     let dynamics: Vec<Readings> = a.dynamics.iter().map(read).collect::<Result<_, _>>()?;
     let cal = calibrate_array(&nominal, &statics, &dynamics)?;

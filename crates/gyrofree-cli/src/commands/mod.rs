@@ -114,3 +114,14 @@ pub fn print_measures(out: &mut Stdout, label: &str, m: &Measures) {
         cell(m.damage, 8, 4)
     );
 }
+
+/// `--input-cfc`: the channels were filtered with this class before they were read (over what
+/// the file declares).
+pub(crate) fn declare_input_cfc(
+    readings: &mut gyrofree::Readings,
+    cfc: Option<gyrofree::metrics::filter::Cfc>,
+) {
+    if let Some(c) = cfc {
+        readings.set_filters(vec![c.number()]);
+    }
+}

@@ -21,7 +21,11 @@ pub fn run(a: &ReconstructArgs) -> super::Result {
     // The array is factored once, before the (large) data file is read.
     let mut pipeline = Pipeline::new(&array, options).map_err(|e| e.in_file(Some(&a.array)))?;
     super::warn_conditioning(&pipeline, &a.array);
-    let OpenedRecord { readings, origin } = open_record(&a.data, &array)?;
+    let OpenedRecord {
+        mut readings,
+        origin,
+    } = open_record(&a.data, &array)?;
+    super::declare_input_cfc(&mut readings, a.input_cfc);
     let (kin, warnings) = pipeline.run_filtered(readings, a.cfc, a.output_cfc, a.padding)?;
     warn_all(&warnings);
     super::warn_diagnostics(&kin.diagnostics, &a.data);

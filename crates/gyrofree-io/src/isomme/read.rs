@@ -144,6 +144,8 @@ pub fn read_test(path: &Path, geometry: &ArrayGeometry) -> Result<(Readings, Met
         k,
         values: Vec::new(),
         first: None,
+        classes: Vec::new(),
+        k_acc,
     };
     std::thread::scope(|scope| -> Result<(), Error> {
         type Parsed = Result<(ChannelFile, Vec<f64>), Error>;
@@ -177,7 +179,12 @@ pub fn read_test(path: &Path, geometry: &ArrayGeometry) -> Result<(Readings, Met
         }
         Ok(())
     })?;
-    let Merged { values, first, .. } = merged;
+    let Merged {
+        values,
+        first,
+        classes,
+        ..
+    } = merged;
     let first = first.ok_or_else(|| format_err(path, "the array reads no channel"))?;
     let t = times(&mut test, &first, values.len() / k.max(1))?;
     let source = first.file.clone();
@@ -192,11 +199,70 @@ pub fn read_test(path: &Path, geometry: &ArrayGeometry) -> Result<(Readings, Met
     };
     geometry.calibrate_readings(&mut values);
     geometry.calibrate_rates(&mut rates);
-    let readings = Readings::new(t, values, k_acc)
+    let mut readings = Readings::new(t, values, k_acc)
         .and_then(|r| r.with_rates(rates, k - k_acc))
         .map_err(|e| format_err(&source, e.to_string()))?
         .from_file(source, lines);
+    declare_classes(&mut readings, &classes);
     Ok((readings, meta))
+}
+
+/// What an accelerometer channel's `Channel frequency class` says: `Ok(None)` unfiltered or not
+/// given (`0`, `NOVALUE`, empty), `Ok(Some(class))` for an SAE J211 class (a number, or the
+/// ISO/TS 13499 letter A = 1000, B = 600, C = 180, D = 60), `Err(text)` for anything else.
+fn frequency_class(ch: &ChannelFile) -> Result<Option<f64>, String> {
+    let Some(e) = find(&ch.header, "Channel frequency class") else {
+        return Ok(None);
+    };
+    let v = e.value.trim();
+    let class = match v.to_ascii_uppercase().as_str() {
+        "" | "0" | "NOVALUE" => return Ok(None),
+        "A" | "1000" => 1000.0,
+        "B" | "600" => 600.0,
+        "C" | "180" => 180.0,
+        "D" | "60" => 60.0,
+        _ => return Err(v.to_owned()),
+    };
+    Ok(Some(class))
+}
+
+/// The accelerometer channels' declared classes on the readings: one class for all is the
+/// record's filter; channels that differ draw a warning and the lowest class declared (the
+/// strongest filter) models them all; a class that is not J211's draws a warning and is not
+/// modelled.
+fn declare_classes(readings: &mut Readings, classes: &[(String, Result<Option<f64>, String>)]) {
+    let mut declared: Vec<f64> = Vec::new();
+    for (code, c) in classes {
+        match c {
+            Ok(Some(v)) => declared.push(*v),
+            Ok(None) => {}
+            Err(text) => readings.push_note(format!(
+                "channel {code} declares channel frequency class {}, not an SAE J211 class (60, 180, 600, 1000 or A–D): its filter is not modelled (give --input-cfc)",
+                quote(text)
+            )),
+        }
+    }
+    let Some(lowest) = declared.iter().copied().reduce(f64::min) else {
+        return;
+    };
+    let all_same = classes
+        .iter()
+        .all(|(_, c)| matches!(c, Ok(Some(v)) if *v == lowest));
+    if !all_same {
+        let list: Vec<String> = classes
+            .iter()
+            .map(|(code, c)| match c {
+                Ok(Some(v)) => format!("{code} {v}"),
+                Ok(None) => format!("{code} none"),
+                Err(t) => format!("{code} {t}"),
+            })
+            .collect();
+        readings.push_note(format!(
+            "the accelerometer channels differ in channel frequency class ({}): all are modelled as filtered with CFC {lowest}, the strongest; give --input-cfc to say otherwise",
+            list.join(", ")
+        ));
+    }
+    readings.push_filter(lowest);
 }
 
 /// Channels merged into sample-major values, checked against the first one merged.
@@ -205,11 +271,18 @@ struct Merged {
     values: Vec<f64>,
     /// The first channel merged (its values taken out).
     first: Option<ChannelFile>,
+    /// Each accelerometer channel's code and declared frequency class.
+    classes: Vec<(String, Result<Option<f64>, String>)>,
+    /// Accelerometer columns (the first `k_acc`).
+    k_acc: usize,
 }
 
 impl Merged {
     fn add(&mut self, col: usize, ch: ChannelFile, v: &[f64]) -> Result<(), Error> {
         let k = self.k;
+        if col < self.k_acc {
+            self.classes.push((ch.code.clone(), frequency_class(&ch)));
+        }
         match &self.first {
             None => {
                 self.values = vec![0.0; v.len() * k];

@@ -137,6 +137,7 @@ def reconstruct(
     output_cfc: int | None = None,
     padding: str = "odd",
     quality: bool = True,
+    input_cfc: int | None = None,
 ) -> Kinematics:
     """Reconstructs the motion from readings ``m`` (N, K) at times ``t`` (N,) in s.
 
@@ -153,7 +154,10 @@ def reconstruct(
     - ``cfc`` / ``output_cfc``: SAE J211 class (60, 180, 600, 1000) to filter the readings before
       / ω, α and the specific force after, zero phase with ``padding`` (``"odd"``, ``"mirror"``,
       ``"none"``);
-    - ``quality``: compute the per-sample quality column.
+    - ``quality``: compute the per-sample quality column;
+    - ``input_cfc``: SAE J211 class the readings were already filtered with before they reached
+      gyrofree: their noise and the motion are then modelled as filtered (no false "not a rigid
+      motion" warnings, little accuracy lost).
 
     Any array layout numpy can give is accepted (C or Fortran order, float32 or float64,
     non-contiguous); a copy is made only when needed. The GIL is released while the record is
@@ -165,7 +169,7 @@ def reconstruct(
         if len(omega0) != 3:
             raise InputError(f"omega0 has {len(omega0)} components, expected 3")
     d = _gyrofree.reconstruct(
-        array, t, m, method, omega0, cfc, output_cfc, padding, bool(quality)
+        array, t, m, method, omega0, cfc, output_cfc, padding, bool(quality), input_cfc
     )
     return Kinematics(d)
 

@@ -17,7 +17,8 @@ use super::{
     ArrayParts, Method, Options, Pipeline, Reconstruction, check_finite, overflows, overflows3,
 };
 use crate::Error;
-use crate::diagnostics::{self, DIAGNOSTIC_SAMPLES, NOISE_SAMPLES, channel_noise, diagnose};
+use crate::conditioning::filtered_model_correction;
+use crate::diagnostics::{self, DIAGNOSTIC_SAMPLES, diagnose};
 use gyrofree_array::SampleProjector;
 use gyrofree_omega::fused::{
     FusedFit, FusedOptions, FusedRecorder, FusedSeries, FusedWorkspace, RateInput,
@@ -29,6 +30,9 @@ use gyrofree_omega::sqrt::sqrt_record_into;
 use gyrofree_record::{Kinematics, LineMap};
 use gyrofree_so3::{Sym3, Vec3};
 use std::borrow::Cow;
+
+/// Rounds of the fused estimate on sym P corrected by the filtered model.
+const FILTERED_ROUNDS: usize = 2;
 
 /// What one record's run keeps, decided from the method and the array before any pass.
 #[derive(Debug, Clone, Copy)]
@@ -120,6 +124,14 @@ impl Pipeline {
         // Saturated accelerometer channels: found first, as the plan depends on them (the fused
         // method on a complete array leaves them out, which needs sym P kept).
         let clipped = clipping::detect(&values, &self.accel, &mut self.clip_scratch);
+        // The channels' noise first: noise a filter correlated is judged at every sample.
+        self.noise.estimate(
+            &values,
+            parts.reconstructor.channels(),
+            uniform_step(&out.kinematics.t),
+            declared_class(&self.filters),
+            &mut self.scratch,
+        );
         let mut plan = self.plan(parts, n)?;
         let fix_clipped = clipped.is_some() && options.method == Method::Fused && !plan.partial;
         if fix_clipped {
@@ -178,7 +190,12 @@ impl Pipeline {
         });
         // The fused method uses the rate rows on every array it runs on.
         let fuses_rates = options.method == Method::Fused && rate_input.is_some();
-        let mut estimator = if fix_clipped {
+        let dt = uniform_step(t);
+        let declared = dt.filter(|_| !self.filters.is_empty());
+        // Channels filtered before us: the fused estimator is fed after the projection, with
+        // the samples the filter distorts made neutral (below).
+        let distorted = declared.is_some() && options.method == Method::Fused;
+        let mut estimator = if fix_clipped || distorted {
             // Fed after the clipped samples are solved again (below).
             Estimator::Plain(&mut self.scratch)
         } else if plan.streaming {
@@ -241,6 +258,49 @@ impl Pipeline {
             estimator =
                 Estimator::Streaming(recorder(t, &fopts, &mut self.fused, rate_input, stored)?);
         }
+        if let (true, Some(dt)) = (distorted, declared) {
+            // Rounds of the fused estimate on sym P corrected by the filtered model of the
+            // previous round's ω; the final run uses the last correction.
+            let raw = self.sym_p.clone();
+            let (mut w1, mut q1) = (Vec::new(), Vec::new());
+            for _ in 0..FILTERED_ROUNDS {
+                let mut a1 = series.alpha.clone();
+                let acc_ro: &[Vec3] = series.acc;
+                if plan.partial {
+                    let series1 = FusedSeries {
+                        t,
+                        sym_p: &self.sym_p,
+                        alpha: &mut a1,
+                        omega: &mut w1,
+                        quality: &mut q1,
+                        specific_force: Some(acc_ro),
+                    };
+                    let (ws, obs) = (&mut self.fused, plan.observed);
+                    fused_partial_with_rates(series1, obs, &fopts, ws, rate_input, |_, _, _| {})?;
+                } else {
+                    let stored = Some((self.sym_p.as_slice(), series.alpha.as_slice()));
+                    let rec = recorder(t, &fopts, &mut self.fused, rate_input, stored)?;
+                    rec.solve(&mut a1, &mut w1, None, &mut q1, Some(acc_ro), |_, _, _| {})?;
+                }
+                filtered_model_correction(
+                    &w1,
+                    &a1,
+                    dt,
+                    &self.filters,
+                    &mut self.sym_corr,
+                    &mut self.scratch,
+                );
+                for ((s, c), r) in self.sym_p.iter_mut().zip(&self.sym_corr).zip(&raw) {
+                    *s = *r + *c;
+                }
+            }
+            estimator = if plan.partial {
+                Estimator::Partial(&mut self.fused)
+            } else {
+                let stored = Some((self.sym_p.as_slice(), series.alpha.as_slice()));
+                Estimator::Streaming(recorder(t, &fopts, &mut self.fused, rate_input, stored)?)
+            };
+        }
         let mut integ = OrientationIntegrator::new(options.order);
         let (fitted, checked_in_pass) = estimate(
             estimator,
@@ -273,6 +333,25 @@ impl Pipeline {
         if plan.partial {
             complete(&parts.projector, &mut series);
         }
+        if let Some(dt) = declared {
+            // The diagnostics allow for what the declared filter does to hat(ω)²: filtering is
+            // linear on sym P but not on ω.
+            if !distorted {
+                filtered_model_correction(
+                    series.omega,
+                    series.alpha,
+                    dt,
+                    &self.filters,
+                    &mut self.sym_corr,
+                    &mut self.scratch,
+                );
+                for (s, c) in self.sym_p.iter_mut().zip(&self.sym_corr) {
+                    *s += *c;
+                }
+            }
+        } else {
+            self.sym_corr.clear();
+        }
         let s0 = fitted
             .as_ref()
             .map_or(Sym3::default(), |f| Sym3::from_mat(&f.sym_offset));
@@ -290,12 +369,15 @@ impl Pipeline {
                 residual: &self.diag_residual,
                 s0,
                 observed: plan.observed,
-                sigma: &self.sigma,
                 reconstructor: &parts.reconstructor,
                 projector: &parts.projector,
                 fit: fitted.as_ref(),
                 integrate: options.method == Method::Integrate,
+                dt,
+                filtering: &self.sym_corr,
             },
+            &mut self.noise,
+            &mut self.scratch,
             (!options.skip_quality).then_some(&mut q),
         );
         *quality = (!options.skip_quality).then_some(q);
@@ -352,7 +434,9 @@ impl Pipeline {
             });
         }
         let streaming = method == Method::Fused && !partial;
-        let keep_sym = !self.options.skip_quality || !streaming;
+        // Noise a filter correlated (declared or not): the diagnostics measure it on the
+        // residual at every sample.
+        let keep_sym = !self.options.skip_quality || !streaming || self.noise.correlated;
         let stride = if keep_sym {
             1
         } else {
@@ -367,19 +451,12 @@ impl Pipeline {
         })
     }
 
-    /// Stage 2: the diagnostics' inputs from the raw readings: noise per channel, and for arrays
+    /// Stage 2: the diagnostics' inputs from the raw readings (the noise per channel is estimated
+    /// before the plan): for arrays
     /// with redundant channels the part no rigid field explains, at the examined samples; sym P
     /// there when it is not kept for all (one row each, so the record's pass stays as it is).
     fn examine(&mut self, parts: &ArrayParts, values: &[f64], plan: Plan) -> Result<(), Error> {
         let k_ch = parts.reconstructor.channels();
-        let n = values.len() / k_ch.max(1);
-        channel_noise(
-            values,
-            k_ch,
-            n.div_ceil(NOISE_SAMPLES).max(1),
-            &mut self.sigma,
-            &mut self.scratch,
-        );
         self.diag_residual.clear();
         if !parts.reconstructor.residual_basis().is_empty() {
             let r = &parts.reconstructor;
@@ -588,4 +665,23 @@ fn complete(projector: &SampleProjector, series: &mut Series<'_>) {
 #[inline]
 fn non_finite3(v: &Vec3) -> bool {
     !(v.x.is_finite() & v.y.is_finite() & v.z.is_finite())
+}
+
+/// The sampling interval of uniformly sampled times (within 1 % of the mean step), for the
+/// noise model's filter.
+pub(super) fn uniform_step(t: &[f64]) -> Option<f64> {
+    let n = t.len();
+    if n < 2 {
+        return None;
+    }
+    let dt = (t[n - 1] - t[0]) / (n - 1) as f64;
+    (dt > 0.0
+        && t.windows(2)
+            .all(|w| ((w[1] - w[0]) - dt).abs() <= 0.01 * dt))
+    .then_some(dt)
+}
+
+/// The strongest of the declared filters (the lowest class), which shapes the noise.
+pub(super) fn declared_class(filters: &[f64]) -> Option<f64> {
+    filters.iter().copied().reduce(f64::min)
 }

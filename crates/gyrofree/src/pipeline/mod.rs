@@ -178,8 +178,12 @@ pub struct Pipeline {
     sym_p: Vec<Sym3>,
     fused: FusedWorkspace,
     scratch: Vec<f64>,
-    /// Per-channel noise, sym P and the redundant-channel residual at the examined samples.
-    sigma: Vec<f64>,
+    /// The J211 classes the record's accelerometer channels were filtered with (one run's).
+    filters: Vec<f64>,
+    /// Per sample, `hat(ω)² − F[hat(ω)²]` for a record filtered before us (one run's).
+    sym_corr: Vec<Sym3>,
+    /// The channels' noise, sym P and the redundant-channel residual at the examined samples.
+    noise: crate::noise::NoiseModel,
     diag_sym: Vec<Sym3>,
     diag_residual: Vec<(f64, f64)>,
 }
@@ -246,7 +250,9 @@ impl Pipeline {
             sym_p: Vec::new(),
             fused: FusedWorkspace::default(),
             scratch: Vec::new(),
-            sigma: Vec::new(),
+            filters: Vec::new(),
+            sym_corr: Vec::new(),
+            noise: crate::noise::NoiseModel::default(),
             diag_sym: Vec::new(),
             diag_residual: Vec::new(),
         })
@@ -294,6 +300,9 @@ impl Pipeline {
         self.check(&readings)
             .map_err(|e| e.in_file(readings.source()))?;
         let mut readings = readings;
+        self.filters.clear();
+        self.filters.extend_from_slice(readings.filters());
+        let notes = readings.notes().to_vec();
         let rates = readings.take_rates();
         let (t, values, source, lines) = readings.into_parts();
         let mut out = Reconstruction {
@@ -307,6 +316,7 @@ impl Pipeline {
         };
         self.chain(Cow::Owned(values), &rates, &mut out)
             .map_err(|e| at_line(e, &out.kinematics).in_file(out.kinematics.source.as_deref()))?;
+        out.diagnostics.warnings.extend(notes);
         Ok(out)
     }
 
@@ -346,8 +356,14 @@ impl Pipeline {
             (slot, r) => *slot = r.map(Path::to_path_buf),
         }
         k.lines.clone_from(readings.lines());
+        self.filters.clear();
+        self.filters.extend_from_slice(readings.filters());
         self.chain(Cow::Borrowed(readings.values()), readings.rates(), out)
-            .map_err(|e| at_line(e, &out.kinematics).in_file(source))
+            .map_err(|e| at_line(e, &out.kinematics).in_file(source))?;
+        out.diagnostics
+            .warnings
+            .extend(readings.notes().iter().cloned());
+        Ok(())
     }
 
     /// Reconstructs a record held by someone else (a numpy array, say) without copying its
@@ -365,6 +381,7 @@ impl Pipeline {
     ) -> Result<Reconstruction, Error> {
         self.check_layout(self.accel_channels, t.len(), values.len())?;
         self.check_rates(self.rate_channels(), t.len(), rates.len())?;
+        self.filters.clear();
         let mut out = Reconstruction {
             kinematics: Kinematics {
                 t: t.to_vec(),

@@ -365,12 +365,12 @@ impl super::Pipeline {
         }
         // No redundancy to test a rigid motion against: the quality is 0 throughout.
         k.quality = (!self.options.skip_quality).then(|| vec![0.0; n]);
-        let mut sigma = Vec::new();
-        crate::diagnostics::channel_noise(
+        let mut noise = crate::noise::NoiseModel::default();
+        noise.estimate(
             values,
             self.accel_channels,
-            n.div_ceil(crate::diagnostics::NOISE_SAMPLES).max(1),
-            &mut sigma,
+            super::chain::uniform_step(&k.t),
+            super::chain::declared_class(&self.filters),
             &mut self.scratch,
         );
         let mut warnings = saturation_warnings(setup, &self.rate_clipping, &k.t, &k.lines, false);
@@ -381,8 +381,7 @@ impl super::Pipeline {
             ));
         }
         out.diagnostics = crate::diagnostics::Diagnostics {
-            channel_noise: (sigma.iter().map(|s| s * s).sum::<f64>() / sigma.len().max(1) as f64)
-                .sqrt(),
+            channel_noise: noise.rms(),
             examined: n,
             warnings,
             ..crate::diagnostics::Diagnostics::default()

@@ -1,0 +1,421 @@
+//! Channel noise that need not be white (THEORY §8d): its level per channel, the low-pass filter
+//! that correlated it (declared, or recognised from the record), and how that filter's end
+//! padding raises it near the record's ends.
+//!
+//! The level comes from squared second differences `x[s+L] − 2x[s] + x[s−L]` at lags
+//! L = 1, 2, 4, …: for noise of autocorrelation R their expectation is `6R(0) − 8R(L) + 2R(2L)`,
+//! which is 6σ² at every lag for white noise and, for noise a low-pass filter left correlated,
+//! rises with L until the lag passes the correlation length, where it settles at `6R(0)`. A smooth
+//! motion adds `O(L⁴)` and the medians ignore an impact's few samples. So the level is the
+//! largest of lags 1, 2, 4 (as for white noise), and where lag 2 already shows correlation the
+//! lags are followed upwards while they still grow: the plateau is the noise's own variance,
+//! whatever the filter.
+//!
+//! The filter is then the J211 design whose noise gives the same ratio of lag 1 to the plateau
+//! (a declared class is taken as it is). Near the ends a filter padded by odd extension (the
+//! usual choice: `gyrofree filter`, most DAQ software) leaves the raw, unfiltered noise at the
+//! first and last samples, decaying over the filter's length; the variance there is computed
+//! from the filter's impulse response, as a factor over the interior's ([`NoiseModel::factor`]).
+
+use gyrofree_metrics::filter::{Padding, filter_class};
+
+/// The noise counts as correlated when lag 2 exceeds lag 1 by this factor (white noise: 1
+/// within ≈ 5 % on 4000 samples; CFC 1000 at 20 kHz: 3.9).
+const CORRELATED: f64 = 1.5;
+
+/// The lags are followed upwards while each exceeds the previous by this factor.
+const GROWS: f64 = 1.15;
+
+/// At most this many evenly spaced samples per lag and channel (the median of 4000 χ²₁ draws is
+/// within ≈ 5 % of its value).
+pub(crate) const NOISE_SAMPLES: usize = 4_000;
+
+/// Lags 1, 2, 4, …, 4096 samples at most.
+const LAGS: usize = 13;
+
+/// Class numbers searched, as fractions of the sampling rate: from CFC 10 at 20 kHz to the
+/// highest the J211 design allows.
+const CLASS_RANGE: (f64, f64) = (5e-4, 0.2);
+
+/// The lowest filter class (Hz) a record's residual may show as its noise's: below the lowest
+/// J211 class, CFC 60, with margin. A residual correlated over longer times is a misfit that
+/// follows the motion.
+const MIN_CLASS_HZ: f64 = 40.0;
+
+/// A filter's end factor below `1 + END_TOLERANCE` is taken as 1 (the interior).
+const END_TOLERANCE: f64 = 0.02;
+
+const MEDIAN_CHI2_1: f64 = 0.454_936_423_119_572_8;
+
+/// The noise of one record's channels.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct NoiseModel {
+    /// Per channel, the noise std in the record's interior (m/s², or the channel's unit): for
+    /// correlated noise an upper estimate (the motion adds to the lags that reach the plateau).
+    pub(crate) sigma: Vec<f64>,
+    /// The channels' noise is correlated (filtered before us, declared or not): the figures
+    /// take their noise from the residuals no rigid motion explains ([`NoiseModel::refine`]).
+    pub(crate) correlated: bool,
+    /// The low-pass filter the model uses, as its class number over the sampling rate (`None`:
+    /// white noise, or a filter not recognised).
+    pub(crate) class_ratio: Option<f64>,
+    /// Variance at sample `k` from either end over the interior's, for `k < head.len()`.
+    pub(crate) head: Vec<f64>,
+    /// Per channel, the std white noise would have (the largest of lags 1, 2, 4).
+    white: Vec<f64>,
+    /// The class `head` was computed for.
+    head_for: Option<f64>,
+    /// The filter was declared (not recognised).
+    declared: bool,
+}
+
+impl NoiseModel {
+    /// The noise variance at sample `k` of `n` over the interior's (≥ 1).
+    #[must_use]
+    pub(crate) fn factor(&self, k: usize, n: usize) -> f64 {
+        let from_end = k.min(n.saturating_sub(1).saturating_sub(k));
+        self.head.get(from_end).copied().unwrap_or(1.0)
+    }
+
+    /// Root mean square of the channels' std.
+    pub(crate) fn rms(&self) -> f64 {
+        (self.sigma.iter().map(|s| s * s).sum::<f64>() / self.sigma.len().max(1) as f64).sqrt()
+    }
+
+    /// For correlated noise: the variance (summed over its `d` components) of a series that no
+    /// rigid motion explains (the form residual at every `stride`-th sample, `x(j, c)`), from
+    /// its own lags, with the filter recognised from it when none was declared, and its end
+    /// factors. `None` (and the model white again) when no filter was declared and the series
+    /// does not show one at or above [`MIN_CLASS_HZ`]: then what the channels showed was the
+    /// motion (smooth, low noise), and what the residual holds is a misfit, not noise. `dt` is
+    /// the sampling interval (s), `d2` scratch.
+    pub(crate) fn refine(
+        &mut self,
+        m: usize,
+        d: usize,
+        stride: usize,
+        x: impl Fn(usize, usize) -> f64,
+        dt: Option<f64>,
+        d2: &mut Vec<f64>,
+    ) -> Option<f64> {
+        let mut total = 0.0;
+        let mut ratios = [0.0; 6];
+        let mut found = 0;
+        for c in 0..d {
+            let (var, ratio) = level(&lag_profile(m, |j| x(j, c), d2));
+            total += var;
+            if let (Some(r), true) = (ratio, found < ratios.len()) {
+                ratios[found] = r;
+                found += 1;
+            }
+        }
+        if self.declared {
+            return Some(total);
+        }
+        let shown = (2 * found >= d.max(1))
+            .then(|| recognise(median(&mut ratios[..found])) / stride.max(1) as f64)
+            .zip(dt)
+            .filter(|(c, dt)| c / dt >= MIN_CLASS_HZ);
+        match shown {
+            Some((class, _)) => {
+                self.set_class(Some(class));
+                Some(total)
+            }
+            None => {
+                self.correlated = false;
+                self.sigma.clone_from(&self.white);
+                self.set_class(None);
+                None
+            }
+        }
+    }
+
+    /// Uses the filter at `class` (over the sampling rate), rounded to 1/48 of a decade so that
+    /// records of one filter reuse its end factors.
+    fn set_class(&mut self, class: Option<f64>) {
+        let class = class.map(|c| {
+            let c = c.clamp(CLASS_RANGE.0, CLASS_RANGE.1);
+            10f64.powf((c.log10() * 48.0).round() / 48.0)
+        });
+        if class != self.head_for {
+            self.head = class.map_or_else(Vec::new, end_factors);
+            self.head_for = class;
+        }
+        self.class_ratio = class;
+    }
+}
+
+/// Variances from squared second differences at lags 1, 2, 4, … of a series of `n` samples
+/// (each: median / (6 × median of χ²₁), at most [`NOISE_SAMPLES`] evenly spaced samples), as
+/// many lags as the series allows (`8 L < n`, at most [`LAGS`]).
+fn lag_profile(n: usize, x: impl Fn(usize) -> f64, d2: &mut Vec<f64>) -> Profile {
+    let mut p = Profile::default();
+    for i in 0..LAGS {
+        let lag = 1usize << i;
+        if n <= 8 * lag {
+            break;
+        }
+        let stride = (n - 2 * lag).div_ceil(NOISE_SAMPLES).max(1);
+        d2.clear();
+        d2.extend((lag..n - lag).step_by(stride).map(|s| {
+            let v = x(s + lag) - 2.0 * x(s) + x(s - lag);
+            v * v
+        }));
+        p.e[i] = median(d2) / (6.0 * MEDIAN_CHI2_1);
+        p.len = i + 1;
+    }
+    p
+}
+
+/// Lag 2 over lag 1 (squared second differences, medians) in the quietest of eight blocks of
+/// the series (the one with the smallest lag 2, at least 64 samples each): noise, not motion,
+/// decides whether the channel's noise is correlated wherever the record rests for a while.
+/// 1 when both vanish (exact data).
+fn quiet_ratio(n: usize, x: impl Fn(usize) -> f64, d2: &mut Vec<f64>) -> f64 {
+    let block = (n / 8).max(64);
+    let mut best = (f64::INFINITY, 1.0);
+    let mut start = 0;
+    while start + 8 < n {
+        let end = (start + block).min(n);
+        if end - start < 16 {
+            break;
+        }
+        let lagged = |lag: usize, d2: &mut Vec<f64>| {
+            d2.clear();
+            let stride = (end - start).div_ceil(NOISE_SAMPLES / 8).max(1);
+            d2.extend((start.max(lag)..end.min(n - lag)).step_by(stride).map(|s| {
+                let v = x(s + lag) - 2.0 * x(s) + x(s - lag);
+                v * v
+            }));
+            median(d2)
+        };
+        let (e1, e2) = (lagged(1, d2), lagged(2, d2));
+        if e2 < best.0 {
+            best = (
+                e2,
+                if e1 > 0.0 {
+                    e2 / e1
+                } else if e2 > 0.0 {
+                    f64::INFINITY
+                } else {
+                    1.0
+                },
+            );
+        }
+        start = end;
+    }
+    best.1
+}
+
+/// A lag profile (no allocation: one per channel and record).
+#[derive(Debug, Clone, Copy, Default)]
+struct Profile {
+    e: [f64; LAGS],
+    len: usize,
+}
+
+impl Profile {
+    /// The variance white noise would show: the largest of lags 1, 2, 4.
+    fn white(&self) -> f64 {
+        self.e[..self.len]
+            .iter()
+            .take(3)
+            .copied()
+            .fold(0.0, f64::max)
+    }
+}
+
+/// The noise variance a lag profile shows, and (when it is correlated: lag 2 above lag 1 by
+/// [`CORRELATED`]) lag 1 over it: the lags followed upwards from lag 4 while each grows by
+/// [`GROWS`], to the plateau (never below [`Profile::white`]).
+fn level(p: &Profile) -> (f64, Option<f64>) {
+    let e = &p.e[..p.len];
+    let white = p.white();
+    let correlated = e.len() > 1 && e[1] > CORRELATED * e[0];
+    let mut i = 0;
+    while i + 1 < e.len() && e[i + 1] > GROWS * e[i] {
+        i += 1;
+    }
+    let plateau = e[..(i + 2).min(e.len())]
+        .iter()
+        .copied()
+        .fold(white, f64::max);
+    let ratio = (correlated && e[0] > 0.0).then(|| e[0] / plateau);
+    (plateau, ratio)
+}
+
+impl NoiseModel {
+    /// The noise model of readings `values` (sample-major, `k` channels) sampled every `dt`
+    /// seconds (`None`: not uniformly, no filter is modelled), filtered before us with J211
+    /// class `declared` (Hz) when the record says so, into `self` (its memory reused). `d2` is
+    /// scratch.
+    pub(crate) fn estimate(
+        &mut self,
+        values: &[f64],
+        k: usize,
+        dt: Option<f64>,
+        declared: Option<f64>,
+        d2: &mut Vec<f64>,
+    ) {
+        let n = values.len() / k.max(1);
+        self.sigma.clear();
+        self.white.clear();
+        let mut correlated = 0;
+        for c in 0..k {
+            let x = |s: usize| values[s * k + c];
+            let p = lag_profile(n, x, d2);
+            self.white.push(p.white().sqrt());
+            self.sigma.push(level(&p).0.sqrt());
+            correlated += usize::from(quiet_ratio(n, x, d2) > CORRELATED);
+        }
+        let dt = dt.filter(|d| d.is_finite() && *d > 0.0);
+        self.correlated = declared.is_some() || 2 * correlated >= k.max(1);
+        self.declared = declared.is_some();
+        if !self.correlated {
+            self.sigma.clone_from(&self.white);
+        }
+        self.set_class(declared.zip(dt).map(|(c, dt)| c * dt));
+    }
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let mid = v.len() / 2;
+    *v.select_nth_unstable_by(mid, f64::total_cmp).1
+}
+
+/// The zero-phase impulse response `g[0..]` (one side; `g[−j] = g[j]`) of the J211 design at
+/// class `ratio` × sampling rate, to where its tail is negligible.
+fn impulse_response(ratio: f64) -> Vec<f64> {
+    // The poles decay as e^(−4.6 ratio · k); forward and backward, the response is negligible
+    // (≈ 1e-12) after 10 / ratio samples.
+    let w = ((10.0 / ratio).ceil() as usize).clamp(16, 200_000);
+    let mut x = vec![0.0; 2 * w + 1];
+    x[w] = 1.0;
+    let y = filter_class(&x, 1.0, ratio, Padding::None);
+    y[w..].to_vec()
+}
+
+/// `(6R(0) − 8R(1) + 2R(2)) / 6R(0)` of white noise through the filter at `ratio`: lag 1's
+/// second-difference variance over the plateau.
+fn lag1_ratio(ratio: f64) -> f64 {
+    let g = impulse_response(ratio);
+    let r = |lag: usize| -> f64 {
+        // R(L) = Σ_j g[j] g[j+L] over j ∈ ℤ, g symmetric.
+        let at = |j: i64| g.get(j.unsigned_abs() as usize).copied().unwrap_or(0.0);
+        let w = g.len() as i64;
+        (-w..w).map(|j| at(j) * at(j + lag as i64)).sum()
+    };
+    let r0 = r(0);
+    (6.0 * r0 - 8.0 * r(1) + 2.0 * r(2)) / (6.0 * r0)
+}
+
+/// The class (over the sampling rate) whose noise has lag-1 ratio `target`: bisection in
+/// log(ratio), the lag-1 ratio growing with the class.
+fn recognise(target: f64) -> f64 {
+    let (mut lo, mut hi) = (CLASS_RANGE.0.ln(), CLASS_RANGE.1.ln());
+    if lag1_ratio(CLASS_RANGE.0) >= target {
+        return CLASS_RANGE.0;
+    }
+    if lag1_ratio(CLASS_RANGE.1) <= target {
+        return CLASS_RANGE.1;
+    }
+    for _ in 0..30 {
+        let mid = 0.5 * (lo + hi);
+        if lag1_ratio(mid.exp()) < target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    (0.5 * (lo + hi)).exp()
+}
+
+/// The variance factor at samples 0, 1, … from an end of white noise filtered at `ratio` with
+/// the ends padded by odd extension (`x[−j] = 2x[0] − x[j]`, taken long enough), over the
+/// interior's `Σ g²`: output k weighs `x[0]` by `g[k] + 2 Σ_{j>k} g[j]` and `x[j]`, j ≥ 1, by
+/// `g[k−j] − g[k+j]`. Stops where the factor is back within [`END_TOLERANCE`] of 1.
+fn end_factors(ratio: f64) -> Vec<f64> {
+    let g = impulse_response(ratio);
+    let w = g.len();
+    let at = |j: i64| g.get(j.unsigned_abs() as usize).copied().unwrap_or(0.0);
+    let interior: f64 = g[0] * g[0] + 2.0 * g[1..].iter().map(|x| x * x).sum::<f64>();
+    // tail[m] = Σ_{j ≥ m} g[j].
+    let mut tail = vec![0.0; w + 1];
+    for j in (0..w).rev() {
+        tail[j] = tail[j + 1] + g[j];
+    }
+    let mut out = Vec::new();
+    for (k, gk) in g.iter().enumerate() {
+        let c0 = gk + 2.0 * tail.get(k + 1).copied().unwrap_or(0.0);
+        let ki = k as i64;
+        let rest: f64 = (1..(k + w) as i64)
+            .map(|j| {
+                let c = at(ki - j) - at(ki + j);
+                c * c
+            })
+            .sum();
+        let f = ((c0 * c0 + rest) / interior).max(1.0);
+        if f < 1.0 + END_TOLERANCE {
+            break;
+        }
+        out.push(f);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gyrofree_metrics::filter::filter_class;
+
+    /// A deterministic Gaussian sequence (Box–Muller on a linear congruential generator).
+    fn gaussian(n: usize, seed: u64) -> Vec<f64> {
+        let mut s = seed;
+        let mut u = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        };
+        (0..n)
+            .map(|_| (-2.0 * u().ln()).sqrt() * (2.0 * std::f64::consts::PI * u()).cos())
+            .collect()
+    }
+
+    #[test]
+    fn white_noise_is_white_and_filtered_noise_is_measured_whole() {
+        let n = 20_000;
+        let x = gaussian(n, 3);
+        let mut d2 = Vec::new();
+        let mut m = NoiseModel::default();
+        m.estimate(&x, 1, Some(5e-5), None, &mut d2);
+        assert!((m.sigma[0] - 1.0).abs() < 0.06, "{m:?}");
+        assert!(m.class_ratio.is_none() && m.head.is_empty() && !m.correlated);
+        for class in [1000.0, 600.0, 180.0, 60.0] {
+            let y = filter_class(&x, 5e-5, class, Padding::Odd(0.01));
+            // The true interior std of the filtered sequence.
+            let inner = &y[2000..n - 2000];
+            let sd = (inner.iter().map(|v| v * v).sum::<f64>() / inner.len() as f64).sqrt();
+            m.estimate(&y, 1, Some(5e-5), None, &mut d2);
+            assert!(m.correlated && m.class_ratio.is_none());
+            // The series is noise alone: its own lags give the level and the filter.
+            let var = m.refine(n, 1, 1, |j, _| y[j], Some(5e-5), &mut d2).unwrap();
+            assert!(
+                var.sqrt() >= 0.95 * sd && var.sqrt() <= 1.3 * sd,
+                "{class}: {} vs {sd}",
+                var.sqrt()
+            );
+            let found = m.class_ratio.unwrap() / 5e-5;
+            assert!((found / class - 1.0).abs() < 0.25, "{class}: found {found}");
+            // The first sample keeps the raw noise: factor ≈ 1 / Σg².
+            assert!(
+                m.head[0] * sd * sd > 0.7,
+                "{class}: {}",
+                m.head[0] * sd * sd
+            );
+        }
+    }
+}
