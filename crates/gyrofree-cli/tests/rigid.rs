@@ -179,3 +179,83 @@ mod serde_json_lite {
         }
     }
 }
+
+/// A record filtered before `reconstruct` reads it (here by `gyrofree filter`, as a DAQ export
+/// would be): no false alarm at CFC 180 with nothing declared, none at CFC 60 with `--input-cfc
+/// 60`; `batch` and `calibrate` take the flag; a class that is not J211's is refused (exit 2,
+/// naming it).
+#[test]
+fn prefiltered_records_as_a_user_gives_them() {
+    let d = tmp("prefiltered");
+    let array = fixture("arrays/helmet-six-triad.json");
+    let data = d.join("d.csv");
+    simulate(&fixture("scenarios/helmet-impact.json"), &array, &data);
+    let out = d.join("k.csv");
+    for (cfc, declare) in [("180", false), ("60", true)] {
+        let filtered = d.join(format!("d{cfc}.csv"));
+        let o = run(&[
+            "filter",
+            "--cfc",
+            cfc,
+            "--data",
+            s(&data),
+            "--out",
+            s(&filtered),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let mut args = vec![
+            "reconstruct",
+            "--array",
+            s(&array),
+            "--data",
+            s(&filtered),
+            "--out",
+            s(&out),
+            "--quality",
+        ];
+        if declare {
+            args.extend(["--input-cfc", cfc]);
+        }
+        let o = run(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert_eq!(stderr(&o), "", "CFC {cfc}");
+        let kin = std::fs::read_to_string(&out).unwrap();
+        assert!(kin.lines().next().unwrap().ends_with(",quality"));
+        let qmax = kin
+            .lines()
+            .skip(1)
+            .map(|l| l.rsplit(',').next().unwrap().parse::<f64>().unwrap())
+            .fold(0.0, f64::max);
+        assert!(qmax <= 1.0, "CFC {cfc}: quality {qmax}");
+    }
+    let summary = d.join("s.csv");
+    let o = run(&[
+        "batch",
+        "--array",
+        s(&array),
+        "--out",
+        s(&summary),
+        "--input-cfc",
+        "60",
+        s(&d.join("d60.csv")),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(&[
+        "reconstruct",
+        "--array",
+        s(&array),
+        "--data",
+        s(&d.join("d60.csv")),
+        "--out",
+        s(&d.join("k2.csv")),
+        "--input-cfc",
+        "100",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--input-cfc") && stderr(&o).contains("100"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!d.join("k2.csv").exists());
+}

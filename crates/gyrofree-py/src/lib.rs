@@ -325,6 +325,7 @@ fn diagnostics_items(d: &Bound<'_, PyDict>, diag: &gyrofree::Diagnostics) -> PyR
         },
     )?;
     d.set_item("channel_noise", diag.channel_noise)?;
+    d.set_item("input_filter", diag.input_filter)?;
     d.set_item("sym_noise", diag.sym_noise)?;
     d.set_item("samples_examined", diag.examined)?;
     d.set_item(

@@ -423,3 +423,36 @@ def test_rate_channels_come_after_the_accelerometers_and_match_the_command_line(
     np.testing.assert_array_equal(kin.acc[:, 2], ref["acc_z"])
     with pytest.raises(gf.InputError, match=r"6 channels \(3 accelerometer channels, then 3 rate channels\)"):
         gf.reconstruct(array, t, m[:, :3])
+
+
+def test_prefiltered_readings_with_input_cfc_match_the_command_line(tmp_path):
+    """Readings filtered before gyrofree sees them (here by gf.cfc_filter, as `gyrofree filter`
+    does): declared with input_cfc, no rigid-consistency warning, and the numbers of
+    `reconstruct --input-cfc` on the same filtered file."""
+    d = demo_files(tmp_path)
+    array = gf.Array.from_json(d / "array.json")
+    t, m = gf.read_data(array, d / "data.csv")
+    fs = 1.0 / (t[1] - t[0])
+    filtered = tmp_path / "d60.csv"
+    subprocess.run(
+        [cli(), "filter", "--cfc", "60", "--data", str(d / "data.csv"), "--out", str(filtered)],
+        check=True, capture_output=True,
+    )
+    _, m60 = gf.read_data(array, filtered)
+    assert np.allclose(m60, gf.cfc_filter(m, fs, 60), rtol=0, atol=1e-9)
+    out = tmp_path / "k60.csv"
+    run = subprocess.run(
+        [cli(), "reconstruct", "--array", str(d / "array.json"), "--data", str(filtered),
+         "--out", str(out), "--input-cfc", "60", "--quality"],
+        check=True, capture_output=True, text=True,
+    )
+    assert "does not fit a rigid motion" not in run.stderr
+    kin = gf.reconstruct(array, t, m60, input_cfc=60)
+    _, rows = read_csv(out)
+    assert np.array_equal(rows[:, 1:4], kin.omega)
+    assert np.array_equal(rows[:, 15], kin.quality)
+    assert kin.diagnostics["input_filter"] == pytest.approx(60.0)
+    assert not any("does not fit a rigid motion" in w for w in kin.diagnostics["warnings"])
+    assert kin.quality.max() <= 1.0
+    with pytest.raises(gf.InputError):
+        gf.reconstruct(array, t, m60, input_cfc=100)

@@ -102,7 +102,7 @@ impl NoiseModel {
         let mut ratios = [0.0; 6];
         let mut found = 0;
         for c in 0..d {
-            let (var, ratio) = level(&lag_profile(m, |j| x(j, c), d2));
+            let (var, ratio) = level(&lag_profile(m, |j| x(j, c), LAGS, d2));
             total += var;
             if let (Some(r), true) = (ratio, found < ratios.len()) {
                 ratios[found] = r;
@@ -130,12 +130,17 @@ impl NoiseModel {
         }
     }
 
-    /// Uses the filter at `class` (over the sampling rate), rounded to 1/48 of a decade so that
-    /// records of one filter reuse its end factors.
+    /// Uses the filter at `class` (over the sampling rate); a recognised one rounded to 1/48 of
+    /// a decade, so that records of one filter reuse its end factors.
     fn set_class(&mut self, class: Option<f64>) {
+        let declared = self.declared;
         let class = class.map(|c| {
             let c = c.clamp(CLASS_RANGE.0, CLASS_RANGE.1);
-            10f64.powf((c.log10() * 48.0).round() / 48.0)
+            if declared {
+                c
+            } else {
+                10f64.powf((c.log10() * 48.0).round() / 48.0)
+            }
         });
         if class != self.head_for {
             self.head = class.map_or_else(Vec::new, end_factors);
@@ -147,10 +152,10 @@ impl NoiseModel {
 
 /// Variances from squared second differences at lags 1, 2, 4, … of a series of `n` samples
 /// (each: median / (6 × median of χ²₁), at most [`NOISE_SAMPLES`] evenly spaced samples), as
-/// many lags as the series allows (`8 L < n`, at most [`LAGS`]).
-fn lag_profile(n: usize, x: impl Fn(usize) -> f64, d2: &mut Vec<f64>) -> Profile {
+/// many lags as the series allows (`8 L < n`, at most `lags` ≤ [`LAGS`]).
+fn lag_profile(n: usize, x: impl Fn(usize) -> f64, lags: usize, d2: &mut Vec<f64>) -> Profile {
     let mut p = Profile::default();
-    for i in 0..LAGS {
+    for i in 0..lags.min(LAGS) {
         let lag = 1usize << i;
         if n <= 8 * lag {
             break;
@@ -263,15 +268,19 @@ impl NoiseModel {
         let mut correlated = 0;
         for c in 0..k {
             let x = |s: usize| values[s * k + c];
-            let p = lag_profile(n, x, d2);
-            self.white.push(p.white().sqrt());
-            self.sigma.push(level(&p).0.sqrt());
+            self.white.push(lag_profile(n, x, 3, d2).white().sqrt());
             correlated += usize::from(quiet_ratio(n, x, d2) > CORRELATED);
         }
         let dt = dt.filter(|d| d.is_finite() && *d > 0.0);
-        self.correlated = declared.is_some() || 2 * correlated >= k.max(1);
         self.declared = declared.is_some();
-        if !self.correlated {
+        self.correlated = self.declared || 2 * correlated >= k.max(1);
+        if self.correlated {
+            // The longer lags only for correlated noise (a white record costs lags 1, 2, 4).
+            for c in 0..k {
+                let p = lag_profile(n, |s| values[s * k + c], LAGS, d2);
+                self.sigma.push(level(&p).0.sqrt());
+            }
+        } else {
             self.sigma.clone_from(&self.white);
         }
         self.set_class(declared.zip(dt).map(|(c, dt)| c * dt));

@@ -154,3 +154,67 @@ fn the_writer_names_the_files_the_guard_checks() {
     );
     assert_eq!(names.len(), 2 + OUTPUT_CHANNELS);
 }
+
+/// The accelerometer channels' `Channel frequency class` reaches the readings: one class for all
+/// is the record's filter (a number or the ISO/TS 13499 letter); channels that differ, or a class
+/// that is not J211's, draw a note naming the channels (the lowest class models them all).
+#[test]
+fn channel_frequency_classes_declare_the_filter() {
+    let fixtures = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/isomme");
+    let spec: gyrofree_array::ArraySpec = serde_json::from_str(
+        &std::fs::read_to_string(fixtures.join("dummy-head-array.json")).unwrap(),
+    )
+    .unwrap();
+    let geometry = ArrayGeometry::from_spec(&spec).unwrap();
+    let read_with = |class: &dyn Fn(usize) -> &'static str| {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path().join("dummy-head");
+        std::fs::create_dir_all(d.join("Channel")).unwrap();
+        std::fs::copy(fixtures.join("dummy-head/DUMMY.mme"), d.join("DUMMY.mme")).unwrap();
+        for entry in std::fs::read_dir(fixtures.join("dummy-head/Channel")).unwrap() {
+            let p = entry.unwrap().path();
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            let bytes = std::fs::read(&p).unwrap();
+            let number = name
+                .rsplit('.')
+                .next()
+                .and_then(|e| e.parse::<usize>().ok());
+            let out = match number {
+                Some(i) => {
+                    let text = String::from_utf8_lossy(&bytes).replace(
+                        "Channel frequency class     :NOVALUE",
+                        &format!("Channel frequency class     :{}", class(i)),
+                    );
+                    text.into_bytes()
+                }
+                None => bytes,
+            };
+            std::fs::write(d.join("Channel").join(&name), out).unwrap();
+        }
+        read_data(&d.join("DUMMY.mme"), &geometry).unwrap()
+    };
+    let plain = read_with(&|_| "NOVALUE");
+    assert!(plain.filters().is_empty() && plain.notes().is_empty());
+    let c180 = read_with(&|_| "180");
+    assert_eq!(c180.filters(), &[180.0]);
+    assert!(c180.notes().is_empty(), "{:?}", c180.notes());
+    let letters = read_with(&|_| "B");
+    assert_eq!(letters.filters(), &[600.0]);
+    let mixed = read_with(&|i| if i == 2 { "1000" } else { "C" });
+    assert_eq!(mixed.filters(), &[180.0]);
+    assert_eq!(mixed.notes().len(), 1, "{:?}", mixed.notes());
+    assert!(
+        mixed.notes()[0].contains("differ in channel frequency class")
+            && mixed.notes()[0].contains("1000"),
+        "{}",
+        mixed.notes()[0]
+    );
+    let odd = read_with(&|_| "X");
+    assert!(odd.filters().is_empty());
+    assert!(
+        odd.notes()
+            .iter()
+            .all(|n| n.contains("not an SAE J211 class"))
+    );
+    assert!(!odd.notes().is_empty());
+}

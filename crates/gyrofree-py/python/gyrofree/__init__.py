@@ -73,7 +73,8 @@ class Kinematics:
       the other methods), ``gravity_margin``, the rigid-consistency figures (``rigid``,
       ``figure``, ``figure_limit``, ``form_figure``, ``residual_figure``, ``worst_time``,
       ``worst_index``, ``worst_test``, ``channel_noise`` m/s², ``sym_noise`` 1/s²,
-      ``samples_examined``), the array's condition number and noise gains, and the warnings the
+      ``samples_examined``, ``input_filter``: the class in Hz of the low-pass filter the
+      channels' noise shows or ``input_cfc`` declares, None for white noise), the array's condition number and noise gains, and the warnings the
       command line would print.
     """
 
