@@ -163,4 +163,4 @@ pub(crate) fn filtered_model_correction(
 }
 
 /// Van Cittert steps that recover the unfiltered α for the filtered model.
-pub(crate) const UNFILTER_ITERATIONS: usize = 100;
+pub(crate) const UNFILTER_ITERATIONS: usize = 30;

@@ -172,13 +172,16 @@ fn lag_profile(n: usize, x: impl Fn(usize) -> f64, lags: usize, d2: &mut Vec<f64
     p
 }
 
-/// Lag 2 over lag 1 (squared second differences, medians) in the quietest of eight blocks of
-/// the series (the one with the smallest lag 2, at least 64 samples each): noise, not motion,
-/// decides whether the channel's noise is correlated wherever the record rests for a while.
-/// 1 when both vanish (exact data).
-fn quiet_ratio(n: usize, x: impl Fn(usize) -> f64, d2: &mut Vec<f64>) -> f64 {
+/// The quietest of eight blocks of the series (the one with the smallest lag-2 median, at least
+/// 64 samples each): noise, not motion, decides whether the channel's noise is correlated
+/// wherever the record rests for a while. Returns, for that block, whether lag 2 exceeds lag 1
+/// by [`CORRELATED`] and, if so, lag 1 over the block's plateau ([`level`]), from which the
+/// filter's class follows: a smooth motion over low noise keeps growing to its own, long time
+/// scale, a filter's noise settles within the filter's memory.
+fn quiet_block(n: usize, x: impl Fn(usize) -> f64, d2: &mut Vec<f64>) -> Option<f64> {
     let block = (n / 8).max(64);
-    let mut best = (f64::INFINITY, 1.0);
+    // (lag-2 median, start, end, lag 2 over lag 1) of the quietest block so far.
+    let mut best = (f64::INFINITY, 0, 0, 1.0);
     let mut start = 0;
     while start + 8 < n {
         let end = (start + block).min(n);
@@ -196,20 +199,23 @@ fn quiet_ratio(n: usize, x: impl Fn(usize) -> f64, d2: &mut Vec<f64>) -> f64 {
         };
         let (e1, e2) = (lagged(1, d2), lagged(2, d2));
         if e2 < best.0 {
-            best = (
-                e2,
-                if e1 > 0.0 {
-                    e2 / e1
-                } else if e2 > 0.0 {
-                    f64::INFINITY
-                } else {
-                    1.0
-                },
-            );
+            let ratio = if e1 > 0.0 {
+                e2 / e1
+            } else if e2 > 0.0 {
+                f64::INFINITY
+            } else {
+                1.0
+            };
+            best = (e2, start, end, ratio);
         }
         start = end;
     }
-    best.1
+    let (_, start, end, ratio) = best;
+    if ratio <= CORRELATED {
+        return None;
+    }
+    let p = lag_profile(end - start, |s| x(start + s), LAGS, d2);
+    Some(level(&p).1.unwrap_or(1.0))
 }
 
 /// A lag profile (no allocation: one per channel and record).
@@ -265,15 +271,25 @@ impl NoiseModel {
         let n = values.len() / k.max(1);
         self.sigma.clear();
         self.white.clear();
+        let mut ratios = [0.0; 64];
         let mut correlated = 0;
         for c in 0..k {
             let x = |s: usize| values[s * k + c];
             self.white.push(lag_profile(n, x, 3, d2).white().sqrt());
-            correlated += usize::from(quiet_ratio(n, x, d2) > CORRELATED);
+            if let Some(r) = quiet_block(n, x, d2) {
+                ratios[correlated % ratios.len()] = r;
+                correlated += 1;
+            }
         }
         let dt = dt.filter(|d| d.is_finite() && *d > 0.0);
         self.declared = declared.is_some();
-        self.correlated = self.declared || 2 * correlated >= k.max(1);
+        // Most channels correlated in their quiet blocks, by a filter at or above MIN_CLASS_HZ
+        // (their median lag-1 ratio): else the motion, not a filter, made lag 2 exceed lag 1.
+        let filtered = 2 * correlated >= k.max(1)
+            && dt.is_some_and(|dt| {
+                recognise(median(&mut ratios[..correlated.min(64)])) / dt >= MIN_CLASS_HZ
+            });
+        self.correlated = self.declared || filtered;
         if self.correlated {
             // The longer lags only for correlated noise (a white record costs lags 1, 2, 4).
             for c in 0..k {
@@ -321,25 +337,33 @@ fn lag1_ratio(ratio: f64) -> f64 {
     (6.0 * r0 - 8.0 * r(1) + 2.0 * r(2)) / (6.0 * r0)
 }
 
-/// The class (over the sampling rate) whose noise has lag-1 ratio `target`: bisection in
-/// log(ratio), the lag-1 ratio growing with the class.
+/// The class (over the sampling rate) whose noise has lag-1 ratio `target`, the ratio growing
+/// with the class: interpolated (in logarithms) in a table of [`lag1_ratio`] over
+/// [`CLASS_RANGE`] computed once per process (the bisection it replaces cost milliseconds per
+/// record), clamped to the range.
 fn recognise(target: f64) -> f64 {
-    let (mut lo, mut hi) = (CLASS_RANGE.0.ln(), CLASS_RANGE.1.ln());
-    if lag1_ratio(CLASS_RANGE.0) >= target {
+    const POINTS: usize = 161;
+    static TABLE: std::sync::OnceLock<Vec<(f64, f64)>> = std::sync::OnceLock::new();
+    let table = TABLE.get_or_init(|| {
+        let (lo, hi) = (CLASS_RANGE.0.ln(), CLASS_RANGE.1.ln());
+        (0..POINTS)
+            .map(|i| {
+                let c = (lo + (hi - lo) * i as f64 / (POINTS - 1) as f64).exp();
+                (c.ln(), lag1_ratio(c).max(f64::MIN_POSITIVE).ln())
+            })
+            .collect()
+    });
+    let y = target.max(f64::MIN_POSITIVE).ln();
+    let i = table.partition_point(|&(_, r)| r < y);
+    if i == 0 {
         return CLASS_RANGE.0;
     }
-    if lag1_ratio(CLASS_RANGE.1) <= target {
+    if i >= table.len() {
         return CLASS_RANGE.1;
     }
-    for _ in 0..30 {
-        let mid = 0.5 * (lo + hi);
-        if lag1_ratio(mid.exp()) < target {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    (0.5 * (lo + hi)).exp()
+    let ((c0, r0), (c1, r1)) = (table[i - 1], table[i]);
+    let f = if r1 > r0 { (y - r0) / (r1 - r0) } else { 0.0 };
+    (c0 + f * (c1 - c0)).exp()
 }
 
 /// The variance factor at samples 0, 1, … from an end of white noise filtered at `ratio` with
