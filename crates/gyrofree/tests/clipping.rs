@@ -2,18 +2,12 @@
 //! channels clip at ±50 g (range not declared in the array file), against the same records
 //! unclipped.
 
+mod common;
+use common::fixture;
+
 use gyrofree::array::ArrayGeometry;
 use gyrofree::{Options, Pipeline};
 use std::path::Path;
-
-fn fixture(p: &str) -> String {
-    std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../fixtures")
-            .join(p),
-    )
-    .unwrap()
-}
 
 fn array(p: &str) -> ArrayGeometry {
     gyrofree_io::array_from_str(&fixture(p), Path::new(p)).unwrap()

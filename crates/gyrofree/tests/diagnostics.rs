@@ -5,25 +5,15 @@
 //! The records come from the simulator, which shares no code with the diagnostics (they read
 //! only the pipeline's reconstruction), and from closed-form spins.
 
-use gyrofree::array::{ArrayGeometry, ArraySpec};
+mod common;
+use common::{fixture, rotation_about, spec};
+
+use gyrofree::array::ArrayGeometry;
 use gyrofree::record::Readings;
 use gyrofree::sim::{Scenario, SensorErrors};
 use gyrofree::so3::{Mat3, Vec3};
 use gyrofree::{FIGURE_LIMIT, Options, Pipeline, Reconstruction, SignEvidence, simulate_readings};
 use std::path::Path;
-
-fn fixture(path: &str) -> String {
-    std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../fixtures")
-            .join(path),
-    )
-    .unwrap()
-}
-
-fn spec(name: &str) -> ArraySpec {
-    serde_json::from_str(&fixture(&format!("arrays/{name}.json"))).unwrap()
-}
 
 fn scenario(name: &str) -> Scenario {
     gyrofree_io::scenario_from_str(
@@ -44,13 +34,6 @@ fn run(geo: &ArrayGeometry, readings: &Readings, quality: bool) -> Reconstructio
     .unwrap()
     .run(readings.clone())
     .unwrap()
-}
-
-fn rotation_about(axis: Vec3, deg: f64) -> Mat3 {
-    let a = axis.normalize() * deg.to_radians();
-    let (s, c) = (a.norm().sin(), a.norm().cos());
-    let k = gyrofree::so3::hat(&a.normalize());
-    Mat3::identity() + k * s + k * k * (1.0 - c)
 }
 
 #[test]

@@ -7,26 +7,16 @@
 //! estimator); the filter is the J211 one of `gyrofree filter`, which defines "filtered the same
 //! way" for the truth.
 
-use gyrofree::array::{ArrayGeometry, ArraySpec};
+mod common;
+use common::{fixture, rotation_about, spec};
+
+use gyrofree::array::ArrayGeometry;
 use gyrofree::metrics::filter::{Cfc, Padding, filter};
 use gyrofree::record::Readings;
 use gyrofree::sim::Scenario;
-use gyrofree::so3::{Mat3, Vec3};
+use gyrofree::so3::Vec3;
 use gyrofree::{Options, Pipeline, Reconstruction, filter_readings, simulate_readings};
 use std::path::Path;
-
-fn fixture(path: &str) -> String {
-    std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../fixtures")
-            .join(path),
-    )
-    .unwrap()
-}
-
-fn spec(name: &str) -> ArraySpec {
-    serde_json::from_str(&fixture(&format!("arrays/{name}.json"))).unwrap()
-}
 
 /// Three noisy impacts: the fixture's helmet impact with other torques, durations, noise levels
 /// and seeds.
@@ -76,13 +66,6 @@ fn rigid_warnings(rec: &Reconstruction) -> Vec<&String> {
         .iter()
         .filter(|w| w.contains("does not fit a rigid motion"))
         .collect()
-}
-
-fn rotation_about(axis: Vec3, deg: f64) -> Mat3 {
-    let a = axis.normalize() * deg.to_radians();
-    let (s, c) = (a.norm().sin(), a.norm().cos());
-    let k = gyrofree::so3::hat(&a.normalize());
-    Mat3::identity() + k * s + k * k * (1.0 - c)
 }
 
 /// The largest |ω − ω_truth| over the largest |ω_truth|.

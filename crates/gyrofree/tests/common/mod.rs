@@ -141,3 +141,26 @@ pub fn record_with_rates(
     let k = geo.rate_channels().len();
     (r.with_rates(rates, k).unwrap(), truth)
 }
+
+/// A fixture file of the workspace (`fixtures/PATH`) as text.
+pub fn fixture(path: &str) -> String {
+    std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../fixtures")
+            .join(path),
+    )
+    .unwrap()
+}
+
+/// The fixture array `fixtures/arrays/NAME.json`.
+pub fn spec(name: &str) -> gyrofree::array::ArraySpec {
+    serde_json::from_str(&fixture(&format!("arrays/{name}.json"))).unwrap()
+}
+
+/// The rotation by `deg` degrees about `axis` (Rodrigues).
+pub fn rotation_about(axis: Vec3, deg: f64) -> Mat3 {
+    let a = axis.normalize() * deg.to_radians();
+    let (s, c) = (a.norm().sin(), a.norm().cos());
+    let k = gyrofree::so3::hat(&a.normalize());
+    Mat3::identity() + k * s + k * k * (1.0 - c)
+}
