@@ -192,10 +192,10 @@ impl Pipeline {
         let fuses_rates = options.method == Method::Fused && rate_input.is_some();
         let dt = uniform_step(t);
         let declared = dt.filter(|_| !self.filters.is_empty());
-        // Channels filtered before us: the fused estimator is fed after the projection, with
-        // the samples the filter distorts made neutral (below).
-        let distorted = declared.is_some() && options.method == Method::Fused;
-        let mut estimator = if fix_clipped || distorted {
+        // Channels filtered before us (declared): the fused estimator is fed after the
+        // projection, on sym P corrected by the filtered model (below).
+        let filtered_model = declared.is_some() && options.method == Method::Fused;
+        let mut estimator = if fix_clipped || filtered_model {
             // Fed after the clipped samples are solved again (below).
             Estimator::Plain(&mut self.scratch)
         } else if plan.streaming {
@@ -258,7 +258,7 @@ impl Pipeline {
             estimator =
                 Estimator::Streaming(recorder(t, &fopts, &mut self.fused, rate_input, stored)?);
         }
-        if let (true, Some(dt)) = (distorted, declared) {
+        if let (true, Some(dt)) = (filtered_model, declared) {
             // Rounds of the fused estimate on sym P corrected by the filtered model of the
             // previous round's ω; the final run uses the last correction.
             let raw = self.sym_p.clone();
@@ -336,7 +336,7 @@ impl Pipeline {
         if let Some(dt) = declared {
             // The diagnostics allow for what the declared filter does to hat(ω)²: filtering is
             // linear on sym P but not on ω.
-            if !distorted {
+            if !filtered_model {
                 filtered_model_correction(
                     series.omega,
                     series.alpha,
