@@ -161,8 +161,9 @@ pub struct CalibrateArgs {
     #[arg(long, value_name = "CALIBRATED.json")]
     pub out: PathBuf,
     /// The channels were already filtered with this SAE J211 class before gyrofree read them
-    /// (60, 180, 600, 1000): their noise and the motion are modelled as filtered (over what an
-    /// ISO-MME test's `Channel frequency class` says).
+    /// (60, 180, 600, 1000): the filter is undone before the reconstruction and ω, α and the
+    /// specific force are filtered with it after (over what an ISO-MME test's `Channel
+    /// frequency class` says).
     #[arg(long, value_name = "CLASS", value_parser = parse_cfc, allow_hyphen_values = true)]
     pub input_cfc: Option<Cfc>,
     /// Print the result as one JSON object instead of a table.
@@ -188,8 +189,9 @@ pub struct BatchArgs {
     #[arg(long, value_parser = choice::<Method>(), default_value = "fused")]
     pub method: Method,
     /// The channels were already filtered with this SAE J211 class before gyrofree read them
-    /// (60, 180, 600, 1000): their noise and the motion are modelled as filtered (over what an
-    /// ISO-MME test's `Channel frequency class` says).
+    /// (60, 180, 600, 1000): the filter is undone before the reconstruction and ω, α and the
+    /// specific force are filtered with it after (over what an ISO-MME test's `Channel
+    /// frequency class` says).
     #[arg(long, value_name = "CLASS", value_parser = parse_cfc, allow_hyphen_values = true)]
     pub input_cfc: Option<Cfc>,
     /// Filter the raw channels with this SAE J211 class before reconstruction.
@@ -293,8 +295,9 @@ pub struct ReconstructArgs {
     #[arg(long, value_name = "WX,WY,WZ", value_parser = parse_vec3, allow_hyphen_values = true)]
     pub omega0: Option<Vec3>,
     /// The channels were already filtered with this SAE J211 class before gyrofree read them
-    /// (60, 180, 600, 1000): their noise and the motion are modelled as filtered (over what an
-    /// ISO-MME test's `Channel frequency class` says).
+    /// (60, 180, 600, 1000): the filter is undone before the reconstruction and ω, α and the
+    /// specific force are filtered with it after (over what an ISO-MME test's `Channel
+    /// frequency class` says).
     #[arg(long, value_name = "CLASS", value_parser = parse_cfc, allow_hyphen_values = true)]
     pub input_cfc: Option<Cfc>,
     /// Filter the raw channels with this SAE J211 channel frequency class (60, 180, 600, 1000)

@@ -6,7 +6,7 @@ use gyrofree_metrics::filter::{Cfc, LowRateWarning, Padding, filter};
 use gyrofree_record::Kinematics;
 use gyrofree_record::Readings;
 use gyrofree_record::SampleTimes;
-use gyrofree_so3::{Sym3, Vec3};
+use gyrofree_so3::Vec3;
 use std::path::Path;
 
 pub(crate) fn step(t: &[f64]) -> Result<f64, Error> {
@@ -96,24 +96,17 @@ pub fn filter_kinematics(
     Ok(w1.or(w2).or(w3))
 }
 
-/// The filtered model of sym P for channels filtered with the J211 classes `classes` (Hz, in
-/// order) at sampling interval `dt` (THEORY §8d). Filtering is linear on P but `hat(ω)²` is not:
-/// a filtered record's sym P is `F[hat(ω_u)²] + S₀`, ω_u the unfiltered motion, while its α
-/// integrates to the filtered ω. Given `omega`, an estimate of the filtered ω, and the
-/// record's (filtered) `alpha`, the unfiltered ω is estimated as `ω + ∫(α_u − α)`, α_u
-/// recovered from α by [`UNFILTER_ITERATIONS`] Van Cittert steps `α_u ← α_u + (α − F α_u)`
-/// (what the filter left above the noise comes back; what it removed does not), and
-/// `out[k] = hat(ω_k)² − F[hat(ω_u)²]_k` (ends padded as [`Padding::default`]): adding it to
-/// sym P gives what a rigid motion with the filtered ω predicts. `column` is scratch.
-pub(crate) fn filtered_model_correction(
-    omega: &[Vec3],
-    alpha: &[Vec3],
-    dt: f64,
-    classes: &[f64],
-    out: &mut Vec<Sym3>,
-    column: &mut Vec<f64>,
-) {
-    let n = omega.len();
+/// Van Cittert steps that undo a declared filter (THEORY §8d).
+pub(crate) const UNFILTER_ITERATIONS: usize = 30;
+
+/// The record's channels (sample-major, `k` per sample, interval `dt`) with the J211 filters
+/// `classes` (Hz, in order, ends padded as [`Padding::default`]) undone where they left the
+/// signal above the noise: [`UNFILTER_ITERATIONS`] Van Cittert steps `x ← x + (y − F x)` per
+/// channel, F the filters in turn. A filter passes the noise the sensors added before it and the
+/// signal alike, so what it attenuated comes back with its own noise and no more; what it
+/// attenuated below `1/UNFILTER_ITERATIONS` stays filtered.
+pub(crate) fn unfilter(values: &mut [f64], k: usize, dt: f64, classes: &[f64]) {
+    let n = values.len() / k.max(1);
     let apply = |x: &[f64]| -> Vec<f64> {
         let mut y = x.to_vec();
         for &class in classes {
@@ -121,46 +114,33 @@ pub(crate) fn filtered_model_correction(
         }
         y
     };
-    // The unfiltered ω: ω + ∫(α_u − α), trapezoids.
-    let mut unfiltered: Vec<Vec3> = omega.to_vec();
-    for axis in 0..3 {
-        let a: Vec<f64> = alpha.iter().map(|v| v[axis]).collect();
-        let mut u = a.clone();
+    for ch in 0..k {
+        let y: Vec<f64> = (0..n).map(|s| values[s * k + ch]).collect();
+        let mut x = y.clone();
         for _ in 0..UNFILTER_ITERATIONS {
-            let fu = apply(&u);
-            for ((u, fu), a) in u.iter_mut().zip(&fu).zip(&a) {
-                *u += a - fu;
+            let fx = apply(&x);
+            for ((x, f), y) in x.iter_mut().zip(&fx).zip(&y) {
+                *x += y - f;
             }
         }
-        let mut acc = 0.0;
-        for k in 1..n {
-            acc += 0.5 * ((u[k] - a[k]) + (u[k - 1] - a[k - 1])) * dt;
-            unfiltered[k][axis] += acc;
+        for (s, v) in x.into_iter().enumerate() {
+            values[s * k + ch] = v;
         }
-    }
-    out.clear();
-    out.extend(unfiltered.iter().map(Sym3::hat_squared));
-    let mut filtered = vec![[0.0; 6]; n];
-    for c in 0..6 {
-        column.clear();
-        column.extend(out.iter().map(|s| s.components()[c]));
-        let y = apply(column);
-        for (f, v) in filtered.iter_mut().zip(&y) {
-            f[c] = *v;
-        }
-    }
-    for ((s, f), w) in out.iter_mut().zip(&filtered).zip(omega) {
-        *s = Sym3::hat_squared(w)
-            - Sym3 {
-                xx: f[0],
-                yy: f[1],
-                zz: f[2],
-                xy: f[3],
-                xz: f[4],
-                yz: f[5],
-            };
     }
 }
 
-/// Van Cittert steps that recover the unfiltered α for the filtered model.
-pub(crate) const UNFILTER_ITERATIONS: usize = 30;
+/// ω, α and the specific force of `k` filtered with the J211 classes `classes` (Hz, in order,
+/// [`Padding::default`]): the motion as the declared filter would show it.
+pub(crate) fn refilter(k: &mut Kinematics, dt: f64, classes: &[f64]) {
+    for series in [&mut k.omega, &mut k.alpha, &mut k.acc] {
+        for axis in 0..3 {
+            let mut x: Vec<f64> = series.iter().map(|v| v[axis]).collect();
+            for &class in classes {
+                x = gyrofree_metrics::filter::filter_class(&x, dt, class, Padding::default());
+            }
+            for (v, y) in series.iter_mut().zip(x) {
+                v[axis] = y;
+            }
+        }
+    }
+}

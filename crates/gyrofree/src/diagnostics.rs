@@ -36,11 +36,6 @@ pub const FIGURE_LIMIT: f64 = 5.0;
 /// round-off, 10⁻⁹ of the readings, is allowed there.)
 pub const MODEL_TOLERANCE: f64 = 5e-4;
 
-/// Part of the filtered model's correction of sym P (a record filtered before us, THEORY §8d)
-/// taken as its own uncertainty: the unfiltered motion it rests on is recovered only where the
-/// filter left it above the noise.
-pub const FILTER_MODEL_TOLERANCE: f64 = 0.1;
-
 /// At most this many evenly spaced samples are examined when the quality column is not asked
 /// for.
 pub const DIAGNOSTIC_SAMPLES: usize = 20_000;
@@ -65,8 +60,8 @@ pub struct Diagnostics {
     /// Channel noise std estimated from the record's high-frequency content, root mean square
     /// over the channels (m/s²).
     pub channel_noise: f64,
-    /// The class number (Hz) of the low-pass filter the channels' noise shows or the record
-    /// declares (the noise model's; `None`: white noise).
+    /// The class number (Hz) of the low-pass filter the record declares, else the one its
+    /// channels' noise shows (`None`: white noise).
     pub input_filter: Option<f64>,
     /// The noise level the form figure is measured against: the expected Frobenius norm of the
     /// sym-P noise over the observed components (1/s²).
@@ -125,10 +120,6 @@ pub(crate) struct Inputs<'a> {
     pub(crate) integrate: bool,
     /// The uniform sampling interval, s (`None`: not uniform).
     pub(crate) dt: Option<f64>,
-    /// For a record filtered before us, per sample the filtered model's correction of sym P
-    /// (already applied to `sym`), [`FILTER_MODEL_TOLERANCE`] of it allowed for (empty
-    /// otherwise).
-    pub(crate) filtering: &'a [Sym3],
 }
 
 /// The figures, the warnings and, when `quality` is given (every sample examined), the
@@ -198,13 +189,7 @@ pub(crate) fn diagnose(
         let r2 = (inp.sym[j] - inp.s0 - Sym3::hat_squared(&w)).masked_norm_squared(&inp.observed);
         let w2 = w.norm_squared();
         let f = model.factor(j * inp.stride, n);
-        let filtered = inp
-            .filtering
-            .get(j * inp.stride)
-            .map_or(0.0, |c| c.masked_norm_squared(&inp.observed))
-            * FILTER_MODEL_TOLERANCE
-            * FILTER_MODEL_TOLERANCE;
-        (r2 / (sym_var * f + eps2 * 2.0 * w2 * w2 + filtered + floor2)).sqrt()
+        (r2 / (sym_var * f + eps2 * 2.0 * w2 * w2 + floor2)).sqrt()
     };
     let ls = |j: usize| {
         let f = model.factor(j * inp.stride, n);

@@ -1,5 +1,5 @@
 //! Channel noise that need not be white (THEORY §8d): its level per channel, the low-pass filter
-//! that correlated it (declared, or recognised from the record), and how that filter's end
+//! that correlated it (recognised from the record), and how that filter's end
 //! padding raises it near the record's ends.
 //!
 //! The level comes from squared second differences `x[s+L] − 2x[s] + x[s−L]` at lags
@@ -11,8 +11,8 @@
 //! lags are followed upwards while they still grow: the plateau is the noise's own variance,
 //! whatever the filter.
 //!
-//! The filter is then the J211 design whose noise gives the same ratio of lag 1 to the plateau
-//! (a declared class is taken as it is). Near the ends a filter padded by odd extension (the
+//! The filter is then the J211 design whose noise gives the same ratio of lag 1 to the plateau.
+//! (A filter the record declares is undone before the chain: `Pipeline::run`.) Near the ends a filter padded by odd extension (the
 //! usual choice: `gyrofree filter`, most DAQ software) leaves the raw, unfiltered noise at the
 //! first and last samples, decaying over the filter's length; the variance there is computed
 //! from the filter's impulse response, as a factor over the interior's ([`NoiseModel::factor`]).
@@ -65,8 +65,6 @@ pub(crate) struct NoiseModel {
     white: Vec<f64>,
     /// The class `head` was computed for.
     head_for: Option<f64>,
-    /// The filter was declared (not recognised).
-    declared: bool,
 }
 
 impl NoiseModel {
@@ -84,8 +82,8 @@ impl NoiseModel {
 
     /// For correlated noise: the variance (summed over its `d` components) of a series that no
     /// rigid motion explains (the form residual at every `stride`-th sample, `x(j, c)`), from
-    /// its own lags, with the filter recognised from it when none was declared, and its end
-    /// factors. `None` (and the model white again) when no filter was declared and the series
+    /// its own lags, with the filter recognised from it, and its end factors. `None` (and the
+    /// model white again) when the series
     /// does not show one at or above [`MIN_CLASS_HZ`]: then what the channels showed was the
     /// motion (smooth, low noise), and what the residual holds is a misfit, not noise. `dt` is
     /// the sampling interval (s), `d2` scratch.
@@ -109,9 +107,6 @@ impl NoiseModel {
                 found += 1;
             }
         }
-        if self.declared {
-            return Some(total);
-        }
         let shown = (2 * found >= d.max(1))
             .then(|| recognise(median(&mut ratios[..found])) / stride.max(1) as f64)
             .zip(dt)
@@ -130,17 +125,12 @@ impl NoiseModel {
         }
     }
 
-    /// Uses the filter at `class` (over the sampling rate); a recognised one rounded to 1/48 of
-    /// a decade, so that records of one filter reuse its end factors.
+    /// Uses the filter at `class` (over the sampling rate), rounded to 1/48 of a decade so that
+    /// records of one filter reuse its end factors.
     fn set_class(&mut self, class: Option<f64>) {
-        let declared = self.declared;
         let class = class.map(|c| {
             let c = c.clamp(CLASS_RANGE.0, CLASS_RANGE.1);
-            if declared {
-                c
-            } else {
-                10f64.powf((c.log10() * 48.0).round() / 48.0)
-            }
+            10f64.powf((c.log10() * 48.0).round() / 48.0)
         });
         if class != self.head_for {
             self.head = class.map_or_else(Vec::new, end_factors);
@@ -258,14 +248,13 @@ fn level(p: &Profile) -> (f64, Option<f64>) {
 impl NoiseModel {
     /// The noise model of readings `values` (sample-major, `k` channels) sampled every `dt`
     /// seconds (`None`: not uniformly, no filter is modelled), filtered before us with J211
-    /// class `declared` (Hz) when the record says so, into `self` (its memory reused). `d2` is
+    /// into `self` (its memory reused). `d2` is
     /// scratch.
     pub(crate) fn estimate(
         &mut self,
         values: &[f64],
         k: usize,
         dt: Option<f64>,
-        declared: Option<f64>,
         d2: &mut Vec<f64>,
     ) {
         let n = values.len() / k.max(1);
@@ -282,14 +271,13 @@ impl NoiseModel {
             }
         }
         let dt = dt.filter(|d| d.is_finite() && *d > 0.0);
-        self.declared = declared.is_some();
         // Most channels correlated in their quiet blocks, by a filter at or above MIN_CLASS_HZ
         // (their median lag-1 ratio): else the motion, not a filter, made lag 2 exceed lag 1.
         let filtered = 2 * correlated >= k.max(1)
             && dt.is_some_and(|dt| {
                 recognise(median(&mut ratios[..correlated.min(64)])) / dt >= MIN_CLASS_HZ
             });
-        self.correlated = self.declared || filtered;
+        self.correlated = filtered;
         if self.correlated {
             // The longer lags only for correlated noise (a white record costs lags 1, 2, 4).
             for c in 0..k {
@@ -299,7 +287,7 @@ impl NoiseModel {
         } else {
             self.sigma.clone_from(&self.white);
         }
-        self.set_class(declared.zip(dt).map(|(c, dt)| c * dt));
+        self.set_class(None);
     }
 }
 
@@ -424,7 +412,7 @@ mod tests {
         let x = gaussian(n, 3);
         let mut d2 = Vec::new();
         let mut m = NoiseModel::default();
-        m.estimate(&x, 1, Some(5e-5), None, &mut d2);
+        m.estimate(&x, 1, Some(5e-5), &mut d2);
         assert!((m.sigma[0] - 1.0).abs() < 0.06, "{m:?}");
         assert!(m.class_ratio.is_none() && m.head.is_empty() && !m.correlated);
         for class in [1000.0, 600.0, 180.0, 60.0] {
@@ -432,7 +420,7 @@ mod tests {
             // The true interior std of the filtered sequence.
             let inner = &y[2000..n - 2000];
             let sd = (inner.iter().map(|v| v * v).sum::<f64>() / inner.len() as f64).sqrt();
-            m.estimate(&y, 1, Some(5e-5), None, &mut d2);
+            m.estimate(&y, 1, Some(5e-5), &mut d2);
             assert!(m.correlated && m.class_ratio.is_none());
             // The series is noise alone: its own lags give the level and the filter.
             let var = m.refine(n, 1, 1, |j, _| y[j], Some(5e-5), &mut d2).unwrap();

@@ -115,7 +115,11 @@ fn prefiltered_records_of_correct_arrays_do_not_warn() {
 
 #[test]
 fn a_declared_cfc_60_costs_at_most_twice_the_unfiltered_error() {
-    for aname in ["mouthguard-tetra", "helmet-six-triad"] {
+    for aname in [
+        "mouthguard-tetra",
+        "helmet-six-triad",
+        "nine-accelerometer-3222",
+    ] {
         let geo = ArrayGeometry::from_spec(&spec(aname)).unwrap();
         for (i, sc) in impacts().iter().enumerate() {
             let (trajectory, readings) = simulate_readings(sc, &geo).unwrap();

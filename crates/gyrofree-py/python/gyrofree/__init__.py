@@ -157,8 +157,8 @@ def reconstruct(
       ``"none"``);
     - ``quality``: compute the per-sample quality column;
     - ``input_cfc``: SAE J211 class the readings were already filtered with before they reached
-      gyrofree: their noise and the motion are then modelled as filtered (no false "not a rigid
-      motion" warnings, little accuracy lost).
+      gyrofree: it is undone before the reconstruction and ω, α and the specific force are
+      filtered with it after (no false "not a rigid motion" warnings, little accuracy lost).
 
     Any array layout numpy can give is accepted (C or Fortran order, float32 or float64,
     non-contiguous); a copy is made only when needed. The GIL is released while the record is

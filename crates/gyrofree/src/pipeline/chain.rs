@@ -17,7 +17,6 @@ use super::{
     ArrayParts, Method, Options, Pipeline, Reconstruction, check_finite, overflows, overflows3,
 };
 use crate::Error;
-use crate::conditioning::filtered_model_correction;
 use crate::diagnostics::{self, DIAGNOSTIC_SAMPLES, diagnose};
 use gyrofree_array::SampleProjector;
 use gyrofree_omega::fused::{
@@ -30,9 +29,6 @@ use gyrofree_omega::sqrt::sqrt_record_into;
 use gyrofree_record::{Kinematics, LineMap};
 use gyrofree_so3::{Sym3, Vec3};
 use std::borrow::Cow;
-
-/// Rounds of the fused estimate on sym P corrected by the filtered model.
-const FILTERED_ROUNDS: usize = 2;
 
 /// What one record's run keeps, decided from the method and the array before any pass.
 #[derive(Debug, Clone, Copy)]
@@ -129,7 +125,6 @@ impl Pipeline {
             &values,
             parts.reconstructor.channels(),
             uniform_step(&out.kinematics.t),
-            declared_class(&self.filters),
             &mut self.scratch,
         );
         let mut plan = self.plan(parts, n)?;
@@ -190,12 +185,7 @@ impl Pipeline {
         });
         // The fused method uses the rate rows on every array it runs on.
         let fuses_rates = options.method == Method::Fused && rate_input.is_some();
-        let dt = uniform_step(t);
-        let declared = dt.filter(|_| !self.filters.is_empty());
-        // Channels filtered before us (declared): the fused estimator is fed after the
-        // projection, on sym P corrected by the filtered model (below).
-        let filtered_model = declared.is_some() && options.method == Method::Fused;
-        let mut estimator = if fix_clipped || filtered_model {
+        let mut estimator = if fix_clipped {
             // Fed after the clipped samples are solved again (below).
             Estimator::Plain(&mut self.scratch)
         } else if plan.streaming {
@@ -258,49 +248,6 @@ impl Pipeline {
             estimator =
                 Estimator::Streaming(recorder(t, &fopts, &mut self.fused, rate_input, stored)?);
         }
-        if let (true, Some(dt)) = (filtered_model, declared) {
-            // Rounds of the fused estimate on sym P corrected by the filtered model of the
-            // previous round's ω; the final run uses the last correction.
-            let raw = self.sym_p.clone();
-            let (mut w1, mut q1) = (Vec::new(), Vec::new());
-            for _ in 0..FILTERED_ROUNDS {
-                let mut a1 = series.alpha.clone();
-                let acc_ro: &[Vec3] = series.acc;
-                if plan.partial {
-                    let series1 = FusedSeries {
-                        t,
-                        sym_p: &self.sym_p,
-                        alpha: &mut a1,
-                        omega: &mut w1,
-                        quality: &mut q1,
-                        specific_force: Some(acc_ro),
-                    };
-                    let (ws, obs) = (&mut self.fused, plan.observed);
-                    fused_partial_with_rates(series1, obs, &fopts, ws, rate_input, |_, _, _| {})?;
-                } else {
-                    let stored = Some((self.sym_p.as_slice(), series.alpha.as_slice()));
-                    let rec = recorder(t, &fopts, &mut self.fused, rate_input, stored)?;
-                    rec.solve(&mut a1, &mut w1, None, &mut q1, Some(acc_ro), |_, _, _| {})?;
-                }
-                filtered_model_correction(
-                    &w1,
-                    &a1,
-                    dt,
-                    &self.filters,
-                    &mut self.sym_corr,
-                    &mut self.scratch,
-                );
-                for ((s, c), r) in self.sym_p.iter_mut().zip(&self.sym_corr).zip(&raw) {
-                    *s = *r + *c;
-                }
-            }
-            estimator = if plan.partial {
-                Estimator::Partial(&mut self.fused)
-            } else {
-                let stored = Some((self.sym_p.as_slice(), series.alpha.as_slice()));
-                Estimator::Streaming(recorder(t, &fopts, &mut self.fused, rate_input, stored)?)
-            };
-        }
         let mut integ = OrientationIntegrator::new(options.order);
         let (fitted, checked_in_pass) = estimate(
             estimator,
@@ -333,25 +280,6 @@ impl Pipeline {
         if plan.partial {
             complete(&parts.projector, &mut series);
         }
-        if let Some(dt) = declared {
-            // The diagnostics allow for what the declared filter does to hat(ω)²: filtering is
-            // linear on sym P but not on ω.
-            if !filtered_model {
-                filtered_model_correction(
-                    series.omega,
-                    series.alpha,
-                    dt,
-                    &self.filters,
-                    &mut self.sym_corr,
-                    &mut self.scratch,
-                );
-                for (s, c) in self.sym_p.iter_mut().zip(&self.sym_corr) {
-                    *s += *c;
-                }
-            }
-        } else {
-            self.sym_corr.clear();
-        }
         let s0 = fitted
             .as_ref()
             .map_or(Sym3::default(), |f| Sym3::from_mat(&f.sym_offset));
@@ -373,8 +301,7 @@ impl Pipeline {
                 projector: &parts.projector,
                 fit: fitted.as_ref(),
                 integrate: options.method == Method::Integrate,
-                dt,
-                filtering: &self.sym_corr,
+                dt: uniform_step(t),
             },
             &mut self.noise,
             &mut self.scratch,
@@ -434,8 +361,7 @@ impl Pipeline {
             });
         }
         let streaming = method == Method::Fused && !partial;
-        // Noise a filter correlated (declared or not): the diagnostics measure it on the
-        // residual at every sample.
+        // Noise a filter correlated: the diagnostics measure it on the residual at every sample.
         let keep_sym = !self.options.skip_quality || !streaming || self.noise.correlated;
         let stride = if keep_sym {
             1
@@ -679,9 +605,4 @@ pub(super) fn uniform_step(t: &[f64]) -> Option<f64> {
         && t.windows(2)
             .all(|w| ((w[1] - w[0]) - dt).abs() <= 0.01 * dt))
     .then_some(dt)
-}
-
-/// The strongest of the declared filters (the lowest class), which shapes the noise.
-pub(super) fn declared_class(filters: &[f64]) -> Option<f64> {
-    filters.iter().copied().reduce(f64::min)
 }

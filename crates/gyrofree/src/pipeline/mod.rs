@@ -5,7 +5,7 @@ mod clipping;
 mod rates;
 
 use crate::Error;
-use crate::conditioning::{filter_kinematics, filter_readings};
+use crate::conditioning::{self, filter_kinematics, filter_readings};
 use crate::diagnostics::Diagnostics;
 use gyrofree_array::{ArrayGeometry, Reconstructor, SampleProjector};
 use gyrofree_metrics::choice::UnknownChoice;
@@ -178,10 +178,6 @@ pub struct Pipeline {
     sym_p: Vec<Sym3>,
     fused: FusedWorkspace,
     scratch: Vec<f64>,
-    /// The J211 classes the record's accelerometer channels were filtered with (one run's).
-    filters: Vec<f64>,
-    /// Per sample, `hat(ω)² − F[hat(ω)²]` for a record filtered before us (one run's).
-    sym_corr: Vec<Sym3>,
     /// The channels' noise, sym P and the redundant-channel residual at the examined samples.
     noise: crate::noise::NoiseModel,
     diag_sym: Vec<Sym3>,
@@ -250,8 +246,6 @@ impl Pipeline {
             sym_p: Vec::new(),
             fused: FusedWorkspace::default(),
             scratch: Vec::new(),
-            filters: Vec::new(),
-            sym_corr: Vec::new(),
             noise: crate::noise::NoiseModel::default(),
             diag_sym: Vec::new(),
             diag_residual: Vec::new(),
@@ -300,11 +294,13 @@ impl Pipeline {
         self.check(&readings)
             .map_err(|e| e.in_file(readings.source()))?;
         let mut readings = readings;
-        self.filters.clear();
-        self.filters.extend_from_slice(readings.filters());
+        let declared = declared_filters(&readings);
         let notes = readings.notes().to_vec();
         let rates = readings.take_rates();
-        let (t, values, source, lines) = readings.into_parts();
+        let (t, mut values, source, lines) = readings.into_parts();
+        if let Some((dt, classes)) = &declared {
+            conditioning::unfilter(&mut values, self.accel_channels, *dt, classes);
+        }
         let mut out = Reconstruction {
             kinematics: Kinematics {
                 t,
@@ -316,6 +312,7 @@ impl Pipeline {
         };
         self.chain(Cow::Owned(values), &rates, &mut out)
             .map_err(|e| at_line(e, &out.kinematics).in_file(out.kinematics.source.as_deref()))?;
+        refilter(&mut out, declared.as_ref());
         out.diagnostics.warnings.extend(notes);
         Ok(out)
     }
@@ -356,10 +353,18 @@ impl Pipeline {
             (slot, r) => *slot = r.map(Path::to_path_buf),
         }
         k.lines.clone_from(readings.lines());
-        self.filters.clear();
-        self.filters.extend_from_slice(readings.filters());
-        self.chain(Cow::Borrowed(readings.values()), readings.rates(), out)
+        let declared = declared_filters(readings);
+        let values = match &declared {
+            Some((dt, classes)) => {
+                let mut v = readings.values().to_vec();
+                conditioning::unfilter(&mut v, self.accel_channels, *dt, classes);
+                Cow::Owned(v)
+            }
+            None => Cow::Borrowed(readings.values()),
+        };
+        self.chain(values, readings.rates(), out)
             .map_err(|e| at_line(e, &out.kinematics).in_file(source))?;
+        refilter(out, declared.as_ref());
         out.diagnostics
             .warnings
             .extend(readings.notes().iter().cloned());
@@ -381,7 +386,6 @@ impl Pipeline {
     ) -> Result<Reconstruction, Error> {
         self.check_layout(self.accel_channels, t.len(), values.len())?;
         self.check_rates(self.rate_channels(), t.len(), rates.len())?;
-        self.filters.clear();
         let mut out = Reconstruction {
             kinematics: Kinematics {
                 t: t.to_vec(),
@@ -453,6 +457,24 @@ impl Pipeline {
             });
         }
         Ok(())
+    }
+}
+
+/// The uniform sampling interval and the classes of the J211 filters `readings` declare
+/// (`None`: none declared, or the times are not uniform).
+fn declared_filters(readings: &Readings) -> Option<(f64, Vec<f64>)> {
+    if readings.filters().is_empty() {
+        return None;
+    }
+    chain::uniform_step(readings.t()).map(|dt| (dt, readings.filters().to_vec()))
+}
+
+/// A record whose declared filters were undone before the chain (THEORY §8d): ω, α and the
+/// specific force filtered the same way again, the declared class reported.
+fn refilter(out: &mut Reconstruction, declared: Option<&(f64, Vec<f64>)>) {
+    if let Some((dt, classes)) = declared {
+        conditioning::refilter(&mut out.kinematics, *dt, classes);
+        out.diagnostics.input_filter = classes.iter().copied().reduce(f64::min);
     }
 }
 

@@ -370,7 +370,6 @@ impl super::Pipeline {
             values,
             self.accel_channels,
             super::chain::uniform_step(&k.t),
-            super::chain::declared_class(&self.filters),
             &mut self.scratch,
         );
         let mut warnings = saturation_warnings(setup, &self.rate_clipping, &k.t, &k.lines, false);
