@@ -195,3 +195,32 @@ fn a_sensor_turned_by_three_degrees_is_caught_on_a_cfc_180_record() {
         }
     }
 }
+
+/// A declared filter on times that are not uniform cannot be undone: reconstructed as it is, with
+/// a warning saying so (never a panic, never NaN).
+#[test]
+fn a_declared_filter_on_uneven_times_is_reported_not_undone() {
+    let geo = ArrayGeometry::from_spec(&spec("mouthguard-tetra")).unwrap();
+    let (_, readings) = simulate_readings(&impacts()[0], &geo).unwrap();
+    let mut t = readings.t().to_vec();
+    for (i, x) in t.iter_mut().enumerate() {
+        *x += if i % 2 == 1 { 1e-6 } else { 0.0 };
+    }
+    let mut uneven = Readings::new(t, readings.values().to_vec(), readings.channels()).unwrap();
+    uneven.set_filters(vec![180.0]);
+    let rec = run(&geo, &uneven);
+    assert!(
+        rec.diagnostics
+            .warnings
+            .iter()
+            .any(|w| w.contains("not uniform") && w.contains("not undone")),
+        "{:?}",
+        rec.diagnostics.warnings
+    );
+    assert!(
+        rec.kinematics
+            .omega
+            .iter()
+            .all(|w| w.iter().all(|x| x.is_finite()))
+    );
+}

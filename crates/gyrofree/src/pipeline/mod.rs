@@ -295,6 +295,7 @@ impl Pipeline {
             .map_err(|e| e.in_file(readings.source()))?;
         let mut readings = readings;
         let declared = declared_filters(&readings);
+        let filters = readings.filters().to_vec();
         let notes = readings.notes().to_vec();
         let rates = readings.take_rates();
         let (t, mut values, source, lines) = readings.into_parts();
@@ -312,7 +313,7 @@ impl Pipeline {
         };
         self.chain(Cow::Owned(values), &rates, &mut out)
             .map_err(|e| at_line(e, &out.kinematics).in_file(out.kinematics.source.as_deref()))?;
-        refilter(&mut out, declared.as_ref());
+        refilter(&mut out, declared.as_ref(), &filters);
         out.diagnostics.warnings.extend(notes);
         Ok(out)
     }
@@ -364,7 +365,7 @@ impl Pipeline {
         };
         self.chain(values, readings.rates(), out)
             .map_err(|e| at_line(e, &out.kinematics).in_file(source))?;
-        refilter(out, declared.as_ref());
+        refilter(out, declared.as_ref(), readings.filters());
         out.diagnostics
             .warnings
             .extend(readings.notes().iter().cloned());
@@ -471,10 +472,20 @@ fn declared_filters(readings: &Readings) -> Option<(f64, Vec<f64>)> {
 
 /// A record whose declared filters were undone before the chain (THEORY §8d): ω, α and the
 /// specific force filtered the same way again, the declared class reported.
-fn refilter(out: &mut Reconstruction, declared: Option<&(f64, Vec<f64>)>) {
+/// Declared filters on times that are not uniform cannot be undone: the warning says so.
+fn refilter(out: &mut Reconstruction, declared: Option<&(f64, Vec<f64>)>, filters: &[f64]) {
     if let Some((dt, classes)) = declared {
         conditioning::refilter(&mut out.kinematics, *dt, classes);
         out.diagnostics.input_filter = classes.iter().copied().reduce(f64::min);
+    } else if !filters.is_empty() {
+        out.diagnostics.warnings.push(format!(
+            "the channels are declared filtered (CFC {}) but the times are not uniform: the filter is not undone, and the record is reconstructed as it is",
+            filters
+                .iter()
+                .map(|c| c.to_string())
+                .collect::<Vec<_>>()
+                .join(", then ")
+        ));
     }
 }
 
