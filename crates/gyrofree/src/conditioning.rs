@@ -107,18 +107,11 @@ pub(crate) const UNFILTER_ITERATIONS: usize = 30;
 /// attenuated below `1/UNFILTER_ITERATIONS` stays filtered.
 pub(crate) fn unfilter(values: &mut [f64], k: usize, dt: f64, classes: &[f64]) {
     let n = values.len() / k.max(1);
-    let apply = |x: &[f64]| -> Vec<f64> {
-        let mut y = x.to_vec();
-        for &class in classes {
-            y = gyrofree_metrics::filter::filter_class(&y, dt, class, Padding::default());
-        }
-        y
-    };
     for ch in 0..k {
         let y: Vec<f64> = (0..n).map(|s| values[s * k + ch]).collect();
         let mut x = y.clone();
         for _ in 0..UNFILTER_ITERATIONS {
-            let fx = apply(&x);
+            let fx = filter_in_turn(x.clone(), dt, classes);
             for ((x, f), y) in x.iter_mut().zip(&fx).zip(&y) {
                 *x += y - f;
             }
@@ -134,13 +127,19 @@ pub(crate) fn unfilter(values: &mut [f64], k: usize, dt: f64, classes: &[f64]) {
 pub(crate) fn refilter(k: &mut Kinematics, dt: f64, classes: &[f64]) {
     for series in [&mut k.omega, &mut k.alpha, &mut k.acc] {
         for axis in 0..3 {
-            let mut x: Vec<f64> = series.iter().map(|v| v[axis]).collect();
-            for &class in classes {
-                x = gyrofree_metrics::filter::filter_class(&x, dt, class, Padding::default());
-            }
+            let x = filter_in_turn(series.iter().map(|v| v[axis]).collect(), dt, classes);
             for (v, y) in series.iter_mut().zip(x) {
                 v[axis] = y;
             }
         }
     }
+}
+
+/// `x` filtered with the J211 classes `classes` (Hz) in turn, ends padded as
+/// [`Padding::default`].
+fn filter_in_turn(mut x: Vec<f64>, dt: f64, classes: &[f64]) -> Vec<f64> {
+    for &class in classes {
+        x = gyrofree_metrics::filter::filter_class(&x, dt, class, Padding::default());
+    }
+    x
 }

@@ -19,7 +19,7 @@
 //! [`MODEL_TOLERANCE`] covers quadrature and round-off. A figure above [`FIGURE_LIMIT`] at any
 //! sample is a warning.
 
-use crate::noise::NoiseModel;
+use crate::noise::{NoiseModel, median};
 use gyrofree_array::{Reconstructor, SampleProjector};
 use gyrofree_omega::fused::{FusedFit, SignEvidence};
 use gyrofree_record::LineMap;
@@ -270,14 +270,6 @@ pub(crate) fn diagnose(
         }
     }
     d
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    let mid = v.len() / 2;
-    *v.select_nth_unstable_by(mid, f64::total_cmp).1
 }
 
 /// The median of χ²_d over its mean d (Wilson–Hilferty: `(1 − 2/(9d))³`, within 1 % for d ≥ 1).

@@ -11,11 +11,12 @@
 //! lags are followed upwards while they still grow: the plateau is the noise's own variance,
 //! whatever the filter.
 //!
-//! The filter is then the J211 design whose noise gives the same ratio of lag 1 to the plateau.
-//! (A filter the record declares is undone before the chain: `Pipeline::run`.) Near the ends a filter padded by odd extension (the
-//! usual choice: `gyrofree filter`, most DAQ software) leaves the raw, unfiltered noise at the
-//! first and last samples, decaying over the filter's length; the variance there is computed
-//! from the filter's impulse response, as a factor over the interior's ([`NoiseModel::factor`]).
+//! The filter is then the J211 design whose noise gives the same ratio of lag 1 to the plateau
+//! (a filter the record declares is undone before the chain: `Pipeline::run`). Near the ends a
+//! filter padded by odd extension (the usual choice: `gyrofree filter`, most DAQ software) leaves
+//! the raw, unfiltered noise at the first and last samples, decaying over the filter's length;
+//! the variance there is computed from the filter's impulse response, as a factor over the
+//! interior's ([`NoiseModel::factor`]).
 
 use gyrofree_metrics::filter::{Padding, filter_class};
 
@@ -53,8 +54,8 @@ pub(crate) struct NoiseModel {
     /// Per channel, the noise std in the record's interior (m/s², or the channel's unit): for
     /// correlated noise an upper estimate (the motion adds to the lags that reach the plateau).
     pub(crate) sigma: Vec<f64>,
-    /// The channels' noise is correlated (filtered before us, declared or not): the figures
-    /// take their noise from the residuals no rigid motion explains ([`NoiseModel::refine`]).
+    /// The channels' noise is correlated (filtered before us): the figures take their noise
+    /// from the residuals no rigid motion explains ([`NoiseModel::refine`]).
     pub(crate) correlated: bool,
     /// The low-pass filter the model uses, as its class number over the sampling rate (`None`:
     /// white noise, or a filter not recognised).
@@ -83,8 +84,7 @@ impl NoiseModel {
     /// For correlated noise: the variance (summed over its `d` components) of a series that no
     /// rigid motion explains (the form residual at every `stride`-th sample, `x(j, c)`), from
     /// its own lags, with the filter recognised from it, and its end factors. `None` (and the
-    /// model white again) when the series
-    /// does not show one at or above [`MIN_CLASS_HZ`]: then what the channels showed was the
+    /// model white again) when the series does not show one at or above [`MIN_CLASS_HZ`]: then what the channels showed was the
     /// motion (smooth, low noise), and what the residual holds is a misfit, not noise. `dt` is
     /// the sampling interval (s), `d2` scratch.
     pub(crate) fn refine(
@@ -291,7 +291,8 @@ impl NoiseModel {
     }
 }
 
-fn median(v: &mut [f64]) -> f64 {
+/// The median of `v` (reordered; 0 when empty).
+pub(crate) fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() {
         return 0.0;
     }

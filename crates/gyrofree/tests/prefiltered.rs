@@ -18,6 +18,13 @@ use gyrofree::so3::Vec3;
 use gyrofree::{Options, Pipeline, Reconstruction, filter_readings, simulate_readings};
 use std::path::Path;
 
+/// The fixture arrays: four triads, six triads, the 3-2-2-2 package (partial).
+const ARRAYS: [&str; 3] = [
+    "mouthguard-tetra",
+    "helmet-six-triad",
+    "nine-accelerometer-3222",
+];
+
 /// Three noisy impacts: the fixture's helmet impact with other torques, durations, noise levels
 /// and seeds.
 fn impacts() -> Vec<Scenario> {
@@ -80,11 +87,7 @@ fn peak_error(omega: &[Vec3], truth: &[Vec3]) -> f64 {
 
 #[test]
 fn prefiltered_records_of_correct_arrays_do_not_warn() {
-    for aname in [
-        "mouthguard-tetra",
-        "helmet-six-triad",
-        "nine-accelerometer-3222",
-    ] {
+    for aname in ARRAYS {
         let geo = ArrayGeometry::from_spec(&spec(aname)).unwrap();
         for (i, sc) in impacts().iter().enumerate() {
             let (_, readings) = simulate_readings(sc, &geo).unwrap();
@@ -115,11 +118,7 @@ fn prefiltered_records_of_correct_arrays_do_not_warn() {
 
 #[test]
 fn a_declared_cfc_60_costs_at_most_twice_the_unfiltered_error() {
-    for aname in [
-        "mouthguard-tetra",
-        "helmet-six-triad",
-        "nine-accelerometer-3222",
-    ] {
+    for aname in ARRAYS {
         let geo = ArrayGeometry::from_spec(&spec(aname)).unwrap();
         for (i, sc) in impacts().iter().enumerate() {
             let (trajectory, readings) = simulate_readings(sc, &geo).unwrap();

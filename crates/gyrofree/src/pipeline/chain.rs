@@ -26,7 +26,7 @@ use gyrofree_omega::fused::{
 use gyrofree_omega::integrate::cumulative_into;
 use gyrofree_omega::orientation::OrientationIntegrator;
 use gyrofree_omega::sqrt::sqrt_record_into;
-use gyrofree_record::{Kinematics, LineMap};
+use gyrofree_record::{Kinematics, LineMap, SampleTimes};
 use gyrofree_so3::{Sym3, Vec3};
 use std::borrow::Cow;
 
@@ -121,10 +121,11 @@ impl Pipeline {
         // method on a complete array leaves them out, which needs sym P kept).
         let clipped = clipping::detect(&values, &self.accel, &mut self.clip_scratch);
         // The channels' noise first: noise a filter correlated is judged at every sample.
+        let dt = uniform_step(&out.kinematics.t);
         self.noise.estimate(
             &values,
             parts.reconstructor.channels(),
-            uniform_step(&out.kinematics.t),
+            dt,
             &mut self.scratch,
         );
         let mut plan = self.plan(parts, n)?;
@@ -301,7 +302,7 @@ impl Pipeline {
                 projector: &parts.projector,
                 fit: fitted.as_ref(),
                 integrate: options.method == Method::Integrate,
-                dt: uniform_step(t),
+                dt,
             },
             &mut self.noise,
             &mut self.scratch,
@@ -593,16 +594,8 @@ fn non_finite3(v: &Vec3) -> bool {
     !(v.x.is_finite() & v.y.is_finite() & v.z.is_finite())
 }
 
-/// The sampling interval of uniformly sampled times (within 1 % of the mean step), for the
-/// noise model's filter.
+/// The sampling interval of uniformly sampled times, as [`SampleTimes`] defines uniform (the
+/// J211 filters' and the fused estimator's definition); `None` otherwise.
 pub(super) fn uniform_step(t: &[f64]) -> Option<f64> {
-    let n = t.len();
-    if n < 2 {
-        return None;
-    }
-    let dt = (t[n - 1] - t[0]) / (n - 1) as f64;
-    (dt > 0.0
-        && t.windows(2)
-            .all(|w| ((w[1] - w[0]) - dt).abs() <= 0.01 * dt))
-    .then_some(dt)
+    SampleTimes::new(t).ok()?.uniform_step()
 }

@@ -295,12 +295,11 @@ impl Pipeline {
             .map_err(|e| e.in_file(readings.source()))?;
         let mut readings = readings;
         let declared = declared_filters(&readings);
-        let filters = readings.filters().to_vec();
         let notes = readings.notes().to_vec();
         let rates = readings.take_rates();
         let (t, mut values, source, lines) = readings.into_parts();
-        if let Some((dt, classes)) = &declared {
-            conditioning::unfilter(&mut values, self.accel_channels, *dt, classes);
+        if let (filters, Some(dt)) = &declared {
+            conditioning::unfilter(&mut values, self.accel_channels, *dt, filters);
         }
         let mut out = Reconstruction {
             kinematics: Kinematics {
@@ -313,7 +312,7 @@ impl Pipeline {
         };
         self.chain(Cow::Owned(values), &rates, &mut out)
             .map_err(|e| at_line(e, &out.kinematics).in_file(out.kinematics.source.as_deref()))?;
-        refilter(&mut out, declared.as_ref(), &filters);
+        refilter(&mut out, &declared);
         out.diagnostics.warnings.extend(notes);
         Ok(out)
     }
@@ -356,16 +355,16 @@ impl Pipeline {
         k.lines.clone_from(readings.lines());
         let declared = declared_filters(readings);
         let values = match &declared {
-            Some((dt, classes)) => {
+            (filters, Some(dt)) => {
                 let mut v = readings.values().to_vec();
-                conditioning::unfilter(&mut v, self.accel_channels, *dt, classes);
+                conditioning::unfilter(&mut v, self.accel_channels, *dt, filters);
                 Cow::Owned(v)
             }
-            None => Cow::Borrowed(readings.values()),
+            _ => Cow::Borrowed(readings.values()),
         };
         self.chain(values, readings.rates(), out)
             .map_err(|e| at_line(e, &out.kinematics).in_file(source))?;
-        refilter(out, declared.as_ref(), readings.filters());
+        refilter(out, &declared);
         out.diagnostics
             .warnings
             .extend(readings.notes().iter().cloned());
@@ -461,31 +460,36 @@ impl Pipeline {
     }
 }
 
-/// The uniform sampling interval and the classes of the J211 filters `readings` declare
-/// (`None`: none declared, or the times are not uniform).
-fn declared_filters(readings: &Readings) -> Option<(f64, Vec<f64>)> {
-    if readings.filters().is_empty() {
-        return None;
-    }
-    chain::uniform_step(readings.t()).map(|dt| (dt, readings.filters().to_vec()))
+/// The J211 filters `readings` declare (classes in order) and, when the times are uniform, the
+/// interval to undo them at (`None`: they cannot be undone).
+fn declared_filters(readings: &Readings) -> (Vec<f64>, Option<f64>) {
+    let filters = readings.filters().to_vec();
+    let dt = if filters.is_empty() {
+        None
+    } else {
+        chain::uniform_step(readings.t())
+    };
+    (filters, dt)
 }
 
 /// A record whose declared filters were undone before the chain (THEORY §8d): ω, α and the
-/// specific force filtered the same way again, the declared class reported.
-/// Declared filters on times that are not uniform cannot be undone: the warning says so.
-fn refilter(out: &mut Reconstruction, declared: Option<&(f64, Vec<f64>)>, filters: &[f64]) {
-    if let Some((dt, classes)) = declared {
-        conditioning::refilter(&mut out.kinematics, *dt, classes);
-        out.diagnostics.input_filter = classes.iter().copied().reduce(f64::min);
-    } else if !filters.is_empty() {
-        out.diagnostics.warnings.push(format!(
+/// specific force filtered the same way again, the declared class reported. Declared filters on
+/// times that are not uniform could not be undone: the warning says so.
+fn refilter(out: &mut Reconstruction, (filters, dt): &(Vec<f64>, Option<f64>)) {
+    match dt {
+        Some(dt) => {
+            conditioning::refilter(&mut out.kinematics, *dt, filters);
+            out.diagnostics.input_filter = filters.iter().copied().reduce(f64::min);
+        }
+        None if !filters.is_empty() => out.diagnostics.warnings.push(format!(
             "the channels are declared filtered (CFC {}) but the times are not uniform: the filter is not undone, and the record is reconstructed as it is",
             filters
                 .iter()
                 .map(|c| c.to_string())
                 .collect::<Vec<_>>()
                 .join(", then ")
-        ));
+        )),
+        None => {}
     }
 }
 
