@@ -409,6 +409,7 @@ fn reconstruct<'py>(
         kinematics,
         diagnostics,
         sign_margin,
+        posterior: _,
     } = r.kin;
     let d = kinematics_dict(py, kinematics)?;
     d.set_item("sign_margin", sign_margin)?;

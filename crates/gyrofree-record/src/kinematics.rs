@@ -23,6 +23,9 @@ pub struct Kinematics {
     /// Per-sample rigid-consistency figure (≤ 1 where the record fits a rigid motion within its
     /// noise), when it was asked for or read from a file that has the column.
     pub quality: Option<Vec<f64>>,
+    /// One standard deviation of ω, α and the specific force per sample, when it was asked for
+    /// (`reconstruct --uncertainty`) or read from a file that has the `_sd` columns.
+    pub sd: Option<StandardDeviations>,
     /// The file the record was read from, or whose readings it was reconstructed from (`None`
     /// for a record made in memory), so that errors about it name the file.
     pub source: Option<PathBuf>,
@@ -42,6 +45,18 @@ impl Kinematics {
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
     }
+}
+
+/// One standard deviation of each component of ω (rad/s), α (rad/s²) and the specific force
+/// (m/s²) per sample: the columns `omega_*_sd`, `alpha_*_sd`, `acc_*_sd` of a kinematics file.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct StandardDeviations {
+    /// Of ω, rad/s.
+    pub omega: Vec<Vec3>,
+    /// Of α, rad/s².
+    pub alpha: Vec<Vec3>,
+    /// Of the specific force at the reference point, m/s².
+    pub acc: Vec<Vec3>,
 }
 
 /// Time series a measures record may hold (a kinematics file, or any CSV with `t` and some of

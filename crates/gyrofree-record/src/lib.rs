@@ -17,7 +17,7 @@ mod kinematics;
 mod readings;
 mod times;
 
-pub use kinematics::{Kinematics, Series};
+pub use kinematics::{Kinematics, Series, StandardDeviations};
 pub use readings::{LayoutError, LineMap, Readings};
 pub use times::{SampleTimes, TimeError, UNIFORM_TOLERANCE, describe_time};
 

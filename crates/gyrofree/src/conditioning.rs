@@ -137,7 +137,7 @@ pub(crate) fn refilter(k: &mut Kinematics, dt: f64, classes: &[f64]) {
 
 /// `x` filtered with the J211 classes `classes` (Hz) in turn, ends padded as
 /// [`Padding::default`].
-fn filter_in_turn(mut x: Vec<f64>, dt: f64, classes: &[f64]) -> Vec<f64> {
+pub(crate) fn filter_in_turn(mut x: Vec<f64>, dt: f64, classes: &[f64]) -> Vec<f64> {
     for &class in classes {
         x = gyrofree_metrics::filter::filter_class(&x, dt, class, Padding::default());
     }

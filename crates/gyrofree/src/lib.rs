@@ -51,6 +51,7 @@ mod noise;
 mod pipeline;
 #[cfg(feature = "sim")]
 mod simulation;
+mod uncertainty;
 
 pub use calibration::{
     ArrayCalibration, CalibrationReport, ChannelReport, RecordReport, SensorReport,
@@ -69,6 +70,7 @@ pub use measures::{kinematics_measures, series_measures};
 pub use pipeline::{Method, Options, Pipeline, Reconstruction, VALUE_LIMIT};
 #[cfg(feature = "sim")]
 pub use simulation::{simulate_readings, simulate_record, truth_kinematics};
+pub use uncertainty::{DEFAULT_DRAWS, MeasureUncertainty, Posterior, measures_with_uncertainty};
 
 pub use gyrofree_array as array;
 pub use gyrofree_metrics as metrics;

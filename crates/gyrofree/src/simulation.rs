@@ -57,6 +57,7 @@ pub fn truth_kinematics(trajectory: &Trajectory, reference_point: &Vec3) -> Kine
             .map(|i| trajectory.specific_force_at(i, reference_point))
             .collect(),
         quality: None,
+        sd: None,
         source: None,
         lines: gyrofree_record::LineMap::default(),
     }

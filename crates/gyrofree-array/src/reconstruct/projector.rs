@@ -39,6 +39,31 @@ impl SampleProjector {
         })
     }
 
+    /// Per channel, the coefficients of the outputs `(sym P xx, yy, zz, xy, xz, yz, α, f*(x))` in
+    /// its reading (the outputs of a sample are `Σ_k columns[k] · m_k`).
+    #[must_use]
+    pub fn columns(&self) -> &[[f64; UNKNOWNS]] {
+        &self.columns
+    }
+
+    /// The covariance of the outputs `(sym P xx, yy, zz, xy, xz, yz, α, f*(x))` of one sample
+    /// for independent white noise of std `sigma[k]` on channel k (`Σ_k σ_k² c_k c_kᵀ`, the
+    /// diagonal [`SampleProjector::output_noise`] squared). Channels beyond `sigma`'s length
+    /// count as noiseless.
+    #[must_use]
+    pub fn output_covariance(&self, sigma: &[f64]) -> [[f64; UNKNOWNS]; UNKNOWNS] {
+        let mut c = [[0.0; UNKNOWNS]; UNKNOWNS];
+        for (col, s) in self.columns.iter().zip(sigma) {
+            let v = s * s;
+            for (r, row) in c.iter_mut().enumerate() {
+                for (q, x) in row.iter_mut().enumerate() {
+                    *x += v * col[r] * col[q];
+                }
+            }
+        }
+        c
+    }
+
     /// For a partial array, what completing the field with `hat(ω)²` adds to the outputs
     /// `(sym P, α, f*(x))` of one sample (α's part is zero); `None` for a complete array.
     #[must_use]

@@ -18,6 +18,10 @@ use super::{
 };
 use crate::Error;
 use crate::diagnostics::{self, DIAGNOSTIC_SAMPLES, diagnose};
+use crate::uncertainty::{
+    self, SampleNoise,
+    chain::{Model, RateRows},
+};
 use gyrofree_array::SampleProjector;
 use gyrofree_omega::fused::{
     FusedFit, FusedOptions, FusedRecorder, FusedSeries, FusedWorkspace, RateInput,
@@ -29,6 +33,12 @@ use gyrofree_omega::sqrt::sqrt_record_into;
 use gyrofree_record::{Kinematics, LineMap, SampleTimes};
 use gyrofree_so3::{Sym3, Vec3};
 use std::borrow::Cow;
+
+/// Channel noise levels for the uncertainty, each at least round-off of a unit reading (a record
+/// without noise still has its floating-point error).
+pub(super) fn floored(sigma: &[f64]) -> Vec<f64> {
+    sigma.iter().map(|s| s.max(f64::EPSILON)).collect()
+}
 
 /// What one record's run keeps, decided from the method and the array before any pass.
 #[derive(Debug, Clone, Copy)]
@@ -152,6 +162,7 @@ impl Pipeline {
             kinematics: k,
             diagnostics: out_diagnostics,
             sign_margin,
+            posterior,
         } = out;
         *sign_margin = None;
         let Kinematics {
@@ -162,6 +173,7 @@ impl Pipeline {
             acc,
             quality,
             lines,
+            sd,
             ..
         } = k;
         let mut series = Series {
@@ -309,6 +321,46 @@ impl Pipeline {
             (!options.skip_quality).then_some(&mut q),
         );
         *quality = (!options.skip_quality).then_some(q);
+        *posterior = options.uncertainty.then(|| {
+            let noise = SampleNoise::from_covariance(
+                &parts
+                    .projector
+                    .output_covariance(&floored(&self.noise.sigma)),
+            );
+            match options.method {
+                Method::Fused => {
+                    let rates = self.rates.as_ref().map(|setup| RateRows {
+                        directions: &setup.directions,
+                        valid: &self.rate_valid,
+                        noise_var: &self.rate_noise,
+                    });
+                    let model = Model {
+                        t,
+                        omega: series.omega,
+                        sym_cov: noise.sym,
+                        alpha_cov: noise.alpha,
+                        observed: plan.observed,
+                        rates,
+                    };
+                    let summary = fitted.as_ref().map(|f| uncertainty::FitSummary {
+                        margin: f.sign_margin,
+                        samples: f.samples_used,
+                        alpha_bias: f.alpha_bias,
+                        sym_offset: f.sym_offset,
+                        columns: parts.projector.columns(),
+                    });
+                    match summary {
+                        Some(s) => uncertainty::fused(&model, &noise, &s),
+                        None => uncertainty::walk(&noise),
+                    }
+                }
+                Method::Integrate => uncertainty::walk(&noise),
+                Method::Sqrt => uncertainty::square_root(series.omega, &noise, plan.observed),
+            }
+        });
+        *sd = posterior
+            .as_ref()
+            .map(|p| p.standard_deviations(t, series.omega));
         if let Some(c) = &clipped {
             let first = c.samples.first().map_or(0, |x| x.0);
             out_diagnostics.warnings.push(clipping::warning(

@@ -108,6 +108,10 @@ pub struct Options {
     pub order: Order,
     /// Skip the per-sample quality figure ([`Kinematics::quality`] is then `None`).
     pub skip_quality: bool,
+    /// Compute one standard deviation of ω, α and the specific force per sample
+    /// ([`Kinematics::sd`]) and keep the estimate's distribution ([`Reconstruction::posterior`])
+    /// for the measures' figures (THEORY §8e).
+    pub uncertainty: bool,
 }
 
 /// What a run of the pipeline gives: the motion as a kinematics file holds it, how well the
@@ -121,6 +125,21 @@ pub struct Reconstruction {
     /// The fused method's sign margin: the cost of the fit with ω mirrored over the best cost
     /// (≫ 1: the sign of ω is clear); `None` for the other methods.
     pub sign_margin: Option<f64>,
+    /// The distribution of the estimate's errors, when [`Options::uncertainty`] asked for it:
+    /// what [`crate::measures_with_uncertainty`] draws trajectories from.
+    pub posterior: Option<crate::uncertainty::Posterior>,
+}
+
+impl Reconstruction {
+    /// Records that ω, α and the specific force were filtered with the J211 class `class` (Hz)
+    /// at interval `dt` after the reconstruction, and updates [`Kinematics::sd`] to match.
+    pub(crate) fn filtered(&mut self, class: f64, dt: f64) {
+        if let Some(p) = &mut self.posterior {
+            p.push_filter(class, dt);
+            let k = &mut self.kinematics;
+            k.sd = Some(p.standard_deviations(&k.t, &k.omega));
+        }
+    }
 }
 
 /// The reconstruction chain bound to one array: the geometry is factored once (SVD, the 12×K
@@ -480,6 +499,9 @@ fn refilter(out: &mut Reconstruction, (filters, dt): &(Vec<f64>, Option<f64>)) {
         Some(dt) => {
             conditioning::refilter(&mut out.kinematics, *dt, filters);
             out.diagnostics.input_filter = filters.iter().copied().reduce(f64::min);
+            for &c in filters {
+                out.filtered(c, *dt);
+            }
         }
         None if !filters.is_empty() => out.diagnostics.warnings.push(format!(
             "the channels are declared filtered (CFC {}) but the times are not uniform: the filter is not undone, and the record is reconstructed as it is",
@@ -516,6 +538,9 @@ impl Pipeline {
         let mut out = self.run(readings)?;
         if let Some(c) = output_cfc {
             warnings.extend(filter_kinematics(&mut out.kinematics, c, padding)?);
+            if let Some(dt) = chain::uniform_step(&out.kinematics.t) {
+                out.filtered(c.number(), dt);
+            }
         }
         Ok((out, warnings))
     }

@@ -386,6 +386,20 @@ impl super::Pipeline {
             ..crate::diagnostics::Diagnostics::default()
         };
         out.sign_margin = None;
+        out.posterior = self.options.uncertainty.then(|| {
+            let rows = crate::uncertainty::chain::RateRows {
+                directions: &setup.directions,
+                valid: &self.rate_valid,
+                noise_var: &self.rate_noise,
+            };
+            let sigma = super::chain::floored(&noise.sigma);
+            let var = sigma.iter().map(|s| s * s).sum::<f64>() / sigma.len().max(1) as f64;
+            crate::uncertainty::rate_only(&rows, n, Vec3::repeat(var))
+        });
+        k.sd = out
+            .posterior
+            .as_ref()
+            .map(|p| p.standard_deviations(&k.t, &k.omega));
         super::check_finite(k)
     }
 }

@@ -1,0 +1,333 @@
+//! The posterior of the fused estimate (THEORY §8e): the joint model of THEORY §8c linearised at
+//! the estimate, its information matrix block-tridiagonal in ω (cells of consecutive samples)
+//! bordered by the fitted constants, and the covariance recursion that inverts it without ever
+//! forming it.
+
+use gyrofree_so3::{Mat3, Vec3};
+use nalgebra::DMatrix;
+
+/// At most this many cells of consecutive samples carry ω's posterior (so its memory is bounded
+/// whatever the record's length); a record with more samples has `⌈N / MAX_CELLS⌉` per cell.
+pub(crate) const MAX_CELLS: usize = 16_384;
+
+/// Prior standard deviations that only keep the algebra regular where a record carries no
+/// information at all (a body at rest and no rate sensor): far beyond any motion, so wherever
+/// the record informs, they change nothing.
+const PRIOR_OMEGA: f64 = 1e3;
+const PRIOR_ALPHA_BIAS: f64 = 1e6;
+const PRIOR_SYM_OFFSET: f64 = 1e6;
+const PRIOR_RATE_BIAS: f64 = 1e3;
+
+/// The rate rows of the joint model.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RateRows<'a> {
+    /// Unit sensitive direction of each rate channel (body frame).
+    pub(crate) directions: &'a [Vec3],
+    /// Per reading (sample-major), whether it is below its channel's range.
+    pub(crate) valid: &'a [bool],
+    /// White-noise variance of each channel, (rad/s)².
+    pub(crate) noise_var: &'a [f64],
+}
+
+/// The joint model of one record, linearised at the estimate.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Model<'a> {
+    /// Sample times, s.
+    pub(crate) t: &'a [f64],
+    /// The estimate of ω (rad/s) the model is linearised at.
+    pub(crate) omega: &'a [Vec3],
+    /// Covariance of one sample's sym-P components `(xx, yy, zz, xy, xz, yz)`, (1/s²)².
+    pub(crate) sym_cov: [[f64; 6]; 6],
+    /// Covariance of one sample's α, (rad/s²)².
+    pub(crate) alpha_cov: Mat3,
+    /// The sym-P components the array observes (the others carry no row and no offset).
+    pub(crate) observed: [bool; 6],
+    /// Rate rows, when the array has rate sensors.
+    pub(crate) rates: Option<RateRows<'a>>,
+}
+
+/// The posterior of ω over cells, and of the constants: what the per-sample standard deviations
+/// and the draws of whole trajectories need.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct OmegaPosterior {
+    /// Samples per cell.
+    pub(crate) m: usize,
+    /// The constants: the α bias (3), the observed sym-P offset components, a bias per rate
+    /// channel.
+    pub(crate) nc: usize,
+    /// Per cell, `L_j = Σ_j⁻¹ U_j` (U the coupling to the next cell).
+    pub(crate) link: Vec<Mat3>,
+    /// Per cell, the lower Cholesky factor of `Σ_j⁻¹` (ω_j's covariance given the later cells).
+    pub(crate) chol: Vec<Mat3>,
+    /// Per cell, the 3 × nc block of `A⁻¹B` (row-major): how ω_j moves with the constants.
+    pub(crate) x: Vec<f64>,
+    /// Per cell, the marginal covariance of ω.
+    pub(crate) cov: Vec<Mat3>,
+    /// Covariance of the constants (nc × nc).
+    pub(crate) constants: DMatrix<f64>,
+    /// Its lower Cholesky factor.
+    pub(crate) constants_chol: DMatrix<f64>,
+}
+
+/// `∂ sym(hat(ω)²) / ∂ω` (rows xx, yy, zz, xy, xz, yz): linear in ω.
+pub(crate) fn d_of(w: &Vec3) -> [[f64; 3]; 6] {
+    let (x, y, z) = (w.x, w.y, w.z);
+    [
+        [0.0, -2.0 * y, -2.0 * z],
+        [-2.0 * x, 0.0, -2.0 * z],
+        [-2.0 * x, -2.0 * y, 0.0],
+        [y, x, 0.0],
+        [z, 0.0, x],
+        [0.0, z, y],
+    ]
+}
+
+/// The inverse of a symmetric positive semi-definite matrix, regularised where it is singular
+/// (a relative ridge, then the pseudo-inverse of its eigen-decomposition).
+pub(crate) fn spd_inverse(m: &DMatrix<f64>) -> DMatrix<f64> {
+    let s = (m + m.transpose()) * 0.5;
+    if let Some(c) = s.clone().cholesky() {
+        return c.inverse();
+    }
+    let e = s.symmetric_eigen();
+    let top = e.eigenvalues.iter().copied().fold(0.0, f64::max);
+    let floor = top * 1e-14;
+    let inv = e.eigenvalues.map(|l| if l > floor { 1.0 / l } else { 0.0 });
+    &e.eigenvectors * DMatrix::from_diagonal(&inv) * e.eigenvectors.transpose()
+}
+
+fn inverse3(m: &Mat3) -> Mat3 {
+    let s = (m + m.transpose()) * 0.5;
+    match s.cholesky() {
+        Some(c) => c.inverse(),
+        None => {
+            let d = DMatrix::from_fn(3, 3, |i, j| s[(i, j)]);
+            let inv = spd_inverse(&d);
+            Mat3::from_fn(|i, j| inv[(i, j)])
+        }
+    }
+}
+
+/// The lower Cholesky factor of a symmetric positive semi-definite 3×3 (zero where singular).
+pub(crate) fn chol3(m: &Mat3) -> Mat3 {
+    let s = (m + m.transpose()) * 0.5;
+    if let Some(c) = s.cholesky() {
+        return c.l();
+    }
+    let e = s.symmetric_eigen();
+    let root = e.eigenvalues.map(|l| l.max(0.0).sqrt());
+    e.eigenvectors * Mat3::from_diagonal(&root)
+}
+
+/// Per-cell sums the information needs.
+#[derive(Debug, Clone, Default)]
+struct CellSums {
+    n: f64,
+    /// Mean time of the cell's samples.
+    tc: f64,
+    sw: Vec3,
+    sww: Mat3,
+}
+
+/// Builds the posterior of `model`: the information over cells, then one forward elimination
+/// and one backward recursion (O(cells · nc²) operations, O(cells · nc) memory).
+pub(crate) fn posterior(model: &Model<'_>) -> OmegaPosterior {
+    let n = model.t.len();
+    let m = n.div_ceil(MAX_CELLS).max(1);
+    let cells = n.div_ceil(m);
+    let obs: Vec<usize> = (0..6).filter(|&i| model.observed[i]).collect();
+    let ns = obs.len();
+    let r = model.rates.map_or(0, |g| g.directions.len());
+    let nc = 3 + ns + r;
+    let h = if n > 1 {
+        (model.t[n - 1] - model.t[0]) / (n - 1) as f64
+    } else {
+        1.0
+    };
+    // The sym rows' weight, and M_il = D_iᵀ W D_l (D linear in ω: D(ω) = Σ ω_i D_i).
+    let w = spd_inverse(&DMatrix::from_fn(ns, ns, |a, b| {
+        model.sym_cov[obs[a]][obs[b]]
+    }));
+    let d_unit: Vec<DMatrix<f64>> = (0..3)
+        .map(|i| {
+            let d = d_of(&Vec3::from_fn(|k, _| if k == i { 1.0 } else { 0.0 }));
+            DMatrix::from_fn(ns, 3, |a, c| d[obs[a]][c])
+        })
+        .collect();
+    let mut mil = [[Mat3::zeros(); 3]; 3];
+    for i in 0..3 {
+        for l in 0..3 {
+            let p = d_unit[i].transpose() * &w * &d_unit[l];
+            mil[i][l] = Mat3::from_fn(|a, b| p[(a, b)]);
+        }
+    }
+    // Per cell: sums of ω, ωωᵀ, its mean time, and per rate channel its valid readings.
+    let mut sums = vec![CellSums::default(); cells];
+    let mut counts = vec![0.0; cells * r];
+    for (k, (w_k, &t_k)) in model.omega.iter().zip(model.t).enumerate() {
+        let c = &mut sums[k / m];
+        c.n += 1.0;
+        c.tc += t_k;
+        c.sw += w_k;
+        c.sww += w_k * w_k.transpose();
+        if let Some(g) = model.rates {
+            for i in 0..r {
+                if g.valid[k * r + i] {
+                    counts[(k / m) * r + i] += 1.0;
+                }
+            }
+        }
+    }
+    for c in &mut sums {
+        c.tc /= c.n.max(1.0);
+    }
+    // The constants' own block (priors, the offset's and the rate biases' rows).
+    let mut e = DMatrix::<f64>::zeros(nc, nc);
+    for i in 0..3 {
+        e[(i, i)] += PRIOR_ALPHA_BIAS.powi(-2);
+    }
+    for a in 0..ns {
+        e[(3 + a, 3 + a)] += PRIOR_SYM_OFFSET.powi(-2);
+        for b in 0..ns {
+            e[(3 + a, 3 + b)] += n as f64 * w[(a, b)];
+        }
+    }
+    let rate_w: Vec<f64> = (0..r)
+        .map(|i| {
+            let v = model.rates.map_or(1.0, |g| g.noise_var[i]);
+            1.0 / v.max(f64::MIN_POSITIVE)
+        })
+        .collect();
+    for i in 0..r {
+        let total: f64 = (0..cells).map(|j| counts[j * r + i]).sum();
+        e[(3 + ns + i, 3 + ns + i)] += PRIOR_RATE_BIAS.powi(-2) + total * rate_w[i];
+    }
+    // The increment rows between cell centres: h Σ (α + b) = ω_{j+1} − ω_j + T b, noise T h C_α.
+    let increment = |j: usize| {
+        let tj = sums[j + 1].tc - sums[j].tc;
+        (tj, inverse3(&(model.alpha_cov * (tj * h))))
+    };
+    // Forward elimination: Σ_j, y_j = B_j − U_{j−1}ᵀ Σ_{j−1}⁻¹ y_{j−1}, S = E − Σ y_jᵀ Σ_j⁻¹ y_j.
+    let mut sig_inv = Vec::with_capacity(cells);
+    let mut upper = Vec::with_capacity(cells);
+    let mut y = vec![0.0; cells * 3 * nc];
+    let mut s = e;
+    let mut prev: Option<(f64, Mat3)> = None;
+    for j in 0..cells {
+        let c = &sums[j];
+        let mut diag = Mat3::identity() * PRIOR_OMEGA.powi(-2);
+        for (i, row) in mil.iter().enumerate() {
+            for (l, m_il) in row.iter().enumerate() {
+                diag += m_il * c.sww[(i, l)];
+            }
+        }
+        let mut cross = DMatrix::<f64>::zeros(3, nc);
+        // The offset's columns: D(Σω)ᵀ W.
+        let dsum = d_of(&c.sw);
+        let dm = DMatrix::from_fn(ns, 3, |a, col| dsum[obs[a]][col]);
+        let dw = dm.transpose() * &w;
+        cross.view_mut((0, 3), (3, ns)).copy_from(&dw);
+        if let Some(g) = model.rates {
+            for i in 0..r {
+                let k = counts[j * r + i] * rate_w[i];
+                let nv = g.directions[i];
+                diag += nv * nv.transpose() * k;
+                for a in 0..3 {
+                    cross[(a, 3 + ns + i)] += nv[a] * k;
+                }
+            }
+        }
+        if let Some((tp, qp)) = prev {
+            diag += qp;
+            for a in 0..3 {
+                for b in 0..3 {
+                    cross[(a, b)] += tp * qp[(a, b)];
+                }
+            }
+        }
+        let next = (j + 1 < cells).then(|| increment(j));
+        if let Some((tj, qj)) = next {
+            diag += qj;
+            for a in 0..3 {
+                for b in 0..3 {
+                    cross[(a, b)] -= tj * qj[(a, b)];
+                    s[(a, b)] += tj * tj * qj[(a, b)];
+                }
+            }
+        }
+        if j > 0 {
+            let u: &Mat3 = &upper[j - 1];
+            let g: Mat3 = u.transpose() * sig_inv[j - 1];
+            diag -= g * u;
+            let yp = DMatrix::from_row_slice(3, nc, &y[(j - 1) * 3 * nc..j * 3 * nc]);
+            let gm = DMatrix::from_fn(3, 3, |a, b| g[(a, b)]);
+            cross -= gm * yp;
+        }
+        let si = inverse3(&diag);
+        let sim = DMatrix::from_fn(3, 3, |a, b| si[(a, b)]);
+        s -= cross.transpose() * &sim * &cross;
+        for a in 0..3 {
+            for b in 0..nc {
+                y[j * 3 * nc + a * nc + b] = cross[(a, b)];
+            }
+        }
+        sig_inv.push(si);
+        upper.push(next.map_or(Mat3::zeros(), |(_, q)| -q));
+        prev = next;
+    }
+    let constants = spd_inverse(&s);
+    let constants_chol = {
+        let c = (&constants + constants.transpose()) * 0.5;
+        match c.clone().cholesky() {
+            Some(l) => l.l(),
+            None => {
+                let e = c.symmetric_eigen();
+                let root = e.eigenvalues.map(|l| l.max(0.0).sqrt());
+                &e.eigenvectors * DMatrix::from_diagonal(&root)
+            }
+        }
+    };
+    // Backward: x_j = Σ_j⁻¹ (y_j − U_j x_{j+1}), G_j = Σ_j⁻¹ + L_j G_{j+1} L_jᵀ, and
+    // Cov ω_j = G_j + x_j Cov(c) x_jᵀ.
+    let mut link = vec![Mat3::zeros(); cells];
+    let mut chol = vec![Mat3::zeros(); cells];
+    let mut cov = vec![Mat3::zeros(); cells];
+    let mut x = y;
+    let mut g_next = Mat3::zeros();
+    for j in (0..cells).rev() {
+        let si = sig_inv[j];
+        let l = si * upper[j];
+        let mut rhs = DMatrix::from_row_slice(3, nc, &x[j * 3 * nc..(j + 1) * 3 * nc]);
+        if j + 1 < cells {
+            let xn = DMatrix::from_row_slice(3, nc, &x[(j + 1) * 3 * nc..(j + 2) * 3 * nc]);
+            let um = DMatrix::from_fn(3, 3, |a, b| upper[j][(a, b)]);
+            rhs -= um * xn;
+        }
+        let xj = DMatrix::from_fn(3, 3, |a, b| si[(a, b)]) * rhs;
+        let g = if j + 1 < cells {
+            si + l * g_next * l.transpose()
+        } else {
+            si
+        };
+        let extra = &xj * &constants * xj.transpose();
+        cov[j] = g + Mat3::from_fn(|a, b| extra[(a, b)]);
+        for a in 0..3 {
+            for b in 0..nc {
+                x[j * 3 * nc + a * nc + b] = xj[(a, b)];
+            }
+        }
+        link[j] = l;
+        chol[j] = chol3(&si);
+        g_next = g;
+    }
+    OmegaPosterior {
+        m,
+        nc,
+        link,
+        chol,
+        x,
+        cov,
+        constants,
+        constants_chol,
+    }
+}

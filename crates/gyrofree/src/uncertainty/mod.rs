@@ -1,0 +1,362 @@
+//! Uncertainty of a reconstruction (THEORY §8e): one standard deviation of ω, α and the specific
+//! force per sample, and draws of whole trajectories from the estimate's distribution for the
+//! measures' figures.
+//!
+//! The noise is the record's own: each accelerometer channel's white-noise level (the
+//! diagnostics' estimate), carried through the array's least squares to the covariance of one
+//! sample's `(sym P, α, f*)`. What comes of it depends on the method:
+//! - `fused`: the posterior of the joint model of THEORY §8c (ω at every sample, the α bias, the
+//!   sym-P offset, a bias per rate channel) linearised at the estimate, from a block-tridiagonal
+//!   covariance recursion over at most [`chain::MAX_CELLS`] cells; α's figure adds the bias's,
+//!   ω's the sign decision's where its margin is small;
+//! - `integrate`: a random walk from `--omega0`, which is taken as exact;
+//! - `sqrt`: each sample's own linearised square root (samples are solved independently);
+//! - a rate-only array: each sample's least squares over its valid rate channels, α's figure that
+//!   of the differentiation.
+//!
+//! The specific force carries its white noise only: a constant channel bias is indistinguishable
+//! from a constant acceleration, so no record can bound it.
+
+pub(crate) mod chain;
+mod draws;
+
+pub use draws::{DEFAULT_DRAWS, MeasureUncertainty, measures_with_uncertainty};
+
+use chain::{OmegaPosterior, chol3};
+use gyrofree_record::StandardDeviations;
+use gyrofree_so3::{Mat3, Vec3};
+
+/// Where ω's figure comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum OmegaPart {
+    /// The fused estimator's posterior.
+    Fused(OmegaPosterior),
+    /// ω = ω(0) + ∫α with ω(0) exact: its error is the integral of α's.
+    Walk,
+    /// Each sample on its own: the lower Cholesky factor of its covariance.
+    PerSample(Vec<Mat3>),
+}
+
+/// The distribution of one reconstruction's errors, linearised at the estimate: what
+/// [`crate::Reconstruction::posterior`] keeps so that the measures' figures can be drawn
+/// ([`measures_with_uncertainty`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Posterior {
+    pub(crate) omega: OmegaPart,
+    /// Lower Cholesky factor of one sample's `(α, f*)` white-noise covariance (6×6), unfiltered.
+    pub(crate) white: nalgebra::SMatrix<f64, 6, 6>,
+    /// The sign decision: the probability that the other branch is the true one, and the shift
+    /// to it (`ω_other = ω − shift`).
+    pub(crate) sign: Option<(f64, Vec3)>,
+    /// Covariance of a constant offset of the specific force (m/s²)²: the channels' biases
+    /// (which no record separates from a constant acceleration) at the level the record shows
+    /// them through the fitted α bias and sym-P offset (fused method; zero otherwise).
+    pub(crate) acc_offset: Mat3,
+    /// α comes from differentiating ω (rate-only arrays): its errors are ω's differentiated.
+    pub(crate) alpha_from_omega: bool,
+    /// J211 classes (Hz) the outputs were filtered with after the reconstruction, in order.
+    pub(crate) filters: Vec<f64>,
+    /// The sampling interval the filters ran at.
+    pub(crate) dt: Option<f64>,
+}
+
+/// The per-sample covariance of `(sym P, α, f*)` split as the figures use it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SampleNoise {
+    pub(crate) sym: [[f64; 6]; 6],
+    pub(crate) alpha: Mat3,
+    /// `(α, f*)` jointly.
+    pub(crate) white: nalgebra::SMatrix<f64, 6, 6>,
+}
+
+impl SampleNoise {
+    /// From the projector's 12×12 output covariance (sym P, α, f*).
+    pub(crate) fn from_covariance(c: &[[f64; 12]; 12]) -> Self {
+        Self {
+            sym: std::array::from_fn(|i| std::array::from_fn(|j| c[i][j])),
+            alpha: Mat3::from_fn(|i, j| c[6 + i][6 + j]),
+            white: nalgebra::SMatrix::from_fn(|i, j| c[6 + i][6 + j]),
+        }
+    }
+}
+
+/// The lower Cholesky factor of a symmetric positive semi-definite 6×6.
+pub(crate) fn chol6(m: &nalgebra::SMatrix<f64, 6, 6>) -> nalgebra::SMatrix<f64, 6, 6> {
+    let s = (m + m.transpose()) * 0.5;
+    if let Some(c) = s.cholesky() {
+        return c.l();
+    }
+    let e = s.symmetric_eigen();
+    let root = e.eigenvalues.map(|l| l.max(0.0).sqrt());
+    e.eigenvectors * nalgebra::SMatrix::<f64, 6, 6>::from_diagonal(&root)
+}
+
+/// The probability that the other sign branch is the true one, from the fit's margin (the cost
+/// with ω mirrored over the best): with `dof` residual components of unit variance the costs
+/// differ by `(margin − 1)·dof` in χ², a likelihood ratio of `exp(−Δχ²/2)`.
+pub(crate) fn sign_probability(margin: f64, dof: f64) -> f64 {
+    if !margin.is_finite() {
+        return 0.0;
+    }
+    let d = ((margin - 1.0).max(0.0) * dof * 0.5).min(700.0);
+    1.0 / (1.0 + d.exp())
+}
+
+fn sqrt3(v: Vec3) -> Vec3 {
+    v.map(|x| x.max(0.0).sqrt())
+}
+
+impl Posterior {
+    /// The per-sample standard deviations of a record of `n` samples at times `t`, for outputs
+    /// `omega` (the estimate, for the sign term), with the α bias's covariance `bias` (fused).
+    pub(crate) fn standard_deviations(&self, t: &[f64], omega: &[Vec3]) -> StandardDeviations {
+        let n = t.len();
+        let gain = white_gain(&self.filters, self.dt);
+        let w = &self.white;
+        let c = w * w.transpose();
+        let alpha_white = Vec3::new(c[(0, 0)], c[(1, 1)], c[(2, 2)]) * gain;
+        let o = &self.acc_offset;
+        let acc = sqrt3(
+            Vec3::new(c[(3, 3)], c[(4, 4)], c[(5, 5)]) * gain
+                + Vec3::new(o[(0, 0)], o[(1, 1)], o[(2, 2)]),
+        );
+        let sign_var = self.sign.map_or(Vec3::zeros(), |(p, shift)| {
+            shift.component_mul(&shift) * (p * (1.0 - p))
+        });
+        let mut out = StandardDeviations {
+            omega: Vec::with_capacity(n),
+            alpha: Vec::with_capacity(n),
+            acc: vec![acc; n],
+        };
+        match &self.omega {
+            OmegaPart::Fused(p) => {
+                let bias = Vec3::new(
+                    p.constants[(0, 0)],
+                    p.constants[(1, 1)],
+                    p.constants[(2, 2)],
+                );
+                for k in 0..n {
+                    let cv = &p.cov[k / p.m];
+                    out.omega.push(sqrt3(
+                        Vec3::new(cv[(0, 0)], cv[(1, 1)], cv[(2, 2)]) + sign_var,
+                    ));
+                }
+                out.alpha = vec![sqrt3(alpha_white + bias); n];
+            }
+            OmegaPart::Walk => {
+                // Trapezoid sums of white α noise: h²(k − ½) per unit variance after k steps.
+                let var = Vec3::new(c[(0, 0)], c[(1, 1)], c[(2, 2)]);
+                let mut acc_var = 0.0;
+                for k in 0..n {
+                    if k > 0 {
+                        let h = t[k] - t[k - 1];
+                        acc_var += h * h * if k == 1 { 0.5 } else { 1.0 };
+                    }
+                    out.omega.push(sqrt3(var * acc_var));
+                }
+                out.alpha = vec![sqrt3(alpha_white); n];
+            }
+            OmegaPart::PerSample(l) => {
+                for lk in l {
+                    let cv = lk * lk.transpose();
+                    out.omega.push(sqrt3(
+                        Vec3::new(cv[(0, 0)], cv[(1, 1)], cv[(2, 2)]) + sign_var,
+                    ));
+                }
+                if self.alpha_from_omega {
+                    // Central differences of white ω noise: var(α) = (var ω_{k−1} + var ω_{k+1}) / 4h².
+                    for k in 0..n {
+                        let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+                        let h = (t[b] - t[a]).max(f64::MIN_POSITIVE);
+                        let va = out.omega[a].component_mul(&out.omega[a]);
+                        let vb = out.omega[b].component_mul(&out.omega[b]);
+                        out.alpha.push(sqrt3((va + vb) / (h * h)));
+                    }
+                } else {
+                    out.alpha = vec![sqrt3(alpha_white); n];
+                }
+            }
+        }
+        let _ = omega;
+        out
+    }
+
+    /// Records that the outputs were filtered with the J211 class `class` (Hz) at interval `dt`.
+    pub(crate) fn push_filter(&mut self, class: f64, dt: f64) {
+        self.filters.push(class);
+        self.dt = Some(dt);
+    }
+}
+
+/// The variance a white series keeps through the J211 filters `classes` in turn (zero phase, at
+/// interval `dt`): `Σ h_k²` of their impulse response, measured by filtering an impulse.
+pub(crate) fn white_gain(classes: &[f64], dt: Option<f64>) -> f64 {
+    let Some(dt) = dt.filter(|_| !classes.is_empty()) else {
+        return 1.0;
+    };
+    let n = 4001;
+    let mut x = vec![0.0; n];
+    x[n / 2] = 1.0;
+    let y = crate::conditioning::filter_in_turn(x, dt, classes);
+    y.iter().map(|v| v * v).sum::<f64>().min(1.0)
+}
+
+/// What the fused fit found, for the posterior.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct FitSummary<'a> {
+    /// The sign margin.
+    pub(crate) margin: f64,
+    /// Samples in the fit.
+    pub(crate) samples: usize,
+    /// The fitted α bias and sym-P offset.
+    pub(crate) alpha_bias: Vec3,
+    pub(crate) sym_offset: Mat3,
+    /// Per channel, the projector's coefficients of (sym P, α, f*).
+    pub(crate) columns: &'a [[f64; 12]],
+}
+
+/// The covariance of the specific force's constant offset from channel biases: with biases
+/// independent across channels at a common level β², the fitted constants `v = (b, S₀)` are
+/// `G β` plus their estimation error, so `E vᵀ(GGᵀ)⁻¹v = β² d + tr((GGᵀ)⁻¹ Cov v)` (d = their
+/// number) gives β², and the offset `G_f β` has covariance `β² G_f G_fᵀ`.
+fn offset_covariance(fit: &FitSummary<'_>, p: &OmegaPosterior, observed: [bool; 6]) -> Mat3 {
+    let obs: Vec<usize> = (0..6).filter(|&i| observed[i]).collect();
+    let d = 3 + obs.len();
+    // Rows of G: α (outputs 6..8), then the observed sym components.
+    let rows: Vec<usize> = (6..9).chain(obs.iter().copied()).collect();
+    let g = nalgebra::DMatrix::from_fn(d, fit.columns.len(), |r, k| fit.columns[k][rows[r]]);
+    let s = fit.sym_offset;
+    let sym = [
+        s[(0, 0)],
+        s[(1, 1)],
+        s[(2, 2)],
+        s[(0, 1)],
+        s[(0, 2)],
+        s[(1, 2)],
+    ];
+    let v = nalgebra::DVector::from_fn(d, |r, _| {
+        if r < 3 {
+            fit.alpha_bias[r]
+        } else {
+            sym[obs[r - 3]]
+        }
+    });
+    let ggt_inv = chain::spd_inverse(&(&g * g.transpose()));
+    let cov_v = p.constants.view((0, 0), (d, d));
+    let signal = (v.transpose() * &ggt_inv * &v)[(0, 0)];
+    let noise = (&ggt_inv * cov_v).trace();
+    let beta2 = ((signal - noise) / d as f64).max(0.0);
+    let gf = nalgebra::DMatrix::from_fn(3, fit.columns.len(), |r, k| fit.columns[k][9 + r]);
+    let c = &gf * gf.transpose() * beta2;
+    Mat3::from_fn(|i, j| c[(i, j)])
+}
+
+/// Builds the posterior of a fused estimate.
+pub(crate) fn fused(
+    model: &chain::Model<'_>,
+    noise: &SampleNoise,
+    fit: &FitSummary<'_>,
+) -> Posterior {
+    let p = chain::posterior(model);
+    let sign = sign_term(model.omega, Some(fit.margin), fit.samples);
+    let acc_offset = offset_covariance(fit, &p, model.observed);
+    Posterior {
+        acc_offset,
+        omega: OmegaPart::Fused(p),
+        white: chol6(&noise.white),
+        sign,
+        alpha_from_omega: false,
+        filters: Vec::new(),
+        dt: None,
+    }
+}
+
+/// The sign term of a fit whose margin is below [`gyrofree_omega::fused::SIGN_MARGIN_CLEAR`].
+fn sign_term(omega: &[Vec3], margin: Option<f64>, fitted: usize) -> Option<(f64, Vec3)> {
+    let margin = margin?;
+    if margin >= gyrofree_omega::fused::SIGN_MARGIN_CLEAR {
+        return None;
+    }
+    let peak = omega
+        .iter()
+        .copied()
+        .max_by(|a, b| a.norm_squared().total_cmp(&b.norm_squared()))?;
+    let p = sign_probability(margin, 6.0 * fitted as f64);
+    (p > 0.0).then_some((p, peak * 2.0))
+}
+
+/// The posterior of Algorithm II from an exact ω(0).
+pub(crate) fn walk(noise: &SampleNoise) -> Posterior {
+    Posterior {
+        omega: OmegaPart::Walk,
+        white: chol6(&noise.white),
+        sign: None,
+        alpha_from_omega: false,
+        filters: Vec::new(),
+        dt: None,
+        acc_offset: Mat3::zeros(),
+    }
+}
+
+/// The posterior of Algorithm I: each sample's linearised square root, `(DᵀWD)⁻¹` with D the
+/// derivative of `sym(hat(ω)²)` at the estimate.
+pub(crate) fn square_root(omega: &[Vec3], noise: &SampleNoise, observed: [bool; 6]) -> Posterior {
+    Posterior {
+        omega: OmegaPart::PerSample(
+            omega
+                .iter()
+                .map(|w| chol3(&information_only(w, noise, observed)))
+                .collect(),
+        ),
+        white: chol6(&noise.white),
+        sign: None,
+        alpha_from_omega: false,
+        filters: Vec::new(),
+        dt: None,
+        acc_offset: Mat3::zeros(),
+    }
+}
+
+/// `(DᵀWD + prior)⁻¹` at ω for the sym rows of one sample.
+fn information_only(w: &Vec3, noise: &SampleNoise, observed: [bool; 6]) -> Mat3 {
+    let obs: Vec<usize> = (0..6).filter(|&i| observed[i]).collect();
+    let ns = obs.len();
+    let cs = nalgebra::DMatrix::from_fn(ns, ns, |a, b| noise.sym[obs[a]][obs[b]]);
+    let wm = chain::spd_inverse(&cs);
+    let d = chain::d_of(w);
+    let dm = nalgebra::DMatrix::from_fn(ns, 3, |a, c| d[obs[a]][c]);
+    let info = dm.transpose() * wm * dm;
+    let info = Mat3::from_fn(|a, b| info[(a, b)]) + Mat3::identity() * 1e-6;
+    info.try_inverse().unwrap_or_else(|| Mat3::identity() * 1e6)
+}
+
+/// The posterior of a rate-only array: each sample's least squares over its valid rate channels
+/// (`(Σ n nᵀ/σ²)⁻¹`), α that of the differentiation, the specific force the triad's noise.
+pub(crate) fn rate_only(rates: &chain::RateRows<'_>, samples: usize, acc_var: Vec3) -> Posterior {
+    let r = rates.directions.len();
+    let per: Vec<Mat3> = (0..samples)
+        .map(|k| {
+            let mut info = Mat3::identity() * 1e-6;
+            for i in 0..r {
+                if rates.valid[k * r + i] {
+                    let nv = rates.directions[i];
+                    info += nv * nv.transpose() / rates.noise_var[i].max(f64::MIN_POSITIVE);
+                }
+            }
+            chol3(&info.try_inverse().unwrap_or_else(|| Mat3::identity() * 1e6))
+        })
+        .collect();
+    let mut white = nalgebra::SMatrix::<f64, 6, 6>::zeros();
+    for i in 0..3 {
+        white[(3 + i, 3 + i)] = acc_var[i].max(0.0).sqrt();
+    }
+    Posterior {
+        omega: OmegaPart::PerSample(per),
+        white,
+        sign: None,
+        alpha_from_omega: true,
+        filters: Vec::new(),
+        dt: None,
+        acc_offset: Mat3::zeros(),
+    }
+}

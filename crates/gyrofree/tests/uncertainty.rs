@@ -1,0 +1,189 @@
+//! The uncertainty of a reconstruction against the truth of simulated noisy impacts (the
+//! simulator integrates the motion; the figures under test come from the record's own noise
+//! and the estimator's model, which know nothing of it).
+
+use gyrofree::array::ArrayGeometry;
+use gyrofree::metrics::MeasureOptions;
+use gyrofree::so3::Vec3;
+use gyrofree::{Options, Pipeline};
+use std::path::Path;
+
+fn array(json: &str) -> ArrayGeometry {
+    gyrofree_io::array_from_str(json, Path::new("a.json")).unwrap()
+}
+
+/// Four triads 3–5 cm apart, axes turned.
+const TETRA: &str = r#"{ "name": "tetra", "reference_point": [0.0, 0.0, 0.02],
+  "sensors": [
+    { "name": "s0", "position": [0.04, 0.0, 0.0], "axes": [[0.8, 0.6, 0], [-0.6, 0.8, 0], [0, 0, 1]] },
+    { "name": "s1", "position": [-0.02, 0.035, 0.0], "axes": [[1, 0, 0], [0, 0.6, 0.8], [0, -0.8, 0.6]] },
+    { "name": "s2", "position": [-0.02, -0.035, 0.0], "axes": [[0, 1, 0], [0.6, 0, 0.8], [0.8, 0, -0.6]] },
+    { "name": "s3", "position": [0.0, 0.0, 0.045], "axes": [[1, 0, 0], [0, 1, 0], [0, 0, 1]] } ] }"#;
+
+/// A noisy impact, 60 ms at 20 kHz (1201 samples): a haversine torque whose direction and size
+/// vary with `seed`, channel noise 0.5 m/s² and a bias of `bias` per channel.
+fn impact(seed: u64, bias: f64) -> gyrofree::sim::Scenario {
+    let s = seed as f64;
+    let peak = [
+        60.0 + 40.0 * (1.3 * s).sin(),
+        -190.0 + 60.0 * (0.7 * s).cos(),
+        120.0 * (0.9 * s + 0.4).cos(),
+    ];
+    let json = format!(
+        r#"{{ "body": {{ "mass": 4.5, "inertia": [[0.016, 0, 0], [0, 0.024, 0], [0, 0, 0.022]] }},
+  "duration": 0.06, "time_step": 1e-6, "sample_rate": 20000,
+  "loads": [ {{ "kind": "torque", "frame": "body", "shape": "haversine", "start": 0.0147,
+    "duration": 0.012, "peak": [{}, {}, {}] }},
+    {{ "kind": "force", "frame": "body", "shape": "haversine", "start": 0.015,
+    "duration": 0.01, "peak": [{}, 300.0, -200.0] }} ],
+  "sensor_errors": {{ "noise_std": 0.5, "bias": {bias}, "seed": {seed} }} }}"#,
+        peak[0],
+        peak[1],
+        peak[2],
+        400.0 * (0.5 * s).sin()
+    );
+    gyrofree_io::scenario_from_str(&json, Path::new("s.json")).unwrap()
+}
+
+/// Per axis, the share of samples whose true value lies within 2 sd of the estimate, and the
+/// medians of the sd and of the absolute error over all samples and axes.
+#[derive(Default)]
+struct Coverage {
+    inside: [usize; 3],
+    total: usize,
+    sd: Vec<f64>,
+    err: Vec<f64>,
+}
+
+impl Coverage {
+    fn add(&mut self, est: &[Vec3], sd: &[Vec3], truth: &[Vec3]) {
+        for ((e, s), t) in est.iter().zip(sd).zip(truth) {
+            for a in 0..3 {
+                let d = (e[a] - t[a]).abs();
+                self.inside[a] += usize::from(d <= 2.0 * s[a]);
+                self.sd.push(s[a]);
+                self.err.push(d);
+            }
+            self.total += 1;
+        }
+    }
+
+    fn shares(&self) -> [f64; 3] {
+        self.inside.map(|i| i as f64 / self.total as f64)
+    }
+
+    fn ratio(&self) -> f64 {
+        median(self.sd.clone()) / median(self.err.clone())
+    }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn reconstruct(geo: &ArrayGeometry, rec: &gyrofree::sim::Record) -> gyrofree::Reconstruction {
+    let options = Options {
+        uncertainty: true,
+        ..Options::default()
+    };
+    Pipeline::new(geo, options)
+        .unwrap()
+        .run(rec.readings.clone())
+        .unwrap()
+}
+
+/// On 24 noisy impacts (noise 0.5 m/s², bias 0.2 m/s² per channel, ω(0) not given) the true ω
+/// and α lie within 2 sd of the fused estimate on 90–99 % of the samples, per axis, and the
+/// specific force on records with noise and no bias; the sd is not inflated (its median at most
+/// 2.5× the median absolute error).
+#[test]
+fn per_sample_figures_cover_the_truth() {
+    let geo = array(TETRA);
+    let (mut w, mut a, mut f) = (
+        Coverage::default(),
+        Coverage::default(),
+        Coverage::default(),
+    );
+    for seed in 1..=24 {
+        for bias in [0.2, 0.0] {
+            let (tr, rec) = gyrofree::simulate_record(&impact(seed, bias), &geo).unwrap();
+            let truth = gyrofree::truth_kinematics(&tr, &geo.reference_point());
+            let out = reconstruct(&geo, &rec);
+            let k = &out.kinematics;
+            let sd = k.sd.as_ref().unwrap();
+            if bias > 0.0 {
+                w.add(&k.omega, &sd.omega, &truth.omega);
+                a.add(&k.alpha, &sd.alpha, &truth.alpha);
+            } else {
+                f.add(&k.acc, &sd.acc, &truth.acc);
+            }
+        }
+    }
+    for (name, c) in [("omega", &w), ("alpha", &a), ("acc", &f)] {
+        println!(
+            "{name}: within 2 sd {:?}, median sd over median |error| {:.2}",
+            c.shares(),
+            c.ratio()
+        );
+    }
+    for (name, c) in [("omega", &w), ("alpha", &a), ("acc", &f)] {
+        for s in c.shares() {
+            assert!((0.90..=0.99).contains(&s), "{name}: {:?}", c.shares());
+        }
+        assert!(c.ratio() <= 2.5, "{name}: {}", c.ratio());
+    }
+}
+
+/// Over 40 noisy impacts the true PLA, PRV, PRA, HIC15, BrIC and DAMAGE lie within 2 sd of the
+/// reported (bias-corrected) value in at least 80 % of the records, with the median sd at most 3×
+/// the median absolute error.
+#[test]
+fn measures_cover_the_truth() {
+    let geo = array(TETRA);
+    let names = ["pla_g", "prv", "pra", "hic15", "bric", "damage"];
+    let mut inside = [0usize; 6];
+    let (mut sds, mut errs) = (vec![Vec::new(); 6], vec![Vec::new(); 6]);
+    let records = 40;
+    let anat = geo.anatomical_from_body();
+    let opts = MeasureOptions::default();
+    for seed in 1..=records {
+        let (tr, rec) = gyrofree::simulate_record(&impact(100 + seed, 0.2), &geo).unwrap();
+        let truth = gyrofree::truth_kinematics(&tr, &geo.reference_point());
+        let tm = gyrofree::kinematics_measures(&truth, &anat, &opts).unwrap();
+        let out = reconstruct(&geo, &rec);
+        let (m, sd) = gyrofree::measures_with_uncertainty(
+            &out.kinematics,
+            out.posterior.as_ref().unwrap(),
+            &anat,
+            &opts,
+            gyrofree::DEFAULT_DRAWS,
+        )
+        .unwrap();
+        let pick = |x: &gyrofree::metrics::Measures| {
+            [x.pla_g, x.prv, x.pra, x.hic15, x.bric, x.damage].map(Option::unwrap)
+        };
+        let s = [sd.pla_g, sd.prv, sd.pra, sd.hic15, sd.bric, sd.damage].map(Option::unwrap);
+        let (v, t) = (pick(&m), pick(&tm));
+        for i in 0..6 {
+            let e = (v[i] - t[i]).abs();
+            inside[i] += usize::from(e <= 2.0 * s[i]);
+            sds[i].push(s[i]);
+            errs[i].push(e);
+        }
+    }
+    for i in 0..6 {
+        let share = inside[i] as f64 / records as f64;
+        let ratio = median(sds[i].clone()) / median(errs[i].clone());
+        println!(
+            "{}: within 2 sd {share:.2}, median sd over median |error| {ratio:.2}",
+            names[i]
+        );
+    }
+    for i in 0..6 {
+        let share = inside[i] as f64 / records as f64;
+        let ratio = median(sds[i].clone()) / median(errs[i].clone());
+        assert!(share >= 0.8, "{}: {share}", names[i]);
+        assert!(ratio <= 3.0, "{}: {ratio}", names[i]);
+    }
+}
