@@ -200,6 +200,12 @@ pub struct BatchArgs {
     /// Filter ω, α and the specific force with this class after reconstruction.
     #[arg(long, value_name = "CLASS", value_parser = parse_cfc, allow_hyphen_values = true)]
     pub output_cfc: Option<Cfc>,
+    /// Add each measure's standard deviation (`pla_g_sd`, `prv_sd`, `pra_sd`, `hic15_sd`,
+    /// `hic36_sd`, `bric_sd`, `damage_sd`, after `damage`) from draws of the record's
+    /// trajectory; the measures are then bias-corrected (a peak of a noisy estimate is biased
+    /// upward). Kinematics files get the `_sd` columns.
+    #[arg(long)]
+    pub uncertainty: bool,
     /// Data files, or folders (every *.csv in them, sorted by name).
     #[arg(required = true, value_name = "INPUT")]
     pub inputs: Vec<PathBuf>,
@@ -316,6 +322,11 @@ pub struct ReconstructArgs {
     /// fit a rigid motion (and a warning is written).
     #[arg(long)]
     pub quality: bool,
+    /// Append `omega_*_sd`, `alpha_*_sd`, `acc_*_sd`: one standard deviation of each value per
+    /// sample, from the record's own noise and the uncertainty of every fitted constant (after
+    /// `quality` when both are asked; CSV outputs only).
+    #[arg(long)]
+    pub uncertainty: bool,
 }
 
 #[derive(Args)]

@@ -75,6 +75,20 @@ impl<R: BufRead> CsvLines<R> {
 pub const KINEMATICS_HEADER: &str =
     "t,omega_x,omega_y,omega_z,alpha_x,alpha_y,alpha_z,q_w,q_x,q_y,q_z,acc_x,acc_y,acc_z,acc_mag";
 
+/// The standard-deviation columns (`reconstruct --uncertainty`), after `quality` when both are
+/// present.
+pub const SD_COLUMNS: [&str; 9] = [
+    "omega_x_sd",
+    "omega_y_sd",
+    "omega_z_sd",
+    "alpha_x_sd",
+    "alpha_y_sd",
+    "alpha_z_sd",
+    "acc_x_sd",
+    "acc_y_sd",
+    "acc_z_sd",
+];
+
 /// Rows formatted per block (≈ 0.6 MB of text: a block and the one being written stay in the
 /// caches).
 const WRITE_BLOCK: usize = 2048;
@@ -159,12 +173,16 @@ fn write_rows(
     let checked = |rows: std::ops::Range<usize>| check.map_or(Ok(()), |c| c(rows));
     let io = WriteError::Io;
     w.write_all(KINEMATICS_HEADER.as_bytes()).map_err(io)?;
-    w.write_all(if k.quality.is_some() {
-        b",quality\n"
-    } else {
-        b"\n"
-    })
-    .map_err(io)?;
+    if k.quality.is_some() {
+        w.write_all(b",quality").map_err(io)?;
+    }
+    if k.sd.is_some() {
+        for c in SD_COLUMNS {
+            w.write_all(b",").map_err(io)?;
+            w.write_all(c.as_bytes()).map_err(io)?;
+        }
+    }
+    w.write_all(b"\n").map_err(io)?;
     let blocks = n.div_ceil(WRITE_BLOCK);
     let rows = |b: usize| b * WRITE_BLOCK..((b + 1) * WRITE_BLOCK).min(n);
     if blocks <= 1 {
@@ -225,7 +243,12 @@ fn check_finite_kinematics(
         || k.quality
             .iter()
             .flat_map(|q| &q[r.clone()])
-            .fold(false, |a, &x| a | nf(x));
+            .fold(false, |a, &x| a | nf(x))
+        || k.sd.iter().any(|s| {
+            [&s.omega, &s.alpha, &s.acc]
+                .iter()
+                .any(|v| v[r.clone()].iter().fold(false, nf3))
+        });
     if !any {
         return Ok(());
     }
@@ -247,6 +270,17 @@ fn check_finite_kinematics(
         }
         if k.quality.as_ref().is_some_and(|q| !q[i].is_finite()) {
             return bad("quality", i);
+        }
+        if let Some(s) = &k.sd {
+            for (v, name) in [
+                (&s.omega, "omega_sd"),
+                (&s.alpha, "alpha_sd"),
+                (&s.acc, "acc_sd"),
+            ] {
+                if !finite(&v[i]) {
+                    return bad(name, i);
+                }
+            }
         }
     }
     Ok(())
@@ -273,20 +307,25 @@ fn format_kinematics_rows(k: &Kinematics, rows: std::ops::Range<usize>, out: &mu
             acc.z,
             acc.norm(),
         ];
-        match quality {
-            Some(q) => {
-                let mut row = [0.0; 16];
-                row[..15].copy_from_slice(&vals);
-                row[15] = q[i];
-                push_row(out, &row);
-            }
-            None => push_row(out, &vals),
+        let mut row = [0.0; 25];
+        row[..15].copy_from_slice(&vals);
+        let mut len = 15;
+        if let Some(q) = quality {
+            row[15] = q[i];
+            len = 16;
         }
+        if let Some(s) = &k.sd {
+            for (j, v) in [s.omega[i], s.alpha[i], s.acc[i]].iter().enumerate() {
+                row[len + 3 * j..len + 3 * j + 3].copy_from_slice(v.as_slice());
+            }
+            len += 9;
+        }
+        push_row(out, &row[..len]);
     }
 }
 
-/// Reads a kinematics CSV (the columns of FORMATS.md in any order, and `quality` when present;
-/// others ignored).
+/// Reads a kinematics CSV (the columns of FORMATS.md in any order, and `quality` and the nine
+/// `_sd` columns when present; others ignored).
 ///
 /// # Errors
 /// [`Error::Io`]; [`Error::Csv`] naming the line and column.
@@ -308,13 +347,26 @@ pub fn read_kinematics(path: &Path) -> Result<Kinematics, Error> {
     if let Some(qi) = quality {
         slot[qi] = 15;
     }
-    let needed = names.len() + usize::from(quality.is_some());
+    // The standard deviations: all nine or none.
+    let sd_at: Vec<Option<usize>> = SD_COLUMNS
+        .iter()
+        .map(|c| header.iter().position(|h| h == c))
+        .collect();
+    let has_sd = sd_at.iter().any(Option::is_some);
+    if has_sd {
+        for (j, c) in SD_COLUMNS.iter().enumerate() {
+            let i = require_column(&header, c, path, header_line)?;
+            slot[i] = 16 + j;
+        }
+    }
+    let needed = names.len() + usize::from(quality.is_some()) + if has_sd { 9 } else { 0 };
+    let mut sd = gyrofree_record::StandardDeviations::default();
     let mut k = Kinematics {
         source: Some(path.to_owned()),
         ..Kinematics::default()
     };
     let mut q_values = Vec::new();
-    let mut row = [0.0f64; 16];
+    let mut row = [0.0f64; 25];
     let mut prev_t = f64::NEG_INFINITY;
     while let Some((line_no, l)) = lines.next_line()? {
         let mut seen = 0;
@@ -350,8 +402,14 @@ pub fn read_kinematics(path: &Path) -> Result<Kinematics, Error> {
         if quality.is_some() {
             q_values.push(row[15]);
         }
+        if has_sd {
+            sd.omega.push(Vec3::new(row[16], row[17], row[18]));
+            sd.alpha.push(Vec3::new(row[19], row[20], row[21]));
+            sd.acc.push(Vec3::new(row[22], row[23], row[24]));
+        }
     }
     k.quality = quality.map(|_| q_values);
+    k.sd = has_sd.then_some(sd);
     Ok(k)
 }
 
@@ -516,6 +574,57 @@ mod tests {
                 assert!(got == want, "n = {n}");
                 assert_eq!(want.iter().filter(|&&b| b == b'\n').count(), n + 1);
             }
+        }
+    }
+
+    /// The nine `_sd` columns follow `quality` and read back bit for bit; a file with only some
+    /// of them is refused naming the first missing one; a non-finite sd refuses the file.
+    #[test]
+    fn standard_deviations_round_trip() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("kin.csv");
+        for quality in [false, true] {
+            let mut k = record(40, quality);
+            let f = |i: usize, c: f64| ((i as f64) * 0.11 + c).cos().abs() * 1e-3;
+            k.sd = Some(gyrofree_record::StandardDeviations {
+                omega: (0..40)
+                    .map(|i| Vec3::new(f(i, 0.), f(i, 1.), f(i, 2.)))
+                    .collect(),
+                alpha: (0..40)
+                    .map(|i| Vec3::new(f(i, 3.), f(i, 4.), f(i, 5.)))
+                    .collect(),
+                acc: (0..40)
+                    .map(|i| Vec3::new(f(i, 6.), f(i, 7.), f(i, 8.)))
+                    .collect(),
+            });
+            write_kinematics(&path, &k).unwrap();
+            let text = std::fs::read_to_string(&path).unwrap();
+            let header = text.lines().next().unwrap();
+            let want = format!(
+                "{KINEMATICS_HEADER}{}{}",
+                if quality { ",quality" } else { "" },
+                SD_COLUMNS.map(|c| format!(",{c}")).concat()
+            );
+            assert_eq!(header, want);
+            let back = read_kinematics(&path).unwrap();
+            assert_eq!(back.sd, k.sd);
+            assert_eq!(back.quality, k.quality);
+            // Drop the alpha_y_sd column: refused, naming it.
+            let cut: String = text
+                .lines()
+                .map(|l| {
+                    let mut f: Vec<&str> = l.split(',').collect();
+                    let at = f.len() - 5;
+                    f.remove(at);
+                    f.join(",") + "\n"
+                })
+                .collect();
+            std::fs::write(&path, cut).unwrap();
+            let e = read_kinematics(&path).unwrap_err().to_string();
+            assert!(e.contains("alpha_y_sd"), "{e}");
+            k.sd.as_mut().unwrap().acc[7].x = f64::NAN;
+            let e = write_kinematics(&path, &k).unwrap_err().to_string();
+            assert!(e.contains("line 9") && e.contains("acc_sd"), "{e}");
         }
     }
 

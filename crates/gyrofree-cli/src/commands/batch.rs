@@ -35,6 +35,17 @@ pub const COLUMNS: [&str; 20] = [
     "error",
 ];
 
+/// The measures' standard deviations of `--uncertainty`, after `damage` (FORMATS.md).
+pub const SD_COLUMNS: [&str; 7] = [
+    "pla_g_sd",
+    "prv_sd",
+    "pra_sd",
+    "hic15_sd",
+    "hic36_sd",
+    "bric_sd",
+    "damage_sd",
+];
+
 /// `--jobs` is capped at this many workers per core (and at the number of records).
 const JOBS_PER_CORE: usize = 4;
 
@@ -43,6 +54,8 @@ const JOBS_PER_CORE: usize = 4;
 struct Row {
     file: String,
     numbers: [Option<f64>; 16],
+    /// The measures' standard deviations (`--uncertainty`), in [`SD_COLUMNS`]' order.
+    sd: [Option<f64>; 7],
     sign_margin: Option<f64>,
     warnings: Vec<String>,
     error: Option<String>,
@@ -103,12 +116,27 @@ fn process(
             .extend(warnings.iter().map(ToString::to_string));
         row.warnings
             .extend(rec.diagnostics.warnings.iter().cloned());
+        let m: Measures = match &rec.posterior {
+            Some(posterior) => {
+                let (m, sd) = gyrofree::measures_with_uncertainty(
+                    &rec.kinematics,
+                    posterior,
+                    &array.anatomical_from_body(),
+                    &MeasureOptions::default(),
+                    gyrofree::DEFAULT_DRAWS,
+                )?;
+                row.sd = [
+                    sd.pla_g, sd.prv, sd.pra, sd.hic15, sd.hic36, sd.bric, sd.damage,
+                ];
+                m
+            }
+            None => gyrofree::kinematics_measures(
+                &rec.kinematics,
+                &array.anatomical_from_body(),
+                &MeasureOptions::default(),
+            )?,
+        };
         let kin = rec.kinematics;
-        let m: Measures = gyrofree::kinematics_measures(
-            &kin,
-            &array.anatomical_from_body(),
-            &MeasureOptions::default(),
-        )?;
         let n = kin.len();
         let (t0, t1) = (kin.t[0], kin.t[n - 1]);
         let quality_max = kin
@@ -145,6 +173,24 @@ fn process(
         row.error = Some(e.to_string());
     }
     row
+}
+
+impl Row {
+    /// The row's numbers under their column names (between `file` and `warnings`), the
+    /// standard deviations after `damage` when `sd`.
+    fn named(&self, sd: bool) -> Vec<(&'static str, Option<f64>)> {
+        let mut out: Vec<(&'static str, Option<f64>)> = COLUMNS[1..16]
+            .iter()
+            .copied()
+            .zip(self.numbers[..15].iter().copied())
+            .collect();
+        if sd {
+            out.extend(SD_COLUMNS.iter().copied().zip(self.sd));
+        }
+        out.push((COLUMNS[16], self.numbers[15]));
+        out.push((COLUMNS[17], self.sign_margin));
+        out
+    }
 }
 
 fn csv_field(s: &str) -> String {
@@ -207,6 +253,7 @@ pub fn run(a: &BatchArgs) -> super::Result {
     let options = Options {
         method: a.method,
         skip_quality: false,
+        uncertainty: a.uncertainty,
         ..Options::default()
     };
     // The array is factored once; each worker clones the factored pipeline.
@@ -258,20 +305,17 @@ pub fn run(a: &BatchArgs) -> super::Result {
             .map(|r| {
                 let mut o = serde_json::Map::new();
                 o.insert("file".into(), r.file.clone().into());
-                for (k, v) in COLUMNS[1..18]
-                    .iter()
-                    .zip(r.numbers.iter().chain([&r.sign_margin]))
-                {
+                for (k, v) in r.named(a.uncertainty) {
                     let value = v
                         .filter(|x| x.is_finite())
                         .map_or(serde_json::Value::Null, |x| {
-                            if *k == "samples" {
+                            if k == "samples" {
                                 (x as u64).into()
                             } else {
                                 x.into()
                             }
                         });
-                    o.insert((*k).into(), value);
+                    o.insert(k.into(), value);
                 }
                 o.insert("warnings".into(), r.warnings.join("; ").into());
                 o.insert(
@@ -283,16 +327,20 @@ pub fn run(a: &BatchArgs) -> super::Result {
             .collect();
         serde_json::to_string_pretty(&list).unwrap_or_else(|e| unreachable!("{e}")) + "\n"
     } else {
-        let mut s = COLUMNS.join(",");
-        s.push('\n');
+        let names: Vec<&str> = Row::default()
+            .named(a.uncertainty)
+            .into_iter()
+            .map(|(k, _)| k)
+            .collect();
+        let mut s = format!("file,{},warnings,error\n", names.join(","));
         for r in &rows {
             s.push_str(&csv_field(&r.file));
-            for (i, v) in r.numbers.iter().chain([&r.sign_margin]).enumerate() {
+            for (k, v) in r.named(a.uncertainty) {
                 s.push(',');
-                if i == 0 {
+                if k == "samples" {
                     s.push_str(&v.map_or_else(String::new, |x| format!("{}", x as u64)));
                 } else {
-                    s.push_str(&number(*v));
+                    s.push_str(&number(v));
                 }
             }
             s.push(',');

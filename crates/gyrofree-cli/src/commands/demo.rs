@@ -74,6 +74,7 @@ pub fn run(a: &DemoArgs, out: &mut Stdout) -> super::Result {
         pipeline.set_options(Options {
             method,
             skip_quality: true,
+            uncertainty: true,
             ..Options::default()
         });
         let mut rec = Reconstruction::default();
@@ -82,7 +83,20 @@ pub fn run(a: &DemoArgs, out: &mut Stdout) -> super::Result {
             &rec.diagnostics,
             std::path::Path::new(&format!("demo ({method})")),
         );
-        let kin = rec.kinematics;
+        let frame = array.anatomical_from_body();
+        let figures = match &rec.posterior {
+            Some(p) => Some(gyrofree::measures_with_uncertainty(
+                &rec.kinematics,
+                p,
+                &frame,
+                &MeasureOptions::default(),
+                gyrofree::DEFAULT_DRAWS,
+            )?),
+            None => None,
+        };
+        // The files as `reconstruct` writes them by default (no sd columns).
+        let mut kin = rec.kinematics;
+        kin.sd = None;
         let c = compare(&kin, &truth)?;
         let (pla, prv, pra) = peaks(&kin);
         outln!(
@@ -94,7 +108,7 @@ pub fn run(a: &DemoArgs, out: &mut Stdout) -> super::Result {
             100.0 * c.acc,
             1e3 * c.orientation_rad
         );
-        results.push((method, kin));
+        results.push((method, kin, figures));
     }
     outln!(
         out,
@@ -106,21 +120,27 @@ pub fn run(a: &DemoArgs, out: &mut Stdout) -> super::Result {
     );
     outln!(
         out,
-        "\nhead-impact measures (PLA of the specific force; 3 ms cumulative clip; BrIC with the MPS constants; DAMAGE in the reference convention):"
+        "\nhead-impact measures (PLA of the specific force; 3 ms cumulative clip; BrIC with the MPS constants; DAMAGE in the reference convention),\nestimates ± one standard deviation, bias-corrected as `batch --uncertainty` reports them:"
     );
-    print_measures_header(out);
+    print_measures_header(out, true);
     let frame = array.anatomical_from_body();
     print_measures(
         out,
         "truth",
         &gyrofree::kinematics_measures(&truth, &frame, &MeasureOptions::default())?,
+        None,
+        true,
     );
-    for (method, kin) in &results {
-        print_measures(
-            out,
-            &method.to_string(),
-            &gyrofree::kinematics_measures(kin, &frame, &MeasureOptions::default())?,
-        );
+    for (method, kin, figures) in &results {
+        let plain;
+        let (m, sd) = match figures {
+            Some((m, sd)) => (m, Some(sd)),
+            None => {
+                plain = gyrofree::kinematics_measures(kin, &frame, &MeasureOptions::default())?;
+                (&plain, None)
+            }
+        };
+        print_measures(out, &method.to_string(), m, sd, true);
     }
     if let Some(dir) = &a.out_dir {
         std::fs::create_dir_all(dir).map_err(|e| gyrofree_io::Error::io(dir, &e))?;
@@ -141,12 +161,12 @@ pub fn run(a: &DemoArgs, out: &mut Stdout) -> super::Result {
             &rec.rate_clipped,
         )?;
         stage_kinematics(&mut files, &dir.join("truth.csv"), &truth)?;
-        for (method, kin) in &results {
+        for (method, kin, _) in &results {
             stage_kinematics(&mut files, &dir.join(format!("kin_{method}.csv")), kin)?;
         }
         let frame_measures =
             gyrofree::kinematics_measures(&results[0].1, &frame, &MeasureOptions::default())?;
-        let labels: Vec<String> = results.iter().map(|(m, _)| m.to_string()).collect();
+        let labels: Vec<String> = results.iter().map(|(m, _, _)| m.to_string()).collect();
         let report = gyrofree_report::render_html(&gyrofree_report::ReportInput {
             title: "gyrofree demo: built-in helmet impact, every method against the truth".into(),
             primary: gyrofree_report::Trace {
@@ -162,7 +182,7 @@ pub fn run(a: &DemoArgs, out: &mut Stdout) -> super::Result {
             others: results[1..]
                 .iter()
                 .zip(&labels[1..])
-                .map(|((_, k), l)| gyrofree_report::Trace { label: l, kin: k })
+                .map(|((_, k, _), l)| gyrofree_report::Trace { label: l, kin: k })
                 .collect(),
         })
         .map_err(|e| crate::error::CliError::Usage(e.to_string()))?;

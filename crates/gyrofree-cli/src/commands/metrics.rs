@@ -49,8 +49,8 @@ pub fn run(a: &MetricsArgs, out: &mut Stdout) -> super::Result {
         let json = serde_json::to_string_pretty(&m).unwrap_or_else(|e| unreachable!("{e}"));
         outln!(out, "{json}");
     } else {
-        print_measures_header(out);
-        print_measures(out, "record", &m);
+        print_measures_header(out, false);
+        print_measures(out, "record", &m, None, false);
         let c = m.bric_critical;
         outln!(
             out,

@@ -75,7 +75,23 @@ pub fn warn_diagnostics(diagnostics: &gyrofree::Diagnostics, data: &std::path::P
 }
 
 /// The header of the measures table.
-pub fn print_measures_header(out: &mut Stdout) {
+pub fn print_measures_header(out: &mut Stdout, with_sd: bool) {
+    if with_sd {
+        outln!(
+            out,
+            "{:<10} {:>15} {:>15} {:>15} {:>15} {:>15} {:>9} {:>15} {:>17}",
+            "",
+            "PLA [g]",
+            "PRV [rad/s]",
+            "PRA [rad/s²]",
+            "HIC15",
+            "HIC36",
+            "3 ms [g]",
+            "BrIC",
+            "DAMAGE"
+        );
+        return;
+    }
     outln!(
         out,
         "{:<10} {:>9} {:>11} {:>12} {:>9} {:>9} {:>9} {:>7} {:>8}",
@@ -99,8 +115,40 @@ fn cell(v: Option<f64>, width: usize, digits: usize) -> String {
     )
 }
 
-/// One row of the measures table.
-pub fn print_measures(out: &mut Stdout, label: &str, m: &Measures) {
+/// A value ± its standard deviation with `digits` decimals in `width` characters (the value
+/// alone, or `–`, when there is no sd).
+fn cell_sd(v: Option<f64>, sd: Option<f64>, width: usize, digits: usize) -> String {
+    match (v, sd) {
+        (Some(x), Some(s)) => format!("{:>width$}", format!("{x:.digits$} ± {s:.digits$}")),
+        _ => cell(v, width, digits),
+    }
+}
+
+/// One row of the measures table; with `sd`, each measure as value ± one standard deviation
+/// (the table of [`print_measures_header`] with `with_sd`).
+pub fn print_measures(
+    out: &mut Stdout,
+    label: &str,
+    m: &Measures,
+    sd: Option<&gyrofree::MeasureUncertainty>,
+    with_sd: bool,
+) {
+    if with_sd {
+        let s = sd.copied().unwrap_or_default();
+        outln!(
+            out,
+            "{label:<10} {} {} {} {} {} {} {} {}",
+            cell_sd(m.pla_g, s.pla_g, 15, 2),
+            cell_sd(m.prv, s.prv, 15, 2),
+            cell_sd(m.pra, s.pra, 15, 0),
+            cell_sd(m.hic15, s.hic15, 15, 1),
+            cell_sd(m.hic36, s.hic36, 15, 1),
+            cell(m.clip3ms_g, 9, 2),
+            cell_sd(m.bric, s.bric, 15, 3),
+            cell_sd(m.damage, s.damage, 17, 4)
+        );
+        return;
+    }
     outln!(
         out,
         "{label:<10} {} {} {} {} {} {} {} {}",

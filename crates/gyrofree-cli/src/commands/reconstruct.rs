@@ -16,6 +16,7 @@ pub fn run(a: &ReconstructArgs) -> super::Result {
         method: a.method,
         omega0: a.omega0,
         skip_quality: !a.quality,
+        uncertainty: a.uncertainty,
         ..Options::default()
     };
     // The array is factored once, before the (large) data file is read.
@@ -29,7 +30,19 @@ pub fn run(a: &ReconstructArgs) -> super::Result {
     let (kin, warnings) = pipeline.run_filtered(readings, a.cfc, a.output_cfc, a.padding)?;
     warn_all(&warnings);
     super::warn_diagnostics(&kin.diagnostics, &a.data);
+    if a.uncertainty && !is_csv(&a.out) {
+        eprintln!(
+            "warning: {}: an ISO-MME test has no channels for standard deviations; --uncertainty is written to CSV outputs only",
+            a.out.display()
+        );
+    }
     let cfc = a.output_cfc.map(|c| c.number() as u32);
     write_output(&a.out, &kin.kinematics, &origin, cfc)?;
     Ok(())
+}
+
+/// `true` unless `out` names an ISO-MME test (`.mme` or `.zip`).
+fn is_csv(out: &std::path::Path) -> bool {
+    !out.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("mme") || e.eq_ignore_ascii_case("zip"))
 }

@@ -317,17 +317,23 @@ pub(crate) fn square_root(omega: &[Vec3], noise: &SampleNoise, observed: [bool; 
     }
 }
 
-/// `(DᵀWD + prior)⁻¹` at ω for the sym rows of one sample.
+/// `(DᵀWD + I/σ_s)⁻¹` at ω for the sym rows of one sample. The linearisation fails as ω → 0,
+/// where `hat(ω)²` sinks below the noise: there the figure is the size of ω whose square is the
+/// noise's std σ_s (the typical sym-P component's), which the prior `I/σ_s` sets.
 fn information_only(w: &Vec3, noise: &SampleNoise, observed: [bool; 6]) -> Mat3 {
     let obs: Vec<usize> = (0..6).filter(|&i| observed[i]).collect();
     let ns = obs.len();
     let cs = nalgebra::DMatrix::from_fn(ns, ns, |a, b| noise.sym[obs[a]][obs[b]]);
+    let sigma_s = (cs.trace() / ns.max(1) as f64)
+        .sqrt()
+        .max(f64::MIN_POSITIVE);
     let wm = chain::spd_inverse(&cs);
     let d = chain::d_of(w);
     let dm = nalgebra::DMatrix::from_fn(ns, 3, |a, c| d[obs[a]][c]);
     let info = dm.transpose() * wm * dm;
-    let info = Mat3::from_fn(|a, b| info[(a, b)]) + Mat3::identity() * 1e-6;
-    info.try_inverse().unwrap_or_else(|| Mat3::identity() * 1e6)
+    let info = Mat3::from_fn(|a, b| info[(a, b)]) + Mat3::identity() / sigma_s;
+    info.try_inverse()
+        .unwrap_or_else(|| Mat3::identity() * sigma_s)
 }
 
 /// The posterior of a rate-only array: each sample's least squares over its valid rate channels
