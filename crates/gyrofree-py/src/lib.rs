@@ -262,12 +262,13 @@ fn reconstruct_native(
     omega0: Option<[f64; 3]>,
     (input_cfc, cfc, output_cfc): (Option<Cfc>, Option<Cfc>, Option<Cfc>),
     padding: Padding,
-    quality: bool,
+    (quality, uncertainty): (bool, bool),
 ) -> Result<Reconstructed, String> {
     let options = Options {
         method,
         omega0: omega0.map(Vec3::from),
         skip_quality: !quality,
+        uncertainty,
         ..Options::default()
     };
     let mut pipeline = Pipeline::new(geometry, options).map_err(|e| e.to_string())?;
@@ -354,13 +355,18 @@ fn kinematics_dict<'py>(py: Python<'py>, kin: Kinematics) -> PyResult<Bound<'py,
         Some(q) => d.set_item("quality", PyArray1::from_vec(py, q))?,
         None => d.set_item("quality", py.None())?,
     }
+    if let Some(sd) = kin.sd {
+        d.set_item("omega_sd", vec3_array(py, &sd.omega)?)?;
+        d.set_item("alpha_sd", vec3_array(py, &sd.alpha)?)?;
+        d.set_item("acc_sd", vec3_array(py, &sd.acc)?)?;
+    }
     Ok(d)
 }
 
 /// Reconstructs ω, α, orientation and the specific force at the reference point from readings
 /// `m` (N, K) at times `t` (N,): see `gyrofree.reconstruct`.
 #[pyfunction]
-#[pyo3(signature = (array, t, m, method = "fused", omega0 = None, cfc = None, output_cfc = None, padding = "odd", quality = true, input_cfc = None))]
+#[pyo3(signature = (array, t, m, method = "fused", omega0 = None, cfc = None, output_cfc = None, padding = "odd", quality = true, input_cfc = None, uncertainty = false))]
 #[allow(clippy::too_many_arguments)]
 fn reconstruct<'py>(
     py: Python<'py>,
@@ -374,6 +380,7 @@ fn reconstruct<'py>(
     padding: &str,
     quality: bool,
     input_cfc: Option<u32>,
+    uncertainty: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let method: Method = parse_choice("method", method)?;
     let input_cfc = parse_cfc(input_cfc)?;
@@ -401,7 +408,7 @@ fn reconstruct<'py>(
                 omega0,
                 (input_cfc, cfc, output_cfc),
                 padding,
-                quality,
+                (quality, uncertainty),
             )
         })
         .map_err(input_error)?;
@@ -409,9 +416,12 @@ fn reconstruct<'py>(
         kinematics,
         diagnostics,
         sign_margin,
-        posterior: _,
+        posterior,
     } = r.kin;
     let d = kinematics_dict(py, kinematics)?;
+    if let Some(p) = posterior {
+        d.set_item("_posterior", PyPosterior { posterior: p })?;
+    }
     d.set_item("sign_margin", sign_margin)?;
     let diag = PyDict::new(py);
     diagnostics_items(&diag, &diagnostics)?;
@@ -447,7 +457,7 @@ fn read_data<'py>(
 
 /// The measures of a record as `metrics --json` gives them, as JSON text (see `gyrofree.metrics`).
 #[pyfunction]
-#[pyo3(signature = (t, omega, alpha, acc, bric = "mps", bric_critical = None, hic_interpolate = false, hic_windows = Vec::new(), damage_convention = "reference", damage_window = None, anatomical_from_body = None))]
+#[pyo3(signature = (t, omega, alpha, acc, bric = "mps", bric_critical = None, hic_interpolate = false, hic_windows = Vec::new(), damage_convention = "reference", damage_window = None, anatomical_from_body = None, posterior = None))]
 #[allow(clippy::too_many_arguments)]
 fn metrics_json(
     t: PyReadonlyArray1<'_, f64>,
@@ -461,6 +471,7 @@ fn metrics_json(
     damage_convention: &str,
     damage_window: Option<(f64, f64)>,
     anatomical_from_body: Option<[[f64; 3]; 3]>,
+    posterior: Option<PyRef<'_, PyPosterior>>,
 ) -> PyResult<String> {
     let ts = t.as_slice().map_err(input_error)?;
     let vecs = |a: &PyReadonlyArray2<'_, f64>, name: &str| -> PyResult<Vec<Vec3>> {
@@ -502,8 +513,35 @@ fn metrics_json(
         hic_interpolate,
         hic_windows_ms: hic_windows,
     };
-    let m = gyrofree::kinematics_measures(&kin, &frame, &options).map_err(input_error)?;
-    serde_json::to_string(&m).map_err(input_error)
+    let Some(p) = posterior else {
+        let m = gyrofree::kinematics_measures(&kin, &frame, &options).map_err(input_error)?;
+        return serde_json::to_string(&m).map_err(input_error);
+    };
+    let (m, sd) = gyrofree::measures_with_uncertainty(
+        &kin,
+        &p.posterior,
+        &frame,
+        &options,
+        gyrofree::DEFAULT_DRAWS,
+    )
+    .map_err(input_error)?;
+    let mut value = serde_json::to_value(&m).map_err(input_error)?;
+    if let (Some(o), serde_json::Value::Object(sds)) = (
+        value.as_object_mut(),
+        serde_json::to_value(sd).map_err(input_error)?,
+    ) {
+        for (k, v) in sds {
+            o.insert(format!("{k}_sd"), v);
+        }
+    }
+    serde_json::to_string(&value).map_err(input_error)
+}
+
+/// The distribution of a reconstruction's errors (`reconstruct(..., uncertainty=True)`), kept
+/// with its kinematics so that `gf.metrics` can draw the measures' figures from it.
+#[pyclass(name = "Posterior", module = "gyrofree", frozen)]
+struct PyPosterior {
+    posterior: gyrofree::Posterior,
 }
 
 /// SAE J211 zero-phase filter of each column of `x` (N, C) sampled at `fs` Hz.
@@ -635,6 +673,7 @@ fn simulate<'py>(
 
 /// Writes a kinematics CSV as `reconstruct` does (atomic, full precision).
 #[pyfunction]
+#[pyo3(signature = (path, t, omega, alpha, acc, orientation, sd = None))]
 fn _write_kinematics(
     path: PathBuf,
     t: PyReadonlyArray1<'_, f64>,
@@ -642,6 +681,11 @@ fn _write_kinematics(
     alpha: PyReadonlyArray2<'_, f64>,
     acc: PyReadonlyArray2<'_, f64>,
     orientation: PyReadonlyArray2<'_, f64>,
+    sd: Option<(
+        PyReadonlyArray2<'_, f64>,
+        PyReadonlyArray2<'_, f64>,
+        PyReadonlyArray2<'_, f64>,
+    )>,
 ) -> PyResult<()> {
     let v3 = |a: &PyReadonlyArray2<'_, f64>| -> PyResult<Vec<Vec3>> {
         Ok(a.as_slice()
@@ -661,6 +705,14 @@ fn _write_kinematics(
             .chunks_exact(4)
             .map(|c| [c[0], c[1], c[2], c[3]])
             .collect(),
+        sd: match sd {
+            Some((w, a, f)) => Some(gyrofree::record::StandardDeviations {
+                omega: v3(&w)?,
+                alpha: v3(&a)?,
+                acc: v3(&f)?,
+            }),
+            None => None,
+        },
         ..Kinematics::default()
     };
     gyrofree_io::write_kinematics(&path, &kin).map_err(input_error)
@@ -704,6 +756,7 @@ fn _calibrate(
 fn _gyrofree(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("InputError", m.py().get_type::<InputError>())?;
     m.add_class::<PyArrayGeometry>()?;
+    m.add_class::<PyPosterior>()?;
     m.add_function(wrap_pyfunction!(reconstruct, m)?)?;
     m.add_function(wrap_pyfunction!(read_data, m)?)?;
     m.add_function(wrap_pyfunction!(metrics_json, m)?)?;

@@ -456,3 +456,45 @@ def test_prefiltered_readings_with_input_cfc_match_the_command_line(tmp_path):
     assert kin.quality.max() <= 1.0
     with pytest.raises(gf.InputError):
         gf.reconstruct(array, t, m60, input_cfc=100)
+
+
+def test_uncertainty_matches_the_command_line(tmp_path):
+    """reconstruct(..., uncertainty=True) gives the sd columns of `reconstruct --uncertainty`
+    bit for bit; gf.metrics on it adds the `_sd` keys with the values and figures of
+    `batch --uncertainty`; to_csv and to_pandas carry the columns; without it there are none."""
+    d = demo_files(tmp_path)
+    array = gf.Array.from_json(d / "array.json")
+    t, m = gf.read_data(array, d / "data.csv")
+    out = tmp_path / "k.csv"
+    subprocess.run(
+        [cli(), "reconstruct", "--array", str(d / "array.json"), "--data", str(d / "data.csv"),
+         "--out", str(out), "--uncertainty"],
+        check=True, capture_output=True,
+    )
+    header, rows = read_csv(out)
+    assert header[-9:] == [f"{q}_{a}_sd" for q in ("omega", "alpha", "acc") for a in "xyz"]
+    kin = gf.reconstruct(array, t, m, uncertainty=True)
+    assert kin.omega_sd.shape == (len(t), 3)
+    assert np.array_equal(rows[:, -9:-6], kin.omega_sd)
+    assert np.array_equal(rows[:, -6:-3], kin.alpha_sd)
+    assert np.array_equal(rows[:, -3:], kin.acc_sd)
+    assert (kin.omega_sd > 0).all() and np.isfinite(kin.omega_sd).all()
+    summary = tmp_path / "b.json"
+    subprocess.run(
+        [cli(), "batch", "--array", str(d / "array.json"), "--out", str(summary),
+         "--uncertainty", str(d / "data.csv")],
+        check=True, capture_output=True,
+    )
+    row = json.loads(summary.read_text())[0]
+    got = gf.metrics(kin, array=array)
+    for key in ("pla_g", "prv", "pra", "hic15", "hic36", "bric", "damage"):
+        assert got[key + "_sd"] > 0
+        assert got[key + "_sd"] == pytest.approx(row[key + "_sd"], rel=1e-12)
+        assert got[key] == pytest.approx(row[key], rel=1e-12)
+    plain = gf.reconstruct(array, t, m)
+    assert plain.omega_sd is None
+    assert "prv_sd" not in gf.metrics(plain, array=array)
+    kin.to_csv(tmp_path / "py.csv")
+    assert (tmp_path / "py.csv").read_text().splitlines()[0].endswith("acc_z_sd")
+    pd = pytest.importorskip("pandas")
+    assert "omega_x_sd" in kin.to_pandas().columns and pd is not None

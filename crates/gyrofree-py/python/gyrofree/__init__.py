@@ -68,6 +68,9 @@ class Kinematics:
     - ``acc`` (N, 3) specific force at the reference point, body frame, m/s²;
     - ``quality`` (N,) rigid-consistency figure over its limit (above 1 where the record does
       not fit a rigid motion beyond its noise), or None;
+    - ``omega_sd``, ``alpha_sd``, ``acc_sd`` (N, 3): one standard deviation of each value, from
+      the record's own noise and the uncertainty of every fitted constant
+      (``reconstruct(..., uncertainty=True)``), or None;
     - ``diagnostics``: dict with the method, the fused method's ``sign_margin`` and
       ``sign_evidence`` (``"alpha"``, ``"gravity"``, ``"omega0"`` or ``"undetermined"``; None for
       the other methods), ``gravity_margin``, the rigid-consistency figures (``rigid``,
@@ -85,6 +88,11 @@ class Kinematics:
         self.acc = d["acc"]
         self.orientation = d["orientation"]
         self.quality = d.get("quality")
+        self.omega_sd = d.get("omega_sd")
+        self.alpha_sd = d.get("alpha_sd")
+        self.acc_sd = d.get("acc_sd")
+        # The estimate's error distribution, for the measures' figures (gf.metrics).
+        self._posterior = d.get("_posterior")
         self.diagnostics = d.get("diagnostics", {})
 
     def __len__(self) -> int:
@@ -111,12 +119,24 @@ class Kinematics:
         cols["acc_mag"] = _np.linalg.norm(self.acc, axis=1)
         if self.quality is not None:
             cols["quality"] = self.quality
+        if self.omega_sd is not None:
+            for name, arr in (("omega", self.omega_sd), ("alpha", self.alpha_sd), ("acc", self.acc_sd)):
+                for i, a in enumerate("xyz"):
+                    cols[f"{name}_{a}_sd"] = arr[:, i]
         return pd.DataFrame(cols)
 
     def to_csv(self, path) -> None:
-        """Writes the kinematics CSV as ``gyrofree reconstruct`` does (atomic, full precision)."""
+        """Writes the kinematics CSV as ``gyrofree reconstruct`` does (atomic, full precision;
+        with the ``_sd`` columns when the kinematics has them)."""
+        sd = None
+        if self.omega_sd is not None:
+            sd = (
+                _vector(self.omega_sd, "omega_sd", 2, 3),
+                _vector(self.alpha_sd, "alpha_sd", 2, 3),
+                _vector(self.acc_sd, "acc_sd", 2, 3),
+            )
         _gyrofree._write_kinematics(
-            _os.fspath(path), self.t, self.omega, self.alpha, self.acc, self.orientation
+            _os.fspath(path), self.t, self.omega, self.alpha, self.acc, self.orientation, sd
         )
 
 
@@ -139,6 +159,7 @@ def reconstruct(
     padding: str = "odd",
     quality: bool = True,
     input_cfc: int | None = None,
+    uncertainty: bool = False,
 ) -> Kinematics:
     """Reconstructs the motion from readings ``m`` (N, K) at times ``t`` (N,) in s.
 
@@ -158,7 +179,10 @@ def reconstruct(
     - ``quality``: compute the per-sample quality column;
     - ``input_cfc``: SAE J211 class the readings were already filtered with before they reached
       gyrofree: it is undone before the reconstruction and ω, α and the specific force are
-      filtered with it after (no false "not a rigid motion" warnings, little accuracy lost).
+      filtered with it after (no false "not a rigid motion" warnings, little accuracy lost);
+    - ``uncertainty``: also give ``kin.omega_sd``, ``kin.alpha_sd``, ``kin.acc_sd`` (N, 3), one
+      standard deviation per value, and keep the estimate's error distribution so that
+      ``gf.metrics(kin)`` adds ``<key>_sd`` for each measure.
 
     Any array layout numpy can give is accepted (C or Fortran order, float32 or float64,
     non-contiguous); a copy is made only when needed. The GIL is released while the record is
@@ -170,7 +194,17 @@ def reconstruct(
         if len(omega0) != 3:
             raise InputError(f"omega0 has {len(omega0)} components, expected 3")
     d = _gyrofree.reconstruct(
-        array, t, m, method, omega0, cfc, output_cfc, padding, bool(quality), input_cfc
+        array,
+        t,
+        m,
+        method,
+        omega0,
+        cfc,
+        output_cfc,
+        padding,
+        bool(quality),
+        input_cfc,
+        bool(uncertainty),
     )
     return Kinematics(d)
 
@@ -188,7 +222,12 @@ def metrics(
     """The head-impact measures of ``kin``: a dict with the keys and values of
     ``gyrofree metrics --json`` (PLA in g, PRV rad/s, PRA rad/s², HIC15/36 with windows in s,
     3 ms clips in g, BrIC, DAMAGE; see docs/METRICS.md for every convention). ``array`` supplies
-    the rotation to the SAE J211 head frame (BrIC, DAMAGE)."""
+    the rotation to the SAE J211 head frame (BrIC, DAMAGE).
+
+    On a result of ``reconstruct(..., uncertainty=True)`` the dict adds ``pla_g_sd``, ``prv_sd``,
+    ``pra_sd``, ``hic15_sd``, ``hic36_sd``, ``bric_sd`` and ``damage_sd`` (one standard
+    deviation, from draws of the whole trajectory), and those measures are bias-corrected (a
+    peak of a noisy estimate is biased upward): what ``batch --uncertainty`` reports."""
     frame = None if array is None else array.anatomical_from_body
     crit = None if bric_critical is None else [float(x) for x in bric_critical]
     window = None if damage_window is None else (float(damage_window[0]), float(damage_window[1]))
@@ -204,6 +243,7 @@ def metrics(
         damage_convention,
         window,
         frame,
+        getattr(kin, "_posterior", None),
     )
     return _json.loads(text)
 

@@ -38,6 +38,9 @@ class Kinematics:
     acc: npt.NDArray[np.float64]
     orientation: npt.NDArray[np.float64]
     quality: npt.NDArray[np.float64] | None
+    omega_sd: npt.NDArray[np.float64] | None
+    alpha_sd: npt.NDArray[np.float64] | None
+    acc_sd: npt.NDArray[np.float64] | None
     diagnostics: dict[str, Any]
     def __len__(self) -> int: ...
     def to_pandas(self) -> Any: ...
@@ -54,6 +57,8 @@ def reconstruct(
     output_cfc: int | None = ...,
     padding: str = ...,
     quality: bool = ...,
+    input_cfc: int | None = ...,
+    uncertainty: bool = ...,
 ) -> Kinematics: ...
 def metrics(
     kin: Kinematics,
