@@ -429,3 +429,85 @@ fn pngs_never_replace_an_input_and_come_with_the_page_or_not_at_all() {
         assert!(fraction > 0.01 && colours > 4, "{n}: {fraction} {colours}");
     }
 }
+
+/// Pixels of `png` whose colour is within 6 of `c` per channel.
+fn pixels_near(png: &Path, c: [u8; 3]) -> usize {
+    let (w, h, ch, px) = decode(png);
+    (0..w * h)
+        .filter(|i| {
+            let p = &px[i * ch..i * ch + 3];
+            p.iter().zip(c).all(|(&a, b)| a.abs_diff(b) <= 6)
+        })
+        .count()
+}
+
+/// A kinematics file with `_sd` columns draws ±2 sd bands on the specific force, ω and α (the
+/// bands' fill colour is on the plots, and nowhere without the columns); the demo's page shows
+/// each measure as value ± sd with the sd in `data-sd`.
+#[test]
+fn uncertainty_is_seen_as_bands_and_value_plus_minus_sd() {
+    let d = tmp("report-sd");
+    ok(&run(&["demo", "--out-dir", s(&d.join("demo"))]));
+    let (array, data) = (d.join("demo/array.json"), d.join("demo/data.csv"));
+    let kin = d.join("k.csv");
+    ok(&reconstruct(&array, &data, &kin, &["--uncertainty"]));
+    // The sd scaled up 40× so the bands are wide enough to count their pixels.
+    let text = std::fs::read_to_string(&kin).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let mut wide = format!("{header}\n");
+    for l in lines {
+        let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        let row: Vec<String> = f
+            .iter()
+            .enumerate()
+            .map(|(i, x)| if i >= f.len() - 9 { x * 40.0 } else { *x }.to_string())
+            .collect();
+        wide.push_str(&row.join(","));
+        wide.push('\n');
+    }
+    let wide_kin = d.join("wide.csv");
+    std::fs::write(&wide_kin, wide).unwrap();
+    // The band of the x axis: its red at 18 % over white.
+    let fill = |c: [u8; 3]| c.map(|x| (255.0 - (255.0 - f64::from(x)) * 0.18).round() as u8);
+    let red = fill([214, 39, 40]);
+    let black = fill([20, 20, 20]);
+    let mut counts = std::collections::BTreeMap::new();
+    for (file, want) in [(&wide_kin, true), (&d.join("demo/kin_fused.csv"), false)] {
+        let png = d.join(if want { "with" } else { "without" });
+        let page = d.join(if want { "with.html" } else { "without.html" });
+        ok(&run(&[
+            "report",
+            s(file),
+            "--out",
+            s(&page),
+            "--png",
+            s(&png),
+        ]));
+        let html = std::fs::read_to_string(&page).unwrap();
+        assert_eq!(html.contains("±2 sd"), want);
+        for (plot, colour) in [("omega.png", red), ("alpha.png", red), ("acc.png", black)] {
+            let n = pixels_near(&png.join(plot), colour);
+            counts.entry(plot).or_insert_with(Vec::new).push(n);
+        }
+    }
+    for (plot, n) in &counts {
+        assert!(
+            n[0] > n[1] + 300,
+            "{plot}: band-coloured pixels {} with sd, {} without",
+            n[0],
+            n[1]
+        );
+    }
+    let html = std::fs::read_to_string(d.join("demo/report.html")).unwrap();
+    for key in ["pla_g", "prv", "pra", "hic15", "hic36", "bric", "damage"] {
+        let at = html
+            .find(&format!("data-key=\"{key}_sd\""))
+            .unwrap_or_else(|| panic!("{key} missing"));
+        let cell = &html[at..at + html[at..].find('<').unwrap()];
+        assert!(
+            cell.contains("data-sd=\"") && cell.contains(" ± "),
+            "{cell}"
+        );
+    }
+}

@@ -4,7 +4,10 @@
 //! against time in ms — the resultant specific force with the HIC15 window shaded, ω and α per
 //! axis and resultant, the orientation angle from the first sample, the quality when present —
 //! and, with a truth or other records, their overlays, the error traces and the `compare`
-//! figures. Every plot can also be written as PNG (for slides).
+//! figures. Where the primary record has standard deviations (the `_sd` columns of
+//! `reconstruct --uncertainty`), its specific force, ω and α are shaded ±2 sd; where the
+//! measures' figures are given ([`ReportInput::measure_sd`]), each measure is shown as value ± sd.
+//! Every plot can also be written as PNG (for slides).
 //!
 //! Text is laid out with the DejaVu Sans font compiled in (`fonts/`), so no system font is
 //! needed.
@@ -56,11 +59,19 @@ pub struct ReportInput<'a> {
     pub truth: Option<Trace<'a>>,
     /// Other records overlaid (compared with the truth if there is one, else with the primary).
     pub others: Vec<Trace<'a>>,
+    /// The primary record's measures with their uncertainty — bias-corrected values and one
+    /// standard deviation each, as `batch --uncertainty` reports them — when they were drawn
+    /// where the record was reconstructed (a kinematics file alone cannot give them: its `_sd`
+    /// columns do not say how the errors are correlated in time). Shown in a table of their own.
+    pub measure_sd: Option<(&'a Measures, &'a gyrofree::MeasureUncertainty)>,
 }
 
+mod bands;
 mod table;
 
-use table::measure_rows;
+use bands::{Band, acc_band, vector_bands};
+
+use table::{measure_rows, shown_with_sd, uncertainty_rows};
 
 const G: f64 = gyrofree::record::STANDARD_GRAVITY;
 const WIDTH: u32 = 1100;
@@ -91,6 +102,8 @@ struct Plot {
     y_label: String,
     lines: Vec<Line>,
     shade: Option<(f64, f64, String)>,
+    /// ±2 sd bands drawn under the lines: colour, upper and lower edges.
+    bands: Vec<Band>,
 }
 
 const AXES: [RGBColor; 4] = [
@@ -166,8 +179,13 @@ fn vector_plot(
     traces: &[Trace<'_>],
     t0: f64,
     get: impl Fn(&Kinematics) -> &[Vec3],
+    get_sd: impl Fn(&Kinematics) -> Option<&[Vec3]>,
 ) -> Plot {
     let mut lines = Vec::new();
+    let bands = traces
+        .first()
+        .map(|p| vector_bands(p.kin, t0, &get, &get_sd))
+        .unwrap_or_default();
     for (k, tr) in traces.iter().enumerate().rev() {
         let x = ms(&tr.kin.t, t0);
         let v = get(tr.kin);
@@ -198,6 +216,7 @@ fn vector_plot(
         y_label: y_label.into(),
         lines,
         shade: None,
+        bands,
     }
 }
 
@@ -230,6 +249,7 @@ fn scalar_plot(
         y_label: y_label.into(),
         lines,
         shade: None,
+        bands: Vec::new(),
     }
 }
 
@@ -264,6 +284,7 @@ fn plots(input: &ReportInput<'_>) -> Result<Vec<Plot>, ReportError> {
         t0,
         |k| k.acc.iter().map(|a| a.norm() / G).collect(),
     );
+    acc.bands.extend(acc_band(p.kin, t0, G, AXES[3]));
     if let (Some(t1), Some(t2)) = (input.measures.hic15_t1, input.measures.hic15_t2)
         && t2 > t1
     {
@@ -285,6 +306,7 @@ fn plots(input: &ReportInput<'_>) -> Result<Vec<Plot>, ReportError> {
         &traces,
         t0,
         |k| &k.omega,
+        |k| k.sd.as_ref().map(|s| s.omega.as_slice()),
     ));
     out.push(vector_plot(
         "alpha",
@@ -293,6 +315,7 @@ fn plots(input: &ReportInput<'_>) -> Result<Vec<Plot>, ReportError> {
         &traces,
         t0,
         |k| &k.alpha,
+        |k| k.sd.as_ref().map(|s| s.alpha.as_slice()),
     ));
     out.push(scalar_plot(
         "orientation",
@@ -314,6 +337,7 @@ fn plots(input: &ReportInput<'_>) -> Result<Vec<Plot>, ReportError> {
                 points: series(&ms(&p.kin.t, t0), q.iter().copied()),
             }],
             shade: None,
+            bands: Vec::new(),
         });
     }
     // Error traces: every record against the truth, or the others against the primary.
@@ -348,6 +372,7 @@ fn plots(input: &ReportInput<'_>) -> Result<Vec<Plot>, ReportError> {
                 })
                 .collect(),
             shade: None,
+            bands: Vec::new(),
         };
         let norm_diff = |a: &[Vec3], b: &[Vec3]| -> Vec<f64> {
             a.iter().zip(b).map(|(x, y)| (x - y).norm()).collect()
@@ -401,15 +426,16 @@ fn check_times(a: &Trace<'_>, b: &Trace<'_>) -> Result<(), ReportError> {
         .map_err(|e| ReportError::Record(format!("{} against {}: {e}", a.label, b.label)))
 }
 
-fn range(lines: &[Line]) -> ((f64, f64), (f64, f64)) {
+fn range(lines: &[Line], bands: &[Band]) -> ((f64, f64), (f64, f64)) {
     let (mut x0, mut x1, mut y0, mut y1) = (
         f64::INFINITY,
         f64::NEG_INFINITY,
         f64::INFINITY,
         f64::NEG_INFINITY,
     );
-    for l in lines {
-        for &(x, y) in &l.points {
+    let edges = bands.iter().flat_map(|b| [&b.up, &b.down]);
+    for points in lines.iter().map(|l| &l.points).chain(edges) {
+        for &(x, y) in points {
             if x.is_finite() && y.is_finite() {
                 x0 = x0.min(x);
                 x1 = x1.max(x);
@@ -485,7 +511,7 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let ((x0, x1), (y0, y1)) = range(&plot.lines);
+    let ((x0, x1), (y0, y1)) = range(&plot.lines, &plot.bands);
     let mut chart = ChartBuilder::on(root)
         .caption(&plot.title, ("sans-serif", 20))
         .margin(12)
@@ -514,6 +540,17 @@ where
             .legend(move |(x, y)| {
                 Rectangle::new([(x, y - 5), (x + 18, y + 5)], shade.mix(0.5).filled())
             });
+    }
+    for (i, b) in plot.bands.iter().enumerate() {
+        let fill = b.color.mix(0.18);
+        let drawn = chart
+            .draw_series(std::iter::once(Polygon::new(b.outline(), fill.filled())))
+            .map_err(|e| e.to_string())?;
+        if i == 0 {
+            drawn
+                .label("±2 sd")
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 18, y + 5)], fill.filled()));
+        }
     }
     for l in &plot.lines {
         let color = l.color;
@@ -641,6 +678,20 @@ pub fn render_html(input: &ReportInput<'_>) -> Result<String, ReportError> {
         h.push_str("</table>\n");
     }
     h.push_str("</div>\n");
+    if let Some((m, sd)) = input.measure_sd {
+        h.push_str("<h2>Measures with their uncertainty</h2>\n<p class=\"meta\">Each measure ± one standard deviation from draws of the whole trajectory, bias-corrected (a peak of a noisy estimate is biased upward) as <code>gyrofree batch --uncertainty</code> reports them (each cell's <code>data-value</code> holds the exact value, <code>data-sd</code> its sd).</p>\n<table><tr><th>measure</th><th>value ± sd</th></tr>\n");
+        for (key, value, s) in uncertainty_rows(m, sd) {
+            h.push_str(&format!(
+                "<tr><td>{}</td><td class=\"v\" data-key=\"{}_sd\" data-value=\"{}\" data-sd=\"{}\">{}</td></tr>\n",
+                escape(&key),
+                escape(&key),
+                value.map_or_else(|| "null".into(), |x| x.to_string()),
+                s.map_or_else(|| "null".into(), |x| x.to_string()),
+                escape(&shown_with_sd(&key, value, s))
+            ));
+        }
+        h.push_str("</table>\n");
+    }
     let cmp = comparisons(input);
     if !cmp.is_empty() {
         h.push_str("<h2>Comparison</h2>\n<p class=\"meta\">As <code>gyrofree compare</code>: peak error norm over the reference's peak norm (ω, α, specific force); peak orientation angle.</p>\n<table><tr><th>record</th><th>against</th><th>ω</th><th>α</th><th>acc</th><th>orientation [rad]</th><th>samples</th></tr>\n");

@@ -23,6 +23,35 @@ pub(crate) fn measure_rows(m: &Measures) -> Vec<(String, String, String)> {
         .unwrap_or_default()
 }
 
+/// The measures that carry a standard deviation, as `key, value, sd`.
+pub(crate) fn uncertainty_rows(
+    m: &Measures,
+    sd: &gyrofree::MeasureUncertainty,
+) -> Vec<(String, Option<f64>, Option<f64>)> {
+    [
+        ("pla_g", m.pla_g, sd.pla_g),
+        ("prv", m.prv, sd.prv),
+        ("pra", m.pra, sd.pra),
+        ("hic15", m.hic15, sd.hic15),
+        ("hic36", m.hic36, sd.hic36),
+        ("bric", m.bric, sd.bric),
+        ("damage", m.damage, sd.damage),
+    ]
+    .into_iter()
+    .map(|(k, v, s)| (k.to_owned(), v, s))
+    .collect()
+}
+
+/// `value ± sd` with 4 significant digits each and the unit; the value alone without an sd;
+/// `–` without a value.
+pub(crate) fn shown_with_sd(key: &str, value: Option<f64>, sd: Option<f64>) -> String {
+    match (value, sd) {
+        (Some(x), Some(s)) => format!("{} ± {}{}", four_digits(x), four_digits(s), unit_of(key)),
+        (Some(x), None) => four_digits(x) + unit_of(key),
+        _ => "–".to_owned(),
+    }
+}
+
 /// The unit of a measure by its key (`metrics --json` keys: `_g` in g, times in s, PRV and
 /// BrIC's critical velocities in rad/s, PRA in rad/s²; HIC, BrIC and DAMAGE have none).
 fn unit_of(key: &str) -> &'static str {

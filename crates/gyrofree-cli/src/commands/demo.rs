@@ -69,6 +69,7 @@ pub fn run(a: &DemoArgs, out: &mut Stdout) -> super::Result {
     // One factorisation of the array serves every method.
     let mut pipeline = Pipeline::new(&array, Options::default())?;
     let mut results = Vec::new();
+    let mut fused_sd = None;
     for method in Method::ALL {
         // As `reconstruct` writes it by default (no quality column), so the files match.
         pipeline.set_options(Options {
@@ -94,8 +95,12 @@ pub fn run(a: &DemoArgs, out: &mut Stdout) -> super::Result {
             )?),
             None => None,
         };
-        // The files as `reconstruct` writes them by default (no sd columns).
+        // The files as `reconstruct` writes them by default (no sd columns); the fused record's
+        // sd kept for the report's bands.
         let mut kin = rec.kinematics;
+        if method == Method::Fused {
+            fused_sd.clone_from(&kin.sd);
+        }
         kin.sd = None;
         let c = compare(&kin, &truth)?;
         let (pla, prv, pra) = peaks(&kin);
@@ -164,14 +169,21 @@ pub fn run(a: &DemoArgs, out: &mut Stdout) -> super::Result {
         for (method, kin, _) in &results {
             stage_kinematics(&mut files, &dir.join(format!("kin_{method}.csv")), kin)?;
         }
+        // The fused record with its figures: bands from its sd, measures ± sd.
+        let fused_kin = Kinematics {
+            sd: fused_sd.clone(),
+            ..results[0].1.clone()
+        };
         let frame_measures =
             gyrofree::kinematics_measures(&results[0].1, &frame, &MeasureOptions::default())?;
+        let figures = results[0].2.as_ref().map(|(m, sd)| (m, sd));
+        let primary = &fused_kin;
         let labels: Vec<String> = results.iter().map(|(m, _, _)| m.to_string()).collect();
         let report = gyrofree_report::render_html(&gyrofree_report::ReportInput {
             title: "gyrofree demo: built-in helmet impact, every method against the truth".into(),
             primary: gyrofree_report::Trace {
                 label: &labels[0],
-                kin: &results[0].1,
+                kin: primary,
             },
             method: Some(labels[0].clone()),
             measures: &frame_measures,
@@ -184,6 +196,7 @@ pub fn run(a: &DemoArgs, out: &mut Stdout) -> super::Result {
                 .zip(&labels[1..])
                 .map(|((_, k, _), l)| gyrofree_report::Trace { label: l, kin: k })
                 .collect(),
+            measure_sd: figures,
         })
         .map_err(|e| crate::error::CliError::Usage(e.to_string()))?;
         stage_text(&mut files, &dir.join("report.html"), &report)?;

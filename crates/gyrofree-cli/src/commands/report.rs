@@ -68,6 +68,7 @@ pub fn run(a: &ReportArgs) -> super::Result {
             .zip(&other_labels)
             .map(|(k, l)| Trace { label: l, kin: k })
             .collect(),
+        measure_sd: None,
     };
     let html = render_html(&input).map_err(|e| CliError::Usage(e.to_string()))?;
     let pngs = match &a.png {
