@@ -187,3 +187,40 @@ fn measures_cover_the_truth() {
         assert!(ratio <= 3.0, "{}: {ratio}", names[i]);
     }
 }
+
+mod common;
+
+/// Exact readings of a closed-form blow: the figures are round-off (no noise floor of the
+/// estimator's own), far below the estimate's own error.
+#[test]
+fn exact_records_have_round_off_figures() {
+    let geo = array(TETRA);
+    let (readings, truth) = common::record(&geo, 1201, common::struck_at_rest);
+    let options = Options {
+        uncertainty: true,
+        ..Options::default()
+    };
+    let out = Pipeline::new(&geo, options).unwrap().run(readings).unwrap();
+    let k = &out.kinematics;
+    let sd = k.sd.as_ref().unwrap();
+    let peak = |v: &[Vec3]| v.iter().map(|x| x.norm()).fold(0.0, f64::max);
+    let w = peak(&truth.iter().map(|s| s.omega).collect::<Vec<_>>());
+    let a = peak(&truth.iter().map(|s| s.alpha).collect::<Vec<_>>());
+    let f = peak(&k.acc);
+    let (sw, sa, sf) = (peak(&sd.omega), peak(&sd.alpha), peak(&sd.acc));
+    let ew = peak(
+        &k.omega
+            .iter()
+            .zip(&truth)
+            .map(|(x, s)| x - s.omega)
+            .collect::<Vec<_>>(),
+    );
+    println!(
+        "exact: sd/peak ω {:.2e} α {:.2e} f {:.2e}; ω error/peak {:.2e}",
+        sw / w,
+        sa / a,
+        sf / f,
+        ew / w
+    );
+    assert!(sw / w < 1e-9 && sa / a < 1e-9 && sf / f < 1e-9, "{sw} {sa} {sf}");
+}

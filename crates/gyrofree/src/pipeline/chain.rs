@@ -138,6 +138,15 @@ impl Pipeline {
             dt,
             &mut self.scratch,
         );
+        // The channels' white noise for the uncertainty (THEORY §8e): from fourth differences,
+        // which a smooth motion does not reach; a filtered record's from the noise model.
+        let levels = options.uncertainty.then(|| {
+            if self.noise.correlated {
+                floored(&self.noise.sigma)
+            } else {
+                uncertainty::channel_levels(&values, parts.reconstructor.channels())
+            }
+        });
         let mut plan = self.plan(parts, n)?;
         let fix_clipped = clipped.is_some() && options.method == Method::Fused && !plan.partial;
         if fix_clipped {
@@ -321,12 +330,8 @@ impl Pipeline {
             (!options.skip_quality).then_some(&mut q),
         );
         *quality = (!options.skip_quality).then_some(q);
-        *posterior = options.uncertainty.then(|| {
-            let noise = SampleNoise::from_covariance(
-                &parts
-                    .projector
-                    .output_covariance(&floored(&self.noise.sigma)),
-            );
+        *posterior = levels.map(|levels| {
+            let noise = SampleNoise::from_covariance(&parts.projector.output_covariance(&levels));
             match options.method {
                 Method::Fused => {
                     let rates = self.rates.as_ref().map(|setup| RateRows {

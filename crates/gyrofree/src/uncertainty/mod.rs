@@ -80,6 +80,41 @@ impl SampleNoise {
     }
 }
 
+/// Most samples per channel [`channel_levels`] reads (evenly spaced runs of five).
+const LEVEL_SAMPLES: usize = 20_000;
+
+/// Each channel's white-noise std from its fourth differences at lag 1
+/// (`x_{i−2} − 4x_{i−1} + 6x_i − 4x_{i+1} + x_{i+2}`, variance 70σ² for white noise), robustly
+/// (their median absolute value over 0.6745): a smooth motion contributes `h⁴ x⁗`, far below
+/// any sensor's noise at impact sampling rates, so an exact record gets its round-off and not
+/// the motion's curvature; a kink of the motion moves the median by a few samples only. Each
+/// level is at least the round-off of the channel's largest reading. `values` is sample-major,
+/// `k` channels per sample.
+pub(crate) fn channel_levels(values: &[f64], k: usize) -> Vec<f64> {
+    let n = values.len() / k.max(1);
+    let at = |s: usize, c: usize| values[s * k + c];
+    let runs = n.saturating_sub(4);
+    let stride = runs.div_ceil(LEVEL_SAMPLES).max(1);
+    let mut d = Vec::with_capacity(runs / stride + 1);
+    (0..k)
+        .map(|c| {
+            d.clear();
+            let mut top = 0.0f64;
+            for s in (2..n.saturating_sub(2)).step_by(stride) {
+                let x = [at(s - 2, c), at(s - 1, c), at(s, c), at(s + 1, c), at(s + 2, c)];
+                d.push((x[0] - 4.0 * x[1] + 6.0 * x[2] - 4.0 * x[3] + x[4]).abs());
+                top = top.max(x[2].abs());
+            }
+            let floor = top.max(1.0) * f64::EPSILON;
+            if d.is_empty() {
+                return floor;
+            }
+            let m = crate::noise::median(&mut d);
+            (m / (0.674_489_750_196_081_7 * 70f64.sqrt())).max(floor)
+        })
+        .collect()
+}
+
 /// The lower Cholesky factor of a symmetric positive semi-definite 6×6.
 pub(crate) fn chol6(m: &nalgebra::SMatrix<f64, 6, 6>) -> nalgebra::SMatrix<f64, 6, 6> {
     let s = (m + m.transpose()) * 0.5;
