@@ -222,5 +222,165 @@ fn exact_records_have_round_off_figures() {
         sf / f,
         ew / w
     );
-    assert!(sw / w < 1e-9 && sa / a < 1e-9 && sf / f < 1e-9, "{sw} {sa} {sf}");
+    assert!(
+        sw / w < 1e-9 && sa / a < 1e-9 && sf / f < 1e-9,
+        "{sw} {sa} {sf}"
+    );
+}
+
+/// The share of samples within 2 sd of `kin` over records `seeds` of `scenario(seed)` read by
+/// `geo` with `options`, per axis of ω, and the ratio of the medians of sd and |error|.
+fn omega_coverage(
+    geo: &ArrayGeometry,
+    options: Options,
+    seeds: std::ops::RangeInclusive<u64>,
+    scenario: impl Fn(u64) -> gyrofree::sim::Scenario,
+) -> ([f64; 3], f64) {
+    let mut c = Coverage::default();
+    for seed in seeds {
+        let (tr, rec) = gyrofree::simulate_record(&scenario(seed), geo).unwrap();
+        let truth = gyrofree::truth_kinematics(&tr, &geo.reference_point());
+        let out = Pipeline::new(geo, options)
+            .unwrap()
+            .run(rec.readings.clone())
+            .unwrap();
+        let k = &out.kinematics;
+        c.add(&k.omega, &k.sd.as_ref().unwrap().omega, &truth.omega);
+    }
+    (c.shares(), c.ratio())
+}
+
+/// `integrate` from the true ω(0) (rest) on records with noise and no bias: its random walk
+/// covers the truth; `sqrt` its per-sample figure, which is conservative where Algorithm I
+/// carries ω by the integral of α instead (small |ω|): measured median sd over median |error|
+/// 3.1 (integrate 1.7). (Biases are in neither figure: neither method fits them.)
+#[test]
+fn the_other_methods_have_their_own_figures() {
+    let geo = array(TETRA);
+    for method in [gyrofree::Method::Integrate, gyrofree::Method::Sqrt] {
+        let options = Options {
+            method,
+            uncertainty: true,
+            ..Options::default()
+        };
+        let (shares, ratio) = omega_coverage(&geo, options, 1..=12, |s| impact(s, 0.0));
+        println!("{method}: ω within 2 sd {shares:?}, median sd over median |error| {ratio:.2}");
+        for s in shares {
+            assert!((0.90..=0.99).contains(&s), "{method}: {shares:?}");
+        }
+        let most = if method == gyrofree::Method::Sqrt {
+            3.5
+        } else {
+            2.5
+        };
+        assert!(ratio <= most, "{method}: {ratio}");
+    }
+}
+
+/// Four triads with a gyroscope clipping at 34.9 rad/s (the rate rows and their biases in the
+/// posterior), and the 3-2-2-2 package (a partial array): the fused figures cover the truth
+/// (measured: 91.6–95.2 % with the gyroscope; 97.0–99.3 % for the package, whose figure is a
+/// little conservative on x).
+#[test]
+fn rate_sensors_and_partial_arrays_are_covered() {
+    let gyro = array(&TETRA.replace(
+        r#""name": "tetra","#,
+        r#""name": "tetra-gyro", "rate_unit": "rad/s", "rate_sensors": [ { "name": "g",
+        "axes": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "range": 34.906585 } ],"#,
+    ));
+    let with_rates = |seed: u64| {
+        let mut sc = impact(seed, 0.2);
+        sc.sensor_errors.rate_noise_std = 0.017;
+        sc.sensor_errors.rate_bias = 0.05;
+        sc
+    };
+    let options = Options {
+        uncertainty: true,
+        ..Options::default()
+    };
+    let (shares, ratio) = omega_coverage(&gyro, options, 1..=12, with_rates);
+    println!("gyroscope: ω within 2 sd {shares:?}, ratio {ratio:.2}");
+    for s in shares {
+        assert!((0.90..=0.99).contains(&s), "gyroscope: {shares:?}");
+    }
+    assert!(ratio <= 2.5, "gyroscope: {ratio}");
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/arrays/nine-accelerometer-3222.json");
+    let package = gyrofree_io::array_from_str(&std::fs::read_to_string(&p).unwrap(), &p).unwrap();
+    let (shares, ratio) = omega_coverage(&package, options, 1..=12, |s| impact(s, 0.2));
+    println!("3-2-2-2: ω within 2 sd {shares:?}, ratio {ratio:.2}");
+    for s in shares {
+        assert!((0.90..=0.995).contains(&s), "3-2-2-2: {shares:?}");
+    }
+    assert!(ratio <= 2.5, "3-2-2-2: {ratio}");
+}
+
+/// A record longer than the posterior's cells (2 s at 20 kHz: 40 001 samples, 3 per cell):
+/// still covered.
+#[test]
+fn long_records_are_covered_on_cells() {
+    let geo = array(TETRA);
+    let long = |seed: u64| {
+        let mut sc = impact(seed, 0.2);
+        sc.duration = 2.0;
+        sc
+    };
+    let options = Options {
+        uncertainty: true,
+        ..Options::default()
+    };
+    let (shares, ratio) = omega_coverage(&geo, options, 1..=3, long);
+    println!("2 s: ω within 2 sd {shares:?}, ratio {ratio:.2}");
+    for s in shares {
+        assert!((0.90..=0.99).contains(&s), "2 s: {shares:?}");
+    }
+    assert!(ratio <= 2.5, "2 s: {ratio}");
+}
+
+/// Edge cases give finite figures: a body at rest (no information about ω's direction at all:
+/// bounded by the priors), and a steady spin whose sign no record can fix (the sign term: ω's
+/// sd is then about |ω|, since −ω is as likely).
+#[test]
+fn rest_and_an_undecided_sign_give_finite_honest_figures() {
+    use gyrofree::so3::Mat3;
+    let geo = array(TETRA);
+    let options = Options {
+        uncertainty: true,
+        ..Options::default()
+    };
+    let (rest, _) = common::record(&geo, 200, |_| common::struck_at_rest(0.0));
+    let out = Pipeline::new(&geo, options).unwrap().run(rest).unwrap();
+    let sd = out.kinematics.sd.unwrap();
+    for v in sd.omega.iter().chain(&sd.alpha).chain(&sd.acc) {
+        assert!(v.iter().all(|x| x.is_finite() && *x >= 0.0), "{v}");
+    }
+    // A steady spin about z, gravity along the spin axis: neither α nor gravity fixes the sign.
+    let w = Vec3::new(0.0, 0.0, 20.0);
+    let p = w * w.transpose() - Mat3::identity() * w.norm_squared();
+    let t: Vec<f64> = (0..400).map(|i| f64::from(i) / 20_000.0).collect();
+    let values = t
+        .iter()
+        .flat_map(|_| geo.ideal_readings(&p, &Vec3::new(0.0, 0.0, 9.80665)))
+        .collect();
+    let readings = gyrofree::record::Readings::new(t, values, geo.len()).unwrap();
+    let out = Pipeline::new(&geo, options)
+        .unwrap()
+        .run(readings.clone())
+        .unwrap();
+    let margin = out.sign_margin.unwrap();
+    let sd = out.kinematics.sd.unwrap();
+    println!("steady spin: margin {margin}, ω sd {}", sd.omega[200]);
+    assert!(margin < 1.5, "{margin}");
+    assert!(
+        sd.omega[200].z > 5.0 && sd.omega[200].z.is_finite(),
+        "{}",
+        sd.omega[200]
+    );
+    // The sign given by --omega0 is taken as exact.
+    let hinted = Options {
+        omega0: Some(w),
+        ..options
+    };
+    let out = Pipeline::new(&geo, hinted).unwrap().run(readings).unwrap();
+    assert!(out.kinematics.sd.unwrap().omega[200].z < 1e-6);
 }

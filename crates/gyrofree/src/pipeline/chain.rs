@@ -349,6 +349,7 @@ impl Pipeline {
                     };
                     let summary = fitted.as_ref().map(|f| uncertainty::FitSummary {
                         margin: f.sign_margin,
+                        sign_given: f.sign_evidence == gyrofree_omega::fused::SignEvidence::Hint,
                         samples: f.samples_used,
                         alpha_bias: f.alpha_bias,
                         sym_offset: f.sym_offset,

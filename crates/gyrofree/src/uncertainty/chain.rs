@@ -4,7 +4,7 @@
 //! forming it.
 
 use gyrofree_so3::{Mat3, Vec3};
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, SMatrix, SVector};
 
 /// At most this many cells of consecutive samples carry ω's posterior (so its memory is bounded
 /// whatever the record's length); a record with more samples has `⌈N / MAX_CELLS⌉` per cell.
@@ -129,9 +129,63 @@ struct CellSums {
     sww: Mat3,
 }
 
+/// The covariance of the fused estimator's own constants `(ω₀, b, S₀)` (12×12): its fit
+/// minimises `Σ_F ‖sym P_k − S₀ − hat(ω₀ + I_k − b τ_k)²‖²_F` over the fitted samples F (every
+/// `stride`-th) with `I` the integral of the measured α, so besides sym P's white noise its
+/// residuals carry `D_k w_k`, the integral `w` of α's noise (a random walk, correlated over the
+/// whole record). Linearised: `Cov = A⁻¹ (Σ_F J_kᵀ W C_s W J_k + h² Σ_i S_i C_α S_iᵀ) A⁻¹` with
+/// `J_k = [D_k, −τ_k D_k, I]`, `W` the Frobenius weights, `A = Σ_F J_kᵀ W J_k` and
+/// `S_i = Σ_{k ∈ F, k > i} J_kᵀ W D_k` (a suffix sum: one backward pass). On a short record this
+/// is about the joint posterior's; on a long one the random walk makes it larger, and it is what
+/// the estimate carries (the smoother corrects ω, not S₀).
+pub(crate) fn fit_covariance(model: &Model<'_>, stride: usize) -> SMatrix<f64, 12, 12> {
+    let n = model.t.len();
+    let h = if n > 1 {
+        (model.t[n - 1] - model.t[0]) / (n - 1) as f64
+    } else {
+        0.0
+    };
+    let wf = SMatrix::<f64, 6, 6>::from_diagonal(&SVector::from([1.0, 1.0, 1.0, 2.0, 2.0, 2.0]));
+    let cs = SMatrix::<f64, 6, 6>::from_fn(|i, j| model.sym_cov[i][j]);
+    let ca = model.alpha_cov;
+    let mut a = SMatrix::<f64, 12, 12>::zeros();
+    let mut white = SMatrix::<f64, 12, 12>::zeros();
+    let mut walk = SMatrix::<f64, 12, 12>::zeros();
+    let mut suffix = SMatrix::<f64, 12, 3>::zeros();
+    let stride = stride.max(1);
+    for k in (0..n).rev() {
+        // α's noise at sample k reaches the integral of every later sample.
+        let sc = suffix * ca;
+        walk += sc * suffix.transpose();
+        if k % stride == 0 {
+            let d = d_of(&model.omega[k]);
+            let dm = SMatrix::<f64, 6, 3>::from_fn(|r, c| d[r][c]);
+            let tau = model.t[k] - model.t[0];
+            let mut j = SMatrix::<f64, 6, 12>::zeros();
+            j.fixed_view_mut::<6, 3>(0, 0).copy_from(&dm);
+            j.fixed_view_mut::<6, 3>(0, 3).copy_from(&(dm * -tau));
+            j.fixed_view_mut::<6, 6>(0, 6)
+                .copy_from(&SMatrix::<f64, 6, 6>::identity());
+            let jw = j.transpose() * wf;
+            a += jw * j;
+            white += jw * cs * jw.transpose();
+            suffix += jw * dm;
+        }
+    }
+    let ai = {
+        let d = DMatrix::from_fn(12, 12, |i, j| a[(i, j)]);
+        let inv = spd_inverse(&d);
+        SMatrix::<f64, 12, 12>::from_fn(|i, j| inv[(i, j)])
+    };
+    ai * (white + walk * (h * h)) * ai
+}
+
 /// Builds the posterior of `model`: the information over cells, then one forward elimination
-/// and one backward recursion (O(cells · nc²) operations, O(cells · nc) memory).
-pub(crate) fn posterior(model: &Model<'_>) -> OmegaPosterior {
+/// and one backward recursion (O(cells · nc²) operations, O(cells · nc) memory). `fitted`, when
+/// given, is the covariance of the estimator's own α bias and sym-P offset (9×9, complete arrays
+/// without rate sensors: [`fit_covariance`]'s last nine rows and columns), which then replaces
+/// the joint posterior's for them: the estimate carries its fit's errors.
+pub(crate) fn posterior(model: &Model<'_>, fitted: Option<&DMatrix<f64>>) -> OmegaPosterior {
     let n = model.t.len();
     let m = n.div_ceil(MAX_CELLS).max(1);
     let cells = n.div_ceil(m);
@@ -275,7 +329,22 @@ pub(crate) fn posterior(model: &Model<'_>) -> OmegaPosterior {
         upper.push(next.map_or(Mat3::zeros(), |(_, q)| -q));
         prev = next;
     }
-    let constants = spd_inverse(&s);
+    let mut constants = spd_inverse(&s);
+    if let Some(f) = fitted.filter(|f| f.nrows() <= nc) {
+        let d = f.nrows();
+        // The fit's errors are not smaller than the joint posterior's: keep, per constant, the
+        // larger (the fit's matrix where it dominates).
+        let joint = constants.view((0, 0), (d, d)).trace();
+        if f.trace() > joint {
+            constants.view_mut((0, 0), (d, d)).copy_from(f);
+            for i in 0..d {
+                for j in d..nc {
+                    constants[(i, j)] = 0.0;
+                    constants[(j, i)] = 0.0;
+                }
+            }
+        }
+    }
     let constants_chol = {
         let c = (&constants + constants.transpose()) * 0.5;
         match c.clone().cholesky() {

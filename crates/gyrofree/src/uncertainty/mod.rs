@@ -101,7 +101,13 @@ pub(crate) fn channel_levels(values: &[f64], k: usize) -> Vec<f64> {
             d.clear();
             let mut top = 0.0f64;
             for s in (2..n.saturating_sub(2)).step_by(stride) {
-                let x = [at(s - 2, c), at(s - 1, c), at(s, c), at(s + 1, c), at(s + 2, c)];
+                let x = [
+                    at(s - 2, c),
+                    at(s - 1, c),
+                    at(s, c),
+                    at(s + 1, c),
+                    at(s + 2, c),
+                ];
                 d.push((x[0] - 4.0 * x[1] + 6.0 * x[2] - 4.0 * x[3] + x[4]).abs());
                 top = top.max(x[2].abs());
             }
@@ -241,6 +247,8 @@ pub(crate) fn white_gain(classes: &[f64], dt: Option<f64>) -> f64 {
 pub(crate) struct FitSummary<'a> {
     /// The sign margin.
     pub(crate) margin: f64,
+    /// The sign was given (`--omega0` picked it where the record fixes none): taken as exact.
+    pub(crate) sign_given: bool,
     /// Samples in the fit.
     pub(crate) samples: usize,
     /// The fitted α bias and sym-P offset.
@@ -292,8 +300,18 @@ pub(crate) fn fused(
     noise: &SampleNoise,
     fit: &FitSummary<'_>,
 ) -> Posterior {
-    let p = chain::posterior(model);
-    let sign = sign_term(model.omega, Some(fit.margin), fit.samples);
+    // A complete array without rate sensors: the estimate's constants are its fit's.
+    let fitted = (model.rates.is_none() && model.observed.iter().all(|&o| o)).then(|| {
+        let stride = model.t.len().div_ceil(fit.samples.max(1)).max(1);
+        let c = chain::fit_covariance(model, stride);
+        nalgebra::DMatrix::from_fn(9, 9, |i, j| c[(3 + i, 3 + j)])
+    });
+    let p = chain::posterior(model, fitted.as_ref());
+    let sign = sign_term(
+        model.omega,
+        (!fit.sign_given).then_some(fit.margin),
+        fit.samples,
+    );
     let acc_offset = offset_covariance(fit, &p, model.observed);
     Posterior {
         acc_offset,
