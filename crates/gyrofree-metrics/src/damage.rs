@@ -89,8 +89,11 @@ pub fn displacement(t: &[f64], alpha: &[Vec3]) -> Result<Vec<Vec3>, MetricsError
     out.push(Vec3::zeros());
     for k in 1..t.len() {
         let h = t[k] - t[k - 1];
+        // A new step only where the interval changes beyond the rounding of the times (at
+        // t ≈ 1 s an interval of 50 µs carries ~2e-12 of it): the step of the last interval
+        // then differs from the exact one by < 1e-9, far below any other error.
         let fresh = match &steps {
-            Some((h0, _)) => (h - h0).abs() > 1e-12 * h0,
+            Some((h0, _)) => (h - h0).abs() > 1e-9 * h0,
             None => true,
         };
         if fresh {

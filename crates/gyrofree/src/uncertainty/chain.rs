@@ -18,6 +18,10 @@ const PRIOR_ALPHA_BIAS: f64 = 1e6;
 const PRIOR_SYM_OFFSET: f64 = 1e6;
 const PRIOR_RATE_BIAS: f64 = 1e3;
 
+/// Most constants the posterior carries: the α bias, six sym-P offset components and up to seven
+/// rate-channel biases.
+pub(crate) const NC: usize = 16;
+
 /// The rate rows of the joint model.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct RateRows<'a> {
@@ -57,8 +61,8 @@ pub(crate) struct OmegaPosterior {
     pub(crate) nc: usize,
     /// Per cell, `L_j = Σ_j⁻¹ U_j` (U the coupling to the next cell).
     pub(crate) link: Vec<Mat3>,
-    /// Per cell, the lower Cholesky factor of `Σ_j⁻¹` (ω_j's covariance given the later cells).
-    pub(crate) chol: Vec<Mat3>,
+    /// Per cell, `Σ_j⁻¹` (ω_j's covariance given the later cells).
+    pub(crate) conditional: Vec<Mat3>,
     /// Per cell, the 3 × nc block of `A⁻¹B` (row-major): how ω_j moves with the constants.
     pub(crate) x: Vec<f64>,
     /// Per cell, the marginal covariance of ω.
@@ -98,6 +102,15 @@ pub(crate) fn spd_inverse(m: &DMatrix<f64>) -> DMatrix<f64> {
 
 fn inverse3(m: &Mat3) -> Mat3 {
     let s = (m + m.transpose()) * 0.5;
+    // The closed-form inverse where the matrix is well conditioned (its diagonal positive and
+    // the determinant far from zero relative to it), else the regularised one.
+    let scale = s[(0, 0)] * s[(1, 1)] * s[(2, 2)];
+    if scale > 0.0
+        && s.determinant() > 1e-10 * scale
+        && let Some(inv) = s.try_inverse()
+    {
+        return inv;
+    }
     match s.cholesky() {
         Some(c) => c.inverse(),
         None => {
@@ -147,29 +160,68 @@ pub(crate) fn fit_covariance(model: &Model<'_>, stride: usize) -> SMatrix<f64, 1
     };
     let wf = SMatrix::<f64, 6, 6>::from_diagonal(&SVector::from([1.0, 1.0, 1.0, 2.0, 2.0, 2.0]));
     let cs = SMatrix::<f64, 6, 6>::from_fn(|i, j| model.sym_cov[i][j]);
+    let wcw = wf * cs * wf;
     let ca = model.alpha_cov;
-    let mut a = SMatrix::<f64, 12, 12>::zeros();
-    let mut white = SMatrix::<f64, 12, 12>::zeros();
-    let mut walk = SMatrix::<f64, 12, 12>::zeros();
+    // JᵀVJ for J = [D, −τD, I] and a weight V, from VD and DᵀVD.
+    let add = |acc: &mut SMatrix<f64, 12, 12>, dvd: &Mat3, vd: &SMatrix<f64, 6, 3>, tau: f64| {
+        let mut blk = |r: usize, c: usize, m: &Mat3| {
+            let mut v = acc.fixed_view_mut::<3, 3>(r, c);
+            v += m;
+        };
+        blk(0, 0, dvd);
+        blk(0, 3, &(dvd * -tau));
+        blk(3, 0, &(dvd * -tau));
+        blk(3, 3, &(dvd * (tau * tau)));
+        let vdt = vd.transpose();
+        let mut v = acc.fixed_view_mut::<3, 6>(0, 6);
+        v += vdt;
+        let mut v = acc.fixed_view_mut::<3, 6>(3, 6);
+        v -= vdt * tau;
+        let mut v = acc.fixed_view_mut::<6, 3>(6, 0);
+        v += vd;
+        let mut v = acc.fixed_view_mut::<6, 3>(6, 3);
+        v -= vd * tau;
+    };
+    let (mut a, mut white, mut walk) = (
+        SMatrix::<f64, 12, 12>::zeros(),
+        SMatrix::<f64, 12, 12>::zeros(),
+        SMatrix::<f64, 12, 12>::zeros(),
+    );
+    let fitted = n.div_ceil(stride.max(1)) as f64;
+    {
+        let mut v = a.fixed_view_mut::<6, 6>(6, 6);
+        v += wf * fitted;
+        let mut v = white.fixed_view_mut::<6, 6>(6, 6);
+        v += wcw * fitted;
+    }
     let mut suffix = SMatrix::<f64, 12, 3>::zeros();
     let stride = stride.max(1);
+    // The walk's sum `Σ_i S_i C_α S_iᵀ` is taken once per WALK_BLOCK samples (S changes by one
+    // term per sample: the error is of order WALK_BLOCK/N).
+    let mut pending = 0.0;
     for k in (0..n).rev() {
-        // α's noise at sample k reaches the integral of every later sample.
-        let sc = suffix * ca;
-        walk += sc * suffix.transpose();
+        pending += 1.0;
+        if pending >= WALK_BLOCK || k == 0 {
+            let sc = suffix * ca;
+            walk += sc * suffix.transpose() * pending;
+            pending = 0.0;
+        }
         if k % stride == 0 {
             let d = d_of(&model.omega[k]);
             let dm = SMatrix::<f64, 6, 3>::from_fn(|r, c| d[r][c]);
             let tau = model.t[k] - model.t[0];
-            let mut j = SMatrix::<f64, 6, 12>::zeros();
-            j.fixed_view_mut::<6, 3>(0, 0).copy_from(&dm);
-            j.fixed_view_mut::<6, 3>(0, 3).copy_from(&(dm * -tau));
-            j.fixed_view_mut::<6, 6>(0, 6)
-                .copy_from(&SMatrix::<f64, 6, 6>::identity());
-            let jw = j.transpose() * wf;
-            a += jw * j;
-            white += jw * cs * jw.transpose();
-            suffix += jw * dm;
+            let wd = wf * dm;
+            let dwd = dm.transpose() * wd;
+            add(&mut a, &dwd, &wd, tau);
+            let vd = wcw * dm;
+            add(&mut white, &(dm.transpose() * vd), &vd, tau);
+            // J_kᵀ W D_k.
+            let mut v = suffix.fixed_view_mut::<3, 3>(0, 0);
+            v += dwd;
+            let mut v = suffix.fixed_view_mut::<3, 3>(3, 0);
+            v -= dwd * tau;
+            let mut v = suffix.fixed_view_mut::<6, 3>(6, 0);
+            v += wd;
         }
     }
     let ai = {
@@ -180,18 +232,43 @@ pub(crate) fn fit_covariance(model: &Model<'_>, stride: usize) -> SMatrix<f64, 1
     ai * (white + walk * (h * h)) * ai
 }
 
+/// Samples per evaluation of the random walk's sum in [`fit_covariance`].
+const WALK_BLOCK: f64 = 8.0;
+
 /// Builds the posterior of `model`: the information over cells, then one forward elimination
 /// and one backward recursion (O(cells · nc²) operations, O(cells · nc) memory). `fitted`, when
 /// given, is the covariance of the estimator's own α bias and sym-P offset (9×9, complete arrays
 /// without rate sensors: [`fit_covariance`]'s last nine rows and columns), which then replaces
 /// the joint posterior's for them: the estimate carries its fit's errors.
 pub(crate) fn posterior(model: &Model<'_>, fitted: Option<&DMatrix<f64>>) -> OmegaPosterior {
+    // The recursion in fixed-size blocks just wide enough for the constants (9: no rate sensor
+    // on a complete array), padded with zeros.
+    let ns = model.observed.iter().filter(|&&o| o).count();
+    let r = model.rates.map_or(0, |g| g.directions.len());
+    match 3 + ns + r {
+        0..=9 => posterior_in::<9>(model, fitted),
+        10..=12 => posterior_in::<12>(model, fitted),
+        _ => posterior_in::<NC>(model, fitted),
+    }
+}
+
+/// [`posterior`] with the cells' blocks `3 × N` and the constants' `N × N` (N ≥ their number,
+/// at most [`NC`]).
+fn posterior_in<const N: usize>(
+    model: &Model<'_>,
+    fitted: Option<&DMatrix<f64>>,
+) -> OmegaPosterior {
+    type Row<const N: usize> = SMatrix<f64, 3, N>;
+    type Square<const N: usize> = SMatrix<f64, N, N>;
     let n = model.t.len();
     let m = n.div_ceil(MAX_CELLS).max(1);
     let cells = n.div_ceil(m);
     let obs: Vec<usize> = (0..6).filter(|&i| model.observed[i]).collect();
     let ns = obs.len();
-    let r = model.rates.map_or(0, |g| g.directions.len());
+    // Rate channels beyond the constants' room (more than N − 3 − ns of them) count with known
+    // biases: their rows still inform ω.
+    let r_all = model.rates.map_or(0, |g| g.directions.len());
+    let r = r_all.min(N - 3 - ns);
     let nc = 3 + ns + r;
     let h = if n > 1 {
         (model.t[n - 1] - model.t[0]) / (n - 1) as f64
@@ -235,15 +312,15 @@ pub(crate) fn posterior(model: &Model<'_>, fitted: Option<&DMatrix<f64>>) -> Ome
     for c in &mut sums {
         c.tc /= c.n.max(1.0);
     }
-    // The constants' own block (priors, the offset's and the rate biases' rows).
-    let mut e = DMatrix::<f64>::zeros(nc, nc);
+    // The constants' own block (priors, the offset's and the rate biases' rows), padded to NC.
+    let mut s = Square::<N>::zeros();
     for i in 0..3 {
-        e[(i, i)] += PRIOR_ALPHA_BIAS.powi(-2);
+        s[(i, i)] += PRIOR_ALPHA_BIAS.powi(-2);
     }
     for a in 0..ns {
-        e[(3 + a, 3 + a)] += PRIOR_SYM_OFFSET.powi(-2);
+        s[(3 + a, 3 + a)] += PRIOR_SYM_OFFSET.powi(-2);
         for b in 0..ns {
-            e[(3 + a, 3 + b)] += n as f64 * w[(a, b)];
+            s[(3 + a, 3 + b)] += n as f64 * w[(a, b)];
         }
     }
     let rate_w: Vec<f64> = (0..r)
@@ -254,33 +331,41 @@ pub(crate) fn posterior(model: &Model<'_>, fitted: Option<&DMatrix<f64>>) -> Ome
         .collect();
     for i in 0..r {
         let total: f64 = (0..cells).map(|j| counts[j * r + i]).sum();
-        e[(3 + ns + i, 3 + ns + i)] += PRIOR_RATE_BIAS.powi(-2) + total * rate_w[i];
+        s[(3 + ns + i, 3 + ns + i)] += PRIOR_RATE_BIAS.powi(-2) + total * rate_w[i];
     }
+    // D(Σω)ᵀ W for the offset's columns: linear in Σω, so three 3 × ns blocks.
+    let dw_unit: Vec<SMatrix<f64, 3, 6>> = d_unit
+        .iter()
+        .map(|d| {
+            let p = d.transpose() * &w;
+            SMatrix::<f64, 3, 6>::from_fn(|a, b| if b < ns { p[(a, b)] } else { 0.0 })
+        })
+        .collect();
     // The increment rows between cell centres: h Σ (α + b) = ω_{j+1} − ω_j + T b, noise T h C_α.
+    let alpha_info = inverse3(&model.alpha_cov);
     let increment = |j: usize| {
         let tj = sums[j + 1].tc - sums[j].tc;
-        (tj, inverse3(&(model.alpha_cov * (tj * h))))
+        (tj, alpha_info / (tj * h).max(f64::MIN_POSITIVE))
     };
     // Forward elimination: Σ_j, y_j = B_j − U_{j−1}ᵀ Σ_{j−1}⁻¹ y_{j−1}, S = E − Σ y_jᵀ Σ_j⁻¹ y_j.
-    let mut sig_inv = Vec::with_capacity(cells);
-    let mut upper = Vec::with_capacity(cells);
-    let mut y = vec![0.0; cells * 3 * nc];
-    let mut s = e;
+    let mut sig_inv: Vec<Mat3> = Vec::with_capacity(cells);
+    let mut upper: Vec<Mat3> = Vec::with_capacity(cells);
+    let mut y: Vec<Row<N>> = Vec::with_capacity(cells);
     let mut prev: Option<(f64, Mat3)> = None;
-    for j in 0..cells {
-        let c = &sums[j];
+    for (j, c) in sums.iter().enumerate() {
         let mut diag = Mat3::identity() * PRIOR_OMEGA.powi(-2);
         for (i, row) in mil.iter().enumerate() {
             for (l, m_il) in row.iter().enumerate() {
                 diag += m_il * c.sww[(i, l)];
             }
         }
-        let mut cross = DMatrix::<f64>::zeros(3, nc);
-        // The offset's columns: D(Σω)ᵀ W.
-        let dsum = d_of(&c.sw);
-        let dm = DMatrix::from_fn(ns, 3, |a, col| dsum[obs[a]][col]);
-        let dw = dm.transpose() * &w;
-        cross.view_mut((0, 3), (3, ns)).copy_from(&dw);
+        let mut cross = Row::<N>::zeros();
+        let dws = dw_unit[0] * c.sw[0] + dw_unit[1] * c.sw[1] + dw_unit[2] * c.sw[2];
+        for a in 0..3 {
+            for b in 0..ns {
+                cross[(a, 3 + b)] = dws[(a, b)];
+            }
+        }
         if let Some(g) = model.rates {
             for i in 0..r {
                 let k = counts[j * r + i] * rate_w[i];
@@ -293,43 +378,32 @@ pub(crate) fn posterior(model: &Model<'_>, fitted: Option<&DMatrix<f64>>) -> Ome
         }
         if let Some((tp, qp)) = prev {
             diag += qp;
-            for a in 0..3 {
-                for b in 0..3 {
-                    cross[(a, b)] += tp * qp[(a, b)];
-                }
-            }
+            let mut v = cross.fixed_view_mut::<3, 3>(0, 0);
+            v += qp * tp;
         }
         let next = (j + 1 < cells).then(|| increment(j));
         if let Some((tj, qj)) = next {
             diag += qj;
-            for a in 0..3 {
-                for b in 0..3 {
-                    cross[(a, b)] -= tj * qj[(a, b)];
-                    s[(a, b)] += tj * tj * qj[(a, b)];
-                }
-            }
+            let mut v = cross.fixed_view_mut::<3, 3>(0, 0);
+            v -= qj * tj;
+            let mut v = s.fixed_view_mut::<3, 3>(0, 0);
+            v += qj * (tj * tj);
         }
         if j > 0 {
-            let u: &Mat3 = &upper[j - 1];
+            let u = upper[j - 1];
             let g: Mat3 = u.transpose() * sig_inv[j - 1];
             diag -= g * u;
-            let yp = DMatrix::from_row_slice(3, nc, &y[(j - 1) * 3 * nc..j * 3 * nc]);
-            let gm = DMatrix::from_fn(3, 3, |a, b| g[(a, b)]);
-            cross -= gm * yp;
+            cross -= g * y[j - 1];
         }
         let si = inverse3(&diag);
-        let sim = DMatrix::from_fn(3, 3, |a, b| si[(a, b)]);
-        s -= cross.transpose() * &sim * &cross;
-        for a in 0..3 {
-            for b in 0..nc {
-                y[j * 3 * nc + a * nc + b] = cross[(a, b)];
-            }
-        }
+        s -= cross.transpose() * si * cross;
+        y.push(cross);
         sig_inv.push(si);
         upper.push(next.map_or(Mat3::zeros(), |(_, q)| -q));
         prev = next;
     }
-    let mut constants = spd_inverse(&s);
+    let s_nc = DMatrix::from_fn(nc, nc, |i, j| s[(i, j)]);
+    let mut constants = spd_inverse(&s_nc);
     if let Some(f) = fitted.filter(|f| f.nrows() <= nc) {
         let d = f.nrows();
         // The fit's errors are not smaller than the joint posterior's: keep, per constant, the
@@ -356,44 +430,51 @@ pub(crate) fn posterior(model: &Model<'_>, fitted: Option<&DMatrix<f64>>) -> Ome
             }
         }
     };
+    let cov_c = Square::<N>::from_fn(|i, j| {
+        if i < nc && j < nc {
+            constants[(i, j)]
+        } else {
+            0.0
+        }
+    });
     // Backward: x_j = Σ_j⁻¹ (y_j − U_j x_{j+1}), G_j = Σ_j⁻¹ + L_j G_{j+1} L_jᵀ, and
     // Cov ω_j = G_j + x_j Cov(c) x_jᵀ.
     let mut link = vec![Mat3::zeros(); cells];
-    let mut chol = vec![Mat3::zeros(); cells];
+
     let mut cov = vec![Mat3::zeros(); cells];
-    let mut x = y;
+    let mut x = vec![0.0; cells * 3 * nc];
     let mut g_next = Mat3::zeros();
+    let mut x_next = Row::<N>::zeros();
     for j in (0..cells).rev() {
         let si = sig_inv[j];
         let l = si * upper[j];
-        let mut rhs = DMatrix::from_row_slice(3, nc, &x[j * 3 * nc..(j + 1) * 3 * nc]);
-        if j + 1 < cells {
-            let xn = DMatrix::from_row_slice(3, nc, &x[(j + 1) * 3 * nc..(j + 2) * 3 * nc]);
-            let um = DMatrix::from_fn(3, 3, |a, b| upper[j][(a, b)]);
-            rhs -= um * xn;
-        }
-        let xj = DMatrix::from_fn(3, 3, |a, b| si[(a, b)]) * rhs;
+        let rhs = if j + 1 < cells {
+            y[j] - upper[j] * x_next
+        } else {
+            y[j]
+        };
+        let xj = si * rhs;
         let g = if j + 1 < cells {
             si + l * g_next * l.transpose()
         } else {
             si
         };
-        let extra = &xj * &constants * xj.transpose();
-        cov[j] = g + Mat3::from_fn(|a, b| extra[(a, b)]);
+        cov[j] = g + xj * cov_c * xj.transpose();
         for a in 0..3 {
             for b in 0..nc {
                 x[j * 3 * nc + a * nc + b] = xj[(a, b)];
             }
         }
         link[j] = l;
-        chol[j] = chol3(&si);
+
         g_next = g;
+        x_next = xj;
     }
     OmegaPosterior {
         m,
         nc,
         link,
-        chol,
+        conditional: sig_inv,
         x,
         cov,
         constants,

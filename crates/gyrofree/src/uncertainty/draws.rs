@@ -33,18 +33,18 @@ pub struct MeasureUncertainty {
     pub damage: Option<f64>,
 }
 
-/// A small deterministic generator of standard normal numbers (SplitMix64, Box–Muller): the
-/// same record gives the same figures on every run.
+/// A small deterministic generator of standard normal numbers (SplitMix64 uniforms through
+/// the inverse normal distribution, Acklam's rational approximation: relative error below
+/// 1.2e-9, a division and no transcendental function for 95 % of the numbers): the same record
+/// gives the same figures on every run.
 struct Normal {
     state: u64,
-    spare: Option<f64>,
 }
 
 impl Normal {
     fn new(seed: u64) -> Self {
         Self {
             state: seed ^ 0x9E37_79B9_7F4A_7C15,
-            spare: None,
         }
     }
 
@@ -59,14 +59,52 @@ impl Normal {
     }
 
     fn next(&mut self) -> f64 {
-        if let Some(s) = self.spare.take() {
-            return s;
+        const A: [f64; 6] = [
+            -3.969_683_028_665_376e1,
+            2.209_460_984_245_205e2,
+            -2.759_285_104_469_687e2,
+            1.383_577_518_672_69e2,
+            -3.066_479_806_614_716e1,
+            2.506_628_277_459_239,
+        ];
+        const B: [f64; 5] = [
+            -5.447_609_879_822_406e1,
+            1.615_858_368_580_409e2,
+            -1.556_989_798_598_866e2,
+            6.680_131_188_771_972e1,
+            -1.328_068_155_288_572e1,
+        ];
+        const C: [f64; 6] = [
+            -7.784_894_002_430_293e-3,
+            -3.223_964_580_411_365e-1,
+            -2.400_758_277_161_838,
+            -2.549_732_539_343_734,
+            4.374_664_141_464_968,
+            2.938_163_982_698_783,
+        ];
+        const D: [f64; 4] = [
+            7.784_695_709_041_462e-3,
+            3.224_671_290_700_398e-1,
+            2.445_134_137_142_996,
+            3.754_408_661_907_416,
+        ];
+        const LOW: f64 = 0.024_25;
+        let p = self.uniform();
+        let tail = |q: f64| {
+            let r = (-2.0 * q.ln()).sqrt();
+            (((((C[0] * r + C[1]) * r + C[2]) * r + C[3]) * r + C[4]) * r + C[5])
+                / ((((D[0] * r + D[1]) * r + D[2]) * r + D[3]) * r + 1.0)
+        };
+        if p < LOW {
+            tail(p)
+        } else if p > 1.0 - LOW {
+            -tail(1.0 - p)
+        } else {
+            let q = p - 0.5;
+            let r = q * q;
+            (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+                / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
         }
-        let (u, v) = (self.uniform(), self.uniform());
-        let r = (-2.0 * u.ln()).sqrt();
-        let a = std::f64::consts::TAU * v;
-        self.spare = Some(r * a.sin());
-        r * a.cos()
     }
 
     fn vec3(&mut self) -> Vec3 {
@@ -82,6 +120,7 @@ impl Posterior {
         &self,
         t: &[f64],
         omega: &[Vec3],
+        chol: &[Mat3],
         rng: &mut Normal,
         (ew, ea, ef): (&mut Vec<Vec3>, &mut Vec<Vec3>, &mut Vec<Vec3>),
     ) {
@@ -109,7 +148,7 @@ impl Posterior {
                     } else {
                         Vec3::zeros()
                     };
-                    eta[j] = next + p.chol[j] * rng.vec3();
+                    eta[j] = next + chol[j] * rng.vec3();
                 }
                 let xc = |j: usize| {
                     let x = &p.x[j * 3 * p.nc..(j + 1) * 3 * p.nc];
@@ -207,26 +246,165 @@ pub fn measures_with_uncertainty(
         source: kin.source.clone(),
         ..Kinematics::default()
     };
-    let mut got: Vec<Measures> = Vec::with_capacity(draws);
+    // HIC of each draw over the estimate's windows (the envelope theorem: the best window moves
+    // with the noise only at second order); interpolated windows take the measures' own path.
+    let seeds = [
+        (m.hic15_t1.unwrap_or(0.0), m.hic15_t2.unwrap_or(0.0)),
+        (m.hic36_t1.unwrap_or(0.0), m.hic36_t2.unwrap_or(0.0)),
+    ];
+    let fast = !options.hic_interpolate;
+    let mut got: Vec<Figures> = Vec::with_capacity(draws);
+    // The cells' conditional covariances factored once for all draws.
+    let chol: Vec<Mat3> = match &posterior.omega {
+        OmegaPart::Fused(p) => p.conditional.iter().map(super::chain::chol3).collect(),
+        _ => Vec::new(),
+    };
     for _ in 0..draws {
-        posterior.draw(&kin.t, &kin.omega, &mut rng, (&mut ew, &mut ea, &mut ef));
+        posterior.draw(
+            &kin.t,
+            &kin.omega,
+            &chol,
+            &mut rng,
+            (&mut ew, &mut ea, &mut ef),
+        );
         drawn.omega = kin.omega.iter().zip(&ew).map(|(w, e)| w + e).collect();
         drawn.alpha = kin.alpha.iter().zip(&ea).map(|(a, e)| a + e).collect();
         drawn.acc = kin.acc.iter().zip(&ef).map(|(a, e)| a + e).collect();
-        got.push(crate::kinematics_measures(
-            &drawn,
-            anatomical_from_body,
-            options,
-        )?);
+        got.push(if fast {
+            figures(&drawn, anatomical_from_body, options, &seeds)
+                .map_err(|e| Error::from(e).in_file(kin.source.as_deref()))?
+        } else {
+            let d = crate::kinematics_measures(&drawn, anatomical_from_body, options)?;
+            [d.pla_g, d.prv, d.pra, d.hic15, d.hic36, d.bric, d.damage]
+        });
     }
-    let pick = |f: fn(&Measures) -> Option<f64>| got.iter().map(f).collect::<Vec<_>>();
+    let pick = |i: usize| got.iter().map(|f| f[i]).collect::<Vec<_>>();
     let mut sd = MeasureUncertainty::default();
-    (m.pla_g, sd.pla_g) = corrected(m.pla_g, &pick(|x| x.pla_g));
-    (m.prv, sd.prv) = corrected(m.prv, &pick(|x| x.prv));
-    (m.pra, sd.pra) = corrected(m.pra, &pick(|x| x.pra));
-    (m.hic15, sd.hic15) = corrected(m.hic15, &pick(|x| x.hic15));
-    (m.hic36, sd.hic36) = corrected(m.hic36, &pick(|x| x.hic36));
-    (m.bric, sd.bric) = corrected(m.bric, &pick(|x| x.bric));
-    (m.damage, sd.damage) = corrected(m.damage, &pick(|x| x.damage));
+    (m.pla_g, sd.pla_g) = corrected(m.pla_g, &pick(0));
+    (m.prv, sd.prv) = corrected(m.prv, &pick(1));
+    (m.pra, sd.pra) = corrected(m.pra, &pick(2));
+    (m.hic15, sd.hic15) = corrected(m.hic15, &pick(3));
+    (m.hic36, sd.hic36) = corrected(m.hic36, &pick(4));
+    (m.bric, sd.bric) = corrected(m.bric, &pick(5));
+    (m.damage, sd.damage) = corrected(m.damage, &pick(6));
     Ok((m, sd))
+}
+
+/// PLA, PRV, PRA, HIC15, HIC36, BrIC and DAMAGE of a drawn record.
+type Figures = [Option<f64>; 7];
+
+/// HIC over the window from the sample at or after `t1` to the one at or after `t2`: the
+/// trapezoid area `A` over its length `d` as `A (A/d)^1.5` (0 for an empty window or `A ≤ 0`),
+/// as the HIC search evaluates each window.
+fn hic_at(t: &[f64], a: &[f64], (t1, t2): (f64, f64)) -> f64 {
+    let (i, j) = (
+        t.partition_point(|&x| x < t1),
+        t.partition_point(|&x| x < t2),
+    );
+    if i >= j || j >= t.len() {
+        return 0.0;
+    }
+    let area: f64 = (i + 1..=j)
+        .map(|k| 0.5 * (a[k] + a[k - 1]) * (t[k] - t[k - 1]))
+        .sum();
+    if area <= 0.0 {
+        return 0.0;
+    }
+    let mean = area / (t[j] - t[i]);
+    area * mean * mean.sqrt()
+}
+
+/// The seven measures with figures of a drawn record, as [`gyrofree_metrics::measures_of`]
+/// computes them (the same functions), but HIC over the estimate's windows `seeds`
+/// ([`hic_at`]), and without the measures no figure is drawn for.
+fn figures(
+    k: &Kinematics,
+    anatomical_from_body: &Mat3,
+    options: &MeasureOptions,
+    seeds: &[(f64, f64); 2],
+) -> Result<Figures, gyrofree_metrics::MetricsError> {
+    use gyrofree_metrics::{bric, damage, peak};
+    let g = gyrofree_record::STANDARD_GRAVITY;
+    let a_g: Vec<f64> = k.acc.iter().map(|a| a.norm() / g).collect();
+    let pla = peak(&k.t, a_g.iter().copied()).value;
+    let prv = peak(&k.t, k.omega.iter().map(Vec3::norm)).value;
+    let pra = peak(&k.t, k.alpha.iter().map(Vec3::norm)).value;
+    let h = seeds.map(|w| hic_at(&k.t, &a_g, w));
+    let b = bric(&k.omega, anatomical_from_body, options.bric);
+    let anat: Vec<Vec3> = k.alpha.iter().map(|a| anatomical_from_body * a).collect();
+    let d = damage::damage_with(
+        &k.t,
+        &anat,
+        options.damage_convention,
+        options.damage_window,
+    )?;
+    Ok([
+        Some(pla),
+        Some(prv),
+        Some(pra),
+        Some(h[0]),
+        Some(h[1]),
+        Some(b),
+        Some(d),
+    ])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The generator's numbers are standard normal: mean, variance, and the tail shares beyond
+    /// 2 and 3 (two-sided) of 400 000 of them.
+    #[test]
+    fn the_generator_is_standard_normal() {
+        let mut g = Normal::new(7);
+        let x: Vec<f64> = (0..400_000).map(|_| g.next()).collect();
+        let n = x.len() as f64;
+        let mean = x.iter().sum::<f64>() / n;
+        let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
+        let beyond = |k: f64| x.iter().filter(|v| v.abs() > k).count() as f64 / n;
+        assert!(
+            mean.abs() < 0.005 && (var - 1.0).abs() < 0.01,
+            "{mean} {var}"
+        );
+        assert!((beyond(2.0) - 0.0455).abs() < 0.002, "{}", beyond(2.0));
+        assert!((beyond(3.0) - 0.0027).abs() < 0.0004, "{}", beyond(3.0));
+    }
+
+    /// The draws' measures are the measures' own (HIC over the estimate's own windows gives
+    /// its HIC): on a record of pulses.
+    #[test]
+    fn figures_equal_the_measures() {
+        let n = 2001;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 * 5e-5).collect();
+        let pulse = |x: f64, c: f64, w: f64| (-((x - c) / w).powi(2)).exp();
+        let v = |s: f64, c: f64| -> Vec<Vec3> {
+            t.iter()
+                .map(|&x| {
+                    Vec3::new(s, -0.6 * s, 0.3 * s) * pulse(x, c, 0.004) + Vec3::z() * 0.2 * s
+                })
+                .collect()
+        };
+        let k = Kinematics {
+            t: t.clone(),
+            omega: v(30.0, 0.05),
+            alpha: v(4000.0, 0.045),
+            acc: v(900.0, 0.048),
+            orientation: vec![[1.0, 0.0, 0.0, 0.0]; n],
+            ..Kinematics::default()
+        };
+        let anat = Mat3::new(0.0, 1.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 1.0);
+        let opts = MeasureOptions::default();
+        let m = crate::kinematics_measures(&k, &anat, &opts).unwrap();
+        let want = [m.pla_g, m.prv, m.pra, m.hic15, m.hic36, m.bric, m.damage];
+        let seeds = [
+            (m.hic15_t1.unwrap(), m.hic15_t2.unwrap()),
+            (m.hic36_t1.unwrap(), m.hic36_t2.unwrap()),
+        ];
+        let got = figures(&k, &anat, &opts, &seeds).unwrap();
+        for (g, w) in got.iter().zip(want) {
+            let (g, w) = (g.unwrap(), w.unwrap());
+            assert!((g - w).abs() <= 1e-12 * w.abs(), "{got:?} vs {want:?}");
+        }
+    }
 }
