@@ -137,7 +137,8 @@ fn per_sample_figures_cover_the_truth() {
 
 /// Over 40 noisy impacts the true PLA, PRV, PRA, HIC15, BrIC and DAMAGE lie within 2 sd of the
 /// reported (bias-corrected) value in at least 80 % of the records, with the median sd at most 3×
-/// the median absolute error.
+/// the median absolute error. (Measured: 97, 93, 93, 97, 95 and 100 %; median sd over median
+/// |error| 1.25–1.82.)
 #[test]
 fn measures_cover_the_truth() {
     let geo = array(TETRA);

@@ -200,11 +200,15 @@ impl Posterior {
 }
 
 /// The figures a set of draws gives one measure: the estimate `value` corrected by the draws'
-/// mean shift (a peak of a noisy estimate is biased upward, and so is a peak of each draw by as
-/// much: `value − (mean − value)`, never below 0), and the draws' standard deviation.
-fn corrected(value: Option<f64>, drawn: &[Option<f64>]) -> (Option<f64>, Option<f64>) {
-    let Some(v) = value else {
-        return (None, None);
+/// mean shift from the measure of their centre `centre` (a peak of a noisy estimate is biased
+/// upward, by what the draws show: `value − (mean − centre)`, never below 0), and the draws' sd.
+fn corrected(
+    value: Option<f64>,
+    centre: Option<f64>,
+    drawn: &[Option<f64>],
+) -> (Option<f64>, Option<f64>) {
+    let (Some(v), Some(c)) = (value, centre) else {
+        return (value, None);
     };
     let xs: Vec<f64> = drawn
         .iter()
@@ -218,7 +222,45 @@ fn corrected(value: Option<f64>, drawn: &[Option<f64>]) -> (Option<f64>, Option<
     let n = xs.len() as f64;
     let mean = xs.iter().sum::<f64>() / n;
     let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
-    ((Some((2.0 * v - mean).max(0.0))), Some(var.sqrt()))
+    (Some((v - (mean - c)).max(0.0)), Some(var.sqrt()))
+}
+
+/// Time over which [`smoothed`] fits its local quadratics (each side of a sample).
+const SMOOTH_HALF_WIDTH_S: f64 = 2.5e-4;
+
+/// `v` (uniformly sampled at interval `h`) smoothed by local quadratic least squares
+/// (Savitzky–Golay) over `±k` samples, `k = round(0.25 ms / h)` in 1…8 (at 20 kHz, 11 samples:
+/// the white noise's sd to 0.45 of itself, a 12 ms haversine's peak moved by < 10⁻⁵); the first
+/// and last k samples as they are. The centre of the draws: a peak of it is not raised by the
+/// noise, so the draws' shift of a peak from it is the estimate's bias.
+fn smoothed(v: &[Vec3], h: Option<f64>) -> Vec<Vec3> {
+    let Some(h) = h.filter(|h| *h > 0.0) else {
+        return v.to_vec();
+    };
+    let k = (SMOOTH_HALF_WIDTH_S / h).round().clamp(1.0, 8.0) as usize;
+    let n = v.len();
+    if n < 2 * k + 1 {
+        return v.to_vec();
+    }
+    let kf = k as f64;
+    let den = (2.0 * kf - 1.0) * (2.0 * kf + 1.0) * (2.0 * kf + 3.0);
+    let c: Vec<f64> = (0..=2 * k)
+        .map(|i| {
+            let j = i as f64 - kf;
+            (3.0 * (3.0 * kf * kf + 3.0 * kf - 1.0) - 15.0 * j * j) / den
+        })
+        .collect();
+    (0..n)
+        .map(|i| {
+            if i < k || i + k >= n {
+                v[i]
+            } else {
+                c.iter()
+                    .zip(&v[i - k..=i + k])
+                    .fold(Vec3::zeros(), |acc, (w, x)| acc + x * *w)
+            }
+        })
+        .collect()
 }
 
 /// The measures of a reconstruction with their uncertainty: `draws` trajectories drawn from the
@@ -254,6 +296,25 @@ pub fn measures_with_uncertainty(
     ];
     let fast = !options.hic_interpolate;
     let mut got: Vec<Figures> = Vec::with_capacity(draws);
+    let measure = |k: &Kinematics| -> Result<Figures, Error> {
+        if fast {
+            figures(k, anatomical_from_body, options, &seeds)
+                .map_err(|e| Error::from(e).in_file(kin.source.as_deref()))
+        } else {
+            let d = crate::kinematics_measures(k, anatomical_from_body, options)?;
+            Ok([d.pla_g, d.prv, d.pra, d.hic15, d.hic36, d.bric, d.damage])
+        }
+    };
+    // The draws' centre: α and the specific force smoothed (their per-sample noise is white;
+    // ω's estimate is already smooth).
+    let h = gyrofree_record::SampleTimes::new(&kin.t)
+        .ok()
+        .and_then(|s| s.uniform_step());
+    let (alpha_c, acc_c) = (smoothed(&kin.alpha, h), smoothed(&kin.acc, h));
+    drawn.omega.clone_from(&kin.omega);
+    drawn.alpha.clone_from(&alpha_c);
+    drawn.acc.clone_from(&acc_c);
+    let centre = measure(&drawn)?;
     // The cells' conditional covariances factored once for all draws.
     let chol: Vec<Mat3> = match &posterior.omega {
         OmegaPart::Fused(p) => p.conditional.iter().map(super::chain::chol3).collect(),
@@ -268,25 +329,19 @@ pub fn measures_with_uncertainty(
             (&mut ew, &mut ea, &mut ef),
         );
         drawn.omega = kin.omega.iter().zip(&ew).map(|(w, e)| w + e).collect();
-        drawn.alpha = kin.alpha.iter().zip(&ea).map(|(a, e)| a + e).collect();
-        drawn.acc = kin.acc.iter().zip(&ef).map(|(a, e)| a + e).collect();
-        got.push(if fast {
-            figures(&drawn, anatomical_from_body, options, &seeds)
-                .map_err(|e| Error::from(e).in_file(kin.source.as_deref()))?
-        } else {
-            let d = crate::kinematics_measures(&drawn, anatomical_from_body, options)?;
-            [d.pla_g, d.prv, d.pra, d.hic15, d.hic36, d.bric, d.damage]
-        });
+        drawn.alpha = alpha_c.iter().zip(&ea).map(|(a, e)| a + e).collect();
+        drawn.acc = acc_c.iter().zip(&ef).map(|(a, e)| a + e).collect();
+        got.push(measure(&drawn)?);
     }
     let pick = |i: usize| got.iter().map(|f| f[i]).collect::<Vec<_>>();
     let mut sd = MeasureUncertainty::default();
-    (m.pla_g, sd.pla_g) = corrected(m.pla_g, &pick(0));
-    (m.prv, sd.prv) = corrected(m.prv, &pick(1));
-    (m.pra, sd.pra) = corrected(m.pra, &pick(2));
-    (m.hic15, sd.hic15) = corrected(m.hic15, &pick(3));
-    (m.hic36, sd.hic36) = corrected(m.hic36, &pick(4));
-    (m.bric, sd.bric) = corrected(m.bric, &pick(5));
-    (m.damage, sd.damage) = corrected(m.damage, &pick(6));
+    (m.pla_g, sd.pla_g) = corrected(m.pla_g, centre[0], &pick(0));
+    (m.prv, sd.prv) = corrected(m.prv, centre[1], &pick(1));
+    (m.pra, sd.pra) = corrected(m.pra, centre[2], &pick(2));
+    (m.hic15, sd.hic15) = corrected(m.hic15, centre[3], &pick(3));
+    (m.hic36, sd.hic36) = corrected(m.hic36, centre[4], &pick(4));
+    (m.bric, sd.bric) = corrected(m.bric, centre[5], &pick(5));
+    (m.damage, sd.damage) = corrected(m.damage, centre[6], &pick(6));
     Ok((m, sd))
 }
 
