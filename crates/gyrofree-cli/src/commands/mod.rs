@@ -76,26 +76,7 @@ pub fn warn_diagnostics(diagnostics: &gyrofree::Diagnostics, data: &std::path::P
 
 /// The header of the measures table.
 pub fn print_measures_header(out: &mut Stdout, with_sd: bool) {
-    if with_sd {
-        outln!(
-            out,
-            "{:<10} {:>15} {:>15} {:>15} {:>15} {:>15} {:>9} {:>15} {:>17}",
-            "",
-            "PLA [g]",
-            "PRV [rad/s]",
-            "PRA [rad/s²]",
-            "HIC15",
-            "HIC36",
-            "3 ms [g]",
-            "BrIC",
-            "DAMAGE"
-        );
-        return;
-    }
-    outln!(
-        out,
-        "{:<10} {:>9} {:>11} {:>12} {:>9} {:>9} {:>9} {:>7} {:>8}",
-        "",
+    const LABELS: [&str; 8] = [
         "PLA [g]",
         "PRV [rad/s]",
         "PRA [rad/s²]",
@@ -103,8 +84,19 @@ pub fn print_measures_header(out: &mut Stdout, with_sd: bool) {
         "HIC36",
         "3 ms [g]",
         "BrIC",
-        "DAMAGE"
-    );
+        "DAMAGE",
+    ];
+    // The widths of print_measures' cells (value ± sd wider).
+    let widths = if with_sd {
+        [15, 15, 15, 15, 15, 9, 15, 17]
+    } else {
+        [9, 11, 12, 9, 9, 9, 7, 8]
+    };
+    let mut line = format!("{:<10}", "");
+    for (label, w) in LABELS.iter().zip(widths) {
+        line.push_str(&format!(" {label:>w$}"));
+    }
+    outln!(out, "{line}");
 }
 
 /// A value with `digits` decimals, or `–` when the record lacks its input.

@@ -121,15 +121,27 @@ fn inverse3(m: &Mat3) -> Mat3 {
     }
 }
 
-/// The lower Cholesky factor of a symmetric positive semi-definite 3×3 (zero where singular).
+/// A lower-triangular square root `L` (`L Lᵀ = m`) of a symmetric positive semi-definite
+/// matrix: its Cholesky factor, or where it is singular a root from its eigen-decomposition
+/// (negative rounding clipped to 0).
+pub(crate) fn psd_root(m: &DMatrix<f64>) -> DMatrix<f64> {
+    let s = (m + m.transpose()) * 0.5;
+    if let Some(c) = s.clone().cholesky() {
+        return c.l();
+    }
+    let e = s.symmetric_eigen();
+    let root = e.eigenvalues.map(|l| l.max(0.0).sqrt());
+    &e.eigenvectors * DMatrix::from_diagonal(&root)
+}
+
+/// [`psd_root`] of a 3×3 (its Cholesky factor without allocating where it exists).
 pub(crate) fn chol3(m: &Mat3) -> Mat3 {
     let s = (m + m.transpose()) * 0.5;
     if let Some(c) = s.cholesky() {
         return c.l();
     }
-    let e = s.symmetric_eigen();
-    let root = e.eigenvalues.map(|l| l.max(0.0).sqrt());
-    e.eigenvectors * Mat3::from_diagonal(&root)
+    let r = psd_root(&DMatrix::from_fn(3, 3, |i, j| s[(i, j)]));
+    Mat3::from_fn(|i, j| r[(i, j)])
 }
 
 /// Per-cell sums the information needs.
@@ -419,17 +431,7 @@ fn posterior_in<const N: usize>(
             }
         }
     }
-    let constants_chol = {
-        let c = (&constants + constants.transpose()) * 0.5;
-        match c.clone().cholesky() {
-            Some(l) => l.l(),
-            None => {
-                let e = c.symmetric_eigen();
-                let root = e.eigenvalues.map(|l| l.max(0.0).sqrt());
-                &e.eigenvectors * DMatrix::from_diagonal(&root)
-            }
-        }
-    };
+    let constants_chol = psd_root(&constants);
     let cov_c = Square::<N>::from_fn(|i, j| {
         if i < nc && j < nc {
             constants[(i, j)]

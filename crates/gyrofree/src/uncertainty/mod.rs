@@ -123,13 +123,8 @@ pub(crate) fn channel_levels(values: &[f64], k: usize) -> Vec<f64> {
 
 /// The lower Cholesky factor of a symmetric positive semi-definite 6×6.
 pub(crate) fn chol6(m: &nalgebra::SMatrix<f64, 6, 6>) -> nalgebra::SMatrix<f64, 6, 6> {
-    let s = (m + m.transpose()) * 0.5;
-    if let Some(c) = s.cholesky() {
-        return c.l();
-    }
-    let e = s.symmetric_eigen();
-    let root = e.eigenvalues.map(|l| l.max(0.0).sqrt());
-    e.eigenvectors * nalgebra::SMatrix::<f64, 6, 6>::from_diagonal(&root)
+    let r = chain::psd_root(&nalgebra::DMatrix::from_fn(6, 6, |i, j| m[(i, j)]));
+    nalgebra::SMatrix::from_fn(|i, j| r[(i, j)])
 }
 
 /// The probability that the other sign branch is the true one, from the fit's margin (the cost
@@ -338,36 +333,35 @@ fn sign_term(omega: &[Vec3], margin: Option<f64>, fitted: usize) -> Option<(f64,
     (p > 0.0).then_some((p, peak * 2.0))
 }
 
+impl Posterior {
+    /// A posterior with ω's part `omega`, the white noise of `noise`, and nothing else (no sign
+    /// term, no offset of the specific force, no filter).
+    fn plain(omega: OmegaPart, noise: &SampleNoise) -> Self {
+        Self {
+            omega,
+            white: chol6(&noise.white),
+            sign: None,
+            alpha_from_omega: false,
+            filters: Vec::new(),
+            dt: None,
+            acc_offset: Mat3::zeros(),
+        }
+    }
+}
+
 /// The posterior of Algorithm II from an exact ω(0).
 pub(crate) fn walk(noise: &SampleNoise) -> Posterior {
-    Posterior {
-        omega: OmegaPart::Walk,
-        white: chol6(&noise.white),
-        sign: None,
-        alpha_from_omega: false,
-        filters: Vec::new(),
-        dt: None,
-        acc_offset: Mat3::zeros(),
-    }
+    Posterior::plain(OmegaPart::Walk, noise)
 }
 
 /// The posterior of Algorithm I: each sample's linearised square root, `(DᵀWD)⁻¹` with D the
 /// derivative of `sym(hat(ω)²)` at the estimate.
 pub(crate) fn square_root(omega: &[Vec3], noise: &SampleNoise, observed: [bool; 6]) -> Posterior {
-    Posterior {
-        omega: OmegaPart::PerSample(
-            omega
-                .iter()
-                .map(|w| chol3(&information_only(w, noise, observed)))
-                .collect(),
-        ),
-        white: chol6(&noise.white),
-        sign: None,
-        alpha_from_omega: false,
-        filters: Vec::new(),
-        dt: None,
-        acc_offset: Mat3::zeros(),
-    }
+    let per = omega
+        .iter()
+        .map(|w| chol3(&information_only(w, noise, observed)))
+        .collect();
+    Posterior::plain(OmegaPart::PerSample(per), noise)
 }
 
 /// `(DᵀWD + I/σ_s)⁻¹` at ω for the sym rows of one sample. The linearisation fails as ω → 0,
