@@ -359,7 +359,7 @@ fn recognise(target: f64) -> f64 {
 /// the ends padded by odd extension (`x[−j] = 2x[0] − x[j]`, taken long enough), over the
 /// interior's `Σ g²`: output k weighs `x[0]` by `g[k] + 2 Σ_{j>k} g[j]` and `x[j]`, j ≥ 1, by
 /// `g[k−j] − g[k+j]`. Stops where the factor is back within [`END_TOLERANCE`] of 1.
-fn end_factors(ratio: f64) -> Vec<f64> {
+pub(crate) fn end_factors(ratio: f64) -> Vec<f64> {
     let g = impulse_response(ratio);
     let w = g.len();
     let at = |j: i64| g.get(j.unsigned_abs() as usize).copied().unwrap_or(0.0);

@@ -385,3 +385,53 @@ fn rest_and_an_undecided_sign_give_finite_honest_figures() {
     let out = Pipeline::new(&geo, hinted).unwrap().run(readings).unwrap();
     assert!(out.kinematics.sd.unwrap().omega[200].z < 1e-6);
 }
+
+/// Records filtered before gyrofree read them, the filter declared (`--input-cfc`): the figures
+/// of the outputs (filtered again) against the truth filtered alike, on 12 impacts without bias.
+/// (Measured, per axis: CFC 1000 ω 93.7–97.5 %, α 97.7–98.3 %, f 96.1–97.7 %; CFC 600 ω
+/// 91.6–94.3 %, α 92.8–96.4 %, f 89.0–95.9 %; asserted ≥ 88 %, not inflated. CFC 180 and 60 are
+/// covered less evenly, 70–99 %: THEORY §8e.)
+#[test]
+fn declared_filters_are_covered() {
+    let geo = array(TETRA);
+    for class in [1000, 600] {
+        let cfc = gyrofree::metrics::filter::Cfc::from_number(class).unwrap();
+        let mut c = [
+            Coverage::default(),
+            Coverage::default(),
+            Coverage::default(),
+        ];
+        for seed in 1..=12 {
+            let (tr, rec) = gyrofree::simulate_record(&impact(seed, 0.0), &geo).unwrap();
+            let mut truth = gyrofree::truth_kinematics(&tr, &geo.reference_point());
+            let mut r = rec.readings.clone();
+            gyrofree::filter_readings(&mut r, cfc, Default::default()).unwrap();
+            let options = Options {
+                uncertainty: true,
+                ..Options::default()
+            };
+            let out = Pipeline::new(&geo, options).unwrap().run(r).unwrap();
+            gyrofree::filter_kinematics(&mut truth, cfc, Default::default()).unwrap();
+            let k = &out.kinematics;
+            let sd = k.sd.as_ref().unwrap();
+            c[0].add(&k.omega, &sd.omega, &truth.omega);
+            c[1].add(&k.alpha, &sd.alpha, &truth.alpha);
+            c[2].add(&k.acc, &sd.acc, &truth.acc);
+        }
+        for (name, c) in ["omega", "alpha", "acc"].iter().zip(&c) {
+            println!(
+                "CFC {class} {name}: within 2 sd {:?}, ratio {:.2}",
+                c.shares(),
+                c.ratio()
+            );
+            for s in c.shares() {
+                assert!(
+                    (0.88..=0.99).contains(&s),
+                    "CFC {class} {name}: {:?}",
+                    c.shares()
+                );
+            }
+            assert!(c.ratio() <= 2.5, "CFC {class} {name}: {}", c.ratio());
+        }
+    }
+}

@@ -139,7 +139,11 @@ impl Pipeline {
             &mut self.scratch,
         );
         // The channels' white noise for the uncertainty (THEORY §8e): from fourth differences,
-        // which a smooth motion does not reach; a filtered record's from the noise model.
+        // which a smooth motion does not reach (a filtered record's from the noise model, once
+        // the diagnostics have measured it on the rigid residual: below).
+        // Channels that look filtered but whose rigid residual then shows no filter keep the
+        // noise model's (upper) level: their fourth differences would see only what the filter
+        // left of the noise.
         let levels = options.uncertainty.then(|| {
             if self.noise.correlated {
                 floored(&self.noise.sigma)
@@ -330,6 +334,26 @@ impl Pipeline {
             (!options.skip_quality).then_some(&mut q),
         );
         *quality = (!options.skip_quality).then_some(q);
+        // A record whose noise a filter correlated: the noise model's per-sample level, which
+        // the diagnostics scaled to the rigid residual's, is the filtered noise's; the white
+        // level before the filter is that over √Σg² (g the recognised filter's response), and
+        // the outputs' white parts carry the filter (THEORY §8e).
+        let filtered = self
+            .noise
+            .class_ratio
+            .zip(dt)
+            .filter(|_| self.noise.correlated)
+            .map(|(ratio, dt)| (ratio / dt, dt));
+        let levels = levels.map(|white| match filtered {
+            Some((class, dt)) => {
+                let g = uncertainty::white_gain(&[class], Some(dt)).max(f64::MIN_POSITIVE);
+                floored(&self.noise.sigma)
+                    .iter()
+                    .map(|s| s / g.sqrt())
+                    .collect()
+            }
+            None => white,
+        });
         *posterior = levels.map(|levels| {
             let noise = SampleNoise::from_covariance(&parts.projector.output_covariance(&levels));
             match options.method {
@@ -364,6 +388,9 @@ impl Pipeline {
                 Method::Sqrt => uncertainty::square_root(series.omega, &noise, plan.observed),
             }
         });
+        if let (Some(p), Some((class, dt))) = (posterior.as_mut(), filtered) {
+            p.push_filter(class, dt);
+        }
         *sd = posterior
             .as_ref()
             .map(|p| p.standard_deviations(t, series.omega));

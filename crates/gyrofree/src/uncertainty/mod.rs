@@ -58,6 +58,9 @@ pub struct Posterior {
     pub(crate) filters: Vec<f64>,
     /// The sampling interval the filters ran at.
     pub(crate) dt: Option<f64>,
+    /// The strongest filter's odd-padding end factors: the variance of a white series' filtered
+    /// value at sample k from either end over the interior's (k < its length).
+    pub(crate) ends: Vec<f64>,
 }
 
 /// The per-sample covariance of `(sym P, α, f*)` split as the figures use it.
@@ -70,6 +73,15 @@ pub(crate) struct SampleNoise {
 }
 
 impl SampleNoise {
+    /// No noise at all.
+    fn zero() -> Self {
+        Self {
+            sym: [[0.0; 6]; 6],
+            alpha: Mat3::zeros(),
+            white: nalgebra::SMatrix::zeros(),
+        }
+    }
+
     /// From the projector's 12×12 output covariance (sym P, α, f*).
     pub(crate) fn from_covariance(c: &[[f64; 12]; 12]) -> Self {
         Self {
@@ -164,6 +176,18 @@ impl Posterior {
             alpha: Vec::with_capacity(n),
             acc: vec![acc; n],
         };
+        // A filter leaves more of the noise at the ends (odd padding): the white parts there.
+        let end = |k: usize| {
+            let from_end = k.min(n.saturating_sub(1).saturating_sub(k));
+            self.ends.get(from_end).copied().unwrap_or(1.0)
+        };
+        let white_acc = Vec3::new(c[(3, 3)], c[(4, 4)], c[(5, 5)]) * gain;
+        for (k, a) in out.acc.iter_mut().enumerate().take(self.ends.len()) {
+            *a = sqrt3(white_acc * end(k) + Vec3::new(o[(0, 0)], o[(1, 1)], o[(2, 2)]));
+        }
+        for k in (n.saturating_sub(self.ends.len())..n).rev() {
+            out.acc[k] = sqrt3(white_acc * end(k) + Vec3::new(o[(0, 0)], o[(1, 1)], o[(2, 2)]));
+        }
         match &self.omega {
             OmegaPart::Fused(p) => {
                 let bias = Vec3::new(
@@ -177,7 +201,7 @@ impl Posterior {
                         Vec3::new(cv[(0, 0)], cv[(1, 1)], cv[(2, 2)]) + sign_var,
                     ));
                 }
-                out.alpha = vec![sqrt3(alpha_white + bias); n];
+                out.alpha = (0..n).map(|k| sqrt3(alpha_white * end(k) + bias)).collect();
             }
             OmegaPart::Walk => {
                 // Trapezoid sums of white α noise: h²(k − ½) per unit variance after k steps.
@@ -190,7 +214,7 @@ impl Posterior {
                     }
                     out.omega.push(sqrt3(var * acc_var));
                 }
-                out.alpha = vec![sqrt3(alpha_white); n];
+                out.alpha = (0..n).map(|k| sqrt3(alpha_white * end(k))).collect();
             }
             OmegaPart::PerSample(l) => {
                 for lk in l {
@@ -209,7 +233,7 @@ impl Posterior {
                         out.alpha.push(sqrt3((va + vb) / (h * h)));
                     }
                 } else {
-                    out.alpha = vec![sqrt3(alpha_white); n];
+                    out.alpha = (0..n).map(|k| sqrt3(alpha_white * end(k))).collect();
                 }
             }
         }
@@ -221,6 +245,8 @@ impl Posterior {
     pub(crate) fn push_filter(&mut self, class: f64, dt: f64) {
         self.filters.push(class);
         self.dt = Some(dt);
+        let strongest = self.filters.iter().copied().fold(f64::INFINITY, f64::min);
+        self.ends = crate::noise::end_factors(strongest * dt);
     }
 }
 
@@ -316,6 +342,7 @@ pub(crate) fn fused(
         alpha_from_omega: false,
         filters: Vec::new(),
         dt: None,
+        ends: Vec::new(),
     }
 }
 
@@ -344,6 +371,7 @@ impl Posterior {
             alpha_from_omega: false,
             filters: Vec::new(),
             dt: None,
+            ends: Vec::new(),
             acc_offset: Mat3::zeros(),
         }
     }
@@ -404,12 +432,8 @@ pub(crate) fn rate_only(rates: &chain::RateRows<'_>, samples: usize, acc_var: Ve
         white[(3 + i, 3 + i)] = acc_var[i].max(0.0).sqrt();
     }
     Posterior {
-        omega: OmegaPart::PerSample(per),
         white,
-        sign: None,
         alpha_from_omega: true,
-        filters: Vec::new(),
-        dt: None,
-        acc_offset: Mat3::zeros(),
+        ..Posterior::plain(OmegaPart::PerSample(per), &SampleNoise::zero())
     }
 }
