@@ -7,8 +7,11 @@
 //!
 //! over every pair of samples. [`hic`] visits, for each start sample, only the ends within W, and
 //! skips a start outright when even `W · max(a)^2.5` over its window cannot beat the best so far
-//! (the window maximum kept by a monotonic deque); [`hic_naive`] tries every pair. Both evaluate
-//! the same expression in the same order, so their results are identical.
+//! (the window maximum kept by a monotonic deque); for a ≥ 0 it also skips blocks of 16 ends
+//! whose bound `(C[j₁] − C[i])^2.5 / (t[j₀] − t[i])^1.5` cannot: neither the best so far nor a
+//! value a coarse grid of pairs reaches first (a pair below a reachable value is not the
+//! maximum). [`hic_naive`] tries every pair. Both evaluate the same expression, the pairs that can
+//! matter in the same order, so their results are identical.
 
 use crate::{MetricsError, check_series};
 use serde::Serialize;
@@ -125,6 +128,16 @@ pub fn hic_windows(t: &[f64], a: &[f64], windows: &[f64]) -> Result<Vec<Hic>, Me
         return Ok(best);
     }
     let wmax = w.iter().copied().fold(0.0, f64::max);
+    // A value some window reaches, per window length: any pair of a coarse grid. A pair below
+    // it cannot be the maximum (nor tie with it), so it need not be visited; pairs at or above
+    // it are visited in the naive order, so the first maximum is still the one kept.
+    let floor = reachable(t, &c, &w);
+    // Both bounds below assume a nondecreasing prefix integral (a ≥ 0, as a resultant is).
+    let positive = a.iter().all(|&x| x >= 0.0);
+    let cannot_beat = |bound: f64, k: usize, best: &[Hic]| {
+        let b = bound * (1.0 + 1e-12);
+        b <= best[k].value || b < floor[k] * (1.0 - 1e-12)
+    };
     let mut end = 0usize; // last index within the longest window of the current start
     let mut deque: VecDeque<usize> = VecDeque::new(); // indices of a in [i, end], a decreasing
     for i in 0..n - 1 {
@@ -146,26 +159,79 @@ pub fn hic_windows(t: &[f64], a: &[f64], windows: &[f64]) -> Result<Vec<Hic>, Me
         // Any window from i has average ≤ amax and length ≤ min(W, t[end] − t[i]).
         let hopeless = w
             .iter()
-            .zip(&best)
-            .all(|(&wk, b)| (t[end] - t[i]).min(wk) * peak * (1.0 + 1e-12) <= b.value);
+            .enumerate()
+            .all(|(k, &wk)| cannot_beat((t[end] - t[i]).min(wk) * peak, k, &best));
         if hopeless {
             continue;
         }
-        for j in i + 1..=end {
+        let mut j0 = i + 1;
+        while j0 <= end {
+            let j1 = (j0 + BLOCK - 1).min(end);
+            // Over the block the area is at most C[j1] − C[i] and the length at least
+            // t[j0] − t[i]: no window of it that fits a length can beat that length's best.
+            if positive {
+                let (area, d) = (c[j1] - c[i], t[j0] - t[i]);
+                let mean = area / d;
+                let bound = if area > 0.0 {
+                    area * mean * mean.sqrt()
+                } else {
+                    0.0
+                };
+                let skip = w
+                    .iter()
+                    .enumerate()
+                    .all(|(k, &wk)| d > wk || cannot_beat(bound, k, &best));
+                if skip {
+                    j0 = j1 + 1;
+                    continue;
+                }
+            }
+            for j in j0..=j1 {
+                let d = t[j] - t[i];
+                let v = value(&c, t, i, j);
+                for (wk, b) in w.iter().zip(best.iter_mut()) {
+                    if d <= *wk && v > b.value {
+                        *b = Hic {
+                            value: v,
+                            t1: t[i],
+                            t2: t[j],
+                        };
+                    }
+                }
+            }
+            j0 = j1 + 1;
+        }
+    }
+    Ok(best)
+}
+
+/// Ends per block of [`hic_windows`]' bound.
+const BLOCK: usize = 16;
+
+/// Per window length `w[k]`, the largest value over a coarse grid of pairs (8 steps per longest
+/// window, 64 N / W pairs): a value the search is sure to reach.
+fn reachable(t: &[f64], c: &[f64], w: &[f64]) -> Vec<f64> {
+    let n = t.len();
+    let wmax = w.iter().copied().fold(0.0, f64::max);
+    let span = (t[n - 1] - t[0]).max(f64::MIN_POSITIVE);
+    let per_window = (wmax / span * (n - 1) as f64).max(1.0);
+    let step = ((per_window / 8.0) as usize).max(1);
+    let mut out = vec![0.0; w.len()];
+    for i in (0..n).step_by(step) {
+        for j in (i + step..n).step_by(step) {
             let d = t[j] - t[i];
-            let v = value(&c, t, i, j);
-            for (wk, b) in w.iter().zip(best.iter_mut()) {
-                if d <= *wk && v > b.value {
-                    *b = Hic {
-                        value: v,
-                        t1: t[i],
-                        t2: t[j],
-                    };
+            if d > wmax {
+                break;
+            }
+            let v = value(c, t, i, j);
+            for (o, &wk) in out.iter_mut().zip(w) {
+                if d <= wk && v > *o {
+                    *o = v;
                 }
             }
         }
     }
-    Ok(best)
+    out
 }
 
 /// HIC by trying every pair of samples (O(N²)): the reference for [`hic`].

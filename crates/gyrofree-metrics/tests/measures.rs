@@ -296,3 +296,66 @@ fn bric_both_constant_sets() {
         ((25.0f64 / 66.30).powi(2) + (20.0f64 / 53.80).powi(2) + (30.0f64 / 41.50).powi(2)).sqrt();
     assert!((rotated - want).abs() < 1e-15);
 }
+
+/// The pruned search against the exhaustive one on 300 records of every kind a resultant takes
+/// — noise, plateaus (exact ties), several pulses, a pulse on noise, steps — at 1, 10 and 20 kHz,
+/// with HIC15 and HIC36 in one pass: the same value and the same window (the first maximum).
+#[test]
+fn hic_pruned_equals_the_exhaustive_search_on_many_kinds_of_record() {
+    let mut s = 11u64;
+    let mut rnd = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for case in 0..300 {
+        let dt = [1e-3, 1e-4, 5e-5][case % 3];
+        let n = 60 + (rnd() * 340.0) as usize;
+        let tt = grid(n, dt);
+        let kind = case % 5;
+        let centre = rnd() * n as f64;
+        let width = 5.0 + rnd() * 80.0;
+        let a: Vec<f64> = (0..n)
+            .map(|i| {
+                let x = i as f64;
+                let pulse = |c: f64, w: f64, h: f64| {
+                    let u = (x - c) / w;
+                    if u.abs() < 1.0 {
+                        h * (0.5 + 0.5 * (PI * u).cos())
+                    } else {
+                        0.0
+                    }
+                };
+                match kind {
+                    0 => 80.0 * rnd(),
+                    1 => {
+                        if (x - centre).abs() < width {
+                            60.0
+                        } else {
+                            5.0
+                        }
+                    }
+                    2 => pulse(centre, width, 90.0) + pulse(centre * 0.4, width * 0.5, 70.0),
+                    3 => pulse(centre, width, 120.0) + 3.0 * rnd(),
+                    _ => {
+                        if x > centre {
+                            40.0
+                        } else {
+                            0.0
+                        }
+                    }
+                }
+            })
+            .collect();
+        let ws = [0.015, 0.036];
+        let all = gyrofree_metrics::hic::hic_windows(&tt, &a, &ws).unwrap();
+        for (w, h) in ws.iter().zip(&all) {
+            assert_eq!(
+                *h,
+                hic_naive(&tt, &a, *w).unwrap(),
+                "case {case} (kind {kind}), W = {w}"
+            );
+        }
+    }
+}
