@@ -287,7 +287,9 @@ fn quadratic_roots(qa: f64, qb: f64, qc: f64) -> [Option<f64>; 2] {
 /// polygon is at a vertex, at a critical point of an edge (an end at a sample: a quadratic in
 /// the other end; the diagonal `d = W`: `a(t₁) = a(t₂)`), or at an interior critical point
 /// (`a(t₁) = a(t₂) = 0.6 S/d`: a quadratic after substitution), so all of them are evaluated.
-/// Starts each segment only when `W · max(a)^2.5` over its reach can beat the best so far.
+/// Starts each segment only when `W · max(a)^2.5` over its reach can beat the best so far, skips
+/// the first two end segments when their length times their largest sample's power cannot, and
+/// (a ≥ 0) blocks of 16 further end segments whose largest area over their shortest length cannot.
 ///
 /// Equals [`hic`] when the maximum falls on samples, and is never below it.
 ///
@@ -309,6 +311,7 @@ pub fn hic_interpolated(t: &[f64], a: &[f64], window: f64) -> Result<Hic, Metric
     let mut best = hic(t, a, window)?;
     let (c, w) = (prefix(t, a), window * (1.0 + WINDOW_TOLERANCE));
     let n = t.len();
+    let positive = a.iter().all(|&x| x >= 0.0);
     if n < 2 {
         return Ok(best);
     }
@@ -338,13 +341,27 @@ pub fn hic_interpolated(t: &[f64], a: &[f64], window: f64) -> Result<Hic, Metric
             }
         }
     };
+    // The largest sample over [i, jmax + 1] by a monotonic deque (jmax only grows with i).
+    let mut jmax = 0usize;
+    let mut deque: VecDeque<usize> = VecDeque::new();
+    let mut pushed = 0usize; // samples [0, pushed) entered the deque
     for i in 0..n - 1 {
         // Segments j whose start lies within W of this segment's end.
-        let mut jmax = i;
+        jmax = jmax.max(i);
         while jmax + 2 < n && t[jmax + 1] - t[i + 1] <= w {
             jmax += 1;
         }
-        let amax = a[i..=jmax + 1].iter().copied().fold(0.0, f64::max);
+        while pushed <= jmax + 1 {
+            while deque.back().is_some_and(|&k| a[k] <= a[pushed]) {
+                deque.pop_back();
+            }
+            deque.push_back(pushed);
+            pushed += 1;
+        }
+        while deque.front().is_some_and(|&k| k < i) {
+            deque.pop_front();
+        }
+        let amax = deque.front().map_or(0.0, |&k| a[k]).max(0.0);
         let reach = (t[jmax + 1] - t[i]).min(w);
         if reach * amax * amax * amax.sqrt() * (1.0 + 1e-12) <= best.value {
             continue;
@@ -352,11 +369,32 @@ pub fn hic_interpolated(t: &[f64], a: &[f64], window: f64) -> Result<Hic, Metric
         let (ti, ai) = (t[i], a[i]);
         let si = (a[i + 1] - a[i]) / (t[i + 1] - t[i]);
         let ci = c[i];
-        for j in i..=jmax {
+        let mut j = i;
+        while j <= jmax {
+            // For a ≥ 0, the segments j..=j1 hold no window with more area than
+            // C[j1 + 1] − C[i] or shorter than t[j] − t[i + 1]: a block whose bound cannot beat
+            // the best is skipped (from the third segment on, where that length is positive).
+            if positive && j >= i + 2 {
+                let j1 = (j + BLOCK - 1).min(jmax);
+                let (area, d) = (c[j1 + 1] - c[i], t[j] - t[i + 1]);
+                let mean = area / d;
+                if area <= 0.0 || area * mean * mean.sqrt() * (1.0 + 1e-12) <= best.value {
+                    j = j1 + 1;
+                    continue;
+                }
+            } else if j < i + 2 {
+                // A window inside segments i..=j is no longer than t[j + 1] − t[i] and its
+                // mean is at most the largest sample there.
+                let top = a[i..=j + 1].iter().copied().fold(0.0, f64::max);
+                if (t[j + 1] - t[i]).min(w) * top * top * top.sqrt() * (1.0 + 1e-12) <= best.value {
+                    j += 1;
+                    continue;
+                }
+            }
             let (tj, aj) = (t[j], a[j]);
             let sj = (a[j + 1] - a[j]) / (t[j + 1] - t[j]);
             let cj = c[j];
-            let mut cands: Vec<(f64, f64)> = Vec::with_capacity(24);
+            let mut cands = Candidates::default();
             // Vertices of the rectangle and of the diagonal d = W.
             for x1 in [ti, t[i + 1]] {
                 for x2 in [tj, t[j + 1]] {
@@ -422,10 +460,40 @@ pub fn hic_interpolated(t: &[f64], a: &[f64], window: f64) -> Result<Hic, Metric
                     }
                 }
             }
-            for (x1, x2) in cands {
+            for &(x1, x2) in cands.as_slice() {
                 take(&mut best, i, x1, j, x2);
             }
+            j += 1;
         }
     }
     Ok(best)
+}
+
+/// The candidate windows of one pair of segments (at most 19: 8 vertices, 4 + 4 on the edges,
+/// the diagonal's, 2 interior), without allocating.
+struct Candidates {
+    xs: [(f64, f64); 24],
+    len: usize,
+}
+
+impl Default for Candidates {
+    fn default() -> Self {
+        Self {
+            xs: [(0.0, 0.0); 24],
+            len: 0,
+        }
+    }
+}
+
+impl Candidates {
+    fn push(&mut self, x: (f64, f64)) {
+        if self.len < self.xs.len() {
+            self.xs[self.len] = x;
+            self.len += 1;
+        }
+    }
+
+    fn as_slice(&self) -> &[(f64, f64)] {
+        &self.xs[..self.len]
+    }
 }

@@ -277,3 +277,61 @@ fn j1727_derivative_is_exact_on_quartics_and_fourth_order() {
     eprintln!("J1727 on a sine: {e1:e} → {e2:e}, ratio {}", e1 / e2);
     assert!((12.0..20.0).contains(&(e1 / e2)), "{e1} {e2}");
 }
+
+/// The interpolated search with its block pruning against the brute-force fine grid (5 µs) on 40
+/// random coarse records (pulses, plateaus and noise at 1, 2 and 5 kHz): never below the grid's
+/// maximum, at most 0.3 % above it, never below the sample points' HIC.
+#[test]
+fn interpolated_hic_against_a_fine_grid_on_random_records() {
+    let mut s = 5u64;
+    let mut rnd = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for case in 0..40 {
+        let dt = [1e-3, 5e-4, 2e-4][case % 3];
+        let n = 30 + (rnd() * 60.0) as usize;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 * dt).collect();
+        let centre = rnd() * n as f64;
+        let width = 3.0 + rnd() * 15.0;
+        let a: Vec<f64> = (0..n)
+            .map(|i| {
+                let u = (i as f64 - centre) / width;
+                let pulse = if u.abs() < 1.0 {
+                    100.0 * (0.5 + 0.5 * (std::f64::consts::PI * u).cos())
+                } else {
+                    0.0
+                };
+                match case % 4 {
+                    0 => pulse,
+                    1 => pulse + 10.0 * rnd(),
+                    2 => {
+                        if u.abs() < 1.0 {
+                            70.0
+                        } else {
+                            2.0
+                        }
+                    }
+                    _ => 60.0 * rnd(),
+                }
+            })
+            .collect();
+        let (tf, af) = resample(&t, &a, 5e-6);
+        for w in [0.015, 0.036] {
+            let exact = hic_interpolated(&t, &a, w).unwrap();
+            let grid = hic(&tf, &af, w).unwrap();
+            let samples = hic(&t, &a, w).unwrap();
+            assert!(
+                exact.value >= grid.value * (1.0 - 1e-12),
+                "case {case}, W = {w}: {exact:?} vs {grid:?}"
+            );
+            assert!(
+                exact.value <= grid.value * 1.003,
+                "case {case}, W = {w}: {exact:?} vs {grid:?}"
+            );
+            assert!(exact.value >= samples.value, "case {case}");
+        }
+    }
+}
