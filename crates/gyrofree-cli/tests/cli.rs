@@ -741,3 +741,84 @@ fn field_writes_vtk_and_csv_and_rejects_bad_meshes() {
         .collect();
     assert_eq!(before.len(), after.len(), "an output was left behind");
 }
+
+/// `--uncertainty` as a user calls it: `reconstruct` appends the nine `_sd` columns after
+/// `quality`, positive and finite; `metrics` on that file warns that it cannot give the measures'
+/// figures; `batch` adds the seven `<measure>_sd` columns after `damage` (CSV and JSON); an ISO-MME
+/// output says the sd go to CSV only.
+#[test]
+fn uncertainty_columns_as_a_user_gets_them() {
+    let d = tmp("uncertainty");
+    let demo = d.join("demo");
+    assert!(run(&["demo", "--out-dir", s(&demo)]).status.success());
+    let (array, data) = (demo.join("array.json"), demo.join("data.csv"));
+    let kin = d.join("k.csv");
+    let o = reconstruct(&array, &data, &kin, &["--uncertainty", "--quality"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&kin).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let want: Vec<String> = ["omega", "alpha", "acc"]
+        .iter()
+        .flat_map(|q| ["x", "y", "z"].map(|a| format!("{q}_{a}_sd")))
+        .collect();
+    assert_eq!(header[15], "quality");
+    assert_eq!(
+        header[16..].to_vec(),
+        want.iter().map(String::as_str).collect::<Vec<_>>()
+    );
+    for line in text.lines().skip(1) {
+        for v in line.split(',').skip(16) {
+            let x: f64 = v.parse().unwrap();
+            assert!(x.is_finite() && x > 0.0, "{line}");
+        }
+    }
+    let o = run(&["metrics", s(&kin)]);
+    assert!(o.status.success());
+    assert!(stderr(&o).contains("_sd columns"), "{}", stderr(&o));
+    for ext in ["csv", "json"] {
+        let out = d.join(format!("b.{ext}"));
+        let o = run(&[
+            "batch",
+            "--array",
+            s(&array),
+            "--out",
+            s(&out),
+            "--uncertainty",
+            s(&data),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let text = std::fs::read_to_string(&out).unwrap();
+        if ext == "csv" {
+            let cols: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+            let at = cols.iter().position(|c| *c == "damage").unwrap();
+            assert_eq!(
+                cols[at + 1..at + 8].to_vec(),
+                [
+                    "pla_g_sd",
+                    "prv_sd",
+                    "pra_sd",
+                    "hic15_sd",
+                    "hic36_sd",
+                    "bric_sd",
+                    "damage_sd"
+                ]
+            );
+        } else {
+            let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+            for k in [
+                "pla_g_sd",
+                "prv_sd",
+                "pra_sd",
+                "hic15_sd",
+                "hic36_sd",
+                "bric_sd",
+                "damage_sd",
+            ] {
+                assert!(v[0][k].as_f64().unwrap() > 0.0, "{k}: {v}");
+            }
+        }
+    }
+    let o = reconstruct(&array, &data, &d.join("k.mme"), &["--uncertainty"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("CSV outputs only"), "{}", stderr(&o));
+}

@@ -6,12 +6,32 @@ use crate::cli::MetricsArgs;
 use crate::stdout::{Stdout, outln};
 use gyrofree::metrics::{BricConstants, MeasureOptions};
 use gyrofree_io::{read_array, read_series};
+use std::io::Read as _;
 
 /// Above this sampling interval (s) the sample-point HIC search can be well below the exact one.
 const HIC_COARSE_STEP: f64 = 1e-4;
 
+/// `true` when the first line of the CSV at `path` names the `_sd` columns of
+/// `reconstruct --uncertainty` (not for other formats, nor when the file cannot be read: the
+/// reader reports that).
+fn has_sd_columns(path: &std::path::Path) -> bool {
+    use std::io::BufRead;
+    let Ok(f) = std::fs::File::open(path) else {
+        return false;
+    };
+    let mut first = String::new();
+    let mut r = std::io::BufReader::new(f).take(1 << 16);
+    r.read_line(&mut first).is_ok() && first.split(',').any(|c| c.trim() == "omega_x_sd")
+}
+
 pub fn run(a: &MetricsArgs, out: &mut Stdout) -> super::Result {
     let series = read_series(&a.kinematics)?;
+    if has_sd_columns(&a.kinematics) {
+        super::warn(&format!(
+            "{}: its _sd columns are each sample's standard deviation; the measures' own figures need how the errors are correlated in time, which the file does not hold: batch --uncertainty (or Python gf.metrics on the reconstruction) gives them",
+            a.kinematics.display()
+        ));
+    }
     let frame = match &a.array {
         Some(p) => read_array(p)?.anatomical_from_body(),
         None => gyrofree::so3::Mat3::identity(),
