@@ -210,6 +210,82 @@ pub fn skew_square_approx(s: &Mat3) -> SkewSquareApprox {
     }
 }
 
+/// The residual `‖sym S − hat(ω)²‖_F` of [`skew_square_approx`] without an eigen-decomposition
+/// (several times cheaper, for callers that need only it): the largest eigenvalue λ₁ by Newton's
+/// method on the characteristic polynomial from a Gershgorin bound above it (monotone: the cubic
+/// is convex and increasing there), its eigenvector from the cross products of the rows of
+/// `S − λ₁ I`, and `ω = μ v₁` with `μ² = max(0, −(tr S − λ₁)/2)`. The residual is formed from the
+/// matrix, not from eigenvalue differences, so on an exact `hat(ω)²` it is round-off of `|ω|²`.
+/// Equal to [`skew_square_approx`]'s residual to round-off where λ₁ is simple; where it is not
+/// (a body at rest: every eigenvalue noise), a residual of the same size.
+///
+/// # Examples
+/// ```
+/// use gyrofree_so3::{hat_squared, roots::{skew_square_approx, skew_square_residual}, Mat3, Vec3};
+/// let s = hat_squared(&Vec3::new(1.0, 2.0, -2.0)) + Mat3::new(0.1, 0.02, 0.0, 0.02, -0.05, 0.03, 0.0, 0.03, 0.07);
+/// let r = skew_square_residual(&s);
+/// approx::assert_relative_eq!(r, skew_square_approx(&s).residual, max_relative = 1e-12);
+/// assert!(skew_square_residual(&hat_squared(&Vec3::new(1.0, 2.0, -2.0))) < 1e-13);
+/// ```
+#[must_use]
+pub fn skew_square_residual(s: &Mat3) -> f64 {
+    let a = sym(s);
+    let c1 = a.trace();
+    let c2 = a[(0, 0)] * a[(1, 1)] + a[(0, 0)] * a[(2, 2)] + a[(1, 1)] * a[(2, 2)]
+        - a[(0, 1)] * a[(0, 1)]
+        - a[(0, 2)] * a[(0, 2)]
+        - a[(1, 2)] * a[(1, 2)];
+    let c3 = a.determinant();
+    let p = |x: f64| ((x - c1) * x + c2) * x - c3;
+    let dp = |x: f64| (3.0 * x - 2.0 * c1) * x + c2;
+    let mut x = (0..3)
+        .map(|i| {
+            a[(i, i)]
+                + (0..3)
+                    .filter(|&j| j != i)
+                    .map(|j| a[(i, j)].abs())
+                    .sum::<f64>()
+        })
+        .fold(f64::NEG_INFINITY, f64::max);
+    for _ in 0..100 {
+        let d = dp(x);
+        // Stops where the slope is no longer positive (or NaN) or the step no longer descends.
+        let next = x - p(x) / d;
+        if d.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+            || next.partial_cmp(&x) != Some(std::cmp::Ordering::Less)
+        {
+            break;
+        }
+        x = next;
+    }
+    let l1 = x;
+    let m = a - Mat3::identity() * l1;
+    let rows = [
+        m.row(0).transpose(),
+        m.row(1).transpose(),
+        m.row(2).transpose(),
+    ];
+    let crosses = [
+        rows[0].cross(&rows[1]),
+        rows[0].cross(&rows[2]),
+        rows[1].cross(&rows[2]),
+    ];
+    let v = crosses
+        .iter()
+        .copied()
+        .max_by(|u, w| u.norm_squared().total_cmp(&w.norm_squared()))
+        .unwrap_or_else(Vec3::zeros);
+    let mu2 = (-(c1 - l1) * 0.5).max(0.0);
+    let n2 = v.norm_squared();
+    let hat2 = if n2 > 0.0 && mu2 > 0.0 {
+        let u = v / n2.sqrt();
+        (u * u.transpose() - Mat3::identity()) * mu2
+    } else {
+        Mat3::zeros()
+    };
+    (a - hat2).norm()
+}
+
 /// [`skew_square_approx`] with a finiteness check.
 ///
 /// # Errors

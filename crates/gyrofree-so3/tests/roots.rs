@@ -198,3 +198,55 @@ proptest! {
         }
     }
 }
+
+/// The residual without an eigen-decomposition equals the eigen-based one on 20 000 tensors:
+/// `hat(ω)²` of every size plus noise from 1e-12 to 10 of |ω|², and pure noise (a body at rest,
+/// where the two may differ in how they split near-equal eigenvalues but not in size); on exact
+/// `hat(ω)²` it is round-off.
+#[test]
+fn skew_square_residual_equals_the_eigen_based_one() {
+    use gyrofree_so3::roots::skew_square_residual;
+    let mut s = 3u64;
+    let mut rnd = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for case in 0..20_000 {
+        let w = Vec3::new(rnd(), rnd(), rnd()) * 10f64.powf(3.0 * rnd());
+        let level = w.norm_squared() * 10f64.powf(-12.0 + 13.0 * (rnd() * 0.5 + 0.5));
+        let e = Mat3::new(
+            rnd(),
+            rnd(),
+            rnd(),
+            rnd(),
+            rnd(),
+            rnd(),
+            rnd(),
+            rnd(),
+            rnd(),
+        ) * level;
+        let m = if case % 10 == 0 {
+            e
+        } else {
+            hat_squared(&w) + e
+        };
+        let fast = skew_square_residual(&m);
+        let full = skew_square_approx(&m).residual;
+        let scale = m.norm();
+        if case % 10 == 0 {
+            assert!(
+                fast <= 2.0 * full + 1e-12 * scale && full <= 2.0 * fast + 1e-12 * scale,
+                "case {case}: {fast} vs {full}"
+            );
+        } else {
+            assert!(
+                (fast - full).abs() <= 1e-6 * full + 1e-13 * scale,
+                "case {case}: {fast} vs {full} ({m})"
+            );
+        }
+    }
+    let exact = hat_squared(&Vec3::new(30.0, -12.0, 7.0));
+    assert!(skew_square_residual(&exact) < 1e-13 * exact.norm());
+}

@@ -64,7 +64,10 @@ pub use sign::{SIGN_MARGIN_CLEAR, SignEvidence};
 use crate::integrate::{CumulativeSteps, checked_uniform_step};
 use crate::{OmegaError, check_len};
 use fit::*;
-use gyrofree_so3::{Mat3, Sym3, Vec3, roots::skew_square_approx};
+use gyrofree_so3::{
+    Mat3, Sym3, Vec3,
+    roots::{skew_square_approx, skew_square_residual},
+};
 use nalgebra::{SMatrix, SVector};
 use noise::*;
 use smoother::*;
