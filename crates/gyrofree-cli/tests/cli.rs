@@ -775,6 +775,15 @@ fn uncertainty_columns_as_a_user_gets_them() {
     let o = run(&["metrics", s(&kin)]);
     assert!(o.status.success());
     assert!(stderr(&o).contains("_sd columns"), "{}", stderr(&o));
+    let sd_keys = [
+        "pla_g_sd",
+        "prv_sd",
+        "pra_sd",
+        "hic15_sd",
+        "hic36_sd",
+        "bric_sd",
+        "damage_sd",
+    ];
     for ext in ["csv", "json"] {
         let out = d.join(format!("b.{ext}"));
         let o = run(&[
@@ -791,29 +800,10 @@ fn uncertainty_columns_as_a_user_gets_them() {
         if ext == "csv" {
             let cols: Vec<&str> = text.lines().next().unwrap().split(',').collect();
             let at = cols.iter().position(|c| *c == "damage").unwrap();
-            assert_eq!(
-                cols[at + 1..at + 8].to_vec(),
-                [
-                    "pla_g_sd",
-                    "prv_sd",
-                    "pra_sd",
-                    "hic15_sd",
-                    "hic36_sd",
-                    "bric_sd",
-                    "damage_sd"
-                ]
-            );
+            assert_eq!(cols[at + 1..at + 8].to_vec(), sd_keys);
         } else {
             let v: serde_json::Value = serde_json::from_str(&text).unwrap();
-            for k in [
-                "pla_g_sd",
-                "prv_sd",
-                "pra_sd",
-                "hic15_sd",
-                "hic36_sd",
-                "bric_sd",
-                "damage_sd",
-            ] {
+            for k in sd_keys {
                 assert!(v[0][k].as_f64().unwrap() > 0.0, "{k}: {v}");
             }
         }

@@ -139,22 +139,15 @@ pub fn hic_windows(t: &[f64], a: &[f64], windows: &[f64]) -> Result<Vec<Hic>, Me
         b <= best[k].value || b < floor[k] * (1.0 - 1e-12)
     };
     let mut end = 0usize; // last index within the longest window of the current start
-    let mut deque: VecDeque<usize> = VecDeque::new(); // indices of a in [i, end], a decreasing
+    let mut top = WindowMax::new(a); // the largest of a over [i, end]
     for i in 0..n - 1 {
         while end + 1 < n && t[end + 1] - t[i] <= wmax {
             end += 1;
-            while deque.back().is_some_and(|&k| a[k] <= a[end]) {
-                deque.pop_back();
-            }
-            deque.push_back(end);
         }
-        while deque.front().is_some_and(|&k| k < i) {
-            deque.pop_front();
-        }
+        let amax = top.over(i, end);
         if end <= i {
             continue;
         }
-        let amax = deque.front().map_or(0.0, |&k| a[k]).max(0.0);
         let peak = amax * amax * amax.sqrt();
         // Any window from i has average ≤ amax and length ≤ min(W, t[end] − t[i]).
         let hopeless = w
@@ -203,6 +196,43 @@ pub fn hic_windows(t: &[f64], a: &[f64], windows: &[f64]) -> Result<Vec<Hic>, Me
         }
     }
     Ok(best)
+}
+
+/// The largest value of a series over a window whose ends only move forward, by a monotonic
+/// deque (O(1) amortised per step).
+struct WindowMax<'a> {
+    a: &'a [f64],
+    /// Indices in the window, their values decreasing.
+    deque: VecDeque<usize>,
+    /// Indices below this have entered the deque.
+    pushed: usize,
+}
+
+impl<'a> WindowMax<'a> {
+    fn new(a: &'a [f64]) -> Self {
+        Self {
+            a,
+            deque: VecDeque::new(),
+            pushed: 0,
+        }
+    }
+
+    /// `max(0, a[lo..=hi])`; `lo` and `hi` never decrease from one call to the next.
+    fn over(&mut self, lo: usize, hi: usize) -> f64 {
+        let a = self.a;
+        while self.pushed <= hi.min(a.len().saturating_sub(1)) {
+            let k = self.pushed;
+            while self.deque.back().is_some_and(|&j| a[j] <= a[k]) {
+                self.deque.pop_back();
+            }
+            self.deque.push_back(k);
+            self.pushed += 1;
+        }
+        while self.deque.front().is_some_and(|&j| j < lo) {
+            self.deque.pop_front();
+        }
+        self.deque.front().map_or(0.0, |&j| a[j]).max(0.0)
+    }
 }
 
 /// Ends per block of [`hic_windows`]' bound.
@@ -341,27 +371,15 @@ pub fn hic_interpolated(t: &[f64], a: &[f64], window: f64) -> Result<Hic, Metric
             }
         }
     };
-    // The largest sample over [i, jmax + 1] by a monotonic deque (jmax only grows with i).
     let mut jmax = 0usize;
-    let mut deque: VecDeque<usize> = VecDeque::new();
-    let mut pushed = 0usize; // samples [0, pushed) entered the deque
+    let mut top = WindowMax::new(a); // the largest sample over [i, jmax + 1]
     for i in 0..n - 1 {
         // Segments j whose start lies within W of this segment's end.
         jmax = jmax.max(i);
         while jmax + 2 < n && t[jmax + 1] - t[i + 1] <= w {
             jmax += 1;
         }
-        while pushed <= jmax + 1 {
-            while deque.back().is_some_and(|&k| a[k] <= a[pushed]) {
-                deque.pop_back();
-            }
-            deque.push_back(pushed);
-            pushed += 1;
-        }
-        while deque.front().is_some_and(|&k| k < i) {
-            deque.pop_front();
-        }
-        let amax = deque.front().map_or(0.0, |&k| a[k]).max(0.0);
+        let amax = top.over(i, jmax + 1);
         let reach = (t[jmax + 1] - t[i]).min(w);
         if reach * amax * amax * amax.sqrt() * (1.0 + 1e-12) <= best.value {
             continue;

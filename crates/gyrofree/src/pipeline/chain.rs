@@ -391,9 +391,7 @@ impl Pipeline {
         if let (Some(p), Some((class, dt))) = (posterior.as_mut(), filtered) {
             p.push_filter(class, dt);
         }
-        *sd = posterior
-            .as_ref()
-            .map(|p| p.standard_deviations(t, series.omega));
+        *sd = posterior.as_ref().map(|p| p.standard_deviations(t));
         if let Some(c) = &clipped {
             let first = c.samples.first().map_or(0, |x| x.0);
             out_diagnostics.warnings.push(clipping::warning(

@@ -137,7 +137,7 @@ impl Reconstruction {
         if let Some(p) = &mut self.posterior {
             p.push_filter(class, dt);
             let k = &mut self.kinematics;
-            k.sd = Some(p.standard_deviations(&k.t, &k.omega));
+            k.sd = Some(p.standard_deviations(&k.t));
         }
     }
 }

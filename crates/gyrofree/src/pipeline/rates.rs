@@ -396,10 +396,7 @@ impl super::Pipeline {
             let var = sigma.iter().map(|s| s * s).sum::<f64>() / sigma.len().max(1) as f64;
             crate::uncertainty::rate_only(&rows, n, Vec3::repeat(var))
         });
-        k.sd = out
-            .posterior
-            .as_ref()
-            .map(|p| p.standard_deviations(&k.t, &k.omega));
+        k.sd = out.posterior.as_ref().map(|p| p.standard_deviations(&k.t));
         super::check_finite(k)
     }
 }

@@ -114,12 +114,11 @@ impl Normal {
 
 impl Posterior {
     /// One draw of the errors of ω, α and the specific force over a record at times `t` (the
-    /// estimate minus one trajectory the data allow), into the three buffers; `omega` is the
-    /// estimate (for the sign branch).
+    /// estimate minus one trajectory the data allow), into the three buffers; `chol` holds the
+    /// cells' conditional covariances factored (fused).
     fn draw(
         &self,
         t: &[f64],
-        omega: &[Vec3],
         chol: &[Mat3],
         rng: &mut Normal,
         (ew, ea, ef): (&mut Vec<Vec3>, &mut Vec<Vec3>, &mut Vec<Vec3>),
@@ -184,7 +183,6 @@ impl Posterior {
         {
             ew.iter_mut().for_each(|w| *w -= shift);
         }
-        let _ = omega;
         if let Some(dt) = self.dt {
             for series in [&mut *ew, &mut *ea, &mut *ef] {
                 for axis in 0..3 {
@@ -321,13 +319,7 @@ pub fn measures_with_uncertainty(
         _ => Vec::new(),
     };
     for _ in 0..draws {
-        posterior.draw(
-            &kin.t,
-            &kin.omega,
-            &chol,
-            &mut rng,
-            (&mut ew, &mut ea, &mut ef),
-        );
+        posterior.draw(&kin.t, &chol, &mut rng, (&mut ew, &mut ea, &mut ef));
         drawn.omega = kin.omega.iter().zip(&ew).map(|(w, e)| w + e).collect();
         drawn.alpha = alpha_c.iter().zip(&ea).map(|(a, e)| a + e).collect();
         drawn.acc = acc_c.iter().zip(&ef).map(|(a, e)| a + e).collect();

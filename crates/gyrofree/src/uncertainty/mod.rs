@@ -155,39 +155,29 @@ fn sqrt3(v: Vec3) -> Vec3 {
 }
 
 impl Posterior {
-    /// The per-sample standard deviations of a record of `n` samples at times `t`, for outputs
-    /// `omega` (the estimate, for the sign term), with the α bias's covariance `bias` (fused).
-    pub(crate) fn standard_deviations(&self, t: &[f64], omega: &[Vec3]) -> StandardDeviations {
+    /// The per-sample standard deviations of a record at times `t`.
+    pub(crate) fn standard_deviations(&self, t: &[f64]) -> StandardDeviations {
         let n = t.len();
         let gain = white_gain(&self.filters, self.dt);
         let w = &self.white;
         let c = w * w.transpose();
         let alpha_white = Vec3::new(c[(0, 0)], c[(1, 1)], c[(2, 2)]) * gain;
-        let o = &self.acc_offset;
-        let acc = sqrt3(
-            Vec3::new(c[(3, 3)], c[(4, 4)], c[(5, 5)]) * gain
-                + Vec3::new(o[(0, 0)], o[(1, 1)], o[(2, 2)]),
-        );
         let sign_var = self.sign.map_or(Vec3::zeros(), |(p, shift)| {
             shift.component_mul(&shift) * (p * (1.0 - p))
         });
-        let mut out = StandardDeviations {
-            omega: Vec::with_capacity(n),
-            alpha: Vec::with_capacity(n),
-            acc: vec![acc; n],
-        };
         // A filter leaves more of the noise at the ends (odd padding): the white parts there.
         let end = |k: usize| {
             let from_end = k.min(n.saturating_sub(1).saturating_sub(k));
             self.ends.get(from_end).copied().unwrap_or(1.0)
         };
         let white_acc = Vec3::new(c[(3, 3)], c[(4, 4)], c[(5, 5)]) * gain;
-        for (k, a) in out.acc.iter_mut().enumerate().take(self.ends.len()) {
-            *a = sqrt3(white_acc * end(k) + Vec3::new(o[(0, 0)], o[(1, 1)], o[(2, 2)]));
-        }
-        for k in (n.saturating_sub(self.ends.len())..n).rev() {
-            out.acc[k] = sqrt3(white_acc * end(k) + Vec3::new(o[(0, 0)], o[(1, 1)], o[(2, 2)]));
-        }
+        let o = &self.acc_offset;
+        let offset = Vec3::new(o[(0, 0)], o[(1, 1)], o[(2, 2)]);
+        let mut out = StandardDeviations {
+            omega: Vec::with_capacity(n),
+            alpha: Vec::with_capacity(n),
+            acc: (0..n).map(|k| sqrt3(white_acc * end(k) + offset)).collect(),
+        };
         match &self.omega {
             OmegaPart::Fused(p) => {
                 let bias = Vec3::new(
@@ -237,7 +227,6 @@ impl Posterior {
                 }
             }
         }
-        let _ = omega;
         out
     }
 
