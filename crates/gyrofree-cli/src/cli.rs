@@ -49,6 +49,11 @@ pub enum Command {
     /// Peak acceleration (and its time) at every node of a point set or mesh: CSV x,y,z, OBJ, STL,
     /// legacy VTK in; VTK (with the input geometry) or CSV out.
     Field(FieldArgs),
+    /// Kinematics into the inputs of brain models: an LS-DYNA keyword deck (curves and prescribed
+    /// motion of a rigid part), an Abaqus input (amplitudes and boundary conditions of a
+    /// reference node), or a MAT-file with the struct array `impact` of the deep-learning head
+    /// models.
+    Export(ExportArgs),
 }
 
 /// A library [`Choice`] as a flag's value: its names are the possible values (with their
@@ -234,6 +239,49 @@ pub struct ReportArgs {
     /// Also write each plot as PNG into this folder.
     #[arg(long, value_name = "DIR")]
     pub png: Option<PathBuf>,
+}
+
+/// A library option parsed by its own `FromStr` (the one the Python package uses).
+fn from_str<T: std::str::FromStr<Err = gyrofree_io::OptionError>>(s: &str) -> Result<T, String> {
+    s.parse::<T>().map_err(|e| e.message)
+}
+
+#[derive(Args)]
+pub struct ExportArgs {
+    /// Kinematics files as `reconstruct` writes them (several for `--to mat`: one element of
+    /// `impact` each, in order).
+    #[arg(required = true, value_name = "KIN.csv")]
+    pub inputs: Vec<PathBuf>,
+    /// The model's format: lsdyna, abaqus or mat.
+    #[arg(long, value_name = "lsdyna|abaqus|mat", value_parser = from_str::<gyrofree_io::ExportTarget>)]
+    pub to: gyrofree_io::ExportTarget,
+    /// Output file.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// The model's units (LS-DYNA, Abaqus): m-s-kg, mm-ms-kg (ms, mm, rad/ms), mm-s-t.
+    #[arg(long, value_name = "m-s-kg|mm-ms-kg|mm-s-t", default_value = "m-s-kg", value_parser = from_str::<gyrofree_io::Units>)]
+    pub units: gyrofree_io::Units,
+    /// Array file whose `anatomical_from_body` turns the body frame into the SAE J211 head frame.
+    #[arg(long, value_name = "A.json")]
+    pub array: Option<PathBuf>,
+    /// The model's own axes as signed input axes, e.g. `--axes=-y,x,z` (output x = −input y, …).
+    #[arg(long, value_name = "MAP", allow_hyphen_values = true, value_parser = from_str::<gyrofree_io::AxisMap>)]
+    pub axes: Option<gyrofree_io::AxisMap>,
+    /// Rotations prescribed as velocity (default) or acceleration.
+    #[arg(long, value_name = "velocity|acceleration", default_value = "velocity", value_parser = from_str::<gyrofree_io::RotationAs>)]
+    pub rotation: gyrofree_io::RotationAs,
+    /// Rotations only: needed for a record that does not begin at rest (gravity cannot be found).
+    #[arg(long)]
+    pub no_translation: bool,
+    /// LS-DYNA: the rigid part driven.
+    #[arg(long, value_name = "PID", default_value_t = 1)]
+    pub part: u64,
+    /// LS-DYNA: the first curve's LCID (the others follow).
+    #[arg(long, value_name = "LCID", default_value_t = 1001)]
+    pub first_curve: u64,
+    /// Abaqus: the node number or node set driven.
+    #[arg(long, value_name = "NAME", default_value = "HEAD_REF")]
+    pub node: String,
 }
 
 #[derive(Args)]

@@ -117,5 +117,6 @@ fn run(cli: Cli, out: &mut Stdout) -> commands::Result {
         Command::Report(a) => commands::report::run(&a),
         Command::Batch(a) => commands::batch::run(&a),
         Command::Calibrate(a) => commands::calibrate::run(&a, out),
+        Command::Export(a) => commands::export::run(&a),
     }
 }

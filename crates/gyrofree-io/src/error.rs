@@ -80,6 +80,15 @@ pub enum Error {
         /// Which quantity.
         quantity: &'static str,
     },
+    /// What cannot be exported as asked (FORMATS.md, "Export to brain models"): `path` is the
+    /// output.
+    #[error("{}: {message}; nothing was written", path.display())]
+    Export {
+        /// The output file.
+        path: PathBuf,
+        /// What is wrong, naming the record.
+        message: String,
+    },
 }
 
 impl Error {

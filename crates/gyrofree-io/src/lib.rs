@@ -7,6 +7,7 @@
 //! | [`isomme`] | ISO-MME tests (ISO/TS 13499): `.mme`, folder or `.zip`, in and out |
 //! | [`data`] | data CSV: what the sensors read (streamed in blocks, two parser threads) |
 //! | [`kinematics`] | kinematics CSV: what `reconstruct` writes (formatted by two threads) |
+//! | [`export`] | brain-model inputs: LS-DYNA keyword deck, Abaqus input, MAT-file level 5 (`impact`) |
 //! | [`formats`] | every record format behind one entry each way: open, write, the files of an output |
 //! | [`atomic`] | atomic output (temporary file beside the target, then rename) |
 //! | [`table`] | any CSV with `t`, whole, written back with the same header and rows |
@@ -20,6 +21,7 @@ pub mod atomic;
 pub mod builtin;
 pub mod data;
 mod error;
+pub mod export;
 pub mod formats;
 pub mod isomme;
 pub mod json;
@@ -33,6 +35,10 @@ pub use atomic::{
 };
 pub use data::{read_data_from, stage_data, write_data};
 pub use error::Error;
+pub use export::{
+    AxisMap, ExportOptions, ExportTarget, OptionError, RotationAs, Units, stage_export,
+    write_export,
+};
 pub use formats::{
     OpenedRecord, Origin, batch_output, input_paths, open_record, output_paths, read_data,
     write_output,

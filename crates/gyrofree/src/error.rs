@@ -84,6 +84,21 @@ pub enum Error {
         /// Channels per sample.
         channels: usize,
     },
+    /// A record whose columns differ in length (a record made in memory).
+    #[error(
+        "{}the record's {column} has {found} entries for {samples} samples",
+        at(path)
+    )]
+    ColumnLength {
+        /// The record's file.
+        path: Option<PathBuf>,
+        /// Which column.
+        column: &'static str,
+        /// Entries found.
+        found: usize,
+        /// Samples (times).
+        samples: usize,
+    },
     /// A record with no sample.
     #[error("{}the record has no samples", at(path))]
     EmptyRecord {
@@ -154,7 +169,7 @@ pub enum Error {
     },
     /// Gravity removal needs the body at rest over the first [`crate::REST_WINDOW`] seconds.
     #[error(
-        "{}gravity removal needs the body at rest over the first {} ms (specific force ≈ 1 g, steady); found |f| = {specific_force:.3} m/s² with spread {spread:.3} m/s²",
+        "{}gravity removal needs the body at rest over the first {} ms (specific force ≈ 1 g, steady); found |f| = {specific_force:.3} m/s², its 1 ms means departing from it by up to {spread:.3} m/s²",
         at(path), window * 1e3
     )]
     NotAtRest {
@@ -164,7 +179,7 @@ pub enum Error {
         window: f64,
         /// Mean specific force over the window, m/s².
         specific_force: f64,
-        /// Largest deviation from it, m/s².
+        /// Largest deviation of a 1 ms mean ([`crate::REST_BLOCK`]) from it, m/s².
         spread: f64,
     },
     /// Two records compared that differ in length.
@@ -232,6 +247,7 @@ impl Error {
             | Self::ChannelCount { path, .. }
             | Self::Layout { path, .. }
             | Self::EmptyRecord { path }
+            | Self::ColumnLength { path, .. }
             | Self::TooFewSamples { path, .. }
             | Self::PartialArray { path, .. }
             | Self::Omega { path, .. }

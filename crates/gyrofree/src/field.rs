@@ -5,10 +5,7 @@ use crate::{Error, Options, Pipeline};
 use gyrofree_array::AccelerationField;
 use gyrofree_array::field::{PeakField, Points, peak_field};
 use gyrofree_record::Readings;
-use gyrofree_so3::{Mat3, UnitQuaternion, Vec3};
-
-/// Length of the pre-event rest window used to find gravity for gravity removal, s.
-pub const REST_WINDOW: f64 = 0.010;
+use gyrofree_so3::Vec3;
 
 impl Pipeline {
     /// The peak magnitude of the field at every point over the record, and its time (THEORY
@@ -16,7 +13,7 @@ impl Pipeline {
     /// `P X + q_f + Qᵀg`, using the array factored by this pipeline.
     ///
     /// Gravity removal needs the orientation (the fused reconstruction, whatever this pipeline's
-    /// method) and the gravity direction, taken from the first [`REST_WINDOW`] seconds, where the
+    /// method) and the gravity direction, taken from the first [`crate::REST_WINDOW`] seconds, where the
     /// body must be at rest (there `f* = −Qᵀg`). `points` are body coordinates in metres.
     /// Memory: the record's 12 field coefficients per sample and, for gravity removal, its
     /// reconstruction; never points × samples.
@@ -106,31 +103,8 @@ impl Pipeline {
             }
         }
         if let (true, Some(kin)) = (gravity_removed, &kin) {
-            let q: Vec<Mat3> = kin
-                .orientation
-                .iter()
-                .map(|w| UnitQuaternion::from_wxyz(*w).to_matrix())
-                .collect();
-            let t0 = readings.t()[0];
-            let rest = readings
-                .t()
-                .iter()
-                .take_while(|&&t| t - t0 <= REST_WINDOW)
-                .count();
-            let g_space: Vec3 = (0..rest).fold(Vec3::zeros(), |acc, i| acc - q[i] * kin.acc[i])
-                / rest.max(1) as f64;
-            // The body must be at rest there: the spread of the specific force stays small.
-            let spread = (0..rest)
-                .map(|i| (q[i] * kin.acc[i] + g_space).norm())
-                .fold(0.0, f64::max);
-            if g_space.norm() < 1.0 || spread > 0.2 * g_space.norm() {
-                return Err(Error::NotAtRest {
-                    path: None,
-                    window: REST_WINDOW,
-                    specific_force: g_space.norm(),
-                    spread,
-                });
-            }
+            let q = crate::export::rotations(kin);
+            let g_space = crate::export::rest_gravity_with(kin, &q)?;
             for (f, qi) in fields.iter_mut().zip(&q) {
                 f.q += qi.transpose() * g_space;
             }

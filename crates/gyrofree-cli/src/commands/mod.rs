@@ -4,6 +4,7 @@ pub mod batch;
 pub mod calibrate;
 pub mod compare;
 pub mod demo;
+pub mod export;
 pub mod field;
 pub mod filter;
 pub mod metrics;

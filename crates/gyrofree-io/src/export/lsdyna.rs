@@ -1,0 +1,162 @@
+//! LS-DYNA keyword input: `*DEFINE_CURVE` per degree of freedom and
+//! `*BOUNDARY_PRESCRIBED_MOTION_RIGID_LOCAL` for a rigid part, in the fixed columns LS-DYNA
+//! reads (10-column card fields, 20-column curve points).
+
+use super::{ExportOptions, RotationAs, header_lines, push_comments, scaled};
+use gyrofree_record::PrescribedMotion;
+use gyrofree_so3::Vec3;
+use std::fmt::Write as _;
+
+/// Width of a curve point's field.
+const POINT: usize = 20;
+
+/// `x` right-aligned in 20 columns in scientific notation with a two-digit exponent (three
+/// beyond 1e±99): 13 significant digits, 12 beyond e±99 — relative rounding ≤ 5e-13, so a
+/// curve reproduces its values to far better than 1e-9 of their peak.
+pub(crate) fn push_point(out: &mut String, x: f64, scratch: &mut String) {
+    let exponent_of = |s: &str| -> (usize, i32) {
+        let at = s.find('e').unwrap_or(s.len());
+        (
+            at,
+            s.get(at + 1..).and_then(|e| e.parse().ok()).unwrap_or(0),
+        )
+    };
+    scratch.clear();
+    let _ = write!(scratch, "{x:.12e}");
+    let (mut at, mut e) = exponent_of(scratch);
+    if e.abs() >= 100 {
+        // One digit less of mantissa for the exponent's third.
+        scratch.clear();
+        let _ = write!(scratch, "{x:.11e}");
+        (at, e) = exponent_of(scratch);
+    }
+    let digits = if e.abs() >= 100 { 3 } else { 2 };
+    for _ in at + 2 + digits..POINT {
+        out.push(' ');
+    }
+    out.push_str(&scratch[..at]);
+    out.push('e');
+    out.push(if e < 0 { '-' } else { '+' });
+    let _ = write!(out, "{:0digits$}", e.unsigned_abs());
+}
+
+/// The deck for `m` (see the module's documentation).
+pub(super) fn deck(m: &PrescribedMotion, o: &ExportOptions) -> Result<Vec<u8>, String> {
+    let s = o.units.scales();
+    let (t_unit, l_unit) = o.units.names();
+    let rotation_vad = match o.rotation {
+        RotationAs::Velocity => 0,
+        RotationAs::Acceleration => 1,
+    };
+    let (rot_values, rot_scale, rot_what, rot_unit) = match o.rotation {
+        RotationAs::Velocity => (
+            &m.omega,
+            s.omega,
+            "angular velocity",
+            format!("rad/{t_unit}"),
+        ),
+        RotationAs::Acceleration => (
+            &m.alpha,
+            s.alpha,
+            "angular acceleration",
+            format!("rad/{t_unit}^2"),
+        ),
+    };
+    let mut curves: Vec<Curve<'_>> = (0..3)
+        .map(|axis| Curve {
+            dof: 5 + axis as u32,
+            vad: rotation_vad,
+            values: rot_values,
+            axis,
+            scale: rot_scale,
+            what: format!("{rot_what} about local {}, {rot_unit}", AXES[axis]),
+        })
+        .collect();
+    if let Some(acc) = &m.acc {
+        curves.extend((0..3).map(|axis| Curve {
+            dof: 1 + axis as u32,
+            vad: 1,
+            values: acc,
+            axis,
+            scale: s.acc,
+            what: format!(
+                "acceleration without gravity along local {}, {l_unit}/{t_unit}^2",
+                AXES[axis]
+            ),
+        }));
+    }
+    let mut out = String::with_capacity(64 * m.len() * curves.len() + 4096);
+    out.push_str("*KEYWORD\n");
+    let mut lines = vec![format!(
+        "gyrofree {} export: prescribed motion of rigid part {} (LS-DYNA keyword input)",
+        env!("CARGO_PKG_VERSION"),
+        o.part
+    )];
+    lines.extend(header_lines(m, &o.units.describe(), o.rotation));
+    let last = o.first_curve + curves.len() as u64 - 1;
+    lines.push(format!(
+        "curves {}-{last}: abscissa time, ordinate {}; *BOUNDARY_PRESCRIBED_MOTION_RIGID_LOCAL applies them about and along the part's local axes",
+        o.first_curve,
+        if m.acc.is_some() {
+            "rotations (DOF 5, 6, 7) then translations (DOF 1, 2, 3)"
+        } else {
+            "rotations (DOF 5, 6, 7)"
+        }
+    ));
+    lines.push(
+        "check: the part is rigid (*MAT_RIGID) and its local axes are the frame above; the analysis starts at time 0"
+            .to_owned(),
+    );
+    push_comments(&mut out, "$ ", &lines);
+    // The abscissae, formatted once for all the curves.
+    let mut scratch = String::new();
+    let mut times = String::with_capacity(POINT * m.len());
+    for (k, &t) in m.t.iter().enumerate() {
+        push_point(&mut times, scaled(t, s.t, "the time", k)?, &mut scratch);
+    }
+    for (c, curve) in curves.iter().enumerate() {
+        let lcid = o.first_curve + c as u64;
+        out.push_str("*DEFINE_CURVE\n");
+        let _ = writeln!(out, "$ {lcid}: {}", curve.what);
+        out.push_str(
+            "$#    lcid      sidr       sfa       sfo      offa      offo    dattyp     lcint\n",
+        );
+        let _ = writeln!(
+            out,
+            "{lcid:>10}{:>10}{:>10}{:>10}{:>10}{:>10}{:>10}{:>10}",
+            0, "1.0", "1.0", "0.0", "0.0", 0, 0
+        );
+        out.push_str("$#                a1                  o1\n");
+        for (k, v) in curve.values.iter().enumerate() {
+            out.push_str(&times[k * POINT..(k + 1) * POINT]);
+            let y = scaled(v[curve.axis], curve.scale, &curve.what, k)?;
+            push_point(&mut out, y, &mut scratch);
+            out.push('\n');
+        }
+    }
+    for (c, curve) in curves.iter().enumerate() {
+        let lcid = o.first_curve + c as u64;
+        out.push_str("*BOUNDARY_PRESCRIBED_MOTION_RIGID_LOCAL\n");
+        out.push_str(
+            "$#     pid       dof       vad      lcid        sf       vid     death     birth\n",
+        );
+        let _ = writeln!(
+            out,
+            "{:>10}{:>10}{:>10}{lcid:>10}{:>10}{:>10}{:>10}{:>10}",
+            o.part, curve.dof, curve.vad, "1.0", 0, "1.00E+28", "0.0"
+        );
+    }
+    out.push_str("*END\n");
+    Ok(out.into_bytes())
+}
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+
+struct Curve<'a> {
+    dof: u32,
+    vad: u32,
+    values: &'a [Vec3],
+    axis: usize,
+    scale: f64,
+    what: String,
+}
