@@ -13,20 +13,6 @@ pub enum CliError {
     /// A record or array the pipeline rejects.
     #[error(transparent)]
     Pipeline(#[from] gyrofree::Error),
-    /// An output that names an input or another output of the same command.
-    #[error("{} ({output_flag}) is the same file as the {what} {} ({other_flag}): refusing to overwrite it; nothing was read or written", output.display(), other.display())]
-    SameFile {
-        /// The output.
-        output: std::path::PathBuf,
-        /// Its flag.
-        output_flag: String,
-        /// The input or output it names.
-        other: std::path::PathBuf,
-        /// Its flag.
-        other_flag: String,
-        /// `input` or `output`.
-        what: &'static str,
-    },
     /// Arguments that parse but do not fit together.
     #[error("{0}")]
     Usage(String),

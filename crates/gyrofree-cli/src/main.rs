@@ -8,7 +8,6 @@
 mod cli;
 mod commands;
 mod error;
-mod guard;
 mod stdout;
 
 use clap::Parser;

@@ -89,6 +89,21 @@ pub enum Error {
         /// What is wrong, naming the record.
         message: String,
     },
+    /// An output that names an input or another output of the same command: nothing was read
+    /// or written.
+    #[error("{} ({output_flag}) is the same file as the {what} {} ({other_flag}): refusing to overwrite it; nothing was read or written", output.display(), other.display())]
+    SameFile {
+        /// The output.
+        output: PathBuf,
+        /// Its flag (or option).
+        output_flag: String,
+        /// The input or output it names.
+        other: PathBuf,
+        /// Its flag (or option).
+        other_flag: String,
+        /// `input` or `output`.
+        what: &'static str,
+    },
 }
 
 impl Error {

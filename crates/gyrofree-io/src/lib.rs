@@ -10,6 +10,7 @@
 //! | [`export`] | brain-model inputs: LS-DYNA keyword deck, Abaqus input, MAT-file level 5 (`impact`) |
 //! | [`formats`] | every record format behind one entry each way: open, write, the files of an output |
 //! | [`atomic`] | atomic output (temporary file beside the target, then rename) |
+//! | [`guard`] | the one output guard: no output names an input or another output |
 //! | [`table`] | any CSV with `t`, whole, written back with the same header and rows |
 //! | [`number`] | exact decimal parsing (fast path) and shortest round-trip printing |
 //!
@@ -23,6 +24,7 @@ pub mod data;
 mod error;
 pub mod export;
 pub mod formats;
+pub mod guard;
 pub mod isomme;
 pub mod json;
 pub mod kinematics;
@@ -43,6 +45,7 @@ pub use formats::{
     OpenedRecord, Origin, batch_output, input_paths, open_record, output_paths, read_data,
     write_output,
 };
+pub use guard::refuse_overwriting;
 pub use json::{array_from_str, array_to_string, read_array, write_array};
 #[cfg(feature = "sim")]
 pub use json::{read_scenario, scenario_from_str};

@@ -20,6 +20,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
 
+mod export;
+
 create_exception!(
     _gyrofree,
     InputError,
@@ -765,5 +767,6 @@ fn _gyrofree(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(_write_kinematics, m)?)?;
     m.add_function(wrap_pyfunction!(_calibrate, m)?)?;
+    m.add_function(wrap_pyfunction!(export::_export, m)?)?;
     Ok(())
 }

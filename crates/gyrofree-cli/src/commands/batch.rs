@@ -3,9 +3,9 @@
 
 use crate::cli::BatchArgs;
 use crate::error::CliError;
-use crate::guard::refuse_overwriting;
 use gyrofree::metrics::{MeasureOptions, Measures};
 use gyrofree::{Options, Pipeline};
+use gyrofree_io::refuse_overwriting;
 use gyrofree_io::{batch_output, read_array, write_kinematics, write_text};
 use rayon::prelude::*;
 use std::io::IsTerminal;

@@ -4,10 +4,10 @@
 
 use crate::cli::CalibrateArgs;
 use crate::error::CliError;
-use crate::guard::refuse_overwriting;
 use crate::stdout::{Stdout, outln};
 use gyrofree::record::Readings;
 use gyrofree::{CalibrationReport, calibrate_array, raw_geometry};
+use gyrofree_io::refuse_overwriting;
 use std::path::{Path, PathBuf};
 
 pub fn run(a: &CalibrateArgs, out: &mut Stdout) -> super::Result {

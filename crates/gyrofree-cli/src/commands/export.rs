@@ -2,7 +2,7 @@
 
 use crate::cli::ExportArgs;
 use crate::error::CliError;
-use crate::guard::refuse_overwriting;
+use gyrofree_io::refuse_overwriting;
 use gyrofree_io::{AxisMap, ExportOptions, ExportTarget, Units, read_array, read_kinematics};
 use std::path::Path;
 
@@ -48,12 +48,14 @@ pub fn run(a: &ExportArgs) -> super::Result {
     let mut motions = Vec::with_capacity(a.inputs.len());
     for p in &a.inputs {
         let kin = read_kinematics(p)?;
-        motions.push(gyrofree::prescribed_motion(
-            &kin,
-            &frame,
-            &frame_name,
-            !a.no_translation,
-        )?);
+        let motion = gyrofree::prescribed_motion(&kin, &frame, &frame_name, !a.no_translation)
+            .map_err(|e| match e {
+                gyrofree::Error::NotAtRest { .. } => CliError::Usage(format!(
+                    "{e}; to export the rotations only, give --no-translation"
+                )),
+                e => e.into(),
+            })?;
+        motions.push(motion);
     }
     if a.to == ExportTarget::Mat && a.units != Units::MSKg {
         eprintln!(

@@ -2,10 +2,10 @@
 
 use crate::cli::FieldArgs;
 use crate::error::CliError;
-use crate::guard::refuse_overwriting;
 use gyrofree::array::field::Points;
 use gyrofree::so3::Vec3;
 use gyrofree::{Options, Pipeline};
+use gyrofree_io::refuse_overwriting;
 use gyrofree_io::{open_record, read_array};
 
 pub fn run(a: &FieldArgs) -> super::Result {

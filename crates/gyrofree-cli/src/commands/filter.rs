@@ -3,8 +3,8 @@
 use super::warn_all;
 use crate::cli::FilterArgs;
 use crate::error::CliError;
-use crate::guard::refuse_overwriting;
 use gyrofree::metrics::filter::filter;
+use gyrofree_io::refuse_overwriting;
 use gyrofree_io::{read_table, write_table};
 
 pub fn run(a: &FilterArgs) -> super::Result {

@@ -2,8 +2,8 @@
 
 use super::warn_all;
 use crate::cli::ReconstructArgs;
-use crate::guard::refuse_overwriting;
 use gyrofree::{Options, Pipeline};
+use gyrofree_io::refuse_overwriting;
 use gyrofree_io::{OpenedRecord, open_record, read_array, write_output};
 
 pub fn run(a: &ReconstructArgs) -> super::Result {

@@ -2,8 +2,8 @@
 
 use crate::cli::ReportArgs;
 use crate::error::CliError;
-use crate::guard::refuse_overwriting;
 use gyrofree::metrics::MeasureOptions;
+use gyrofree_io::refuse_overwriting;
 use gyrofree_io::{Outputs, read_array, read_kinematics, stage_text};
 use gyrofree_report::{PNG_NAMES, ReportInput, Trace, render_html, render_pngs};
 use std::io::Write as _;

@@ -3,8 +3,8 @@
 use super::progress;
 use crate::cli::SimulateArgs;
 use crate::error::CliError;
-use crate::guard::refuse_overwriting;
 use gyrofree::truth_kinematics;
+use gyrofree_io::refuse_overwriting;
 use gyrofree_io::{Outputs, read_array, read_scenario, stage_data, stage_kinematics};
 
 pub fn run(a: &SimulateArgs) -> super::Result {

@@ -42,6 +42,7 @@ __all__ = [
     "field",
     "simulate",
     "calibrate",
+    "export",
 ]
 
 __version__ = "0.1.0"
@@ -304,3 +305,89 @@ def calibrate(array: Array, static=(), dynamic=()) -> tuple[Array, dict]:
         array, [_os.fspath(p) for p in static], [_os.fspath(p) for p in dynamic]
     )
     return calibrated, _json.loads(report)
+
+
+def export(
+    kin_or_list,
+    path,
+    to: str = "lsdyna",
+    units: str = "m-s-kg",
+    axes: str | None = None,
+    array=None,
+    rotation: str = "velocity",
+    translation: bool = True,
+    part: int = 1,
+    first_curve: int = 1001,
+    node: str = "HEAD_REF",
+) -> None:
+    """Writes kinematics as the input of a brain model, as ``gyrofree export`` does:
+    ``to="lsdyna"`` (``*DEFINE_CURVE`` per degree of freedom and
+    ``*BOUNDARY_PRESCRIBED_MOTION_RIGID_LOCAL`` for rigid part ``part``, LCIDs from
+    ``first_curve``), ``"abaqus"`` (``*AMPLITUDE`` and ``*BOUNDARY`` on node or set ``node``) or
+    ``"mat"`` (MAT-file with the struct array ``impact``: ``t``, ``ang_vel``, ``ang_acc``,
+    ``lin_acc_CG`` in s, rad/s, rad/s², g; one element per record).
+
+    ``kin_or_list`` is a :class:`Kinematics`, the path of a kinematics file, or a list of them
+    (several for ``"mat"``). ``units`` is ``"m-s-kg"``, ``"mm-ms-kg"`` or ``"mm-s-t"``;
+    ``array`` (a :class:`Array` or an array file's path) gives the SAE J211 head frame by its
+    ``anatomical_from_body``; ``axes`` maps the output axes to signed input axes (``"-y,x,z"``);
+    ``rotation`` is ``"velocity"`` or ``"acceleration"``. Translations are the reference
+    point's acceleration without gravity (the record must begin at rest) unless
+    ``translation=False``. Raises InputError (nothing written) for a bad option, an output that
+    names an input, or a record not at rest at its start."""
+    if isinstance(kin_or_list, (Kinematics, str, bytes, _os.PathLike)):
+        items = [kin_or_list]
+    else:
+        try:
+            items = list(kin_or_list)
+        except TypeError:
+            raise InputError(
+                "export: a Kinematics, a kinematics file's path, or a list of them"
+            ) from None
+    records = []
+    for k in items:
+        if isinstance(k, Kinematics):
+            records.append(
+                (
+                    _vector(k.t, "t", 1),
+                    _vector(k.omega, "omega", 2, 3),
+                    _vector(k.alpha, "alpha", 2, 3),
+                    _vector(k.acc, "acc", 2, 3),
+                    _vector(k.orientation, "orientation", 2, 4),
+                )
+            )
+        elif isinstance(k, (str, bytes, _os.PathLike)):
+            records.append(_os.fsdecode(k))
+        else:
+            raise InputError(
+                f"export: a Kinematics or a kinematics file's path, got {type(k).__name__}"
+            )
+    anatomical, array_name, array_path = None, None, None
+    if array is not None:
+        if isinstance(array, (str, bytes, _os.PathLike)):
+            array_path = _os.fsdecode(array)
+            array = Array.from_json(array_path)
+            array_name = array_path
+        elif isinstance(array, Array):
+            array_name = f"array {array.name}"
+        else:
+            raise InputError(f"export: array is a gyrofree.Array or a path, got {type(array).__name__}")
+        anatomical = array.anatomical_from_body
+    for name, value in (("part", part), ("first_curve", first_curve)):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise InputError(f"{name}: an integer, got {value!r}")
+    _gyrofree._export(
+        _os.fsdecode(_os.fspath(path)),
+        records,
+        str(to),
+        str(units),
+        None if axes is None else str(axes),
+        anatomical,
+        array_name,
+        array_path,
+        str(rotation),
+        bool(translation),
+        int(part),
+        int(first_curve),
+        str(node),
+    )

@@ -80,3 +80,16 @@ def simulate(
 def calibrate(
     array: Array, static: Sequence[_Path] = ..., dynamic: Sequence[_Path] = ...
 ) -> tuple[Array, dict[str, Any]]: ...
+def export(
+    kin_or_list: Kinematics | _Path | Sequence[Kinematics | _Path],
+    path: _Path,
+    to: str = ...,
+    units: str = ...,
+    axes: str | None = ...,
+    array: Array | _Path | None = ...,
+    rotation: str = ...,
+    translation: bool = ...,
+    part: int = ...,
+    first_curve: int = ...,
+    node: str = ...,
+) -> None: ...

@@ -1,7 +1,7 @@
 //! Outputs that would overwrite an input, or each other, are refused before anything is read or
 //! written. One design for every command: every file a command will write, in every form
-//! ([`gyrofree_io::output_paths`]: a folder-form ISO-MME test's `Channel/` files too; the
-//! report's PNGs), against every file it will read ([`gyrofree_io::input_paths`]: an input
+//! ([`crate::output_paths`]: a folder-form ISO-MME test's `Channel/` files too; the
+//! report's PNGs), against every file it will read ([`crate::input_paths`]: an input
 //! test's `.mme` and channel files) and against each other — by device and inode where the file
 //! exists (another spelling, a symbolic or hard link), else by the path it resolves to (links
 //! followed, folder made absolute), compared without case where that folder's file system folds
@@ -10,7 +10,7 @@
 //! Each path is resolved once and looked up in hash maps, so the check costs O(files), not
 //! O(files²) (a batch of 2000 records with `--kinematics-dir` checks 4000 paths).
 
-use crate::error::CliError;
+use crate::Error;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -63,8 +63,8 @@ fn key(p: &Path, cache: &mut HashMap<PathBuf, bool>) -> Key {
     RESOLVED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     use std::os::unix::fs::MetadataExt;
     let id = std::fs::metadata(p).ok().map(|m| (m.dev(), m.ino()));
-    let target = match gyrofree_io::resolve(p) {
-        Ok(gyrofree_io::Target::File(t)) => {
+    let target = match crate::resolve(p) {
+        Ok(crate::Target::File(t)) => {
             let dir = t
                 .parent()
                 .filter(|d| !d.as_os_str().is_empty())
@@ -120,27 +120,27 @@ impl Seen {
     }
 }
 
-/// Refuses (exit 2) when an output names an input or another output. Each path comes with the
+/// Refuses ([`Error::SameFile`]; the command line's exit 2) when an output names an input or another output. Each path comes with the
 /// flag that gave it, for the message. Every file is compared: an input is the files it consists
-/// of ([`gyrofree_io::input_paths`]: an ISO-MME test's `.mme` and channel files), an output the
-/// files it writes ([`gyrofree_io::output_paths`]: a folder-form test's `Channel/` files).
+/// of ([`crate::input_paths`]: an ISO-MME test's `.mme` and channel files), an output the
+/// files it writes ([`crate::output_paths`]: a folder-form test's `Channel/` files).
 pub fn refuse_overwriting(
     inputs: &[(&str, &Path)],
     outputs: &[(&str, &Path)],
-) -> Result<(), CliError> {
+) -> Result<(), Error> {
     let expand = |list: &[(&str, &Path)], files: fn(&Path) -> Vec<PathBuf>| {
         list.iter()
             .flat_map(|&(flag, p)| files(p).into_iter().map(move |f| (flag.to_owned(), f)))
             .collect::<Vec<(String, PathBuf)>>()
     };
-    let inputs = expand(inputs, gyrofree_io::input_paths);
-    let outputs = expand(outputs, gyrofree_io::output_paths);
+    let inputs = expand(inputs, crate::input_paths);
+    let outputs = expand(outputs, crate::output_paths);
     let mut cache = HashMap::new();
     let mut seen_inputs = Seen::default();
     for (i, (_, p)) in inputs.iter().enumerate() {
         seen_inputs.insert(&key(p, &mut cache), i);
     }
-    let refused = |out: &(String, PathBuf), other: &(String, PathBuf), what| CliError::SameFile {
+    let refused = |out: &(String, PathBuf), other: &(String, PathBuf), what| Error::SameFile {
         output: out.1.clone(),
         output_flag: out.0.clone(),
         other: other.1.clone(),
@@ -197,13 +197,13 @@ mod tests {
         outputs2.push(("--out", other.as_path()));
         assert!(matches!(
             refuse_overwriting(&inputs, &outputs2),
-            Err(CliError::SameFile { what: "input", .. })
+            Err(Error::SameFile { what: "input", .. })
         ));
         let mut outputs3 = outputs.clone();
         outputs3.push(("--out", outs[7].as_path()));
         assert!(matches!(
             refuse_overwriting(&inputs, &outputs3),
-            Err(CliError::SameFile { what: "output", .. })
+            Err(Error::SameFile { what: "output", .. })
         ));
     }
 }
