@@ -324,6 +324,85 @@ fn format_kinematics_rows(k: &Kinematics, rows: std::ops::Range<usize>, out: &mu
     }
 }
 
+/// Rows per block of [`read_kinematics`].
+const ROW_BLOCK: usize = 8192;
+/// Values per parsed row: the 15 columns, `quality`, the nine standard deviations.
+const ROW_WIDTH: usize = 25;
+
+/// The fields of a kinematics file's rows, by column slot.
+struct RowParser<'a> {
+    path: &'a Path,
+    header: &'a [String],
+    slot: &'a [usize],
+    needed: usize,
+}
+
+impl RowParser<'_> {
+    /// The rows `ranges` of `text` (line number, start, end) into `rows`, [`ROW_WIDTH`] values
+    /// each, by two threads for a large block; on failure, the first bad row in file order (its
+    /// index: the rows before it are parsed) and its error.
+    fn parse(
+        &self,
+        text: &str,
+        ranges: &[(usize, usize, usize)],
+        rows: &mut Vec<f64>,
+    ) -> Result<(), (usize, Error)> {
+        rows.clear();
+        rows.resize(ranges.len() * ROW_WIDTH, 0.0);
+        if ranges.len() < 1024 {
+            return self.parse_into(text, ranges, rows);
+        }
+        let half = ranges.len() / 2;
+        let (first, second) = rows.split_at_mut(half * ROW_WIDTH);
+        let (a, b) = std::thread::scope(|s| {
+            let other = s.spawn(|| self.parse_into(text, &ranges[half..], second));
+            let mine = self.parse_into(text, &ranges[..half], first);
+            (mine, other.join())
+        });
+        a?;
+        match b {
+            Ok(r) => r.map_err(|(i, e)| (half + i, e)),
+            Err(_) => self
+                .parse_into(text, &ranges[half..], second)
+                .map_err(|(i, e)| (half + i, e)),
+        }
+    }
+
+    fn parse_into(
+        &self,
+        text: &str,
+        ranges: &[(usize, usize, usize)],
+        rows: &mut [f64],
+    ) -> Result<(), (usize, Error)> {
+        for (index, (&(line_no, start, end), row)) in ranges
+            .iter()
+            .zip(rows.chunks_exact_mut(ROW_WIDTH))
+            .enumerate()
+        {
+            let mut seen = 0;
+            for (i, field) in text[start..end].split(',').enumerate() {
+                if i < self.slot.len() && self.slot[i] != usize::MAX {
+                    row[self.slot[i]] = parse_value(self.path, line_no, &self.header[i], field)
+                        .map_err(|e| (index, e))?;
+                    seen += 1;
+                }
+            }
+            if seen < self.needed {
+                return Err((
+                    index,
+                    Error::csv(
+                        self.path,
+                        line_no,
+                        None,
+                        format!("row has too few fields ({seen} of {} needed)", self.needed),
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Reads a kinematics CSV (the columns of FORMATS.md in any order, and `quality` and the nine
 /// `_sd` columns when present; others ignored).
 ///
@@ -366,46 +445,67 @@ pub fn read_kinematics(path: &Path) -> Result<Kinematics, Error> {
         ..Kinematics::default()
     };
     let mut q_values = Vec::new();
-    let mut row = [0.0f64; 25];
     let mut prev_t = f64::NEG_INFINITY;
-    while let Some((line_no, l)) = lines.next_line()? {
-        let mut seen = 0;
-        for (i, field) in l.split(',').enumerate() {
-            if i < slot.len() && slot[i] != usize::MAX {
-                row[slot[i]] = parse_value(path, line_no, &header[i], field)?;
-                seen += 1;
+    // Rows are gathered in blocks and their fields parsed by two threads (the parsing is most
+    // of a read: 17-digit fields take the standard library's parser), then taken in order.
+    let parser = RowParser {
+        path,
+        header: &header,
+        slot: &slot,
+        needed,
+    };
+    let mut text = String::new();
+    let mut ranges: Vec<(usize, usize, usize)> = Vec::with_capacity(ROW_BLOCK);
+    let mut rows = Vec::new();
+    let mut more = true;
+    while more {
+        text.clear();
+        ranges.clear();
+        while ranges.len() < ROW_BLOCK {
+            match lines.next_line()? {
+                Some((line_no, l)) => {
+                    let start = text.len();
+                    text.push_str(l);
+                    ranges.push((line_no, start, text.len()));
+                }
+                None => {
+                    more = false;
+                    break;
+                }
             }
         }
-        if seen < needed {
-            return Err(Error::csv(
-                path,
-                line_no,
-                None,
-                format!("row has too few fields ({seen} of {needed} needed)"),
-            ));
+        // A bad row is reported after the rows before it, as a reader line by line would.
+        let (good, failure) = match parser.parse(&text, &ranges, &mut rows) {
+            Ok(()) => (ranges.len(), None),
+            Err((i, e)) => (i, Some(e)),
+        };
+        for (row, &(line_no, _, _)) in rows.chunks_exact(ROW_WIDTH).zip(&ranges).take(good) {
+            if row[0] <= prev_t {
+                return Err(Error::csv(
+                    path,
+                    line_no,
+                    Some("t"),
+                    format!("time {} does not increase (previous {prev_t})", row[0]),
+                ));
+            }
+            prev_t = row[0];
+            k.lines.push(k.t.len(), line_no);
+            k.t.push(row[0]);
+            k.omega.push(Vec3::new(row[1], row[2], row[3]));
+            k.alpha.push(Vec3::new(row[4], row[5], row[6]));
+            k.orientation.push([row[7], row[8], row[9], row[10]]);
+            k.acc.push(Vec3::new(row[11], row[12], row[13]));
+            if quality.is_some() {
+                q_values.push(row[15]);
+            }
+            if has_sd {
+                sd.omega.push(Vec3::new(row[16], row[17], row[18]));
+                sd.alpha.push(Vec3::new(row[19], row[20], row[21]));
+                sd.acc.push(Vec3::new(row[22], row[23], row[24]));
+            }
         }
-        if row[0] <= prev_t {
-            return Err(Error::csv(
-                path,
-                line_no,
-                Some("t"),
-                format!("time {} does not increase (previous {prev_t})", row[0]),
-            ));
-        }
-        prev_t = row[0];
-        k.lines.push(k.t.len(), line_no);
-        k.t.push(row[0]);
-        k.omega.push(Vec3::new(row[1], row[2], row[3]));
-        k.alpha.push(Vec3::new(row[4], row[5], row[6]));
-        k.orientation.push([row[7], row[8], row[9], row[10]]);
-        k.acc.push(Vec3::new(row[11], row[12], row[13]));
-        if quality.is_some() {
-            q_values.push(row[15]);
-        }
-        if has_sd {
-            sd.omega.push(Vec3::new(row[16], row[17], row[18]));
-            sd.alpha.push(Vec3::new(row[19], row[20], row[21]));
-            sd.acc.push(Vec3::new(row[22], row[23], row[24]));
+        if let Some(e) = failure {
+            return Err(e);
         }
     }
     k.quality = quality.map(|_| q_values);

@@ -367,7 +367,7 @@ def test_calibrate_recovers_a_gain_and_offset_and_equals_the_command_line(tmp_pa
         with open(p, "w") as fh:
             fh.write("t," + ",".join(array.channels) + "\n")
             for k in range(500):
-                fh.write(f"{t[k]!r}," + ",".join(repr(float(x)) for x in m[k]) + "\n")
+                fh.write(f"{float(t[k])!r}," + ",".join(repr(float(x)) for x in m[k]) + "\n")
         paths.append(p)
     calibrated, report = gf.calibrate(array, static=paths)
     assert isinstance(calibrated, gf.Array)

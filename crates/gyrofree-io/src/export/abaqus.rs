@@ -69,9 +69,13 @@ pub(super) fn input(m: &PrescribedMotion, o: &ExportOptions) -> Result<Vec<u8>, 
         m.max_turn.to_degrees()
     ));
     push_comments(&mut out, "** ", &lines);
+    // The times, printed once for all the amplitudes: (start, end) of each in `printed`.
+    let mut printed = String::with_capacity(12 * m.len());
     let mut times = Vec::with_capacity(m.len());
     for (k, &t) in m.t.iter().enumerate() {
-        times.push(scaled(t, s.t, "the time", k)?);
+        let start = printed.len();
+        push_f64(&mut printed, scaled(t, s.t, "the time", k)?);
+        times.push((start, printed.len()));
     }
     for d in &dofs {
         let _ = writeln!(out, "** {}: {}", d.name, d.what);
@@ -81,7 +85,7 @@ pub(super) fn input(m: &PrescribedMotion, o: &ExportOptions) -> Result<Vec<u8>, 
             if k % PAIRS != 0 {
                 out.push_str(", ");
             }
-            push_f64(&mut out, times[k]);
+            out.push_str(&printed[times[k].0..times[k].1]);
             out.push_str(", ");
             push_f64(&mut out, y);
             if k % PAIRS == PAIRS - 1 || k + 1 == d.values.len() {

@@ -11,9 +11,61 @@ use std::fmt::Write as _;
 const POINT: usize = 20;
 
 /// `x` right-aligned in 20 columns in scientific notation with a two-digit exponent (three
-/// beyond 1e±99): 13 significant digits, 12 beyond e±99 — relative rounding ≤ 5e-13, so a
-/// curve reproduces its values to far better than 1e-9 of their peak.
+/// beyond 1e±99): 13 significant digits, 12 beyond e±99 — relative rounding ≤ 5e-13 (5e-12
+/// there), so a curve reproduces its values to far better than 1e-9 of their peak.
+///
+/// Between 1e-99 and 1e99 the digits come from one scaling and one rounding to a 13-digit
+/// integer (within an ulp or two of the exact decimal: at most one unit of the 13th digit at a
+/// tie); elsewhere, and for zero, from the standard library's exact formatting.
 pub(crate) fn push_point(out: &mut String, x: f64, scratch: &mut String) {
+    let a = x.abs();
+    if (1e-99..1e99).contains(&a) {
+        let scaled = |e: i32| -> f64 {
+            let k = 12 - e;
+            if k >= 0 { a * pow10(k) } else { a / pow10(-k) }
+        };
+        let mut e = a.log10().floor() as i32;
+        let mut m = scaled(e).round();
+        if m >= 1e13 {
+            e += 1;
+            m = scaled(e).round();
+        } else if m < 1e12 {
+            e -= 1;
+            m = scaled(e).round();
+        }
+        // A mantissa at the edge after the correction (9.9999999999995 rounding up) is 1e13.
+        if m >= 1e13 {
+            e += 1;
+            m = 1e12;
+        }
+        if e.abs() < 100 {
+            let digits = m as u64;
+            let mut buf = [b' '; POINT];
+            let mut pos = POINT;
+            let mut put = |b: u8| {
+                pos -= 1;
+                buf[pos] = b;
+            };
+            let ea = e.unsigned_abs();
+            put(b'0' + (ea % 10) as u8);
+            put(b'0' + (ea / 10) as u8);
+            put(if e < 0 { b'-' } else { b'+' });
+            put(b'e');
+            let mut d = digits;
+            for _ in 0..12 {
+                put(b'0' + (d % 10) as u8);
+                d /= 10;
+            }
+            put(b'.');
+            put(b'0' + d as u8);
+            if x < 0.0 {
+                put(b'-');
+            }
+            // ASCII only.
+            out.push_str(std::str::from_utf8(&buf).unwrap_or_default());
+            return;
+        }
+    }
     let exponent_of = |s: &str| -> (usize, i32) {
         let at = s.find('e').unwrap_or(s.len());
         (
@@ -38,6 +90,17 @@ pub(crate) fn push_point(out: &mut String, x: f64, scratch: &mut String) {
     out.push('e');
     out.push(if e < 0 { '-' } else { '+' });
     let _ = write!(out, "{:0digits$}", e.unsigned_abs());
+}
+
+/// `10^k` for `0 ≤ k ≤ 120`, correctly rounded (parsed once).
+fn pow10(k: i32) -> f64 {
+    static TABLE: std::sync::OnceLock<Vec<f64>> = std::sync::OnceLock::new();
+    let table = TABLE.get_or_init(|| {
+        (0..=120)
+            .map(|k| format!("1e{k}").parse().unwrap_or(f64::INFINITY))
+            .collect()
+    });
+    table[k.clamp(0, 120) as usize]
 }
 
 /// The deck for `m` (see the module's documentation).
@@ -114,6 +177,33 @@ pub(super) fn deck(m: &PrescribedMotion, o: &ExportOptions) -> Result<Vec<u8>, S
     for (k, &t) in m.t.iter().enumerate() {
         push_point(&mut times, scaled(t, s.t, "the time", k)?, &mut scratch);
     }
+    // The curves' points, half of the curves on a second thread.
+    let format = |curve: &Curve<'_>| -> Result<String, String> {
+        let mut text = String::with_capacity((2 * POINT + 1) * curve.values.len());
+        let mut scratch = String::new();
+        for (k, v) in curve.values.iter().enumerate() {
+            text.push_str(&times[k * POINT..(k + 1) * POINT]);
+            let y = scaled(v[curve.axis], curve.scale, &curve.what, k)?;
+            push_point(&mut text, y, &mut scratch);
+            text.push('\n');
+        }
+        Ok(text)
+    };
+    let (even, odd) = std::thread::scope(|sc| {
+        let odd = sc.spawn(|| {
+            curves
+                .iter()
+                .skip(1)
+                .step_by(2)
+                .map(format)
+                .collect::<Vec<_>>()
+        });
+        let even: Vec<_> = curves.iter().step_by(2).map(format).collect();
+        (even, odd.join())
+    });
+    let odd = odd.unwrap_or_else(|_| curves.iter().skip(1).step_by(2).map(format).collect());
+    let mut even = even.into_iter();
+    let mut odd = odd.into_iter();
     for (c, curve) in curves.iter().enumerate() {
         let lcid = o.first_curve + c as u64;
         out.push_str("*DEFINE_CURVE\n");
@@ -127,12 +217,8 @@ pub(super) fn deck(m: &PrescribedMotion, o: &ExportOptions) -> Result<Vec<u8>, S
             0, "1.0", "1.0", "0.0", "0.0", 0, 0
         );
         out.push_str("$#                a1                  o1\n");
-        for (k, v) in curve.values.iter().enumerate() {
-            out.push_str(&times[k * POINT..(k + 1) * POINT]);
-            let y = scaled(v[curve.axis], curve.scale, &curve.what, k)?;
-            push_point(&mut out, y, &mut scratch);
-            out.push('\n');
-        }
+        let points = if c % 2 == 0 { even.next() } else { odd.next() };
+        out.push_str(&points.unwrap_or_else(|| Ok(String::new()))?);
     }
     for (c, curve) in curves.iter().enumerate() {
         let lcid = o.first_curve + c as u64;
