@@ -16,8 +16,8 @@ pub const REST_BLOCK: f64 = 0.001;
 /// `f = −Qᵀg`, so `g = −mean(Q f)`.
 ///
 /// # Errors
-/// [`Error::EmptyRecord`]; [`Error::NotAtRest`] when the mean specific force there is below
-/// 1 m/s² (free fall) or its mean over any [`REST_BLOCK`] departs from it by more than 20 % of
+/// [`Error::EmptyRecord`]; [`Error::NotAtRest`] when the mean specific force there is not within
+/// 20 % of standard gravity (free fall, a body already moving) or its mean over any [`REST_BLOCK`] departs from it by more than 20 % of
 /// it and five standard deviations of the block mean's noise (the body moved). Both name `kin`'s source file.
 pub fn rest_gravity(kin: &Kinematics) -> Result<Vec3, Error> {
     rest_gravity_with(kin, &rotations(kin))
@@ -63,8 +63,12 @@ pub(crate) fn rest_gravity_with(kin: &Kinematics, rotations: &[Mat3]) -> Result<
         spread = spread.max((mean + g_space).norm());
     }
     let limit = (0.2 * g_space.norm()).max(5.0 * (noise2 * blocks as f64 / rest as f64).sqrt());
-    // `!(… <= …)` refuses NaN too.
-    if !(g_space.norm() >= 1.0 && spread <= limit) {
+    // NaN fails both comparisons: refused too.
+    // About one g (within 20 %: channel biases and gains move it, free fall does not reach it),
+    // and steady.
+    let g = gyrofree_record::STANDARD_GRAVITY;
+    let at_rest = (0.8 * g..=1.2 * g).contains(&g_space.norm()) && spread <= limit;
+    if !at_rest {
         return Err(Error::NotAtRest {
             path: kin.source.clone(),
             window: REST_WINDOW,

@@ -464,7 +464,9 @@ fn check(path: &Path, motions: &[PrescribedMotion]) -> Result<(), Error> {
         {
             return Err(fail(format!("{name}: columns of unequal length")));
         }
-        if let Some(k) = (1..n).find(|&k| !(m.t[k] > m.t[k - 1])) {
+        if let Some(k) =
+            (1..n).find(|&k| m.t[k].partial_cmp(&m.t[k - 1]) != Some(std::cmp::Ordering::Greater))
+        {
             return Err(fail(format!(
                 "{name}: sample {} (t = {} s) does not follow the one before in time",
                 k + 1,
