@@ -106,25 +106,6 @@ fn value_at(t: &[f64], a: &[f64], k: usize, x: f64) -> f64 {
     a[k] + f * (a[k + 1] - a[k])
 }
 
-/// The segment holding `x` (`t[k] ≤ x ≤ t[k+1]`), for `x` inside the record.
-fn segment(t: &[f64], x: f64) -> usize {
-    t.partition_point(|&ti| ti <= x)
-        .saturating_sub(1)
-        .min(t.len().saturating_sub(2))
-}
-
-/// The minimum of a over `[x, x + d]`.
-fn window_min(t: &[f64], a: &[f64], x: f64, d: f64) -> f64 {
-    let (k0, k1) = (segment(t, x), segment(t, x + d));
-    let mut m = value_at(t, a, k0, x).min(value_at(t, a, k1, x + d));
-    for k in k0 + 1..=k1 {
-        if t[k] > x && t[k] < x + d {
-            m = m.min(a[k]);
-        }
-    }
-    m
-}
-
 /// The continuous 3 ms clip (one interval); `None` for a record shorter than `duration`.
 ///
 /// # Errors
@@ -146,59 +127,130 @@ pub fn clip_continuous(t: &[f64], a: &[f64], duration: f64) -> Result<Option<f64
         return Ok(None);
     }
     let (start, end) = (t[0], t[n - 1] - duration);
-    // Breakpoints of t₁: samples and samples − D, inside [start, end].
-    let mut xs: Vec<f64> = t
-        .iter()
-        .flat_map(|&tk| [tk, tk - duration])
-        .filter(|&x| x >= start && x <= end)
-        .chain([start, end])
-        .collect();
-    xs.sort_by(f64::total_cmp);
-    xs.dedup();
-    let mut best = f64::NEG_INFINITY;
+    // Breakpoints of t₁: the samples and the samples − D inside [start, end], both sorted: one
+    // merge.
+    let mut xs: Vec<f64> = Vec::with_capacity(2 * n + 2);
+    let (mut i, mut j) = (0, 0);
+    let shifted = |j: usize| t[j] - duration;
+    while i < n || j < n {
+        let x = if j >= n || (i < n && t[i] <= shifted(j)) {
+            i += 1;
+            t[i - 1]
+        } else {
+            j += 1;
+            shifted(j - 1)
+        };
+        if x >= start && x <= end && xs.last().is_none_or(|&l| x > l) {
+            xs.push(x);
+        }
+    }
+    if xs.last().is_none_or(|&l| end > l) {
+        xs.push(end);
+    }
+    // One sweep: each window's ends advance through the segments, and the samples strictly
+    // inside it are a sliding window whose minimum a monotone deque keeps (each sample enters
+    // and leaves it once): O(N) after the merge.
+    let mut inside = MinDeque::default();
+    let (mut k0, mut k1) = (0usize, 0usize);
+    let (mut enter, mut best) = (0usize, f64::NEG_INFINITY);
+    let advance = |k: &mut usize, x: f64| {
+        while *k + 2 < n && t[*k + 1] <= x {
+            *k += 1;
+        }
+    };
     for w in xs.windows(2) {
         let (x0, x1) = (w[0], w[1]);
-        // A window starting in [x0, x1] has its minimum at most a(t₁) ≤ the larger end of that
-        // segment: nothing here can beat the best so far.
-        let k = segment(t, x0);
-        if a[k].max(a[(k + 1).min(n - 1)]) <= best {
-            continue;
-        }
-        best = best.max(window_min(t, a, x0, duration));
-        if x1 <= x0 {
-            continue;
-        }
-        // On (x0, x1) both ends stay in one segment each and the inside samples do not change:
-        // the crossings of a(x), a(x + D) and the inside minimum are the other candidates.
+        // On (x0, x1) both ends stay in one segment each and the samples inside do not change;
+        // at x0 the window's minimum is that of its ends and of those same samples (the one
+        // sample the open window at x0 lacks, at x0 + D, is its end).
         let mid = 0.5 * (x0 + x1);
-        let (k0, k1) = (segment(t, mid), segment(t, mid + duration));
-        let s0 = (a[k0 + 1] - a[k0]) / (t[k0 + 1] - t[k0]);
-        let s1 = (a[k1 + 1] - a[k1]) / (t[k1 + 1] - t[k1]);
-        let l0 = |x: f64| a[k0] + s0 * (x - t[k0]);
-        let l1 = |x: f64| a[k1] + s1 * (x + duration - t[k1]);
-        let inside = (k0 + 1..=k1)
-            .filter(|&k| t[k] > mid && t[k] < mid + duration)
-            .map(|k| a[k])
-            .fold(f64::INFINITY, f64::min);
-        let mut cands = Vec::with_capacity(3);
+        while enter < n && t[enter] < mid + duration {
+            inside.push(enter, a[enter]);
+            enter += 1;
+        }
+        inside.pop_through(|k| t[k] <= mid);
+        let inner = inside.min();
+        advance(&mut k0, x0);
+        advance(&mut k1, x0 + duration);
+        best = best.max(
+            value_at(t, a, k0, x0)
+                .min(value_at(t, a, k1, x0 + duration))
+                .min(inner),
+        );
+        // A window starting in (x0, x1) has its minimum at most max(a) over that segment:
+        // nothing there can beat the best so far.
+        let (m0, m1) = (k0, k1);
+        if a[m0].max(a[(m0 + 1).min(n - 1)]) <= best || x1 <= x0 {
+            continue;
+        }
+        let mut k0m = m0;
+        let mut k1m = m1;
+        advance(&mut k0m, mid);
+        advance(&mut k1m, mid + duration);
+        let s0 = (a[k0m + 1] - a[k0m]) / (t[k0m + 1] - t[k0m]);
+        let s1 = (a[k1m + 1] - a[k1m]) / (t[k1m + 1] - t[k1m]);
+        let l0 = |x: f64| a[k0m] + s0 * (x - t[k0m]);
+        let l1 = |x: f64| a[k1m] + s1 * (x + duration - t[k1m]);
+        // The crossings of a(x), a(x + D) and the inside minimum are the other candidates.
+        let mut cands = [f64::NAN; 3];
         if s0 != s1 {
             // l0(x) = l1(x)
-            cands.push((a[k1] + s1 * (duration - t[k1]) - a[k0] + s0 * t[k0]) / (s0 - s1));
+            cands[0] = (a[k1m] + s1 * (duration - t[k1m]) - a[k0m] + s0 * t[k0m]) / (s0 - s1);
         }
-        if inside.is_finite() {
+        if inner.is_finite() {
             if s0 != 0.0 {
-                cands.push(t[k0] + (inside - a[k0]) / s0);
+                cands[1] = t[k0m] + (inner - a[k0m]) / s0;
             }
             if s1 != 0.0 {
-                cands.push(t[k1] - duration + (inside - a[k1]) / s1);
+                cands[2] = t[k1m] - duration + (inner - a[k1m]) / s1;
             }
         }
         for x in cands {
             if x > x0 && x < x1 {
-                best = best.max(l0(x).min(l1(x)).min(inside));
+                best = best.max(l0(x).min(l1(x)).min(inner));
             }
         }
     }
-    best = best.max(window_min(t, a, end, duration));
+    // The last start: its window ends at the record's end.
+    let x = end;
+    while enter < n && t[enter] < x + duration {
+        inside.push(enter, a[enter]);
+        enter += 1;
+    }
+    inside.pop_through(|k| t[k] <= x);
+    advance(&mut k0, x);
+    advance(&mut k1, x + duration);
+    best = best.max(
+        value_at(t, a, k0, x)
+            .min(value_at(t, a, k1, x + duration))
+            .min(inside.min()),
+    );
     Ok(Some(best))
+}
+
+/// A sliding minimum: indices with increasing values, pushed at the back, dropped at the front.
+#[derive(Default)]
+struct MinDeque {
+    items: std::collections::VecDeque<(usize, f64)>,
+}
+
+impl MinDeque {
+    fn push(&mut self, k: usize, v: f64) {
+        while self.items.back().is_some_and(|&(_, b)| b >= v) {
+            self.items.pop_back();
+        }
+        self.items.push_back((k, v));
+    }
+
+    /// Drops the front entries whose index satisfies `gone` (the indices leave in order).
+    fn pop_through(&mut self, gone: impl Fn(usize) -> bool) {
+        while self.items.front().is_some_and(|&(k, _)| gone(k)) {
+            self.items.pop_front();
+        }
+    }
+
+    /// The minimum (`+∞` when empty).
+    fn min(&self) -> f64 {
+        self.items.front().map_or(f64::INFINITY, |&(_, v)| v)
+    }
 }

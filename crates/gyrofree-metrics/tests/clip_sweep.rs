@@ -1,0 +1,171 @@
+//! The continuous 3 ms clip's linear sweep against the scan it replaced (every window's samples
+//! visited, O(N·W)), kept here as the oracle: equal values on thousands of random, noisy,
+//! plateau, multi-pulse and irregularly sampled records at several rates.
+
+use gyrofree_metrics::clip::{CLIP_DURATION, clip_continuous};
+
+/// a at time `x` (linear between samples; `k` is the segment with `t[k] ≤ x ≤ t[k+1]`).
+fn value_at(t: &[f64], a: &[f64], k: usize, x: f64) -> f64 {
+    if k + 1 >= t.len() {
+        return a[t.len() - 1];
+    }
+    let f = ((x - t[k]) / (t[k + 1] - t[k])).clamp(0.0, 1.0);
+    a[k] + f * (a[k + 1] - a[k])
+}
+
+/// The segment holding `x` (`t[k] ≤ x ≤ t[k+1]`), for `x` inside the record.
+fn segment(t: &[f64], x: f64) -> usize {
+    t.partition_point(|&ti| ti <= x)
+        .saturating_sub(1)
+        .min(t.len().saturating_sub(2))
+}
+
+/// The minimum of a over `[x, x + d]`.
+fn window_min(t: &[f64], a: &[f64], x: f64, d: f64) -> f64 {
+    let (k0, k1) = (segment(t, x), segment(t, x + d));
+    let mut m = value_at(t, a, k0, x).min(value_at(t, a, k1, x + d));
+    for k in k0 + 1..=k1 {
+        if t[k] > x && t[k] < x + d {
+            m = m.min(a[k]);
+        }
+    }
+    m
+}
+
+/// The continuous clip as the sample-by-sample scan computed it before the sweep: every
+/// breakpoint's window scanned whole (O(N·W)).
+fn oracle(t: &[f64], a: &[f64], duration: f64) -> Option<f64> {
+    let n = t.len();
+    if n < 2 || t[n - 1] - t[0] < duration {
+        return None;
+    }
+    let (start, end) = (t[0], t[n - 1] - duration);
+    // Breakpoints of t₁: samples and samples − D, inside [start, end].
+    let mut xs: Vec<f64> = t
+        .iter()
+        .flat_map(|&tk| [tk, tk - duration])
+        .filter(|&x| x >= start && x <= end)
+        .chain([start, end])
+        .collect();
+    xs.sort_by(f64::total_cmp);
+    xs.dedup();
+    let mut best = f64::NEG_INFINITY;
+    for w in xs.windows(2) {
+        let (x0, x1) = (w[0], w[1]);
+        // A window starting in [x0, x1] has its minimum at most a(t₁) ≤ the larger end of that
+        // segment: nothing here can beat the best so far.
+        let k = segment(t, x0);
+        if a[k].max(a[(k + 1).min(n - 1)]) <= best {
+            continue;
+        }
+        best = best.max(window_min(t, a, x0, duration));
+        if x1 <= x0 {
+            continue;
+        }
+        // On (x0, x1) both ends stay in one segment each and the inside samples do not change:
+        // the crossings of a(x), a(x + D) and the inside minimum are the other candidates.
+        let mid = 0.5 * (x0 + x1);
+        let (k0, k1) = (segment(t, mid), segment(t, mid + duration));
+        let s0 = (a[k0 + 1] - a[k0]) / (t[k0 + 1] - t[k0]);
+        let s1 = (a[k1 + 1] - a[k1]) / (t[k1 + 1] - t[k1]);
+        let l0 = |x: f64| a[k0] + s0 * (x - t[k0]);
+        let l1 = |x: f64| a[k1] + s1 * (x + duration - t[k1]);
+        let inside = (k0 + 1..=k1)
+            .filter(|&k| t[k] > mid && t[k] < mid + duration)
+            .map(|k| a[k])
+            .fold(f64::INFINITY, f64::min);
+        let mut cands = Vec::with_capacity(3);
+        if s0 != s1 {
+            // l0(x) = l1(x)
+            cands.push((a[k1] + s1 * (duration - t[k1]) - a[k0] + s0 * t[k0]) / (s0 - s1));
+        }
+        if inside.is_finite() {
+            if s0 != 0.0 {
+                cands.push(t[k0] + (inside - a[k0]) / s0);
+            }
+            if s1 != 0.0 {
+                cands.push(t[k1] - duration + (inside - a[k1]) / s1);
+            }
+        }
+        for x in cands {
+            if x > x0 && x < x1 {
+                best = best.max(l0(x).min(l1(x)).min(inside));
+            }
+        }
+    }
+    best = best.max(window_min(t, a, end, duration));
+    Some(best)
+}
+
+/// xorshift64*: uniform in [0, 1).
+fn rng(seed: u64) -> impl FnMut() -> f64 {
+    let mut s = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+    move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+#[test]
+fn the_sweep_equals_the_scan_on_random_records() {
+    let mut compared = 0;
+    for seed in 0..3000u64 {
+        let mut u = rng(seed + 1);
+        let rate = [1_000.0, 10_000.0, 20_000.0, 3_300.0][(seed % 4) as usize];
+        let n = 20 + (u() * 400.0) as usize;
+        let irregular = seed % 5 == 0;
+        let mut t = Vec::with_capacity(n);
+        let mut x = 0.0;
+        for _ in 0..n {
+            t.push(x);
+            x += if irregular {
+                (0.2 + 1.6 * u()) / rate
+            } else {
+                1.0 / rate
+            };
+        }
+        let kind = seed % 4;
+        let pulses: Vec<(f64, f64, f64)> = (0..1 + (u() * 3.0) as usize)
+            .map(|_| (u() * x, 0.001 + 0.01 * u(), 20.0 + 150.0 * u()))
+            .collect();
+        let a: Vec<f64> = t
+            .iter()
+            .map(|&ti| {
+                let mut v: f64 = pulses
+                    .iter()
+                    .map(|&(c, w, p)| {
+                        let z = (ti - c) / w;
+                        if z.abs() < 1.0 {
+                            p * (1.0 - z * z)
+                        } else {
+                            0.0
+                        }
+                    })
+                    .sum();
+                match kind {
+                    0 => v += 5.0 * u(),                           // noise
+                    1 => v = (v / 10.0).round() * 10.0,            // plateaus
+                    2 => v += if u() < 0.02 { 60.0 } else { 0.0 }, // spikes
+                    _ => {}
+                }
+                v
+            })
+            .collect();
+        let (Some(sweep), Some(scan)) = (
+            clip_continuous(&t, &a, CLIP_DURATION).unwrap(),
+            oracle(&t, &a, CLIP_DURATION),
+        ) else {
+            assert!(clip_continuous(&t, &a, CLIP_DURATION).unwrap().is_none());
+            assert!(oracle(&t, &a, CLIP_DURATION).is_none());
+            continue;
+        };
+        assert!(
+            (sweep - scan).abs() <= 1e-12 * scan.abs().max(1.0),
+            "seed {seed}: sweep {sweep} vs scan {scan}"
+        );
+        compared += 1;
+    }
+    assert!(compared > 2500, "{compared}");
+}
