@@ -60,11 +60,12 @@ pub(super) fn unpack(x: &V12) -> (Vec3, Vec3, Sym3) {
 
 impl Problem<'_> {
     pub(super) fn samples(&self) -> impl Iterator<Item = ((&f64, &Sym3), &Vec3)> {
-        self.t
-            .iter()
-            .zip(self.s)
-            .zip(self.integral)
+        // By index: a stepped range is a counted loop, where a stepped zip of three slices
+        // walked each of them with `nth` (10 % of a batch run).
+        let n = self.t.len().min(self.s.len()).min(self.integral.len());
+        (0..n)
             .step_by(self.step)
+            .map(move |k| ((&self.t[k], &self.s[k]), &self.integral[k]))
     }
 
     pub(super) fn len(&self) -> usize {
