@@ -115,7 +115,12 @@ pub(crate) fn parse_value(
     field: &str,
 ) -> Result<f64, Error> {
     let field = field.trim();
-    if let Some(v) = parse_fast(field.as_bytes()) {
+    // A field of 20 characters or more is almost always a shortest round-trip print of 17
+    // digits, which the fast path scans only to give up: straight to `str::parse` (the same
+    // value either way).
+    if field.len() < 20
+        && let Some(v) = parse_fast(field.as_bytes())
+    {
         return Ok(v);
     }
     let v: f64 = field.parse().map_err(|_| {

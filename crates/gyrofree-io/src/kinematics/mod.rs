@@ -3,7 +3,7 @@
 use crate::Error;
 use crate::atomic::Outputs;
 use crate::error::{find_column, require_column};
-use crate::number::{parse_value, push_row};
+use crate::number::push_row;
 use gyrofree_record::Kinematics;
 use gyrofree_so3::Vec3;
 use std::fs::File;
@@ -325,7 +325,7 @@ fn format_kinematics_rows(k: &Kinematics, rows: std::ops::Range<usize>, out: &mu
 }
 
 mod rows;
-use rows::{ROW_BLOCK, ROW_WIDTH, RowParser};
+use rows::RowParser;
 
 /// Reads a kinematics CSV (the columns of FORMATS.md in any order, and `quality` and the nine
 /// `_sd` columns when present; others ignored).
@@ -370,68 +370,38 @@ pub fn read_kinematics(path: &Path) -> Result<Kinematics, Error> {
     };
     let mut q_values = Vec::new();
     let mut prev_t = f64::NEG_INFINITY;
-    // Rows are gathered in blocks and their fields parsed by two threads (the parsing is most
-    // of a read: 17-digit fields take the standard library's parser), then taken in order.
     let parser = RowParser {
         path,
         header: &header,
         slot: &slot,
         needed,
     };
-    let mut text = String::new();
-    let mut ranges: Vec<(usize, usize, usize)> = Vec::with_capacity(ROW_BLOCK);
-    let mut rows = Vec::new();
-    let mut more = true;
-    while more {
-        text.clear();
-        ranges.clear();
-        while ranges.len() < ROW_BLOCK {
-            match lines.next_line()? {
-                Some((line_no, l)) => {
-                    let start = text.len();
-                    text.push_str(l);
-                    ranges.push((line_no, start, text.len()));
-                }
-                None => {
-                    more = false;
-                    break;
-                }
-            }
+    parser.read(&mut lines, |line_no, row| {
+        if row[0] <= prev_t {
+            return Err(Error::csv(
+                path,
+                line_no,
+                Some("t"),
+                format!("time {} does not increase (previous {prev_t})", row[0]),
+            ));
         }
-        // A bad row is reported after the rows before it, as a reader line by line would.
-        let (good, failure) = match parser.parse(&text, &ranges, &mut rows) {
-            Ok(()) => (ranges.len(), None),
-            Err((i, e)) => (i, Some(e)),
-        };
-        for (row, &(line_no, _, _)) in rows.chunks_exact(ROW_WIDTH).zip(&ranges).take(good) {
-            if row[0] <= prev_t {
-                return Err(Error::csv(
-                    path,
-                    line_no,
-                    Some("t"),
-                    format!("time {} does not increase (previous {prev_t})", row[0]),
-                ));
-            }
-            prev_t = row[0];
-            k.lines.push(k.t.len(), line_no);
-            k.t.push(row[0]);
-            k.omega.push(Vec3::new(row[1], row[2], row[3]));
-            k.alpha.push(Vec3::new(row[4], row[5], row[6]));
-            k.orientation.push([row[7], row[8], row[9], row[10]]);
-            k.acc.push(Vec3::new(row[11], row[12], row[13]));
-            if quality.is_some() {
-                q_values.push(row[15]);
-            }
-            if has_sd {
-                sd.omega.push(Vec3::new(row[16], row[17], row[18]));
-                sd.alpha.push(Vec3::new(row[19], row[20], row[21]));
-                sd.acc.push(Vec3::new(row[22], row[23], row[24]));
-            }
+        prev_t = row[0];
+        k.lines.push(k.t.len(), line_no);
+        k.t.push(row[0]);
+        k.omega.push(Vec3::new(row[1], row[2], row[3]));
+        k.alpha.push(Vec3::new(row[4], row[5], row[6]));
+        k.orientation.push([row[7], row[8], row[9], row[10]]);
+        k.acc.push(Vec3::new(row[11], row[12], row[13]));
+        if quality.is_some() {
+            q_values.push(row[15]);
         }
-        if let Some(e) = failure {
-            return Err(e);
+        if has_sd {
+            sd.omega.push(Vec3::new(row[16], row[17], row[18]));
+            sd.alpha.push(Vec3::new(row[19], row[20], row[21]));
+            sd.acc.push(Vec3::new(row[22], row[23], row[24]));
         }
-    }
+        Ok(())
+    })?;
     k.quality = quality.map(|_| q_values);
     k.sd = has_sd.then_some(sd);
     Ok(k)
@@ -497,28 +467,30 @@ pub fn read_series(path: &Path) -> Result<gyrofree_record::Series, Error> {
             "no measures input: the header needs omega_x..z, alpha_x..z, acc_x..z or acc_mag",
         ));
     }
+    // Slots: t, the three groups, acc_mag.
+    let mut slot = vec![usize::MAX; header.len()];
+    slot[t_col] = 0;
+    for (g, cols) in groups.iter().enumerate() {
+        for (c, &col) in cols.iter().flatten().enumerate() {
+            slot[col] = 1 + 3 * g + c;
+        }
+    }
+    if let Some(m) = mag_col {
+        slot[m] = 10;
+    }
+    let needed = slot.iter().filter(|&&s| s != usize::MAX).count();
     let mut t = Vec::new();
     let mut vecs: [Vec<Vec3>; 3] = [Vec::new(), Vec::new(), Vec::new()];
     let mut mag = Vec::new();
     let mut prev_t = f64::NEG_INFINITY;
-    while let Some((line_no, l)) = lines.next_line()? {
-        let fields: Vec<&str> = l.split(',').collect();
-        let get = |i: usize| -> Result<f64, Error> {
-            let f = fields.get(i).ok_or_else(|| {
-                Error::csv(
-                    path,
-                    line_no,
-                    Some(&header[i]),
-                    format!(
-                        "row has {} fields, the header {}",
-                        fields.len(),
-                        header.len()
-                    ),
-                )
-            })?;
-            parse_value(path, line_no, &header[i], f)
-        };
-        let ti = get(t_col)?;
+    let parser = RowParser {
+        path,
+        header: &header,
+        slot: &slot,
+        needed,
+    };
+    parser.read(&mut lines, |line_no, row| {
+        let ti = row[0];
         if ti <= prev_t {
             return Err(Error::csv(
                 path,
@@ -530,14 +502,16 @@ pub fn read_series(path: &Path) -> Result<gyrofree_record::Series, Error> {
         prev_t = ti;
         t.push(ti);
         for (g, cols) in groups.iter().enumerate() {
-            if let Some([a, b, c]) = cols {
-                vecs[g].push(Vec3::new(get(*a)?, get(*b)?, get(*c)?));
+            if cols.is_some() {
+                let r = &row[1 + 3 * g..4 + 3 * g];
+                vecs[g].push(Vec3::new(r[0], r[1], r[2]));
             }
         }
-        if let Some(m) = mag_col {
-            mag.push(get(m)?);
+        if mag_col.is_some() {
+            mag.push(row[10]);
         }
-    }
+        Ok(())
+    })?;
     let [omega, alpha, acc] = vecs;
     Ok(gyrofree_record::Series {
         t,
@@ -598,6 +572,71 @@ mod tests {
                 assert!(got == want, "n = {n}");
                 assert_eq!(want.iter().filter(|&&b| b == b'\n').count(), n + 1);
             }
+        }
+    }
+
+    /// Records around the reader's block size read back bit for bit (both readers); a bad field,
+    /// a short row or a time that goes back is named by its line whichever thread parsed it,
+    /// and the first of two faults in the file is the one reported, as a reader line by line
+    /// would report it.
+    #[test]
+    fn block_reading_keeps_file_order() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("kin.csv");
+        let block = 8192;
+        for n in [1, 1023, 1024, block - 1, block, block + 1, 2 * block + 3000] {
+            let k = record(n, n % 2 == 0);
+            write_kinematics(&path, &k).unwrap();
+            let back = read_kinematics(&path).unwrap();
+            assert_eq!(
+                (back.t == k.t, back.omega == k.omega),
+                (true, true),
+                "n = {n}"
+            );
+            assert_eq!((back.acc == k.acc, back.quality == k.quality), (true, true));
+            assert_eq!(back.lines.describe(n - 1), format!("line {}", n + 1));
+            let series = read_series(&path).unwrap();
+            assert_eq!(series.alpha.as_ref(), Some(&k.alpha));
+        }
+        let n = 2 * block + 3000;
+        write_kinematics(&path, &record(n, false)).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        let with = |edits: &[(usize, String)]| {
+            let mut l: Vec<String> = lines.iter().map(|s| (*s).to_owned()).collect();
+            for (at, new) in edits {
+                l[*at] = new.clone();
+            }
+            std::fs::write(&path, l.join("\n") + "\n").unwrap();
+        };
+        let bad_field = |at: usize| lines[at].replacen(',', ",x", 1);
+        let short = |at: usize| lines[at].split(',').take(5).collect::<Vec<_>>().join(",");
+        let back_in_time =
+            |at: usize| lines[at].replacen(lines[at].split(',').next().unwrap(), "0", 1);
+        // Lines (1-based): the header is line 1, row r is line r + 1.
+        for (edits, want) in [
+            (
+                vec![(6000, bad_field(6000))],
+                "line 6001, column \"omega_x\"",
+            ),
+            (
+                vec![(block + 6000, short(block + 6000))],
+                "line 14193, column \"alpha_y\": row has 5 fields",
+            ),
+            (
+                vec![(300, back_in_time(300)), (6000, bad_field(6000))],
+                "line 301, column \"t\": time 0 does not increase",
+            ),
+            (
+                vec![(5000, bad_field(5000)), (7000, back_in_time(7000))],
+                "line 5001, column \"omega_x\"",
+            ),
+        ] {
+            with(&edits);
+            let e = read_kinematics(&path).unwrap_err().to_string();
+            assert!(e.contains(want), "{e} lacks {want}");
+            let e = read_series(&path).unwrap_err().to_string();
+            assert!(e.contains(want), "series: {e} lacks {want}");
         }
     }
 

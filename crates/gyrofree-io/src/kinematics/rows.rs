@@ -5,9 +5,9 @@ use crate::number::parse_value;
 use std::path::Path;
 
 /// Rows per block of [`read_kinematics`].
-pub(super) const ROW_BLOCK: usize = 8192;
+const ROW_BLOCK: usize = 8192;
 /// Values per parsed row: the 15 columns, `quality`, the nine standard deviations.
-pub(super) const ROW_WIDTH: usize = 25;
+const ROW_WIDTH: usize = 25;
 
 /// The fields of a kinematics file's rows, by column slot.
 pub(super) struct RowParser<'a> {
@@ -18,10 +18,53 @@ pub(super) struct RowParser<'a> {
 }
 
 impl RowParser<'_> {
+    /// Every remaining row of `lines`, in blocks of [`ROW_BLOCK`] whose fields two threads parse
+    /// (the parsing is most of a read: 17-digit fields take the standard library's parser),
+    /// handed to `take` in file order with its line number; a bad row is reported after `take`
+    /// saw the rows before it, as a reader line by line would report them.
+    pub(super) fn read<R: std::io::BufRead>(
+        &self,
+        lines: &mut super::CsvLines<R>,
+        mut take: impl FnMut(usize, &[f64]) -> Result<(), Error>,
+    ) -> Result<(), Error> {
+        let mut text = String::new();
+        let mut ranges: Vec<(usize, usize, usize)> = Vec::with_capacity(ROW_BLOCK);
+        let mut rows = Vec::new();
+        let mut more = true;
+        while more {
+            text.clear();
+            ranges.clear();
+            while ranges.len() < ROW_BLOCK {
+                match lines.next_line()? {
+                    Some((line_no, l)) => {
+                        let start = text.len();
+                        text.push_str(l);
+                        ranges.push((line_no, start, text.len()));
+                    }
+                    None => {
+                        more = false;
+                        break;
+                    }
+                }
+            }
+            let (good, failure) = match self.parse(&text, &ranges, &mut rows) {
+                Ok(()) => (ranges.len(), None),
+                Err((i, e)) => (i, Some(e)),
+            };
+            for (row, &(line_no, _, _)) in rows.chunks_exact(ROW_WIDTH).zip(&ranges).take(good) {
+                take(line_no, row)?;
+            }
+            if let Some(e) = failure {
+                return Err(e);
+            }
+        }
+        Ok(())
+    }
+
     /// The rows `ranges` of `text` (line number, start, end) into `rows`, [`ROW_WIDTH`] values
     /// each, by two threads for a large block; on failure, the first bad row in file order (its
     /// index: the rows before it are parsed) and its error.
-    pub(super) fn parse(
+    fn parse(
         &self,
         text: &str,
         ranges: &[(usize, usize, usize)],
@@ -60,7 +103,9 @@ impl RowParser<'_> {
             .enumerate()
         {
             let mut seen = 0;
+            let mut fields = 0;
             for (i, field) in text[start..end].split(',').enumerate() {
+                fields = i + 1;
                 if i < self.slot.len() && self.slot[i] != usize::MAX {
                     row[self.slot[i]] = parse_value(self.path, line_no, &self.header[i], field)
                         .map_err(|e| (index, e))?;
@@ -68,13 +113,15 @@ impl RowParser<'_> {
                 }
             }
             if seen < self.needed {
+                // The first needed column the row does not reach.
+                let missing = (fields..self.slot.len()).find(|&i| self.slot[i] != usize::MAX);
                 return Err((
                     index,
                     Error::csv(
                         self.path,
                         line_no,
-                        None,
-                        format!("row has too few fields ({seen} of {} needed)", self.needed),
+                        missing.map(|i| self.header[i].as_str()),
+                        format!("row has {fields} fields, the header {}", self.header.len()),
                     ),
                 ));
             }
