@@ -369,7 +369,6 @@ pub fn read_kinematics(path: &Path) -> Result<Kinematics, Error> {
         ..Kinematics::default()
     };
     let mut q_values = Vec::new();
-    let mut prev_t = f64::NEG_INFINITY;
     let parser = RowParser {
         path,
         header: &header,
@@ -377,15 +376,6 @@ pub fn read_kinematics(path: &Path) -> Result<Kinematics, Error> {
         needed,
     };
     parser.read(&mut lines, |line_no, row| {
-        if row[0] <= prev_t {
-            return Err(Error::csv(
-                path,
-                line_no,
-                Some("t"),
-                format!("time {} does not increase (previous {prev_t})", row[0]),
-            ));
-        }
-        prev_t = row[0];
         k.lines.push(k.t.len(), line_no);
         k.t.push(row[0]);
         k.omega.push(Vec3::new(row[1], row[2], row[3]));
@@ -400,7 +390,6 @@ pub fn read_kinematics(path: &Path) -> Result<Kinematics, Error> {
             sd.alpha.push(Vec3::new(row[19], row[20], row[21]));
             sd.acc.push(Vec3::new(row[22], row[23], row[24]));
         }
-        Ok(())
     })?;
     k.quality = quality.map(|_| q_values);
     k.sd = has_sd.then_some(sd);
@@ -482,25 +471,14 @@ pub fn read_series(path: &Path) -> Result<gyrofree_record::Series, Error> {
     let mut t = Vec::new();
     let mut vecs: [Vec<Vec3>; 3] = [Vec::new(), Vec::new(), Vec::new()];
     let mut mag = Vec::new();
-    let mut prev_t = f64::NEG_INFINITY;
     let parser = RowParser {
         path,
         header: &header,
         slot: &slot,
         needed,
     };
-    parser.read(&mut lines, |line_no, row| {
-        let ti = row[0];
-        if ti <= prev_t {
-            return Err(Error::csv(
-                path,
-                line_no,
-                Some("t"),
-                format!("time {ti} does not increase (previous {prev_t})"),
-            ));
-        }
-        prev_t = ti;
-        t.push(ti);
+    parser.read(&mut lines, |_, row| {
+        t.push(row[0]);
         for (g, cols) in groups.iter().enumerate() {
             if cols.is_some() {
                 let r = &row[1 + 3 * g..4 + 3 * g];
@@ -510,7 +488,6 @@ pub fn read_series(path: &Path) -> Result<gyrofree_record::Series, Error> {
         if mag_col.is_some() {
             mag.push(row[10]);
         }
-        Ok(())
     })?;
     let [omega, alpha, acc] = vecs;
     Ok(gyrofree_record::Series {

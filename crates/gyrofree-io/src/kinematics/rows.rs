@@ -20,13 +20,15 @@ pub(super) struct RowParser<'a> {
 impl RowParser<'_> {
     /// Every remaining row of `lines`, in blocks of [`ROW_BLOCK`] whose fields two threads parse
     /// (the parsing is most of a read: 17-digit fields take the standard library's parser),
-    /// handed to `take` in file order with its line number; a bad row is reported after `take`
-    /// saw the rows before it, as a reader line by line would report them.
+    /// its time (slot 0) checked to increase, handed to `take` in file order with its line
+    /// number; a bad row is reported after `take` saw the rows before it, as a reader line by
+    /// line would report them.
     pub(super) fn read<R: std::io::BufRead>(
         &self,
         lines: &mut super::CsvLines<R>,
-        mut take: impl FnMut(usize, &[f64]) -> Result<(), Error>,
+        mut take: impl FnMut(usize, &[f64]),
     ) -> Result<(), Error> {
+        let mut prev_t = f64::NEG_INFINITY;
         let mut text = String::new();
         let mut ranges: Vec<(usize, usize, usize)> = Vec::with_capacity(ROW_BLOCK);
         let mut rows = Vec::new();
@@ -52,7 +54,16 @@ impl RowParser<'_> {
                 Err((i, e)) => (i, Some(e)),
             };
             for (row, &(line_no, _, _)) in rows.chunks_exact(ROW_WIDTH).zip(&ranges).take(good) {
-                take(line_no, row)?;
+                if row[0] <= prev_t {
+                    return Err(Error::csv(
+                        self.path,
+                        line_no,
+                        Some("t"),
+                        format!("time {} does not increase (previous {prev_t})", row[0]),
+                    ));
+                }
+                prev_t = row[0];
+                take(line_no, row);
             }
             if let Some(e) = failure {
                 return Err(e);
