@@ -413,9 +413,10 @@ fn header_lines(m: &PrescribedMotion, units_line: &str, rotation: RotationAs) ->
     };
     let (t0, t1) = (m.t[0], m.t[m.t.len() - 1]);
     lines.push(format!(
-        "source: {} ({} samples, t = {} to {} s as recorded)",
+        "source: {} ({} sample{}, t = {} to {} s as recorded)",
         clean(&source),
         m.len(),
+        if m.len() == 1 { "" } else { "s" },
         t0,
         t1
     ));
