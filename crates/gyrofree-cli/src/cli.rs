@@ -273,6 +273,11 @@ pub struct ExportArgs {
     /// Rotations only: needed for a record that does not begin at rest (gravity cannot be found).
     #[arg(long)]
     pub no_translation: bool,
+    /// Components along axes fixed in space (the frame at the first sample) instead of axes that
+    /// turn with the head: exact for Abaqus nodal boundary conditions; LS-DYNA then gets
+    /// `*BOUNDARY_PRESCRIBED_MOTION_RIGID` (global axes) instead of `…_RIGID_LOCAL`.
+    #[arg(long)]
+    pub fixed_axes: bool,
     /// LS-DYNA: the rigid part driven.
     #[arg(long, value_name = "PID", default_value_t = 1)]
     pub part: u64,

@@ -70,6 +70,8 @@ struct Truth {
     alpha: Vec<[f64; 3]>,
     /// Acceleration without gravity, body frame.
     acc: Vec<[f64; 3]>,
+    /// The same in space (the axes of the first sample).
+    acc_space: Vec<[f64; 3]>,
 }
 
 /// Writes the kinematics file of the closed-form motion (impact at `start`) and returns it.
@@ -83,6 +85,7 @@ fn write_kinematics(path: &Path, start: f64) -> Truth {
         omega: vec![],
         alpha: vec![],
         acc: vec![],
+        acc_space: vec![],
     };
     for k in 0..n {
         let t = k as f64 / RATE;
@@ -104,6 +107,7 @@ fn write_kinematics(path: &Path, start: f64) -> Truth {
         truth.omega.push(w);
         truth.alpha.push(a);
         truth.acc.push(to_body(q, a_s));
+        truth.acc_space.push(a_s);
     }
     std::fs::write(path, text).unwrap();
     truth
@@ -555,4 +559,51 @@ fn bad_exports_write_nothing() {
     assert!(o.status.success(), "{}", stderr(&o));
     let (curves, cards) = read_deck(&std::fs::read_to_string(&out).unwrap());
     assert_eq!((curves.len(), cards.len()), (3, 3));
+}
+
+/// `--fixed-axes`: components along the axes of the first sample. About a fixed axis n the
+/// turning and fixed components of ω and α agree (Q n = n), while the acceleration becomes the
+/// closed form's space acceleration; LS-DYNA gets `*BOUNDARY_PRESCRIBED_MOTION_RIGID`, and Abaqus
+/// no warning about its fixed axes.
+#[test]
+fn fixed_axes_give_the_space_components() {
+    let d = tmp("fixed");
+    let kin = d.join("k.csv");
+    let truth = write_kinematics(&kin, REST);
+    let out = d.join("h.k");
+    let o = export(&[s(&kin), "--to", "lsdyna", "--out", s(&out), "--fixed-axes"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(
+        text.matches("\n*BOUNDARY_PRESCRIBED_MOTION_RIGID\n")
+            .count(),
+        6
+    );
+    assert!(!text.contains("\n*BOUNDARY_PRESCRIBED_MOTION_RIGID_LOCAL\n"));
+    assert!(text.contains("fixed in space"));
+    // The reader follows either keyword.
+    let (curves, _) = read_deck(&text.replace(
+        "\n*BOUNDARY_PRESCRIBED_MOTION_RIGID\n",
+        "\n*BOUNDARY_PRESCRIBED_MOTION_RIGID_LOCAL\n",
+    ));
+    for axis in 0..3 {
+        let w: Vec<f64> = truth.omega.iter().map(|w| w[axis]).collect();
+        assert!(relative(&curves[&(1001 + axis as u64)].1, &w) < 1e-9);
+        let a: Vec<f64> = truth.acc_space.iter().map(|a| a[axis]).collect();
+        let got = &curves[&(1004 + axis as u64)].1;
+        assert!(
+            relative(got, &a) < 1e-9,
+            "axis {axis}: {}",
+            relative(got, &a)
+        );
+        // Not the turning components: the head turns 69 degrees.
+        let body: Vec<f64> = truth.acc.iter().map(|a| a[axis]).collect();
+        assert!(relative(got, &body) > 0.05);
+    }
+    let o = export(&[s(&kin), "--to", "abaqus", "--out", s(&out), "--fixed-axes"]);
+    assert!(
+        o.status.success() && !stderr(&o).contains("warning"),
+        "{}",
+        stderr(&o)
+    );
 }

@@ -65,7 +65,7 @@ fn export_record(r: &Bound<'_, PyAny>, index: usize) -> PyResult<(Kinematics, Op
 
 /// Writes kinematics as the input of a brain model (see `gyrofree.export`).
 #[pyfunction]
-#[pyo3(signature = (path, records, to, units, axes, anatomical, array_name, array_path, rotation, translation, part, first_curve, node))]
+#[pyo3(signature = (path, records, to, units, axes, anatomical, array_name, array_path, rotation, translation, part, first_curve, node, fixed_axes = false))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn _export(
     py: Python<'_>,
@@ -82,6 +82,7 @@ pub(crate) fn _export(
     part: i64,
     first_curve: i64,
     node: String,
+    fixed_axes: bool,
 ) -> PyResult<()> {
     use gyrofree_io::{AxisMap, ExportOptions};
     let option = |e: gyrofree_io::OptionError| input_error(e);
@@ -132,14 +133,17 @@ pub(crate) fn _export(
         let motions = kins
             .iter()
             .map(|kin| {
-                gyrofree::prescribed_motion(kin, &frame, &frame_name, translation).map_err(|e| {
-                    match e {
+                let mut m = gyrofree::prescribed_motion(kin, &frame, &frame_name, translation)
+                    .map_err(|e| match e {
                         gyrofree::Error::NotAtRest { .. } => {
                             format!("{e}; to export the rotations only, give translation=False")
                         }
                         e => e.to_string(),
-                    }
-                })
+                    })?;
+                if fixed_axes {
+                    gyrofree::along_fixed_axes(&mut m, kin, &frame);
+                }
+                Ok(m)
             })
             .collect::<Result<Vec<_>, String>>()?;
         gyrofree_io::write_export(&path, &motions, &options).map_err(|e| e.to_string())

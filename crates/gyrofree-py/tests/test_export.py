@@ -17,6 +17,13 @@ G = 9.80665
 N_AXIS = np.array([1.0, 2.0, -2.0]) / 3.0
 
 
+def _space(start, rate=10_000.0, duration=0.08, pulse=0.015):
+    t = np.arange(int(round(duration * rate)) + 1) / rate
+    tau = np.clip((t - start) / pulse, 0.0, 1.0)
+    on = (t >= start) & (t <= start + pulse)
+    return np.where(on, np.sin(np.pi * tau) ** 2, 0.0)[:, None] * np.array([300.0, -150.0, 200.0])
+
+
 def closed_form(start=0.02, rate=10_000.0, duration=0.08, amp=1.2, pulse=0.015):
     t = np.arange(int(round(duration * rate)) + 1) / rate
     tau = np.clip((t - start) / pulse, 0.0, 1.0)
@@ -133,6 +140,22 @@ def test_abaqus_amplitudes_equal_omega(tmp_path):
         v = np.array(amps[f"GYROFREE_OMEGA_{n}"]).reshape(-1, 2)
         assert rel(v[:, 0], t) < 1e-15 and rel(v[:, 1], omega[:, axis]) < 1e-12
     assert "HEAD_RP, 4, 4, 1.0" in out.read_text()
+    # Along fixed axes the translations are the space acceleration (the head turns 69 degrees).
+    gf.export(str(kin), out, to="abaqus", fixed_axes=True)
+    amps, name = {}, None
+    for line in out.read_text().splitlines():
+        if line.startswith("*AMPLITUDE"):
+            name = line.split("NAME=")[1].split(",")[0]
+            amps[name] = []
+        elif line.startswith("*"):
+            name = None
+        elif name:
+            amps[name] += [float(x) for x in line.split(",")]
+    a_space = _space(0.02)
+    for axis, n in enumerate("XYZ"):
+        v = np.array(amps[f"GYROFREE_ACC_{n}"]).reshape(-1, 2)
+        assert rel(v[:, 1], a_space[:, axis]) < 1e-9
+        assert rel(v[:, 1], a[:, axis]) > 0.05
 
 
 def test_bad_exports_raise_and_write_nothing(tmp_path):

@@ -29,6 +29,11 @@ pub struct PrescribedMotion {
     pub max_turn: f64,
     /// The kinematics file the motion came from (`None` for a record made in memory).
     pub source: Option<PathBuf>,
+    /// `true` when the components are along axes fixed in space (the output frame at the first
+    /// sample), for solvers whose boundary conditions act along fixed axes (Abaqus nodal
+    /// boundary conditions, LS-DYNA `*BOUNDARY_PRESCRIBED_MOTION_RIGID`); `false` for axes that
+    /// turn with the body (LS-DYNA `…_RIGID_LOCAL`).
+    pub fixed_axes: bool,
 }
 
 impl PrescribedMotion {

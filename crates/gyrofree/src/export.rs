@@ -175,5 +175,37 @@ pub fn prescribed_motion(
         frame: frame_name.to_owned(),
         max_turn,
         source: kin.source.clone(),
+        fixed_axes: false,
     })
+}
+
+/// `m` (made by [`prescribed_motion`] from `kin` with `frame`) with its components along axes
+/// fixed in space — the output frame at the first sample — instead of axes that turn with the
+/// body: `v ← F Q₀ᵀ Q(t) Fᵀ v` with `F` = `frame`. ω and α turn alike (`d(Qω)/dt = Qα`), and
+/// the acceleration becomes the reference point's in those fixed axes.
+pub fn along_fixed_axes(m: &mut PrescribedMotion, kin: &Kinematics, frame: &Mat3) {
+    if m.fixed_axes {
+        return;
+    }
+    let rot = rotations(kin);
+    let Some(first) = rot.first().map(Mat3::transpose) else {
+        return;
+    };
+    let turn: Vec<Mat3> = rot
+        .iter()
+        .map(|q| frame * first * q * frame.transpose())
+        .collect();
+    let apply = |v: &mut [Vec3]| {
+        for (x, r) in v.iter_mut().zip(&turn) {
+            *x = r * *x;
+        }
+    };
+    apply(&mut m.omega);
+    apply(&mut m.alpha);
+    if let Some(a) = m.acc.as_mut() {
+        apply(a);
+    }
+    m.fixed_axes = true;
+    m.frame
+        .push_str(", components along its axes at the first sample, fixed in space");
 }

@@ -48,13 +48,16 @@ pub fn run(a: &ExportArgs) -> super::Result {
     let mut motions = Vec::with_capacity(a.inputs.len());
     for p in &a.inputs {
         let kin = read_kinematics(p)?;
-        let motion = gyrofree::prescribed_motion(&kin, &frame, &frame_name, !a.no_translation)
+        let mut motion = gyrofree::prescribed_motion(&kin, &frame, &frame_name, !a.no_translation)
             .map_err(|e| match e {
                 gyrofree::Error::NotAtRest { .. } => CliError::Usage(format!(
                     "{e}; to export the rotations only, give --no-translation"
                 )),
                 e => e.into(),
             })?;
+        if a.fixed_axes {
+            gyrofree::along_fixed_axes(&mut motion, &kin, &frame);
+        }
         motions.push(motion);
     }
     if a.to == ExportTarget::Mat && a.units != Units::MSKg {
@@ -71,9 +74,9 @@ pub fn run(a: &ExportArgs) -> super::Result {
                 m.t[0]
             );
         }
-        if a.to == ExportTarget::Abaqus && m.max_turn > ABAQUS_TURN_WARNING {
+        if a.to == ExportTarget::Abaqus && !m.fixed_axes && m.max_turn > ABAQUS_TURN_WARNING {
             eprintln!(
-                "warning: {name}: the head turns up to {:.1} deg; Abaqus applies nodal boundary conditions along fixed axes, so the body-frame components drive it only approximately (LS-DYNA's RIGID_LOCAL follows the body)",
+                "warning: {name}: the head turns up to {:.1} deg; Abaqus applies nodal boundary conditions along fixed axes, so the body-frame components drive it only approximately (--fixed-axes writes them along fixed axes)",
                 m.max_turn.to_degrees()
             );
         }

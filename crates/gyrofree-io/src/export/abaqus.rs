@@ -64,10 +64,14 @@ pub(super) fn input(m: &PrescribedMotion, o: &ExportOptions) -> Result<Vec<u8>, 
         o.node
     )];
     lines.extend(header_lines(m, &o.units.describe(), o.rotation));
-    lines.push(format!(
-        "Abaqus applies nodal boundary conditions along the global axes (or a *TRANSFORM's at the node), which do not turn with the head: the amplitudes are components in the frame above, equal to those along the model's axes while the head has turned little (here up to {:.2} deg)",
-        m.max_turn.to_degrees()
-    ));
+    lines.push(if m.fixed_axes {
+        "Abaqus applies nodal boundary conditions along the global axes (or a *TRANSFORM's at the node): the amplitudes are components along the frame's axes at the first sample, fixed in space, so align the model's global axes with them".to_owned()
+    } else {
+        format!(
+            "Abaqus applies nodal boundary conditions along the global axes (or a *TRANSFORM's at the node), which do not turn with the head: the amplitudes are components in the frame above, equal to those along the model's axes while the head has turned little (here up to {:.2} deg; --fixed-axes writes them along fixed axes)",
+            m.max_turn.to_degrees()
+        )
+    });
     push_comments(&mut out, "** ", &lines);
     // The times, printed once for all the amplitudes: (start, end) of each in `printed`.
     let mut printed = String::with_capacity(12 * m.len());

@@ -157,19 +157,33 @@ pub(super) fn deck(m: &PrescribedMotion, o: &ExportOptions) -> Result<Vec<u8>, S
     )];
     lines.extend(header_lines(m, &o.units.describe(), o.rotation));
     let last = o.first_curve + curves.len() as u64 - 1;
+    let keyword = if m.fixed_axes {
+        "*BOUNDARY_PRESCRIBED_MOTION_RIGID"
+    } else {
+        "*BOUNDARY_PRESCRIBED_MOTION_RIGID_LOCAL"
+    };
     lines.push(format!(
-        "curves {}-{last}: abscissa time, ordinate {}; *BOUNDARY_PRESCRIBED_MOTION_RIGID_LOCAL applies them about and along the part's local axes",
+        "curves {}-{last}: abscissa time, ordinate {}; {keyword} applies them {}",
         o.first_curve,
         if m.acc.is_some() {
             "rotations (DOF 5, 6, 7) then translations (DOF 1, 2, 3)"
         } else {
             "rotations (DOF 5, 6, 7)"
+        },
+        if m.fixed_axes {
+            "about and along the global axes (the frame above at the first sample)"
+        } else {
+            "about and along the part's local axes"
         }
     ));
-    lines.push(
-        "check: the part is rigid (*MAT_RIGID) and its local axes are the frame above; the analysis starts at time 0"
-            .to_owned(),
-    );
+    lines.push(format!(
+        "check: the part is rigid (*MAT_RIGID) and {} the frame above; the analysis starts at time 0",
+        if m.fixed_axes {
+            "the model's global axes are"
+        } else {
+            "its local axes are"
+        }
+    ));
     push_comments(&mut out, "$ ", &lines);
     // The abscissae, formatted once for all the curves.
     let mut scratch = String::new();
@@ -222,7 +236,8 @@ pub(super) fn deck(m: &PrescribedMotion, o: &ExportOptions) -> Result<Vec<u8>, S
     }
     for (c, curve) in curves.iter().enumerate() {
         let lcid = o.first_curve + c as u64;
-        out.push_str("*BOUNDARY_PRESCRIBED_MOTION_RIGID_LOCAL\n");
+        out.push_str(keyword);
+        out.push('\n');
         out.push_str(
             "$#     pid       dof       vad      lcid        sf       vid     death     birth\n",
         );

@@ -161,6 +161,7 @@ fn bad_motions_write_nothing() {
         frame: "f".into(),
         max_turn: 0.0,
         source: None,
+        fixed_axes: false,
     };
     let options = ExportOptions::default();
     assert!(write_export(&out, std::slice::from_ref(&good), &options).is_ok());

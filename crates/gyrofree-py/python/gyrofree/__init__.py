@@ -319,6 +319,7 @@ def export(
     part: int = 1,
     first_curve: int = 1001,
     node: str = "HEAD_REF",
+    fixed_axes: bool = False,
 ) -> None:
     """Writes kinematics as the input of a brain model, as ``gyrofree export`` does:
     ``to="lsdyna"`` (``*DEFINE_CURVE`` per degree of freedom and
@@ -333,7 +334,9 @@ def export(
     ``anatomical_from_body``; ``axes`` maps the output axes to signed input axes (``"-y,x,z"``);
     ``rotation`` is ``"velocity"`` or ``"acceleration"``. Translations are the reference
     point's acceleration without gravity (the record must begin at rest) unless
-    ``translation=False``. Raises InputError (nothing written) for a bad option, an output that
+    ``translation=False``. ``fixed_axes=True`` writes the components along axes fixed in space
+    (the frame at the first sample; exact for Abaqus nodal boundary conditions, LS-DYNA's
+    ``*BOUNDARY_PRESCRIBED_MOTION_RIGID``) instead of axes turning with the head. Raises InputError (nothing written) for a bad option, an output that
     names an input, or a record not at rest at its start."""
     if isinstance(kin_or_list, (Kinematics, str, bytes, _os.PathLike)):
         items = [kin_or_list]
@@ -390,4 +393,5 @@ def export(
         int(part),
         int(first_curve),
         str(node),
+        bool(fixed_axes),
     )

@@ -92,4 +92,5 @@ def export(
     part: int = ...,
     first_curve: int = ...,
     node: str = ...,
+    fixed_axes: bool = ...,
 ) -> None: ...
