@@ -73,7 +73,7 @@ fn bench(c: &mut Criterion) {
                     &kin,
                     &gyrofree::so3::Mat3::identity(),
                     "the body frame",
-                    true,
+                    &gyrofree::MotionOptions::default(),
                 )
                 .unwrap();
                 gyrofree_io::write_export(&out, &[m], &options).unwrap();
@@ -87,7 +87,15 @@ fn bench(c: &mut Criterion) {
     let kin = gyrofree_io::read_kinematics(&kin_path).unwrap();
     let frame = gyrofree::so3::Mat3::identity();
     g.bench_function("prescribed_motion_100k_samples", |b| {
-        b.iter(|| gyrofree::prescribed_motion(black_box(&kin), &frame, "body", true).unwrap())
+        b.iter(|| {
+            gyrofree::prescribed_motion(
+                black_box(&kin),
+                &frame,
+                "body",
+                &gyrofree::MotionOptions::default(),
+            )
+            .unwrap()
+        })
     });
     g.finish();
 }

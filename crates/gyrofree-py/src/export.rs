@@ -133,17 +133,17 @@ pub(crate) fn _export(
         let motions = kins
             .iter()
             .map(|kin| {
-                let mut m = gyrofree::prescribed_motion(kin, &frame, &frame_name, translation)
-                    .map_err(|e| match e {
-                        gyrofree::Error::NotAtRest { .. } => {
-                            format!("{e}; to export the rotations only, give translation=False")
-                        }
-                        e => e.to_string(),
-                    })?;
-                if fixed_axes {
-                    gyrofree::along_fixed_axes(&mut m, kin, &frame);
-                }
-                Ok(m)
+                let options = gyrofree::MotionOptions {
+                    translation,
+                    fixed_axes,
+                };
+                gyrofree::prescribed_motion(kin, &frame, &frame_name, &options).map_err(|e| match e
+                {
+                    gyrofree::Error::NotAtRest { .. } => {
+                        format!("{e}; to export the rotations only, give translation=False")
+                    }
+                    e => e.to_string(),
+                })
             })
             .collect::<Result<Vec<_>, String>>()?;
         gyrofree_io::write_export(&path, &motions, &options).map_err(|e| e.to_string())

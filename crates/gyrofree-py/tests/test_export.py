@@ -120,13 +120,10 @@ def test_mat_file_reads_back_in_scipy(tmp_path):
     assert impact.shape == (1, 1) and set(impact.dtype.names) == {"t", "ang_vel", "ang_acc"}
 
 
-def test_abaqus_amplitudes_equal_omega(tmp_path):
-    kin = tmp_path / "k.csv"
-    t, omega, alpha, a = write_kinematics(kin)
-    out = tmp_path / "head.inp"
-    gf.export(str(kin), out, to="abaqus", node="HEAD_RP")
+def abaqus_amplitudes(text):
+    """The (time, value) data of each `*AMPLITUDE` of an Abaqus input, by name."""
     amps, name = {}, None
-    for line in out.read_text().splitlines():
+    for line in text.splitlines():
         if line.startswith("**"):
             continue
         if line.startswith("*AMPLITUDE"):
@@ -136,21 +133,22 @@ def test_abaqus_amplitudes_equal_omega(tmp_path):
             name = None
         elif name:
             amps[name] += [float(x) for x in line.split(",")]
+    return amps
+
+
+def test_abaqus_amplitudes_equal_omega(tmp_path):
+    kin = tmp_path / "k.csv"
+    t, omega, alpha, a = write_kinematics(kin)
+    out = tmp_path / "head.inp"
+    gf.export(str(kin), out, to="abaqus", node="HEAD_RP")
+    amps = abaqus_amplitudes(out.read_text())
     for axis, n in enumerate("XYZ"):
         v = np.array(amps[f"GYROFREE_OMEGA_{n}"]).reshape(-1, 2)
         assert rel(v[:, 0], t) < 1e-15 and rel(v[:, 1], omega[:, axis]) < 1e-12
     assert "HEAD_RP, 4, 4, 1.0" in out.read_text()
     # Along fixed axes the translations are the space acceleration (the head turns 69 degrees).
     gf.export(str(kin), out, to="abaqus", fixed_axes=True)
-    amps, name = {}, None
-    for line in out.read_text().splitlines():
-        if line.startswith("*AMPLITUDE"):
-            name = line.split("NAME=")[1].split(",")[0]
-            amps[name] = []
-        elif line.startswith("*"):
-            name = None
-        elif name:
-            amps[name] += [float(x) for x in line.split(",")]
+    amps = abaqus_amplitudes(out.read_text())
     a_space = _space(0.02)
     for axis, n in enumerate("XYZ"):
         v = np.array(amps[f"GYROFREE_ACC_{n}"]).reshape(-1, 2)

@@ -37,14 +37,14 @@ pub(crate) fn rest_gravity_with(kin: &Kinematics, rotations: &[Mat3]) -> Result<
         .take_while(|&&t| t - t0 <= REST_WINDOW)
         .count()
         .max(1);
-    let g_space: Vec3 =
-        (0..rest).fold(Vec3::zeros(), |acc, i| acc - rotations[i] * kin.acc[i]) / rest as f64;
+    let f_space: Vec<Vec3> = (0..rest).map(|i| rotations[i] * kin.acc[i]).collect();
+    // 0 − Σ, not −Σ: a component that is zero stays +0 (bit for bit the sum subtracted in turn).
+    let g_space: Vec3 = (Vec3::zeros() - f_space.iter().sum::<Vec3>()) / rest as f64;
     // At rest, the means over blocks of about [`REST_BLOCK`] stay near the window's mean:
     // sensor noise averages out there (a mouthguard's reference point carries several m/s² of
     // it per sample), a motion does not. The blocks are of equal size, and a block mean may
     // depart by five of its own noise's standard deviations (from successive differences) where
     // that is more than 20 % of gravity.
-    let f_space: Vec<Vec3> = (0..rest).map(|i| rotations[i] * kin.acc[i]).collect();
     let span = kin.t[rest - 1] - t0;
     let blocks = ((span / REST_BLOCK).round() as usize).clamp(1, rest);
     let noise2 = if rest > 1 {
@@ -63,9 +63,8 @@ pub(crate) fn rest_gravity_with(kin: &Kinematics, rotations: &[Mat3]) -> Result<
         spread = spread.max((mean + g_space).norm());
     }
     let limit = (0.2 * g_space.norm()).max(5.0 * (noise2 * blocks as f64 / rest as f64).sqrt());
-    // NaN fails both comparisons: refused too.
     // About one g (within 20 %: channel biases and gains move it, free fall does not reach it),
-    // and steady.
+    // and steady; NaN fails both comparisons, so it is refused too.
     let g = gyrofree_record::STANDARD_GRAVITY;
     let at_rest = (0.8 * g..=1.2 * g).contains(&g_space.norm()) && spread <= limit;
     if !at_rest {
@@ -88,11 +87,33 @@ pub(crate) fn rotations(kin: &Kinematics) -> Vec<Mat3> {
         .collect()
 }
 
-/// The motion a head model is driven with: ω, α and, with `translation`, the acceleration of the
-/// reference point without gravity (`f + Qᵀg`, gravity found as [`rest_gravity`] finds it, as
-/// `field --gravity-removed` does), each rotated into the output frame by `frame` (a rotation:
-/// `anatomical_from_body`, an axis map, or their product), described by `frame_name` in the
-/// written file's header.
+/// What [`prescribed_motion`] writes besides ω and α.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MotionOptions {
+    /// The reference point's acceleration without gravity (`export` without
+    /// `--no-translation`); needs the record to begin at rest.
+    pub translation: bool,
+    /// Components along axes fixed in space — the output frame at the first sample — instead of
+    /// axes that turn with the body (`--fixed-axes`).
+    pub fixed_axes: bool,
+}
+
+impl Default for MotionOptions {
+    fn default() -> Self {
+        Self {
+            translation: true,
+            fixed_axes: false,
+        }
+    }
+}
+
+/// The motion a head model is driven with: ω, α and, with `options.translation`, the
+/// acceleration of the reference point without gravity (`f + Qᵀg`, gravity found as
+/// [`rest_gravity`] finds it, as `field --gravity-removed` does), each rotated into the output
+/// frame by `frame` (a rotation: `anatomical_from_body`, an axis map, or their product),
+/// described by `frame_name` in the written file's header. With `options.fixed_axes` the
+/// components are along the output frame's axes at the first sample, fixed in space: a body
+/// vector `v` becomes `F Q₀ᵀ Q(t) v` (`F` = `frame`); ω and α turn alike (`d(Qω)/dt = Qα`).
 ///
 /// # Errors
 /// [`Error::EmptyRecord`]; [`Error::ColumnLength`] for columns of another length than `t`;
@@ -103,7 +124,7 @@ pub fn prescribed_motion(
     kin: &Kinematics,
     frame: &Mat3,
     frame_name: &str,
-    translation: bool,
+    options: &MotionOptions,
 ) -> Result<PrescribedMotion, Error> {
     let n = kin.len();
     if n == 0 {
@@ -137,20 +158,26 @@ pub fn prescribed_motion(
                 .fold(0.0, f64::max)
         })
         .unwrap_or(0.0);
-    let (acc, gravity) = if translation {
+    // Body components to output components, per sample.
+    let first = rot[0].transpose();
+    let to_output = |i: usize| -> Mat3 {
+        if options.fixed_axes {
+            frame * first * rot[i]
+        } else {
+            *frame
+        }
+    };
+    let (acc, gravity) = if options.translation {
         let g = rest_gravity_with(kin, &rot)?;
-        let acc = kin
-            .acc
-            .iter()
-            .zip(&rot)
-            .map(|(f, q)| frame * (f + q.transpose() * g))
+        let acc = (0..n)
+            .map(|i| to_output(i) * (kin.acc[i] + rot[i].transpose() * g))
             .collect();
-        (Some(acc), Some(rot[0].transpose() * g))
+        (Some(acc), Some(first * g))
     } else {
         (None, None)
     };
-    let omega: Vec<Vec3> = kin.omega.iter().map(|w| frame * w).collect();
-    let alpha: Vec<Vec3> = kin.alpha.iter().map(|a| frame * a).collect();
+    let omega: Vec<Vec3> = (0..n).map(|i| to_output(i) * kin.omega[i]).collect();
+    let alpha: Vec<Vec3> = (0..n).map(|i| to_output(i) * kin.alpha[i]).collect();
     let finite = |v: &Vec3| v.iter().all(|x| x.is_finite());
     let bad = (0..n).find(|&i| {
         !kin.t[i].is_finite()
@@ -172,40 +199,13 @@ pub fn prescribed_motion(
         alpha,
         acc,
         gravity,
-        frame: frame_name.to_owned(),
+        frame: if options.fixed_axes {
+            format!("{frame_name}, components along its axes at the first sample, fixed in space")
+        } else {
+            frame_name.to_owned()
+        },
         max_turn,
         source: kin.source.clone(),
-        fixed_axes: false,
+        fixed_axes: options.fixed_axes,
     })
-}
-
-/// `m` (made by [`prescribed_motion`] from `kin` with `frame`) with its components along axes
-/// fixed in space — the output frame at the first sample — instead of axes that turn with the
-/// body: `v ← F Q₀ᵀ Q(t) Fᵀ v` with `F` = `frame`. ω and α turn alike (`d(Qω)/dt = Qα`), and
-/// the acceleration becomes the reference point's in those fixed axes.
-pub fn along_fixed_axes(m: &mut PrescribedMotion, kin: &Kinematics, frame: &Mat3) {
-    if m.fixed_axes {
-        return;
-    }
-    let rot = rotations(kin);
-    let Some(first) = rot.first().map(Mat3::transpose) else {
-        return;
-    };
-    let turn: Vec<Mat3> = rot
-        .iter()
-        .map(|q| frame * first * q * frame.transpose())
-        .collect();
-    let apply = |v: &mut [Vec3]| {
-        for (x, r) in v.iter_mut().zip(&turn) {
-            *x = r * *x;
-        }
-    };
-    apply(&mut m.omega);
-    apply(&mut m.alpha);
-    if let Some(a) = m.acc.as_mut() {
-        apply(a);
-    }
-    m.fixed_axes = true;
-    m.frame
-        .push_str(", components along its axes at the first sample, fixed in space");
 }

@@ -64,7 +64,7 @@ pub use diagnostics::{
     ConsistencyTest, DIAGNOSTIC_SAMPLES, Diagnostics, FIGURE_LIMIT, MODEL_TOLERANCE, SIGN_WARNING,
 };
 pub use error::Error;
-pub use export::{REST_BLOCK, REST_WINDOW, along_fixed_axes, prescribed_motion, rest_gravity};
+pub use export::{MotionOptions, REST_BLOCK, REST_WINDOW, prescribed_motion, rest_gravity};
 pub use gyrofree_omega::fused::SignEvidence;
 pub use gyrofree_record::{Kinematics, Readings, Series};
 pub use measures::{kinematics_measures, series_measures};

@@ -4,7 +4,12 @@
 
 use gyrofree::record::STANDARD_GRAVITY as G;
 use gyrofree::so3::{Mat3, Vec3};
-use gyrofree::{Error, Kinematics, prescribed_motion, rest_gravity};
+use gyrofree::{Error, Kinematics, MotionOptions, prescribed_motion, rest_gravity};
+
+const ROTATIONS_ONLY: MotionOptions = MotionOptions {
+    translation: false,
+    fixed_axes: false,
+};
 
 /// 40 ms at 20 kHz with the specific force `f(t)` plus uniform noise of `noise` m/s² (±√3 σ),
 /// the body not turning.
@@ -43,7 +48,7 @@ fn noisy_and_biased_records_at_rest_give_gravity() {
     assert!((rest_gravity(&k).unwrap() + biased).norm() < 1e-12);
     // Removed: the acceleration at rest is zero, in any output frame.
     let turn = Mat3::new(0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0);
-    let m = prescribed_motion(&k, &turn, "f", true).unwrap();
+    let m = prescribed_motion(&k, &turn, "f", &MotionOptions::default()).unwrap();
     assert!(m.acc.unwrap().iter().all(|a| a.norm() < 1e-12));
     assert!((m.gravity.unwrap() + biased).norm() < 1e-12);
 }
@@ -76,9 +81,9 @@ fn free_fall_and_motion_in_the_window_are_not_rest() {
             Err(Error::NotAtRest { .. }) => {}
             other => panic!("{what}: {other:?}"),
         }
-        assert!(prescribed_motion(&k, &Mat3::identity(), "f", true).is_err());
+        assert!(prescribed_motion(&k, &Mat3::identity(), "f", &MotionOptions::default()).is_err());
         // Rotations only need no rest.
-        assert!(prescribed_motion(&k, &Mat3::identity(), "f", false).is_ok());
+        assert!(prescribed_motion(&k, &Mat3::identity(), "f", &ROTATIONS_ONLY).is_ok());
     }
 }
 
@@ -88,21 +93,22 @@ fn records_that_cannot_be_exported_are_named() {
     k.source = Some("k.csv".into());
     let mut short = k.clone();
     short.alpha.pop();
-    let e = prescribed_motion(&short, &Mat3::identity(), "f", true).unwrap_err();
+    let e =
+        prescribed_motion(&short, &Mat3::identity(), "f", &MotionOptions::default()).unwrap_err();
     assert!(
         e.to_string().contains("k.csv") && e.to_string().contains("alpha"),
         "{e}"
     );
     let mut nan = k.clone();
     nan.omega[7].y = f64::NAN;
-    let e = prescribed_motion(&nan, &Mat3::identity(), "f", false).unwrap_err();
+    let e = prescribed_motion(&nan, &Mat3::identity(), "f", &ROTATIONS_ONLY).unwrap_err();
     assert!(
         matches!(e, Error::NonFinite { .. }) && e.to_string().contains("k.csv"),
         "{e}"
     );
     let empty = Kinematics::default();
     assert!(matches!(
-        prescribed_motion(&empty, &Mat3::identity(), "f", false),
+        prescribed_motion(&empty, &Mat3::identity(), "f", &ROTATIONS_ONLY),
         Err(Error::EmptyRecord { .. })
     ));
 }

@@ -48,16 +48,18 @@ pub fn run(a: &ExportArgs) -> super::Result {
     let mut motions = Vec::with_capacity(a.inputs.len());
     for p in &a.inputs {
         let kin = read_kinematics(p)?;
-        let mut motion = gyrofree::prescribed_motion(&kin, &frame, &frame_name, !a.no_translation)
-            .map_err(|e| match e {
+        let options = gyrofree::MotionOptions {
+            translation: !a.no_translation,
+            fixed_axes: a.fixed_axes,
+        };
+        let motion = gyrofree::prescribed_motion(&kin, &frame, &frame_name, &options).map_err(
+            |e| match e {
                 gyrofree::Error::NotAtRest { .. } => CliError::Usage(format!(
                     "{e}; to export the rotations only, give --no-translation"
                 )),
                 e => e.into(),
-            })?;
-        if a.fixed_axes {
-            gyrofree::along_fixed_axes(&mut motion, &kin, &frame);
-        }
+            },
+        )?;
         motions.push(motion);
     }
     if a.to == ExportTarget::Mat && a.units != Units::MSKg {

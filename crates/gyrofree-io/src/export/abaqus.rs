@@ -3,7 +3,7 @@
 //! 5, 6 for rotations and 1, 2, 3 for translations. Amplitudes and boundary conditions are both
 //! step data here: the file is included inside the dynamic `*STEP`.
 
-use super::{ExportOptions, RotationAs, header_lines, push_comments, scaled};
+use super::{ExportOptions, RotationAs, header_lines, push_comments, rotation_series, scaled};
 use crate::number::push_f64;
 use gyrofree_record::PrescribedMotion;
 use gyrofree_so3::Vec3;
@@ -16,21 +16,10 @@ const PAIRS: usize = 4;
 pub(super) fn input(m: &PrescribedMotion, o: &ExportOptions) -> Result<Vec<u8>, String> {
     let s = o.units.scales();
     let (t_unit, l_unit) = o.units.names();
-    let (rot_values, rot_scale, rot_type, rot_name, rot_unit) = match o.rotation {
-        RotationAs::Velocity => (
-            &m.omega,
-            s.omega,
-            "VELOCITY",
-            "OMEGA",
-            format!("rad/{t_unit}"),
-        ),
-        RotationAs::Acceleration => (
-            &m.alpha,
-            s.alpha,
-            "ACCELERATION",
-            "ALPHA",
-            format!("rad/{t_unit}^2"),
-        ),
+    let (rot_values, rot_scale, rot_unit) = rotation_series(m, o);
+    let (rot_type, rot_name) = match o.rotation {
+        RotationAs::Velocity => ("VELOCITY", "OMEGA"),
+        RotationAs::Acceleration => ("ACCELERATION", "ALPHA"),
     };
     let mut dofs: Vec<Dof<'_>> = (0..3)
         .map(|axis| Dof {
@@ -63,7 +52,7 @@ pub(super) fn input(m: &PrescribedMotion, o: &ExportOptions) -> Result<Vec<u8>, 
         env!("CARGO_PKG_VERSION"),
         o.node
     )];
-    lines.extend(header_lines(m, &o.units.describe(), o.rotation));
+    lines.extend(header_lines(m, &o.units.describe(), Some(o.rotation)));
     lines.push(if m.fixed_axes {
         "Abaqus applies nodal boundary conditions along the global axes (or a *TRANSFORM's at the node): the amplitudes are components along the frame's axes at the first sample, fixed in space, so align the model's global axes with them".to_owned()
     } else {

@@ -2,7 +2,7 @@
 //! `*BOUNDARY_PRESCRIBED_MOTION_RIGID_LOCAL` for a rigid part, in the fixed columns LS-DYNA
 //! reads (10-column card fields, 20-column curve points).
 
-use super::{ExportOptions, RotationAs, header_lines, push_comments, scaled};
+use super::{ExportOptions, RotationAs, header_lines, push_comments, rotation_series, scaled};
 use gyrofree_record::PrescribedMotion;
 use gyrofree_so3::Vec3;
 use std::fmt::Write as _;
@@ -111,20 +111,9 @@ pub(super) fn deck(m: &PrescribedMotion, o: &ExportOptions) -> Result<Vec<u8>, S
         RotationAs::Velocity => 0,
         RotationAs::Acceleration => 1,
     };
-    let (rot_values, rot_scale, rot_what, rot_unit) = match o.rotation {
-        RotationAs::Velocity => (
-            &m.omega,
-            s.omega,
-            "angular velocity",
-            format!("rad/{t_unit}"),
-        ),
-        RotationAs::Acceleration => (
-            &m.alpha,
-            s.alpha,
-            "angular acceleration",
-            format!("rad/{t_unit}^2"),
-        ),
-    };
+    let (rot_values, rot_scale, rot_unit) = rotation_series(m, o);
+    // The axes the motion is along: the part's, or the model's global ones (`--fixed-axes`).
+    let axes = if m.fixed_axes { "global" } else { "local" };
     let mut curves: Vec<Curve<'_>> = (0..3)
         .map(|axis| Curve {
             dof: 5 + axis as u32,
@@ -132,7 +121,11 @@ pub(super) fn deck(m: &PrescribedMotion, o: &ExportOptions) -> Result<Vec<u8>, S
             values: rot_values,
             axis,
             scale: rot_scale,
-            what: format!("{rot_what} about local {}, {rot_unit}", AXES[axis]),
+            what: format!(
+                "{} about {axes} {}, {rot_unit}",
+                o.rotation.quantity(),
+                AXES[axis]
+            ),
         })
         .collect();
     if let Some(acc) = &m.acc {
@@ -143,7 +136,7 @@ pub(super) fn deck(m: &PrescribedMotion, o: &ExportOptions) -> Result<Vec<u8>, S
             axis,
             scale: s.acc,
             what: format!(
-                "acceleration without gravity along local {}, {l_unit}/{t_unit}^2",
+                "acceleration without gravity along {axes} {}, {l_unit}/{t_unit}^2",
                 AXES[axis]
             ),
         }));
@@ -155,7 +148,7 @@ pub(super) fn deck(m: &PrescribedMotion, o: &ExportOptions) -> Result<Vec<u8>, S
         env!("CARGO_PKG_VERSION"),
         o.part
     )];
-    lines.extend(header_lines(m, &o.units.describe(), o.rotation));
+    lines.extend(header_lines(m, &o.units.describe(), Some(o.rotation)));
     let last = o.first_curve + curves.len() as u64 - 1;
     let keyword = if m.fixed_axes {
         "*BOUNDARY_PRESCRIBED_MOTION_RIGID"

@@ -9,7 +9,7 @@
 //! a 128-byte header, then one `miMATRIX` element per variable, every sub-element padded to
 //! 8 bytes.
 
-use super::{RotationAs, header_lines};
+use super::header_lines;
 use gyrofree_record::{PrescribedMotion, STANDARD_GRAVITY};
 use gyrofree_so3::Vec3;
 
@@ -175,17 +175,9 @@ fn info(motions: &[PrescribedMotion], translation: bool) -> String {
     );
     for (i, m) in motions.iter().enumerate() {
         let units = "units: s, rad/s, rad/s^2, g (the MAT-file's layout fixes them)";
-        for l in header_lines(m, units, RotationAs::Velocity) {
-            if l.starts_with("rotations prescribed") {
-                // The MAT-file holds both ω and α: only the turn is of interest.
-                s.push_str(&format!(
-                    "impact({}): the body turns up to {:.2} deg from its first orientation\n",
-                    i + 1,
-                    m.max_turn.to_degrees()
-                ));
-            } else {
-                s.push_str(&format!("impact({}): {l}\n", i + 1));
-            }
+        // The MAT-file holds both ω and α: no rotation is "prescribed as" one of them.
+        for l in header_lines(m, units, None) {
+            s.push_str(&format!("impact({}): {l}\n", i + 1));
         }
     }
     s

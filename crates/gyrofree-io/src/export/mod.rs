@@ -14,6 +14,7 @@ use crate::{Error, Outputs};
 use gyrofree_record::PrescribedMotion;
 use gyrofree_so3::Mat3;
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::Path;
 use std::str::FromStr;
 
@@ -171,6 +172,30 @@ pub enum RotationAs {
     Velocity,
     /// Angular acceleration (LS-DYNA VAD 1, Abaqus `TYPE=ACCELERATION`).
     Acceleration,
+}
+
+impl RotationAs {
+    /// What the rotation curves hold.
+    fn quantity(self) -> &'static str {
+        match self {
+            Self::Velocity => "angular velocity",
+            Self::Acceleration => "angular acceleration",
+        }
+    }
+}
+
+/// The rotation series `o.rotation` asks for (ω or α), its scale from SI to the model's units,
+/// and its unit there.
+fn rotation_series<'m>(
+    m: &'m PrescribedMotion,
+    o: &ExportOptions,
+) -> (&'m [gyrofree_so3::Vec3], f64, String) {
+    let s = o.units.scales();
+    let (t_unit, _) = o.units.names();
+    match o.rotation {
+        RotationAs::Velocity => (&m.omega, s.omega, format!("rad/{t_unit}")),
+        RotationAs::Acceleration => (&m.alpha, s.alpha, format!("rad/{t_unit}^2")),
+    }
 }
 
 impl FromStr for RotationAs {
@@ -398,8 +423,13 @@ impl ExportOptions {
 }
 
 /// The lines every written file begins with (without the format's comment marker): source,
-/// frame, units, gravity handling, the body's turn.
-fn header_lines(m: &PrescribedMotion, units_line: &str, rotation: RotationAs) -> Vec<String> {
+/// frame, units, gravity handling, how rotations are prescribed (`None` where the file holds both
+/// ω and α) and the body's turn.
+fn header_lines(
+    m: &PrescribedMotion,
+    units_line: &str,
+    rotation: Option<RotationAs>,
+) -> Vec<String> {
     let mut lines = Vec::new();
     let source = m.source.as_ref().map_or_else(
         || "a record made in memory".to_owned(),
@@ -432,14 +462,14 @@ fn header_lines(m: &PrescribedMotion, units_line: &str, rotation: RotationAs) ->
         ),
         _ => "gravity: no translations written (--no-translation): the model's translation is not prescribed".to_owned(),
     });
-    lines.push(format!(
-        "rotations prescribed as {}; the body turns up to {:.2} deg from its first orientation",
-        match rotation {
-            RotationAs::Velocity => "angular velocity",
-            RotationAs::Acceleration => "angular acceleration",
-        },
+    let turn = format!(
+        "the body turns up to {:.2} deg from its first orientation",
         m.max_turn.to_degrees()
-    ));
+    );
+    lines.push(match rotation {
+        Some(r) => format!("rotations prescribed as {}; {turn}", r.quantity()),
+        None => turn,
+    });
     lines
 }
 
@@ -496,7 +526,7 @@ fn check(path: &Path, motions: &[PrescribedMotion]) -> Result<(), Error> {
 /// # Errors
 /// [`Error::Export`] naming `path`: an empty motion, times that do not increase, a value that is
 /// not finite (or not finite once scaled to the model's units), more than one record for a
-/// target that drives one body (LS-DYNA, Abaqus), a MAT-file variable over 4 GiB, or the
+/// target that drives one body (LS-DYNA, Abaqus), a MAT-file variable over 4 GiB;
 /// [`Error::Io`] with the operating system's error. Nothing is written then.
 pub fn stage_export(
     outputs: &mut Outputs,
@@ -560,8 +590,6 @@ fn push_comments(out: &mut String, marker: &str, lines: &[String]) {
         let _ = writeln!(out, "{marker}{l}");
     }
 }
-
-use std::io::Write as _;
 
 #[cfg(test)]
 mod tests;
