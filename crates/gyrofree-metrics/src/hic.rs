@@ -7,10 +7,11 @@
 //!
 //! over every pair of samples. [`hic`] visits, for each start sample, only the ends within W, and
 //! skips a start outright when even `W · max(a)^2.5` over its window cannot beat the best so far
-//! (the window maximum kept by a monotonic deque); for a ≥ 0 it also skips blocks of 16 ends
-//! whose bound `(C[j₁] − C[i])^2.5 / (t[j₀] − t[i])^1.5` cannot: neither the best so far nor a
-//! value a coarse grid of pairs reaches first (a pair below a reachable value is not the
-//! maximum). [`hic_naive`] tries every pair. Both evaluate the same expression, the pairs that can
+//! (the window maximum kept by a monotonic deque). The ends of a start are then bisected, left
+//! half first, and a range j₀ ..= j₁ is skipped when its bound cannot beat: `min(t[j₁] − t[i],
+//! W) · max(a)^2.5` and, for a ≥ 0, `(C[j₁] − C[i])^2.5 / (t[j₀] − t[i])^1.5`, against the best so
+//! far and a value a coarse grid of pairs reaches first (a pair below a reachable value is not
+//! the maximum); ranges of at most 16 ends that survive are evaluated whole. [`hic_naive`] tries every pair. Both evaluate the same expression, the pairs that can
 //! matter in the same order, so their results are identical.
 
 use crate::{MetricsError, check_series};
@@ -140,6 +141,7 @@ pub fn hic_windows(t: &[f64], a: &[f64], windows: &[f64]) -> Result<Vec<Hic>, Me
     };
     let mut end = 0usize; // last index within the longest window of the current start
     let mut top = WindowMax::new(a); // the largest of a over [i, end]
+    let mut stack: Vec<(usize, usize)> = Vec::new(); // ranges of ends still to visit
     for i in 0..n - 1 {
         while end + 1 < n && t[end + 1] - t[i] <= wmax {
             end += 1;
@@ -157,27 +159,37 @@ pub fn hic_windows(t: &[f64], a: &[f64], windows: &[f64]) -> Result<Vec<Hic>, Me
         if hopeless {
             continue;
         }
-        let mut j0 = i + 1;
-        while j0 <= end {
-            let j1 = (j0 + BLOCK - 1).min(end);
-            // Over the block the area is at most C[j1] − C[i] and the length at least
-            // t[j0] − t[i]: no window of it that fits a length can beat that length's best.
-            if positive {
-                let (area, d) = (c[j1] - c[i], t[j0] - t[i]);
-                let mean = area / d;
-                let bound = if area > 0.0 {
+        // The ends i + 1 ..= end by bisection, left half first (so the pairs are visited in the
+        // naive order): a range is skipped when no window of it that fits a length can beat that
+        // length's best. Over ends j₀ ..= j₁ the value is at most `min(d₁, W_k) · max(a)^2.5`
+        // (d₁ = t[j₁] − t[i]: the mean is at most the largest sample) and, for a ≥ 0, at most
+        // `(C[j₁] − C[i])^2.5 / (t[j₀] − t[i])^1.5` (the largest area over the shortest length).
+        stack.clear();
+        stack.push((i + 1, end));
+        while let Some((j0, j1)) = stack.pop() {
+            let (d0, d1) = (t[j0] - t[i], t[j1] - t[i]);
+            let area_bound = if positive {
+                let area = c[j1] - c[i];
+                let mean = area / d0;
+                if area > 0.0 {
                     area * mean * mean.sqrt()
                 } else {
                     0.0
-                };
-                let skip = w
-                    .iter()
-                    .enumerate()
-                    .all(|(k, &wk)| d > wk || cannot_beat(bound, k, &best));
-                if skip {
-                    j0 = j1 + 1;
-                    continue;
                 }
+            } else {
+                f64::INFINITY
+            };
+            let skip = w.iter().enumerate().all(|(k, &wk)| {
+                d0 > wk || cannot_beat(area_bound.min(d1.min(wk) * peak), k, &best)
+            });
+            if skip {
+                continue;
+            }
+            if j1 - j0 >= BLOCK {
+                let mid = j0 + (j1 - j0) / 2;
+                stack.push((mid + 1, j1));
+                stack.push((j0, mid));
+                continue;
             }
             for j in j0..=j1 {
                 let d = t[j] - t[i];
@@ -192,7 +204,6 @@ pub fn hic_windows(t: &[f64], a: &[f64], windows: &[f64]) -> Result<Vec<Hic>, Me
                     }
                 }
             }
-            j0 = j1 + 1;
         }
     }
     Ok(best)
@@ -235,7 +246,8 @@ impl<'a> WindowMax<'a> {
     }
 }
 
-/// Ends per block of [`hic_windows`]' bound.
+/// Ends per block of [`hic_interpolated`]' bound; [`hic_windows`] evaluates a range of ends
+/// once bisection has narrowed it to at most this many.
 const BLOCK: usize = 16;
 
 /// Per window length `w[k]`, the largest value over a coarse grid of pairs (8 steps per longest

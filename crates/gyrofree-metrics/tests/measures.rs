@@ -297,8 +297,9 @@ fn bric_both_constant_sets() {
     assert!((rotated - want).abs() < 1e-15);
 }
 
-/// The pruned search against the exhaustive one on 300 records of every kind a resultant takes
-/// — noise, plateaus (exact ties), several pulses, a pulse on noise, steps — at 1, 10 and 20 kHz,
+/// The pruned search against the exhaustive one on 3000 records of every kind a resultant takes
+/// — noise, plateaus (exact ties), several pulses, a pulse on noise, steps — and signed series
+/// (a pulse on a negative offset: the bounds for a ≥ 0 do not hold there), at 1, 10 and 20 kHz,
 /// with HIC15 and HIC36 in one pass: the same value and the same window (the first maximum).
 #[test]
 fn hic_pruned_equals_the_exhaustive_search_on_many_kinds_of_record() {
@@ -309,11 +310,11 @@ fn hic_pruned_equals_the_exhaustive_search_on_many_kinds_of_record() {
         s ^= s << 17;
         (s >> 11) as f64 / (1u64 << 53) as f64
     };
-    for case in 0..300 {
+    for case in 0..3000 {
         let dt = [1e-3, 1e-4, 5e-5][case % 3];
         let n = 60 + (rnd() * 340.0) as usize;
         let tt = grid(n, dt);
-        let kind = case % 5;
+        let kind = case % 6;
         let centre = rnd() * n as f64;
         let width = 5.0 + rnd() * 80.0;
         let a: Vec<f64> = (0..n)
@@ -338,6 +339,7 @@ fn hic_pruned_equals_the_exhaustive_search_on_many_kinds_of_record() {
                     }
                     2 => pulse(centre, width, 90.0) + pulse(centre * 0.4, width * 0.5, 70.0),
                     3 => pulse(centre, width, 120.0) + 3.0 * rnd(),
+                    4 => pulse(centre, width, 100.0) - 20.0 + 10.0 * rnd(),
                     _ => {
                         if x > centre {
                             40.0

@@ -212,8 +212,9 @@ pub fn skew_square_approx(s: &Mat3) -> SkewSquareApprox {
 
 /// The residual `‖sym S − hat(ω)²‖_F` of [`skew_square_approx`] without an eigen-decomposition
 /// (several times cheaper, for callers that need only it): the largest eigenvalue λ₁ by Newton's
-/// method on the characteristic polynomial from a Gershgorin bound above it (monotone: the cubic
-/// is convex and increasing there), its eigenvector from the cross products of the rows of
+/// method on the characteristic polynomial from a point above it — `10⁻³ |tr S|` where that is
+/// provably above λ₁ (right of the inflection, the cubic and its slope positive), else a
+/// Gershgorin bound — (monotone: the cubic is convex and increasing there), its eigenvector from the cross products of the rows of
 /// `S − λ₁ I`, and `ω = μ v₁` with `μ² = max(0, −(tr S − λ₁)/2)`. The residual is formed from the
 /// matrix, not from eigenvalue differences, so on an exact `hat(ω)²` it is round-off of `|ω|²`.
 /// Equal to [`skew_square_approx`]'s residual to round-off where λ₁ is simple; where it is not
@@ -238,7 +239,7 @@ pub fn skew_square_residual(s: &Mat3) -> f64 {
     let c3 = a.determinant();
     let p = |x: f64| ((x - c1) * x + c2) * x - c3;
     let dp = |x: f64| (3.0 * x - 2.0 * c1) * x + c2;
-    let mut x = (0..3)
+    let gershgorin = (0..3)
         .map(|i| {
             a[(i, i)]
                 + (0..3)
@@ -247,6 +248,15 @@ pub fn skew_square_residual(s: &Mat3) -> f64 {
                     .sum::<f64>()
         })
         .fold(f64::NEG_INFINITY, f64::max);
+    // Near a skew square λ₁ ≈ 0 and λ₂ ≈ λ₃ ≈ tr S / 2, so a start a little above 0 saves Newton
+    // most of its steps. It lies above λ₁ when it lies right of the inflection point tr S / 3
+    // with p and p′ positive there (left of λ₁ but right of the inflection p′ < 0 or p ≤ 0).
+    let near = 1e-3 * c1.abs();
+    let mut x = if near < gershgorin && near >= c1 / 3.0 && p(near) > 0.0 && dp(near) > 0.0 {
+        near
+    } else {
+        gershgorin
+    };
     for _ in 0..100 {
         let d = dp(x);
         // Stops where the slope is no longer positive (or NaN) or the step no longer descends.

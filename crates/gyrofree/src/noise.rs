@@ -66,6 +66,8 @@ pub(crate) struct NoiseModel {
     white: Vec<f64>,
     /// The class `head` was computed for.
     head_for: Option<f64>,
+    /// Scratch: the channel being examined, contiguous (reused from record to record).
+    column: Vec<f64>,
 }
 
 impl NoiseModel {
@@ -99,14 +101,18 @@ impl NoiseModel {
         let mut total = 0.0;
         let mut ratios = [0.0; 6];
         let mut found = 0;
+        let mut col = std::mem::take(&mut self.column);
         for c in 0..d {
-            let (var, ratio) = level(&lag_profile(m, |j| x(j, c), LAGS, d2));
+            col.clear();
+            col.extend((0..m).map(|j| x(j, c)));
+            let (var, ratio) = level(&lag_profile(&col, LAGS, d2));
             total += var;
             if let (Some(r), true) = (ratio, found < ratios.len()) {
                 ratios[found] = r;
                 found += 1;
             }
         }
+        self.column = col;
         let shown = (2 * found >= d.max(1))
             .then(|| recognise(median(&mut ratios[..found])) / stride.max(1) as f64)
             .zip(dt)
@@ -140,10 +146,11 @@ impl NoiseModel {
     }
 }
 
-/// Variances from squared second differences at lags 1, 2, 4, … of a series of `n` samples
-/// (each: median / (6 × median of χ²₁), at most [`NOISE_SAMPLES`] evenly spaced samples), as
-/// many lags as the series allows (`8 L < n`, at most `lags` ≤ [`LAGS`]).
-fn lag_profile(n: usize, x: impl Fn(usize) -> f64, lags: usize, d2: &mut Vec<f64>) -> Profile {
+/// Variances from squared second differences at lags 1, 2, 4, … of the series `x` (each:
+/// median / (6 × median of χ²₁), at most [`NOISE_SAMPLES`] evenly spaced samples), as many lags
+/// as the series allows (`8 L < n`, at most `lags` ≤ [`LAGS`]).
+fn lag_profile(x: &[f64], lags: usize, d2: &mut Vec<f64>) -> Profile {
+    let n = x.len();
     let mut p = Profile::default();
     for i in 0..lags.min(LAGS) {
         let lag = 1usize << i;
@@ -151,15 +158,47 @@ fn lag_profile(n: usize, x: impl Fn(usize) -> f64, lags: usize, d2: &mut Vec<f64
             break;
         }
         let stride = (n - 2 * lag).div_ceil(NOISE_SAMPLES).max(1);
-        d2.clear();
-        d2.extend((lag..n - lag).step_by(stride).map(|s| {
-            let v = x(s + lag) - 2.0 * x(s) + x(s - lag);
-            v * v
-        }));
-        p.e[i] = median(d2) / (6.0 * MEDIAN_CHI2_1);
+        second_differences(x, lag, lag..n - lag, stride, d2);
+        p.e[i] = median_of_squares(d2) / (6.0 * MEDIAN_CHI2_1);
         p.len = i + 1;
     }
     p
+}
+
+/// The squares of `x[s + lag] − 2 x[s] + x[s − lag]` for every `stride`-th `s` of `centres`
+/// (within `lag..x.len() - lag`), into `d2`.
+fn second_differences(
+    x: &[f64],
+    lag: usize,
+    centres: std::ops::Range<usize>,
+    stride: usize,
+    d2: &mut Vec<f64>,
+) {
+    d2.clear();
+    let square = |hi: f64, mid: f64, lo: f64| {
+        let v = hi - 2.0 * mid + lo;
+        v * v
+    };
+    if centres.is_empty() {
+        return;
+    }
+    if stride == 1 {
+        // Three slices zipped: a loop the compiler vectorises.
+        let (a, b) = (centres.start, centres.end);
+        let (lo, mid, hi) = (&x[a - lag..b - lag], &x[a..b], &x[a + lag..b + lag]);
+        d2.extend(
+            hi.iter()
+                .zip(mid)
+                .zip(lo)
+                .map(|((&h, &m), &l)| square(h, m, l)),
+        );
+    } else {
+        d2.extend(
+            centres
+                .step_by(stride)
+                .map(|s| square(x[s + lag], x[s], x[s - lag])),
+        );
+    }
 }
 
 /// The quietest of eight blocks of the series (the one with the smallest lag-2 median, at least
@@ -168,7 +207,8 @@ fn lag_profile(n: usize, x: impl Fn(usize) -> f64, lags: usize, d2: &mut Vec<f64
 /// by [`CORRELATED`] and, if so, lag 1 over the block's plateau ([`level`]), from which the
 /// filter's class follows: a smooth motion over low noise keeps growing to its own, long time
 /// scale, a filter's noise settles within the filter's memory.
-fn quiet_block(n: usize, x: impl Fn(usize) -> f64, d2: &mut Vec<f64>) -> Option<f64> {
+fn quiet_block(x: &[f64], d2: &mut Vec<f64>) -> Option<f64> {
+    let n = x.len();
     let block = (n / 8).max(64);
     // (lag-2 median, start, end, lag 2 over lag 1) of the quietest block so far.
     let mut best = (f64::INFINITY, 0, 0, 1.0);
@@ -178,16 +218,12 @@ fn quiet_block(n: usize, x: impl Fn(usize) -> f64, d2: &mut Vec<f64>) -> Option<
         if end - start < 16 {
             break;
         }
-        let lagged = |lag: usize, d2: &mut Vec<f64>| {
-            d2.clear();
+        let mut lagged = |lag: usize| {
             let stride = (end - start).div_ceil(NOISE_SAMPLES / 8).max(1);
-            d2.extend((start.max(lag)..end.min(n - lag)).step_by(stride).map(|s| {
-                let v = x(s + lag) - 2.0 * x(s) + x(s - lag);
-                v * v
-            }));
-            median(d2)
+            second_differences(x, lag, start.max(lag)..end.min(n - lag), stride, d2);
+            median_of_squares(d2)
         };
-        let (e1, e2) = (lagged(1, d2), lagged(2, d2));
+        let (e1, e2) = (lagged(1), lagged(2));
         if e2 < best.0 {
             let ratio = if e1 > 0.0 {
                 e2 / e1
@@ -204,7 +240,7 @@ fn quiet_block(n: usize, x: impl Fn(usize) -> f64, d2: &mut Vec<f64>) -> Option<
     if ratio <= CORRELATED {
         return None;
     }
-    let p = lag_profile(end - start, |s| x(start + s), LAGS, d2);
+    let p = lag_profile(&x[start..end], LAGS, d2);
     Some(level(&p).1.unwrap_or(1.0))
 }
 
@@ -262,10 +298,12 @@ impl NoiseModel {
         self.white.clear();
         let mut ratios = [0.0; 64];
         let mut correlated = 0;
+        let mut col = std::mem::take(&mut self.column);
         for c in 0..k {
-            let x = |s: usize| values[s * k + c];
-            self.white.push(lag_profile(n, x, 3, d2).white().sqrt());
-            if let Some(r) = quiet_block(n, x, d2) {
+            col.clear();
+            col.extend(values.iter().skip(c).step_by(k.max(1)).take(n));
+            self.white.push(lag_profile(&col, 3, d2).white().sqrt());
+            if let Some(r) = quiet_block(&col, d2) {
                 ratios[correlated % ratios.len()] = r;
                 correlated += 1;
             }
@@ -281,14 +319,28 @@ impl NoiseModel {
         if self.correlated {
             // The longer lags only for correlated noise (a white record costs lags 1, 2, 4).
             for c in 0..k {
-                let p = lag_profile(n, |s| values[s * k + c], LAGS, d2);
-                self.sigma.push(level(&p).0.sqrt());
+                col.clear();
+                col.extend(values.iter().skip(c).step_by(k.max(1)).take(n));
+                self.sigma
+                    .push(level(&lag_profile(&col, LAGS, d2)).0.sqrt());
             }
         } else {
             self.sigma.clone_from(&self.white);
         }
+        self.column = col;
         self.set_class(None);
     }
+}
+
+/// The median of `v`, whose values are squares (never of negative sign), reordered; 0 when
+/// empty. Ordered by their bits, which for such values is their order (and `f64::total_cmp`'s):
+/// the same element as [`median`], found by integer comparisons.
+fn median_of_squares(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let mid = v.len() / 2;
+    *v.select_nth_unstable_by_key(mid, |x| x.to_bits()).1
 }
 
 /// The median of `v` (reordered; 0 when empty).

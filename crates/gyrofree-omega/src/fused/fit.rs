@@ -237,7 +237,8 @@ impl Problem<'_> {
     pub(super) fn solve(&self, mut x: V12) -> (V12, f64, usize) {
         let active = self.active();
         let mut lambda = 1e-3;
-        let mut cost = self.cost(&x);
+        // Each iteration's normal equations bring the cost at `x` (no pass of its own).
+        let mut cost = f64::NAN;
         let mut iters = 0;
         for it in 0..self.opts.max_iterations {
             iters = it + 1;
@@ -289,13 +290,16 @@ impl Problem<'_> {
                 break;
             }
         }
+        if iters == 0 {
+            cost = self.cost(&x);
+        }
         (x, cost, iters)
     }
 }
 
 /// Both sign branches are fitted on at most this many samples; the better one is then refined on
 /// all the fitted samples (from so close a start that it takes a few iterations).
-pub(super) const COARSE_FIT_SAMPLES: usize = 2000;
+pub(super) const COARSE_FIT_SAMPLES: usize = 400;
 
 /// The fitted constants as the passes over the record use them.
 pub(super) struct Fitted {

@@ -30,12 +30,14 @@ impl NoiseLevels {
         scratch: &mut Vec<f64>,
     ) -> Self {
         const MEDIAN_CHI2_3: f64 = 2.365_973_884_375_338;
+        // Both series are squares (never of negative sign), whose bits order them as their
+        // values do: the same median by integer comparisons.
         fn median(v: &mut [f64]) -> f64 {
             if v.is_empty() {
                 return 0.0;
             }
             let mid = v.len() / 2;
-            *v.select_nth_unstable_by(mid, f64::total_cmp).1
+            *v.select_nth_unstable_by_key(mid, |x| x.to_bits()).1
         }
         let scale = fit_s.iter().map(Sym3::norm).fold(0.0, f64::max);
         let step = fit_s.len().div_ceil(NOISE_SAMPLES).max(1);

@@ -152,12 +152,12 @@ impl Cell {
 ///
 /// Returns `(δ⁺, P⁺, Λ⁺, P⁻¹)`.
 pub(super) fn update(d: &Vec3, p: &Mat3, cell: &Cell, r: f64) -> (Vec3, Mat3, Mat3, Mat3) {
-    let Some(p_inv) = p.try_inverse() else {
+    let Some(p_inv) = sym_inverse(p) else {
         return (*d, *p, Mat3::zeros(), Mat3::zeros());
     };
     let (hh, hr) = cell.normal(d);
     let lambda = p_inv + hh / r;
-    match lambda.try_inverse() {
+    match sym_inverse(&lambda) {
         Some(p_new) => {
             // Trust region: hat(ω)² is quadratic, so near ω = 0 a Gauss–Newton step can leap far
             // beyond the prior; limit it to 3 prior standard deviations (Mahalanobis).
@@ -170,6 +170,31 @@ pub(super) fn update(d: &Vec3, p: &Mat3, cell: &Cell, r: f64) -> (Vec3, Mat3, Ma
         }
         None => (*d, *p, p_inv, p_inv),
     }
+}
+
+/// The inverse of a symmetric 3×3 matrix (its upper triangle read) by its six cofactors, exactly
+/// symmetric; `None` when the determinant is 0 (as `try_inverse`).
+pub(super) fn sym_inverse(m: &Mat3) -> Option<Mat3> {
+    let (a, b, c) = (m[(0, 0)], m[(0, 1)], m[(0, 2)]);
+    let (d, e, f) = (m[(1, 1)], m[(1, 2)], m[(2, 2)]);
+    let (c00, c01, c02) = (d * f - e * e, c * e - b * f, b * e - c * d);
+    let det = a * c00 + b * c01 + c * c02;
+    if det == 0.0 {
+        return None;
+    }
+    let r = 1.0 / det;
+    let (c11, c12, c22) = (a * f - c * c, b * c - a * e, a * d - b * b);
+    Some(Mat3::new(
+        c00 * r,
+        c01 * r,
+        c02 * r,
+        c01 * r,
+        c11 * r,
+        c12 * r,
+        c02 * r,
+        c12 * r,
+        c22 * r,
+    ))
 }
 
 pub(super) fn sym_mat(m: &Mat3) -> Mat3 {
@@ -254,7 +279,7 @@ pub(super) fn filter(t: &[f64], noise: &NoiseLevels, ws: &mut FusedWorkspace) {
     for j in (0..nc).rev() {
         let (df, lf) = ws.forward[j];
         let (dn, pn, _, lb) = update(&db, &pb, &cells[j], r);
-        ws.corr[j] = match (lf + lb).try_inverse() {
+        ws.corr[j] = match sym_inverse(&(lf + lb)) {
             Some(ps) => ps * (lf * df + lb * db),
             None => df,
         };
