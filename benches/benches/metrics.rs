@@ -4,7 +4,7 @@
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use gyrofree_metrics::clip::{CLIP_DURATION, clip_continuous, clip_cumulative};
 use gyrofree_metrics::filter::{Cfc, Padding, filter};
-use gyrofree_metrics::hic::{hic, hic_interpolated, hic_naive};
+use gyrofree_metrics::hic::{hic, hic_interpolated, hic_naive, hic_windows};
 use std::hint::black_box;
 
 /// An impact-like resultant acceleration in g: several half-sine pulses on a noisy floor.
@@ -49,6 +49,20 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("clip3ms_continuous_100k_samples", |b| {
         b.iter(|| clip_continuous(black_box(&t), black_box(&a), CLIP_DURATION))
+    });
+    // The acceptance record: 10⁵ samples at 20 kHz, HIC15 and HIC36 as `metrics` asks
+    // for them (one pass; the interpolated search once per window).
+    let (t20, a20) = record(100_000, 5e-5);
+    g.bench_function("hic15_hic36_100k_samples_20khz", |b| {
+        b.iter(|| hic_windows(black_box(&t20), black_box(&a20), &[0.015, 0.036]))
+    });
+    g.bench_function("hic15_hic36_100k_samples_20khz_interpolated", |b| {
+        b.iter(|| {
+            (
+                hic_interpolated(black_box(&t20), black_box(&a20), 0.015),
+                hic_interpolated(black_box(&t20), black_box(&a20), 0.036),
+            )
+        })
     });
     let (t2, a2) = record(20_000, 1e-4);
     g.throughput(Throughput::Elements(20_000));

@@ -12,7 +12,7 @@
 //! `tol = relative_tolerance · ‖S‖` is applied, with `‖S‖` the Frobenius norm (for the eigenvalue
 //! tests, the largest |eigenvalue|, which is the spectral norm).
 
-use crate::{Mat3, So3Error, Vec3, hat_squared, sym};
+use crate::{Mat3, So3Error, Sym3, Vec3, hat_squared, sym};
 
 /// Default relative tolerance of the root tests: `1e-10 · ‖S‖`.
 pub const DEFAULT_RELATIVE_TOLERANCE: f64 = 1e-10;
@@ -212,9 +212,10 @@ pub fn skew_square_approx(s: &Mat3) -> SkewSquareApprox {
 
 /// The residual `‖sym S − hat(ω)²‖_F` of [`skew_square_approx`] without an eigen-decomposition
 /// (several times cheaper, for callers that need only it): the largest eigenvalue λ₁ by Newton's
-/// method on the characteristic polynomial from a point above it — `10⁻³ |tr S|` where that is
-/// provably above λ₁ (right of the inflection, the cubic and its slope positive), else a
-/// Gershgorin bound — (monotone: the cubic is convex and increasing there), its eigenvector from the cross products of the rows of
+/// method on the characteristic polynomial from a point above it — Samuelson's bound, exact where
+/// λ₂ = λ₃ as on a skew square, where that is provably above λ₁ (right of the inflection, the
+/// cubic and its slope positive), else a Gershgorin bound — (monotone: the cubic is convex and
+/// increasing there), its eigenvector from the cross products of the rows of
 /// `S − λ₁ I`, and `ω = μ v₁` with `μ² = max(0, −(tr S − λ₁)/2)`. The residual is formed from the
 /// matrix, not from eigenvalue differences, so on an exact `hat(ω)²` it is round-off of `|ω|²`.
 /// Equal to [`skew_square_approx`]'s residual to round-off where λ₁ is simple; where it is not
@@ -230,33 +231,47 @@ pub fn skew_square_approx(s: &Mat3) -> SkewSquareApprox {
 /// ```
 #[must_use]
 pub fn skew_square_residual(s: &Mat3) -> f64 {
-    let a = sym(s);
-    let c1 = a.trace();
-    let c2 = a[(0, 0)] * a[(1, 1)] + a[(0, 0)] * a[(2, 2)] + a[(1, 1)] * a[(2, 2)]
-        - a[(0, 1)] * a[(0, 1)]
-        - a[(0, 2)] * a[(0, 2)]
-        - a[(1, 2)] * a[(1, 2)];
-    let c3 = a.determinant();
+    skew_square_residual_sym(&Sym3::from_mat(s))
+}
+
+/// [`skew_square_residual`] of a symmetric matrix given by its six components (what the fused
+/// estimator keeps per sample), without forming a 3×3 matrix.
+///
+/// # Examples
+/// ```
+/// use gyrofree_so3::{Sym3, Vec3, roots::skew_square_residual_sym};
+/// assert!(skew_square_residual_sym(&Sym3::hat_squared(&Vec3::new(1.0, 2.0, -2.0))) < 1e-13);
+/// ```
+#[must_use]
+pub fn skew_square_residual_sym(a: &Sym3) -> f64 {
+    let Sym3 {
+        xx,
+        yy,
+        zz,
+        xy,
+        xz,
+        yz,
+    } = *a;
+    let c1 = xx + yy + zz;
+    let c2 = xx * yy + xx * zz + yy * zz - xy * xy - xz * xz - yz * yz;
+    let c3 = xx * (yy * zz - yz * yz) - xy * (xy * zz - yz * xz) + xz * (xy * yz - yy * xz);
     let p = |x: f64| ((x - c1) * x + c2) * x - c3;
     let dp = |x: f64| (3.0 * x - 2.0 * c1) * x + c2;
-    let gershgorin = (0..3)
-        .map(|i| {
-            a[(i, i)]
-                + (0..3)
-                    .filter(|&j| j != i)
-                    .map(|j| a[(i, j)].abs())
-                    .sum::<f64>()
-        })
-        .fold(f64::NEG_INFINITY, f64::max);
-    // Near a skew square λ₁ ≈ 0 and λ₂ ≈ λ₃ ≈ tr S / 2, so a start a little above 0 saves Newton
-    // most of its steps. It lies above λ₁ when it lies right of the inflection point tr S / 3
-    // with p and p′ positive there (left of λ₁ but right of the inflection p′ < 0 or p ≤ 0).
-    let near = 1e-3 * c1.abs();
-    let mut x = if near < gershgorin && near >= c1 / 3.0 && p(near) > 0.0 && dp(near) > 0.0 {
-        near
-    } else {
-        gershgorin
-    };
+    let gershgorin = (xx + xy.abs() + xz.abs())
+        .max(yy + xy.abs() + yz.abs())
+        .max(zz + xz.abs() + yz.abs());
+    // Samuelson's bound λ₁ ≤ m + √(2/3 · Σ(λ − m)²), m = tr S / 3, is attained where λ₂ = λ₃, as
+    // on a skew square: near one, Newton starts within the noise's square of λ₁. Raised by a
+    // few ulps of ‖S‖ against rounding, and used only where it provably lies above λ₁: right of
+    // the inflection point m with p and p′ positive (left of λ₁ but right of m, p′ < 0 or p ≤ 0).
+    let norm2 = a.norm_squared();
+    let dev2 = (norm2 - c1 * c1 / 3.0).max(0.0);
+    let samuelson = c1 / 3.0 + (2.0 / 3.0 * dev2).sqrt() + 1e-15 * norm2.sqrt();
+    let above = samuelson < gershgorin
+        && samuelson >= c1 / 3.0
+        && p(samuelson) > 0.0
+        && dp(samuelson) > 0.0;
+    let mut x = if above { samuelson } else { gershgorin };
     for _ in 0..100 {
         let d = dp(x);
         // Stops where the slope is no longer positive (or NaN) or the step no longer descends.
@@ -269,31 +284,40 @@ pub fn skew_square_residual(s: &Mat3) -> f64 {
         x = next;
     }
     let l1 = x;
-    let m = a - Mat3::identity() * l1;
+    // The eigenvector of λ₁: the largest cross product of two rows of S − λ₁ I.
     let rows = [
-        m.row(0).transpose(),
-        m.row(1).transpose(),
-        m.row(2).transpose(),
+        Vec3::new(xx - l1, xy, xz),
+        Vec3::new(xy, yy - l1, yz),
+        Vec3::new(xz, yz, zz - l1),
     ];
     let crosses = [
         rows[0].cross(&rows[1]),
         rows[0].cross(&rows[2]),
         rows[1].cross(&rows[2]),
     ];
-    let v = crosses
-        .iter()
-        .copied()
-        .max_by(|u, w| u.norm_squared().total_cmp(&w.norm_squared()))
-        .unwrap_or_else(Vec3::zeros);
+    let mut v = crosses[0];
+    for c in &crosses[1..] {
+        if c.norm_squared() > v.norm_squared() {
+            v = *c;
+        }
+    }
     let mu2 = (-(c1 - l1) * 0.5).max(0.0);
     let n2 = v.norm_squared();
+    // hat(ω)² = μ² (u uᵀ − I) with u the unit eigenvector.
     let hat2 = if n2 > 0.0 && mu2 > 0.0 {
         let u = v / n2.sqrt();
-        (u * u.transpose() - Mat3::identity()) * mu2
+        Sym3 {
+            xx: mu2 * (u.x * u.x - 1.0),
+            yy: mu2 * (u.y * u.y - 1.0),
+            zz: mu2 * (u.z * u.z - 1.0),
+            xy: mu2 * (u.x * u.y),
+            xz: mu2 * (u.x * u.z),
+            yz: mu2 * (u.y * u.z),
+        }
     } else {
-        Mat3::zeros()
+        Sym3::default()
     };
-    (a - hat2).norm()
+    (*a - hat2).norm()
 }
 
 /// [`skew_square_approx`] with a finiteness check.

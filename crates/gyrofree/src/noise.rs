@@ -210,33 +210,37 @@ fn second_differences(
 fn quiet_block(x: &[f64], d2: &mut Vec<f64>) -> Option<f64> {
     let n = x.len();
     let block = (n / 8).max(64);
-    // (lag-2 median, start, end, lag 2 over lag 1) of the quietest block so far.
-    let mut best = (f64::INFINITY, 0, 0, 1.0);
+    let lagged = |lag: usize, start: usize, end: usize, d2: &mut Vec<f64>| {
+        let stride = (end - start).div_ceil(NOISE_SAMPLES / 8).max(1);
+        second_differences(x, lag, start.max(lag)..end.min(n - lag), stride, d2);
+        median_of_squares(d2)
+    };
+    // (lag-2 median, start, end) of the quietest block so far (lag 1 only for the quietest).
+    let mut best = (f64::INFINITY, 0, 0);
     let mut start = 0;
     while start + 8 < n {
         let end = (start + block).min(n);
         if end - start < 16 {
             break;
         }
-        let mut lagged = |lag: usize| {
-            let stride = (end - start).div_ceil(NOISE_SAMPLES / 8).max(1);
-            second_differences(x, lag, start.max(lag)..end.min(n - lag), stride, d2);
-            median_of_squares(d2)
-        };
-        let (e1, e2) = (lagged(1), lagged(2));
+        let e2 = lagged(2, start, end, d2);
         if e2 < best.0 {
-            let ratio = if e1 > 0.0 {
-                e2 / e1
-            } else if e2 > 0.0 {
-                f64::INFINITY
-            } else {
-                1.0
-            };
-            best = (e2, start, end, ratio);
+            best = (e2, start, end);
         }
         start = end;
     }
-    let (_, start, end, ratio) = best;
+    let (e2, start, end) = best;
+    if end == 0 {
+        return None;
+    }
+    let e1 = lagged(1, start, end, d2);
+    let ratio = if e1 > 0.0 {
+        e2 / e1
+    } else if e2 > 0.0 {
+        f64::INFINITY
+    } else {
+        1.0
+    };
     if ratio <= CORRELATED {
         return None;
     }

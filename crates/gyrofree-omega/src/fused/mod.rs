@@ -66,7 +66,7 @@ use crate::{OmegaError, check_len};
 use fit::*;
 use gyrofree_so3::{
     Mat3, Sym3, Vec3,
-    roots::{skew_square_approx, skew_square_residual},
+    roots::{skew_square_approx, skew_square_residual_sym},
 };
 use nalgebra::{SMatrix, SVector};
 use noise::*;
@@ -177,6 +177,8 @@ pub struct FusedWorkspace {
     scratch: Vec<f64>,
     cells: Vec<Cell>,
     forward: Vec<(Vec3, Mat3)>,
+    /// The backward filter's prediction (δ, Λ) at each cell.
+    backward: Vec<(Vec3, Mat3)>,
     corr: Vec<Vec3>,
     segments: Vec<sign::Segment>,
     /// `∫α` per sample ([`fused_partial`] only).

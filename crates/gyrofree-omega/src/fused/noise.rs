@@ -46,7 +46,7 @@ impl NoiseLevels {
             fit_s
                 .iter()
                 .step_by(step)
-                .map(|s| skew_square_residual(&s.to_mat()).powi(2)),
+                .map(|s| skew_square_residual_sym(s).powi(2)),
         );
         let sym_var = (median(scratch) / MEDIAN_CHI2_3)
             .max((1e-14 * scale).powi(2))

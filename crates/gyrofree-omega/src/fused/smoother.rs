@@ -156,17 +156,19 @@ pub(super) fn update(d: &Vec3, p: &Mat3, cell: &Cell, r: f64) -> (Vec3, Mat3, Ma
         return (*d, *p, Mat3::zeros(), Mat3::zeros());
     };
     let (hh, hr) = cell.normal(d);
-    let lambda = p_inv + hh / r;
+    let ir = 1.0 / r;
+    let lambda = p_inv + hh * ir;
     match sym_inverse(&lambda) {
         Some(p_new) => {
             // Trust region: hat(ω)² is quadratic, so near ω = 0 a Gauss–Newton step can leap far
             // beyond the prior; limit it to 3 prior standard deviations (Mahalanobis).
-            let mut step = p_new * hr / r;
+            let mut step = p_new * (hr * ir);
             let m = step.dot(&(p_inv * step)).max(0.0).sqrt();
             if m > MAX_STEP_SIGMA {
                 step *= MAX_STEP_SIGMA / m;
             }
-            (d + step, sym_mat(&p_new), lambda, p_inv)
+            // Symmetric exactly (by cofactors).
+            (d + step, p_new, lambda, p_inv)
         }
         None => (*d, *p, p_inv, p_inv),
     }
@@ -195,10 +197,6 @@ pub(super) fn sym_inverse(m: &Mat3) -> Option<Mat3> {
         c12 * r,
         c22 * r,
     ))
-}
-
-pub(super) fn sym_mat(m: &Mat3) -> Mat3 {
-    (m + m.transpose()) * 0.5
 }
 
 /// Largest smoother update, in prior standard deviations.
@@ -261,9 +259,14 @@ pub(super) fn filter(t: &[f64], noise: &NoiseLevels, ws: &mut FusedWorkspace) {
     };
     let h_mean = (t[n - 1] - t[0]) / (n - 1).max(1) as f64;
     let p0 = Mat3::identity() * (noise.alpha_var * h_mean * h_mean * 1e3).max(f64::MIN_POSITIVE);
-    // Forward filter: (δ, Λ) after each cell's update.
+    // The forward filter ((δ, Λ) after each cell's update) and the backward one (its prediction
+    // (δ, Λ) at each cell, before the cell's update) in one loop: two independent chains of
+    // dependent 3×3 steps, which the processor overlaps.
     ws.forward.clear();
+    ws.backward.clear();
+    ws.backward.resize(nc, (Vec3::zeros(), Mat3::zeros()));
     let (mut d, mut p) = (Vec3::zeros(), p0);
+    let (mut db, mut pb) = (Vec3::zeros(), p0);
     for (j, cell) in cells.iter().enumerate() {
         if j > 0 {
             p += Mat3::identity() * q_between(j);
@@ -271,22 +274,24 @@ pub(super) fn filter(t: &[f64], noise: &NoiseLevels, ws: &mut FusedWorkspace) {
         let (dn, pn, lambda, _) = update(&d, &p, cell, r);
         (d, p) = (dn, pn);
         ws.forward.push((d, lambda));
-    }
-    // Backward filter, combined on the way with the forward one.
-    ws.corr.clear();
-    ws.corr.resize(nc, Vec3::zeros());
-    let (mut db, mut pb) = (Vec3::zeros(), p0);
-    for j in (0..nc).rev() {
-        let (df, lf) = ws.forward[j];
-        let (dn, pn, _, lb) = update(&db, &pb, &cells[j], r);
-        ws.corr[j] = match sym_inverse(&(lf + lb)) {
-            Some(ps) => ps * (lf * df + lb * db),
-            None => df,
-        };
-        if j > 0 {
-            (db, pb) = (dn, pn + Mat3::identity() * q_between(j));
+        let jb = nc - 1 - j;
+        let (dbn, pbn, _, lb) = update(&db, &pb, &cells[jb], r);
+        ws.backward[jb] = (db, lb);
+        if jb > 0 {
+            (db, pb) = (dbn, pbn + Mat3::identity() * q_between(jb));
         }
     }
+    // Combined: Λ_s = Λ_f + Λ_b, δ_s = Λ_s⁻¹(Λ_f δ_f + Λ_b δ_b).
+    ws.corr.clear();
+    ws.corr.extend(
+        ws.forward
+            .iter()
+            .zip(&ws.backward)
+            .map(|(&(df, lf), &(db, lb))| match sym_inverse(&(lf + lb)) {
+                Some(ps) => ps * (lf * df + lb * db),
+                None => df,
+            }),
+    );
 }
 
 /// Calls `f(k, δₖ)` for every sample `k < n` in order, with the correction `δ` of the cells
