@@ -27,7 +27,8 @@ pub(crate) fn parse_fast(s: &[u8]) -> Option<f64> {
 }
 
 /// The run of ASCII digits of `s` from `i` accumulated into `m` (`m · 10ᵏ + digits`, wrapping:
-/// the caller refuses more than 19 digits); returns where the run ends.
+/// the caller refuses more than 19 digits); returns where the run ends. Byte by byte: for the
+/// integer part, mostly a digit or two.
 #[inline]
 fn digit_run(s: &[u8], mut i: usize, m: &mut u64) -> usize {
     while let Some(d) = s.get(i).map(|c| c.wrapping_sub(b'0')) {
@@ -38,6 +39,61 @@ fn digit_run(s: &[u8], mut i: usize, m: &mut u64) -> usize {
         i += 1;
     }
     i
+}
+
+/// [`digit_run`] eight bytes at a time while eight remain ([`eight_digits`]), then byte by byte:
+/// for the fraction, six to sixteen digits in the files this reads most.
+#[inline]
+fn long_digit_run(s: &[u8], mut i: usize, m: &mut u64) -> usize {
+    while let Some(chunk) = s.get(i..i + 8).and_then(|c| <[u8; 8]>::try_from(c).ok()) {
+        let (k, value) = eight_digits(u64::from_le_bytes(chunk));
+        *m = m.wrapping_mul(POW10_U64[k]).wrapping_add(value);
+        i += k;
+        if k < 8 {
+            return i;
+        }
+    }
+    digit_run(s, i, m)
+}
+
+/// `10ᵏ` for k ≤ 8.
+const POW10_U64: [u64; 9] = [
+    1,
+    10,
+    100,
+    1_000,
+    10_000,
+    100_000,
+    1_000_000,
+    10_000_000,
+    100_000_000,
+];
+
+/// Eight bytes read little-endian (the first byte lowest): how many of them, from the first, are
+/// ASCII digits (k ≤ 8), and the number those k digits write. Per byte, a digit has high nibble
+/// 3 and a low nibble that stays below 16 when 6 is added (no carry leaves a byte: a nibble plus
+/// 6 is at most 21). The k digits are shifted to the top so that zeros lead, then combined in
+/// pairs, fours and eights by three multiplications.
+#[inline]
+fn eight_digits(v: u64) -> (usize, u64) {
+    const LOW: u64 = 0x0F0F_0F0F_0F0F_0F0F;
+    const HIGH: u64 = 0xF0F0_F0F0_F0F0_F0F0;
+    let not_digit =
+        ((v & HIGH) ^ 0x3030_3030_3030_3030) | (((v & LOW) + 0x0606_0606_0606_0606) & HIGH);
+    let k = (not_digit.trailing_zeros() / 8) as usize;
+    if k == 0 {
+        return (0, 0);
+    }
+    // Digit values 0…9 per byte (only the first k bytes are digits; the others are shifted out).
+    let d = (v & LOW) << (8 * (8 - k));
+    // Adjacent bytes to two-digit values (in every second byte), then to four and eight digits.
+    let d = d.wrapping_mul(10).wrapping_add(d >> 8);
+    const MASK: u64 = 0x0000_00FF_0000_00FF;
+    const MUL1: u64 = 100 + (1_000_000 << 32);
+    const MUL2: u64 = 1 + (10_000 << 32);
+    let d =
+        ((d & MASK).wrapping_mul(MUL1)).wrapping_add(((d >> 16) & MASK).wrapping_mul(MUL2)) >> 32;
+    (k, d)
 }
 
 /// The decimal at the start of `s` by the fast path of [`parse_fast`]: its value and the bytes it
@@ -60,7 +116,7 @@ pub(crate) fn scan_decimal(s: &[u8]) -> Option<(f64, usize)> {
     if i < n && s[i] == b'.' {
         i += 1;
         let frac_start = i;
-        i = digit_run(s, i, &mut m);
+        i = long_digit_run(s, i, &mut m);
         let f = i - frac_start;
         digits += f;
         exp = -(f.min(1 << 20) as i32);
@@ -285,6 +341,52 @@ mod tests {
                 Some(want.to_bits()),
                 "{text}"
             );
+        }
+    }
+
+    /// The digit runs eight bytes at a time equal the byte-by-byte ones, on runs of every length
+    /// at every offset, followed by any byte (digits' neighbours ':' and '/', non-ASCII bytes),
+    /// and numbers inside rows scan as they do alone.
+    #[test]
+    fn digit_runs_by_eight_bytes_equal_byte_by_byte() {
+        let bytewise = |s: &[u8], mut i: usize| {
+            let mut m = 0u64;
+            while let Some(d) = s.get(i).map(|c| c.wrapping_sub(b'0')) {
+                if d >= 10 {
+                    break;
+                }
+                m = m.wrapping_mul(10).wrapping_add(u64::from(d));
+                i += 1;
+            }
+            (i, m)
+        };
+        let mut rng = SplitMix64::seed_from_u64(77);
+        let mut next = || rng.next_u64();
+        let stops = [b'.', b'e', b',', b':', b'/', 0x00, 0x80, 0xFF, b' ', b'\n'];
+        for _ in 0..100_000 {
+            let len = (next() % 40) as usize;
+            let mut s: Vec<u8> = (0..len).map(|_| b'0' + (next() % 10) as u8).collect();
+            if next() % 4 != 0 {
+                s.push(stops[(next() % stops.len() as u64) as usize]);
+            }
+            s.extend((0..next() % 12).map(|_| (next() % 256) as u8));
+            let start = (next() % (s.len() as u64 + 1)) as usize;
+            let mut m = 0u64;
+            let end = long_digit_run(&s, start, &mut m);
+            assert_eq!((end, m), bytewise(&s, start), "{s:?} from {start}");
+        }
+        let mut rng = SplitMix64::seed_from_u64(78);
+        for _ in 0..20_000 {
+            let x = (rng.next_u64() % 2_000_000) as f64 / 997.0 - 1000.0;
+            for text in [
+                format!("{x:.6e}"),
+                format!("{x}"),
+                format!("{:.12}", x * 1e-3),
+            ] {
+                let alone = scan_decimal(text.as_bytes());
+                let row = format!("{text},1.25e-3,42\n");
+                assert_eq!(scan_decimal(row.as_bytes()), alone, "{row}");
+            }
         }
     }
 
