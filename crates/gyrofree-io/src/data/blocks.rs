@@ -1,4 +1,5 @@
-//! Reading a data CSV in blocks: a reader thread, pieces parsed by two threads in turn.
+//! Reading a data CSV in blocks: a reader thread, pieces parsed by two threads in turn (a file
+//! that fits one block is read whole by the calling thread).
 
 #[allow(unused_imports)]
 use super::*;
@@ -28,7 +29,8 @@ pub(super) fn read_data_sized<R: std::io::Read + Send>(
 /// The block reader behind [`read_data`], with the block size and the smallest block parsed by
 /// two threads as parameters (tests use tiny blocks to exercise every boundary).
 ///
-/// A reader thread reads the file ahead in blocks (straight into reused buffers); each block's
+/// A file of known `size` below one block is read whole, here. Otherwise a reader thread reads
+/// the file ahead in blocks (straight into reused buffers); each block's
 /// complete lines are parsed by two threads taking pieces of it in turn ([`Rows::parse`]), and
 /// the incomplete last line is carried to the next block.
 pub(super) fn read_data_blocks<R: std::io::Read + Send>(
@@ -46,16 +48,31 @@ pub(super) fn read_data_blocks<R: std::io::Read + Send>(
     } else {
         block_size
     };
+    if size > 0 && size < block_size {
+        // A file that fits one block (a season's impact records) is read here, whole: a reader
+        // thread per record would cost more than the read.
+        let mut reader = reader;
+        let mut whole = Vec::with_capacity(size + 1);
+        reader
+            .read_to_end(&mut whole)
+            .map_err(|e| Error::io(path, &e))?;
+        let blocks = Blocks::Whole(std::cell::Cell::new((!whole.is_empty()).then_some(whole)));
+        return parse_blocks(blocks, path, geometry, size, parallel_from);
+    }
     std::thread::scope(|s| {
         let blocks = Blocks::spawn(s, reader, block_size).map_err(|e| Error::io(path, &e))?;
         parse_blocks(blocks, path, geometry, size, parallel_from)
     })
 }
 
-/// Blocks of the file, read ahead by a thread; buffers are returned to it for reuse.
-struct Blocks {
-    rx: std::sync::mpsc::Receiver<std::io::Result<Vec<u8>>>,
-    back: std::sync::mpsc::Sender<Vec<u8>>,
+/// Blocks of the file: read ahead by a thread, buffers returned to it for reuse, or the whole
+/// file read at once.
+enum Blocks {
+    Thread {
+        rx: std::sync::mpsc::Receiver<std::io::Result<Vec<u8>>>,
+        back: std::sync::mpsc::Sender<Vec<u8>>,
+    },
+    Whole(std::cell::Cell<Option<Vec<u8>>>),
 }
 
 impl Blocks {
@@ -95,16 +112,21 @@ impl Blocks {
                 }
             }
         })?;
-        Ok(Self { rx, back })
+        Ok(Self::Thread { rx, back })
     }
 
     /// The next block (`None` at the end of the file).
     fn next(&self) -> Option<std::io::Result<Vec<u8>>> {
-        self.rx.recv().ok()
+        match self {
+            Self::Thread { rx, .. } => rx.recv().ok(),
+            Self::Whole(whole) => whole.take().map(Ok),
+        }
     }
 
     fn give_back(&self, v: Vec<u8>) {
-        let _ = self.back.send(v);
+        if let Self::Thread { back, .. } = self {
+            let _ = back.send(v);
+        }
     }
 }
 

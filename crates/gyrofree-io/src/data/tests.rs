@@ -203,13 +203,17 @@ fn errors_name_line_and_column_at_any_block_size() {
         ),
     ];
     for (text, want) in cases {
-        for block in [64usize, 150, 1 << 20] {
+        // Size unknown (a reader thread) and known (a file of one block is read whole).
+        for (block, size) in [64usize, 150, 1 << 20]
+            .into_iter()
+            .flat_map(|b| [(b, 0), (b, text.len())])
+        {
             for parallel_from in [usize::MAX, 1, 100, 2000] {
                 let e = read_data_blocks(
                     text.as_bytes(),
                     Path::new("d.csv"),
                     &g,
-                    0,
+                    size,
                     block,
                     parallel_from,
                 )
@@ -217,7 +221,7 @@ fn errors_name_line_and_column_at_any_block_size() {
                 .to_string();
                 assert!(
                     e.starts_with("d.csv: ") && e.contains(&want),
-                    "block {block}, parallel from {parallel_from}: got {e:?}, want {want:?}"
+                    "block {block}, size {size}, parallel from {parallel_from}: got {e:?}, want {want:?}"
                 );
             }
         }
