@@ -176,9 +176,9 @@ pub struct FusedWorkspace {
     moments: Vec<CellMoments>,
     scratch: Vec<f64>,
     cells: Vec<Cell>,
-    forward: Vec<(Vec3, Mat3)>,
+    forward: Vec<(Vec3, Sym3)>,
     /// The backward filter's prediction (δ, Λ) at each cell.
-    backward: Vec<(Vec3, Mat3)>,
+    backward: Vec<(Vec3, Sym3)>,
     corr: Vec<Vec3>,
     segments: Vec<sign::Segment>,
     /// `∫α` per sample ([`fused_partial`] only).

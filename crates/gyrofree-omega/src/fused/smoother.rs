@@ -116,8 +116,14 @@ impl Cell {
     /// `(Σ HᵀH, Σ Hᵀρ)` at the correction `d`, with `HᵀH = 2|ω|² I + 6ωωᵀ` and
     /// `Hᵀρ = 2 Z ω − 4 |ω|² ω`.
     pub(super) fn normal(&self, d: &Vec3) -> (Mat3, Vec3) {
+        let (hh, hr) = self.normal_sym(d);
+        (hh.to_mat(), hr)
+    }
+
+    /// [`Cell::normal`] with `Σ HᵀH` by its six components.
+    pub(super) fn normal_sym(&self, d: &Vec3) -> (Sym3, Vec3) {
         if let Some((hh, hr)) = self.linear {
-            return (hh, hr - hh * d);
+            return (Sym3::from_mat(&hh), hr - hh * d);
         }
         let n = self.n as f64;
         let tr = self.ff.trace();
@@ -140,7 +146,7 @@ impl Cell {
             + d * (2.0 * fd)
             + self.f * dd
             + d * (n * dd);
-        (hth(w2, &ww), zw * 2.0 - w2w * 4.0)
+        (Sym3::scalar(2.0 * w2) + ww * 6.0, zw * 2.0 - w2w * 4.0)
     }
 }
 
@@ -150,53 +156,53 @@ impl Cell {
 /// Λ⁺ = P⁻¹ + Σ HᵀH / r,   δ⁺ = δ + (Λ⁺)⁻¹ Σ Hᵀ(z − hat(ω)²) / r
 /// ```
 ///
-/// Returns `(δ⁺, P⁺, Λ⁺, P⁻¹)`.
-pub(super) fn update(d: &Vec3, p: &Mat3, cell: &Cell, r: f64) -> (Vec3, Mat3, Mat3, Mat3) {
+/// Returns `(δ⁺, P⁺, Λ⁺, P⁻¹)`, symmetric matrices by their six components.
+pub(super) fn update(d: &Vec3, p: &Sym3, cell: &Cell, r: f64) -> (Vec3, Sym3, Sym3, Sym3) {
     let Some(p_inv) = sym_inverse(p) else {
-        return (*d, *p, Mat3::zeros(), Mat3::zeros());
+        return (*d, *p, Sym3::default(), Sym3::default());
     };
-    let (hh, hr) = cell.normal(d);
+    let (hh, hr) = cell.normal_sym(d);
     let ir = 1.0 / r;
     let lambda = p_inv + hh * ir;
     match sym_inverse(&lambda) {
         Some(p_new) => {
             // Trust region: hat(ω)² is quadratic, so near ω = 0 a Gauss–Newton step can leap far
             // beyond the prior; limit it to 3 prior standard deviations (Mahalanobis).
-            let mut step = p_new * (hr * ir);
-            let m = step.dot(&(p_inv * step)).max(0.0).sqrt();
+            let mut step = p_new.mul_vec(&(hr * ir));
+            let m = step.dot(&p_inv.mul_vec(&step)).max(0.0).sqrt();
             if m > MAX_STEP_SIGMA {
                 step *= MAX_STEP_SIGMA / m;
             }
-            // Symmetric exactly (by cofactors).
             (d + step, p_new, lambda, p_inv)
         }
         None => (*d, *p, p_inv, p_inv),
     }
 }
 
-/// The inverse of a symmetric 3×3 matrix (its upper triangle read) by its six cofactors, exactly
-/// symmetric; `None` when the determinant is 0 (as `try_inverse`).
-pub(super) fn sym_inverse(m: &Mat3) -> Option<Mat3> {
-    let (a, b, c) = (m[(0, 0)], m[(0, 1)], m[(0, 2)]);
-    let (d, e, f) = (m[(1, 1)], m[(1, 2)], m[(2, 2)]);
+/// The inverse of a symmetric 3×3 matrix by its six cofactors; `None` when the determinant is 0.
+pub(super) fn sym_inverse(m: &Sym3) -> Option<Sym3> {
+    let Sym3 {
+        xx: a,
+        xy: b,
+        xz: c,
+        yy: d,
+        yz: e,
+        zz: f,
+    } = *m;
     let (c00, c01, c02) = (d * f - e * e, c * e - b * f, b * e - c * d);
     let det = a * c00 + b * c01 + c * c02;
     if det == 0.0 {
         return None;
     }
     let r = 1.0 / det;
-    let (c11, c12, c22) = (a * f - c * c, b * c - a * e, a * d - b * b);
-    Some(Mat3::new(
-        c00 * r,
-        c01 * r,
-        c02 * r,
-        c01 * r,
-        c11 * r,
-        c12 * r,
-        c02 * r,
-        c12 * r,
-        c22 * r,
-    ))
+    Some(Sym3 {
+        xx: c00 * r,
+        xy: c01 * r,
+        xz: c02 * r,
+        yy: (a * f - c * c) * r,
+        yz: (b * c - a * e) * r,
+        zz: (a * d - b * b) * r,
+    })
 }
 
 /// Largest smoother update, in prior standard deviations.
@@ -258,18 +264,18 @@ pub(super) fn filter(t: &[f64], noise: &NoiseLevels, ws: &mut FusedWorkspace) {
         noise.alpha_var * dt * dt * 0.5 * (a.n + b.n) as f64
     };
     let h_mean = (t[n - 1] - t[0]) / (n - 1).max(1) as f64;
-    let p0 = Mat3::identity() * (noise.alpha_var * h_mean * h_mean * 1e3).max(f64::MIN_POSITIVE);
+    let p0 = Sym3::scalar((noise.alpha_var * h_mean * h_mean * 1e3).max(f64::MIN_POSITIVE));
     // The forward filter ((δ, Λ) after each cell's update) and the backward one (its prediction
     // (δ, Λ) at each cell, before the cell's update) in one loop: two independent chains of
     // dependent 3×3 steps, which the processor overlaps.
     ws.forward.clear();
     ws.backward.clear();
-    ws.backward.resize(nc, (Vec3::zeros(), Mat3::zeros()));
+    ws.backward.resize(nc, (Vec3::zeros(), Sym3::default()));
     let (mut d, mut p) = (Vec3::zeros(), p0);
     let (mut db, mut pb) = (Vec3::zeros(), p0);
     for (j, cell) in cells.iter().enumerate() {
         if j > 0 {
-            p += Mat3::identity() * q_between(j);
+            p += Sym3::scalar(q_between(j));
         }
         let (dn, pn, lambda, _) = update(&d, &p, cell, r);
         (d, p) = (dn, pn);
@@ -278,7 +284,7 @@ pub(super) fn filter(t: &[f64], noise: &NoiseLevels, ws: &mut FusedWorkspace) {
         let (dbn, pbn, _, lb) = update(&db, &pb, &cells[jb], r);
         ws.backward[jb] = (db, lb);
         if jb > 0 {
-            (db, pb) = (dbn, pbn + Mat3::identity() * q_between(jb));
+            (db, pb) = (dbn, pbn + Sym3::scalar(q_between(jb)));
         }
     }
     // Combined: Λ_s = Λ_f + Λ_b, δ_s = Λ_s⁻¹(Λ_f δ_f + Λ_b δ_b).
@@ -288,7 +294,7 @@ pub(super) fn filter(t: &[f64], noise: &NoiseLevels, ws: &mut FusedWorkspace) {
             .iter()
             .zip(&ws.backward)
             .map(|(&(df, lf), &(db, lb))| match sym_inverse(&(lf + lb)) {
-                Some(ps) => ps * (lf * df + lb * db),
+                Some(ps) => ps.mul_vec(&(lf.mul_vec(&df) + lb.mul_vec(&db))),
                 None => df,
             }),
     );
