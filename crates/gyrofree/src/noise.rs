@@ -165,6 +165,29 @@ fn lag_profile(x: &[f64], lags: usize, d2: &mut Vec<f64>) -> Profile {
     p
 }
 
+/// `lag_profile(x, 3, d2).white()`, the largest of the lag-1, 2 and 4 variances, with a lag's
+/// median selected only where it can raise the largest so far: a median is at most `M` when more
+/// than half the values are (a count, several times cheaper than a selection). Lag 4 first: a
+/// motion raises the longer lags most, so the shorter ones are mostly only counted.
+fn white_level(x: &[f64], d2: &mut Vec<f64>) -> f64 {
+    let n = x.len();
+    let mut largest = 0.0f64;
+    for i in (0..3).rev() {
+        let lag = 1usize << i;
+        if n <= 8 * lag {
+            continue;
+        }
+        let stride = (n - 2 * lag).div_ceil(NOISE_SAMPLES).max(1);
+        second_differences(x, lag, lag..n - lag, stride, d2);
+        let at_most = d2.iter().filter(|&&v| v <= largest).count();
+        if at_most > d2.len() / 2 {
+            continue;
+        }
+        largest = largest.max(median_of_squares(d2));
+    }
+    largest / (6.0 * MEDIAN_CHI2_1)
+}
+
 /// The squares of `x[s + lag] − 2 x[s] + x[s − lag]` for every `stride`-th `s` of `centres`
 /// (within `lag..x.len() - lag`), into `d2`.
 fn second_differences(
@@ -215,7 +238,9 @@ fn quiet_block(x: &[f64], d2: &mut Vec<f64>) -> Option<f64> {
         second_differences(x, lag, start.max(lag)..end.min(n - lag), stride, d2);
         median_of_squares(d2)
     };
-    // (lag-2 median, start, end) of the quietest block so far (lag 1 only for the quietest).
+    // (lag-2 median, start, end) of the quietest block so far (lag 1 only for the quietest). A
+    // block's median is below the best so far only when more than half its values are: counted
+    // first, selected only then.
     let mut best = (f64::INFINITY, 0, 0);
     let mut start = 0;
     while start + 8 < n {
@@ -223,9 +248,14 @@ fn quiet_block(x: &[f64], d2: &mut Vec<f64>) -> Option<f64> {
         if end - start < 16 {
             break;
         }
-        let e2 = lagged(2, start, end, d2);
-        if e2 < best.0 {
-            best = (e2, start, end);
+        let stride = (end - start).div_ceil(NOISE_SAMPLES / 8).max(1);
+        second_differences(x, 2, start.max(2)..end.min(n - 2), stride, d2);
+        let below = d2.iter().filter(|&&v| v < best.0).count();
+        if below > d2.len() / 2 || d2.is_empty() {
+            let e2 = median_of_squares(d2);
+            if e2 < best.0 {
+                best = (e2, start, end);
+            }
         }
         start = end;
     }
@@ -306,7 +336,7 @@ impl NoiseModel {
         for c in 0..k {
             col.clear();
             col.extend(values.iter().skip(c).step_by(k.max(1)).take(n));
-            self.white.push(lag_profile(&col, 3, d2).white().sqrt());
+            self.white.push(white_level(&col, d2).sqrt());
             if let Some(r) = quiet_block(&col, d2) {
                 ratios[correlated % ratios.len()] = r;
                 correlated += 1;
@@ -461,6 +491,27 @@ mod tests {
         (0..n)
             .map(|_| (-2.0 * u().ln()).sqrt() * (2.0 * std::f64::consts::PI * u()).cos())
             .collect()
+    }
+
+    #[test]
+    fn white_level_equals_the_largest_of_the_three_medians() {
+        let mut d2 = Vec::new();
+        for (case, n) in [0usize, 9, 17, 20, 33, 100, 1201, 5000, 9000]
+            .iter()
+            .enumerate()
+        {
+            let g = gaussian(*n, 40 + case as u64);
+            // White noise, a smooth motion on it, and a constant.
+            let motion: Vec<f64> = g
+                .iter()
+                .enumerate()
+                .map(|(k, v)| v + (k as f64 * 0.01).sin() * 50.0)
+                .collect();
+            for x in [g.clone(), motion, vec![3.0; *n]] {
+                let want = lag_profile(&x, 3, &mut d2).white();
+                assert_eq!(white_level(&x, &mut d2).to_bits(), want.to_bits(), "n {n}");
+            }
+        }
     }
 
     #[test]
