@@ -327,7 +327,6 @@ impl NoiseModel {
         dt: Option<f64>,
         d2: &mut Vec<f64>,
     ) {
-        let n = values.len() / k.max(1);
         self.sigma.clear();
         self.white.clear();
         let mut ratios = [0.0; 64];
@@ -335,7 +334,7 @@ impl NoiseModel {
         let mut col = std::mem::take(&mut self.column);
         for c in 0..k {
             col.clear();
-            col.extend(values.iter().skip(c).step_by(k.max(1)).take(n));
+            col.extend(values.chunks_exact(k.max(1)).map(|row| row[c]));
             self.white.push(white_level(&col, d2).sqrt());
             if let Some(r) = quiet_block(&col, d2) {
                 ratios[correlated % ratios.len()] = r;
@@ -354,7 +353,7 @@ impl NoiseModel {
             // The longer lags only for correlated noise (a white record costs lags 1, 2, 4).
             for c in 0..k {
                 col.clear();
-                col.extend(values.iter().skip(c).step_by(k.max(1)).take(n));
+                col.extend(values.chunks_exact(k.max(1)).map(|row| row[c]));
                 self.sigma
                     .push(level(&lag_profile(&col, LAGS, d2)).0.sqrt());
             }
