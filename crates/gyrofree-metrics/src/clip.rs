@@ -6,9 +6,10 @@
 //! continuous:  max over t₁ of min_{t ∈ [t₁, t₁ + D]} a(t)     (one interval)
 //! ```
 //!
-//! with D = 3 ms. For a piecewise-linear a, the measure `m(L) = |{a ≥ L}|` is continuous,
-//! non-increasing and linear in L between consecutive sample values, so the cumulative clip is
-//! found by bisection over the sorted sample values and one linear interpolation. The
+//! with D = 3 ms. For a piecewise-linear a, the measure `m(L) = |{a ≥ L}|` is non-increasing
+//! and linear in L between consecutive sample values, so the cumulative clip is found by
+//! narrowing a bracket of sample values (median candidate first, the segments that no longer
+//! change shape summed: O(N)) and one linear interpolation. The
 //! continuous clip is the maximum of `min(a(t₁), a(t₁ + D), min of the samples inside)`, a
 //! minimum of functions linear in t₁ between the breakpoints `tₖ` and `tₖ − D`, so it is attained
 //! at a breakpoint or where two of them cross.
@@ -67,33 +68,73 @@ fn measure_above(t: &[f64], a: &[f64], level: f64) -> f64 {
 /// ```
 pub fn clip_cumulative(t: &[f64], a: &[f64], duration: f64) -> Result<Option<f64>, MetricsError> {
     check(t, a)?;
-    if t.len() < 2 || t[t.len() - 1] - t[0] < duration {
+    let n = t.len();
+    if n < 2 || t[n - 1] - t[0] < duration {
         return Ok(None);
     }
-    let mut levels: Vec<f64> = a.to_vec();
-    levels.sort_by(f64::total_cmp);
-    levels.dedup();
-    // m is non-increasing in L: the largest sample level with m ≥ D, then the next one above.
-    let (mut lo, mut hi) = (0usize, levels.len() - 1);
-    if measure_above(t, a, levels[hi]) >= duration {
-        return Ok(Some(levels[hi]));
+    let top = a.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if measure_above(t, a, top) >= duration {
+        return Ok(Some(top));
     }
-    // Invariant: m(levels[lo]) ≥ D > m(levels[hi]) (m(min a) is the whole record).
-    while hi - lo > 1 {
-        let mid = usize::midpoint(lo, hi);
-        if measure_above(t, a, levels[mid]) >= duration {
-            lo = mid;
+    // Invariant: m(lo) ≥ D > m(hi), lo and hi sample values (m(min a) is the whole record).
+    let mut lo = a.iter().copied().fold(f64::INFINITY, f64::min);
+    let mut hi = top;
+    // The sample values strictly between lo and hi, and the segments whose share of m is not
+    // yet one linear function of L on (lo, hi): those with an end value strictly inside. The
+    // others are summed: `fixed` (a segment wholly above hi) plus `a_sum − b_sum · L` (a segment
+    // spanning the interval: h (max − L)/(max − min)); one above lo's bound only contributes 0.
+    // Each step evaluates m at the median candidate and halves the candidates; the segments
+    // still open are at most twice as many: O(N) in all.
+    let mut cands: Vec<f64> = a.iter().copied().filter(|&v| v > lo && v < hi).collect();
+    let mut open: Vec<(f64, f64, f64)> = (0..n - 1)
+        .map(|k| (a[k].min(a[k + 1]), a[k].max(a[k + 1]), t[k + 1] - t[k]))
+        .collect();
+    let (mut fixed, mut a_sum, mut b_sum) = (0.0, 0.0, 0.0);
+    loop {
+        open.retain(|&(min, max, h)| {
+            let inside = (min > lo && min < hi) || (max > lo && max < hi);
+            if !inside {
+                if min >= hi {
+                    fixed += h;
+                } else if min <= lo && max >= hi && max > min {
+                    a_sum += h * max / (max - min);
+                    b_sum += h / (max - min);
+                }
+            }
+            inside
+        });
+        cands.retain(|&v| v > lo && v < hi);
+        if cands.is_empty() {
+            break;
+        }
+        let mid = cands.len() / 2;
+        let level = *cands.select_nth_unstable_by(mid, f64::total_cmp).1;
+        let m = fixed
+            + (a_sum - b_sum * level)
+            + open
+                .iter()
+                .map(|&(min, max, h)| {
+                    if level <= min {
+                        h
+                    } else if level >= max {
+                        0.0
+                    } else {
+                        h * (max - level) / (max - min)
+                    }
+                })
+                .sum::<f64>();
+        if m >= duration {
+            lo = level;
         } else {
-            hi = mid;
+            hi = level;
         }
     }
-    let (l0, l1) = (levels[lo], levels[hi]);
-    let (m0, m1) = (measure_above(t, a, l0), measure_above(t, a, l1));
-    // m is linear in L on [l0, l1]: solve m(L) = D.
+    let (m0, m1) = (measure_above(t, a, lo), measure_above(t, a, hi));
+    // m is linear in L on [lo, hi] (consecutive sample values): solve m(L) = D.
     Ok(Some(if m0 > m1 {
-        l0 + (l1 - l0) * (m0 - duration) / (m0 - m1)
+        lo + (hi - lo) * (m0 - duration) / (m0 - m1)
     } else {
-        l0
+        lo
     }))
 }
 

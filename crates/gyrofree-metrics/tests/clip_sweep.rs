@@ -1,8 +1,10 @@
-//! The continuous 3 ms clip's linear sweep against the scan it replaced (every window's samples
-//! visited, O(N·W)), kept here as the oracle: equal values on thousands of random, noisy,
-//! plateau, multi-pulse and irregularly sampled records at several rates.
+//! The 3 ms clips in linear time against the searches they replaced, kept here as oracles: the
+//! continuous clip's sweep against the scan of every window's samples (O(N·W)), the cumulative
+//! clip's bracket narrowing against the bisection over the sorted sample values (O(N log N)):
+//! equal values on thousands of random, noisy, plateau, multi-pulse and irregularly sampled
+//! records at several rates.
 
-use gyrofree_metrics::clip::{CLIP_DURATION, clip_continuous};
+use gyrofree_metrics::clip::{CLIP_DURATION, clip_continuous, clip_cumulative};
 
 /// a at time `x` (linear between samples; `k` is the segment with `t[k] ≤ x ≤ t[k+1]`).
 fn value_at(t: &[f64], a: &[f64], k: usize, x: f64) -> f64 {
@@ -108,51 +110,59 @@ fn rng(seed: u64) -> impl FnMut() -> f64 {
     }
 }
 
+/// Record `seed` of the random set: 20–420 samples at 1, 3.3, 10 or 20 kHz (every fifth
+/// irregularly sampled), one to three pulses, with noise, rounded to plateaus, with spikes or
+/// clean.
+fn record(seed: u64) -> (Vec<f64>, Vec<f64>) {
+    let mut u = rng(seed + 1);
+    let rate = [1_000.0, 10_000.0, 20_000.0, 3_300.0][(seed % 4) as usize];
+    let n = 20 + (u() * 400.0) as usize;
+    let irregular = seed.is_multiple_of(5);
+    let mut t = Vec::with_capacity(n);
+    let mut x = 0.0;
+    for _ in 0..n {
+        t.push(x);
+        x += if irregular {
+            (0.2 + 1.6 * u()) / rate
+        } else {
+            1.0 / rate
+        };
+    }
+    let kind = seed % 4;
+    let pulses: Vec<(f64, f64, f64)> = (0..1 + (u() * 3.0) as usize)
+        .map(|_| (u() * x, 0.001 + 0.01 * u(), 20.0 + 150.0 * u()))
+        .collect();
+    let a: Vec<f64> = t
+        .iter()
+        .map(|&ti| {
+            let mut v: f64 = pulses
+                .iter()
+                .map(|&(c, w, p)| {
+                    let z = (ti - c) / w;
+                    if z.abs() < 1.0 {
+                        p * (1.0 - z * z)
+                    } else {
+                        0.0
+                    }
+                })
+                .sum();
+            match kind {
+                0 => v += 5.0 * u(),                           // noise
+                1 => v = (v / 10.0).round() * 10.0,            // plateaus
+                2 => v += if u() < 0.02 { 60.0 } else { 0.0 }, // spikes
+                _ => {}
+            }
+            v
+        })
+        .collect();
+    (t, a)
+}
+
 #[test]
 fn the_sweep_equals_the_scan_on_random_records() {
     let mut compared = 0;
     for seed in 0..3000u64 {
-        let mut u = rng(seed + 1);
-        let rate = [1_000.0, 10_000.0, 20_000.0, 3_300.0][(seed % 4) as usize];
-        let n = 20 + (u() * 400.0) as usize;
-        let irregular = seed % 5 == 0;
-        let mut t = Vec::with_capacity(n);
-        let mut x = 0.0;
-        for _ in 0..n {
-            t.push(x);
-            x += if irregular {
-                (0.2 + 1.6 * u()) / rate
-            } else {
-                1.0 / rate
-            };
-        }
-        let kind = seed % 4;
-        let pulses: Vec<(f64, f64, f64)> = (0..1 + (u() * 3.0) as usize)
-            .map(|_| (u() * x, 0.001 + 0.01 * u(), 20.0 + 150.0 * u()))
-            .collect();
-        let a: Vec<f64> = t
-            .iter()
-            .map(|&ti| {
-                let mut v: f64 = pulses
-                    .iter()
-                    .map(|&(c, w, p)| {
-                        let z = (ti - c) / w;
-                        if z.abs() < 1.0 {
-                            p * (1.0 - z * z)
-                        } else {
-                            0.0
-                        }
-                    })
-                    .sum();
-                match kind {
-                    0 => v += 5.0 * u(),                           // noise
-                    1 => v = (v / 10.0).round() * 10.0,            // plateaus
-                    2 => v += if u() < 0.02 { 60.0 } else { 0.0 }, // spikes
-                    _ => {}
-                }
-                v
-            })
-            .collect();
+        let (t, a) = record(seed);
         let (Some(sweep), Some(scan)) = (
             clip_continuous(&t, &a, CLIP_DURATION).unwrap(),
             oracle(&t, &a, CLIP_DURATION),
@@ -168,4 +178,86 @@ fn the_sweep_equals_the_scan_on_random_records() {
         compared += 1;
     }
     assert!(compared > 2500, "{compared}");
+}
+
+/// `|{t : a(t) ≥ level}|` for a linear between samples.
+fn measure_above(t: &[f64], a: &[f64], level: f64) -> f64 {
+    (0..t.len() - 1)
+        .map(|k| {
+            let (a0, a1, h) = (a[k], a[k + 1], t[k + 1] - t[k]);
+            if a0 >= level && a1 >= level {
+                h
+            } else if a0 < level && a1 < level {
+                0.0
+            } else if a0 >= level {
+                (a0 - level) / (a0 - a1) * h
+            } else {
+                (a1 - level) / (a1 - a0) * h
+            }
+        })
+        .sum()
+}
+
+/// The cumulative clip as it was found before: bisection over the sorted distinct sample values
+/// for the bracket where m crosses D, every step a whole pass (O(N log N)).
+fn cumulative_oracle(t: &[f64], a: &[f64], duration: f64) -> Option<f64> {
+    if t.len() < 2 || t[t.len() - 1] - t[0] < duration {
+        return None;
+    }
+    let mut levels = a.to_vec();
+    levels.sort_by(f64::total_cmp);
+    levels.dedup();
+    let (mut lo, mut hi) = (0usize, levels.len() - 1);
+    if measure_above(t, a, levels[hi]) >= duration {
+        return Some(levels[hi]);
+    }
+    while hi - lo > 1 {
+        let mid = usize::midpoint(lo, hi);
+        if measure_above(t, a, levels[mid]) >= duration {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let (l0, l1) = (levels[lo], levels[hi]);
+    let (m0, m1) = (measure_above(t, a, l0), measure_above(t, a, l1));
+    Some(if m0 > m1 {
+        l0 + (l1 - l0) * (m0 - duration) / (m0 - m1)
+    } else {
+        l0
+    })
+}
+
+#[test]
+fn the_cumulative_narrowing_equals_the_sorted_bisection_on_random_records() {
+    let mut compared = 0;
+    let mut identical = 0;
+    for seed in 0..3000u64 {
+        let (t, a) = record(seed);
+        // Also negative levels: a signed channel, not only a resultant.
+        let signed: Vec<f64> = a.iter().map(|v| v - 30.0).collect();
+        for a in [a, signed] {
+            let (Some(fast), Some(slow)) = (
+                clip_cumulative(&t, &a, CLIP_DURATION).unwrap(),
+                cumulative_oracle(&t, &a, CLIP_DURATION),
+            ) else {
+                assert!(clip_cumulative(&t, &a, CLIP_DURATION).unwrap().is_none());
+                assert!(cumulative_oracle(&t, &a, CLIP_DURATION).is_none());
+                continue;
+            };
+            assert!(
+                (fast - slow).abs() <= 1e-12 * slow.abs().max(1.0),
+                "seed {seed}: {fast} vs {slow}"
+            );
+            compared += 1;
+            identical += usize::from(fast.to_bits() == slow.to_bits());
+        }
+    }
+    assert!(compared > 5000, "{compared}");
+    // The same bracket, so the same interpolation: bit for bit but where rounding put m(L)
+    // on the other side of D.
+    assert!(
+        identical * 100 >= compared * 99,
+        "{identical} of {compared}"
+    );
 }

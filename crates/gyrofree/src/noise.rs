@@ -103,9 +103,18 @@ impl NoiseModel {
         let mut found = 0;
         let mut col = std::mem::take(&mut self.column);
         for c in 0..d {
-            col.clear();
-            col.extend((0..m).map(|j| x(j, c)));
-            let (var, ratio) = level(&lag_profile(&col, LAGS, d2));
+            let in_place = Mapped {
+                f: |j: usize| x(j, c),
+                len: m,
+            };
+            let p = if m <= COLUMN_SAMPLES {
+                col.clear();
+                col.extend((0..m).map(|j| x(j, c)));
+                lag_profile(&col[..], LAGS, d2)
+            } else {
+                lag_profile(&in_place, LAGS, d2)
+            };
+            let (var, ratio) = level(&p);
             total += var;
             if let (Some(r), true) = (ratio, found < ratios.len()) {
                 ratios[found] = r;
@@ -149,7 +158,7 @@ impl NoiseModel {
 /// Variances from squared second differences at lags 1, 2, 4, … of the series `x` (each:
 /// median / (6 × median of χ²₁), at most [`NOISE_SAMPLES`] evenly spaced samples), as many lags
 /// as the series allows (`8 L < n`, at most `lags` ≤ [`LAGS`]).
-fn lag_profile(x: &[f64], lags: usize, d2: &mut Vec<f64>) -> Profile {
+fn lag_profile(x: &(impl Series + ?Sized), lags: usize, d2: &mut Vec<f64>) -> Profile {
     let n = x.len();
     let mut p = Profile::default();
     for i in 0..lags.min(LAGS) {
@@ -169,7 +178,7 @@ fn lag_profile(x: &[f64], lags: usize, d2: &mut Vec<f64>) -> Profile {
 /// median selected only where it can raise the largest so far: a median is at most `M` when more
 /// than half the values are (a count, several times cheaper than a selection). Lag 4 first: a
 /// motion raises the longer lags most, so the shorter ones are mostly only counted.
-fn white_level(x: &[f64], d2: &mut Vec<f64>) -> f64 {
+fn white_level(x: &(impl Series + ?Sized), d2: &mut Vec<f64>) -> f64 {
     let n = x.len();
     let mut largest = 0.0f64;
     for i in (0..3).rev() {
@@ -191,7 +200,7 @@ fn white_level(x: &[f64], d2: &mut Vec<f64>) -> f64 {
 /// The squares of `x[s + lag] − 2 x[s] + x[s − lag]` for every `stride`-th `s` of `centres`
 /// (within `lag..x.len() - lag`), into `d2`.
 fn second_differences(
-    x: &[f64],
+    x: &(impl Series + ?Sized),
     lag: usize,
     centres: std::ops::Range<usize>,
     stride: usize,
@@ -205,24 +214,91 @@ fn second_differences(
     if centres.is_empty() {
         return;
     }
-    if stride == 1 {
-        // Three slices zipped: a loop the compiler vectorises.
-        let (a, b) = (centres.start, centres.end);
-        let (lo, mid, hi) = (&x[a - lag..b - lag], &x[a..b], &x[a + lag..b + lag]);
-        d2.extend(
-            hi.iter()
-                .zip(mid)
-                .zip(lo)
-                .map(|((&h, &m), &l)| square(h, m, l)),
-        );
-    } else {
-        d2.extend(
+    match x.contiguous() {
+        Some(x) if stride == 1 => {
+            // Three slices zipped: a loop the compiler vectorises.
+            let (a, b) = (centres.start, centres.end);
+            let (lo, mid, hi) = (&x[a - lag..b - lag], &x[a..b], &x[a + lag..b + lag]);
+            d2.extend(
+                hi.iter()
+                    .zip(mid)
+                    .zip(lo)
+                    .map(|((&h, &m), &l)| square(h, m, l)),
+            );
+        }
+        _ => d2.extend(
             centres
                 .step_by(stride)
-                .map(|s| square(x[s + lag], x[s], x[s - lag])),
-        );
+                .map(|s| square(x.at(s + lag), x.at(s), x.at(s - lag))),
+        ),
     }
 }
+
+/// A channel's samples as the lag statistics read them: side by side (a column copied out of a
+/// short record), or read in place (a long record's, of which only evenly spaced samples are
+/// read: copying them all would cost more than the statistics).
+trait Series {
+    fn len(&self) -> usize;
+    fn at(&self, s: usize) -> f64;
+    /// The samples as one slice, when they are.
+    fn contiguous(&self) -> Option<&[f64]> {
+        None
+    }
+}
+
+impl Series for [f64] {
+    fn len(&self) -> usize {
+        <[f64]>::len(self)
+    }
+    #[inline]
+    fn at(&self, s: usize) -> f64 {
+        self[s]
+    }
+    fn contiguous(&self) -> Option<&[f64]> {
+        Some(self)
+    }
+}
+
+/// Samples `start..start + len` of a series.
+struct Sub<'a, S: Series + ?Sized> {
+    x: &'a S,
+    start: usize,
+    len: usize,
+}
+
+impl<S: Series + ?Sized> Series for Sub<'_, S> {
+    fn len(&self) -> usize {
+        self.len
+    }
+    #[inline]
+    fn at(&self, s: usize) -> f64 {
+        self.x.at(self.start + s)
+    }
+    fn contiguous(&self) -> Option<&[f64]> {
+        self.x
+            .contiguous()
+            .map(|x| &x[self.start..self.start + self.len])
+    }
+}
+
+/// Series `s ↦ f(s)` of `len` samples.
+struct Mapped<F: Fn(usize) -> f64> {
+    f: F,
+    len: usize,
+}
+
+impl<F: Fn(usize) -> f64> Series for Mapped<F> {
+    fn len(&self) -> usize {
+        self.len
+    }
+    #[inline]
+    fn at(&self, s: usize) -> f64 {
+        (self.f)(s)
+    }
+}
+
+/// Series of at most this many samples are copied into a column before their statistics.
+const COLUMN_SAMPLES: usize = 1 << 15;
 
 /// The quietest of eight blocks of the series (the one with the smallest lag-2 median, at least
 /// 64 samples each): noise, not motion, decides whether the channel's noise is correlated
@@ -230,7 +306,7 @@ fn second_differences(
 /// by [`CORRELATED`] and, if so, lag 1 over the block's plateau ([`level`]), from which the
 /// filter's class follows: a smooth motion over low noise keeps growing to its own, long time
 /// scale, a filter's noise settles within the filter's memory.
-fn quiet_block(x: &[f64], d2: &mut Vec<f64>) -> Option<f64> {
+fn quiet_block(x: &(impl Series + ?Sized), d2: &mut Vec<f64>) -> Option<f64> {
     let n = x.len();
     let block = (n / 8).max(64);
     let lagged = |lag: usize, start: usize, end: usize, d2: &mut Vec<f64>| {
@@ -274,7 +350,15 @@ fn quiet_block(x: &[f64], d2: &mut Vec<f64>) -> Option<f64> {
     if ratio <= CORRELATED {
         return None;
     }
-    let p = lag_profile(&x[start..end], LAGS, d2);
+    let p = lag_profile(
+        &Sub {
+            x,
+            start,
+            len: end - start,
+        },
+        LAGS,
+        d2,
+    );
     Some(level(&p).1.unwrap_or(1.0))
 }
 
@@ -332,11 +416,21 @@ impl NoiseModel {
         let mut ratios = [0.0; 64];
         let mut correlated = 0;
         let mut col = std::mem::take(&mut self.column);
+        let n = values.len() / k.max(1);
         for c in 0..k {
-            col.clear();
-            col.extend(values.chunks_exact(k.max(1)).map(|row| row[c]));
-            self.white.push(white_level(&col, d2).sqrt());
-            if let Some(r) = quiet_block(&col, d2) {
+            let in_place = Mapped {
+                f: |s: usize| values[s * k + c],
+                len: n,
+            };
+            let (white, quiet) = if n <= COLUMN_SAMPLES {
+                col.clear();
+                col.extend(values.chunks_exact(k.max(1)).map(|row| row[c]));
+                (white_level(&col[..], d2), quiet_block(&col[..], d2))
+            } else {
+                (white_level(&in_place, d2), quiet_block(&in_place, d2))
+            };
+            self.white.push(white.sqrt());
+            if let Some(r) = quiet {
                 ratios[correlated % ratios.len()] = r;
                 correlated += 1;
             }
@@ -352,10 +446,18 @@ impl NoiseModel {
         if self.correlated {
             // The longer lags only for correlated noise (a white record costs lags 1, 2, 4).
             for c in 0..k {
-                col.clear();
-                col.extend(values.chunks_exact(k.max(1)).map(|row| row[c]));
-                self.sigma
-                    .push(level(&lag_profile(&col, LAGS, d2)).0.sqrt());
+                let p = if n <= COLUMN_SAMPLES {
+                    col.clear();
+                    col.extend(values.chunks_exact(k.max(1)).map(|row| row[c]));
+                    lag_profile(&col[..], LAGS, d2)
+                } else {
+                    let in_place = Mapped {
+                        f: |s: usize| values[s * k + c],
+                        len: n,
+                    };
+                    lag_profile(&in_place, LAGS, d2)
+                };
+                self.sigma.push(level(&p).0.sqrt());
             }
         } else {
             self.sigma.clone_from(&self.white);
@@ -507,8 +609,27 @@ mod tests {
                 .map(|(k, v)| v + (k as f64 * 0.01).sin() * 50.0)
                 .collect();
             for x in [g.clone(), motion, vec![3.0; *n]] {
-                let want = lag_profile(&x, 3, &mut d2).white();
-                assert_eq!(white_level(&x, &mut d2).to_bits(), want.to_bits(), "n {n}");
+                let want = lag_profile(&x[..], 3, &mut d2).white();
+                assert_eq!(
+                    white_level(&x[..], &mut d2).to_bits(),
+                    want.to_bits(),
+                    "n {n}"
+                );
+                // Read in place (a long record's way) as copied.
+                let in_place = Mapped {
+                    f: |s: usize| x[s],
+                    len: x.len(),
+                };
+                assert_eq!(
+                    white_level(&in_place, &mut d2).to_bits(),
+                    want.to_bits(),
+                    "n {n}"
+                );
+                assert_eq!(
+                    quiet_block(&in_place, &mut d2).map(f64::to_bits),
+                    quiet_block(&x[..], &mut d2).map(f64::to_bits),
+                    "n {n}"
+                );
             }
         }
     }

@@ -279,10 +279,17 @@ impl Problem<'_> {
                     cost = tc;
                     lambda = (lambda / 3.0).max(1e-12);
                     improved = true;
-                    if rel_change < 1e-14 || step.norm() <= 1e-15 * x.norm() {
+                    if rel_change < ROUNDING || step.norm() <= 1e-15 * x.norm() {
                         return (x, cost, iters);
                     }
                     break;
+                }
+                // A step that leaves the cost within rounding of where it was: converged. The
+                // step is taken (near the minimum the Gauss–Newton step is the better estimate,
+                // which the cost can no longer tell); more damping would only repeat this, up to
+                // 30 times.
+                if tc.is_finite() && tc - cost <= ROUNDING * cost {
+                    return (trial, tc, iters);
                 }
                 lambda *= 4.0;
             }
@@ -296,6 +303,10 @@ impl Problem<'_> {
         (x, cost, iters)
     }
 }
+
+/// The relative change of the cost below which a Levenberg–Marquardt step has converged: the
+/// rounding of a sum of up to 10⁵ squares.
+const ROUNDING: f64 = 1e-14;
 
 /// Both sign branches are fitted on at most this many samples; the better one is then refined on
 /// all the fitted samples (from so close a start that it takes a few iterations).
