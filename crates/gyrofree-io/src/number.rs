@@ -164,6 +164,8 @@ pub(crate) fn scan_decimal(s: &[u8]) -> Option<(f64, usize)> {
     Some((if neg { -v } else { v }, i))
 }
 
+/// The number in a CSV field (trimmed): the fast path where it applies, else `str::parse`; an
+/// error naming the file, line and column for text that is not a finite number.
 pub(crate) fn parse_value(
     path: &Path,
     line: usize,
@@ -179,6 +181,18 @@ pub(crate) fn parse_value(
     {
         return Ok(v);
     }
+    parse_value_std(path, line, column, field)
+}
+
+/// [`parse_value`] by `str::parse` alone, for a field the fast path already gave up on (the same
+/// value and the same errors).
+pub(crate) fn parse_value_std(
+    path: &Path,
+    line: usize,
+    column: &str,
+    field: &str,
+) -> Result<f64, Error> {
+    let field = field.trim();
     let v: f64 = field.parse().map_err(|_| {
         Error::csv(
             path,

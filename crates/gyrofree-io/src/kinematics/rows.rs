@@ -1,7 +1,7 @@
 //! The rows of a kinematics file, parsed in blocks by two threads.
 
 use crate::Error;
-use crate::number::parse_value;
+use crate::number::{parse_value_std, scan_decimal};
 use std::path::Path;
 
 /// Rows per block of [`read_kinematics`].
@@ -113,15 +113,44 @@ impl RowParser<'_> {
             .zip(rows.chunks_exact_mut(ROW_WIDTH))
             .enumerate()
         {
+            let line = &text[start..end];
+            let bytes = line.as_bytes();
             let mut seen = 0;
             let mut fields = 0;
-            for (i, field) in text[start..end].split(',').enumerate() {
-                fields = i + 1;
-                if i < self.slot.len() && self.slot[i] != usize::MAX {
-                    row[self.slot[i]] = parse_value(self.path, line_no, &self.header[i], field)
-                        .map_err(|e| (index, e))?;
+            let mut pos = 0;
+            // Field by field: a needed one by the exact fast path where it is a plain decimal
+            // followed by the comma or the line's end (no search for the comma, no trimming),
+            // any other by the standard parser on the field up to the next comma.
+            loop {
+                let i = fields;
+                fields += 1;
+                let slot = self.slot.get(i).copied().unwrap_or(usize::MAX);
+                let fast = (slot != usize::MAX)
+                    .then(|| scan_decimal(&bytes[pos..]))
+                    .flatten()
+                    .filter(|&(_, used)| matches!(bytes.get(pos + used), None | Some(b',')));
+                let field_end = match fast {
+                    Some((_, used)) => pos + used,
+                    None => bytes[pos..]
+                        .iter()
+                        .position(|&b| b == b',')
+                        .map_or(bytes.len(), |k| pos + k),
+                };
+                if slot != usize::MAX {
+                    let field = &line[pos..field_end];
+                    row[slot] = match fast {
+                        Some((v, _)) => v,
+                        // The fast path gave up on this field: spaces, a 17-digit significand,
+                        // another form or no number (the standard parser says which).
+                        None => parse_value_std(self.path, line_no, &self.header[i], field)
+                            .map_err(|e| (index, e))?,
+                    };
                     seen += 1;
                 }
+                if field_end >= bytes.len() {
+                    break;
+                }
+                pos = field_end + 1;
             }
             if seen < self.needed {
                 // The first needed column the row does not reach.
