@@ -363,16 +363,10 @@ mod tests {
     /// and numbers inside rows scan as they do alone.
     #[test]
     fn digit_runs_by_eight_bytes_equal_byte_by_byte() {
-        let bytewise = |s: &[u8], mut i: usize| {
+        // The byte loop, `digit_run`, is the reference.
+        let bytewise = |s: &[u8], i: usize| {
             let mut m = 0u64;
-            while let Some(d) = s.get(i).map(|c| c.wrapping_sub(b'0')) {
-                if d >= 10 {
-                    break;
-                }
-                m = m.wrapping_mul(10).wrapping_add(u64::from(d));
-                i += 1;
-            }
-            (i, m)
+            (digit_run(s, i, &mut m), m)
         };
         let mut rng = SplitMix64::seed_from_u64(77);
         let mut next = || rng.next_u64();

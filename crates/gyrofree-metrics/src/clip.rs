@@ -34,22 +34,24 @@ fn check(t: &[f64], a: &[f64]) -> Result<(), MetricsError> {
 fn measure_above(t: &[f64], a: &[f64], level: f64) -> f64 {
     let mut m = 0.0;
     for k in 0..t.len().saturating_sub(1) {
-        let (a0, a1, h) = (a[k], a[k + 1], t[k + 1] - t[k]);
-        m += if a0 >= level && a1 >= level {
-            h
-        } else if a0 < level && a1 < level {
-            0.0
-        } else {
-            // Exactly one end above: the part above is a fraction of the segment.
-            let f = if a0 >= level {
-                (a0 - level) / (a0 - a1)
-            } else {
-                (a1 - level) / (a1 - a0)
-            };
-            f * h
-        };
+        let (a0, a1) = (a[k], a[k + 1]);
+        m += share_above(a0.min(a1), a0.max(a1), t[k + 1] - t[k], level);
     }
     m
+}
+
+/// The time a segment of length `h` whose values run linearly between `min` and `max` spends at
+/// or above `level`.
+#[inline]
+fn share_above(min: f64, max: f64, h: f64, level: f64) -> f64 {
+    if level <= min {
+        h
+    } else if level >= max {
+        0.0
+    } else {
+        // One end above: the part above is a fraction of the segment.
+        (max - level) / (max - min) * h
+    }
 }
 
 /// The cumulative 3 ms clip (g if `a` is in g); `None` for a record shorter than `duration`.
@@ -113,15 +115,7 @@ pub fn clip_cumulative(t: &[f64], a: &[f64], duration: f64) -> Result<Option<f64
             + (a_sum - b_sum * level)
             + open
                 .iter()
-                .map(|&(min, max, h)| {
-                    if level <= min {
-                        h
-                    } else if level >= max {
-                        0.0
-                    } else {
-                        h * (max - level) / (max - min)
-                    }
-                })
+                .map(|&(min, max, h)| share_above(min, max, h, level))
                 .sum::<f64>();
         if m >= duration {
             lo = level;

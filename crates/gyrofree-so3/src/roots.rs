@@ -303,17 +303,9 @@ pub fn skew_square_residual_sym(a: &Sym3) -> f64 {
     }
     let mu2 = (-(c1 - l1) * 0.5).max(0.0);
     let n2 = v.norm_squared();
-    // hat(ω)² = μ² (u uᵀ − I) with u the unit eigenvector.
+    // ω = μ u with u the unit eigenvector, as in `skew_square_approx`.
     let hat2 = if n2 > 0.0 && mu2 > 0.0 {
-        let u = v / n2.sqrt();
-        Sym3 {
-            xx: mu2 * (u.x * u.x - 1.0),
-            yy: mu2 * (u.y * u.y - 1.0),
-            zz: mu2 * (u.z * u.z - 1.0),
-            xy: mu2 * (u.x * u.y),
-            xz: mu2 * (u.x * u.z),
-            yz: mu2 * (u.y * u.z),
-        }
+        Sym3::hat_squared(&(v * (mu2.sqrt() / n2.sqrt())))
     } else {
         Sym3::default()
     };

@@ -103,18 +103,11 @@ impl NoiseModel {
         let mut found = 0;
         let mut col = std::mem::take(&mut self.column);
         for c in 0..d {
-            let in_place = Mapped {
-                f: |j: usize| x(j, c),
-                len: m,
-            };
-            let p = if m <= COLUMN_SAMPLES {
-                col.clear();
-                col.extend((0..m).map(|j| x(j, c)));
-                lag_profile(&col[..], LAGS, d2)
-            } else {
-                lag_profile(&in_place, LAGS, d2)
-            };
-            let (var, ratio) = level(&p);
+            let (var, ratio) = level(&lag_profile(
+                &Channel::new(m, |j| x(j, c), &mut col),
+                LAGS,
+                d2,
+            ));
             total += var;
             if let (Some(r), true) = (ratio, found < ratios.len()) {
                 ratios[found] = r;
@@ -159,19 +152,27 @@ impl NoiseModel {
 /// median / (6 × median of χ²₁), at most [`NOISE_SAMPLES`] evenly spaced samples), as many lags
 /// as the series allows (`8 L < n`, at most `lags` ≤ [`LAGS`]).
 fn lag_profile(x: &(impl Series + ?Sized), lags: usize, d2: &mut Vec<f64>) -> Profile {
-    let n = x.len();
     let mut p = Profile::default();
     for i in 0..lags.min(LAGS) {
-        let lag = 1usize << i;
-        if n <= 8 * lag {
+        if !lag_differences(x, 1 << i, d2) {
             break;
         }
-        let stride = (n - 2 * lag).div_ceil(NOISE_SAMPLES).max(1);
-        second_differences(x, lag, lag..n - lag, stride, d2);
         p.e[i] = median_of_squares(d2) / (6.0 * MEDIAN_CHI2_1);
         p.len = i + 1;
     }
     p
+}
+
+/// The squared second differences of the whole series at `lag` (at most [`NOISE_SAMPLES`]
+/// evenly spaced) into `d2`; `false` when the series is too short for the lag (`n ≤ 8 L`).
+fn lag_differences(x: &(impl Series + ?Sized), lag: usize, d2: &mut Vec<f64>) -> bool {
+    let n = x.len();
+    if n <= 8 * lag {
+        return false;
+    }
+    let stride = (n - 2 * lag).div_ceil(NOISE_SAMPLES).max(1);
+    second_differences(x, lag, lag..n - lag, stride, d2);
+    true
 }
 
 /// `lag_profile(x, 3, d2).white()`, the largest of the lag-1, 2 and 4 variances, with a lag's
@@ -179,15 +180,11 @@ fn lag_profile(x: &(impl Series + ?Sized), lags: usize, d2: &mut Vec<f64>) -> Pr
 /// than half the values are (a count, several times cheaper than a selection). Lag 4 first: a
 /// motion raises the longer lags most, so the shorter ones are mostly only counted.
 fn white_level(x: &(impl Series + ?Sized), d2: &mut Vec<f64>) -> f64 {
-    let n = x.len();
     let mut largest = 0.0f64;
     for i in (0..3).rev() {
-        let lag = 1usize << i;
-        if n <= 8 * lag {
+        if !lag_differences(x, 1 << i, d2) {
             continue;
         }
-        let stride = (n - 2 * lag).div_ceil(NOISE_SAMPLES).max(1);
-        second_differences(x, lag, lag..n - lag, stride, d2);
         let at_most = d2.iter().filter(|&&v| v <= largest).count();
         if at_most > d2.len() / 2 {
             continue;
@@ -234,9 +231,8 @@ fn second_differences(
     }
 }
 
-/// A channel's samples as the lag statistics read them: side by side (a column copied out of a
-/// short record), or read in place (a long record's, of which only evenly spaced samples are
-/// read: copying them all would cost more than the statistics).
+/// A series as the lag statistics read them: sample by sample, or as one slice when its samples
+/// lie side by side ([`Channel`]).
 trait Series {
     fn len(&self) -> usize;
     fn at(&self, s: usize) -> f64;
@@ -281,23 +277,50 @@ impl<S: Series + ?Sized> Series for Sub<'_, S> {
     }
 }
 
-/// Series `s ↦ f(s)` of `len` samples.
-struct Mapped<F: Fn(usize) -> f64> {
-    f: F,
-    len: usize,
+/// One channel of `len` samples `at(s)` for the lag statistics: copied into a column when it
+/// has at most [`COLUMN_SAMPLES`] (its statistics then read slices), read in place otherwise
+/// (a long record's, of which only evenly spaced samples are read: copying them all would cost
+/// more than the statistics).
+enum Channel<'a, F> {
+    Column(&'a [f64]),
+    InPlace { at: F, len: usize },
 }
 
-impl<F: Fn(usize) -> f64> Series for Mapped<F> {
+impl<'a, F: Fn(usize) -> f64> Channel<'a, F> {
+    /// The channel, copied into `col` (cleared first) when short.
+    fn new(len: usize, at: F, col: &'a mut Vec<f64>) -> Self {
+        if len > COLUMN_SAMPLES {
+            return Self::InPlace { at, len };
+        }
+        col.clear();
+        col.extend((0..len).map(&at));
+        Self::Column(col)
+    }
+}
+
+impl<F: Fn(usize) -> f64> Series for Channel<'_, F> {
     fn len(&self) -> usize {
-        self.len
+        match self {
+            Self::Column(x) => x.len(),
+            Self::InPlace { len, .. } => *len,
+        }
     }
     #[inline]
     fn at(&self, s: usize) -> f64 {
-        (self.f)(s)
+        match self {
+            Self::Column(x) => x[s],
+            Self::InPlace { at, .. } => at(s),
+        }
+    }
+    fn contiguous(&self) -> Option<&[f64]> {
+        match self {
+            Self::Column(x) => Some(x),
+            Self::InPlace { .. } => None,
+        }
     }
 }
 
-/// Series of at most this many samples are copied into a column before their statistics.
+/// Channels of at most this many samples are copied into a column before their statistics.
 const COLUMN_SAMPLES: usize = 1 << 15;
 
 /// The quietest of eight blocks of the series (the one with the smallest lag-2 median, at least
@@ -309,10 +332,10 @@ const COLUMN_SAMPLES: usize = 1 << 15;
 fn quiet_block(x: &(impl Series + ?Sized), d2: &mut Vec<f64>) -> Option<f64> {
     let n = x.len();
     let block = (n / 8).max(64);
-    let lagged = |lag: usize, start: usize, end: usize, d2: &mut Vec<f64>| {
+    // The squared second differences of block start..end at `lag` into d2.
+    let block_differences = |lag: usize, start: usize, end: usize, d2: &mut Vec<f64>| {
         let stride = (end - start).div_ceil(NOISE_SAMPLES / 8).max(1);
         second_differences(x, lag, start.max(lag)..end.min(n - lag), stride, d2);
-        median_of_squares(d2)
     };
     // (lag-2 median, start, end) of the quietest block so far (lag 1 only for the quietest). A
     // block's median is below the best so far only when more than half its values are: counted
@@ -324,8 +347,7 @@ fn quiet_block(x: &(impl Series + ?Sized), d2: &mut Vec<f64>) -> Option<f64> {
         if end - start < 16 {
             break;
         }
-        let stride = (end - start).div_ceil(NOISE_SAMPLES / 8).max(1);
-        second_differences(x, 2, start.max(2)..end.min(n - 2), stride, d2);
+        block_differences(2, start, end, d2);
         let below = d2.iter().filter(|&&v| v < best.0).count();
         if below > d2.len() / 2 || d2.is_empty() {
             let e2 = median_of_squares(d2);
@@ -339,7 +361,8 @@ fn quiet_block(x: &(impl Series + ?Sized), d2: &mut Vec<f64>) -> Option<f64> {
     if end == 0 {
         return None;
     }
-    let e1 = lagged(1, start, end, d2);
+    block_differences(1, start, end, d2);
+    let e1 = median_of_squares(d2);
     let ratio = if e1 > 0.0 {
         e2 / e1
     } else if e2 > 0.0 {
@@ -418,19 +441,9 @@ impl NoiseModel {
         let mut col = std::mem::take(&mut self.column);
         let n = values.len() / k.max(1);
         for c in 0..k {
-            let in_place = Mapped {
-                f: |s: usize| values[s * k + c],
-                len: n,
-            };
-            let (white, quiet) = if n <= COLUMN_SAMPLES {
-                col.clear();
-                col.extend(values.chunks_exact(k.max(1)).map(|row| row[c]));
-                (white_level(&col[..], d2), quiet_block(&col[..], d2))
-            } else {
-                (white_level(&in_place, d2), quiet_block(&in_place, d2))
-            };
-            self.white.push(white.sqrt());
-            if let Some(r) = quiet {
+            let channel = Channel::new(n, |s| values[s * k + c], &mut col);
+            self.white.push(white_level(&channel, d2).sqrt());
+            if let Some(r) = quiet_block(&channel, d2) {
                 ratios[correlated % ratios.len()] = r;
                 correlated += 1;
             }
@@ -446,18 +459,9 @@ impl NoiseModel {
         if self.correlated {
             // The longer lags only for correlated noise (a white record costs lags 1, 2, 4).
             for c in 0..k {
-                let p = if n <= COLUMN_SAMPLES {
-                    col.clear();
-                    col.extend(values.chunks_exact(k.max(1)).map(|row| row[c]));
-                    lag_profile(&col[..], LAGS, d2)
-                } else {
-                    let in_place = Mapped {
-                        f: |s: usize| values[s * k + c],
-                        len: n,
-                    };
-                    lag_profile(&in_place, LAGS, d2)
-                };
-                self.sigma.push(level(&p).0.sqrt());
+                let channel = Channel::new(n, |s| values[s * k + c], &mut col);
+                self.sigma
+                    .push(level(&lag_profile(&channel, LAGS, d2)).0.sqrt());
             }
         } else {
             self.sigma.clone_from(&self.white);
@@ -616,8 +620,8 @@ mod tests {
                     "n {n}"
                 );
                 // Read in place (a long record's way) as copied.
-                let in_place = Mapped {
-                    f: |s: usize| x[s],
+                let in_place = Channel::InPlace {
+                    at: |s: usize| x[s],
                     len: x.len(),
                 };
                 assert_eq!(

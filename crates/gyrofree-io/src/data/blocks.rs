@@ -41,16 +41,10 @@ pub(super) fn read_data_blocks<R: std::io::Read + Send>(
     block_size: usize,
     parallel_from: usize,
 ) -> Result<Readings, Error> {
-    // Small files (a season's impact records are ~100 KB) get small buffers: no megabytes
-    // zero-filled per record.
-    let block_size = if size > 0 {
-        block_size.min(size + 1).max(4096.min(block_size))
-    } else {
-        block_size
-    };
     if size > 0 && size < block_size {
-        // A file that fits one block (a season's impact records) is read here, whole: a reader
-        // thread per record would cost more than the read.
+        // A file that fits one block (a season's impact records, ~100 KB) is read here, whole,
+        // into a buffer of its size: a reader thread and megabytes of zero-filled blocks per
+        // record would cost more than the read.
         let mut reader = reader;
         let mut whole = Vec::with_capacity(size + 1);
         reader

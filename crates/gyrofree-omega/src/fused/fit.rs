@@ -21,7 +21,12 @@ pub(super) const W2: [f64; 6] = Sym3::FROBENIUS_WEIGHTS;
 /// `M = 2 a I + 6 F` for a scalar `a` and a symmetric `F`: with `H = ∂ hat(ω)²/∂ω` in the
 /// Frobenius metric, `HᵀH = 2|ω|² I + 6 ω ωᵀ`, so sums of `HᵀH` need only `Σ|ω|²` and `Σ ω ωᵀ`.
 pub(super) fn hth(a: f64, f: &Sym3) -> Mat3 {
-    (Sym3::scalar(2.0 * a) + *f * 6.0).to_mat()
+    hth_sym(a, f).to_mat()
+}
+
+/// [`hth`] by its six components.
+pub(super) fn hth_sym(a: f64, f: &Sym3) -> Sym3 {
+    Sym3::scalar(2.0 * a) + *f * 6.0
 }
 
 pub(super) struct Problem<'a> {

@@ -146,7 +146,7 @@ impl Cell {
             + d * (2.0 * fd)
             + self.f * dd
             + d * (n * dd);
-        (Sym3::scalar(2.0 * w2) + ww * 6.0, zw * 2.0 - w2w * 4.0)
+        (hth_sym(w2, &ww), zw * 2.0 - w2w * 4.0)
     }
 }
 
