@@ -1,6 +1,8 @@
 //! criterion benchmarks of the gyrofree workspace; see `benches/`. The library holds what the
 //! benches and the bench binaries share.
 
+pub mod faults;
+
 use gyrofree_so3::{Vec3, hat, hat_squared};
 use std::io::Write;
 use std::path::Path;

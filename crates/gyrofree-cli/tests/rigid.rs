@@ -49,7 +49,7 @@ fn a_turned_sensor_in_the_array_file_warns_and_the_right_file_does_not() {
     assert!(lines[0].starts_with("warning: "), "{e}");
     assert!(lines[0].contains("d.csv") && lines[0].contains("does not fit a rigid motion"));
     assert!(
-        lines[0].contains("worst at t = ") && lines[0].contains("line "),
+        lines[0].contains("worst from t = ") && lines[0].contains("line "),
         "{e}"
     );
     assert!(lines[0].contains("orientation"), "{e}");

@@ -316,17 +316,10 @@ fn diagnostics_items(d: &Bound<'_, PyDict>, diag: &gyrofree::Diagnostics) -> PyR
     d.set_item("rigid", diag.is_rigid())?;
     d.set_item("figure", diag.figure())?;
     d.set_item("figure_limit", gyrofree::FIGURE_LIMIT)?;
-    d.set_item("form_figure", diag.form_figure)?;
-    d.set_item("residual_figure", diag.residual_figure)?;
+    d.set_item("parity_dim", diag.parity_dim)?;
     d.set_item("worst_time", diag.worst_time)?;
     d.set_item("worst_index", diag.worst_index)?;
-    d.set_item(
-        "worst_test",
-        match diag.worst_test {
-            gyrofree::ConsistencyTest::Form => "form",
-            gyrofree::ConsistencyTest::Residual => "residual",
-        },
-    )?;
+    d.set_item("worst_span", diag.worst_span)?;
     d.set_item("channel_noise", diag.channel_noise)?;
     d.set_item("input_filter", diag.input_filter)?;
     d.set_item("sym_noise", diag.sym_noise)?;

@@ -47,6 +47,7 @@ mod diagnostics;
 mod error;
 mod export;
 mod field;
+mod health;
 mod measures;
 mod noise;
 mod pipeline;
@@ -60,13 +61,12 @@ pub use calibration::{
 };
 pub use compare::{Comparison, compare};
 pub use conditioning::{filter_kinematics, filter_readings};
-pub use diagnostics::{
-    ConsistencyTest, DIAGNOSTIC_SAMPLES, Diagnostics, FIGURE_LIMIT, MODEL_TOLERANCE, SIGN_WARNING,
-};
+pub use diagnostics::{DIAGNOSTIC_SAMPLES, Diagnostics, FIGURE_LIMIT, SIGN_WARNING};
 pub use error::Error;
 pub use export::{MotionOptions, REST_BLOCK, REST_WINDOW, prescribed_motion, rest_gravity};
 pub use gyrofree_omega::fused::SignEvidence;
 pub use gyrofree_record::{Kinematics, Readings, Series};
+pub use health::{FALSE_ALARM, MODEL_TOLERANCE};
 pub use measures::{kinematics_measures, series_measures};
 pub use pipeline::{Method, Options, Pipeline, Reconstruction, VALUE_LIMIT};
 #[cfg(feature = "sim")]

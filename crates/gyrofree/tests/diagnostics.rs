@@ -54,10 +54,9 @@ fn correct_arrays_do_not_warn() {
                     let kin = run(&geo, &readings, quality);
                     let d = &kin.diagnostics;
                     eprintln!(
-                        "{sname} × {aname} {label}: figure {:.3} (form {:.3}, residual {:?}), noise {:.3}, sign {:?}",
+                        "{sname} × {aname} {label}: figure {:.3} ({} parity components), noise {:.3}, sign {:?}",
                         d.figure(),
-                        d.form_figure,
-                        d.residual_figure,
+                        d.parity_dim,
                         d.channel_noise,
                         d.sign_evidence
                     );
@@ -131,7 +130,7 @@ fn redundant_channels_catch_a_shifted_sensor() {
     let kin = run(&geo, &readings, false);
     let d = &kin.diagnostics;
     eprintln!("shifted: {d:?}");
-    assert!(d.residual_figure.unwrap() > FIGURE_LIMIT, "{d:?}");
+    assert!(d.figure() > FIGURE_LIMIT, "{d:?}");
 
     assert_eq!(d.warnings.len(), 1, "{:?}", d.warnings);
 }

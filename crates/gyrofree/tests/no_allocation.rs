@@ -10,6 +10,9 @@ use gyrofree_io::builtin;
 fn repeated_records_allocate_nothing() {
     let array = builtin::array();
     let mut scenario = builtin::scenario();
+    // No channel bias: integrating α from ω(0) = 0 is then right, and no method's record draws
+    // a warning (whose text is allocated).
+    scenario.sensor_errors.bias = 0.0;
     let (_, long) = simulate_readings(&scenario, &array).unwrap();
     scenario.duration = 0.03;
     let (_, short) = simulate_readings(&scenario, &array).unwrap();

@@ -75,8 +75,9 @@ class Kinematics:
     - ``diagnostics``: dict with the method, the fused method's ``sign_margin`` and
       ``sign_evidence`` (``"alpha"``, ``"gravity"``, ``"omega0"`` or ``"undetermined"``; None for
       the other methods), ``gravity_margin``, the rigid-consistency figures (``rigid``,
-      ``figure``, ``figure_limit``, ``form_figure``, ``residual_figure``, ``worst_time``,
-      ``worst_index``, ``worst_test``, ``channel_noise`` m/s², ``sym_noise`` 1/s²,
+      ``figure``, ``figure_limit``, ``parity_dim``, ``worst_time``, ``worst_index``,
+      ``worst_span`` (first and last time of the window that departs most), ``channel_noise``
+      m/s², ``sym_noise`` 1/s²,
       ``samples_examined``, ``input_filter``: the class in Hz of the low-pass filter the
       channels' noise shows or ``input_cfc`` declares, None for white noise), the array's condition number and noise gains, and the warnings the
       command line would print.

@@ -18,6 +18,8 @@ use super::{
 };
 use crate::Error;
 use crate::diagnostics::{self, DIAGNOSTIC_SAMPLES, diagnose};
+use crate::health;
+use crate::noise::yardstick;
 use crate::uncertainty::{
     self, SampleNoise,
     chain::{Model, RateRows},
@@ -139,14 +141,11 @@ impl Pipeline {
             &mut self.scratch,
         );
         // The channels' white noise for the uncertainty (THEORY §8e): from fourth differences,
-        // which a smooth motion does not reach (a filtered record's from the noise model, once
-        // the diagnostics have measured it on the rigid residual: below).
-        // Channels that look filtered but whose rigid residual then shows no filter keep the
-        // noise model's (upper) level: their fourth differences would see only what the filter
-        // left of the noise.
+        // which a smooth motion does not reach, or — for noise a filter correlated — the noise
+        // model's level before the filter (its yardstick).
         let levels = options.uncertainty.then(|| {
             if self.noise.correlated {
-                floored(&self.noise.sigma)
+                floored(&self.noise.yardstick)
             } else {
                 uncertainty::channel_levels(&values, parts.reconstructor.channels())
             }
@@ -162,15 +161,6 @@ impl Pipeline {
             };
         }
         self.examine(parts, &values, plan)?;
-        if let (true, Some(c)) = (fix_clipped, &clipped) {
-            // The redundant-channel residual of a clipped sample measures the clipping, which is
-            // reported as such.
-            for (s, _) in &c.samples {
-                if let Some(r) = self.diag_residual.get_mut(*s) {
-                    r.0 = 0.0;
-                }
-            }
-        }
         let Reconstruction {
             kinematics: k,
             diagnostics: out_diagnostics,
@@ -306,54 +296,134 @@ impl Pipeline {
         if plan.partial {
             complete(&parts.projector, &mut series);
         }
-        let s0 = fitted
-            .as_ref()
-            .map_or(Sym3::default(), |f| Sym3::from_mat(&f.sym_offset));
+        // The fitted offset of the observed components (a partial array's fit leaves the
+        // others undetermined).
+        let s0 = fitted.as_ref().map_or(Sym3::default(), |f| {
+            let c = Sym3::from_mat(&f.sym_offset).components();
+            let o = plan.observed;
+            let at = |i: usize| if o[i] { c[i] } else { 0.0 };
+            Sym3 {
+                xx: at(0),
+                yy: at(1),
+                zz: at(2),
+                xy: at(3),
+                xz: at(4),
+                yz: at(5),
+            }
+        });
+        // The record is judged against the best rigid motion its readings allow — the fused
+        // estimate — whatever method gave the output (Algorithms I and II leave the channel
+        // biases in ω, which the judgement of the readings must not blame on them).
+        let mut judged = (series.omega as &[Vec3], s0);
+        if options.method != Method::Fused
+            && !plan.partial
+            && n >= gyrofree_omega::fused::MIN_FUSED_SAMPLES
+            && self.sym_p.len() == n
+        {
+            let stored = Some((self.sym_p.as_slice(), series.alpha.as_slice()));
+            let rec = recorder(t, &fopts, &mut self.fused, rate_input, stored)?;
+            self.judge_alpha.clear();
+            self.judge_alpha.extend_from_slice(series.alpha);
+            if let Ok(fit) = rec.solve(
+                &mut self.judge_alpha,
+                &mut self.judge_omega,
+                None,
+                &mut self.judge_quality,
+                None,
+                |_, _, _| {},
+            ) {
+                judged = (&self.judge_omega, Sym3::from_mat(&fit.sym_offset));
+            }
+        }
+        let examined = self.diag_rows.len() / self.accel.len().max(1);
+        let work = &mut self.health;
+        work.include.clear();
+        work.include.resize(examined, true);
+        if let Some(c) = &clipped {
+            // A clipped sample's readings measure the clipping, which is reported as such.
+            for (s, _) in &c.samples {
+                if s % plan.stride == 0
+                    && let Some(x) = work.include.get_mut(s / plan.stride)
+                {
+                    *x = false;
+                }
+            }
+        }
+        if let Some((_, guard)) = self.noise.declared_guard {
+            // A declared filter undone: where its padding left the raw noise at the ends, the
+            // undoing is not to be judged.
+            for (j, x) in work.include.iter_mut().enumerate() {
+                let s = j * plan.stride;
+                if s < guard || s + guard >= n {
+                    *x = false;
+                }
+            }
+        }
+        work.factor.clear();
+        match (self.noise.shown_class, self.noise.correlated) {
+            (Some(ratio), true) => {
+                yardstick::correlation_into(ratio, plan.stride, &mut work.correlation.r);
+                work.factor
+                    .extend((0..examined).map(|j| self.noise.factor(j * plan.stride, n)));
+            }
+            _ => {
+                work.correlation.set_white();
+                work.factor.resize(examined, 1.0);
+            }
+        }
+        let detection = health::detect(
+            &health::Record {
+                channels: &self.accel,
+                sigma: &self.noise.yardstick,
+                rows: &self.diag_rows,
+                omega: judged.0,
+                stride: plan.stride,
+                s0: judged.1,
+            },
+            &[],
+            work,
+            (!options.skip_quality).then_some(&mut q),
+        );
+        let sym_noise = {
+            let noise = parts.projector.output_noise(&self.noise.yardstick);
+            (0..6)
+                .filter(|&c| plan.observed[c])
+                .map(|c| Sym3::FROBENIUS_WEIGHTS[c] * noise[c] * noise[c])
+                .sum::<f64>()
+                .sqrt()
+        };
+        let channel_noise = (self.noise.yardstick.iter().map(|s| s * s).sum::<f64>()
+            / self.noise.yardstick.len().max(1) as f64)
+            .sqrt();
         *out_diagnostics = diagnose(
             &diagnostics::Inputs {
                 t,
                 lines,
-                omega: series.omega,
                 stride: plan.stride,
+                detection: &detection,
+                examined,
                 sym: if plan.keep_sym {
                     &self.sym_p
                 } else {
                     &self.diag_sym
                 },
-                residual: &self.diag_residual,
-                s0,
                 observed: plan.observed,
-                reconstructor: &parts.reconstructor,
-                projector: &parts.projector,
+                sym_noise,
+                channel_noise,
+                input_filter: self.noise.shown_class.zip(dt).map(|(c, dt)| c / dt),
                 fit: fitted.as_ref(),
-                integrate: options.method == Method::Integrate,
-                dt,
             },
-            &mut self.noise,
-            &mut self.scratch,
             (!options.skip_quality).then_some(&mut q),
         );
         *quality = (!options.skip_quality).then_some(q);
-        // A record whose noise a filter correlated: the noise model's per-sample level, which
-        // the diagnostics scaled to the rigid residual's, is the filtered noise's; the white
-        // level before the filter is that over √Σg² (g the recognised filter's response), and
-        // the outputs' white parts carry the filter (THEORY §8e).
+        // A record whose noise a filter correlated (nothing declared): the levels are the white
+        // noise's before the filter, and the outputs' white parts carry the filter (THEORY §8e).
         let filtered = self
             .noise
-            .class_ratio
+            .shown_class
             .zip(dt)
             .filter(|_| self.noise.correlated)
             .map(|(ratio, dt)| (ratio / dt, dt));
-        let levels = levels.map(|white| match filtered {
-            Some((class, dt)) => {
-                let g = uncertainty::white_gain(&[class], Some(dt)).max(f64::MIN_POSITIVE);
-                floored(&self.noise.sigma)
-                    .iter()
-                    .map(|s| s / g.sqrt())
-                    .collect()
-            }
-            None => white,
-        });
         *posterior = levels.map(|levels| {
             let noise = SampleNoise::from_covariance(&parts.projector.output_covariance(&levels));
             match options.method {
@@ -445,8 +515,7 @@ impl Pipeline {
             });
         }
         let streaming = method == Method::Fused && !partial;
-        // Noise a filter correlated: the diagnostics measure it on the residual at every sample.
-        let keep_sym = !self.options.skip_quality || !streaming || self.noise.correlated;
+        let keep_sym = !self.options.skip_quality || !streaming;
         let stride = if keep_sym {
             1
         } else {
@@ -467,15 +536,9 @@ impl Pipeline {
     /// there when it is not kept for all (one row each, so the record's pass stays as it is).
     fn examine(&mut self, parts: &ArrayParts, values: &[f64], plan: Plan) -> Result<(), Error> {
         let k_ch = parts.reconstructor.channels();
-        self.diag_residual.clear();
-        if !parts.reconstructor.residual_basis().is_empty() {
-            let r = &parts.reconstructor;
-            self.diag_residual.extend(
-                values
-                    .chunks_exact(k_ch)
-                    .step_by(plan.stride)
-                    .map(|m| (r.residual_norm2(m), m.iter().map(|x| x * x).sum())),
-            );
+        self.diag_rows.clear();
+        for row in values.chunks_exact(k_ch).step_by(plan.stride) {
+            self.diag_rows.extend_from_slice(row);
         }
         let diag_sym = &mut self.diag_sym;
         diag_sym.clear();

@@ -200,7 +200,14 @@ pub struct Pipeline {
     /// The channels' noise, sym P and the redundant-channel residual at the examined samples.
     noise: crate::noise::NoiseModel,
     diag_sym: Vec<Sym3>,
-    diag_residual: Vec<(f64, f64)>,
+    /// The readings at the examined samples (the consistency test's input).
+    diag_rows: Vec<f64>,
+    /// The consistency test's buffers.
+    health: crate::health::Workspace,
+    /// The fused estimate a record of another method is judged against (ω, α, quality).
+    judge_omega: Vec<Vec3>,
+    judge_alpha: Vec<Vec3>,
+    judge_quality: Vec<f64>,
 }
 
 impl Pipeline {
@@ -267,7 +274,11 @@ impl Pipeline {
             scratch: Vec::new(),
             noise: crate::noise::NoiseModel::default(),
             diag_sym: Vec::new(),
-            diag_residual: Vec::new(),
+            diag_rows: Vec::new(),
+            health: crate::health::Workspace::default(),
+            judge_omega: Vec::new(),
+            judge_alpha: Vec::new(),
+            judge_quality: Vec::new(),
         })
     }
 
@@ -318,6 +329,13 @@ impl Pipeline {
         let rates = readings.take_rates();
         let (t, mut values, source, lines) = readings.into_parts();
         if let (filters, Some(dt)) = &declared {
+            self.noise.measure_declared(
+                &values,
+                self.accel_channels,
+                *dt,
+                filters,
+                &mut self.scratch,
+            );
             conditioning::unfilter(&mut values, self.accel_channels, *dt, filters);
         }
         let mut out = Reconstruction {
@@ -375,6 +393,13 @@ impl Pipeline {
         let declared = declared_filters(readings);
         let values = match &declared {
             (filters, Some(dt)) => {
+                self.noise.measure_declared(
+                    readings.values(),
+                    self.accel_channels,
+                    *dt,
+                    filters,
+                    &mut self.scratch,
+                );
                 let mut v = readings.values().to_vec();
                 conditioning::unfilter(&mut v, self.accel_channels, *dt, filters);
                 Cow::Owned(v)

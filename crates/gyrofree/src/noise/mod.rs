@@ -20,6 +20,8 @@
 
 use gyrofree_metrics::filter::{Padding, filter_class};
 
+pub(crate) mod yardstick;
+
 /// The noise counts as correlated when lag 2 exceeds lag 1 by this factor (white noise: 1
 /// within ≈ 5 % on 4000 samples; CFC 1000 at 20 kHz: 3.9).
 const CORRELATED: f64 = 1.5;
@@ -68,6 +70,22 @@ pub(crate) struct NoiseModel {
     head_for: Option<f64>,
     /// Scratch: the channel being examined, contiguous (reused from record to record).
     column: Vec<f64>,
+    /// Per channel, the white noise level the consistency test is judged against (m/s²): the
+    /// level before any low-pass filter (declared or recognised), never measured on what a
+    /// rigid fit leaves, at least the quantisation noise `step/√12` and round-off.
+    pub(crate) yardstick: Vec<f64>,
+    /// Per channel, the quantisation step its readings sit on (0: none found).
+    pub(crate) step: Vec<f64>,
+    /// The filter the channels' noise shows when nothing is declared (class over the sampling
+    /// rate; `None`: white, or declared).
+    pub(crate) shown_class: Option<f64>,
+    /// The yardstick was measured from the declared filter ([`NoiseModel::measure_declared`]):
+    /// the next estimate keeps it.
+    keep_yardstick: bool,
+    /// The lowest declared class (over the sampling rate) of the record whose filter was undone
+    /// before the chain, and how many samples at each end its undoing leaves unreliable (where
+    /// the filter's padding left the raw noise: the filter's end factors' length).
+    pub(crate) declared_guard: Option<(f64, usize)>,
 }
 
 impl NoiseModel {
@@ -81,56 +99,6 @@ impl NoiseModel {
     /// Root mean square of the channels' std.
     pub(crate) fn rms(&self) -> f64 {
         (self.sigma.iter().map(|s| s * s).sum::<f64>() / self.sigma.len().max(1) as f64).sqrt()
-    }
-
-    /// For correlated noise: the variance (summed over its `d` components) of a series that no
-    /// rigid motion explains (the form residual at every `stride`-th sample, `x(j, c)`), from
-    /// its own lags, with the filter recognised from it, and its end factors. `None` (and the
-    /// model white again) when the series does not show one at or above [`MIN_CLASS_HZ`]: then what the channels showed was the
-    /// motion (smooth, low noise), and what the residual holds is a misfit, not noise. `dt` is
-    /// the sampling interval (s), `d2` scratch.
-    pub(crate) fn refine(
-        &mut self,
-        m: usize,
-        d: usize,
-        stride: usize,
-        x: impl Fn(usize, usize) -> f64,
-        dt: Option<f64>,
-        d2: &mut Vec<f64>,
-    ) -> Option<f64> {
-        let mut total = 0.0;
-        let mut ratios = [0.0; 6];
-        let mut found = 0;
-        let mut col = std::mem::take(&mut self.column);
-        for c in 0..d {
-            let (var, ratio) = level(&lag_profile(
-                &Channel::new(m, |j| x(j, c), &mut col),
-                LAGS,
-                d2,
-            ));
-            total += var;
-            if let (Some(r), true) = (ratio, found < ratios.len()) {
-                ratios[found] = r;
-                found += 1;
-            }
-        }
-        self.column = col;
-        let shown = (2 * found >= d.max(1))
-            .then(|| recognise(median(&mut ratios[..found])) / stride.max(1) as f64)
-            .zip(dt)
-            .filter(|(c, dt)| c / dt >= MIN_CLASS_HZ);
-        match shown {
-            Some((class, _)) => {
-                self.set_class(Some(class));
-                Some(total)
-            }
-            None => {
-                self.correlated = false;
-                self.sigma.clone_from(&self.white);
-                self.set_class(None);
-                None
-            }
-        }
     }
 
     /// Uses the filter at `class` (over the sampling rate), rounded to 1/48 of a decade so that
@@ -233,7 +201,7 @@ fn second_differences(
 
 /// A series as the lag statistics read them: sample by sample, or as one slice when its samples
 /// lie side by side ([`Channel`]).
-trait Series {
+pub(crate) trait Series {
     fn len(&self) -> usize;
     fn at(&self, s: usize) -> f64;
     /// The samples as one slice, when they are.
@@ -440,6 +408,11 @@ impl NoiseModel {
         let mut correlated = 0;
         let mut col = std::mem::take(&mut self.column);
         let n = values.len() / k.max(1);
+        let keep = std::mem::take(&mut self.keep_yardstick);
+        if !keep {
+            self.step.clear();
+            self.declared_guard = None;
+        }
         for c in 0..k {
             let channel = Channel::new(n, |s| values[s * k + c], &mut col);
             self.white.push(white_level(&channel, d2).sqrt());
@@ -447,14 +420,16 @@ impl NoiseModel {
                 ratios[correlated % ratios.len()] = r;
                 correlated += 1;
             }
+            if !keep {
+                self.step.push(yardstick::quantisation_step(&channel));
+            }
         }
         let dt = dt.filter(|d| d.is_finite() && *d > 0.0);
         // Most channels correlated in their quiet blocks, by a filter at or above MIN_CLASS_HZ
         // (their median lag-1 ratio): else the motion, not a filter, made lag 2 exceed lag 1.
-        let filtered = 2 * correlated >= k.max(1)
-            && dt.is_some_and(|dt| {
-                recognise(median(&mut ratios[..correlated.min(64)])) / dt >= MIN_CLASS_HZ
-            });
+        let shown = recognise(median(&mut ratios[..correlated.min(64)]));
+        let filtered =
+            2 * correlated >= k.max(1) && dt.is_some_and(|dt| shown / dt >= MIN_CLASS_HZ);
         self.correlated = filtered;
         if self.correlated {
             // The longer lags only for correlated noise (a white record costs lags 1, 2, 4).
@@ -466,8 +441,85 @@ impl NoiseModel {
         } else {
             self.sigma.clone_from(&self.white);
         }
+        if !keep {
+            self.yardstick.clear();
+            let profiles: Vec<Vec<f64>> = if filtered {
+                (0..k)
+                    .map(|c| {
+                        let channel = Channel::new(n, |s| values[s * k + c], &mut col);
+                        yardstick::fourth_profile(&channel, d2)
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            // The class from the channels' fourth-difference shapes (their median), taken as
+            // the standard J211 class near it.
+            let mut classes: Vec<f64> = profiles
+                .iter()
+                .filter_map(|e4| yardstick::recognise_fourth(e4))
+                .collect();
+            let shown = (filtered && !classes.is_empty())
+                .then(|| median(&mut classes))
+                .map(|r| dt.map_or(r, |dt| yardstick::snap_to_class(r / dt) * dt));
+            self.set_class(shown);
+            self.shown_class = self.class_ratio;
+            match self.shown_class {
+                Some(ratio) => {
+                    let gain = yardstick::noise_gain(ratio);
+                    for (c, e4) in profiles.iter().enumerate() {
+                        self.yardstick.push(
+                            yardstick::white_before_filter(e4, ratio)
+                                .unwrap_or(self.sigma[c] / gain.sqrt()),
+                        );
+                    }
+                }
+                None => self.yardstick.clone_from(&self.sigma),
+            }
+            yardstick::floor(&mut self.yardstick, &self.step, values, d2);
+        }
         self.column = col;
-        self.set_class(None);
+    }
+
+    /// For a record whose channels were filtered with the J211 classes `declared` (Hz, in turn)
+    /// before us, at interval `dt`: the yardstick from the readings as filtered (`values`,
+    /// before the filter is undone), each channel's noise level before the filter — its
+    /// variance's plateau over the filter's noise gain. The next [`NoiseModel::estimate`] (on
+    /// the readings with the filter undone) keeps it.
+    pub(crate) fn measure_declared(
+        &mut self,
+        values: &[f64],
+        k: usize,
+        dt: f64,
+        declared: &[f64],
+        d2: &mut Vec<f64>,
+    ) {
+        let n = values.len() / k.max(1);
+        let mut col = std::mem::take(&mut self.column);
+        let gain = yardstick::cascade_gain(declared, dt);
+        // The declared filter's shape (its lowest class, which dominates a cascade).
+        let ratio = declared.iter().copied().fold(f64::INFINITY, f64::min) * dt;
+        self.yardstick.clear();
+        self.step.clear();
+        for c in 0..k {
+            let channel = Channel::new(n, |s| values[s * k + c], &mut col);
+            let e4 = yardstick::fourth_profile(&channel, d2);
+            let level = yardstick::white_before_filter(&e4, ratio)
+                .unwrap_or_else(|| (level(&lag_profile(&channel, LAGS, d2)).0 / gain).sqrt());
+            self.yardstick.push(level);
+            self.step.push(0.0);
+        }
+        self.column = col;
+        yardstick::floor(&mut self.yardstick, &self.step, values, d2);
+        self.shown_class = None;
+        self.keep_yardstick = true;
+        let rounded =
+            10f64.powf((ratio.clamp(CLASS_RANGE.0, CLASS_RANGE.1).log10() * 48.0).round() / 48.0);
+        let guard = match self.declared_guard {
+            Some((r, g)) if r == rounded => g,
+            _ => end_factors(rounded).len(),
+        };
+        self.declared_guard = Some((rounded, guard));
     }
 }
 
@@ -493,7 +545,7 @@ pub(crate) fn median(v: &mut [f64]) -> f64 {
 
 /// The zero-phase impulse response `g[0..]` (one side; `g[−j] = g[j]`) of the J211 design at
 /// class `ratio` × sampling rate, to where its tail is negligible.
-fn impulse_response(ratio: f64) -> Vec<f64> {
+pub(crate) fn impulse_response(ratio: f64) -> Vec<f64> {
     // The poles decay as e^(−4.6 ratio · k); forward and backward, the response is negligible
     // (≈ 1e-12) after 10 / ratio samples.
     let w = ((10.0 / ratio).ceil() as usize).clamp(16, 200_000);
@@ -639,36 +691,30 @@ mod tests {
     }
 
     #[test]
-    fn white_noise_is_white_and_filtered_noise_is_measured_whole() {
+    fn white_noise_is_white_and_filtered_noise_is_measured_before_its_filter() {
         let n = 20_000;
         let x = gaussian(n, 3);
         let mut d2 = Vec::new();
         let mut m = NoiseModel::default();
         m.estimate(&x, 1, Some(5e-5), &mut d2);
         assert!((m.sigma[0] - 1.0).abs() < 0.06, "{m:?}");
+        assert!((m.yardstick[0] - 1.0).abs() < 0.06, "{m:?}");
         assert!(m.class_ratio.is_none() && m.head.is_empty() && !m.correlated);
         for class in [1000.0, 600.0, 180.0, 60.0] {
             let y = filter_class(&x, 5e-5, class, Padding::Odd(0.01));
-            // The true interior std of the filtered sequence.
-            let inner = &y[2000..n - 2000];
-            let sd = (inner.iter().map(|v| v * v).sum::<f64>() / inner.len() as f64).sqrt();
             m.estimate(&y, 1, Some(5e-5), &mut d2);
-            assert!(m.correlated && m.class_ratio.is_none());
-            // The series is noise alone: its own lags give the level and the filter.
-            let var = m.refine(n, 1, 1, |j, _| y[j], Some(5e-5), &mut d2).unwrap();
-            assert!(
-                var.sqrt() >= 0.95 * sd && var.sqrt() <= 1.3 * sd,
-                "{class}: {} vs {sd}",
-                var.sqrt()
-            );
+            assert!(m.correlated, "{class}");
+            // The filter is recognised, and the level is the white noise's before it.
             let found = m.class_ratio.unwrap() / 5e-5;
-            assert!((found / class - 1.0).abs() < 0.25, "{class}: found {found}");
-            // The first sample keeps the raw noise: factor ≈ 1 / Σg².
+            assert!((found / class - 1.0).abs() < 0.15, "{class}: found {found}");
             assert!(
-                m.head[0] * sd * sd > 0.7,
+                (m.yardstick[0] - 1.0).abs() < 0.1,
                 "{class}: {}",
-                m.head[0] * sd * sd
+                m.yardstick[0]
             );
+            // The first sample keeps the raw noise: factor ≈ 1 / Σg².
+            let g = yardstick::noise_gain(class * 5e-5);
+            assert!(m.head[0] * g > 0.7, "{class}: {}", m.head[0] * g);
         }
     }
 }

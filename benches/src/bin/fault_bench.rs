@@ -1,0 +1,157 @@
+//! The benchmark of planted faults (`gyrofree_benches::faults`): every motion, array, condition
+//! and fault over a number of seeds, reconstructed with the default method; prints, per motion
+//! and condition, the harmful faults, how many were warned, named and identified, and the
+//! correct records that drew a warning.
+//!
+//! `cargo run --release -p gyrofree-benches --bin fault_bench [SEEDS]`
+
+use gyrofree::{Options, Pipeline};
+use gyrofree_benches::faults::{Case, Condition, Fault, Motion, build, peak_error};
+
+fn main() {
+    let seeds: u64 = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(3);
+    let verbose = std::env::var("VERBOSE").is_ok();
+    if let Ok(spec) = std::env::var("CASE") {
+        debug_case(&spec);
+        return;
+    }
+    if std::env::var("STATS").is_ok() {
+        for motion in [
+            Motion::Impact,
+            Motion::Tumble,
+            Motion::Slow,
+            Motion::LongSlow,
+        ] {
+            for seed in 0..seeds {
+                let b = build(&Case {
+                    motion,
+                    triads: 4,
+                    condition: Condition::Raw,
+                    fault: None,
+                    seed,
+                });
+                let w = b.truth.omega.iter().map(|v| v.norm()).fold(0.0, f64::max);
+                let a = b.truth.alpha.iter().map(|v| v.norm()).fold(0.0, f64::max);
+                let f = b.truth.acc.iter().map(|v| v.norm()).fold(0.0, f64::max) / 9.80665;
+                println!(
+                    "{motion:?} {seed}: |w| {w:.1} |a| {a:.0} pla {f:.1} g, n {}",
+                    b.truth.t.len()
+                );
+            }
+        }
+        return;
+    }
+    let mut total = [0usize; 4];
+    for motion in [Motion::Impact, Motion::Tumble, Motion::Slow] {
+        for condition in Condition::ALL {
+            let mut line = [0usize; 6];
+            for triads in [4, 6] {
+                for seed in 0..seeds {
+                    let base = Case {
+                        motion,
+                        triads,
+                        condition,
+                        fault: None,
+                        seed,
+                    };
+                    let good = build(&base);
+                    let mut p = Pipeline::new(&good.array, Options::default()).unwrap();
+                    let rec = p.run(good.readings.clone()).unwrap();
+                    let e0 = peak_error(&rec.kinematics.omega, &good.truth.omega);
+                    if !rec.diagnostics.warnings.is_empty() {
+                        line[4] += 1;
+                        if verbose {
+                            println!(
+                                "FALSE {motion:?} {condition:?} {triads} {seed}: {:?}",
+                                rec.diagnostics.warnings
+                            );
+                        }
+                    }
+                    line[5] += 1;
+                    for fault in Fault::ALL {
+                        let case = Case {
+                            fault: Some(fault),
+                            ..base
+                        };
+                        let b = build(&case);
+                        let mut p = Pipeline::new(&b.array, Options::default()).unwrap();
+                        let Ok(rec) = p.run(b.readings.clone()) else {
+                            continue;
+                        };
+                        let e1 = peak_error(&rec.kinematics.omega, &b.truth.omega);
+                        let harmful = e1 > 2.0 * e0 && e1 > 0.01;
+                        if !harmful {
+                            continue;
+                        }
+                        line[0] += 1;
+                        let warned = !rec.diagnostics.warnings.is_empty();
+                        line[1] += usize::from(warned);
+                        let pl = b.planted.as_ref().unwrap();
+                        let named = rec.diagnostics.warnings.iter().any(|w| {
+                            pl.sensor
+                                .as_ref()
+                                .is_some_and(|s| w.contains(&format!("sensor {s} ")))
+                                || (!pl.clipped.is_empty()
+                                    && pl.clipped.iter().all(|c| w.contains(c.as_str())))
+                        });
+                        line[2] += usize::from(named);
+                        if verbose && !warned {
+                            println!(
+                                "SILENT {motion:?} {condition:?} {triads} {seed} {fault:?}: e {e1:.4} vs {e0:.4} fig {:.2}",
+                                rec.diagnostics.figure()
+                            );
+                        }
+                    }
+                }
+            }
+            println!(
+                "{motion:?} {condition:?}: harmful {} warned {} named {} | correct {} warned {}",
+                line[0], line[1], line[2], line[5], line[4]
+            );
+            total[0] += line[0];
+            total[1] += line[1];
+            total[2] += line[2];
+            total[3] += line[4];
+        }
+    }
+    println!(
+        "total harmful {} warned {} named {}; false alarms {}",
+        total[0], total[1], total[2], total[3]
+    );
+}
+
+/// Prints one case's diagnostics (`CASE=motion,condition,triads,seed[,fault index]`).
+#[allow(dead_code)]
+pub fn debug_case(spec: &str) {
+    let f: Vec<&str> = spec.split(',').collect();
+    let motion = match f[0] {
+        "impact" => Motion::Impact,
+        "tumble" => Motion::Tumble,
+        "slow" => Motion::Slow,
+        _ => Motion::LongSlow,
+    };
+    let condition = Condition::ALL
+        .into_iter()
+        .find(|c| format!("{c:?}").eq_ignore_ascii_case(f[1]))
+        .unwrap();
+    let triads: usize = f[2].parse().unwrap();
+    let seed: u64 = f[3].parse().unwrap();
+    let fault = f.get(4).map(|i| Fault::ALL[i.parse::<usize>().unwrap()]);
+    let b = build(&Case {
+        motion,
+        triads,
+        condition,
+        fault,
+        seed,
+    });
+    let mut p = Pipeline::new(&b.array, Options::default()).unwrap();
+    let rec = p.run(b.readings.clone()).unwrap();
+    let e = peak_error(&rec.kinematics.omega, &b.truth.omega);
+    println!(
+        "{:?}\nerror {e:.4} planted {:?}",
+        rec.diagnostics, b.planted
+    );
+}

@@ -1,0 +1,128 @@
+//! Whether a record's readings are what its array file says (THEORY §8f): detection of any
+//! departure from a rigid motion beyond the record's noise, as a test with a stated false-alarm
+//! chance per record.
+//!
+//! - [`parity`]: per sample, what the readings leave unexplained by a rigid motion with the
+//!   estimated ω, whitened by each channel's own noise level (the noise model's yardstick);
+//! - [`scan`]: the parity summed over windows of every dyadic length, each against its noise,
+//!   the thresholds shared by the record's windows so that a correct record of any length is
+//!   flagged with chance at most [`FALSE_ALARM`].
+
+pub(crate) mod parity;
+pub(crate) mod scan;
+
+use gyrofree_array::Channel;
+use gyrofree_so3::{Sym3, Vec3};
+use parity::Parity;
+use scan::{Correlation, Scan, ScanWork, scan};
+
+/// The chance that a correct record (rigid, its array file right) is flagged, per record.
+/// Bonferroni's sharing makes the real chance lower (the windows overlap).
+pub const FALSE_ALARM: f64 = 1e-4;
+
+/// The relative error allowed in `hat(ω)²` as model error rather than inconsistency: 0.05 %
+/// of `|hat(ω)²|`, above the quadrature error of ω at 20 kHz (≈ 10⁻⁶ on the fixtures) and of
+/// the 4th-order rule down to ≈ 10 kHz, below what a sensor turned by 1° or a scale error of
+/// 0.5 % produce during a motion.
+pub const MODEL_TOLERANCE: f64 = 5e-4;
+
+/// The inputs of [`detect`] for one record.
+pub(crate) struct Record<'a> {
+    /// The accelerometer channels.
+    pub(crate) channels: &'a [Channel],
+    /// Per channel, its noise level (the yardstick).
+    pub(crate) sigma: &'a [f64],
+    /// The readings at the examined samples (sample-major, every channel).
+    pub(crate) rows: &'a [f64],
+    /// ω at every sample, and every how many samples one is examined.
+    pub(crate) omega: &'a [Vec3],
+    pub(crate) stride: usize,
+    /// The fitted sym-P offset.
+    pub(crate) s0: Sym3,
+}
+
+/// The test's buffers and the record's per-sample inputs, reused from record to record.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Workspace {
+    parity: Parity,
+    p: Vec<f64>,
+    tol: Vec<f64>,
+    /// Per examined sample, whether it is tested (false: a clipped sample).
+    pub(crate) include: Vec<bool>,
+    /// Per examined sample, its noise variance over the interior's (≥ 1).
+    pub(crate) factor: Vec<f64>,
+    /// How the noise of consecutive examined samples is correlated.
+    pub(crate) correlation: Correlation,
+    scan: ScanWork,
+}
+
+/// The test's result on one record.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct Detection {
+    /// The record's figure: above 1 the readings depart from every rigid motion beyond their
+    /// noise (0 when the array leaves nothing to test).
+    pub(crate) figure: f64,
+    /// The examined samples `[first, last)` where the departure is largest.
+    pub(crate) worst: (usize, usize),
+    /// Degrees of freedom of the parity per sample (0: nothing to test).
+    pub(crate) dim: usize,
+}
+
+/// The consistency test of one record (the workspace's `include`, `factor` and `correlation`
+/// set for it, one entry per examined sample); `per_sample` receives each examined sample's
+/// figure.
+pub(crate) fn detect(
+    r: &Record<'_>,
+    left_out: &[bool],
+    work: &mut Workspace,
+    per_sample: Option<&mut Vec<f64>>,
+) -> Detection {
+    let Workspace {
+        parity,
+        p,
+        tol,
+        include,
+        factor,
+        correlation,
+        scan: scan_work,
+    } = work;
+    if !parity.set(r.channels, r.sigma, left_out) {
+        if let Some(q) = per_sample {
+            q.clear();
+            q.resize(include.len(), 0.0);
+        }
+        return Detection::default();
+    }
+    let k = parity.channels();
+    let m = include.len();
+    p.clear();
+    p.resize(m * k, 0.0);
+    tol.clear();
+    for ((row, w), out) in r
+        .rows
+        .chunks_exact(k)
+        .zip(r.omega.iter().step_by(r.stride.max(1)))
+        .zip(p.chunks_exact_mut(k))
+    {
+        let h = Sym3::hat_squared(w);
+        parity.sample(row, &(h + r.s0), out);
+        tol.push(parity.sym_gain * MODEL_TOLERANCE * h.norm());
+    }
+    let Scan { figure, worst } = scan(
+        p,
+        k,
+        parity.dim,
+        include,
+        tol,
+        factor,
+        correlation,
+        FALSE_ALARM,
+        per_sample,
+        scan_work,
+    );
+    Detection {
+        figure,
+        worst,
+        dim: parity.dim,
+    }
+}

@@ -1,0 +1,268 @@
+//! The parity of a record: what its readings leave unexplained by a rigid motion with the
+//! estimated ω (THEORY §8f).
+//!
+//! A channel of direction n at X reads `n·(P X + q)` with `P = hat(α) + hat(ω)² + S₀` on a
+//! rigid body (S₀ the constant sym-P offset channel biases leave). Given ω̂ and S₀, each sample
+//! has six unknowns (α, q) that enter linearly: `m − A_S s = B [α; q]` with `s = hat(ω̂)² + S₀`,
+//! A_S the readings' coefficients of sym P and B those of α and q. Whitened by each channel's
+//! noise level σ_c (W = diag(1/σ_c²)), the part of `W^½ (m − A_S s)` outside the columns of
+//! `W^½ B` is the parity vector `r = Π W^½ (m − A_S s)`, Π the orthogonal projector onto that
+//! complement, of rank `K − rank B` for K channels. For white noise of the levels given, `|Σ r|²`
+//! over any samples is χ² with that many degrees of freedom: nothing of the motion is left in it
+//! but what ω̂ and S₀ got wrong, and a sensor that does not read what the array file says shows
+//! there.
+//!
+//! Everything is sized by the channels and reused from record to record (the 6×6 algebra on
+//! the stack), so a reused pipeline allocates nothing here.
+
+use gyrofree_array::Channel;
+use gyrofree_so3::{Sym3, Vec3};
+use nalgebra::{Matrix6, SymmetricEigen, Vector6};
+
+/// The parity operator of an array for given channel noise levels.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Parity {
+    /// Degrees of freedom of the parity per sample (`K − rank B`; 0: nothing to test).
+    pub(crate) dim: usize,
+    /// Per channel, its weight `1/σ` (0 for a channel left out).
+    w: Vec<f64>,
+    /// Per channel, the coefficients of α and q, weighted.
+    bw: Vec<[f64; 6]>,
+    /// Per channel, the coefficients of the six sym-P components (xx, yy, zz, xy, xz, yz).
+    a_s: Vec<[f64; 6]>,
+    /// `(W^½B)ᵀ(W^½B)` inverted over its rank.
+    ninv: Matrix6<f64>,
+    /// The largest factor by which a sym-P error (Frobenius norm) moves the parity.
+    pub(crate) sym_gain: f64,
+    /// Scratch: `Π W^½ A_S`, channel-major.
+    cols: Vec<[f64; 6]>,
+}
+
+/// The coefficients of the six sym-P components (xx, yy, zz, xy, xz, yz) in `n·(S X)`.
+pub(crate) fn sym_coefficients(n: &Vec3, x: &Vec3) -> [f64; 6] {
+    [
+        n.x * x.x,
+        n.y * x.y,
+        n.z * x.z,
+        n.x * x.y + n.y * x.x,
+        n.x * x.z + n.z * x.x,
+        n.y * x.z + n.z * x.y,
+    ]
+}
+
+/// The coefficients of α (three) and q (three) in a channel's reading: `(X × n)·α + n·q`.
+pub(crate) fn motion_coefficients(n: &Vec3, x: &Vec3) -> [f64; 6] {
+    let c = x.cross(n);
+    [c.x, c.y, c.z, n.x, n.y, n.z]
+}
+
+/// `Σ_c v_c v_cᵀ` over rows of six.
+fn gram(rows: impl Iterator<Item = [f64; 6]>) -> Matrix6<f64> {
+    let mut g = Matrix6::zeros();
+    for r in rows {
+        let v = Vector6::from(r);
+        g += v * v.transpose();
+    }
+    g
+}
+
+impl Parity {
+    /// Sets the parity of `channels` whose noise levels are `sigma` (same order); channels
+    /// flagged in `left_out` take no part. Returns `false` when the channels left leave no
+    /// parity (no more independent channels than α and q take).
+    pub(crate) fn set(&mut self, channels: &[Channel], sigma: &[f64], left_out: &[bool]) -> bool {
+        let k = channels.len();
+        let out = |c: usize| left_out.get(c).copied().unwrap_or(false);
+        self.w.clear();
+        self.w.extend((0..k).map(|c| {
+            if out(c) {
+                0.0
+            } else {
+                1.0 / sigma[c].max(f64::MIN_POSITIVE)
+            }
+        }));
+        let used = (0..k).filter(|&c| !out(c)).count();
+        self.a_s.clear();
+        self.bw.clear();
+        for (c, ch) in channels.iter().enumerate() {
+            self.a_s.push(sym_coefficients(&ch.direction, &ch.position));
+            let b = motion_coefficients(&ch.direction, &ch.position);
+            self.bw.push(b.map(|x| x * self.w[c]));
+        }
+        // The rank of B from the geometry alone (each column scaled to unit norm: noise levels
+        // that differ by orders of magnitude must not decide it).
+        let plain = gram(
+            channels
+                .iter()
+                .enumerate()
+                .filter(|&(c, _)| !out(c))
+                .map(|(_, ch)| motion_coefficients(&ch.direction, &ch.position)),
+        );
+        let scale = Vector6::from_fn(|i, _| 1.0 / plain[(i, i)].sqrt().max(f64::MIN_POSITIVE));
+        let plain = Matrix6::from_fn(|i, j| plain[(i, j)] * scale[i] * scale[j]);
+        let ev = SymmetricEigen::new(plain).eigenvalues;
+        let emax = ev.iter().copied().fold(0.0, f64::max);
+        let rank = ev.iter().filter(|&&e| e > 1e-18 * emax).count();
+        self.dim = used.saturating_sub(rank);
+        if self.dim == 0 {
+            return false;
+        }
+        // The weighted normal matrix, inverted over its `rank` largest eigenvalues.
+        let n = gram(self.bw.iter().copied());
+        let eig = SymmetricEigen::new(n);
+        let mut order = [0usize, 1, 2, 3, 4, 5];
+        order.sort_by(|&i, &j| eig.eigenvalues[j].total_cmp(&eig.eigenvalues[i]));
+        self.ninv = Matrix6::zeros();
+        for &i in order.iter().take(rank) {
+            let v = eig.eigenvectors.column(i);
+            self.ninv += v * v.transpose() / eig.eigenvalues[i];
+        }
+        // Π W^½ A_S, and the largest singular value of it with the sym components weighted
+        // as the Frobenius norm weighs them.
+        self.cols.clear();
+        for c in 0..k {
+            self.cols.push(self.a_s[c].map(|x| x * self.w[c]));
+        }
+        for j in 0..6 {
+            let mut bt = Vector6::zeros();
+            for c in 0..k {
+                bt += Vector6::from(self.bw[c]) * self.cols[c][j];
+            }
+            let coef = self.ninv * bt;
+            for c in 0..k {
+                self.cols[c][j] -= Vector6::from(self.bw[c]).dot(&coef);
+            }
+        }
+        let g = gram(self.cols.iter().map(|r| {
+            let mut r = *r;
+            for (m, x) in r.iter_mut().enumerate() {
+                *x /= Sym3::FROBENIUS_WEIGHTS[m].sqrt();
+            }
+            r
+        }));
+        let top = SymmetricEigen::new(g)
+            .eigenvalues
+            .iter()
+            .copied()
+            .fold(0.0, f64::max);
+        self.sym_gain = top.max(0.0).sqrt();
+        true
+    }
+
+    /// Channels (the length of one sample's parity vector).
+    pub(crate) fn channels(&self) -> usize {
+        self.w.len()
+    }
+
+    /// One sample's parity vector into `out` (one value per channel): readings `m` (every
+    /// channel), the sym P the motion gives there `s`.
+    #[inline]
+    pub(crate) fn sample(&self, m: &[f64], s: &Sym3, out: &mut [f64]) {
+        let s = s.components();
+        let mut bt = Vector6::zeros();
+        for (c, o) in out.iter_mut().enumerate() {
+            let a = &self.a_s[c];
+            let pred =
+                a[0] * s[0] + a[1] * s[1] + a[2] * s[2] + a[3] * s[3] + a[4] * s[4] + a[5] * s[5];
+            let y = (m[c] - pred) * self.w[c];
+            *o = y;
+            bt += Vector6::from(self.bw[c]) * y;
+        }
+        let coef = self.ninv * bt;
+        for (c, o) in out.iter_mut().enumerate() {
+            *o -= Vector6::from(self.bw[c]).dot(&coef);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gyrofree_array::ArrayGeometry;
+    use gyrofree_so3::{Mat3, hat, hat_squared};
+
+    fn tetra() -> ArrayGeometry {
+        let pos = [
+            Vec3::new(0.02, 0.0, 0.0),
+            Vec3::new(-0.01, 0.02, 0.0),
+            Vec3::new(-0.01, -0.02, 0.004),
+            Vec3::new(0.0, 0.0, 0.03),
+        ];
+        let r = |a: f64| {
+            *gyrofree_so3::Rotation::exp(&(Vec3::new(1.0, 2.0, -1.0).normalize() * a)).matrix()
+        };
+        let axes = [r(0.3), r(1.1), r(-0.7), Mat3::identity()];
+        ArrayGeometry::triads("t", &pos, &axes, Vec3::zeros())
+    }
+
+    fn norm(v: &[f64]) -> f64 {
+        v.iter().map(|x| x * x).sum::<f64>().sqrt()
+    }
+
+    #[test]
+    fn a_rigid_sample_has_no_parity_and_a_channel_error_has() {
+        let geo = tetra();
+        let sigma = vec![0.5; 12];
+        let mut p = Parity::default();
+        assert!(p.set(geo.channels(), &sigma, &[false; 12]));
+        assert_eq!(p.dim, 6);
+        let w = Vec3::new(3.0, -20.0, 7.0);
+        let a = Vec3::new(500.0, 100.0, -900.0);
+        let pm = hat(&a) + hat_squared(&w);
+        let m = geo.ideal_readings(&pm, &Vec3::new(1.0, 2.0, 9.0));
+        let mut out = vec![0.0; 12];
+        p.sample(&m, &Sym3::hat_squared(&w), &mut out);
+        assert!(norm(&out) < 1e-9, "{out:?}");
+        // One channel off by 1 m/s² = 2σ: the parity's norm is at most 2.
+        let mut m2 = m.clone();
+        m2[4] += 1.0;
+        p.sample(&m2, &Sym3::hat_squared(&w), &mut out);
+        let n = norm(&out);
+        assert!(n > 0.1 && n <= 2.0 + 1e-9, "{n}");
+        // Leaving one triad out leaves three parity components.
+        let mut out3 = vec![false; 12];
+        out3[3..6].iter_mut().for_each(|x| *x = true);
+        assert!(p.set(geo.channels(), &sigma, &out3));
+        assert_eq!(p.dim, 3);
+    }
+
+    #[test]
+    fn the_nine_accelerometer_package_has_three_parity_components_and_no_parity_when_rigid() {
+        let d = 0.05;
+        let mut channels = Vec::new();
+        let mut push = |x: Vec3, n: Vec3| {
+            channels.push(Channel {
+                sensor: "s".into(),
+                column: format!("c{}", channels.len()),
+                position: x,
+                direction: n,
+                gain: 1.0,
+                offset: 0.0,
+                range: None,
+            });
+        };
+        for n in [Vec3::x(), Vec3::y(), Vec3::z()] {
+            push(Vec3::zeros(), n);
+        }
+        push(Vec3::x() * d, Vec3::y());
+        push(Vec3::x() * d, Vec3::z());
+        push(Vec3::y() * d, Vec3::x());
+        push(Vec3::y() * d, Vec3::z());
+        push(Vec3::z() * d, Vec3::x());
+        push(Vec3::z() * d, Vec3::y());
+        let geo = ArrayGeometry::from_channels("3222", channels, Vec3::zeros()).unwrap();
+        // Levels that differ a thousandfold (the noise model's floor) leave the rank alone.
+        let mut sigma = vec![1e-3; 9];
+        sigma[4] = 3.0;
+        let mut p = Parity::default();
+        assert!(p.set(geo.channels(), &sigma, &[false; 9]));
+        assert_eq!(p.dim, 3);
+        let w = Vec3::new(0.5, -25.9, -23.7);
+        let a = Vec3::new(50.0, 100.0, -90.0);
+        let pm = hat(&a) + hat_squared(&w);
+        let m = geo.ideal_readings(&pm, &Vec3::new(1.0, 2.0, 9.0));
+        let mut out = vec![0.0; 9];
+        p.sample(&m, &Sym3::hat_squared(&w), &mut out);
+        assert!(norm(&out) < 1e-8, "{out:?}");
+    }
+}
