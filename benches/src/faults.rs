@@ -88,6 +88,8 @@ pub enum Fault {
     Delay(usize),
     /// Every channel clipped at this fraction of the record's largest |reading|.
     Clip(f64),
+    /// The same, with the rail declared as the sensors' `range` in the array file.
+    ClipDeclared(f64),
 }
 
 impl Fault {
@@ -116,7 +118,7 @@ impl Fault {
             Self::Polarity => "polarity",
             Self::Swap => "swapped_axes",
             Self::Delay(_) => "delay",
-            Self::Clip(_) => "saturation",
+            Self::Clip(_) | Self::ClipDeclared(_) => "saturation",
         }
     }
 }
@@ -486,7 +488,7 @@ pub fn build(case: &Case) -> Built {
                 }
                 p.size = d as f64;
             }
-            Fault::Clip(frac) => {
+            Fault::Clip(frac) | Fault::ClipDeclared(frac) => {
                 let peak = readings.values().iter().fold(0.0f64, |m, v| m.max(v.abs()));
                 let rail = frac * peak;
                 let mut hit = vec![false; k];
@@ -496,6 +498,11 @@ pub fn build(case: &Case) -> Built {
                             *x = rail.copysign(*x);
                             hit[c] = true;
                         }
+                    }
+                }
+                if matches!(fault, Fault::ClipDeclared(_)) {
+                    for c in &mut channels {
+                        c.range = Some(rail);
                     }
                 }
                 p.sensor = None;

@@ -71,7 +71,7 @@ fn main() {
                         }
                     }
                     line[5] += 1;
-                    for fault in Fault::ALL {
+                    for fault in Fault::ALL.into_iter().chain([Fault::ClipDeclared(0.6)]) {
                         let case = Case {
                             fault: Some(fault),
                             ..base
@@ -82,6 +82,55 @@ fn main() {
                             continue;
                         };
                         let e1 = peak_error(&rec.kinematics.omega, &b.truth.omega);
+                        if matches!(fault, Fault::Clip(_) | Fault::ClipDeclared(_))
+                            && std::env::var("CLIP").is_ok()
+                        {
+                            let pl = b.planted.as_ref().unwrap();
+                            let named = pl
+                                .clipped
+                                .iter()
+                                .filter(|c| {
+                                    rec.diagnostics
+                                        .warnings
+                                        .iter()
+                                        .any(|w| w.contains(c.as_str()))
+                                })
+                                .count();
+                            let missed: Vec<(String, usize)> = pl
+                                .clipped
+                                .iter()
+                                .filter(|c| {
+                                    !rec.diagnostics
+                                        .warnings
+                                        .iter()
+                                        .any(|w| w.contains(c.as_str()))
+                                })
+                                .map(|c| {
+                                    let ci = b
+                                        .true_array
+                                        .channels()
+                                        .iter()
+                                        .position(|x| &x.column == c)
+                                        .unwrap();
+                                    let k = b.true_array.len();
+                                    let vals: Vec<f64> = b
+                                        .readings
+                                        .values()
+                                        .iter()
+                                        .skip(ci)
+                                        .step_by(k)
+                                        .copied()
+                                        .collect();
+                                    let top = vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                                    (c.clone(), vals.iter().filter(|v| v.abs() == top).count())
+                                })
+                                .collect();
+                            println!(
+                                "CLIP {motion:?} {condition:?} {triads} {seed} {fault:?}: {named}/{} named, error {:.1}x missed {missed:?}",
+                                pl.clipped.len(),
+                                e1 / e0.max(1e-12)
+                            );
+                        }
                         let harmful = e1 > 2.0 * e0 && e1 > 0.01;
                         if !harmful {
                             continue;
@@ -154,4 +203,14 @@ pub fn debug_case(spec: &str) {
         "{:?}\nerror {e:.4} planted {:?}",
         rec.diagnostics, b.planted
     );
+    if std::env::var("TRACE").is_ok() {
+        for i in (0..b.truth.t.len()).step_by(40) {
+            println!(
+                "t {:.4} w {:?} truth {:?}",
+                b.truth.t[i],
+                rec.kinematics.omega[i].as_slice(),
+                b.truth.omega[i].as_slice()
+            );
+        }
+    }
 }

@@ -88,7 +88,7 @@ fn clipped_accelerometers_are_left_out_and_reported() {
             assert_eq!(w.len(), 1, "{name} ×{load}: {w:?}");
             assert!(
                 w[0].starts_with("accelerometer channels saturate")
-                    && w[0].contains("repeats its extreme")
+                    && w[0].contains("on a rail")
                     && w[0].contains("left out of those samples' solve"),
                 "{w:?}"
             );

@@ -129,16 +129,21 @@ impl Pipeline {
     ) -> Result<(), Error> {
         let n = out.kinematics.t.len();
         let options = self.options;
-        // Saturated accelerometer channels: found first, as the plan depends on them (the fused
+        // The channels' noise first (its quantisation steps tell a rail from a repeated value),
+        // then the saturated accelerometer channels, as the plan depends on them (the fused
         // method on a complete array leaves them out, which needs sym P kept).
-        let clipped = clipping::detect(&values, &self.accel, &mut self.clip_scratch);
-        // The channels' noise first: noise a filter correlated is judged at every sample.
         let dt = uniform_step(&out.kinematics.t);
         self.noise.estimate(
             &values,
             parts.reconstructor.channels(),
             dt,
             &mut self.scratch,
+        );
+        let clipped = clipping::detect(
+            &values,
+            &self.accel,
+            &self.noise.step,
+            &mut self.clip_scratch,
         );
         // The channels' white noise for the uncertainty (THEORY §8e): from fourth differences,
         // which a smooth motion does not reach, or — for noise a filter correlated — the noise

@@ -2,12 +2,18 @@
 //! reported.
 //!
 //! A channel is saturated at a sample when its raw reading is at or beyond the sensor's declared
-//! `range`, or — undeclared — when the reading equals the channel's largest (or smallest) value
-//! bitwise, that value is the channel's largest magnitude, the channel sits on it for at least
-//! two consecutive samples somewhere, and it lies far from the channel's typical reading
-//! (more than 10 median absolute deviations from its median). Noise never repeats a value
-//! exactly, and a smooth signal does not stay on its peak; a clipped sensor does (every sample at
-//! that value is then taken as saturated, runs of one included).
+//! `range`, or — undeclared — when it sits on a rail: a value at the channel's extreme (its
+//! largest or its smallest) that the readings came to and left, held there for consecutive
+//! samples, and that they pile up on. Continuous readings never repeat a value but on a rail:
+//! two consecutive samples at the extreme, more than at the next value inward, are one.
+//! Quantised readings (on the grid the noise model found) repeat every value, the peak's
+//! neighbours as much as the peak — a repeat alone is no evidence: there the rail needs
+//! [`RAIL_RUN`] consecutive samples and more than [`PILE_UP`] times as many samples as the next
+//! value inward. A signal that reaches its peak passes through the values next to it as often
+//! as through the peak; a clipped sensor stays on the rail while the signal would have gone
+//! beyond it. A run at the record's first or last sample (a record starting at rest, exact
+//! readings) is not a rail.
+//! Every sample at the rail value is then taken as saturated, runs of one included.
 //!
 //! At a sample with saturated channels the array's pseudo-inverse would spread the clipped values
 //! over P and q. Instead, given ω, the field there has six unknowns, α and q:
@@ -38,6 +44,7 @@ pub(super) struct Clipped {
 pub(super) fn detect(
     values: &[f64],
     channels: &[Channel],
+    steps: &[f64],
     scratch: &mut Vec<Extremes>,
 ) -> Option<Clipped> {
     let k = channels.len();
@@ -56,9 +63,9 @@ pub(super) fn detect(
     // whether it sat on one for two consecutive samples (a new extreme resets that), and
     // whether a declared range was reached.
     let ranges = channels.iter().any(|c| c.range.is_some());
-    for row in values.chunks_exact(k) {
+    for (s, row) in values.chunks_exact(k).enumerate() {
         for (&v, x) in row.iter().zip(e.iter_mut()) {
-            x.push(v);
+            x.push(v, s);
         }
         if ranges {
             for ((&v, ch), x) in row.iter().zip(channels).zip(e.iter_mut()) {
@@ -68,6 +75,9 @@ pub(super) fn detect(
             }
         }
     }
+    // A record read exactly from a body at rest: most channels (three in four) repeat their
+    // first value — a value held from the first sample is then the rest, not a rail.
+    let rest = 4 * e.iter().filter(|x| x.lead >= 2).count() >= 3 * k;
     let mut rules: Vec<(usize, Rule)> = Vec::new();
     for (c, ch) in channels.iter().enumerate() {
         let x = e[c];
@@ -75,17 +85,19 @@ pub(super) fn detect(
             rules.push((c, Rule::Range(range)));
             continue;
         }
-        let col = |s: usize| values[s * k + c];
-        let top = x.hi.abs().max(x.lo.abs());
-        for (extreme, run) in [(x.hi, x.run_hi), (x.lo, x.run_lo)] {
-            // A sensor clips at its largest magnitude: a repeated extreme smaller than the
-            // other (a record starting at rest, exact readings) is no saturation; nor is a
-            // constant channel.
-            if extreme.abs() < top || x.hi == x.lo || !run {
-                continue;
+        if x.hi == x.lo {
+            // A channel constant at a value other than 0 is dead, or on a rail from its
+            // first sample to its last: saturated everywhere. (Exactly 0 throughout is what a
+            // triad at the centre of a body in free flight reads.)
+            if !rest && x.hi != 0.0 && x.top.count > 1 {
+                rules.push((c, Rule::Extreme(x.hi)));
             }
-            if far_from_typical(n, &col, extreme) {
-                rules.push((c, Rule::Extreme(extreme)));
+            continue;
+        }
+        let quantised = steps.get(c).is_some_and(|&q| q > 0.0);
+        for side in [&x.top, &x.bottom] {
+            if side.is_rail(quantised, !rest) {
+                rules.push((c, Rule::Extreme(side.value)));
             }
         }
     }
@@ -115,18 +127,124 @@ pub(super) fn detect(
     Some(Clipped { samples, declared })
 }
 
-/// One channel's extremes over a record, whether it sat on each for two consecutive samples, and whether a declared range was reached (the reusable scratch of
-/// [`detect`]).
+/// Fewest consecutive samples on a rail, for readings on a quantisation grid (continuous
+/// readings never repeat a value but on a rail: two are enough there).
+pub(crate) const RAIL_RUN: usize = 3;
+
+/// A rail of quantised readings holds more than this many times the samples of the value next
+/// to it.
+pub(crate) const PILE_UP: f64 = 2.0;
+
+/// One side of a channel's range over a record: its extreme value, how many samples sat on it,
+/// the longest run on it that the readings came to and left (a run at the record's first or
+/// last sample, a record starting at rest, does not count), and the next value inward with its
+/// count.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Side {
+    value: f64,
+    count: usize,
+    /// Length and first sample of the current run on `value`.
+    run: usize,
+    run_start: usize,
+    longest: usize,
+    /// The longest run, the record's ends included.
+    longest_any: usize,
+    /// The length of the run from the first sample, once it ended.
+    first_run: usize,
+    next: f64,
+    next_count: usize,
+}
+
+impl Side {
+    fn new(start: f64) -> Self {
+        Self {
+            value: start,
+            count: 0,
+            run: 0,
+            run_start: 0,
+            longest: 0,
+            longest_any: 0,
+            first_run: 0,
+            next: start,
+            next_count: 0,
+        }
+    }
+
+    /// Sample `s`, `v`; `beyond(a, b)` when a lies beyond b on this side.
+    #[inline]
+    fn push(&mut self, v: f64, s: usize, beyond: impl Fn(f64, f64) -> bool) {
+        if v == self.value {
+            self.count += 1;
+            if self.run == 0 {
+                self.run_start = s;
+            }
+            self.run += 1;
+            self.longest_any = self.longest_any.max(self.run);
+            return;
+        }
+        self.close_run();
+        if beyond(v, self.value) {
+            // A new extreme: the old one becomes the next value inward.
+            (self.next, self.next_count) = (self.value, self.count);
+            (self.value, self.count, self.run, self.run_start) = (v, 1, 1, s);
+            (self.longest, self.longest_any, self.first_run) = (0, 1, 0);
+        } else if v == self.next {
+            self.next_count += 1;
+        } else if beyond(v, self.next) {
+            (self.next, self.next_count) = (v, 1);
+        }
+    }
+
+    /// Ends the current run: it counts unless it began at the first sample.
+    fn close_run(&mut self) {
+        if self.run > 0 && self.run_start > 0 {
+            self.longest = self.longest.max(self.run);
+        } else if self.run > 0 {
+            self.first_run = self.run;
+        }
+        self.run = 0;
+    }
+
+    /// Samples on the extreme in a run from the first sample.
+    fn from_start(&self) -> usize {
+        if self.run_start == 0 {
+            self.run.max(self.first_run)
+        } else {
+            self.first_run
+        }
+    }
+
+    /// The readings sit on this extreme as on a rail (`quantised`: they lie on a grid; `ends`:
+    /// a run from the first sample or to the last counts — else it is a body at rest read
+    /// exactly).
+    fn is_rail(&self, quantised: bool, ends: bool) -> bool {
+        let (longest, count) = if ends {
+            (self.longest_any, self.count)
+        } else {
+            (self.longest, self.count - self.from_start())
+        };
+        if quantised {
+            longest >= RAIL_RUN
+                && count >= RAIL_RUN
+                && count as f64 > PILE_UP * self.next_count as f64
+        } else {
+            (longest >= 2 || count >= 3) && count > self.next_count
+        }
+    }
+}
+
+/// One channel's sides over a record, and whether a declared range was reached (the reusable
+/// scratch of [`detect`]).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Extremes {
     hi: f64,
     lo: f64,
-    /// The previous sample was at the current extreme.
-    at_hi: bool,
-    at_lo: bool,
-    /// Two consecutive samples at the current extreme were seen.
-    run_hi: bool,
-    run_lo: bool,
+    /// How many samples from the first repeat its value (within 10⁻⁹ of it: exact readings of
+    /// a body at rest carry round-off).
+    lead: usize,
+    first: f64,
+    top: Side,
+    bottom: Side,
     reached: bool,
 }
 
@@ -135,40 +253,29 @@ impl Default for Extremes {
         Self {
             hi: f64::NEG_INFINITY,
             lo: f64::INFINITY,
-            at_hi: false,
-            at_lo: false,
-            run_hi: false,
-            run_lo: false,
+            lead: 0,
+            first: f64::NAN,
+            top: Side::new(f64::NEG_INFINITY),
+            bottom: Side::new(f64::INFINITY),
             reached: false,
         }
     }
 }
 
 impl Extremes {
-    /// The next sample of the channel. Almost every sample lies strictly inside the extremes
-    /// seen so far: that case is one comparison each way and a store.
+    /// Sample `s` of the channel, `v`.
     #[inline]
-    fn push(&mut self, v: f64) {
-        if v >= self.hi {
-            if v > self.hi {
-                (self.hi, self.at_hi, self.run_hi) = (v, true, false);
-            } else {
-                self.run_hi |= self.at_hi;
-                self.at_hi = true;
-            }
-        } else {
-            self.at_hi = false;
+    fn push(&mut self, v: f64, s: usize) {
+        if s == 0 {
+            self.first = v;
         }
-        if v <= self.lo {
-            if v < self.lo {
-                (self.lo, self.at_lo, self.run_lo) = (v, true, false);
-            } else {
-                self.run_lo |= self.at_lo;
-                self.at_lo = true;
-            }
-        } else {
-            self.at_lo = false;
+        if self.lead == s && (v - self.first).abs() <= 1e-9 * self.first.abs().max(1.0) {
+            self.lead += 1;
         }
+        self.hi = self.hi.max(v);
+        self.lo = self.lo.min(v);
+        self.top.push(v, s, |a, b| a > b);
+        self.bottom.push(v, s, |a, b| a < b);
     }
 }
 
@@ -179,19 +286,6 @@ enum Rule {
     Range(f64),
     /// The repeated extreme value (bitwise).
     Extreme(f64),
-}
-
-/// `true` when `extreme` is more than 10 median absolute deviations from the channel's median
-/// (estimated on at most 4000 evenly spaced samples): a repeated extreme there is a clipped
-/// sensor, not a constant or quantised signal.
-fn far_from_typical(n: usize, col: &impl Fn(usize) -> f64, extreme: f64) -> bool {
-    let step = n.div_ceil(4000).max(1);
-    let mut v: Vec<f64> = (0..n).step_by(step).map(col).collect();
-    let mid = v.len() / 2;
-    let median = *v.select_nth_unstable_by(mid, f64::total_cmp).1;
-    let mut dev: Vec<f64> = v.iter().map(|x| (x - median).abs()).collect();
-    let mad = *dev.select_nth_unstable_by(mid, f64::total_cmp).1;
-    (extreme - median).abs() > 10.0 * mad
 }
 
 /// The six-unknown solve of one sample: α and q from the readings `m` of the channels not in
@@ -376,7 +470,7 @@ pub(super) fn warning(
                 if clipped.declared[c] {
                     "at its range"
                 } else {
-                    "repeats its extreme"
+                    "on a rail"
                 }
             )
         })
