@@ -206,7 +206,7 @@ impl Side {
     }
 
     /// Samples on the extreme in a run from the first sample.
-    fn from_start(&self) -> usize {
+    fn held_from_start(&self) -> usize {
         if self.run_start == 0 {
             self.run.max(self.first_run)
         } else {
@@ -221,7 +221,7 @@ impl Side {
         let (longest, count) = if ends {
             (self.longest_any, self.count)
         } else {
-            (self.longest, self.count - self.from_start())
+            (self.longest, self.count - self.held_from_start())
         };
         if quantised {
             longest >= RAIL_RUN
