@@ -20,7 +20,7 @@ def main():
         assert ra.keys() == rb.keys(), (ra.keys(), rb.keys())
         for k in ra:
             x, y = ra[k], rb[k]
-            if k in ("file", "warnings", "error") or x == "" or y == "":
+            if k in ("file", "warnings", "suspect", "error") or x == "" or y == "":
                 assert x == y, f"{ra['file']} {k}: {x!r} vs {y!r}"
             else:
                 assert float(x) == float(y), f"{ra['file']} {k}: {x} vs {y}"

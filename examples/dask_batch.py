@@ -19,7 +19,7 @@ import numpy as np
 COLUMNS = [
     "file", "samples", "rate_hz", "duration_s", "pla_g", "pla_t", "prv", "prv_t", "pra", "pra_t",
     "hic15", "hic15_t1", "hic15_t2", "hic36", "bric", "damage", "quality_max", "sign_margin",
-    "warnings", "error",
+    "warnings", "suspect", "error",
 ]
 
 
@@ -47,6 +47,7 @@ def summarise(array_path: str, path: str) -> dict:
             sign_margin=kin.diagnostics["sign_margin"],
         )
         row["warnings"] = "; ".join(w for w in kin.diagnostics["warnings"] if "ill-conditioned" not in w)
+        row["suspect"] = kin.diagnostics["suspect"] or ""
     except gf.InputError as e:
         row["error"] = str(e)
     return row

@@ -45,8 +45,24 @@ fn main() {
         return;
     }
     let mut total = [0usize; 4];
+    let mut kinds = [0usize; 2];
+    let mut sizes = [0usize; 2];
+    let only_motion = std::env::var("MOTION").ok();
+    let only_condition = std::env::var("COND").ok();
     for motion in [Motion::Impact, Motion::Tumble, Motion::Slow] {
+        if only_motion
+            .as_ref()
+            .is_some_and(|m| !format!("{motion:?}").eq_ignore_ascii_case(m))
+        {
+            continue;
+        }
         for condition in Condition::ALL {
+            if only_condition
+                .as_ref()
+                .is_some_and(|c| !format!("{condition:?}").eq_ignore_ascii_case(c))
+            {
+                continue;
+            }
             let mut line = [0usize; 6];
             for triads in [4, 6] {
                 for seed in 0..seeds {
@@ -147,6 +163,46 @@ fn main() {
                                     && pl.clipped.iter().all(|c| w.contains(c.as_str())))
                         });
                         line[2] += usize::from(named);
+                        // The identified kind and size, on the suspect the isolation named.
+                        let found = rec.diagnostics.sensors.iter().find_map(|f| {
+                            f.fault
+                                .clone()
+                                .filter(|_| pl.sensor.as_deref() == Some(f.name.as_str()))
+                        });
+                        if let Some(f) = &found {
+                            let kind_ok = f.kind.name() == pl.kind;
+                            kinds[0] += usize::from(kind_ok);
+                            if kind_ok && pl.size > 0.0 {
+                                sizes[1] += 1;
+                                sizes[0] +=
+                                    usize::from((f.size.abs() - pl.size).abs() <= 2.0 * f.sd);
+                            }
+                            if verbose && !kind_ok {
+                                println!(
+                                    "KIND {motion:?} {condition:?} {triads} {seed} {fault:?}: found {} {:.2} ± {:.2}",
+                                    f.kind.name(),
+                                    f.size,
+                                    f.sd
+                                );
+                            }
+                            if verbose
+                                && kind_ok
+                                && pl.size > 0.0
+                                && (f.size.abs() - pl.size).abs() > 2.0 * f.sd
+                            {
+                                println!(
+                                    "SIZE {motion:?} {condition:?} {triads} {seed} {fault:?}: {:.3} ± {:.3} vs {}",
+                                    f.size, f.sd, pl.size
+                                );
+                            }
+                        }
+                        kinds[1] += 1;
+                        if verbose && warned && !named {
+                            println!(
+                                "UNNAMED {motion:?} {condition:?} {triads} {seed} {fault:?}: {:?}",
+                                rec.diagnostics.warnings
+                            );
+                        }
                         if verbose && !warned {
                             println!(
                                 "SILENT {motion:?} {condition:?} {triads} {seed} {fault:?}: e {e1:.4} vs {e0:.4} fig {:.2}",
@@ -169,6 +225,10 @@ fn main() {
     println!(
         "total harmful {} warned {} named {}; false alarms {}",
         total[0], total[1], total[2], total[3]
+    );
+    println!(
+        "kind right {} of {}; size within 2 sd {} of {}",
+        kinds[0], kinds[1], sizes[0], sizes[1]
     );
 }
 
@@ -203,6 +263,17 @@ pub fn debug_case(spec: &str) {
         "{:?}\nerror {e:.4} planted {:?}",
         rec.diagnostics, b.planted
     );
+    if std::env::var("CHECK").is_ok() {
+        let (_, findings) = p.check(b.readings.clone()).unwrap();
+        for f in findings {
+            println!(
+                "{} without {:?} fault {:?}",
+                f.name,
+                f.figure_without,
+                f.fault.map(|x| (x.kind, x.size, x.sd))
+            );
+        }
+    }
     if std::env::var("TRACE").is_ok() {
         for i in (0..b.truth.t.len()).step_by(40) {
             println!(

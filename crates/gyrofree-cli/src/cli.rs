@@ -31,6 +31,10 @@ pub enum Command {
     Reconstruct(ReconstructArgs),
     /// Compare a kinematics file with a truth file: peak errors as JSON.
     Compare(CompareArgs),
+    /// A record's health sensor by sensor: each channel's noise and quantisation step, where it
+    /// sat on a rail, the record's consistency with every sensor and with each left out, the
+    /// fault of the sensor that does not fit the others (kind, size ± sd) and the verdict.
+    Check(CheckArgs),
     /// Head-impact measures of a kinematics file (or any CSV with t and some of ω, α, the
     /// specific force): PLA, PRV, PRA, HIC15/36, 3 ms clip, BrIC, DAMAGE.
     Metrics(MetricsArgs),
@@ -174,6 +178,10 @@ pub struct CalibrateArgs {
     /// Print the result as one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Leave these sensors, or single channels such as s1_y, out (several after one flag, or
+    /// comma-separated); refused when the rest no longer determines the motion.
+    #[arg(long, value_name = "NAME[,NAME]", value_delimiter = ',', num_args = 1..)]
+    pub exclude: Vec<String>,
 }
 
 #[derive(Args)]
@@ -211,6 +219,10 @@ pub struct BatchArgs {
     /// upward). Kinematics files get the `_sd` columns.
     #[arg(long)]
     pub uncertainty: bool,
+    /// Leave these sensors, or single channels such as s1_y, out (several after one flag, or
+    /// comma-separated); refused when the rest no longer determines the motion.
+    #[arg(long, value_name = "NAME[,NAME]", value_delimiter = ',', num_args = 1..)]
+    pub exclude: Vec<String>,
     /// Data files, or folders (every *.csv in them, sorted by name).
     #[arg(required = true, value_name = "INPUT")]
     pub inputs: Vec<PathBuf>,
@@ -380,6 +392,35 @@ pub struct ReconstructArgs {
     /// `quality` when both are asked; CSV outputs only).
     #[arg(long)]
     pub uncertainty: bool,
+    /// Leave these sensors, or single channels such as s1_y, out (several after one flag, or
+    /// comma-separated); refused when the rest no longer determines the motion.
+    #[arg(long, value_name = "NAME[,NAME]", value_delimiter = ',', num_args = 1..)]
+    pub exclude: Vec<String>,
+}
+
+#[derive(Args)]
+pub struct CheckArgs {
+    /// Array file (JSON).
+    #[arg(long, value_name = "A.json")]
+    pub array: PathBuf,
+    /// Data: a CSV file, or an ISO-MME test (its .mme file, its folder or a .zip).
+    #[arg(long, value_name = "D.csv|TEST.mme|TEST/|TEST.zip")]
+    pub data: PathBuf,
+    /// The channels were already filtered with this SAE J211 class before gyrofree read them
+    /// (60, 180, 600, 1000).
+    #[arg(long, value_name = "CLASS", value_parser = parse_cfc, allow_hyphen_values = true)]
+    pub input_cfc: Option<Cfc>,
+    /// Leave these sensors, or single channels such as s1_y, out (several after one flag, or
+    /// comma-separated); refused when the rest no longer determines the motion.
+    #[arg(long, value_name = "NAME[,NAME]", value_delimiter = ',', num_args = 1..)]
+    pub exclude: Vec<String>,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the array file with the identified orientation, position, gain, polarity or axis
+    /// order corrected (refused when nothing is identified).
+    #[arg(long, value_name = "FIXED.json")]
+    pub fixed_array: Option<PathBuf>,
 }
 
 #[derive(Args)]

@@ -110,6 +110,7 @@ fn run(cli: Cli, out: &mut Stdout) -> commands::Result {
         Command::Simulate(a) => commands::simulate::run(&a),
         Command::Reconstruct(a) => commands::reconstruct::run(&a),
         Command::Compare(a) => commands::compare::run(&a, out),
+        Command::Check(a) => commands::check::run(&a, out),
         Command::Metrics(a) => commands::metrics::run(&a, out),
         Command::Field(a) => commands::field::run(&a),
         Command::Filter(a) => commands::filter::run(&a),

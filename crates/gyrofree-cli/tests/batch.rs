@@ -7,7 +7,7 @@ mod common;
 use common::*;
 use std::path::{Path, PathBuf};
 
-const COLUMNS: &str = "file,samples,rate_hz,duration_s,pla_g,pla_t,prv,prv_t,pra,pra_t,hic15,hic15_t1,hic15_t2,hic36,bric,damage,quality_max,sign_margin,warnings,error";
+const COLUMNS: &str = "file,samples,rate_hz,duration_s,pla_g,pla_t,prv,prv_t,pra,pra_t,hic15,hic15_t1,hic15_t2,hic36,bric,damage,quality_max,sign_margin,warnings,suspect,error";
 
 #[test]
 fn mixed_records_give_one_row_each_and_good_rows_equal_the_single_file_commands() {

@@ -171,12 +171,7 @@ fn calibrate_from_simulated_rest_poses_and_a_tumble() {
             s(&d.join("k.csv")),
         ]);
         assert!(o.status.success(), "{}", stderr(&o));
-        assert_eq!(
-            stderr(&o).contains("does not fit a rigid motion"),
-            warns,
-            "{}",
-            stderr(&o)
-        );
+        assert_eq!(stderr(&o).contains("does not fit"), warns, "{}", stderr(&o));
     }
     // The table form prints the same calibration.
     let again = d.join("again.json");

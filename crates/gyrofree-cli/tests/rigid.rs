@@ -47,12 +47,12 @@ fn a_turned_sensor_in_the_array_file_warns_and_the_right_file_does_not() {
     let lines: Vec<&str> = e.lines().collect();
     assert_eq!(lines.len(), 1, "{e}");
     assert!(lines[0].starts_with("warning: "), "{e}");
-    assert!(lines[0].contains("d.csv") && lines[0].contains("does not fit a rigid motion"));
     assert!(
-        lines[0].contains("worst from t = ") && lines[0].contains("line "),
+        lines[0].contains("d.csv: sensor s2 does not fit the others"),
         "{e}"
     );
-    assert!(lines[0].contains("orientation"), "{e}");
+    assert!(lines[0].contains("(orientation)"), "{e}");
+    assert!(lines[0].contains("gyrofree check gives the details"), "{e}");
     let kin = std::fs::read_to_string(&out).unwrap();
     let qmax = kin
         .lines()

@@ -20,6 +20,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
 
+mod check;
 mod export;
 
 create_exception!(
@@ -317,6 +318,7 @@ fn diagnostics_items(d: &Bound<'_, PyDict>, diag: &gyrofree::Diagnostics) -> PyR
     d.set_item("figure", diag.figure())?;
     d.set_item("figure_limit", gyrofree::FIGURE_LIMIT)?;
     d.set_item("parity_dim", diag.parity_dim)?;
+    d.set_item("suspect", diag.suspect.clone())?;
     d.set_item("worst_time", diag.worst_time)?;
     d.set_item("worst_index", diag.worst_index)?;
     d.set_item("worst_span", diag.worst_span)?;
@@ -361,7 +363,7 @@ fn kinematics_dict<'py>(py: Python<'py>, kin: Kinematics) -> PyResult<Bound<'py,
 /// Reconstructs ω, α, orientation and the specific force at the reference point from readings
 /// `m` (N, K) at times `t` (N,): see `gyrofree.reconstruct`.
 #[pyfunction]
-#[pyo3(signature = (array, t, m, method = "fused", omega0 = None, cfc = None, output_cfc = None, padding = "odd", quality = true, input_cfc = None, uncertainty = false))]
+#[pyo3(signature = (array, t, m, method = "fused", omega0 = None, cfc = None, output_cfc = None, padding = "odd", quality = true, input_cfc = None, uncertainty = false, exclude = Vec::new()))]
 #[allow(clippy::too_many_arguments)]
 fn reconstruct<'py>(
     py: Python<'py>,
@@ -376,6 +378,7 @@ fn reconstruct<'py>(
     quality: bool,
     input_cfc: Option<u32>,
     uncertainty: bool,
+    exclude: Vec<String>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let method: Method = parse_choice("method", method)?;
     let input_cfc = parse_cfc(input_cfc)?;
@@ -391,8 +394,10 @@ fn reconstruct<'py>(
     );
     let ts = t.as_slice().map_err(input_error)?;
     let ms = m.as_slice().map_err(input_error)?;
-    let geometry = &array.geometry;
-    check_record(geometry, ts, m.shape(), ms)?;
+    check_record(&array.geometry, ts, m.shape(), ms)?;
+    let (sub, selected) = check::without(&array.geometry, &exclude, ms, ts.len())?;
+    let geometry = &sub;
+    let ms: &[f64] = selected.as_deref().unwrap_or(ms);
     let r = py
         .detach(|| {
             reconstruct_native(
@@ -412,6 +417,7 @@ fn reconstruct<'py>(
         diagnostics,
         sign_margin,
         posterior,
+        ..
     } = r.kin;
     let d = kinematics_dict(py, kinematics)?;
     if let Some(p) = posterior {
@@ -717,14 +723,15 @@ fn _write_kinematics(
 /// (paths of data CSVs or ISO-MME tests): the calibrated array and the report of
 /// `calibrate --json` as JSON text. The GIL is released while the records are fitted.
 #[pyfunction]
-#[pyo3(signature = (array, r#static = Vec::new(), dynamic = Vec::new()))]
+#[pyo3(signature = (array, r#static = Vec::new(), dynamic = Vec::new(), exclude = Vec::new()))]
 fn _calibrate(
     py: Python<'_>,
     array: &PyArrayGeometry,
     r#static: Vec<PathBuf>,
     dynamic: Vec<PathBuf>,
+    exclude: Vec<String>,
 ) -> PyResult<(PyArrayGeometry, String)> {
-    let nominal = &array.geometry;
+    let nominal = &gyrofree::exclude(&array.geometry, &exclude).map_err(input_error)?;
     let result = py.detach(|| -> Result<_, String> {
         let raw = gyrofree::raw_geometry(nominal);
         let read = |paths: &[PathBuf]| -> Result<Vec<Readings>, String> {
@@ -760,6 +767,7 @@ fn _gyrofree(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(_write_kinematics, m)?)?;
     m.add_function(wrap_pyfunction!(_calibrate, m)?)?;
+    m.add_function(wrap_pyfunction!(check::_check, m)?)?;
     m.add_function(wrap_pyfunction!(export::_export, m)?)?;
     Ok(())
 }

@@ -287,7 +287,8 @@ def test_diagnostics_flag_a_wrong_array_file():
     bad = gf.reconstruct(gf.Array.from_dict(wrong), t, m)
     diag = bad.diagnostics
     assert not diag["rigid"] and diag["figure"] > diag["figure_limit"], diag
-    assert len(diag["warnings"]) == 1 and "does not fit a rigid motion" in diag["warnings"][0]
+    assert len(diag["warnings"]) == 1 and "sensor s2 does not fit the others" in diag["warnings"][0]
+    assert diag["suspect"] == "s2"
     assert bad.quality[diag["worst_index"]] > 1.0
 
 
@@ -446,13 +447,13 @@ def test_prefiltered_readings_with_input_cfc_match_the_command_line(tmp_path):
          "--out", str(out), "--input-cfc", "60", "--quality"],
         check=True, capture_output=True, text=True,
     )
-    assert "does not fit a rigid motion" not in run.stderr
+    assert "does not fit" not in run.stderr
     kin = gf.reconstruct(array, t, m60, input_cfc=60)
     _, rows = read_csv(out)
     assert np.array_equal(rows[:, 1:4], kin.omega)
     assert np.array_equal(rows[:, 15], kin.quality)
     assert kin.diagnostics["input_filter"] == pytest.approx(60.0)
-    assert not any("does not fit a rigid motion" in w for w in kin.diagnostics["warnings"])
+    assert not any("does not fit" in w for w in kin.diagnostics["warnings"])
     assert kin.quality.max() <= 1.0
     with pytest.raises(gf.InputError):
         gf.reconstruct(array, t, m60, input_cfc=100)

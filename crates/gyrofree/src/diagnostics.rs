@@ -20,6 +20,9 @@ pub const FIGURE_LIMIT: f64 = 1.0;
 /// for.
 pub const DIAGNOSTIC_SAMPLES: usize = 20_000;
 
+/// The start of the warning that a record does not fit a rigid motion (no sensor stands out).
+pub const RIGID_WARNING: &str = "the record does not fit a rigid motion";
+
 /// The start of the warning that the sign of ω is undetermined (callers may add how to give
 /// ω(0) in their own terms).
 pub const SIGN_WARNING: &str = "the sign of ω is undetermined";
@@ -58,6 +61,11 @@ pub struct Diagnostics {
     pub gravity_margin: Option<f64>,
     /// The warnings, one line each (without the `warning: ` prefix).
     pub warnings: Vec<String>,
+    /// For a record that does not fit a rigid motion, each sensor's part: the figure without
+    /// it and, for the one that does not fit the others, its fault (empty for a rigid record).
+    pub sensors: Vec<crate::SensorFinding>,
+    /// The sensor (or, for a fault of one channel, the channel) that does not fit the others.
+    pub suspect: Option<String>,
 }
 
 impl Diagnostics {
@@ -128,7 +136,7 @@ pub(crate) fn diagnose(inp: &Inputs<'_>, quality: Option<&mut Vec<f64>>) -> Diag
     if !d.is_rigid() {
         let where_ = inp.lines.describe(d.worst_index);
         d.warnings.push(format!(
-            "the record does not fit a rigid motion: figure {:.1} (above 1: beyond what the noise, σ ≈ {:.3} m/s² per channel, explains), worst from t = {} to {} s ({where_}); likely causes: a sensor's position, orientation or scale in the array file is wrong, a sensor is loose or saturated",
+            "{RIGID_WARNING}: figure {:.1} (above 1: beyond what the noise, σ ≈ {:.3} m/s² per channel, explains), worst from t = {} to {} s ({where_}); likely causes: a sensor's position, orientation or scale in the array file is wrong, a sensor is loose or saturated",
             d.consistency,
             d.channel_noise,
             gyrofree_record::describe_time(d.worst_span.0),

@@ -77,6 +77,7 @@ impl Pipeline {
             };
             self.set_options(Options {
                 skip_quality: true,
+                skip_isolation: true,
                 ..base
             });
             let mut kin = crate::Reconstruction::default();

@@ -41,6 +41,7 @@
 //! ```
 
 mod calibration;
+mod check;
 mod compare;
 mod conditioning;
 mod diagnostics;
@@ -59,6 +60,10 @@ pub use calibration::{
     ArrayCalibration, CalibrationReport, ChannelReport, RecordReport, SensorReport,
     calibrate_array, raw_geometry,
 };
+pub use check::{
+    CheckReport, Checked, FaultReport, RecordHealth, Saturated, SensorHealth, check_record,
+    exclude, fixed_geometry,
+};
 pub use compare::{Comparison, compare};
 pub use conditioning::{filter_kinematics, filter_readings};
 pub use diagnostics::{DIAGNOSTIC_SAMPLES, Diagnostics, FIGURE_LIMIT, SIGN_WARNING};
@@ -66,9 +71,13 @@ pub use error::Error;
 pub use export::{MotionOptions, REST_BLOCK, REST_WINDOW, prescribed_motion, rest_gravity};
 pub use gyrofree_omega::fused::SignEvidence;
 pub use gyrofree_record::{Kinematics, Readings, Series};
+pub use health::identify::{Correction, Fault, FaultKind};
 pub use health::{FALSE_ALARM, MODEL_TOLERANCE};
 pub use measures::{kinematics_measures, series_measures};
-pub use pipeline::{Method, Options, Pipeline, Reconstruction, VALUE_LIMIT};
+pub use pipeline::{
+    Method, Offsets, Options, Pipeline, RailSpan, Reconstruction, SensorFinding, VALUE_LIMIT,
+    suspect,
+};
 #[cfg(feature = "sim")]
 pub use simulation::{simulate_readings, simulate_record, truth_kinematics};
 pub use uncertainty::{DEFAULT_DRAWS, MeasureUncertainty, Posterior, measures_with_uncertainty};

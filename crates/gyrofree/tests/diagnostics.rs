@@ -102,15 +102,11 @@ fn a_sensor_turned_by_three_degrees_warns() {
                 d.worst_time
             );
             assert_eq!(d.warnings.len(), 1, "{sname}: {:?}", d.warnings);
+            // The isolation names the turned sensor and the kind of its fault.
             let w = &d.warnings[0];
-            assert!(
-                w.starts_with("the record does not fit a rigid motion"),
-                "{w}"
-            );
-            assert!(
-                w.contains("orientation") && w.contains("line") || w.contains("sample"),
-                "{w}"
-            );
+            assert!(w.starts_with("sensor s2 does not fit the others"), "{w}");
+            assert!(w.contains("(orientation)"), "{w}");
+            assert_eq!(d.suspect.as_deref(), Some("s2"));
             let q = kin.kinematics.quality.as_ref().unwrap();
             assert!(q[d.worst_index] > 1.0 && d.figure() > FIGURE_LIMIT);
         }

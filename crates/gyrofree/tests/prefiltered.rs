@@ -71,7 +71,9 @@ fn rigid_warnings(rec: &Reconstruction) -> Vec<&String> {
     rec.diagnostics
         .warnings
         .iter()
-        .filter(|w| w.contains("does not fit a rigid motion"))
+        .filter(|w| {
+            w.contains("does not fit a rigid motion") || w.contains("does not fit the others")
+        })
         .collect()
 }
 

@@ -6,13 +6,13 @@ use crate::error::CliError;
 use gyrofree::metrics::{MeasureOptions, Measures};
 use gyrofree::{Options, Pipeline};
 use gyrofree_io::refuse_overwriting;
-use gyrofree_io::{batch_output, read_array, write_kinematics, write_text};
+use gyrofree_io::{batch_output, write_kinematics, write_text};
 use rayon::prelude::*;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 /// The summary columns, in order (FORMATS.md).
-pub const COLUMNS: [&str; 20] = [
+pub const COLUMNS: [&str; 21] = [
     "file",
     "samples",
     "rate_hz",
@@ -32,6 +32,7 @@ pub const COLUMNS: [&str; 20] = [
     "quality_max",
     "sign_margin",
     "warnings",
+    "suspect",
     "error",
 ];
 
@@ -58,6 +59,8 @@ struct Row {
     sd: [Option<f64>; 7],
     sign_margin: Option<f64>,
     warnings: Vec<String>,
+    /// The sensor or channel that does not fit the others (FORMATS.md `suspect`).
+    suspect: Option<String>,
     error: Option<String>,
 }
 
@@ -116,6 +119,7 @@ fn process(
             .extend(warnings.iter().map(ToString::to_string));
         row.warnings
             .extend(rec.diagnostics.warnings.iter().cloned());
+        row.suspect.clone_from(&rec.diagnostics.suspect);
         let m: Measures = match &rec.posterior {
             Some(posterior) => {
                 let (m, sd) = gyrofree::measures_with_uncertainty(
@@ -249,7 +253,7 @@ pub fn run(a: &BatchArgs) -> super::Result {
             a.out.display()
         )));
     }
-    let array = read_array(&a.array)?;
+    let array = super::array_without(&a.array, &a.exclude)?;
     let options = Options {
         method: a.method,
         skip_quality: false,
@@ -319,6 +323,10 @@ pub fn run(a: &BatchArgs) -> super::Result {
                 }
                 o.insert("warnings".into(), r.warnings.join("; ").into());
                 o.insert(
+                    "suspect".into(),
+                    r.suspect.clone().unwrap_or_default().into(),
+                );
+                o.insert(
                     "error".into(),
                     r.error.clone().map_or(serde_json::Value::Null, Into::into),
                 );
@@ -332,7 +340,7 @@ pub fn run(a: &BatchArgs) -> super::Result {
             .into_iter()
             .map(|(k, _)| k)
             .collect();
-        let mut s = format!("file,{},warnings,error\n", names.join(","));
+        let mut s = format!("file,{},warnings,suspect,error\n", names.join(","));
         for r in &rows {
             s.push_str(&csv_field(&r.file));
             for (k, v) in r.named(a.uncertainty) {
@@ -345,6 +353,8 @@ pub fn run(a: &BatchArgs) -> super::Result {
             }
             s.push(',');
             s.push_str(&csv_field(&r.warnings.join("; ")));
+            s.push(',');
+            s.push_str(&csv_field(r.suspect.as_deref().unwrap_or("")));
             s.push(',');
             s.push_str(&csv_field(r.error.as_deref().unwrap_or("")));
             s.push('\n');

@@ -20,7 +20,7 @@ pub fn run(a: &CalibrateArgs, out: &mut Stdout) -> super::Result {
             "no records: give --static records (rest poses in 3 or more orientations fix the gains, offsets and sensor turns) and/or --dynamic records (rotation fixes the sensor positions)".into(),
         ));
     }
-    let nominal = gyrofree_io::read_array(&a.array)?;
+    let nominal = super::array_without(&a.array, &a.exclude)?;
     // The records are raw: read with the nominal geometry stripped of gains and offsets.
     let raw = raw_geometry(&nominal);
     let read = |p: &PathBuf| {

@@ -2,6 +2,7 @@
 
 pub mod batch;
 pub mod calibrate;
+pub mod check;
 pub mod compare;
 pub mod demo;
 pub mod export;
@@ -154,6 +155,15 @@ pub fn print_measures(
         cell(m.bric, 7, 3),
         cell(m.damage, 8, 4)
     );
+}
+
+/// The array file `path` with the sensors or channels of `--exclude` left out.
+pub(crate) fn array_without(
+    path: &std::path::Path,
+    exclude: &[String],
+) -> std::result::Result<gyrofree::array::ArrayGeometry, CliError> {
+    let array = gyrofree_io::read_array(path)?;
+    Ok(gyrofree::exclude(&array, exclude).map_err(|e| e.in_file(Some(path)))?)
 }
 
 /// `--input-cfc`: the channels were filtered with this class before they were read (over what

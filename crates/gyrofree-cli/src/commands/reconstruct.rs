@@ -4,14 +4,14 @@ use super::warn_all;
 use crate::cli::ReconstructArgs;
 use gyrofree::{Options, Pipeline};
 use gyrofree_io::refuse_overwriting;
-use gyrofree_io::{OpenedRecord, open_record, read_array, write_output};
+use gyrofree_io::{OpenedRecord, open_record, write_output};
 
 pub fn run(a: &ReconstructArgs) -> super::Result {
     refuse_overwriting(
         &[("--array", &a.array), ("--data", &a.data)],
         &[("--out", &a.out)],
     )?;
-    let array = read_array(&a.array)?;
+    let array = super::array_without(&a.array, &a.exclude)?;
     let options = Options {
         method: a.method,
         omega0: a.omega0,

@@ -42,6 +42,7 @@ __all__ = [
     "field",
     "simulate",
     "calibrate",
+    "check",
     "export",
 ]
 
@@ -162,6 +163,7 @@ def reconstruct(
     quality: bool = True,
     input_cfc: int | None = None,
     uncertainty: bool = False,
+    exclude=None,
 ) -> Kinematics:
     """Reconstructs the motion from readings ``m`` (N, K) at times ``t`` (N,) in s.
 
@@ -184,7 +186,10 @@ def reconstruct(
       filtered with it after (no false "not a rigid motion" warnings, little accuracy lost);
     - ``uncertainty``: also give ``kin.omega_sd``, ``kin.alpha_sd``, ``kin.acc_sd`` (N, 3), one
       standard deviation per value, and keep the estimate's error distribution so that
-      ``gf.metrics(kin)`` adds ``<key>_sd`` for each measure.
+      ``gf.metrics(kin)`` adds ``<key>_sd`` for each measure;
+    - ``exclude``: names of sensors, or of single channels such as ``"s1_y"``, to leave out
+      (``m`` keeps every channel of ``array``; refused when the rest no longer determines the
+      motion).
 
     Any array layout numpy can give is accepted (C or Fortran order, float32 or float64,
     non-contiguous); a copy is made only when needed. The GIL is released while the record is
@@ -207,8 +212,30 @@ def reconstruct(
         bool(quality),
         input_cfc,
         bool(uncertainty),
+        _names(exclude),
     )
     return Kinematics(d)
+
+
+def _names(exclude) -> list[str]:
+    """``exclude`` as a list of names (one name, a comma-separated string, or a list)."""
+    if exclude is None:
+        return []
+    if isinstance(exclude, str):
+        return [x for x in exclude.split(",") if x]
+    return [str(x) for x in exclude]
+
+
+def check(array: Array, t, m, input_cfc: int | None = None, exclude=None) -> dict:
+    """The health of a record, sensor by sensor, as ``gyrofree check --json`` gives it:
+    ``{"record": {"figure", "threshold", "verdict", "input_filter", "array"}, "sensors":
+    [{"name", "channels", "noise", "step", "saturated", "figure_without", "fault"}]}`` (FORMATS.md
+    "Checking a record"). ``t`` (N,) and ``m`` (N, K) as for ``reconstruct``; ``input_cfc`` the
+    class the readings were filtered with before; ``exclude`` sensors or channels to leave out.
+    Raises InputError."""
+    t = _vector(t, "t", 1)
+    m = _vector(m, "m", 2)
+    return _json.loads(_gyrofree._check(array, t, m, input_cfc, _names(exclude)))
 
 
 def metrics(
@@ -292,18 +319,21 @@ def simulate(scenario, array: Array):
     return t, m, Kinematics(truth)
 
 
-def calibrate(array: Array, static=(), dynamic=()) -> tuple[Array, dict]:
+def calibrate(array: Array, static=(), dynamic=(), exclude=None) -> tuple[Array, dict]:
     """Calibrates ``array`` from its own records, as ``gyrofree calibrate`` does: ``static``
     are paths of records at rest in three or more orientations (gains, offsets, sensor turns),
     ``dynamic`` paths of records with rotation (sensor positions); data CSVs or ISO-MME tests,
     raw (any gains and offsets of ``array`` are fitted anew). Returns the calibrated array
     (``array.to_json(path)`` writes it) and the report that ``calibrate --json`` prints as a
     dict; a standard deviation the records did not determine is ``None``. Raises InputError
-    naming the file."""
+    naming the file. ``exclude`` leaves sensors or channels out."""
     if isinstance(static, (str, bytes, _os.PathLike)) or isinstance(dynamic, (str, bytes, _os.PathLike)):
         raise InputError("calibrate: static and dynamic take lists of paths")
     calibrated, report = _gyrofree._calibrate(
-        array, [_os.fspath(p) for p in static], [_os.fspath(p) for p in dynamic]
+        array,
+        [_os.fspath(p) for p in static],
+        [_os.fspath(p) for p in dynamic],
+        _names(exclude),
     )
     return calibrated, _json.loads(report)
 

@@ -59,7 +59,15 @@ def reconstruct(
     quality: bool = ...,
     input_cfc: int | None = ...,
     uncertainty: bool = ...,
+    exclude: str | Sequence[str] | None = ...,
 ) -> Kinematics: ...
+def check(
+    array: Array,
+    t: npt.ArrayLike,
+    m: npt.ArrayLike,
+    input_cfc: int | None = ...,
+    exclude: str | Sequence[str] | None = ...,
+) -> dict[str, Any]: ...
 def metrics(
     kin: Kinematics,
     bric: str = ...,
@@ -78,7 +86,10 @@ def simulate(
     scenario: dict[str, Any] | _Path, array: Array
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], Kinematics]: ...
 def calibrate(
-    array: Array, static: Sequence[_Path] = ..., dynamic: Sequence[_Path] = ...
+    array: Array,
+    static: Sequence[_Path] = ...,
+    dynamic: Sequence[_Path] = ...,
+    exclude: str | Sequence[str] | None = ...,
 ) -> tuple[Array, dict[str, Any]]: ...
 def export(
     kin_or_list: Kinematics | _Path | Sequence[Kinematics | _Path],

@@ -155,7 +155,7 @@ pub fn calibrate_array(
                 let _ = r.take_rates();
                 rest.geometry.calibrate_readings(r.values_mut());
                 let source = r.source().map(Path::to_path_buf);
-                let omega = Pipeline::new(&accelerometers, Options::default())
+                let omega = Pipeline::new(&accelerometers, QUIET)
                     .and_then(|mut p| p.run(r))
                     .map(|out| out.kinematics.omega)
                     .map_err(|e| e.in_file(source.as_deref()))?;
@@ -241,15 +241,23 @@ pub fn calibrate_array(
     })
 }
 
+/// The pipeline's options in the calibration: the records' figures and ω are what it needs,
+/// not which sensor a nominal file's record blames.
+const QUIET: Options = Options {
+    skip_isolation: true,
+    method: crate::Method::Fused,
+    omega0: None,
+    order: gyrofree_omega::orientation::Order::Fourth,
+    skip_quality: false,
+    uncertainty: false,
+};
+
 /// The rigid-consistency figure of a raw record read with `geometry`.
 fn figure(geometry: &ArrayGeometry, raw: &Readings) -> Option<f64> {
     let mut r = raw.clone();
     geometry.calibrate_readings(r.values_mut());
     geometry.calibrate_rates(r.rates_mut());
-    let out = Pipeline::new(geometry, Options::default())
-        .ok()?
-        .run(r)
-        .ok()?;
+    let out = Pipeline::new(geometry, QUIET).ok()?.run(r).ok()?;
     known(out.diagnostics.figure())
 }
 

@@ -8,6 +8,7 @@
 //!   the thresholds shared by the record's windows so that a correct record of any length is
 //!   flagged with chance at most [`FALSE_ALARM`].
 
+pub mod identify;
 pub(crate) mod parity;
 pub(crate) mod scan;
 
@@ -44,8 +45,10 @@ pub(crate) struct Record<'a> {
 /// The test's buffers and the record's per-sample inputs, reused from record to record.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Workspace {
-    parity: Parity,
-    p: Vec<f64>,
+    /// The parity operator and the parity series (one vector of every channel per examined
+    /// sample) of the last test.
+    pub(crate) parity: Parity,
+    pub(crate) p: Vec<f64>,
     tol: Vec<f64>,
     /// Per examined sample, whether it is tested (false: a clipped sample).
     pub(crate) include: Vec<bool>,

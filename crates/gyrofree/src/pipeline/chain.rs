@@ -166,11 +166,46 @@ impl Pipeline {
             };
         }
         self.examine(parts, &values, plan)?;
+        let rc = self.rate_channels();
+        self.diag_times.clear();
+        self.diag_times
+            .extend(out.kinematics.t.iter().step_by(plan.stride));
+        self.diag_rates.clear();
+        if rc > 0 {
+            for row in rates.chunks_exact(rc).step_by(plan.stride) {
+                self.diag_rates.extend_from_slice(row);
+            }
+        }
+        self.rails.clear();
+        self.rails.resize(self.accel.len(), None);
+        if let Some(c) = &clipped {
+            let k_ch = self.accel.len();
+            for (s, chs) in &c.samples {
+                for &ch in chs {
+                    let v = values[s * k_ch + ch];
+                    match &mut self.rails[ch] {
+                        Some(r) => {
+                            r.last = *s;
+                            r.samples += 1;
+                        }
+                        slot @ None => {
+                            *slot = Some(super::RailSpan {
+                                value: v,
+                                first: *s,
+                                last: *s,
+                                samples: 1,
+                            });
+                        }
+                    }
+                }
+            }
+        }
         let Reconstruction {
             kinematics: k,
             diagnostics: out_diagnostics,
             sign_margin,
             posterior,
+            offsets,
         } = out;
         *sign_margin = None;
         let Kinematics {
@@ -283,6 +318,10 @@ impl Pipeline {
             rate_input,
         )?;
         *sign_margin = fitted.as_ref().map(|f| f.sign_margin);
+        *offsets = fitted.as_ref().map(|f| super::Offsets {
+            alpha_bias: f.alpha_bias,
+            sym_offset: Sym3::from_mat(&f.sym_offset),
+        });
         if let (true, Some(c), Some(f)) = (fix_clipped, &clipped, &fitted) {
             // The final ω gives the final α (bias removed, as elsewhere) and specific force.
             clipping::resolve(
@@ -341,6 +380,10 @@ impl Pipeline {
             }
         }
         let examined = self.diag_rows.len() / self.accel.len().max(1);
+        self.diag_omega.clear();
+        self.diag_omega
+            .extend(judged.0.iter().step_by(plan.stride.max(1)));
+        self.diag_s0 = judged.1;
         let work = &mut self.health;
         work.include.clear();
         work.include.resize(examined, true);
@@ -545,6 +588,7 @@ impl Pipeline {
         for row in values.chunks_exact(k_ch).step_by(plan.stride) {
             self.diag_rows.extend_from_slice(row);
         }
+        self.diag_stride = plan.stride;
         let diag_sym = &mut self.diag_sym;
         diag_sym.clear();
         if !plan.keep_sym {

@@ -2,11 +2,15 @@
 
 mod chain;
 mod clipping;
+mod isolate;
 mod rates;
+
+pub use isolate::{RailSpan, SensorFinding, suspect};
 
 use crate::Error;
 use crate::conditioning::{self, filter_kinematics, filter_readings};
 use crate::diagnostics::Diagnostics;
+use crate::health::identify::FaultKind;
 use gyrofree_array::{ArrayGeometry, Reconstructor, SampleProjector};
 use gyrofree_metrics::choice::UnknownChoice;
 use gyrofree_metrics::filter::{Cfc, LowRateWarning, Padding};
@@ -112,6 +116,9 @@ pub struct Options {
     /// ([`Kinematics::sd`]) and keep the estimate's distribution ([`Reconstruction::posterior`])
     /// for the measures' figures (THEORY §8e).
     pub uncertainty: bool,
+    /// Do not look for the sensor that does not fit the others when a record is not rigid
+    /// (the warning then says only that the record does not fit).
+    pub skip_isolation: bool,
 }
 
 /// What a run of the pipeline gives: the motion as a kinematics file holds it, how well the
@@ -128,6 +135,18 @@ pub struct Reconstruction {
     /// The distribution of the estimate's errors, when [`Options::uncertainty`] asked for it:
     /// what [`crate::measures_with_uncertainty`] draws trajectories from.
     pub posterior: Option<crate::uncertainty::Posterior>,
+    /// The fused fit's constants: the α bias and the sym-P offset (`None` for the other
+    /// methods).
+    pub offsets: Option<Offsets>,
+}
+
+/// The constants the fused method fits to a record.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Offsets {
+    /// The constant α bias, rad/s².
+    pub alpha_bias: Vec3,
+    /// The constant sym-P offset the channel biases leave, 1/s².
+    pub sym_offset: Sym3,
 }
 
 impl Reconstruction {
@@ -204,6 +223,17 @@ pub struct Pipeline {
     diag_rows: Vec<f64>,
     /// The consistency test's buffers.
     health: crate::health::Workspace,
+    /// The array as given (the isolation's sub-arrays are made from it).
+    geometry: ArrayGeometry,
+    /// The examined samples' times, rate readings and spacing (samples of the record).
+    diag_times: Vec<f64>,
+    diag_rates: Vec<f64>,
+    diag_stride: usize,
+    /// ω at the examined samples and the sym-P offset the record was judged with.
+    diag_omega: Vec<Vec3>,
+    diag_s0: Sym3,
+    /// Per accelerometer channel, the rail it sat on in the last record (`None`: none).
+    rails: Vec<Option<RailSpan>>,
     /// The fused estimate a record of another method is judged against (ω, α, quality).
     judge_omega: Vec<Vec3>,
     judge_alpha: Vec<Vec3>,
@@ -276,6 +306,13 @@ impl Pipeline {
             diag_sym: Vec::new(),
             diag_rows: Vec::new(),
             health: crate::health::Workspace::default(),
+            geometry: geometry.clone(),
+            diag_times: Vec::new(),
+            diag_rates: Vec::new(),
+            diag_stride: 1,
+            diag_omega: Vec::new(),
+            diag_s0: Sym3::default(),
+            rails: Vec::new(),
             judge_omega: Vec::new(),
             judge_alpha: Vec::new(),
             judge_quality: Vec::new(),
@@ -306,6 +343,26 @@ impl Pipeline {
         self.reference_point
     }
 
+    /// The last record's accelerometer channels: each one's white noise level (m/s², the
+    /// consistency test's yardstick) and the quantisation step its readings sit on (0: none).
+    #[must_use]
+    pub fn channel_noise(&self) -> (&[f64], &[f64]) {
+        (&self.noise.yardstick, &self.noise.step)
+    }
+
+    /// The last record's rails: per accelerometer channel, where it sat on one (`None`: it
+    /// did not).
+    #[must_use]
+    pub fn rails(&self) -> &[Option<RailSpan>] {
+        &self.rails
+    }
+
+    /// The last record's rate channels' white-noise variances, (rad/s)².
+    #[must_use]
+    pub fn rate_noise_levels(&self) -> &[f64] {
+        &self.rate_noise
+    }
+
     /// Rate channels per sample (0 without rate sensors).
     #[must_use]
     pub fn rate_channels(&self) -> usize {
@@ -321,7 +378,7 @@ impl Pipeline {
     /// [`Error::TooFewSamples`]; [`Error::Omega`] for times that are not finite and increasing or
     /// non-finite values. Every error names the record's source file.
     pub fn run(&mut self, readings: Readings) -> Result<Reconstruction, Error> {
-        self.check(&readings)
+        self.check_input(&readings)
             .map_err(|e| e.in_file(readings.source()))?;
         let mut readings = readings;
         let declared = declared_filters(&readings);
@@ -349,6 +406,7 @@ impl Pipeline {
         };
         self.chain(Cow::Owned(values), &rates, &mut out)
             .map_err(|e| at_line(e, &out.kinematics).in_file(out.kinematics.source.as_deref()))?;
+        self.name_the_odd_sensor(&mut out);
         refilter(&mut out, &declared);
         out.diagnostics.warnings.extend(notes);
         Ok(out)
@@ -381,7 +439,7 @@ impl Pipeline {
     /// ```
     pub fn run_into(&mut self, readings: &Readings, out: &mut Reconstruction) -> Result<(), Error> {
         let source = readings.source();
-        self.check(readings).map_err(|e| e.in_file(source))?;
+        self.check_input(readings).map_err(|e| e.in_file(source))?;
         let k = &mut out.kinematics;
         k.t.clear();
         k.t.extend_from_slice(readings.t());
@@ -408,6 +466,7 @@ impl Pipeline {
         };
         self.chain(values, readings.rates(), out)
             .map_err(|e| at_line(e, &out.kinematics).in_file(source))?;
+        self.name_the_odd_sensor(out);
         refilter(out, &declared);
         out.diagnostics
             .warnings
@@ -439,10 +498,97 @@ impl Pipeline {
         };
         self.chain(Cow::Borrowed(values), rates, &mut out)
             .map_err(|e| at_line(e, &out.kinematics))?;
+        self.name_the_odd_sensor(&mut out);
         Ok(out)
     }
 
-    fn check(&self, readings: &Readings) -> Result<(), Error> {
+    /// The health of a record (`gyrofree check`): the reconstruction with every sample examined,
+    /// and each sensor's part — the record's figure without it and, for the sensor that does not
+    /// fit the others, its fault.
+    ///
+    /// # Errors
+    /// As [`Pipeline::run`].
+    pub fn check(
+        &mut self,
+        readings: Readings,
+    ) -> Result<(Reconstruction, Vec<SensorFinding>), Error> {
+        let saved = self.options;
+        self.options.skip_quality = false;
+        self.options.skip_isolation = true;
+        let result = self.run(readings);
+        self.options = saved;
+        let rec = result?;
+        let findings = if self.array.is_some() {
+            self.isolate(&rec, true)
+        } else {
+            Vec::new()
+        };
+        Ok((rec, findings))
+    }
+
+    /// A record that does not fit a rigid motion: the sensor that does not fit the others, when
+    /// one stands out, named in the warning with its fault ([`Diagnostics::sensors`],
+    /// [`Diagnostics::suspect`]). Nothing is done for a rigid record, or with
+    /// [`Options::skip_isolation`].
+    fn name_the_odd_sensor(&mut self, out: &mut Reconstruction) {
+        out.diagnostics.sensors.clear();
+        out.diagnostics.suspect = None;
+        // A rate channel that disagrees with the array is named by its own warning: the
+        // accelerometers are not to blame for it.
+        let rates_blamed = out
+            .diagnostics
+            .warnings
+            .iter()
+            .any(|w| w.contains("disagrees with the accelerometer array"));
+        if self.options.skip_isolation
+            || out.diagnostics.is_rigid()
+            || self.array.is_none()
+            || rates_blamed
+        {
+            return;
+        }
+        let findings = self.isolate(out, false);
+        let figure = out.diagnostics.figure();
+        if let Some(i) = suspect(&findings, figure) {
+            let f = &findings[i];
+            let what = f.fault.as_ref().map_or_else(
+                || "its readings depart from the others' motion".to_owned(),
+                crate::health::identify::Fault::words,
+            );
+            let without = f.figure_without.unwrap_or(f64::NAN);
+            let line = format!(
+                "sensor {} does not fit the others: {what} (figure {figure:.1} with it, {without:.1} without); gyrofree check gives the details",
+                f.name
+            );
+            out.diagnostics.suspect = Some(
+                f.fault
+                    .as_ref()
+                    .filter(|x| {
+                        matches!(
+                            x.kind,
+                            FaultKind::Gain
+                                | FaultKind::Polarity
+                                | FaultKind::Dead
+                                | FaultKind::Saturation
+                        )
+                    })
+                    .and_then(|x| x.channel.clone())
+                    .unwrap_or_else(|| f.name.clone()),
+            );
+            match out
+                .diagnostics
+                .warnings
+                .iter_mut()
+                .find(|w| w.starts_with(crate::diagnostics::RIGID_WARNING))
+            {
+                Some(w) => *w = line,
+                None => out.diagnostics.warnings.push(line),
+            }
+        }
+        out.diagnostics.sensors = findings;
+    }
+
+    fn check_input(&self, readings: &Readings) -> Result<(), Error> {
         self.check_layout(readings.channels(), readings.len(), readings.values().len())?;
         self.check_rates(
             readings.rate_channels(),

@@ -1,0 +1,135 @@
+//! `gyrofree check`: a record's health, sensor by sensor (FORMATS.md "Checking a record"). The
+//! judgement is the library's ([`gyrofree::check_record`]); this command reads the files,
+//! prints the table or the JSON, and writes the corrected array file when asked.
+
+use crate::cli::CheckArgs;
+use crate::error::CliError;
+use crate::stdout::{Stdout, outln};
+use gyrofree::{CheckReport, Options};
+use gyrofree_io::{open_record, refuse_overwriting};
+
+pub fn run(a: &CheckArgs, out: &mut Stdout) -> super::Result {
+    let outputs: Vec<(&str, &std::path::Path)> = a
+        .fixed_array
+        .iter()
+        .map(|p| ("--fixed-array", p.as_path()))
+        .collect();
+    refuse_overwriting(&[("--array", &a.array), ("--data", &a.data)], &outputs)?;
+    let array = super::array_without(&a.array, &a.exclude)?;
+    let opened = open_record(&a.data, &array)?;
+    let mut readings = opened.readings;
+    super::declare_input_cfc(&mut readings, a.input_cfc);
+    let checked = gyrofree::check_record(&array, Options::default(), readings, "file")
+        .map_err(|e| e.in_file(Some(&a.data)))?;
+    if let Some(path) = &a.fixed_array {
+        let Some(fixed) = gyrofree::fixed_geometry(&array, &checked.findings) else {
+            return Err(CliError::Usage(format!(
+                "--fixed-array {}: nothing in the array file was identified as wrong ({}), so there is nothing to correct",
+                path.display(),
+                checked.report.record.verdict
+            )));
+        };
+        gyrofree_io::write_array(path, &fixed)?;
+    }
+    if a.json {
+        outln!(
+            out,
+            "{}",
+            serde_json::to_string_pretty(&checked.report).unwrap_or_default()
+        );
+    } else {
+        print_table(out, &checked.report);
+    }
+    Ok(())
+}
+
+/// A number with 3 significant digits.
+fn sig(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let digits = (2 - x.abs().log10().floor() as i32).max(0) as usize;
+    format!("{x:.digits$}")
+}
+
+fn print_table(out: &mut Stdout, r: &CheckReport) {
+    outln!(
+        out,
+        "{:<8} {:<24} {:<24} {:<16} {:<28} {:>17}  fault",
+        "sensor",
+        "channels",
+        "noise",
+        "step",
+        "saturated",
+        "figure with/without"
+    );
+    for s in &r.sensors {
+        let noise: Vec<String> = s.noise.iter().map(|&x| sig(x)).collect();
+        let step: Vec<String> = s
+            .step
+            .iter()
+            .map(|q| q.map_or_else(|| "–".to_owned(), sig))
+            .collect();
+        let sat: Vec<String> = s
+            .saturated
+            .iter()
+            .map(|x| {
+                format!(
+                    "{} {} {}–{} s",
+                    x.channel,
+                    x.rail,
+                    sig(x.t_first),
+                    sig(x.t_last)
+                )
+            })
+            .collect();
+        let without = s
+            .figure_without
+            .map_or_else(|| "–".to_owned(), |f| format!("{f:.2}"));
+        let fault = s.fault.as_ref().map_or_else(
+            || "–".to_owned(),
+            |f| {
+                let ch = f
+                    .channel
+                    .as_deref()
+                    .map(|c| format!(" {c}"))
+                    .unwrap_or_default();
+                if f.unit.is_empty() {
+                    format!("{}{ch}", f.kind)
+                } else {
+                    format!("{}{ch} {} ± {} {}", f.kind, sig(f.size), sig(f.sd), f.unit)
+                }
+            },
+        );
+        outln!(
+            out,
+            "{:<8} {:<24} {:<24} {:<16} {:<28} {:>17}  {fault}",
+            s.name,
+            s.channels.join(","),
+            noise.join(","),
+            step.join(","),
+            if sat.is_empty() {
+                "–".to_owned()
+            } else {
+                sat.join("; ")
+            },
+            format!("{:.2} / {without}", r.record.figure),
+        );
+    }
+    let filter = r
+        .record
+        .input_filter
+        .map_or_else(|| "none".to_owned(), |c| format!("CFC {}", sig(c)));
+    outln!(
+        out,
+        "verdict: {} (figure {:.2}, threshold {}; input filter {filter}; array from the {})",
+        r.record.verdict,
+        r.record.figure,
+        r.record.threshold,
+        if r.record.array == "iso" {
+            "ISO codes"
+        } else {
+            "array file"
+        },
+    );
+}

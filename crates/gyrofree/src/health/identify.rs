@@ -1,0 +1,598 @@
+//! What is wrong with a sensor that does not fit the others (THEORY §8f, "identification").
+//!
+//! Given the motion the other sensors give (per sample P and q, hence the field `f = P X + q`
+//! at each of the odd sensor's channels and the reading `r = n·f` the array file predicts),
+//! each fault is a small model of how the readings `m` depart from `r`, fitted by weighted
+//! least squares with a constant bias per channel (a bias is no fault: the estimate absorbs it):
+//!
+//! | kind | readings | parameters |
+//! |---|---|---|
+//! | `orientation` | `(R n)·f`, R = exp(hat θ) | θ (3), Gauss–Newton |
+//! | `position` | `n·(P (X + δ) + q)` | δ (3) |
+//! | `gain` | `(1 + g) n·f` on one channel | g |
+//! | `polarity` | `−n·f` on one channel | none |
+//! | `swapped_axes` | `n_b·f` on channel a and `n_a·f` on b | none |
+//! | `delay` | `n·f(t − τ)` on every channel | τ |
+//! | `dead` | a constant | none |
+//!
+//! The kind with the smallest cost `χ² + p ln N` (Schwarz's criterion: p parameters, N
+//! readings) is the fault; a sensor that none of them explains to within a tenth of its misfit
+//! is `loose` (it moves on its own). The size's standard deviation is the fit's, its residual's
+//! variance and correlation over time included (the other sensors' motion is not exact either).
+
+use gyrofree_array::Channel;
+use gyrofree_so3::{Mat3, Rotation, Vec3};
+use nalgebra::{DMatrix, DVector};
+
+/// A fault found in one sensor.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fault {
+    /// What is wrong.
+    pub kind: FaultKind,
+    /// The channel it concerns (`gain`, `polarity`, `dead`, `saturation`), or the pair
+    /// (`swapped_axes`: `s1_x,s1_y`); `None` for a fault of the whole sensor.
+    pub channel: Option<String>,
+    /// Its size in [`Fault::unit`] (0 for `polarity`, `swapped_axes`, `dead`, `loose`).
+    pub size: f64,
+    /// One standard deviation of the size.
+    pub sd: f64,
+    /// The unit of the size: `deg`, `mm`, `%`, `samples`, the array's acceleration unit for a
+    /// rail, or empty.
+    pub unit: &'static str,
+    /// The turn's axis (`orientation`) or the offset's direction (`position`), body frame.
+    pub axis: Option<[f64; 3]>,
+    /// The correction the array file needs: the sensor's axes turned by this rotation
+    /// (`orientation`), its position moved by this offset in metres (`position`), the channel's
+    /// gain multiplied by this factor (`gain`, `polarity`: −1).
+    pub correction: Correction,
+}
+
+/// The correction of an array file a fault calls for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Correction {
+    /// Nothing in the array file (a delay, a rail, a dead or loose sensor).
+    None,
+    /// Turn the sensor's axes by this rotation (body frame).
+    Turn(Mat3),
+    /// Move the sensor by this offset (m, body frame).
+    Move(Vec3),
+    /// Multiply the channel's gain by this factor (−1: reverse its axis).
+    Gain(usize, f64),
+    /// Swap the columns of these two channels.
+    Swap(usize, usize),
+}
+
+/// The kinds of fault `gyrofree check` names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FaultKind {
+    /// The sensor's axes are turned from where the array file says.
+    Orientation,
+    /// The sensor sits elsewhere than the array file says.
+    Position,
+    /// A channel reads a fraction too much or too little.
+    Gain,
+    /// A channel reads reversed.
+    Polarity,
+    /// Two of the sensor's channels are swapped in the array file.
+    SwappedAxes,
+    /// The sensor's channels are late (or early).
+    Delay,
+    /// A channel sits on a rail.
+    Saturation,
+    /// A channel does not change.
+    Dead,
+    /// The sensor moves on its own: none of the models explains it.
+    Loose,
+}
+
+impl FaultKind {
+    /// The kind as `gyrofree check` and its JSON name it.
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Orientation => "orientation",
+            Self::Position => "position",
+            Self::Gain => "gain",
+            Self::Polarity => "polarity",
+            Self::SwappedAxes => "swapped_axes",
+            Self::Delay => "delay",
+            Self::Saturation => "saturation",
+            Self::Dead => "dead",
+            Self::Loose => "loose",
+        }
+    }
+}
+
+impl Fault {
+    /// The fault in words, for a warning: `its y channel reads reversed (polarity)`.
+    #[must_use]
+    pub fn words(&self) -> String {
+        let ch = self.channel.as_deref().unwrap_or("");
+        match self.kind {
+            FaultKind::Orientation => format!(
+                "its axes are turned by {:.1} ± {:.1}° from the array file's (orientation)",
+                self.size, self.sd
+            ),
+            FaultKind::Position => format!(
+                "it sits {:.1} ± {:.1} mm from the array file's position (position)",
+                self.size, self.sd
+            ),
+            FaultKind::Gain => format!(
+                "its channel {ch} reads {:+.1} ± {:.1} % (gain)",
+                self.size, self.sd
+            ),
+            FaultKind::Polarity => format!("its channel {ch} reads reversed (polarity)"),
+            FaultKind::SwappedAxes => {
+                format!("its channels {ch} are swapped in the array file (swapped axes)")
+            }
+            FaultKind::Delay => format!(
+                "its channels are {:+.1} ± {:.1} samples late (delay)",
+                self.size, self.sd
+            ),
+            FaultKind::Saturation => format!("its channel {ch} sits on a rail (saturation)"),
+            FaultKind::Dead => format!("its channel {ch} does not change (dead)"),
+            FaultKind::Loose => {
+                "it moves on its own: no fault of the file explains it (loose)".to_owned()
+            }
+        }
+    }
+}
+
+/// The motion the other sensors give, at the examined samples.
+pub(crate) struct Motion<'a> {
+    /// `P = hat(α) + hat(ω)² + S₀` per sample.
+    pub(crate) p: &'a [Mat3],
+    /// The specific force at the origin per sample.
+    pub(crate) q: &'a [Vec3],
+    /// The interval between examined samples (s), and how many record samples it spans.
+    pub(crate) dt: f64,
+    pub(crate) stride: usize,
+}
+
+/// One model's fit.
+struct Fit {
+    kind: FaultKind,
+    cost: f64,
+    chi2: f64,
+    params: Vec<f64>,
+    cov: Vec<f64>,
+    channel: Option<usize>,
+    other: Option<usize>,
+}
+
+/// The readings of the sensor's channels less the prediction, per channel and sample, with a
+/// design of `p` columns; the fit with one bias per channel (each channel's mean removed), its
+/// χ² (weights 1/σ²) and the parameters' covariance from the residual's variance and its
+/// correlation over time.
+fn least_squares(
+    y: &[Vec<f64>],
+    design: &[Vec<Vec<f64>>],
+    w: &[f64],
+    include: &[bool],
+    p: usize,
+) -> (Vec<f64>, f64, Vec<f64>) {
+    let centred = |v: &[f64]| -> Vec<f64> {
+        let n = include.iter().filter(|&&x| x).count().max(1) as f64;
+        let mean = v
+            .iter()
+            .zip(include)
+            .filter(|x| *x.1)
+            .map(|x| x.0)
+            .sum::<f64>()
+            / n;
+        v.iter()
+            .zip(include)
+            .map(|(x, &on)| if on { x - mean } else { 0.0 })
+            .collect()
+    };
+    let yc: Vec<Vec<f64>> = y.iter().map(|v| centred(v)).collect();
+    let jc: Vec<Vec<Vec<f64>>> = design
+        .iter()
+        .map(|cols| cols.iter().map(|v| centred(v)).collect())
+        .collect();
+    let mut ata = DMatrix::<f64>::zeros(p, p);
+    let mut atb = DVector::<f64>::zeros(p);
+    for (c, yv) in yc.iter().enumerate() {
+        for j in 0..yv.len() {
+            for a in 0..p {
+                let ja = jc[c][a][j];
+                atb[a] += w[c] * ja * yv[j];
+                for b in 0..p {
+                    ata[(a, b)] += w[c] * ja * jc[c][b][j];
+                }
+            }
+        }
+    }
+    let sol = if p == 0 {
+        DVector::zeros(0)
+    } else {
+        ata.clone()
+            .pseudo_inverse(1e-12 * ata.norm().max(f64::MIN_POSITIVE))
+            .map_or_else(|_| DVector::zeros(p), |inv| inv * &atb)
+    };
+    let mut chi2 = 0.0;
+    let mut resid: Vec<Vec<f64>> = Vec::with_capacity(yc.len());
+    for (c, yv) in yc.iter().enumerate() {
+        let r: Vec<f64> = (0..yv.len())
+            .map(|j| {
+                let fit: f64 = (0..p).map(|a| jc[c][a][j] * sol[a]).sum();
+                (yv[j] - fit) * w[c].sqrt()
+            })
+            .collect();
+        chi2 += r.iter().map(|x| x * x).sum::<f64>();
+        resid.push(r);
+    }
+    let n: usize = include.iter().filter(|&&x| x).count() * y.len();
+    let dof = n.saturating_sub(p + y.len()).max(1) as f64;
+    let scale = (chi2 / dof) * correlation_inflation(&resid, include);
+    let cov = if p == 0 {
+        Vec::new()
+    } else {
+        let eps = 1e-12 * ata.norm().max(f64::MIN_POSITIVE);
+        ata.pseudo_inverse(eps).map_or_else(
+            |_| vec![f64::INFINITY; p * p],
+            |inv| inv.iter().map(|x| x * scale).collect(),
+        )
+    };
+    (sol.iter().copied().collect(), chi2, cov)
+}
+
+/// `1 + 2 Σ ρ_l` of residuals pooled over channels (Bartlett-weighted, up to lag 200 or where
+/// ρ falls below 0.05): how much more a sum of them varies than independent samples would.
+fn correlation_inflation(resid: &[Vec<f64>], include: &[bool]) -> f64 {
+    let lag_sum = |l: usize| -> f64 {
+        resid
+            .iter()
+            .map(|r| {
+                (l..r.len())
+                    .filter(|&j| include[j] && include[j - l])
+                    .map(|j| r[j] * r[j - l])
+                    .sum::<f64>()
+            })
+            .sum()
+    };
+    let r0 = lag_sum(0);
+    if r0 <= 0.0 {
+        return 1.0;
+    }
+    let max_lag = 200.min(include.len() / 4);
+    let mut total = 1.0;
+    for l in 1..max_lag {
+        let rho = lag_sum(l) / r0;
+        if rho < 0.05 {
+            break;
+        }
+        total += 2.0 * rho * (1.0 - l as f64 / max_lag as f64);
+    }
+    total.max(1.0)
+}
+
+/// The fault of the sensor whose channels are `sensor` (indices into `channels`), from its
+/// readings at the examined samples (`rows`, every channel of each), the others' motion, the
+/// channels' noise levels and which samples count. `None` when nothing is examined.
+pub(crate) fn identify(
+    channels: &[Channel],
+    sensor: &[usize],
+    rows: &[f64],
+    motion: &Motion<'_>,
+    sigma: &[f64],
+    include: &[bool],
+) -> Option<Fault> {
+    let k = channels.len();
+    let m = motion.p.len();
+    if sensor.is_empty() || m < 8 {
+        return None;
+    }
+    let w: Vec<f64> = sensor.iter().map(|&c| 1.0 / sigma[c].powi(2)).collect();
+    let field = |c: usize, j: usize| motion.p[j] * channels[c].position + motion.q[j];
+    let reading = |c: usize, j: usize| rows[j * k + c];
+    let predicted =
+        |c: usize, n: &Vec3| -> Vec<f64> { (0..m).map(|j| n.dot(&field(c, j))).collect() };
+    let r: Vec<Vec<f64>> = sensor
+        .iter()
+        .map(|&c| predicted(c, &channels[c].direction))
+        .collect();
+    let y0: Vec<Vec<f64>> = sensor
+        .iter()
+        .zip(&r)
+        .map(|(&c, rc)| (0..m).map(|j| reading(c, j) - rc[j]).collect())
+        .collect();
+    let n_read = (include.iter().filter(|&&x| x).count() * sensor.len()) as f64;
+    let penalty = n_read.max(2.0).ln();
+    let mut fits: Vec<Fit> = Vec::new();
+    let push = |fits: &mut Vec<Fit>,
+                kind,
+                (params, chi2, cov): (Vec<f64>, f64, Vec<f64>),
+                channel,
+                other| {
+        let p = params.len() as f64;
+        fits.push(Fit {
+            kind,
+            cost: chi2 + p * penalty,
+            chi2,
+            params,
+            cov,
+            channel,
+            other,
+        });
+    };
+    let none = least_squares(&y0, &vec![Vec::new(); sensor.len()], &w, include, 0);
+    let chi2_none = none.1;
+    // Gain and polarity, channel by channel.
+    for (i, &c) in sensor.iter().enumerate() {
+        let mut design = vec![Vec::new(); sensor.len()];
+        design[i] = vec![r[i].clone()];
+        for (d, other) in design.iter_mut().enumerate() {
+            if d != i {
+                *other = vec![vec![0.0; m]];
+            }
+        }
+        push(
+            &mut fits,
+            FaultKind::Gain,
+            least_squares(&y0, &design, &w, include, 1),
+            Some(c),
+            None,
+        );
+        let mut y = y0.clone();
+        y[i] = (0..m).map(|j| y0[i][j] + 2.0 * r[i][j]).collect();
+        push(
+            &mut fits,
+            FaultKind::Polarity,
+            least_squares(&y, &vec![Vec::new(); sensor.len()], &w, include, 0),
+            Some(c),
+            None,
+        );
+    }
+    // Two channels swapped.
+    for a in 0..sensor.len() {
+        for b in a + 1..sensor.len() {
+            let (ca, cb) = (sensor[a], sensor[b]);
+            let mut y = y0.clone();
+            let ra = predicted(ca, &channels[cb].direction);
+            let rb = predicted(cb, &channels[ca].direction);
+            y[a] = (0..m).map(|j| reading(ca, j) - ra[j]).collect();
+            y[b] = (0..m).map(|j| reading(cb, j) - rb[j]).collect();
+            push(
+                &mut fits,
+                FaultKind::SwappedAxes,
+                least_squares(&y, &vec![Vec::new(); sensor.len()], &w, include, 0),
+                Some(ca),
+                Some(cb),
+            );
+        }
+    }
+    // Position: n·(P δ).
+    let design: Vec<Vec<Vec<f64>>> = sensor
+        .iter()
+        .map(|&c| {
+            (0..3)
+                .map(|a| {
+                    (0..m)
+                        .map(|j| (motion.p[j].transpose() * channels[c].direction)[a])
+                        .collect()
+                })
+                .collect()
+        })
+        .collect();
+    push(
+        &mut fits,
+        FaultKind::Position,
+        least_squares(&y0, &design, &w, include, 3),
+        None,
+        None,
+    );
+    // Delay: −τ dr/dt.
+    let design: Vec<Vec<Vec<f64>>> = r
+        .iter()
+        .map(|rc| {
+            vec![
+                (0..m)
+                    .map(|j| {
+                        let (a, b) = (j.saturating_sub(1), (j + 1).min(m - 1));
+                        -(rc[b] - rc[a]) / ((b - a).max(1) as f64 * motion.dt)
+                    })
+                    .collect(),
+            ]
+        })
+        .collect();
+    push(
+        &mut fits,
+        FaultKind::Delay,
+        least_squares(&y0, &design, &w, include, 1),
+        None,
+        None,
+    );
+    // Orientation: Gauss–Newton on θ, the readings (R n)·f.
+    let mut turn = Mat3::identity();
+    let mut last = None;
+    for _ in 0..4 {
+        let dirs: Vec<Vec3> = sensor
+            .iter()
+            .map(|&c| turn * channels[c].direction)
+            .collect();
+        let y: Vec<Vec<f64>> = sensor
+            .iter()
+            .zip(&dirs)
+            .map(|(&c, n)| {
+                let rc = predicted(c, n);
+                (0..m).map(|j| reading(c, j) - rc[j]).collect()
+            })
+            .collect();
+        let design: Vec<Vec<Vec<f64>>> = sensor
+            .iter()
+            .zip(&dirs)
+            .map(|(&c, n)| {
+                (0..3)
+                    .map(|a| (0..m).map(|j| n.cross(&field(c, j))[a]).collect())
+                    .collect()
+            })
+            .collect();
+        let (params, chi2, cov) = least_squares(&y, &design, &w, include, 3);
+        let step = Vec3::new(params[0], params[1], params[2]);
+        turn = *Rotation::exp(&step).matrix() * turn;
+        last = Some((chi2, cov));
+        if step.norm() < 1e-9 {
+            break;
+        }
+    }
+    if let Some((chi2, cov)) = last {
+        let theta = Rotation::from_matrix_unchecked(turn).log();
+        push(
+            &mut fits,
+            FaultKind::Orientation,
+            (theta.as_slice().to_vec(), chi2, cov),
+            None,
+            None,
+        );
+    }
+    // A dead channel: constant where the motion moves it.
+    for (i, &c) in sensor.iter().enumerate() {
+        let vals: Vec<f64> = (0..m)
+            .filter(|&j| include[j])
+            .map(|j| reading(c, j))
+            .collect();
+        let spread = vals.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
+            - vals.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+        let moves = r[i].iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
+            - r[i].iter().fold(f64::INFINITY, |a, &b| a.min(b));
+        if spread <= 1e-9 * vals.iter().fold(0.0f64, |a, &b| a.max(b.abs())).max(1e-300)
+            && moves > 10.0 * sigma[c]
+        {
+            fits.push(Fit {
+                kind: FaultKind::Dead,
+                cost: f64::NEG_INFINITY,
+                chi2: 0.0,
+                params: Vec::new(),
+                cov: Vec::new(),
+                channel: Some(c),
+                other: None,
+            });
+        }
+    }
+    let mut best = fits.iter().min_by(|a, b| a.cost.total_cmp(&b.cost))?;
+    // A gain below −100 % reverses the channel: that is its polarity (no sensor reads a fraction
+    // of the truth with the sign turned), whatever the others' motion leaves of the size.
+    if best.kind == FaultKind::Gain
+        && best.params.first().is_some_and(|&g| g < -1.0)
+        && let Some(p) = fits
+            .iter()
+            .find(|f| f.kind == FaultKind::Polarity && f.channel == best.channel)
+    {
+        best = p;
+    }
+    // Explained: the best model removes at least half the misfit, or leaves no more than the
+    // noise would.
+    let explained =
+        best.kind == FaultKind::Dead || best.chi2 <= 0.5 * chi2_none || best.chi2 <= 1.5 * n_read;
+    if !explained {
+        return Some(Fault {
+            kind: FaultKind::Loose,
+            channel: None,
+            size: 0.0,
+            sd: 0.0,
+            unit: "",
+            axis: None,
+            correction: Correction::None,
+        });
+    }
+    Some(describe(best, channels, motion))
+}
+
+/// The fault a fit found, in the units `gyrofree check` reports.
+fn describe(fit: &Fit, channels: &[Channel], motion: &Motion<'_>) -> Fault {
+    let name = |c: Option<usize>| c.map(|c| channels[c].column.clone());
+    let var = |i: usize| {
+        fit.cov
+            .get(i * fit.params.len() + i)
+            .copied()
+            .unwrap_or(0.0)
+    };
+    let vector = || Vec3::new(fit.params[0], fit.params[1], fit.params[2]);
+    let along = |v: &Vec3| -> f64 {
+        // The variance of |v| along its own direction.
+        let u = v.normalize();
+        let mut s = 0.0;
+        for a in 0..3 {
+            for b in 0..3 {
+                s += u[a] * u[b] * fit.cov[a * 3 + b];
+            }
+        }
+        s.max(0.0).sqrt()
+    };
+    let (size, sd, unit, axis, correction) = match fit.kind {
+        FaultKind::Orientation => {
+            let th = vector();
+            let a = th.norm();
+            let axis = if a > 0.0 { th / a } else { Vec3::x() };
+            (
+                a.to_degrees(),
+                along(&th).to_degrees(),
+                "deg",
+                Some([axis.x, axis.y, axis.z]),
+                Correction::Turn(*Rotation::exp(&th).matrix()),
+            )
+        }
+        FaultKind::Position => {
+            let d = vector();
+            let n = d.norm();
+            let axis = if n > 0.0 { d / n } else { Vec3::x() };
+            (
+                n * 1e3,
+                along(&d) * 1e3,
+                "mm",
+                Some([axis.x, axis.y, axis.z]),
+                Correction::Move(d),
+            )
+        }
+        FaultKind::Gain => (
+            fit.params[0] * 100.0,
+            var(0).max(0.0).sqrt() * 100.0,
+            "%",
+            None,
+            Correction::Gain(fit.channel.unwrap_or(0), 1.0 + fit.params[0]),
+        ),
+        FaultKind::Polarity => (
+            0.0,
+            0.0,
+            "",
+            None,
+            Correction::Gain(fit.channel.unwrap_or(0), -1.0),
+        ),
+        FaultKind::SwappedAxes => (
+            0.0,
+            0.0,
+            "",
+            None,
+            Correction::Swap(fit.channel.unwrap_or(0), fit.other.unwrap_or(0)),
+        ),
+        FaultKind::Delay => {
+            let per = motion.dt / motion.stride.max(1) as f64;
+            (
+                fit.params[0] / per,
+                var(0).max(0.0).sqrt() / per,
+                "samples",
+                None,
+                Correction::None,
+            )
+        }
+        _ => (0.0, 0.0, "", None, Correction::None),
+    };
+    let channel = match fit.kind {
+        FaultKind::SwappedAxes => Some(format!(
+            "{},{}",
+            name(fit.channel).unwrap_or_default(),
+            name(fit.other).unwrap_or_default()
+        )),
+        _ => name(fit.channel),
+    };
+    Fault {
+        kind: fit.kind,
+        channel,
+        size,
+        sd,
+        unit,
+        axis,
+        correction,
+    }
+}

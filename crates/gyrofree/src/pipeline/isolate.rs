@@ -1,0 +1,461 @@
+//! Which sensor does not fit the others (THEORY §8f, "isolation"): each sensor left out in
+//! turn, the motion estimated from the others, the record's consistency judged without it,
+//! and the odd one's fault identified against the others' motion.
+//!
+//! The others must still determine the motion. When they determine α on their own (five of six
+//! triads), a pipeline of their channels estimates it. When they need the rigid model to (three
+//! of four triads: 9 readings, 12 unknowns of P and q, but only α and q per sample given ω), the
+//! left-out sensor's readings are replaced by what the others' motion predicts for them and the
+//! whole array estimated again, until ω settles: each round moves the estimate to what the
+//! others alone say (an EM iteration; its fixed point uses nothing of the left-out sensor).
+//!
+//! The examined samples of the run are used (every sample when the quality was asked for or the
+//! record has at most `DIAGNOSTIC_SAMPLES`), with the run's noise levels: a sensor is judged by
+//! the same yardstick with or without it.
+
+use super::{Method, Options, Pipeline, Reconstruction};
+use crate::health::identify::{self, Fault, FaultKind, Motion};
+use crate::health::{self, Record};
+use gyrofree_array::{ArrayGeometry, Channel};
+use gyrofree_so3::{Mat3, Sym3, Vec3, hat, hat_squared};
+
+/// Most rounds of the leave-out estimate by substitution (three per accelerated step).
+pub(crate) const LEAVE_OUT_ROUNDS: usize = 36;
+
+/// A record's warning estimates the leave-out motion of every sensor of an array of at most
+/// this many; of a larger one, of this many, those whose directions in parity space explain
+/// most of the record's parity.
+pub(crate) const SCREENED: usize = 6;
+
+/// A leave-out round stops when ω changes by less than this share of its largest magnitude.
+const SETTLED: f64 = 1e-6;
+
+/// The Euclidean norm.
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// One sensor's part in a record's consistency.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorFinding {
+    /// The sensor's name.
+    pub name: String,
+    /// Its channels (indices into the array's accelerometer channels).
+    pub channels: Vec<usize>,
+    /// The record's consistency figure with this sensor left out (`None`: the others do not
+    /// determine the motion, or leave nothing to test).
+    pub figure_without: Option<f64>,
+    /// The fault identified, for the sensor that does not fit the others.
+    pub fault: Option<Fault>,
+}
+
+/// Where a channel sat on a rail in a record.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RailSpan {
+    /// The rail's value (m/s²; its sign tells the side).
+    pub value: f64,
+    /// The first sample on it.
+    pub first: usize,
+    /// The last sample on it.
+    pub last: usize,
+    /// How many samples sat on it.
+    pub samples: usize,
+}
+
+/// The sensor that does not fit the others, when the record is not rigid (`figure` above
+/// [`crate::FIGURE_LIMIT`]) and one stands out: its index in the findings.
+#[must_use]
+pub fn suspect(findings: &[SensorFinding], figure: f64) -> Option<usize> {
+    if figure <= crate::FIGURE_LIMIT {
+        return None;
+    }
+    let mut order: Vec<(usize, f64)> = findings
+        .iter()
+        .enumerate()
+        .filter_map(|(i, f)| f.figure_without.map(|g| (i, g)))
+        .collect();
+    order.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let (best, g) = *order.first()?;
+    let second = order.get(1).map_or(f64::INFINITY, |x| x.1);
+    // Without it the record is consistent, or it explains most of the misfit and clearly more
+    // than any other.
+    let clear = g <= crate::FIGURE_LIMIT || (g < 0.5 * figure && g < 0.5 * second);
+    clear.then_some(best)
+}
+
+/// The motion of a leave-out estimate at the examined samples.
+struct LeftOut {
+    omega: Vec<Vec3>,
+    s0: Sym3,
+    p: Vec<Mat3>,
+    q: Vec<Vec3>,
+}
+
+impl Pipeline {
+    /// The sensors of the array: the channels grouped by their sensor's name, in file order.
+    pub(crate) fn sensors(&self) -> Vec<(String, Vec<usize>)> {
+        let mut out: Vec<(String, Vec<usize>)> = Vec::new();
+        for (c, ch) in self.accel.iter().enumerate() {
+            match out.iter_mut().find(|(n, _)| *n == ch.sensor) {
+                Some((_, v)) => v.push(c),
+                None => out.push((ch.sensor.clone(), vec![c])),
+            }
+        }
+        out
+    }
+
+    /// After a run into `out`: each sensor's figure without it and, for the one that does not
+    /// fit the others (or every sensor when `all`), its fault.
+    pub(crate) fn isolate(&self, out: &Reconstruction, every: bool) -> Vec<SensorFinding> {
+        let sensors = self.sensors();
+        // Every sensor left out in turn (`every`), or those whose directions in parity space
+        // explain most of the record's parity first.
+        let exact: Vec<usize> = if every || sensors.len() <= SCREENED {
+            (0..sensors.len()).collect()
+        } else {
+            let screen = self.parity_screen(&sensors);
+            let mut order: Vec<usize> = (0..sensors.len()).collect();
+            order.sort_by(|&a, &b| screen[b].total_cmp(&screen[a]));
+            order.into_iter().take(SCREENED).collect()
+        };
+        let mut findings: Vec<SensorFinding> = sensors
+            .iter()
+            .map(|(name, chans)| SensorFinding {
+                name: name.clone(),
+                channels: chans.clone(),
+                figure_without: None,
+                fault: None,
+            })
+            .collect();
+        let mut motions: Vec<Option<LeftOut>> = (0..sensors.len()).map(|_| None).collect();
+        for &i in &exact {
+            let left = self.leave_out(&sensors[i].1);
+            findings[i].figure_without = left
+                .as_ref()
+                .and_then(|l| self.figure_without(l, &sensors[i].1));
+            motions[i] = left;
+        }
+        let figure = out.diagnostics.figure();
+        if let Some(i) = suspect(&findings, figure)
+            && let Some(m) = &motions[i]
+        {
+            findings[i].fault = self.identify_sensor(m, &findings[i].channels);
+        }
+        // A rail the saturation rule found is the fault of its sensor, whatever else fits.
+        self.mark_rails(&mut findings);
+        findings
+    }
+
+    /// Per sensor, the share of the record's parity (its time-varying part) that its channels'
+    /// directions in parity space explain.
+    fn parity_screen(&self, sensors: &[(String, Vec<usize>)]) -> Vec<f64> {
+        let parity = &self.health.parity;
+        let k = parity.channels();
+        let p = &self.health.p;
+        let m = p.len().checked_div(k).unwrap_or(0);
+        if m == 0 || parity.dim == 0 {
+            return vec![0.0; sensors.len()];
+        }
+        let mut mean = vec![0.0; k];
+        for row in p.chunks_exact(k) {
+            for (a, v) in mean.iter_mut().zip(row) {
+                *a += v / m as f64;
+            }
+        }
+        let total: f64 = p
+            .chunks_exact(k)
+            .map(|row| {
+                row.iter()
+                    .zip(&mean)
+                    .map(|(v, a)| (v - a).powi(2))
+                    .sum::<f64>()
+            })
+            .sum();
+        sensors
+            .iter()
+            .map(|(_, chans)| {
+                // The channels' directions in parity space.
+                let dirs: Vec<Vec<f64>> = chans
+                    .iter()
+                    .map(|&c| {
+                        let mut e = vec![0.0; k];
+                        e[c] = 1.0;
+                        let mut out = vec![0.0; k];
+                        parity.sample(&e, &Sym3::default(), &mut out);
+                        out
+                    })
+                    .collect();
+                let n = dirs.len();
+                let g = nalgebra::DMatrix::from_fn(n, n, |a, b| {
+                    dirs[a]
+                        .iter()
+                        .zip(&dirs[b])
+                        .map(|(x, y)| x * y)
+                        .sum::<f64>()
+                });
+                let Some(ginv) = g.clone().pseudo_inverse(1e-10 * g.norm().max(1e-300)).ok() else {
+                    return 0.0;
+                };
+                let mut explained = 0.0;
+                for row in p.chunks_exact(k) {
+                    let b = nalgebra::DVector::from_fn(n, |a, _| {
+                        dirs[a]
+                            .iter()
+                            .zip(row.iter().zip(&mean))
+                            .map(|(d, (v, mu))| d * (v - mu))
+                            .sum::<f64>()
+                    });
+                    explained += (b.transpose() * &ginv * &b)[(0, 0)];
+                }
+                explained / total.max(f64::MIN_POSITIVE)
+            })
+            .collect()
+    }
+
+    /// The record's consistency with the channels `chans` left out, given the others' motion.
+    fn figure_without(&self, left: &LeftOut, chans: &[usize]) -> Option<f64> {
+        let mut mask = vec![false; self.accel.len()];
+        for &c in chans {
+            mask[c] = true;
+        }
+        let mut work = self.health.clone();
+        let d = health::detect(
+            &Record {
+                channels: &self.accel,
+                sigma: &self.noise.yardstick,
+                rows: &self.diag_rows,
+                omega: &left.omega,
+                stride: 1,
+                s0: left.s0,
+            },
+            &mask,
+            &mut work,
+            None,
+        );
+        (d.dim > 0).then_some(d.figure)
+    }
+
+    /// The motion from every sensor but the channels `chans`, at the examined samples.
+    fn leave_out(&self, chans: &[usize]) -> Option<LeftOut> {
+        let k = self.accel.len();
+        let t = &self.diag_times;
+        let m = t.len();
+        if m < gyrofree_omega::fused::MIN_FUSED_SAMPLES || self.diag_rows.len() != m * k {
+            return None;
+        }
+        let options = Options {
+            method: Method::Fused,
+            skip_quality: true,
+            uncertainty: false,
+            skip_isolation: true,
+            ..self.options
+        };
+        let rates = &self.diag_rates;
+        let others: Vec<Channel> = self
+            .accel
+            .iter()
+            .enumerate()
+            .filter(|(c, _)| !chans.contains(c))
+            .map(|(_, ch)| ch.clone())
+            .collect();
+        let sub = ArrayGeometry::from_channels("left out", others, self.reference_point)
+            .ok()
+            .and_then(|g| {
+                g.with_rate_channels(
+                    self.geometry.rate_channels().to_vec(),
+                    self.geometry.rate_scale(),
+                )
+                .ok()
+            });
+        // The others determine α on their own: their pipeline.
+        if let Some(sub) = sub.as_ref()
+            && let Ok(mut p) = Pipeline::new(sub, options)
+            && p.array.as_ref().is_some_and(|a| !a.projector.is_partial())
+        {
+            let rows: Vec<f64> = self
+                .diag_rows
+                .chunks_exact(k)
+                .flat_map(|r| {
+                    r.iter()
+                        .enumerate()
+                        .filter(|(c, _)| !chans.contains(c))
+                        .map(|(_, v)| *v)
+                })
+                .collect();
+            let rec = p.run_borrowed(t, &rows, rates).ok()?;
+            let s0 = rec.offsets.map_or(Sym3::default(), |o| o.sym_offset);
+            return Some(self.motion_given(&rec.kinematics.omega, s0, chans));
+        }
+        // They need the rigid model: substitute and estimate again until ω settles, the
+        // rounds accelerated by SQUAREM (Varadhan & Roland 2008: two rounds give a step's
+        // direction and its curvature, the step is taken with the length that cancels the
+        // slow mode, then one plain round steadies it).
+        let mut p = self.clone();
+        p.options = options;
+        let mut rows = self.diag_rows.clone();
+        let mut round = |x: &[f64], rows: &mut Vec<f64>| -> Option<(Vec<f64>, LeftOut)> {
+            self.substitute(rows, chans, x);
+            let rec = p.run_borrowed(t, rows, rates).ok()?;
+            let s0 = rec.offsets.map_or(Sym3::default(), |o| o.sym_offset);
+            let motion = self.motion_given(&rec.kinematics.omega, s0, chans);
+            Some((self.predicted(&motion, chans), motion))
+        };
+        let mut x = self.predicted_from_rows(chans);
+        let mut best: Option<LeftOut> = None;
+        for _ in 0..LEAVE_OUT_ROUNDS / 3 {
+            let (x1, _) = round(&x, &mut rows)?;
+            let (x2, m2) = round(&x1, &mut rows)?;
+            let r: Vec<f64> = x1.iter().zip(&x).map(|(a, b)| a - b).collect();
+            let v: Vec<f64> = x2
+                .iter()
+                .zip(&x1)
+                .zip(&x)
+                .map(|((c, b), a)| c - 2.0 * b + a)
+                .collect();
+            let (nr, nv) = (norm(&r), norm(&v));
+            let step = if nv > 0.0 { -(nr / nv) } else { -1.0 };
+            let step = step.clamp(-50.0, -1.0);
+            let xs: Vec<f64> = x
+                .iter()
+                .zip(&r)
+                .zip(&v)
+                .map(|((a, r), v)| a - 2.0 * step * r + step * step * v)
+                .collect();
+            let (x3, m3) = match round(&xs, &mut rows) {
+                Some(y) => y,
+                None => (x2.clone(), m2),
+            };
+            let change = norm(&x3.iter().zip(&x).map(|(a, b)| a - b).collect::<Vec<_>>());
+            let scale = norm(&x3).max(f64::MIN_POSITIVE);
+            x = x3;
+            best = Some(m3);
+            if change <= SETTLED * scale {
+                break;
+            }
+        }
+        best
+    }
+
+    /// The readings of channels `chans` at the examined samples, as `x` (sample-major, the
+    /// channels in order), into `rows`.
+    fn substitute(&self, rows: &mut [f64], chans: &[usize], x: &[f64]) {
+        let k = self.accel.len();
+        let n = chans.len();
+        for (j, row) in rows.chunks_exact_mut(k).enumerate() {
+            for (i, &c) in chans.iter().enumerate() {
+                row[c] = x[j * n + i];
+            }
+        }
+    }
+
+    /// What a motion predicts the channels `chans` read at the examined samples.
+    fn predicted(&self, motion: &LeftOut, chans: &[usize]) -> Vec<f64> {
+        let mut out = Vec::with_capacity(motion.p.len() * chans.len());
+        for j in 0..motion.p.len() {
+            for &c in chans {
+                let ch = &self.accel[c];
+                out.push(ch.direction.dot(&(motion.p[j] * ch.position + motion.q[j])));
+            }
+        }
+        out
+    }
+
+    /// The channels `chans` as read at the examined samples.
+    fn predicted_from_rows(&self, chans: &[usize]) -> Vec<f64> {
+        let k = self.accel.len();
+        self.diag_rows
+            .chunks_exact(k)
+            .flat_map(|row| chans.iter().map(|&c| row[c]))
+            .collect()
+    }
+
+    /// α and q at each examined sample from every channel but `chans` given ω and S₀ (weighted
+    /// least squares, each channel by its noise level), and P there.
+    fn motion_given(&self, omega: &[Vec3], s0: Sym3, chans: &[usize]) -> LeftOut {
+        let k = self.accel.len();
+        let s0m = s0.to_mat();
+        let mut p = Vec::with_capacity(omega.len());
+        let mut q = Vec::with_capacity(omega.len());
+        for (row, w) in self.diag_rows.chunks_exact(k).zip(omega) {
+            let sym = hat_squared(w) + s0m;
+            let mut ata = nalgebra::SMatrix::<f64, 6, 6>::zeros();
+            let mut atb = nalgebra::SVector::<f64, 6>::zeros();
+            for (c, ch) in self.accel.iter().enumerate() {
+                if chans.contains(&c) {
+                    continue;
+                }
+                let wt = 1.0 / self.noise.yardstick[c].powi(2);
+                let a = ch.position.cross(&ch.direction);
+                let n = ch.direction;
+                let r =
+                    nalgebra::SVector::<f64, 6>::from_column_slice(&[a.x, a.y, a.z, n.x, n.y, n.z]);
+                let b = row[c] - n.dot(&(sym * ch.position));
+                ata += r * r.transpose() * wt;
+                atb += r * b * wt;
+            }
+            let sol = ata
+                .try_inverse()
+                .map_or(nalgebra::SVector::<f64, 6>::zeros(), |inv| inv * atb);
+            let alpha = Vec3::new(sol[0], sol[1], sol[2]);
+            p.push(hat(&alpha) + sym);
+            q.push(Vec3::new(sol[3], sol[4], sol[5]));
+        }
+        LeftOut {
+            omega: omega.to_vec(),
+            s0,
+            p,
+            q,
+        }
+    }
+
+    /// The fault of the sensor `chans` against the others' motion.
+    fn identify_sensor(&self, left: &LeftOut, chans: &[usize]) -> Option<Fault> {
+        let m = left.p.len();
+        let include: Vec<bool> = self
+            .health
+            .include
+            .iter()
+            .copied()
+            .chain(std::iter::repeat(true))
+            .take(m)
+            .collect();
+        let n = self.diag_times.len();
+        let dt = if n > 1 {
+            (self.diag_times[n - 1] - self.diag_times[0]) / (n - 1) as f64
+        } else {
+            1.0
+        };
+        identify::identify(
+            &self.accel,
+            chans,
+            &self.diag_rows,
+            &Motion {
+                p: &left.p,
+                q: &left.q,
+                dt,
+                stride: self.diag_stride,
+            },
+            &self.noise.yardstick,
+            &include,
+        )
+    }
+
+    /// The sensors with a channel on a rail get `saturation` as their fault.
+    fn mark_rails(&self, findings: &mut [SensorFinding]) {
+        for (c, rail) in self.rails.iter().enumerate() {
+            let Some(rail) = rail else { continue };
+            let rail = &rail.value;
+            if let Some(f) = findings.iter_mut().find(|f| f.channels.contains(&c)) {
+                f.fault = Some(Fault {
+                    kind: FaultKind::Saturation,
+                    channel: Some(self.accel[c].column.clone()),
+                    size: *rail,
+                    sd: 0.0,
+                    unit: "m/s^2",
+                    axis: None,
+                    correction: identify::Correction::None,
+                });
+            }
+        }
+    }
+}
