@@ -499,3 +499,45 @@ def test_uncertainty_matches_the_command_line(tmp_path):
     assert (tmp_path / "py.csv").read_text().splitlines()[0].endswith("acc_z_sd")
     pd = pytest.importorskip("pandas")
     assert "omega_x_sd" in kin.to_pandas().columns and pd is not None
+
+
+def test_check_names_the_turned_sensor_and_exclude_leaves_it_out():
+    # The tumble of test_diagnostics_flag_a_wrong_array_file, read by a six-triad array whose
+    # file turns sensor s2 by 4° about z: gf.check has FORMATS.md's keys, blames s2 with an
+    # orientation fault near 4°, and with s2 excluded the record is consistent again.
+    d = tetra()
+    eye = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
+    d["sensors"].append({"name": "s4", "position": [0.03, 0.03, 0.0], "axes": eye})
+    d["sensors"].append({"name": "s5", "position": [-0.02, 0.01, 0.04], "axes": eye})
+    t = np.arange(2000) * 1e-4
+    axis = np.array([1.0, 2.0, 2.0]) / 3.0
+    omega = np.outer(20.0 + 30.0 * np.sin(20.0 * t), axis)
+    alpha = np.outer(600.0 * np.cos(20.0 * t), axis)
+    q = np.tile([0.0, 0.0, 9.80665], (len(t), 1)) + np.outer(np.sin(30.0 * t), [200.0, 0.0, 0.0])
+    rng = np.random.default_rng(5)
+    m = closed_form_readings(d, t, omega, alpha, q) + rng.normal(0.0, 0.05, (len(t), 18))
+    c, s = np.cos(np.radians(4.0)), np.sin(np.radians(4.0))
+    wrong = json.loads(json.dumps(d))
+    wrong["sensors"][2]["axes"] = [[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]
+    array = gf.Array.from_dict(wrong)
+    report = gf.check(array, t, m)
+    assert set(report) == {"record", "sensors"}
+    assert set(report["record"]) == {"figure", "threshold", "verdict", "input_filter", "array"}
+    assert report["record"]["verdict"] == "inconsistent" and report["record"]["array"] == "file"
+    keys = {"name", "channels", "noise", "step", "saturated", "figure_without", "fault"}
+    assert all(set(x) == keys for x in report["sensors"])
+    s2 = next(x for x in report["sensors"] if x["name"] == "s2")
+    assert s2["figure_without"] <= report["record"]["threshold"] < report["record"]["figure"]
+    fault = s2["fault"]
+    assert set(fault) == {"kind", "channel", "size", "sd", "unit", "axis"}
+    assert fault["kind"] == "orientation" and fault["unit"] == "deg", fault
+    assert abs(fault["size"] - 4.0) < 0.5, fault
+    assert all(x["fault"] is None for x in report["sensors"] if x["name"] != "s2")
+    kin = gf.reconstruct(array, t, m)
+    assert kin.diagnostics["suspect"] == "s2"
+    assert kin.diagnostics["warnings"][0].startswith("sensor s2 does not fit the others")
+    kept = gf.reconstruct(array, t, m, exclude=["s2"])
+    assert kept.diagnostics["rigid"] and kept.diagnostics["suspect"] is None
+    assert gf.check(array, t, m, exclude="s2")["record"]["verdict"] == "consistent"
+    with pytest.raises(gf.InputError, match="no sensor or channel"):
+        gf.check(array, t, m, exclude=["s9"])

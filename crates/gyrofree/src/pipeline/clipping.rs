@@ -5,14 +5,16 @@
 //! `range`, or — undeclared — when it sits on a rail: a value at the channel's extreme (its
 //! largest or its smallest) that the readings came to and left, held there for consecutive
 //! samples, and that they pile up on. Continuous readings never repeat a value but on a rail:
-//! two consecutive samples at the extreme, more than at the next value inward, are one.
+//! two consecutive samples at the extreme, or three anywhere, more than at the next value
+//! inward, are one (a channel constant over the whole record is no rail: whether it is dead is
+//! for the consistency test and the identification of faults).
 //! Quantised readings (on the grid the noise model found) repeat every value, the peak's
 //! neighbours as much as the peak — a repeat alone is no evidence: there the rail needs
 //! [`RAIL_RUN`] consecutive samples and more than [`PILE_UP`] times as many samples as the next
 //! value inward. A signal that reaches its peak passes through the values next to it as often
 //! as through the peak; a clipped sensor stays on the rail while the signal would have gone
-//! beyond it. A run at the record's first or last sample (a record starting at rest, exact
-//! readings) is not a rail.
+//! beyond it. A run from the record's first sample is not a rail when most channels hold their
+//! first value there too (a body at rest, read exactly).
 //! Every sample at the rail value is then taken as saturated, runs of one included.
 //!
 //! At a sample with saturated channels the array's pseudo-inverse would spread the clipped values
@@ -86,12 +88,6 @@ pub(super) fn detect(
             continue;
         }
         if x.hi == x.lo {
-            // A channel constant at a value other than 0 is dead, or on a rail from its
-            // first sample to its last: saturated everywhere. (Exactly 0 throughout is what a
-            // triad at the centre of a body in free flight reads.)
-            if !rest && x.hi != 0.0 && x.top.count > 1 {
-                rules.push((c, Rule::Extreme(x.hi)));
-            }
             continue;
         }
         let quantised = steps.get(c).is_some_and(|&q| q > 0.0);
