@@ -202,8 +202,97 @@ fn forbidden_edges(
     bad
 }
 
+/// The modules whose numeric constants (thresholds) THEORY.md's table "Thresholds" must list
+/// (relative to the workspace root; a folder stands for every file in it).
+const THRESHOLD_MODULES: [&str; 5] = [
+    "crates/gyrofree/src/noise",
+    "crates/gyrofree/src/health",
+    "crates/gyrofree/src/diagnostics.rs",
+    "crates/gyrofree/src/pipeline/clipping.rs",
+    "crates/gyrofree/src/pipeline/isolate.rs",
+];
+
+/// The names of the numeric constants (`const NAME: f64`, `usize`, arrays and tuples of them)
+/// declared in the threshold modules under `root`, with the file each is in.
+fn threshold_constants(root: &Path) -> Vec<(String, PathBuf)> {
+    let mut files = Vec::new();
+    for m in THRESHOLD_MODULES {
+        let p = root.join(m);
+        if p.is_dir() {
+            for e in std::fs::read_dir(&p).unwrap().flatten() {
+                if e.path().extension().is_some_and(|x| x == "rs") {
+                    files.push(e.path());
+                }
+            }
+        } else if p.exists() {
+            files.push(p);
+        }
+    }
+    files.sort();
+    let mut out = Vec::new();
+    for f in files {
+        let text = std::fs::read_to_string(&f).unwrap();
+        for line in text.lines() {
+            let code = code_of(line);
+            let Some(rest) = code.split_once("const ").map(|x| x.1) else {
+                continue;
+            };
+            let Some((name, ty)) = rest.split_once(':') else {
+                continue;
+            };
+            let name = name.trim();
+            let numeric = ["f64", "usize", "u64", "u32", "[f64", "(f64"]
+                .iter()
+                .any(|t| ty.trim_start().starts_with(t));
+            if numeric
+                && name
+                    .chars()
+                    .all(|c| c.is_ascii_uppercase() || c.is_ascii_digit() || c == '_')
+            {
+                out.push((
+                    name.to_owned(),
+                    f.strip_prefix(root).unwrap_or(&f).to_owned(),
+                ));
+            }
+        }
+    }
+    out
+}
+
+/// The constants THEORY.md's table "### Thresholds" lists (the first column's backticked name).
+fn threshold_table(theory: &str) -> BTreeSet<String> {
+    let Some(section) = theory.split_once("### Thresholds") else {
+        return BTreeSet::new();
+    };
+    let body = section.1.split("\n## ").next().unwrap_or("");
+    body.lines()
+        .filter_map(|l| l.strip_prefix("| `"))
+        .filter_map(|l| l.split_once('`').map(|x| x.0.to_owned()))
+        .collect()
+}
+
+/// Constants of the threshold modules that the table does not list.
+fn unlisted_thresholds(root: &Path) -> Vec<String> {
+    let theory = std::fs::read_to_string(root.join("docs/THEORY.md")).unwrap_or_default();
+    let listed = threshold_table(&theory);
+    threshold_constants(root)
+        .into_iter()
+        .filter(|(n, _)| !listed.contains(n))
+        .map(|(n, f)| format!("{n} ({})", f.display()))
+        .collect()
+}
+
 mod architecture {
     use super::*;
+
+    #[test]
+    fn every_threshold_is_in_the_theory_table() {
+        let missing = unlisted_thresholds(&root());
+        assert!(
+            missing.is_empty(),
+            "constants of noise, diagnostics, clipping or isolation missing from THEORY.md's table \"Thresholds\" (value, where, why, measured): {missing:?}"
+        );
+    }
 
     #[test]
     fn no_source_file_over_the_line_limit() {
@@ -268,5 +357,23 @@ mod architecture {
         edges.insert("a".to_owned(), BTreeSet::from(["b".to_owned()]));
         edges.insert("b".to_owned(), BTreeSet::from(["a".to_owned()]));
         assert_eq!(forbidden_edges(&map, &edges), vec!["a → b"]);
+        // A threshold constant missing from THEORY's table.
+        let noise = dir.path().join("crates/gyrofree/src/noise");
+        std::fs::create_dir_all(&noise).unwrap();
+        std::fs::write(
+            noise.join("mod.rs"),
+            "pub(crate) const LISTED: f64 = 1.0;\nconst PLANTED: usize = 3;\nconst S: &str = \"x\";\n",
+        )
+        .unwrap();
+        std::fs::create_dir_all(dir.path().join("docs")).unwrap();
+        std::fs::write(
+            dir.path().join("docs/THEORY.md"),
+            "### Thresholds\n| constant | value |\n|---|---|\n| `LISTED` | 1 |\n",
+        )
+        .unwrap();
+        assert_eq!(
+            unlisted_thresholds(dir.path()),
+            vec!["PLANTED (crates/gyrofree/src/noise/mod.rs)"]
+        );
     }
 }

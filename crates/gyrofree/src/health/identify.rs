@@ -24,6 +24,23 @@ use gyrofree_array::Channel;
 use gyrofree_so3::{Mat3, Rotation, Vec3};
 use nalgebra::{DMatrix, DVector};
 
+/// A sensor is explained by a fault when the fault's model leaves at most this share of the
+/// misfit without one.
+pub(crate) const EXPLAINED: f64 = 0.5;
+
+/// … or at most this many times the readings' count in χ² (what their noise alone leaves).
+pub(crate) const NOISE_ONLY: f64 = 1.5;
+
+/// A gain fitted below this (−100 %) is a reversed channel.
+pub(crate) const REVERSED: f64 = -1.0;
+
+/// A dead channel moves by less than this share of its largest |reading|, where the motion
+/// would move it by more than [`DEAD_MOTION`] times its noise.
+pub(crate) const DEAD_SPREAD: f64 = 1e-9;
+
+/// See [`DEAD_SPREAD`].
+pub(crate) const DEAD_MOTION: f64 = 10.0;
+
 /// A fault found in one sensor.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fault {
@@ -456,8 +473,8 @@ pub(crate) fn identify(
             - vals.iter().fold(f64::INFINITY, |a, &b| a.min(b));
         let moves = r[i].iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
             - r[i].iter().fold(f64::INFINITY, |a, &b| a.min(b));
-        if spread <= 1e-9 * vals.iter().fold(0.0f64, |a, &b| a.max(b.abs())).max(1e-300)
-            && moves > 10.0 * sigma[c]
+        if spread <= DEAD_SPREAD * vals.iter().fold(0.0f64, |a, &b| a.max(b.abs())).max(1e-300)
+            && moves > DEAD_MOTION * sigma[c]
         {
             fits.push(Fit {
                 kind: FaultKind::Dead,
@@ -474,7 +491,7 @@ pub(crate) fn identify(
     // A gain below −100 % reverses the channel: that is its polarity (no sensor reads a fraction
     // of the truth with the sign turned), whatever the others' motion leaves of the size.
     if best.kind == FaultKind::Gain
-        && best.params.first().is_some_and(|&g| g < -1.0)
+        && best.params.first().is_some_and(|&g| g < REVERSED)
         && let Some(p) = fits
             .iter()
             .find(|f| f.kind == FaultKind::Polarity && f.channel == best.channel)
@@ -483,8 +500,9 @@ pub(crate) fn identify(
     }
     // Explained: the best model removes at least half the misfit, or leaves no more than the
     // noise would.
-    let explained =
-        best.kind == FaultKind::Dead || best.chi2 <= 0.5 * chi2_none || best.chi2 <= 1.5 * n_read;
+    let explained = best.kind == FaultKind::Dead
+        || best.chi2 <= EXPLAINED * chi2_none
+        || best.chi2 <= NOISE_ONLY * n_read;
     if !explained {
         return Some(Fault {
             kind: FaultKind::Loose,

@@ -17,6 +17,10 @@
 
 use gyrofree_stats::chi2_quantile;
 
+/// A window's noise variance is at least this share of its samples' own (a filter's negative
+/// lobes cannot cancel them all).
+pub(crate) const MIN_WINDOW_SHARE: f64 = 0.05;
+
 /// The result of the test on one record.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub(crate) struct Scan {
@@ -43,14 +47,15 @@ impl Correlation {
     }
 
     /// The variance of a sum of `w` consecutive samples: `Σ_{|l|<w} (w − |l|) r(l)`, never
-    /// below a twentieth of `w r(0)` (each sample's own variance at least partly counts).
+    /// below [`MIN_WINDOW_SHARE`] of `w r(0)` (each sample's own variance at least partly counts).
     pub(crate) fn window_variance(&self, w: usize) -> f64 {
         let r0 = self.r.first().copied().unwrap_or(1.0);
         let mut v = w as f64 * r0;
         for (l, &rl) in self.r.iter().enumerate().skip(1).take(w.saturating_sub(1)) {
             v += 2.0 * (w - l) as f64 * rl;
         }
-        v.max(w as f64 * r0 * 0.05).max(f64::MIN_POSITIVE)
+        v.max(w as f64 * r0 * MIN_WINDOW_SHARE)
+            .max(f64::MIN_POSITIVE)
     }
 }
 

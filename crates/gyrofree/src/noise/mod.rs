@@ -19,6 +19,7 @@
 //! interior's ([`NoiseModel::factor`]).
 
 use gyrofree_metrics::filter::{Padding, filter_class};
+pub(crate) use gyrofree_stats::{MEDIAN_CHI2_1, median, median_of_squares};
 
 pub(crate) mod yardstick;
 
@@ -47,8 +48,6 @@ const MIN_CLASS_HZ: f64 = 40.0;
 
 /// A filter's end factor below `1 + END_TOLERANCE` is taken as 1 (the interior).
 const END_TOLERANCE: f64 = 0.02;
-
-const MEDIAN_CHI2_1: f64 = 0.454_936_423_119_572_8;
 
 /// The noise of one record's channels.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -521,26 +520,6 @@ impl NoiseModel {
         };
         self.declared_guard = Some((rounded, guard));
     }
-}
-
-/// The median of `v`, whose values are squares (never of negative sign), reordered; 0 when
-/// empty. Ordered by their bits, which for such values is their order (and `f64::total_cmp`'s):
-/// the same element as [`median`], found by integer comparisons.
-fn median_of_squares(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    let mid = v.len() / 2;
-    *v.select_nth_unstable_by_key(mid, |x| x.to_bits()).1
-}
-
-/// The median of `v` (reordered; 0 when empty).
-pub(crate) fn median(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    let mid = v.len() / 2;
-    *v.select_nth_unstable_by(mid, f64::total_cmp).1
 }
 
 /// The zero-phase impulse response `g[0..]` (one side; `g[−j] = g[j]`) of the J211 design at

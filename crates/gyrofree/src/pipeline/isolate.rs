@@ -27,6 +27,9 @@ pub(crate) const LEAVE_OUT_ROUNDS: usize = 36;
 /// most of the record's parity.
 pub(crate) const SCREENED: usize = 6;
 
+/// SQUAREM's step is at most this many plain rounds long.
+pub(crate) const MAX_STEP: f64 = 50.0;
+
 /// A leave-out round stops when ω changes by less than this share of its largest magnitude.
 const SETTLED: f64 = 1e-6;
 
@@ -314,7 +317,7 @@ impl Pipeline {
                 .collect();
             let (nr, nv) = (norm(&r), norm(&v));
             let step = if nv > 0.0 { -(nr / nv) } else { -1.0 };
-            let step = step.clamp(-50.0, -1.0);
+            let step = step.clamp(-MAX_STEP, -1.0);
             let xs: Vec<f64> = x
                 .iter()
                 .zip(&r)
