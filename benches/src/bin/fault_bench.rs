@@ -14,6 +14,43 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(3);
     let verbose = std::env::var("VERBOSE").is_ok();
+    if std::env::var("CORRECT").is_ok() {
+        // Correct records only: every motion (the 50 s slow one too), condition and array.
+        let mut warned = 0;
+        let mut total = 0;
+        for motion in [
+            Motion::Impact,
+            Motion::Tumble,
+            Motion::Slow,
+            Motion::LongSlow,
+        ] {
+            for condition in Condition::ALL {
+                for triads in [4, 6] {
+                    for seed in 0..seeds {
+                        let b = build(&Case {
+                            motion,
+                            triads,
+                            condition,
+                            fault: None,
+                            seed: 100 + seed,
+                        });
+                        let mut p = Pipeline::new(&b.array, Options::default()).unwrap();
+                        let rec = p.run(b.readings.clone()).unwrap();
+                        total += 1;
+                        if !rec.diagnostics.warnings.is_empty() {
+                            warned += 1;
+                            println!(
+                                "FALSE {motion:?} {condition:?} {triads} {seed}: {:?}",
+                                rec.diagnostics.warnings
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        println!("correct records {total}, warned {warned}");
+        return;
+    }
     if let Ok(spec) = std::env::var("CASE") {
         debug_case(&spec);
         return;

@@ -1,0 +1,107 @@
+//! The benchmark of planted faults (`gyrofree_benches::faults`), reduced to what a test run can
+//! afford: impacts and tumbles of four and six triads, as read, quantised and filtered at CFC
+//! 180 (undeclared and declared), one seed. Every harmful fault is warned, the warning names
+//! the faulty sensor (or every clipped channel) in at least 90 % of them, the identified kind is
+//! right in at least 80 % of those named, and no correct record warns. The whole benchmark (three
+//! seeds, slow records, CFC 1000 and 600) is `cargo run --release -p gyrofree-benches --bin
+//! fault_bench`; its figures are in docs/PERFORMANCE.md.
+
+use gyrofree::{Options, Pipeline};
+use gyrofree_benches::faults::{Case, Condition, Fault, Motion, build, peak_error};
+
+#[test]
+fn planted_faults_are_warned_named_and_identified() {
+    let (mut harmful, mut warned, mut named, mut kind_right, mut false_alarms) = (0, 0, 0, 0, 0);
+    let mut named_sensors = 0;
+    let mut report = Vec::new();
+    for motion in [Motion::Impact, Motion::Tumble] {
+        for condition in [
+            Condition::Raw,
+            Condition::Rounded,
+            Condition::Cfc180,
+            Condition::Cfc180Declared,
+        ] {
+            for triads in [4, 6] {
+                let base = Case {
+                    motion,
+                    triads,
+                    condition,
+                    fault: None,
+                    seed: 0,
+                };
+                let good = build(&base);
+                let rec = Pipeline::new(&good.array, Options::default())
+                    .unwrap()
+                    .run(good.readings.clone())
+                    .unwrap();
+                let e0 = peak_error(&rec.kinematics.omega, &good.truth.omega);
+                if !rec.diagnostics.warnings.is_empty() {
+                    false_alarms += 1;
+                    report.push(format!(
+                        "false alarm {base:?}: {:?}",
+                        rec.diagnostics.warnings
+                    ));
+                }
+                for fault in Fault::ALL {
+                    let case = Case {
+                        fault: Some(fault),
+                        ..base
+                    };
+                    let b = build(&case);
+                    let rec = Pipeline::new(&b.array, Options::default())
+                        .unwrap()
+                        .run(b.readings.clone())
+                        .unwrap();
+                    let e1 = peak_error(&rec.kinematics.omega, &b.truth.omega);
+                    if !(e1 > 2.0 * e0 && e1 > 0.01) {
+                        continue;
+                    }
+                    harmful += 1;
+                    let d = &rec.diagnostics;
+                    warned += usize::from(!d.warnings.is_empty());
+                    let p = b.planted.as_ref().unwrap();
+                    let is_named = match &p.sensor {
+                        Some(s) => d
+                            .warnings
+                            .iter()
+                            .any(|w| w.contains(&format!("sensor {s} "))),
+                        None => p
+                            .clipped
+                            .iter()
+                            .all(|c| d.warnings.iter().any(|w| w.contains(c.as_str()))),
+                    };
+                    named += usize::from(is_named);
+                    let found = d
+                        .sensors
+                        .iter()
+                        .find(|f| p.sensor.as_deref() == Some(f.name.as_str()))
+                        .and_then(|f| f.fault.as_ref());
+                    if is_named && p.sensor.is_some() {
+                        named_sensors += 1;
+                        let right = found.is_some_and(|f| f.kind.name() == p.kind);
+                        kind_right += usize::from(right);
+                        if !right {
+                            report.push(format!(
+                                "{case:?}: found {:?}",
+                                found.map(|f| f.kind.name())
+                            ));
+                        }
+                    } else if !is_named {
+                        report.push(format!("not named {case:?}: {:?}", d.warnings));
+                    }
+                }
+            }
+        }
+    }
+    eprintln!(
+        "harmful {harmful}, warned {warned}, named {named}, kind right {kind_right}, false alarms {false_alarms}\n{}",
+        report.join("\n")
+    );
+    assert_eq!(warned, harmful, "silent harmful faults");
+    assert_eq!(false_alarms, 0);
+    assert!(10 * named >= 9 * harmful, "named {named} of {harmful}");
+    assert!(
+        5 * kind_right >= 4 * named_sensors,
+        "kind {kind_right} of {named_sensors}"
+    );
+}
