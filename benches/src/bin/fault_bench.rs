@@ -311,6 +311,16 @@ pub fn debug_case(spec: &str) {
             );
         }
     }
+    if std::env::var("INTEG").is_ok() {
+        let (t, w, a) = (&b.truth.t, &b.truth.omega, &b.truth.alpha);
+        let mut acc = w[0];
+        let mut worst: f64 = 0.0;
+        for i in 1..t.len() {
+            acc += (a[i] + a[i - 1]) * 0.5 * (t[i] - t[i - 1]);
+            worst = worst.max((acc - w[i]).norm());
+        }
+        println!("max |ω0 + ∫α − ω| over the truth: {worst:.3e}");
+    }
     if std::env::var("TRACE").is_ok() {
         for i in (0..b.truth.t.len()).step_by(40) {
             println!(
