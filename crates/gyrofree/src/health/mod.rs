@@ -96,16 +96,16 @@ pub(crate) fn detect(
         }
         return Detection::default();
     }
-    let k = parity.channels();
+    let (k, width) = (parity.channels(), parity.width());
     let m = include.len();
     p.clear();
-    p.resize(m * k, 0.0);
+    p.resize(m * width, 0.0);
     tol.clear();
     for ((row, w), out) in r
         .rows
         .chunks_exact(k)
         .zip(r.omega.iter().step_by(r.stride.max(1)))
-        .zip(p.chunks_exact_mut(k))
+        .zip(p.chunks_exact_mut(width))
     {
         let h = Sym3::hat_squared(w);
         parity.sample(row, &(h + r.s0), out);
@@ -113,7 +113,7 @@ pub(crate) fn detect(
     }
     let Scan { figure, worst } = scan(
         p,
-        k,
+        width,
         parity.dim,
         include,
         tol,

@@ -36,6 +36,16 @@ pub(crate) struct Parity {
     pub(crate) sym_gain: f64,
     /// Scratch: `Π W^½ A_S`, channel-major.
     cols: Vec<[f64; 6]>,
+    /// Scratch: Π (K × K, row-major), then its range's orthonormal basis.
+    proj: Vec<f64>,
+    /// `Qᵀ W^½` (dim × K, row-major) and `Qᵀ W^½ A_S` (dim rows of six): the parity in an
+    /// orthonormal basis Q of Π's range, `dim` values per sample.
+    on_readings: Vec<f64>,
+    on_sym: Vec<[f64; 6]>,
+    /// Scratch of the Gram–Schmidt: the basis (dim × K), a column, the columns taken.
+    basis: Vec<f64>,
+    scratch: Vec<f64>,
+    used: Vec<bool>,
 }
 
 /// The coefficients of the six sym-P components (xx, yy, zz, xy, xz, yz) in `n·(S X)`.
@@ -146,7 +156,76 @@ impl Parity {
             .copied()
             .fold(0.0, f64::max);
         self.sym_gain = top.max(0.0).sqrt();
-        true
+        // Π itself, then an orthonormal basis of its range by Gram–Schmidt on its columns
+        // (largest remaining first), `dim` of them.
+        self.proj.clear();
+        self.proj.resize(k * k, 0.0);
+        for a in 0..k {
+            for b in 0..k {
+                let ba = Vector6::from(self.bw[a]);
+                let bb = Vector6::from(self.bw[b]);
+                let v = -(ba.transpose() * self.ninv * bb)[(0, 0)];
+                self.proj[a * k + b] = v + if a == b && !out(a) { 1.0 } else { 0.0 };
+            }
+        }
+        let dim = self.dim;
+        let mut basis = std::mem::take(&mut self.basis);
+        let mut v = std::mem::take(&mut self.scratch);
+        let mut used_col = std::mem::take(&mut self.used);
+        basis.clear();
+        used_col.clear();
+        used_col.resize(k, false);
+        let mut found = 0;
+        // The column of Π `c` less its parts along the basis so far, into `v`.
+        let residual = |c: usize, basis: &[f64], found: usize, v: &mut Vec<f64>, proj: &[f64]| {
+            v.clear();
+            v.extend((0..k).map(|r| proj[r * k + c]));
+            for q in basis.chunks_exact(k).take(found) {
+                let d: f64 = q.iter().zip(v.iter()).map(|(x, y)| x * y).sum();
+                v.iter_mut().zip(q).for_each(|(x, y)| *x -= d * y);
+            }
+        };
+        while found < dim {
+            let mut best: Option<(usize, f64)> = None;
+            for c in (0..k).filter(|&c| !used_col[c]) {
+                residual(c, &basis, found, &mut v, &self.proj);
+                let n = v.iter().map(|x| x * x).sum::<f64>();
+                if best.is_none_or(|(_, b)| n > b) {
+                    best = Some((c, n));
+                }
+            }
+            let Some((c, _)) = best.filter(|&(_, n)| n > 1e-20) else {
+                break;
+            };
+            used_col[c] = true;
+            residual(c, &basis, found, &mut v, &self.proj);
+            let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            basis.extend(v.iter().map(|x| x / n));
+            found += 1;
+        }
+        self.dim = found;
+        self.on_readings.clear();
+        self.on_sym.clear();
+        for q in basis.chunks_exact(k).take(found) {
+            let mut sym = [0.0; 6];
+            for ((qc, wc), ac) in q.iter().zip(&self.w).zip(&self.a_s) {
+                let coef = qc * wc;
+                self.on_readings.push(coef);
+                for (x, a) in sym.iter_mut().zip(ac) {
+                    *x += coef * a;
+                }
+            }
+            self.on_sym.push(sym);
+        }
+        self.basis = basis;
+        self.scratch = v;
+        self.used = used_col;
+        self.dim > 0
+    }
+
+    /// Values of one sample's parity vector (its degrees of freedom).
+    pub(crate) fn width(&self) -> usize {
+        self.dim
     }
 
     /// Channels (the length of one sample's parity vector).
@@ -154,23 +233,25 @@ impl Parity {
         self.w.len()
     }
 
-    /// One sample's parity vector into `out` (one value per channel): readings `m` (every
-    /// channel), the sym P the motion gives there `s`.
+    /// One sample's parity vector into `out` ([`Parity::width`] values, in an orthonormal basis
+    /// of the complement): readings `m` (every channel), the sym P the motion gives there `s`.
     #[inline]
     pub(crate) fn sample(&self, m: &[f64], s: &Sym3, out: &mut [f64]) {
         let s = s.components();
-        let mut bt = Vector6::zeros();
-        for (c, o) in out.iter_mut().enumerate() {
-            let a = &self.a_s[c];
-            let pred =
-                a[0] * s[0] + a[1] * s[1] + a[2] * s[2] + a[3] * s[3] + a[4] * s[4] + a[5] * s[5];
-            let y = (m[c] - pred) * self.w[c];
-            *o = y;
-            bt += Vector6::from(self.bw[c]) * y;
-        }
-        let coef = self.ninv * bt;
-        for (c, o) in out.iter_mut().enumerate() {
-            *o -= Vector6::from(self.bw[c]).dot(&coef);
+        let k = self.w.len();
+        for ((o, row), sym) in out
+            .iter_mut()
+            .zip(self.on_readings.chunks_exact(k))
+            .zip(&self.on_sym)
+        {
+            let v: f64 = row.iter().zip(m).map(|(a, b)| a * b).sum();
+            *o = v
+                - (sym[0] * s[0]
+                    + sym[1] * s[1]
+                    + sym[2] * s[2]
+                    + sym[3] * s[3]
+                    + sym[4] * s[4]
+                    + sym[5] * s[5]);
         }
     }
 }
@@ -210,7 +291,7 @@ mod tests {
         let a = Vec3::new(500.0, 100.0, -900.0);
         let pm = hat(&a) + hat_squared(&w);
         let m = geo.ideal_readings(&pm, &Vec3::new(1.0, 2.0, 9.0));
-        let mut out = vec![0.0; 12];
+        let mut out = vec![0.0; p.width()];
         p.sample(&m, &Sym3::hat_squared(&w), &mut out);
         assert!(norm(&out) < 1e-9, "{out:?}");
         // One channel off by 1 m/s² = 2σ: the parity's norm is at most 2.
@@ -261,7 +342,7 @@ mod tests {
         let a = Vec3::new(50.0, 100.0, -90.0);
         let pm = hat(&a) + hat_squared(&w);
         let m = geo.ideal_readings(&pm, &Vec3::new(1.0, 2.0, 9.0));
-        let mut out = vec![0.0; 9];
+        let mut out = vec![0.0; p.width()];
         p.sample(&m, &Sym3::hat_squared(&w), &mut out);
         assert!(norm(&out) < 1e-8, "{out:?}");
     }

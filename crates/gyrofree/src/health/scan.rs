@@ -164,34 +164,46 @@ pub(crate) fn scan(
         }
         *key = (dof, m, alpha.to_bits());
     }
-    let mut best = -1.0;
+    // Squared figures (a square root only for the record's largest).
+    let mut best2 = -1.0;
+    let tolerant = tsum[m] > 0.0;
     for (i, &c) in thresholds.iter().enumerate() {
         let w = 1usize << i;
         let v_full = corr.window_variance(w);
+        // Figure² = excess² / (v c), v = v_full · (the window's summed factors) / w.
+        let scale = w as f64 / (v_full * c);
         for a in starts(m, w) {
             let b = a + w;
             if count[b] == count[a] {
                 continue;
             }
-            let s2: f64 = (0..width)
-                .map(|i| (sum[b * width + i] - sum[a * width + i]).powi(2))
-                .sum();
-            let excess = (s2.sqrt() - (tsum[b] - tsum[a])).max(0.0);
+            let (sa, sb) = (
+                &sum[a * width..(a + 1) * width],
+                &sum[b * width..(b + 1) * width],
+            );
+            let s2: f64 = sa.iter().zip(sb).map(|(x, y)| (y - x) * (y - x)).sum();
+            let excess2 = if tolerant {
+                let e = (s2.sqrt() - (tsum[b] - tsum[a])).max(0.0);
+                e * e
+            } else {
+                s2
+            };
             // The window's own variance: its tested share of a full window's, each sample's
             // raised by its end factor (a filter's padding leaves more noise at the ends).
-            let v = v_full * (fsum[b] - fsum[a]) / w as f64;
-            let f = (excess * excess / (v * c)).sqrt();
-            if f > best {
-                best = f;
+            let f2 = excess2 * scale / (fsum[b] - fsum[a]);
+            if f2 > best2 {
+                best2 = f2;
                 out.worst = (a, b);
             }
             if let Some(q) = per_sample.as_deref_mut() {
+                let f = f2.sqrt();
                 for x in &mut q[a..b] {
                     *x = x.max(f);
                 }
             }
         }
     }
+    let best = if best2 >= 0.0 { best2.sqrt() } else { -1.0 };
     out.figure = best.max(0.0);
     out
 }

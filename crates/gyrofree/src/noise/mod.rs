@@ -426,9 +426,11 @@ impl NoiseModel {
         let dt = dt.filter(|d| d.is_finite() && *d > 0.0);
         // Most channels correlated in their quiet blocks, by a filter at or above MIN_CLASS_HZ
         // (their median lag-1 ratio): else the motion, not a filter, made lag 2 exceed lag 1.
-        let shown = recognise(median(&mut ratios[..correlated.min(64)]));
-        let filtered =
-            2 * correlated >= k.max(1) && dt.is_some_and(|dt| shown / dt >= MIN_CLASS_HZ);
+        // (The class table is built on the first record that needs it.)
+        let filtered = 2 * correlated >= k.max(1)
+            && dt.is_some_and(|dt| {
+                recognise(median(&mut ratios[..correlated.min(64)])) / dt >= MIN_CLASS_HZ
+            });
         self.correlated = filtered;
         if self.correlated {
             // The longer lags only for correlated noise (a white record costs lags 1, 2, 4).

@@ -177,7 +177,7 @@ pub(crate) fn snap_to_class(class: f64) -> f64 {
 }
 
 /// At most this many pairs of consecutive readings are examined for a step.
-const STEP_SAMPLES: usize = 4_000;
+const STEP_SAMPLES: usize = 1_000;
 
 /// `Σg²` of the J211 filter at class `ratio` × the sampling rate: the variance white noise
 /// keeps through it.

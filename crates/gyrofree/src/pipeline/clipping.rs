@@ -169,6 +169,14 @@ impl Side {
     /// Sample `s`, `v`; `beyond(a, b)` when a lies beyond b on this side.
     #[inline]
     fn push(&mut self, v: f64, s: usize, beyond: impl Fn(f64, f64) -> bool) {
+        // Almost every sample lies inside the next value inward: one comparison, and the
+        // current run (if any) ends.
+        if beyond(self.next, v) {
+            if self.run > 0 {
+                self.close_run();
+            }
+            return;
+        }
         if v == self.value {
             self.count += 1;
             if self.run == 0 {

@@ -153,7 +153,7 @@ impl Pipeline {
     /// directions in parity space explain.
     fn parity_screen(&self, sensors: &[(String, Vec<usize>)]) -> Vec<f64> {
         let parity = &self.health.parity;
-        let k = parity.channels();
+        let (channels, k) = (parity.channels(), parity.width());
         let p = &self.health.p;
         let m = p.len().checked_div(k).unwrap_or(0);
         if m == 0 || parity.dim == 0 {
@@ -181,7 +181,7 @@ impl Pipeline {
                 let dirs: Vec<Vec<f64>> = chans
                     .iter()
                     .map(|&c| {
-                        let mut e = vec![0.0; k];
+                        let mut e = vec![0.0; channels];
                         e[c] = 1.0;
                         let mut out = vec![0.0; k];
                         parity.sample(&e, &Sym3::default(), &mut out);
