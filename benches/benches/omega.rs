@@ -157,6 +157,7 @@ fn bench(c: &mut Criterion) {
                 gain: 1.0,
                 offset: 0.0,
                 range: Some(25.0),
+                bias_sd: gyrofree::array::DEFAULT_BIAS_SD,
             })
             .collect();
         let with_gyro = array.clone().with_rate_channels(gyro, 1.0).unwrap();

@@ -2,6 +2,7 @@
 //! benches and the bench binaries share.
 
 pub mod faults;
+pub mod mild;
 
 use gyrofree_so3::{Vec3, hat, hat_squared};
 use std::io::Write;

@@ -36,7 +36,7 @@ pub enum ArrayError {
     CountMismatch {
         /// The sensor, as `sensors[i] ("name")`.
         sensor: String,
-        /// `columns` or `axis_positions`.
+        /// `columns`, `axis_positions`, `gain`, `offset` or `bias_sd`.
         what: &'static str,
         /// Entries found.
         found: usize,

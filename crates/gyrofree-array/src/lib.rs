@@ -29,7 +29,7 @@ pub use geometry::{
     AXIS_UNIT_TOLERANCE, ArrayGeometry, ArraySpec, Channel, GAIN_RANGE, OFFSET_LIMIT, SensorSpec,
 };
 
-pub use rates::{AxisSolver, RateChannel, RateSensorSpec};
+pub use rates::{AxisSolver, BiasSd, DEFAULT_BIAS_SD, RateChannel, RateSensorSpec};
 pub use reconstruct::{
     AccelerationField, CONDITION_LIMIT, CONDITION_WARNING, MIN_BASELINE, NoiseGain, Observability,
     RANK_TOLERANCE, Reconstructor, SampleProjector, four_triad_field,

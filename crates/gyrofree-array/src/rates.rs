@@ -28,7 +28,25 @@ pub struct RateSensorSpec {
     /// Per-axis offset (default 0), in `rate_unit`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub offset: Option<Vec<f64>>,
+    /// The a-priori standard deviation of the bias, one number or one per axis, in `rate_unit`
+    /// (default [`DEFAULT_BIAS_SD`] rad/s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bias_sd: Option<BiasSd>,
 }
+
+/// A rate sensor's a-priori bias standard deviation as the array file writes it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum BiasSd {
+    /// The same for every axis.
+    One(f64),
+    /// One per axis, in the order of `axes`.
+    PerAxis(Vec<f64>),
+}
+
+/// The a-priori standard deviation of a rate channel's bias when the array file gives none,
+/// rad/s (2.86 °/s): the turn-on bias of a factory-calibrated MEMS gyroscope.
+pub const DEFAULT_BIAS_SD: f64 = 0.05;
 
 /// One angular-rate channel in SI: it reads `direction · ω` (rad/s).
 #[derive(Debug, Clone, PartialEq)]
@@ -45,6 +63,8 @@ pub struct RateChannel {
     pub offset: f64,
     /// |raw reading| at which the channel saturates, rad/s (`None`: never).
     pub range: Option<f64>,
+    /// A-priori standard deviation of the channel's bias, rad/s.
+    pub bias_sd: f64,
 }
 
 impl RateChannel {
@@ -94,6 +114,7 @@ pub(crate) fn rate_channels(
         let cols = axis_columns(&path, &s.name, &s.axes, s.columns.as_ref())?;
         check_gains_and_offsets(&path, &s.gain, &s.offset, s.axes.len(), "rate_unit")?;
         let range = check_range(s.range, || format!("{path}.range"))?;
+        let bias_sd = check_bias_sd(&path, s.bias_sd.as_ref(), s.axes.len())?;
         for (ai, axis) in s.axes.iter().enumerate() {
             let (direction, col) =
                 unit_axis_and_column(&path, &s.name, ai, axis, &cols[ai], columns)?;
@@ -104,10 +125,46 @@ pub(crate) fn rate_channels(
                 gain: s.gain.as_ref().map_or(1.0, |g| g[ai]),
                 offset: s.offset.as_ref().map_or(0.0, |o| o[ai]) * scale,
                 range: range.map(|r| r * scale),
+                bias_sd: bias_sd.as_ref().map_or(DEFAULT_BIAS_SD, |b| b[ai] * scale),
             });
         }
     }
     Ok(out)
+}
+
+/// A validated `bias_sd`: positive and finite, one per axis (in the file's unit).
+fn check_bias_sd(
+    path: &str,
+    bias_sd: Option<&BiasSd>,
+    axes: usize,
+) -> Result<Option<Vec<f64>>, ArrayError> {
+    let values = match bias_sd {
+        None => return Ok(None),
+        Some(BiasSd::One(v)) => vec![*v; axes],
+        Some(BiasSd::PerAxis(v)) => {
+            if v.len() != axes {
+                return Err(ArrayError::CountMismatch {
+                    sensor: path.to_owned(),
+                    what: "bias_sd",
+                    found: v.len(),
+                    axes,
+                });
+            }
+            v.clone()
+        }
+    };
+    if let Some(i) = values.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+        let field = match bias_sd {
+            Some(BiasSd::PerAxis(_)) => format!("{path}.bias_sd[{i}]"),
+            _ => format!("{path}.bias_sd"),
+        };
+        return Err(ArrayError::OutOfRange {
+            field,
+            value: values[i],
+            rule: "a bias_sd must be positive and finite (the a-priori standard deviation of the rate sensor's bias, in the array's rate_unit)",
+        });
+    }
+    Ok(Some(values))
 }
 
 /// The rate sensors of a geometry as the array file writes them (`scale`: rad/s per unit).
@@ -124,6 +181,7 @@ pub(crate) fn rate_specs(channels: &[RateChannel], scale: f64) -> Vec<RateSensor
                     range: c.range.map(|r| r / scale),
                     gain: Some(vec![]),
                     offset: Some(vec![]),
+                    bias_sd: Some(BiasSd::PerAxis(vec![])),
                 });
                 sensors.len() - 1
             }
@@ -135,9 +193,17 @@ pub(crate) fn rate_specs(channels: &[RateChannel], scale: f64) -> Vec<RateSensor
             .push(c.column.clone());
         s.gain.get_or_insert_with(Vec::new).push(c.gain);
         s.offset.get_or_insert_with(Vec::new).push(c.offset / scale);
+        if let Some(BiasSd::PerAxis(v)) = &mut s.bias_sd {
+            v.push(c.bias_sd / scale);
+        }
     }
     for s in &mut sensors {
         drop_nominal(&mut s.gain, &mut s.offset);
+        s.bias_sd = match s.bias_sd.take() {
+            Some(BiasSd::PerAxis(v)) if v.iter().all(|&b| b == DEFAULT_BIAS_SD / scale) => None,
+            Some(BiasSd::PerAxis(v)) if v.iter().all(|&b| b == v[0]) => Some(BiasSd::One(v[0])),
+            other => other,
+        };
     }
     sensors
 }
@@ -210,5 +276,47 @@ impl AxisSolver {
             return None;
         }
         gram.try_inverse().map(|m| m * rhs)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{ArrayGeometry, ArraySpec, BiasSd, DEFAULT_BIAS_SD};
+
+    fn geometry(rate_unit: &str, bias_sd: &str) -> ArrayGeometry {
+        let json = format!(
+            r#"{{ "name": "m", "sensors": [ {{ "name": "a", "position": [0, 0, 0],
+              "axes": [[1, 0, 0], [0, 1, 0], [0, 0, 1]] }} ], "rate_unit": "{rate_unit}",
+              "rate_sensors": [ {{ "name": "g", "axes": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
+              {bias_sd} }} ] }}"#
+        );
+        let spec: ArraySpec = serde_json::from_str(&json).unwrap();
+        ArrayGeometry::from_spec(&spec).unwrap()
+    }
+
+    /// `bias_sd` in the file's unit becomes rad/s per channel (default 0.05 rad/s) and is
+    /// written back as given: absent at the default, one number when the axes agree, per axis
+    /// otherwise.
+    #[test]
+    fn bias_sd_is_read_in_the_rate_unit_and_written_back() {
+        let sds = |g: &ArrayGeometry| {
+            g.rate_channels()
+                .iter()
+                .map(|c| c.bias_sd)
+                .collect::<Vec<_>>()
+        };
+        let g = geometry("rad/s", "");
+        assert_eq!(sds(&g), vec![DEFAULT_BIAS_SD; 3]);
+        assert_eq!(g.to_spec().rate_sensors[0].bias_sd, None);
+        let g = geometry("deg/s", r#", "bias_sd": 2.0"#);
+        let want = 2.0f64.to_radians();
+        assert!(sds(&g).iter().all(|s| (s - want).abs() < 1e-15));
+        assert_eq!(g.to_spec().rate_sensors[0].bias_sd, Some(BiasSd::One(2.0)));
+        let g = geometry("rad/s", r#", "bias_sd": [0.01, 0.02, 0.03]"#);
+        assert_eq!(sds(&g), vec![0.01, 0.02, 0.03]);
+        assert_eq!(
+            g.to_spec().rate_sensors[0].bias_sd,
+            Some(BiasSd::PerAxis(vec![0.01, 0.02, 0.03]))
+        );
     }
 }

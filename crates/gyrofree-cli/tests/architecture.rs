@@ -204,12 +204,14 @@ fn forbidden_edges(
 
 /// The modules whose numeric constants (thresholds) THEORY.md's table "Thresholds" must list
 /// (relative to the workspace root; a folder stands for every file in it).
-const THRESHOLD_MODULES: [&str; 5] = [
+const THRESHOLD_MODULES: [&str; 7] = [
     "crates/gyrofree/src/noise",
     "crates/gyrofree/src/health",
     "crates/gyrofree/src/diagnostics.rs",
     "crates/gyrofree/src/pipeline/clipping.rs",
     "crates/gyrofree/src/pipeline/isolate.rs",
+    "crates/gyrofree/src/pipeline/rest.rs",
+    "crates/gyrofree/src/pipeline/rates.rs",
 ];
 
 /// The names of the numeric constants (`const NAME: f64`, `usize`, arrays and tuples of them)
@@ -290,7 +292,7 @@ mod architecture {
         let missing = unlisted_thresholds(&root());
         assert!(
             missing.is_empty(),
-            "constants of noise, diagnostics, clipping or isolation missing from THEORY.md's table \"Thresholds\" (value, where, why, measured): {missing:?}"
+            "constants of noise, diagnostics, clipping, isolation, rest or rate disagreement missing from THEORY.md's table \"Thresholds\" (value, where, why, measured): {missing:?}"
         );
     }
 

@@ -24,8 +24,9 @@ fn refused(o: &std::process::Output, out: &std::path::Path, want: &[&str]) {
     assert!(!out.exists());
 }
 
-/// A rate sensor with no axes, a range ≤ 0, and a one-triad array whose rate sensors observe
-/// only two axes: exit 2 naming the array file and the field (or what is missing).
+/// A rate sensor with no axes, a range ≤ 0, a one-triad array whose rate sensors observe only
+/// two axes, a `bias_sd` of 0, of two values for three axes or negative: exit 2 naming the
+/// array file and the field (or what is missing).
 #[test]
 fn bad_rate_sensors_are_refused_naming_the_file_and_field() {
     let d = tmp("rates-bad");
@@ -58,6 +59,18 @@ fn bad_rate_sensors_are_refused_naming_the_file_and_field() {
                 r#""axes": [[1, 0, 0], [0, 1, 0]], "range""#,
             ),
             vec!["a.json", "only 2 of the three components of ω"],
+        ),
+        (
+            MOUTHGUARD.replace(r#""range": 500"#, r#""range": 500, "bias_sd": 0"#),
+            vec!["a.json", "rate_sensors[0] (\"g\").bias_sd = 0", "positive"],
+        ),
+        (
+            MOUTHGUARD.replace(r#""range": 500"#, r#""range": 500, "bias_sd": [1, 2]"#),
+            vec!["a.json", "rate_sensors[0] (\"g\")", "bias_sd"],
+        ),
+        (
+            MOUTHGUARD.replace(r#""range": 500"#, r#""range": 500, "bias_sd": [1, -2, 3]"#),
+            vec!["a.json", "rate_sensors[0] (\"g\").bias_sd[1] = -2"],
         ),
     ];
     for (json, want) in cases {

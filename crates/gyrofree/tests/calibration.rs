@@ -391,6 +391,7 @@ fn rate_offsets_from_rest_and_gains_from_a_tumble() {
             gain: 1.0,
             offset: 0.0,
             range: None,
+            bias_sd: gyrofree::array::DEFAULT_BIAS_SD,
         })
         .collect();
     let geo = acc.clone().with_rate_channels(gyro, 1.0).unwrap();

@@ -304,7 +304,7 @@ fn a_partial_array_with_a_clipping_gyroscope() {
 /// trajectory `omega` (rad/s, sampling step `h`), for the accelerometers of `geo` with white
 /// noise `sigma` per channel and, when `gyro` is given, its rate channels (noise `sigma_g`,
 /// valid where |n·ω| is below the range): unknowns ω at every sample, the α bias b, the sym-P
-/// offset S₀ and one bias per rate channel. Measurements per sample: `[α; sym P]` with the 9×9
+/// offset S₀ and one bias per rate channel (with its prior, `bias_sd`). Measurements per sample: `[α; sym P]` with the 9×9
 /// covariance the array's least squares gives (α as the forward difference of ω), and the valid
 /// rate rows. The Fisher matrix is block-tridiagonal in ω plus the constants: its inverse's
 /// diagonal blocks come from a block-tridiagonal Schur recursion and the constants' Schur
@@ -440,6 +440,12 @@ fn omega_bound(
             }
         }
     }
+    // Each rate bias's prior (the array file's `bias_sd`, THEORY §8c).
+    if let Some((g, _)) = gyro {
+        for (i, ch) in g.iter().enumerate() {
+            e[(9 + i, 9 + i)] += 1.0 / (ch.bias_sd * ch.bias_sd);
+        }
+    }
     // Block-tridiagonal elimination: Σ_k, then A⁻¹B and the diagonal blocks of A⁻¹.
     let mut sig = vec![Matrix3::<f64>::zeros(); n];
     let mut sig_inv = vec![Matrix3::<f64>::zeros(); n];
@@ -491,9 +497,9 @@ fn omega_bound(
 /// Over 30 records of the clipping-gyroscope impact, the per-sample RMS ω error of the fused
 /// method stays within 1.3× the Cramér–Rao bound of the joint model (`omega_bound`) at every
 /// sample, with the gyroscope and — the special case without rate rows — without; the gyroscope
-/// lowers the bound at its worst sample. (Measured: bound 0.0155 rad/s with the gyroscope,
-/// 0.0351 without; RMS over bound 1.03 at the worst sample, 1.08 on average, 1.20 at most; alone
-/// 0.91, 1.01, 1.17.)
+/// lowers the bound at its worst sample. (Measured, with the bias prior `bias_sd` = 0.05 rad/s
+/// in the bound and the estimate: bound 0.0153 rad/s with the gyroscope, 0.0351 without; RMS
+/// over bound 1.02 at the worst sample, 1.06 on average, 1.17 at most; alone 0.91, 1.01, 1.17.)
 #[test]
 fn rms_error_against_the_information_limit() {
     let geo = clipping_array("rad/s", true);

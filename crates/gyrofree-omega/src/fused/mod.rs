@@ -57,7 +57,7 @@ pub const MIN_FUSED_SAMPLES: usize = 8;
 
 pub use noise::MAX_SMOOTH_CELLS;
 pub use partial::{fused_partial, fused_partial_with_rates};
-pub use rates::{RateInput, rate_noise};
+pub use rates::{RATE_NOISE_SAMPLES, RateInput, rate_noise};
 pub use recorder::FusedRecorder;
 pub use sign::{SIGN_MARGIN_CLEAR, SignEvidence};
 
@@ -189,6 +189,8 @@ pub struct FusedWorkspace {
     rate_sums: Vec<(f64, f64)>,
     /// The rate channels' biases the last estimate with rate rows fitted (rad/s).
     rate_bias: Vec<f64>,
+    /// Their posterior standard deviations (rad/s).
+    rate_bias_sd: Vec<f64>,
 }
 
 impl FusedWorkspace {
@@ -197,6 +199,13 @@ impl FusedWorkspace {
     #[must_use]
     pub fn rate_biases(&self) -> &[f64] {
         &self.rate_bias
+    }
+
+    /// The posterior standard deviation of each of [`FusedWorkspace::rate_biases`] (rad/s): the
+    /// bias prior (`RateInput::bias_var`) combined with what the record tells of it.
+    #[must_use]
+    pub fn rate_bias_sds(&self) -> &[f64] {
+        &self.rate_bias_sd
     }
 }
 

@@ -231,6 +231,7 @@ pub fn fused_partial_with_rates(
             });
         }
         ws.rate_bias.clear();
+        ws.rate_bias_sd.clear();
         match rates.filter(|r| r.channels() > 0) {
             None => filter(t, &noise, ws),
             Some(rates) => {
@@ -251,7 +252,9 @@ pub fn fused_partial_with_rates(
                         }
                     }
                 }
-                ws.rate_bias = super::rates::filter_rates(t, &noise, ws, &rates);
+                let mut sds = std::mem::take(&mut ws.rate_bias_sd);
+                ws.rate_bias = super::rates::filter_rates(t, &noise, ws, &rates, &mut sds);
+                ws.rate_bias_sd = sds;
             }
         }
     } else {

@@ -9,14 +9,16 @@
 //! channel `i`, the count `cᵢ` of its valid samples and `Sᵢ = Σ (rᵢ − nᵢ·ω_fit)` over them — so
 //! the information they add is `Σᵢ cᵢ/σᵢ² hᵢhᵢᵀ` and the step's right-hand side
 //! `Σᵢ (Sᵢ − cᵢ hᵢ·x)/σᵢ² hᵢ`, `hᵢ = [nᵢ; eᵢ]`. The sym-P rows act on `δ` exactly as in the
-//! accelerometer-only smoother. Both filters start from `δ = 0` and `b_g = 0` with a broad
-//! prior (the fit's ω(0) may be off by more than the accelerometer-only prior allows once a
-//! gyroscope can tell); their combination counts every measurement once.
+//! accelerometer-only smoother. Both filters start from `δ = 0` with a broad prior (the fit's
+//! ω(0) may be off by more than the accelerometer-only prior allows once a gyroscope can tell)
+//! and from `b_g = 0` with each channel's bias prior ([`RateInput::bias_var`]: a weak array
+//! cannot move a bias by more than it knows); their combination counts every measurement once.
+//! On the samples of a rest at the start ([`RateInput::rest`]) rows `ω = 0` measure the biases.
 //!
 //! Observability: `δ` and `b_g` enter a rate row only as `n·δ + b_g`; they separate through the
 //! sym-P rows (which fix ω absolutely where |ω| is large, up to its sign) and the α increments
-//! that carry that knowledge along the record. A record with no motion leaves the rate biases
-//! undetermined (their prior stays); a saturated channel adds nothing, and the estimate bridges
+//! that carry that knowledge along the record, and through a rest. A record with no motion and
+//! no rest leaves the rate biases at their prior; a saturated channel adds nothing, and the estimate bridges
 //! its interval from the array.
 
 use super::*;
@@ -34,6 +36,12 @@ pub struct RateInput<'a> {
     pub valid: &'a [bool],
     /// White-noise variance of each channel, (rad/s)².
     pub noise_var: &'a [f64],
+    /// A-priori variance of each channel's bias, (rad/s)²: what is known of it before the
+    /// record (the array file's `bias_sd`, squared).
+    pub bias_var: &'a [f64],
+    /// Samples at the start of the record where the body is known to be at rest (ω = 0 there;
+    /// 0 when it is not known to be): there the rate readings measure the biases.
+    pub rest: usize,
 }
 
 impl RateInput<'_> {
@@ -51,20 +59,17 @@ impl RateInput<'_> {
         let r = self.channels();
         check_len("rate readings", n * r, self.values.len())?;
         check_len("rate validity", n * r, self.valid.len())?;
-        check_len("rate noise", r, self.noise_var.len())
+        check_len("rate noise", r, self.noise_var.len())?;
+        check_len("rate bias variance", r, self.bias_var.len())
     }
 }
 
-/// At most this many triples estimate a rate channel's noise.
-const NOISE_SAMPLES: usize = 2000;
+/// At most this many triples estimate a rate channel's noise ([`rate_noise`]).
+pub const RATE_NOISE_SAMPLES: usize = 2000;
 
 /// Prior standard deviation of the correction δ when rate rows are present, rad/s: far wider
 /// than any fit's error of ω(0), so the gyroscope, not the prior, decides.
 const RATE_PRIOR_OMEGA: f64 = 10.0;
-
-/// Prior standard deviation of each rate channel's bias, rad/s (10 rad/s = 573 °/s: wider than
-/// any gyroscope's offset).
-const RATE_PRIOR_BIAS: f64 = 10.0;
 
 /// The smallest standard deviation of a sym-P component and of a rate channel taken by the
 /// smoother with rate rows, relative to the record's largest |ω|² and |reading|.
@@ -147,6 +152,7 @@ fn update_rates(
     r: f64,
     sums: &[(f64, f64)],
     rates: &RateInput<'_>,
+    rest: Option<(f64, Vec3, f64)>,
 ) -> (DVector<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
     let dim = x.len();
     // Covariances and information matrices are symmetric positive definite: Cholesky.
@@ -182,6 +188,13 @@ fn update_rates(
         let predicted = h.dot(x);
         lambda += &h * h.transpose() * (count * w);
         v += &h * ((sum - count * predicted) * w);
+    }
+    if let Some((count, mean_fit, var)) = rest {
+        // `count` rows `fₖ + δ = 0`: in least squares, `δ = −mean f` with weight count / var.
+        for a in 0..3 {
+            lambda[(a, a)] += count / var;
+            v[a] += (-mean_fit[a] - x[a]) * count / var;
+        }
     }
     let Some(p_new) = lambda.clone().cholesky().map(|c| c.inverse()) else {
         return (x.clone(), p.clone(), p_inv.clone(), p_inv);
@@ -224,13 +237,15 @@ fn propagate(p: &mut DMatrix<f64>, x: &mut DVector<f64>, dt: f64, q: f64, sign: 
 }
 
 /// The two-filter smoother of [`filter`] with the rate rows: state `[δ; β; b_g]`, the
-/// corrections `δ` into `ws.corr` (ω = ω_fit + δ at the cell centre) and the smoothed rate
-/// biases (rad/s, one per channel) returned.
+/// corrections `δ` into `ws.corr` (ω = ω_fit + δ at the cell centre), the smoothed rate
+/// biases (rad/s, one per channel) returned and their posterior standard deviations into `sds`
+/// (the a-priori ones where the smoother's information cannot be inverted).
 pub(super) fn filter_rates(
     t: &[f64],
     noise: &NoiseLevels,
     ws: &mut FusedWorkspace,
     rates: &RateInput<'_>,
+    sds: &mut Vec<f64>,
 ) -> Vec<f64> {
     let nr = rates.channels();
     let dim = BIAS + nr;
@@ -262,9 +277,23 @@ pub(super) fn filter_rates(
         // An α-bias correction that drifts ω by at most the ω prior over the record.
         p0[(BETA + a, BETA + a)] = (RATE_PRIOR_OMEGA / span).powi(2);
     }
-    for a in BIAS..dim {
-        p0[(a, a)] = RATE_PRIOR_BIAS * RATE_PRIOR_BIAS;
+    for (a, v) in rates.bias_var.iter().enumerate() {
+        p0[(BIAS + a, BIAS + a)] = *v;
     }
+    // At rest ω = 0: rows `f + δ = 0` on each sample of a cell that lies in the rest, with the
+    // variance of the quietest rate channel (the rest is known to that precision, no better).
+    let rest_var = rates
+        .noise_var
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min)
+        .max(r.sqrt() * f64::EPSILON);
+    let rest = |j: usize| {
+        let c = &cells[j];
+        (c.linear.is_none() && c.start + c.n <= rates.rest).then(|| (c.n as f64, c.f / c.n as f64))
+    };
+    sds.clear();
+    sds.extend(rates.bias_var.iter().map(|v| v.sqrt()));
     let cell_sums = |j: usize| &sums[j * nr..(j + 1) * nr];
     let mut forward: Vec<(DVector<f64>, DMatrix<f64>)> = Vec::with_capacity(nc);
     let (mut x, mut p) = (DVector::zeros(dim), p0.clone());
@@ -278,7 +307,8 @@ pub(super) fn filter_rates(
                 -1.0,
             );
         }
-        let (xn, pn, lambda, _) = update_rates(&x, &p, cell, r, cell_sums(j), rates);
+        let at_rest = rest(j).map(|(c, f)| (c, f, rest_var));
+        let (xn, pn, lambda, _) = update_rates(&x, &p, cell, r, cell_sums(j), rates, at_rest);
         (x, p) = (xn, pn);
         forward.push((x.clone(), lambda));
     }
@@ -288,14 +318,21 @@ pub(super) fn filter_rates(
     let (mut xb, mut pb) = (DVector::zeros(dim), p0);
     for j in (0..nc).rev() {
         let (xf, lf) = &forward[j];
-        let (xn, pn, _, lb) = update_rates(&xb, &pb, &cells[j], r, cell_sums(j), rates);
-        let xs = match (lf + &lb).cholesky() {
+        let at_rest = rest(j).map(|(c, f)| (c, f, rest_var));
+        let (xn, pn, _, lb) = update_rates(&xb, &pb, &cells[j], r, cell_sums(j), rates, at_rest);
+        let combined = (lf + &lb).cholesky();
+        let xs = match &combined {
             Some(c) => c.solve(&(lf * xf + &lb * &xb)),
             None => xf.clone(),
         };
         ws.corr[j] = Vec3::new(xs[0], xs[1], xs[2]);
         if j == 0 {
             biases.copy_from_slice(&xs.as_slice()[BIAS..]);
+            if let Some(c) = &combined {
+                let cov = c.inverse();
+                sds.clear();
+                sds.extend((BIAS..dim).map(|a| cov[(a, a)].max(0.0).sqrt()));
+            }
         }
         if j > 0 {
             (xb, pb) = (xn, pn);
@@ -327,9 +364,9 @@ pub fn rate_noise(values: &[f64], valid: &[bool], channels: usize) -> Vec<f64> {
             d2.clear();
             let at = |s: usize| s * channels + i;
             let top = (0..n).map(|k| values[at(k)].abs()).fold(0.0f64, f64::max);
-            // At most NOISE_SAMPLES evenly spaced triples: the median of 2000 χ²₁ draws is within
+            // At most RATE_NOISE_SAMPLES evenly spaced triples: the median of 2000 χ²₁ draws is within
             // a few per cent of its value.
-            let step = n.div_ceil(NOISE_SAMPLES).max(1);
+            let step = n.div_ceil(RATE_NOISE_SAMPLES).max(1);
             for k in (1..n.saturating_sub(1)).step_by(step) {
                 if valid[at(k - 1)] && valid[at(k)] && valid[at(k + 1)] {
                     let d = values[at(k + 1)] - 2.0 * values[at(k)] + values[at(k - 1)];

@@ -295,6 +295,7 @@ impl<'a> FusedRecorder<'a> {
             // rounding): never trust a single component more than that.
             nz.sym_var = nz.sym_var.max(rms_residual * rms_residual / 6.0);
             ws.rate_bias.clear();
+            ws.rate_bias_sd.clear();
             match &self.rates {
                 None => smooth(t, fitted, &nz, self.cell, ws),
                 Some(rates) => {
@@ -309,7 +310,9 @@ impl<'a> FusedRecorder<'a> {
                         group,
                         &mut ws.rate_sums,
                     );
-                    ws.rate_bias = rates::filter_rates(t, &nz, ws, rates);
+                    let mut sds = std::mem::take(&mut ws.rate_bias_sd);
+                    ws.rate_bias = rates::filter_rates(t, &nz, ws, rates, &mut sds);
+                    ws.rate_bias_sd = sds;
                 }
             }
             noise = Some(nz);

@@ -128,7 +128,8 @@ pub(super) fn gains(
 /// deviation.
 const GAIN_BLOCKS: usize = 20;
 
-/// The geometry's rate channels with the fitted offsets and gains (the accelerometers as they
+/// The geometry's rate channels with the fitted offsets and gains and, where the offset was
+/// measured, its standard deviation as the bias prior `bias_sd` (the accelerometers as they
 /// are), and the report of each channel (offset in the array's `rate_unit`).
 pub(super) fn apply(
     geometry: &ArrayGeometry,
@@ -139,6 +140,11 @@ pub(super) fn apply(
     let mut report = Vec::with_capacity(channels.len());
     for (c, f) in channels.iter_mut().zip(fits) {
         c.offset = f.offset;
+        // What is left unknown of the bias after calibration is the offset's uncertainty:
+        // the array file's `bias_sd` (FORMATS.md "Rate-sensor bias").
+        if f.offset_std.is_finite() && f.offset_std > 0.0 {
+            c.bias_sd = f.offset_std;
+        }
         if f.gain.is_finite() && f.gain > 0.0 {
             c.gain = f.gain;
         }

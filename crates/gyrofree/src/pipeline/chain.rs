@@ -176,30 +176,7 @@ impl Pipeline {
                 self.diag_rates.extend_from_slice(row);
             }
         }
-        self.rails.clear();
-        self.rails.resize(self.accel.len(), None);
-        if let Some(c) = &clipped {
-            let k_ch = self.accel.len();
-            for (s, chs) in &c.samples {
-                for &ch in chs {
-                    let v = values[s * k_ch + ch];
-                    match &mut self.rails[ch] {
-                        Some(r) => {
-                            r.last = *s;
-                            r.samples += 1;
-                        }
-                        slot @ None => {
-                            *slot = Some(super::RailSpan {
-                                value: v,
-                                first: *s,
-                                last: *s,
-                                samples: 1,
-                            });
-                        }
-                    }
-                }
-            }
-        }
+        super::isolate::rail_spans(&mut self.rails, clipped.as_ref(), &values, self.accel.len());
         let Reconstruction {
             kinematics: k,
             diagnostics: out_diagnostics,
@@ -233,11 +210,15 @@ impl Pipeline {
             omega0_hint: options.omega0,
             ..FusedOptions::default()
         };
+        // Where the record starts at rest, ω = 0 there measures the rate biases.
+        let rest_samples = self.rest_samples(&values, rates, dt);
         let rate_input = self.rates.as_ref().map(|setup| RateInput {
             directions: &setup.directions,
             values: rates,
             valid: &self.rate_valid,
             noise_var: &self.rate_noise,
+            bias_var: &setup.bias_var,
+            rest: rest_samples,
         });
         // The fused method uses the rate rows on every array it runs on.
         let fuses_rates = options.method == Method::Fused && rate_input.is_some();
@@ -318,9 +299,21 @@ impl Pipeline {
             rate_input,
         )?;
         *sign_margin = fitted.as_ref().map(|f| f.sign_margin);
+        let with_rates = fuses_rates && fitted.is_some();
         *offsets = fitted.as_ref().map(|f| super::Offsets {
             alpha_bias: f.alpha_bias,
             sym_offset: Sym3::from_mat(&f.sym_offset),
+            rate_bias: if with_rates {
+                self.fused.rate_biases().to_vec()
+            } else {
+                Vec::new()
+            },
+            rate_bias_sd: if with_rates {
+                self.fused.rate_bias_sds().to_vec()
+            } else {
+                Vec::new()
+            },
+            rest_samples,
         });
         if let (true, Some(c), Some(f)) = (fix_clipped, &clipped, &fitted) {
             // The final ω gives the final α (bias removed, as elsewhere) and specific force.
@@ -480,6 +473,8 @@ impl Pipeline {
                         directions: &setup.directions,
                         valid: &self.rate_valid,
                         noise_var: &self.rate_noise,
+                        bias_var: &setup.bias_var,
+                        rest: rest_samples,
                     });
                     let model = Model {
                         t,

@@ -462,3 +462,34 @@ impl Pipeline {
         }
     }
 }
+
+/// Per accelerometer channel, the rail it sat on in a record whose saturated samples are
+/// `clipped` (`values`: the readings, `k` channels a sample): into `rails`, `None` where none.
+pub(super) fn rail_spans(
+    rails: &mut Vec<Option<RailSpan>>,
+    clipped: Option<&super::clipping::Clipped>,
+    values: &[f64],
+    k: usize,
+) {
+    rails.clear();
+    rails.resize(k, None);
+    let Some(c) = clipped else { return };
+    for (s, chs) in &c.samples {
+        for &ch in chs {
+            match &mut rails[ch] {
+                Some(r) => {
+                    r.last = *s;
+                    r.samples += 1;
+                }
+                slot @ None => {
+                    *slot = Some(RailSpan {
+                        value: values[s * k + ch],
+                        first: *s,
+                        last: *s,
+                        samples: 1,
+                    });
+                }
+            }
+        }
+    }
+}

@@ -3,9 +3,12 @@
 mod chain;
 mod clipping;
 mod isolate;
+mod offsets;
 mod rates;
+mod rest;
 
 pub use isolate::{RailSpan, SensorFinding, suspect};
+pub use offsets::Offsets;
 
 use crate::Error;
 use crate::conditioning::{self, filter_kinematics, filter_readings};
@@ -138,15 +141,6 @@ pub struct Reconstruction {
     /// The fused fit's constants: the α bias and the sym-P offset (`None` for the other
     /// methods).
     pub offsets: Option<Offsets>,
-}
-
-/// The constants the fused method fits to a record.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Offsets {
-    /// The constant α bias, rad/s².
-    pub alpha_bias: Vec3,
-    /// The constant sym-P offset the channel biases leave, 1/s².
-    pub sym_offset: Sym3,
 }
 
 impl Reconstruction {

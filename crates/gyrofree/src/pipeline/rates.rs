@@ -22,6 +22,8 @@ use gyrofree_so3::{Vec3, hat, hat_squared};
 pub(super) struct RateSetup {
     pub(super) channels: Vec<RateChannel>,
     pub(super) directions: Vec<Vec3>,
+    /// Each channel's a-priori bias variance, (rad/s)² (the array file's `bias_sd`, squared).
+    pub(super) bias_var: Vec<f64>,
     pub(super) solver: AxisSolver,
 }
 
@@ -34,6 +36,7 @@ impl RateSetup {
         }
         Some(Self {
             directions: channels.iter().map(|c| c.direction).collect(),
+            bias_var: channels.iter().map(|c| c.bias_sd * c.bias_sd).collect(),
             solver: AxisSolver::new(channels.iter().map(|c| c.direction).collect()),
             channels,
         })
@@ -271,11 +274,24 @@ impl RateOnly<'_> {
     }
 }
 
-/// The warning that the rate channels disagree with the array beyond their noise: per channel the
-/// root-mean-square of `r − n·ω − b` over its valid readings (at most
-/// [`crate::diagnostics::DIAGNOSTIC_SAMPLES`] of them, evenly spaced), against its noise; above
-/// [`crate::FIGURE_LIMIT`] times the noise (and 1 % of the channel's largest valid |reading|,
-/// the model's own tolerance) for some channel.
+/// The disagreement test's false-alarm chance on a correct record, all rate channels together.
+pub(super) const DISAGREEMENT_FALSE_ALARM: f64 = crate::health::FALSE_ALARM;
+
+/// The relative variance of a white-noise variance estimated as the median of `m` squared
+/// second differences is this over `m` (the median's asymptotic variance for χ²₁,
+/// `p(1 − p) / (f(q)² q²)` at the median `q`, doubled for the correlation −2/3 of neighbouring
+/// second differences).
+pub(super) const MEDIAN_VARIANCE_SPREAD: f64 = 2.0 * 5.44;
+
+/// The warning that a rate channel disagrees with the array beyond what both know: per channel
+/// the residual `r − n·ω − b` of the joint estimate (ω and the biases fitted with the array's
+/// information weighed against the gyroscope's noise and bias prior, so where the array knows
+/// little ω follows the gyroscope and the residual is its noise) over its valid readings (at
+/// most [`crate::diagnostics::DIAGNOSTIC_SAMPLES`], evenly spaced), as `Σ e² / σ²` — a χ²
+/// variable of as many degrees as readings on a correct record —, above its threshold for
+/// [`DISAGREEMENT_FALSE_ALARM`] (shared by the channels), widened by the uncertainty of σ²
+/// itself (estimated from the channel's own readings, [`MEDIAN_VARIANCE_SPREAD`]), and above
+/// 1 % of the channel's largest valid |reading| (the model's own tolerance).
 pub(super) fn disagreement(
     setup: &RateSetup,
     rates: &[f64],
@@ -304,14 +320,21 @@ pub(super) fn disagreement(
         }
     }
     let mut worst: Option<(usize, f64, f64)> = None;
+    let p = DISAGREEMENT_FALSE_ALARM / r as f64;
+    let z = gyrofree_stats::chi2_quantile(1, 2.0 * p).sqrt();
+    let n = omega.len();
     for (i, &(sum2, count, top)) in acc.iter().enumerate() {
         if count == 0 {
             continue;
         }
+        let var = noise_var[i];
+        let triples = n
+            .saturating_sub(2)
+            .clamp(1, gyrofree_omega::fused::RATE_NOISE_SAMPLES);
+        let widen = 1.0 + z * (MEDIAN_VARIANCE_SPREAD / triples as f64).sqrt();
+        let limit = gyrofree_stats::chi2_quantile(count, p) * widen;
         let rms = (sum2 / count as f64).sqrt();
-        let sigma = noise_var[i].sqrt();
-        let allowed = (crate::FIGURE_LIMIT * sigma).max(0.01 * top);
-        let figure = rms / allowed.max(f64::MIN_POSITIVE);
+        let figure = (sum2 / var.max(f64::MIN_POSITIVE) / limit).min(rms / (0.01 * top));
         if figure > 1.0 && worst.is_none_or(|(_, f, _)| figure > f) {
             worst = Some((i, figure, rms));
         }
@@ -391,6 +414,8 @@ impl super::Pipeline {
                 directions: &setup.directions,
                 valid: &self.rate_valid,
                 noise_var: &self.rate_noise,
+                bias_var: &setup.bias_var,
+                rest: 0,
             };
             let sigma = super::chain::floored(&noise.sigma);
             let var = sigma.iter().map(|s| s * s).sum::<f64>() / sigma.len().max(1) as f64;

@@ -12,11 +12,11 @@ pub(crate) const MAX_CELLS: usize = 16_384;
 
 /// Prior standard deviations that only keep the algebra regular where a record carries no
 /// information at all (a body at rest and no rate sensor): far beyond any motion, so wherever
-/// the record informs, they change nothing.
+/// the record informs, they change nothing. (A rate channel's bias has a real prior, the
+/// array file's `bias_sd`: [`RateRows::bias_var`].)
 const PRIOR_OMEGA: f64 = 1e3;
 const PRIOR_ALPHA_BIAS: f64 = 1e6;
 const PRIOR_SYM_OFFSET: f64 = 1e6;
-const PRIOR_RATE_BIAS: f64 = 1e3;
 
 /// Most constants the posterior carries: the α bias, six sym-P offset components and up to seven
 /// rate-channel biases.
@@ -31,6 +31,11 @@ pub(crate) struct RateRows<'a> {
     pub(crate) valid: &'a [bool],
     /// White-noise variance of each channel, (rad/s)².
     pub(crate) noise_var: &'a [f64],
+    /// A-priori variance of each channel's bias, (rad/s)².
+    pub(crate) bias_var: &'a [f64],
+    /// Samples at the start where the body is at rest (rows ω = 0 there, with the variance of
+    /// the quietest rate channel, as the estimator takes them).
+    pub(crate) rest: usize,
 }
 
 /// The joint model of one record, linearised at the estimate.
@@ -324,6 +329,19 @@ fn posterior_in<const N: usize>(
     for c in &mut sums {
         c.tc /= c.n.max(1.0);
     }
+    // The rest's rows ω = 0 per cell: the samples of the cell in the rest, over their variance.
+    let rest_info = |j: usize| {
+        model.rates.map_or(0.0, |g| {
+            let inside = g.rest.saturating_sub(j * m).min(m) as f64;
+            let var = g
+                .noise_var
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min)
+                .max(f64::MIN_POSITIVE);
+            inside / var
+        })
+    };
     // The constants' own block (priors, the offset's and the rate biases' rows), padded to NC.
     let mut s = Square::<N>::zeros();
     for i in 0..3 {
@@ -343,7 +361,8 @@ fn posterior_in<const N: usize>(
         .collect();
     for i in 0..r {
         let total: f64 = (0..cells).map(|j| counts[j * r + i]).sum();
-        s[(3 + ns + i, 3 + ns + i)] += PRIOR_RATE_BIAS.powi(-2) + total * rate_w[i];
+        let prior = model.rates.map_or(1.0, |g| g.bias_var[i]);
+        s[(3 + ns + i, 3 + ns + i)] += 1.0 / prior.max(f64::MIN_POSITIVE) + total * rate_w[i];
     }
     // D(Σω)ᵀ W for the offset's columns: linear in Σω, so three 3 × ns blocks.
     let dw_unit: Vec<SMatrix<f64, 3, 6>> = d_unit
@@ -365,7 +384,7 @@ fn posterior_in<const N: usize>(
     let mut y: Vec<Row<N>> = Vec::with_capacity(cells);
     let mut prev: Option<(f64, Mat3)> = None;
     for (j, c) in sums.iter().enumerate() {
-        let mut diag = Mat3::identity() * PRIOR_OMEGA.powi(-2);
+        let mut diag = Mat3::identity() * (PRIOR_OMEGA.powi(-2) + rest_info(j));
         for (i, row) in mil.iter().enumerate() {
             for (l, m_il) in row.iter().enumerate() {
                 diag += m_il * c.sww[(i, l)];

@@ -406,6 +406,8 @@ pub(crate) fn rate_only(rates: &chain::RateRows<'_>, samples: usize, acc_var: Ve
     let r = rates.directions.len();
     let per: Vec<Mat3> = (0..samples)
         .map(|k| {
+            // ω = (GᵀWG)⁻¹ GᵀW r from the valid channels: its error is the noise's and the
+            // biases' (each `bias_var`, the same on every sample).
             let mut info = Mat3::identity() * 1e-6;
             for i in 0..r {
                 if rates.valid[k * r + i] {
@@ -413,7 +415,17 @@ pub(crate) fn rate_only(rates: &chain::RateRows<'_>, samples: usize, acc_var: Ve
                     info += nv * nv.transpose() / rates.noise_var[i].max(f64::MIN_POSITIVE);
                 }
             }
-            chol3(&info.try_inverse().unwrap_or_else(|| Mat3::identity() * 1e6))
+            let Some(cov) = info.try_inverse() else {
+                return chol3(&(Mat3::identity() * 1e6));
+            };
+            let mut from_bias = Mat3::zeros();
+            for i in 0..r {
+                if rates.valid[k * r + i] {
+                    let g = cov * rates.directions[i] / rates.noise_var[i].max(f64::MIN_POSITIVE);
+                    from_bias += g * g.transpose() * rates.bias_var[i];
+                }
+            }
+            chol3(&(cov + from_bias))
         })
         .collect();
     let mut white = nalgebra::SMatrix::<f64, 6, 6>::zeros();
