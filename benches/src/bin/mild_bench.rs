@@ -27,10 +27,15 @@ fn main() {
         geo.clone()
     };
     let (mut within2, mut within3, mut warned, mut worst) = (0, 0, 0, 0.0f64);
+    let mut covered = [0.0; 3];
     for seed in 0..records {
         let target = 1.5 * (20.0f64).powf(seed as f64 / (records.max(2) - 1) as f64);
         let m = build(seed, target, rate_bias, &geo);
-        let mut p = Pipeline::new(&read_as, Options::default()).unwrap();
+        let options = Options {
+            uncertainty: true,
+            ..Options::default()
+        };
+        let mut p = Pipeline::new(&read_as, options).unwrap();
         let out = p.run(m.readings.clone()).unwrap();
         let fused = peak_error(&out.kinematics.omega, &m.truth.omega);
         let gyro = peak_error(&m.gyro, &m.truth.omega);
@@ -39,6 +44,18 @@ fn main() {
         within3 += usize::from(ratio <= 3.0);
         worst = worst.max(ratio);
         let dep = departure(&out.kinematics.omega, &m.gyro);
+        // ω within 2 sd, per axis over samples.
+        if let Some(sd) = &out.kinematics.sd {
+            for a in 0..3 {
+                let inside = (0..m.truth.t.len())
+                    .filter(|&k| {
+                        (out.kinematics.omega[k][a] - m.truth.omega[k][a]).abs()
+                            <= 2.0 * sd.omega[k][a]
+                    })
+                    .count();
+                covered[a] += inside as f64 / m.truth.t.len() as f64;
+            }
+        }
         let w = &out.diagnostics.warnings;
         warned += usize::from(!w.is_empty());
         println!(
@@ -51,6 +68,12 @@ fn main() {
             }
         );
     }
+    println!(
+        "ω within 2 sd (x, y, z, mean over records): {:.3} {:.3} {:.3}",
+        covered[0] / records as f64,
+        covered[1] / records as f64,
+        covered[2] / records as f64
+    );
     println!(
         "records {records}: fused within 2x of the gyroscope {within2}, 3x {within3}, worst {worst:.2}x, warned {warned}"
     );
