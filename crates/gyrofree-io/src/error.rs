@@ -39,6 +39,19 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// A malformed DTS SLICEWare export's header block: the line, and the header row when one
+    /// is to blame (its data rows' errors are [`Error::Csv`]).
+    #[error("{}: line {line}{}: {message}", path.display(), row.as_ref().map(|r| format!(", row \"{r}\"")).unwrap_or_default())]
+    Dts {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// The header row (`Engineering Unit`, say), when one is to blame.
+        row: Option<String>,
+        /// What is wrong.
+        message: String,
+    },
     /// Malformed JSON, a wrong type, a missing or an unknown field (serde's message names it).
     #[error("{}: line {line}, column {column}: {message}", path.display())]
     Json {

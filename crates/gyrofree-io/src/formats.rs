@@ -46,10 +46,10 @@ pub struct OpenedRecord {
 }
 
 /// Opens any data input read by `geometry`: an ISO-MME test (`.mme`, folder, `.zip`, opened
-/// once), else a data CSV.
+/// once), a DTS SLICEWare CSV export (its first line starts with `Headers`), else a data CSV.
 ///
 /// # Errors
-/// As [`crate::data::read_data`] and [`isomme::read_data`].
+/// As [`crate::data::read_data`], [`crate::dts::read_dts`] and [`isomme::read_data`].
 pub fn open_record(path: &Path, geometry: &ArrayGeometry) -> Result<OpenedRecord, Error> {
     if isomme::is_test(path) {
         let (readings, meta) = isomme::read_test(path, geometry)?;
@@ -58,8 +58,13 @@ pub fn open_record(path: &Path, geometry: &ArrayGeometry) -> Result<OpenedRecord
             origin: Origin::Test(meta),
         });
     }
+    let readings = if crate::dts::is_dts(path) {
+        crate::dts::read_dts(path, geometry)?
+    } else {
+        crate::data::read_data(path, geometry)?
+    };
     Ok(OpenedRecord {
-        readings: crate::data::read_data(path, geometry)?,
+        readings,
         origin: Origin::Csv,
     })
 }

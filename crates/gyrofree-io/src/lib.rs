@@ -21,6 +21,7 @@
 pub mod atomic;
 pub mod builtin;
 pub mod data;
+pub mod dts;
 mod error;
 pub mod export;
 pub mod formats;

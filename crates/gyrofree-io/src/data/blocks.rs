@@ -399,3 +399,36 @@ pub(crate) fn split_channels(values: &[f64], a: usize, b: usize) -> (Vec<f64>, V
     }
     (first, second)
 }
+
+/// The data rows of a file already in memory (`bytes`, its lines from `first_line` on, ending at
+/// a line end or the file's end) as the data CSV reads them, for another format's reader: the
+/// fields named `header`, `slot[f]` of field `f` (0 = t, 1 + k = channel k, `usize::MAX` =
+/// ignored), each channel scaled by `scales[k]`. Large parts parsed by two threads; times
+/// strictly increasing. Returns the times, the sample-major values and the line of each row.
+pub(crate) fn parse_rows(
+    path: &Path,
+    header: Vec<String>,
+    slot: Vec<usize>,
+    scales: Vec<f64>,
+    bytes: &[u8],
+    first_line: usize,
+) -> Result<(Vec<f64>, Vec<f64>, LineMap), Error> {
+    let last_needed = slot.iter().rposition(|&s| s != usize::MAX).unwrap_or(0);
+    let mut rows = Rows {
+        layout: DataLayout {
+            path,
+            header,
+            slot,
+            last_needed,
+            channels: scales.len(),
+            scales,
+        },
+        out: Parsed::default(),
+        next_line: first_line,
+        pieces: [Parsed::default(), Parsed::default()],
+        parallel_from: PARALLEL_BLOCK,
+    };
+    rows.parse(bytes)?;
+    let Parsed { t, values, rows } = rows.out;
+    Ok((t, values, rows))
+}

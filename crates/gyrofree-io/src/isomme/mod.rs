@@ -93,6 +93,7 @@ mod tests;
 mod write;
 
 pub use keys::{Dimension, Entry, decode, find, parse_keys, unit};
+pub(crate) use read::declare_classes;
 pub use read::{read_data, read_series, read_test};
 pub use test::{ChannelEntry, ChannelFile, Test, code_matches};
 pub use write::{

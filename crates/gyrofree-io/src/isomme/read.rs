@@ -230,7 +230,10 @@ fn frequency_class(ch: &ChannelFile) -> Result<Option<f64>, String> {
 /// record's filter; channels that differ draw a warning and the lowest class declared (the
 /// strongest filter) models them all; a class that is not J211's draws a warning and is not
 /// modelled.
-fn declare_classes(readings: &mut Readings, classes: &[(String, Result<Option<f64>, String>)]) {
+pub(crate) fn declare_classes(
+    readings: &mut Readings,
+    classes: &[(String, Result<Option<f64>, String>)],
+) {
     let mut declared: Vec<f64> = Vec::new();
     for (code, c) in classes {
         match c {

@@ -1,0 +1,169 @@
+//! DTS SLICEWare CSV exports at the command line (FORMATS.md "DTS SLICEWare CSV exports"): the
+//! sample export (`fixtures/dts/sample-6dx.csv`: a byte order mark, CRLF, the channels in the
+//! recorder's order Z, Y, X, units with trailing spaces, times negative before the trigger) read
+//! as an independent parse of its text says, and bad exports refused naming the file, the row and
+//! the channel, nothing written.
+
+mod common;
+use common::*;
+use std::path::Path;
+
+/// The sample's rows parsed here, independently of the reader: times and the six channels as
+/// written (deg/sec and g).
+fn sample_rows() -> Vec<Vec<f64>> {
+    let text = std::fs::read_to_string(fixture("dts/sample-6dx.csv")).unwrap();
+    let mut lines = text.trim_start_matches('\u{feff}').lines();
+    for l in lines.by_ref() {
+        if l.starts_with("Time,") {
+            break;
+        }
+    }
+    lines
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            l.split(',')
+                .filter(|f| !f.trim().is_empty())
+                .map(|f| f.trim().parse().unwrap())
+                .collect()
+        })
+        .collect()
+}
+
+/// `field --raw`-free check of what the reader gives: `reconstruct` of the sample with its array
+/// file exits 0, and the readings `gyrofree-io` reads equal the text's values converted (g to
+/// m/s², deg/s to rad/s; the array names the channels by ISO code) to 1e-12 relative.
+#[test]
+fn the_sample_export_reads_as_its_text_says() {
+    let d = tmp("dts-sample");
+    let out = d.join("k.csv");
+    let o = reconstruct(
+        &fixture("dts/sample-6dx.array.json"),
+        &fixture("dts/sample-6dx.csv"),
+        &out,
+        &[],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let geo = gyrofree_io::read_array(&fixture("dts/sample-6dx.array.json")).unwrap();
+    let r = gyrofree_io::read_data(&fixture("dts/sample-6dx.csv"), &geo).unwrap();
+    let rows = sample_rows();
+    assert_eq!(r.len(), rows.len());
+    let g = 9.806_65;
+    let deg = std::f64::consts::PI / 180.0;
+    for (k, row) in rows.iter().enumerate() {
+        assert!((r.t()[k] - row[0]).abs() <= 1e-12);
+        // Array columns: AC X, Y, Z (file columns 6, 5, 4) and AV X, Y, Z (3, 2, 1).
+        for (a, col) in [6, 5, 4].iter().enumerate() {
+            let want = row[*col] * g;
+            assert!((r.values()[3 * k + a] - want).abs() <= 1e-12 * want.abs().max(1.0));
+        }
+        for (a, col) in [3, 2, 1].iter().enumerate() {
+            let want = row[*col] * deg;
+            assert!((r.rates()[3 * k + a] - want).abs() <= 1e-12 * want.abs().max(1.0));
+        }
+    }
+    assert!(r.filters().is_empty(), "NONE declares no filter");
+}
+
+/// The sample with its software filter row saying 600 is read as declared CFC 600; its
+/// channels named by description and by heading read the same as by ISO code.
+#[test]
+fn a_software_filter_class_is_declared_and_channels_go_by_any_name() {
+    let d = tmp("dts-names");
+    let text = std::fs::read_to_string(fixture("dts/sample-6dx.csv")).unwrap();
+    let filtered = text.replace(
+        "Software Filter (SAE Class),NONE,NONE,NONE,NONE,NONE,NONE,",
+        "Software Filter (SAE Class),600,600,600,600,600,600,",
+    );
+    assert_ne!(filtered, text);
+    let data = d.join("f.csv");
+    std::fs::write(&data, filtered).unwrap();
+    let geo = gyrofree_io::read_array(&fixture("dts/sample-6dx.array.json")).unwrap();
+    let r = gyrofree_io::read_data(&data, &geo).unwrap();
+    assert_eq!(r.filters(), &[600.0]);
+    let by_iso = gyrofree_io::read_data(&fixture("dts/sample-6dx.csv"), &geo).unwrap();
+    let array = std::fs::read_to_string(fixture("dts/sample-6dx.array.json")).unwrap();
+    let renamed = array
+        .replace("D0HEADCG0000ACXA", "Head CG AC X")
+        .replace("D0HEADCG0000ACYA", "Chan 4:6DX1234-AC2")
+        .replace("D0HEADCG0000AVZC", "Chan 0:6DX1234-AV3")
+        .replace("D0HEADCG0000AVXC", "Head CG AV X");
+    let geo2 = gyrofree_io::array_from_str(&renamed, Path::new("a.json")).unwrap();
+    let r2 = gyrofree_io::read_data(&fixture("dts/sample-6dx.csv"), &geo2).unwrap();
+    assert_eq!(r2.values(), by_iso.values());
+    assert_eq!(r2.rates(), by_iso.rates());
+}
+
+/// Exports that are cut or malformed: exit 2, one line naming the file, the line and the row or
+/// channel, and no output file.
+#[test]
+fn bad_exports_are_refused_naming_the_row_and_channel() {
+    let d = tmp("dts-bad");
+    let text = std::fs::read_to_string(fixture("dts/sample-6dx.csv")).unwrap();
+    let head_end = text.find("Data Starts Here").unwrap();
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        (
+            "cut",
+            text[..head_end].to_owned(),
+            vec!["line", "no Data Starts Here row"],
+        ),
+        (
+            "count",
+            text.replace(
+                "Sensor S/N,6DX1234-AV3,6DX1234-AV2,",
+                "Sensor S/N,6DX1234-AV3,",
+            ),
+            vec!["line 12", "Sensor S/N", "5 channel values", "6 channels"],
+        ),
+        (
+            "no-unit",
+            text.replace(
+                "Engineering Unit,deg/sec ,deg/sec ,deg/sec ,g ,g ,g ,\r\n",
+                "",
+            ),
+            vec!["Engineering Unit", "no Engineering Unit row"],
+        ),
+        (
+            "unit",
+            text.replace(
+                "Engineering Unit,deg/sec ,deg/sec ,deg/sec ,g ,g ,g ",
+                "Engineering Unit,deg/sec ,deg/sec ,deg/sec ,g ,furlong ,g ",
+            ),
+            vec![
+                "line 15",
+                "row \"Engineering Unit\"",
+                "Chan 4:6DX1234-AC2",
+                "D0HEADCG0000ACYA",
+                "\"furlong\"",
+            ],
+        ),
+        (
+            "fields",
+            text.replace(
+                "-0.039900,-0.522790,0.668858,-0.107265,1.018564,0.000689,-0.018888",
+                "-0.039900,-0.522790,0.668858",
+            ),
+            vec!["line 26", "Chan 2:6DX1234-AV1", "row has 3 fields"],
+        ),
+        (
+            "rate",
+            text.replace("Sample Rate (Hz),20000,", "Sample Rate (Hz),10000,"),
+            vec!["line 6", "Sample Rate (Hz)", "10000 Hz", "20000"],
+        ),
+    ];
+    let array = fixture("dts/sample-6dx.array.json");
+    for (name, body, want) in cases {
+        assert_ne!(body, text, "{name}: the case changes nothing");
+        let data = d.join(format!("{name}.csv"));
+        std::fs::write(&data, body).unwrap();
+        let out = d.join(format!("{name}-k.csv"));
+        let o = reconstruct(&array, &data, &out, &[]);
+        assert_eq!(o.status.code(), Some(2), "{name}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(e.contains(&format!("{name}.csv")), "{name}: {e}");
+        for w in want {
+            assert!(e.contains(w), "{name}: {e:?} lacks {w:?}");
+        }
+        assert_eq!(e.trim().lines().count(), 1, "{name}: {e}");
+        assert!(!out.exists(), "{name}");
+    }
+}
