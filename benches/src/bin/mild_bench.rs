@@ -46,14 +46,14 @@ fn main() {
         let dep = departure(&out.kinematics.omega, &m.gyro);
         // ω within 2 sd, per axis over samples.
         if let Some(sd) = &out.kinematics.sd {
-            for a in 0..3 {
+            for (a, c) in covered.iter_mut().enumerate() {
                 let inside = (0..m.truth.t.len())
                     .filter(|&k| {
                         (out.kinematics.omega[k][a] - m.truth.omega[k][a]).abs()
                             <= 2.0 * sd.omega[k][a]
                     })
                     .count();
-                covered[a] += inside as f64 / m.truth.t.len() as f64;
+                *c += inside as f64 / m.truth.t.len() as f64;
             }
         }
         let w = &out.diagnostics.warnings;

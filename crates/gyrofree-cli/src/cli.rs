@@ -186,9 +186,11 @@ pub struct CalibrateArgs {
 
 #[derive(Args)]
 pub struct BatchArgs {
-    /// Array file (JSON).
+    /// Array file (JSON); may be left out when the records are DTS exports or ISO-MME tests
+    /// whose ISO-coded channels form one triad (with or without three angular-rate channels) at
+    /// one location: the first record's codes then make the array of all.
     #[arg(long, value_name = "A.json")]
-    pub array: PathBuf,
+    pub array: Option<PathBuf>,
     /// Summary: .csv or .json (one row or object per record, in input order).
     #[arg(long, value_name = "SUMMARY.csv|SUMMARY.json")]
     pub out: PathBuf,
@@ -346,11 +348,13 @@ pub struct SimulateArgs {
 
 #[derive(Args)]
 pub struct ReconstructArgs {
-    /// Array file (JSON).
+    /// Array file (JSON); may be left out when the data are a DTS export or an ISO-MME test
+    /// whose ISO-coded channels form one triad (with or without three angular-rate channels)
+    /// at one location: the array is then that sensor, on the axes the codes name.
     #[arg(long, value_name = "A.json")]
-    pub array: PathBuf,
-    /// Data: a CSV file, or an ISO-MME test (its .mme file, its folder or a .zip; the array's
-    /// columns name the channels by their 16-character codes).
+    pub array: Option<PathBuf>,
+    /// Data: a CSV file, a DTS SLICEWare CSV export, or an ISO-MME test (its .mme file, its
+    /// folder or a .zip; the array's columns name the channels by their 16-character codes).
     #[arg(long, value_name = "in.csv|TEST.mme|TEST.zip")]
     pub data: PathBuf,
     /// Output kinematics file (CSV), or an ISO-MME test (NAME.mme with a Channel folder beside
@@ -400,10 +404,13 @@ pub struct ReconstructArgs {
 
 #[derive(Args)]
 pub struct CheckArgs {
-    /// Array file (JSON).
+    /// Array file (JSON); may be left out when the data are a DTS export or an ISO-MME test
+    /// whose ISO-coded channels form one triad (with or without three angular-rate channels)
+    /// at one location: the array is then that sensor, on the axes the codes name.
     #[arg(long, value_name = "A.json")]
-    pub array: PathBuf,
-    /// Data: a CSV file, or an ISO-MME test (its .mme file, its folder or a .zip).
+    pub array: Option<PathBuf>,
+    /// Data: a CSV file, a DTS SLICEWare CSV export, or an ISO-MME test (its .mme file, its
+    /// folder or a .zip).
     #[arg(long, value_name = "D.csv|TEST.mme|TEST/|TEST.zip")]
     pub data: PathBuf,
     /// The channels were already filtered with this SAE J211 class before gyrofree read them

@@ -435,7 +435,7 @@ fn bad_arrays_scenarios_and_usage_fail_cleanly() {
         ];
         assert_bad(&out, &want, &d, &keep);
     }
-    let usage: [(&[&str], &str); 5] = [
+    let usage: [(&[&str], &str); 6] = [
         (
             &[
                 "reconstruct",
@@ -477,7 +477,11 @@ fn bad_arrays_scenarios_and_usage_fail_cleanly() {
             "/nonexistent/a.json",
         ),
         (&["frobnicate"], "frobnicate"),
-        (&["reconstruct", "--data", "d.csv"], "--array"),
+        (&["reconstruct", "--data", "d.csv"], "--out"),
+        (
+            &["reconstruct", "--data", "d.csv", "--out", "k.csv"],
+            "--array is needed",
+        ),
     ];
     for (args, want) in usage {
         let out = run(args);

@@ -167,3 +167,121 @@ fn bad_exports_are_refused_naming_the_row_and_channel() {
         assert!(!out.exists(), "{name}");
     }
 }
+
+/// Without `--array`: the sample export's ISO codes (one triad and three rate channels at
+/// D0HEADCG0000) are the array — ω is then the rate channels, in rad/s, on the codes' axes
+/// (1e-12); `check` says the array came from the codes; an ISO-MME test with such channels
+/// reconstructs as with the array file that only restates them (byte for byte); a data CSV
+/// without `--array` is refused saying it is needed.
+#[test]
+fn no_array_file_is_needed_for_an_iso_coded_triad() {
+    let d = tmp("dts-iso");
+    let out = d.join("k.csv");
+    let o = run(&[
+        "reconstruct",
+        "--data",
+        s(&fixture("dts/sample-6dx.csv")),
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let kin = gyrofree_io::read_kinematics(&out).unwrap();
+    let deg = std::f64::consts::PI / 180.0;
+    for (k, row) in sample_rows().iter().enumerate() {
+        // AV X, Y, Z are the file's columns 3, 2, 1.
+        for (a, col) in [3, 2, 1].iter().enumerate() {
+            let want = row[*col] * deg;
+            assert!(
+                (kin.omega[k][a] - want).abs() <= 1e-12 * want.abs().max(1.0),
+                "sample {k} axis {a}: {} vs {want}",
+                kin.omega[k][a]
+            );
+        }
+    }
+    let o = run(&[
+        "check",
+        "--data",
+        s(&fixture("dts/sample-6dx.csv")),
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(report["record"]["array"], "iso");
+
+    let (with, without) = (d.join("with.csv"), d.join("without.csv"));
+    let test = fixture("isomme/dummy-rates.zip");
+    let o = reconstruct(&fixture("arrays/dummy-cg-rates.json"), &test, &with, &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = run(&["reconstruct", "--data", s(&test), "--out", s(&without)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read(&with).unwrap(),
+        std::fs::read(&without).unwrap()
+    );
+
+    let csv = d.join("plain.csv");
+    std::fs::write(&csv, "t,a_x\n0,1\n").unwrap();
+    let o = run(&[
+        "reconstruct",
+        "--data",
+        s(&csv),
+        "--out",
+        s(&d.join("x.csv")),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--array is needed"), "{}", stderr(&o));
+}
+
+/// `batch` over a folder of DTS exports (with the array file, and without it) writes each
+/// record's kinematics as `reconstruct` does, byte for byte.
+#[test]
+fn a_batch_of_exports_equals_reconstruct() {
+    let d = tmp("dts-batch");
+    let folder = d.join("records");
+    std::fs::create_dir_all(&folder).unwrap();
+    for name in ["a.csv", "b.csv"] {
+        std::fs::copy(fixture("dts/sample-6dx.csv"), folder.join(name)).unwrap();
+    }
+    let single = d.join("single.csv");
+    let array = fixture("dts/sample-6dx.array.json");
+    let o = reconstruct(&array, &folder.join("a.csv"), &single, &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let (with, without) = (d.join("with"), d.join("without"));
+    let o = run(&[
+        "batch",
+        "--array",
+        s(&array),
+        "--out",
+        s(&d.join("s1.csv")),
+        "--kinematics-dir",
+        s(&with),
+        s(&folder),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = run(&[
+        "batch",
+        "--out",
+        s(&d.join("s2.csv")),
+        "--kinematics-dir",
+        s(&without),
+        s(&folder),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let want = std::fs::read(&single).unwrap();
+    for name in ["a.csv", "b.csv"] {
+        assert_eq!(std::fs::read(with.join(name)).unwrap(), want, "{name}");
+    }
+    let iso_single = d.join("iso.csv");
+    let o = run(&[
+        "reconstruct",
+        "--data",
+        s(&folder.join("a.csv")),
+        "--out",
+        s(&iso_single),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read(without.join("b.csv")).unwrap(),
+        std::fs::read(&iso_single).unwrap()
+    );
+}

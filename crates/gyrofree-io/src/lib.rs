@@ -26,6 +26,7 @@ mod error;
 pub mod export;
 pub mod formats;
 pub mod guard;
+pub mod iso_array;
 pub mod isomme;
 pub mod json;
 pub mod kinematics;
@@ -47,6 +48,7 @@ pub use formats::{
     write_output,
 };
 pub use guard::refuse_overwriting;
+pub use iso_array::iso_array;
 pub use json::{array_from_str, array_to_string, read_array, write_array};
 #[cfg(feature = "sim")]
 pub use json::{read_scenario, scenario_from_str};

@@ -215,7 +215,7 @@ fn number(x: Option<f64>) -> String {
 
 pub fn run(a: &BatchArgs) -> super::Result {
     let files = expand(&a.inputs)?;
-    let mut inputs: Vec<(&str, &Path)> = vec![("--array", a.array.as_path())];
+    let mut inputs: Vec<(&str, &Path)> = a.array.iter().map(|p| ("--array", p.as_path())).collect();
     inputs.extend(files.iter().map(|f| ("INPUT", f.as_path())));
     let mut outputs = vec![("--out", a.out.as_path())];
     let kin_paths: Vec<PathBuf> = match &a.kinematics_dir {
@@ -253,7 +253,9 @@ pub fn run(a: &BatchArgs) -> super::Result {
             a.out.display()
         )));
     }
-    let array = super::array_without(&a.array, &a.exclude)?;
+    // Without --array, the first record's ISO codes make the array of all of them.
+    let first = files.first().map_or(Path::new(""), PathBuf::as_path);
+    let (array, array_path, _) = super::resolve_array(a.array.as_deref(), first, &a.exclude)?;
     let options = Options {
         method: a.method,
         skip_quality: false,
@@ -261,7 +263,7 @@ pub fn run(a: &BatchArgs) -> super::Result {
         ..Options::default()
     };
     // The array is factored once; each worker clones the factored pipeline.
-    let pipeline = Pipeline::new(&array, options).map_err(|e| e.in_file(Some(&a.array)))?;
+    let pipeline = Pipeline::new(&array, options).map_err(|e| e.in_file(Some(&array_path)))?;
     // Each worker is CPU-bound and starts up to two reader threads of its own: more workers than
     // JOBS_PER_CORE × cores, or than records, only add threads (and, under a process limit,
     // threads that cannot start).

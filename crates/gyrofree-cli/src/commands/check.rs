@@ -14,13 +14,20 @@ pub fn run(a: &CheckArgs, out: &mut Stdout) -> super::Result {
         .iter()
         .map(|p| ("--fixed-array", p.as_path()))
         .collect();
-    refuse_overwriting(&[("--array", &a.array), ("--data", &a.data)], &outputs)?;
-    let array = super::array_without(&a.array, &a.exclude)?;
+    let mut inputs = vec![("--data", a.data.as_path())];
+    inputs.extend(a.array.as_deref().map(|p| ("--array", p)));
+    refuse_overwriting(&inputs, &outputs)?;
+    let (array, _, from_codes) = super::resolve_array(a.array.as_deref(), &a.data, &a.exclude)?;
     let opened = open_record(&a.data, &array)?;
     let mut readings = opened.readings;
     super::declare_input_cfc(&mut readings, a.input_cfc);
-    let checked = gyrofree::check_record(&array, Options::default(), readings, "file")
-        .map_err(|e| e.in_file(Some(&a.data)))?;
+    let checked = gyrofree::check_record(
+        &array,
+        Options::default(),
+        readings,
+        if from_codes { "iso" } else { "file" },
+    )
+    .map_err(|e| e.in_file(Some(&a.data)))?;
     if let Some(path) = &a.fixed_array {
         let Some(fixed) = gyrofree::fixed_geometry(&array, &checked.findings) else {
             return Err(CliError::Usage(format!(

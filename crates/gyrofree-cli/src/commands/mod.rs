@@ -166,6 +166,26 @@ pub(crate) fn array_without(
     Ok(gyrofree::exclude(&array, exclude).map_err(|e| e.in_file(Some(path)))?)
 }
 
+/// The array of a command that reads `data`: the `--array` file less `--exclude`, or — when it
+/// is left out — the one the ISO codes of a DTS export or an ISO-MME test imply
+/// ([`gyrofree_io::iso_array`]). Returns the geometry, the file messages about it name (the
+/// array file, or the data), and whether it came from the codes.
+pub(crate) fn resolve_array(
+    array: Option<&std::path::Path>,
+    data: &std::path::Path,
+    exclude: &[String],
+) -> std::result::Result<(gyrofree::array::ArrayGeometry, std::path::PathBuf, bool), CliError> {
+    match array {
+        Some(path) => Ok((array_without(path, exclude)?, path.to_owned(), false)),
+        None => {
+            let geometry = gyrofree_io::iso_array(data)?;
+            let geometry =
+                gyrofree::exclude(&geometry, exclude).map_err(|e| e.in_file(Some(data)))?;
+            Ok((geometry, data.to_owned(), true))
+        }
+    }
+}
+
 /// `--input-cfc`: the channels were filtered with this class before they were read (over what
 /// the file declares).
 pub(crate) fn declare_input_cfc(

@@ -7,11 +7,10 @@ use gyrofree_io::refuse_overwriting;
 use gyrofree_io::{OpenedRecord, open_record, write_output};
 
 pub fn run(a: &ReconstructArgs) -> super::Result {
-    refuse_overwriting(
-        &[("--array", &a.array), ("--data", &a.data)],
-        &[("--out", &a.out)],
-    )?;
-    let array = super::array_without(&a.array, &a.exclude)?;
+    let mut inputs = vec![("--data", a.data.as_path())];
+    inputs.extend(a.array.as_deref().map(|p| ("--array", p)));
+    refuse_overwriting(&inputs, &[("--out", &a.out)])?;
+    let (array, array_path, _) = super::resolve_array(a.array.as_deref(), &a.data, &a.exclude)?;
     let options = Options {
         method: a.method,
         omega0: a.omega0,
@@ -20,8 +19,8 @@ pub fn run(a: &ReconstructArgs) -> super::Result {
         ..Options::default()
     };
     // The array is factored once, before the (large) data file is read.
-    let mut pipeline = Pipeline::new(&array, options).map_err(|e| e.in_file(Some(&a.array)))?;
-    super::warn_conditioning(&pipeline, &a.array);
+    let mut pipeline = Pipeline::new(&array, options).map_err(|e| e.in_file(Some(&array_path)))?;
+    super::warn_conditioning(&pipeline, &array_path);
     let OpenedRecord {
         mut readings,
         origin,
