@@ -1,5 +1,6 @@
 //! Reading an ISO-MME test of 10⁶ samples × 12 channels against reading the same values as a
-//! data CSV (issue "ISO-MME": within 1.5×), both through `gyrofree_io::read_data`, in one run.
+//! data CSV (issue "ISO-MME": within 1.5×), and as a DTS SLICEWare CSV export (issue "Read what
+//! the lab's recorder wrote": within 1.3×), all through `gyrofree_io::read_data`, in one run.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use gyrofree::Kinematics;
@@ -68,6 +69,27 @@ fn bench(c: &mut Criterion) {
         }
         gyrofree_io::push_row(&mut text, &row);
     }
+    // The same rows behind a DTS header block (units m/s^2, the channels named by their codes).
+    let dts = dir.path().join("bench-dts.csv");
+    let mut head = String::from("\u{feff}Headers,,\r\n");
+    let per = |v: &str| vec![v; 12].join(",");
+    head += &format!(
+        "Test ID,{}\r\nSample Rate (Hz),{}\r\n",
+        per("bench"),
+        per("20000")
+    );
+    head += &format!("ISO Channel Code,{}\r\n", codes.join(","));
+    head += &format!("Engineering Unit,{}\r\n", per("m/s^2 "));
+    head += &format!("Software Filter (SAE Class),{}\r\n", per("NONE"));
+    head += "Data Starts Here,,\r\nTime";
+    for i in 0..12 {
+        head += &format!(",Chan {i}:SN{i}");
+    }
+    head += "\r\n";
+    let body_start = text.iter().position(|&b| b == b'\n').unwrap() + 1;
+    let mut dts_text = head.into_bytes();
+    dts_text.extend_from_slice(&text[body_start..]);
+    std::fs::write(&dts, dts_text).unwrap();
     std::fs::write(&csv, text).unwrap();
     // Four triads whose 12 columns are the 12 channels (the geometry only has to be valid).
     let sensors: Vec<String> = (0..4)
@@ -88,6 +110,9 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("data_csv", |b| {
         b.iter(|| black_box(gyrofree_io::read_data(&csv, &array).unwrap()))
+    });
+    g.bench_function("dts_export", |b| {
+        b.iter(|| black_box(gyrofree_io::read_data(&dts, &array).unwrap()))
     });
     g.bench_function("isomme_test", |b| {
         b.iter(|| black_box(gyrofree_io::read_data(&test, &array).unwrap()))

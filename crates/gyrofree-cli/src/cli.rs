@@ -92,10 +92,11 @@ impl UnitArg {
 
 #[derive(Args)]
 pub struct FieldArgs {
-    /// Array file (JSON).
+    /// Array file (JSON); may be left out for a DTS export or an ISO-MME test whose ISO-coded
+    /// channels form one triad at one location (the array is then that sensor).
     #[arg(long, value_name = "A.json")]
-    pub array: PathBuf,
-    /// Data file (CSV).
+    pub array: Option<PathBuf>,
+    /// Data: a CSV file, a DTS SLICEWare CSV export, or an ISO-MME test.
     #[arg(long, value_name = "in.csv")]
     pub data: PathBuf,
     /// Points in body coordinates: .csv (x,y,z columns), .obj, .stl (ASCII or binary), .vtk

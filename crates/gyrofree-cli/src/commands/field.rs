@@ -5,8 +5,8 @@ use crate::error::CliError;
 use gyrofree::array::field::Points;
 use gyrofree::so3::Vec3;
 use gyrofree::{Options, Pipeline};
+use gyrofree_io::open_record;
 use gyrofree_io::refuse_overwriting;
-use gyrofree_io::{open_record, read_array};
 
 pub fn run(a: &FieldArgs) -> super::Result {
     let ext = a
@@ -20,19 +20,17 @@ pub fn run(a: &FieldArgs) -> super::Result {
             a.out.display()
         )));
     }
-    refuse_overwriting(
-        &[
-            ("--array", &a.array),
-            ("--data", &a.data),
-            ("--points", &a.points),
-        ],
-        &[("--out", &a.out)],
-    )?;
-    let array = read_array(&a.array)?;
+    let mut inputs = vec![
+        ("--data", a.data.as_path()),
+        ("--points", a.points.as_path()),
+    ];
+    inputs.extend(a.array.as_deref().map(|p| ("--array", p)));
+    refuse_overwriting(&inputs, &[("--out", &a.out)])?;
+    let (array, array_path, _) = super::resolve_array(a.array.as_deref(), &a.data, &[])?;
     // The array is factored once, before the (large) data file is read.
     let mut pipeline =
-        Pipeline::new(&array, Options::default()).map_err(|e| e.in_file(Some(&a.array)))?;
-    super::warn_conditioning(&pipeline, &a.array);
+        Pipeline::new(&array, Options::default()).map_err(|e| e.in_file(Some(&array_path)))?;
+    super::warn_conditioning(&pipeline, &array_path);
     let mesh = gyrofree_mesh::read_mesh(&a.points)?;
     let scale = a.unit.metres();
     let body: Vec<Vec3> = mesh.points.iter().map(|p| p * scale).collect();
