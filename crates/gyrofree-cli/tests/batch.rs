@@ -49,6 +49,13 @@ fn mixed_records_give_one_row_each_and_good_rows_equal_the_single_file_commands(
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+    // The message names the first three failed files and how many more.
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(e.trim().lines().count(), 1, "{e}");
+    assert!(e.contains("4 of 6 records failed ("), "{e}");
+    for name in ["03_nan.csv", "04_missing.csv", "05_empty.csv", "and 1 more"] {
+        assert!(e.contains(name), "{e} lacks {name}");
+    }
     let text = std::fs::read_to_string(&sum).unwrap();
     let rows: Vec<&str> = text.lines().collect();
     assert_eq!(rows[0], COLUMNS);

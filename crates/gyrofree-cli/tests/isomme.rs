@@ -365,8 +365,9 @@ fn a_huge_declared_sample_count_reserves_nothing_and_is_refused() {
 }
 
 /// A test reads its own channel list and channel files only: with `DUMMY.chn` or `DUMMY.006`
-/// missing, another test's `OTHER.chn` / `OTHER.006` in the same `Channel/` folder is not taken
-/// (f85aa45 used them, exit 0); of two tests whose names differ only in case, each reads its own
+/// missing, or all of the test's files missing, another test's `OTHER.chn` / `OTHER.006` in the
+/// same `Channel/` folder is not taken (f85aa45 used them, exit 0; a70361e still took a folder's
+/// only `.chn`); of two tests whose names differ only in case, each reads its own
 /// files (f85aa45 gave `h.mme` the channels of `H.mme`).
 #[test]
 fn a_test_reads_only_its_own_channel_files() {
@@ -388,7 +389,15 @@ fn a_test_reads_only_its_own_channel_files() {
     std::fs::remove_file(a.join("Channel/DUMMY.chn")).unwrap();
     let b = with_other("B");
     std::fs::remove_file(b.join("Channel/DUMMY.006")).unwrap();
-    for (t, want) in [(&a, "DUMMY.chn"), (&b, "006")] {
+    // Only another test's files in Channel/ (its OTHER.chn the folder's one .chn): not this
+    // test's.
+    let c = with_other("C");
+    for e in std::fs::read_dir(c.join("Channel")).unwrap().flatten() {
+        if e.file_name().to_string_lossy().starts_with("DUMMY.") {
+            std::fs::remove_file(e.path()).unwrap();
+        }
+    }
+    for (t, want) in [(&a, "DUMMY.chn"), (&b, "006"), (&c, "no DUMMY.chn")] {
         let out = d.join("k.csv");
         let o = reconstruct(&array, t, &out, &[]);
         assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
@@ -635,4 +644,56 @@ fn a_peer_written_dummy_head_with_rate_sensors_reconstructs_as_its_csv() {
         "{e}"
     );
     assert!(!out.exists());
+}
+
+/// A channel file whose `Unit` line is 1 MB (past the 64 KB cap for a line): exit 2 naming the
+/// channel file, line 6 and the key `Unit` (the key was not named before).
+#[test]
+fn an_overlong_header_line_names_its_key() {
+    let d = tmp("iso-long-key");
+    let t = d.join("T");
+    copy_dir(&fixture("isomme/dummy-head"), &t);
+    let ch = t.join("Channel/DUMMY.001");
+    let text = std::fs::read_to_string(&ch).unwrap();
+    let long = format!("Unit                        :{}", "g".repeat(1 << 20));
+    let text = text.replacen("Unit                        :g", &long, 1);
+    std::fs::write(&ch, text).unwrap();
+    let out = d.join("k.csv");
+    let o = reconstruct(&fixture("isomme/dummy-head-array.json"), &t, &out, &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    for want in ["DUMMY.001", "line 6", "key \"Unit\"", "64 KB"] {
+        assert!(e.contains(want), "{e} lacks {want}");
+    }
+    assert!(!out.exists());
+}
+
+/// `reconstruct --out H.mme` of a data CSV whose times are not uniform: exit 2 naming the data
+/// file and its first uneven line (the message named only H.mme before), nothing written.
+#[test]
+fn uneven_times_for_an_isomme_output_name_the_data_line() {
+    let d = tmp("iso-uneven");
+    let data = fixture("isomme/dummy-head.csv");
+    let text = std::fs::read_to_string(&data).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_owned).collect();
+    // Line 11 (sample 10) 10 µs late.
+    let (t, rest) = lines[10].split_once(',').unwrap();
+    let late = t.parse::<f64>().unwrap() + 1e-5;
+    lines[10] = format!("{late},{rest}");
+    let uneven = d.join("D.csv");
+    std::fs::write(&uneven, lines.join("\n") + "\n").unwrap();
+    let out = d.join("H.mme");
+    let o = reconstruct(
+        &fixture("arrays/nine-accelerometer-3222.json"),
+        &uneven,
+        &out,
+        &[],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    for want in ["D.csv", "line 11", "not uniformly sampled", "H.mme"] {
+        assert!(e.contains(want), "{e} lacks {want}");
+    }
+    assert!(!out.exists());
+    assert!(!d.join("Channel").exists());
 }

@@ -365,8 +365,18 @@ pub fn run(a: &BatchArgs) -> super::Result {
     };
     write_text(&a.out, &text)?;
     if failed > 0 {
+        // The first three failed files by name, and how many more.
+        let bad: Vec<&str> = rows
+            .iter()
+            .filter(|r| r.error.is_some())
+            .map(|r| r.file.as_str())
+            .collect();
+        let mut named = bad[..bad.len().min(3)].join(", ");
+        if bad.len() > 3 {
+            named.push_str(&format!(" and {} more", bad.len() - 3));
+        }
         return Err(CliError::Usage(format!(
-            "{failed} of {} records failed; their rows in {} carry the errors",
+            "{failed} of {} records failed ({named}); their rows in {} carry the errors",
             rows.len(),
             a.out.display()
         )));

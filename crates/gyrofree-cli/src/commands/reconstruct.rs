@@ -26,6 +26,9 @@ pub fn run(a: &ReconstructArgs) -> super::Result {
         origin,
     } = open_record(&a.data, &array)?;
     super::declare_input_cfc(&mut readings, a.input_cfc);
+    if !is_csv(&a.out) {
+        uniform_for_isomme(&readings, &a.data, &a.out)?;
+    }
     let (kin, warnings) = pipeline.run_filtered(readings, a.cfc, a.output_cfc, a.padding)?;
     warn_all(&warnings);
     super::warn_diagnostics(&kin.diagnostics, &a.data);
@@ -44,4 +47,32 @@ pub fn run(a: &ReconstructArgs) -> super::Result {
 fn is_csv(out: &std::path::Path) -> bool {
     !out.extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("mme") || e.eq_ignore_ascii_case("zip"))
+}
+
+/// An ISO-MME output needs uniformly sampled times (its channels give a first time and an
+/// interval): refused before the reconstruction, naming the data file and its first uneven line.
+fn uniform_for_isomme(
+    readings: &gyrofree::Readings,
+    data: &std::path::Path,
+    out: &std::path::Path,
+) -> super::Result {
+    let t = readings.t();
+    let n = t.len();
+    if n < 2 {
+        return Ok(());
+    }
+    let dt = (t[n - 1] - t[0]) / (n - 1) as f64;
+    let uneven = t
+        .windows(2)
+        .position(|w| ((w[1] - w[0]) - dt).abs() > gyrofree::record::UNIFORM_TOLERANCE * dt.abs());
+    let Some(k) = uneven else {
+        return Ok(());
+    };
+    Err(crate::error::CliError::Usage(format!(
+        "{}: {}: the times are not uniformly sampled (a step of {:e} s there, {dt:e} s on average), which the ISO-MME output {} needs (its channels give a first time and one interval); write a CSV output instead",
+        data.display(),
+        readings.lines().describe(k + 1),
+        t[k + 1] - t[k],
+        out.display()
+    )))
 }

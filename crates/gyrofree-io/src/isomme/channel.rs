@@ -78,7 +78,7 @@ fn read_line<R: Read>(
     let body = buf.strip_suffix(b"\n").unwrap_or(buf);
     let body = body.strip_suffix(b"\r").unwrap_or(body);
     if body.len() > MAX_HEADER_LINE {
-        return Err(long_line(file, line));
+        return Err(long_line(file, line, body));
     }
     Ok(n)
 }

@@ -143,18 +143,30 @@ fn check_header_lines(bytes: &[u8], path: &Path) -> Result<(), Error> {
         .split(|&b| b == b'\n')
         .position(|line| line.len() > MAX_HEADER_LINE)
     {
-        Some(i) => Err(long_line(path, i + 1)),
+        Some(i) => Err(long_line(
+            path,
+            i + 1,
+            bytes.split(|&b| b == b'\n').nth(i).unwrap_or_default(),
+        )),
         None => Ok(()),
     }
 }
 
 /// The error of a line past [`MAX_HEADER_LINE`] at `line` of `path` (the one message for every
-/// ISO-MME file, read whole or as a stream).
-fn long_line(path: &Path, line: usize) -> Error {
+/// ISO-MME file, read whole or as a stream), naming its key when the line (of which `start` is
+/// the beginning) starts with a `Key :` of at most 80 characters.
+fn long_line(path: &Path, line: usize, start: &[u8]) -> Error {
+    let key = start
+        .iter()
+        .take(81)
+        .position(|&b| b == b':')
+        .and_then(|i| std::str::from_utf8(&start[..i]).ok())
+        .map(str::trim)
+        .filter(|k| !k.is_empty());
     mme_err(
         path,
         line,
-        None,
+        key,
         format!(
             "a line longer than the {} KB cap for a line of an ISO-MME file",
             MAX_HEADER_LINE >> 10

@@ -269,19 +269,14 @@ impl Test {
 
     fn read_chn(&mut self) -> Result<(), Error> {
         // The test's own `NAME.chn` (the name as it is, else the one `.chn` that differs from it
-        // in case only); another name only when the folder holds one `.chn` and no file of the
-        // test's name (never another test's files beside this one's).
+        // in case only); never another name: a `Channel/` folder that holds only another test's
+        // `OTHER.chn` is that test's, not this one's.
         let stem = lower(&self.name);
         let chns: Vec<&String> = self
             .files
             .iter()
             .filter(|f| lower(f).ends_with(".chn"))
             .collect();
-        let named = self.files.iter().any(|f| {
-            lower(f)
-                .strip_prefix(&stem)
-                .is_some_and(|r| r.starts_with('.'))
-        });
         let folded: Vec<&String> = chns
             .iter()
             .copied()
@@ -294,7 +289,6 @@ impl Test {
             .or((folded.len() == 1).then(|| folded[0]));
         let chn = match own {
             Some(f) => f.clone(),
-            None if chns.len() == 1 && !named => chns[0].clone(),
             None if chns.is_empty() => {
                 return Err(format_err(
                     &self.shown(""),
