@@ -358,15 +358,23 @@ fn zero_information_directions_are_undetermined_not_exact() {
         "{:?}",
         rest.undetermined
     );
-    // A record at rest given for the positions.
+    // A record at rest given for the positions: they stay as given (not moved on noise: they
+    // moved 12–18 mm before) and are listed undetermined, naming the record and the reason.
     let mut raw = rests[0].clone();
     raw = raw.from_file("still.csv".into(), Default::default());
-    let err = gyrofree::calibrate_array(&geo, &rests, &[raw])
-        .unwrap_err()
-        .to_string();
+    let cal = gyrofree::calibrate_array(&geo, &rests, &[raw]).unwrap();
+    for (a, b) in cal.geometry.channels().iter().zip(geo.channels()) {
+        assert_eq!(a.position, b.position, "{}", a.column);
+    }
     assert!(
-        err.contains("still.csv") && err.contains("rotation"),
-        "{err}"
+        cal.report
+            .undetermined
+            .iter()
+            .any(|u| u.starts_with("sensor positions")
+                && u.contains("still.csv")
+                && u.contains("unobservable without rotation")),
+        "{:?}",
+        cal.report.undetermined
     );
 }
 

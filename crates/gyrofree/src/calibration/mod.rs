@@ -18,9 +18,38 @@ use gyrofree_record::Readings;
 use serde::Serialize;
 use std::path::Path;
 
-/// The least peak |ω| (rad/s) of a record given for the sensor positions: below it the
-/// centripetal terms that place the sensors (|ω|² × a few cm) are under any sensor's noise.
-pub const MIN_ROTATION: f64 = 1.0;
+/// A record turns when the mean of `|ω|² = −tr(sym P)/2` over it stands this many standard
+/// errors above zero (its noise from the successive differences): a body at rest gives a
+/// standard normal there, any turn that carries information on the positions far more.
+pub const ROTATION_SIGMAS: f64 = 8.0;
+
+/// How far a record's `|ω|² = −tr(sym P)/2` (the array `geometry`, its readings calibrated with
+/// it) stands above zero, in standard errors of its mean: its mean over `√(n) × σ`, σ the white
+/// noise of the series from the median of its squared successive differences. ≈ N(0, 1) at rest.
+fn rotation_z(geometry: &ArrayGeometry, record: &Readings) -> f64 {
+    let Ok(rec) = gyrofree_array::Reconstructor::new(geometry) else {
+        return 0.0;
+    };
+    let k = geometry.len();
+    let mut values = record.values().to_vec();
+    geometry.calibrate_readings(&mut values);
+    let q: Vec<f64> = values
+        .chunks_exact(k.max(1))
+        .map(|row| {
+            rec.reconstruct(row)
+                .map_or(0.0, |f| -0.5 * f.sym_p().trace())
+        })
+        .collect();
+    let n = q.len();
+    if n < 3 {
+        return 0.0;
+    }
+    let mut d2: Vec<f64> = q.windows(2).map(|w| (w[1] - w[0]).powi(2)).collect();
+    // Successive differences of white noise have twice its variance.
+    let var = gyrofree_stats::median(&mut d2) / gyrofree_stats::MEDIAN_CHI2_1 / 2.0;
+    let mean = q.iter().sum::<f64>() / n as f64;
+    mean / (var / n as f64).sqrt().max(f64::MIN_POSITIVE)
+}
 
 /// The nominal geometry without its gains and offsets: what raw records are read with.
 #[must_use]
@@ -145,7 +174,24 @@ pub fn calibrate_array(
         .clone()
         .with_rate_channels(Vec::new(), 1.0)
         .map_err(Error::array)?;
-    let (cal, omega) = if dynamics.is_empty() {
+    // Positions need rotation: a --dynamic record that does not turn carries nothing on them
+    // (fitting it would move the sensors on noise) and is left out of their fit.
+    let turning: Vec<Readings> = dynamics
+        .iter()
+        .filter(|r| rotation_z(&rest.geometry, r) > ROTATION_SIGMAS)
+        .cloned()
+        .collect();
+    let still: Vec<String> = dynamics
+        .iter()
+        .filter(|r| rotation_z(&rest.geometry, r) <= ROTATION_SIGMAS)
+        .map(|r| {
+            r.source()
+                .map_or_else(|| "a record".to_owned(), |p| p.display().to_string())
+        })
+        .collect();
+    let given = dynamics;
+    let dynamics = turning.as_slice();
+    let (mut cal, omega) = if dynamics.is_empty() {
         (rest, Vec::new())
     } else {
         let omega: Vec<Vec<gyrofree_so3::Vec3>> = dynamics
@@ -159,17 +205,6 @@ pub fn calibrate_array(
                     .and_then(|mut p| p.run(r))
                     .map(|out| out.kinematics.omega)
                     .map_err(|e| e.in_file(source.as_deref()))?;
-                // Positions come from ω² and α: a record without rotation carries nothing
-                // on them, and fitting it would move the sensors on noise.
-                let peak = omega.iter().map(|w| w.norm()).fold(0.0, f64::max);
-                if peak < MIN_ROTATION {
-                    return Err(Error::Calibration {
-                        path: source,
-                        message: format!(
-                            "a record with rotation is needed to place the sensors, but this one turns at most {peak:.3} rad/s (below {MIN_ROTATION} rad/s): give it with --static if it is at rest"
-                        ),
-                    });
-                }
                 Ok(omega)
             })
             .collect::<Result<_, Error>>()?;
@@ -182,6 +217,20 @@ pub fn calibrate_array(
         .map_err(|e| naming(&e, dynamics, "dynamic"))?;
         (cal, omega)
     };
+    if !still.is_empty() {
+        cal.undetermined
+            .retain(|u| !u.starts_with("sensor positions"));
+        let fitted = if dynamics.is_empty() {
+            "left as given"
+        } else {
+            "placed from the other records only"
+        };
+        cal.undetermined.push(format!(
+            "sensor positions: {} {} not turn (|ω|² within {ROTATION_SIGMAS} standard errors of zero), and positions are unobservable without rotation; {fitted}",
+            still.join(", "),
+            if still.len() == 1 { "does" } else { "do" }
+        ));
+    }
     // The rate channels' gains from the records with rotation, then all into the geometry.
     // ω ∝ √P: its relative scale error is half an accelerometer gain's (the RMS of their standard
     // deviations, a conservative figure: it does not average over the channels).
@@ -217,7 +266,7 @@ pub fn calibrate_array(
     let figures = statics
         .iter()
         .map(|r| (r, "static"))
-        .chain(dynamics.iter().map(|r| (r, "dynamic")))
+        .chain(given.iter().map(|r| (r, "dynamic")))
         .map(|(r, kind)| RecordReport {
             file: r
                 .source()
