@@ -305,7 +305,8 @@ fn calibration_from_rest_and_a_tumble() {
 /// What the records cannot determine is reported as undetermined, never as known exactly: with
 /// exactly three rest orientations no standard deviation is 0 (f85aa45 gave 15 of them as 0.0,
 /// s1_z's offset 0.2925 where the truth is 0.1), and whatever has none is listed; a record at
-/// rest given for the positions is refused naming it (f85aa45 moved every sensor by 14–18 mm).
+/// rest given for the positions leaves them as given, said undetermined (f85aa45 moved every
+/// sensor by 14–18 mm).
 #[test]
 fn zero_information_directions_are_undetermined_not_exact() {
     let geo = nominal();
@@ -466,5 +467,32 @@ fn rate_offsets_from_rest_and_gains_from_a_tumble() {
             .any(|u| u.starts_with("rate gains of g_x, g_y, g_z")),
         "{:?}",
         rest_only.report.undetermined
+    );
+}
+
+/// With no rest pose (the channels' offsets unknown, so |ω|² carries a constant at rest), a
+/// record at rest given as the only dynamic record still leaves the positions as given and
+/// says why.
+#[test]
+fn a_rest_record_alone_does_not_move_the_sensors() {
+    let geo = nominal();
+    let mut rng = SplitMix64::new(78);
+    // Channel offsets of 0.1–0.3 m/s², gains and turns off nominal: the truth's errors.
+    let truth = TrueArray::new(&mut rng, &geo);
+    let rest = truth
+        .record(&geo, 1000.0, 500, &mut rng, 0.05, at_rest(Mat3::identity()))
+        .0
+        .from_file("still.csv".into(), Default::default());
+    let cal = gyrofree::calibrate_array(&geo, &[], &[rest]).unwrap();
+    for (a, b) in cal.geometry.channels().iter().zip(geo.channels()) {
+        assert_eq!(a.position, b.position, "{}", a.column);
+    }
+    assert!(
+        cal.report
+            .undetermined
+            .iter()
+            .any(|u| u.contains("still.csv") && u.contains("unobservable without rotation")),
+        "{:?}",
+        cal.report.undetermined
     );
 }

@@ -18,17 +18,28 @@ use gyrofree_record::Readings;
 use serde::Serialize;
 use std::path::Path;
 
-/// A record turns when the mean of `|ω|² = −tr(sym P)/2` over it stands this many standard
-/// errors above zero (its noise from the successive differences): a body at rest gives a
-/// standard normal there, any turn that carries information on the positions far more.
+/// A record turns when `|ω|² = −tr(sym P)/2` over it departs from rest by this many standard
+/// errors (its noise from the successive differences): it varies beyond its noise, or — once
+/// rest poses have removed the channels' offsets, which put a constant into it — its mean
+/// stands above zero. A body at rest gives standard normals there; any turn that carries
+/// information on the positions far more.
 pub const ROTATION_SIGMAS: f64 = 8.0;
 
-/// How far a record's `|ω|² = −tr(sym P)/2` (the array `geometry`, its readings calibrated with
-/// it) stands above zero, in standard errors of its mean: its mean over `√(n) × σ`, σ the white
-/// noise of the series from the median of its squared successive differences. ≈ N(0, 1) at rest.
-fn rotation_z(geometry: &ArrayGeometry, record: &Readings) -> f64 {
+/// Whether a record turns ([`ROTATION_SIGMAS`]): `|ω|² = −tr(sym P)/2` of the array `geometry`
+/// (its readings calibrated with it), σ² its white noise from the median of its squared
+/// successive differences; its variance over σ² is above 1 by more than the threshold's
+/// standard errors (`√(2/n)`), or, when `offsets_known`, its mean over `σ/√n` is above the
+/// threshold.
+fn turns(geometry: &ArrayGeometry, record: &Readings, offsets_known: bool) -> bool {
+    let (z_mean, z_var) = rotation_z(geometry, record);
+    z_var > ROTATION_SIGMAS || (offsets_known && z_mean > ROTATION_SIGMAS)
+}
+
+/// The two departures of [`turns`], in standard errors: of the mean from zero, of the variance
+/// from the noise's.
+fn rotation_z(geometry: &ArrayGeometry, record: &Readings) -> (f64, f64) {
     let Ok(rec) = gyrofree_array::Reconstructor::new(geometry) else {
-        return 0.0;
+        return (0.0, 0.0);
     };
     let k = geometry.len();
     let mut values = record.values().to_vec();
@@ -42,13 +53,18 @@ fn rotation_z(geometry: &ArrayGeometry, record: &Readings) -> f64 {
         .collect();
     let n = q.len();
     if n < 3 {
-        return 0.0;
+        return (0.0, 0.0);
     }
     let mut d2: Vec<f64> = q.windows(2).map(|w| (w[1] - w[0]).powi(2)).collect();
     // Successive differences of white noise have twice its variance.
-    let var = gyrofree_stats::median(&mut d2) / gyrofree_stats::MEDIAN_CHI2_1 / 2.0;
+    let var = (gyrofree_stats::median(&mut d2) / gyrofree_stats::MEDIAN_CHI2_1 / 2.0)
+        .max(f64::MIN_POSITIVE);
     let mean = q.iter().sum::<f64>() / n as f64;
-    mean / (var / n as f64).sqrt().max(f64::MIN_POSITIVE)
+    let spread = q.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+    (
+        mean / (var / n as f64).sqrt(),
+        (spread / var - 1.0) / (2.0 / n as f64).sqrt(),
+    )
 }
 
 /// The nominal geometry without its gains and offsets: what raw records are read with.
@@ -178,12 +194,12 @@ pub fn calibrate_array(
     // (fitting it would move the sensors on noise) and is left out of their fit.
     let turning: Vec<Readings> = dynamics
         .iter()
-        .filter(|r| rotation_z(&rest.geometry, r) > ROTATION_SIGMAS)
+        .filter(|r| turns(&rest.geometry, r, !statics.is_empty()))
         .cloned()
         .collect();
     let still: Vec<String> = dynamics
         .iter()
-        .filter(|r| rotation_z(&rest.geometry, r) <= ROTATION_SIGMAS)
+        .filter(|r| !turns(&rest.geometry, r, !statics.is_empty()))
         .map(|r| {
             r.source()
                 .map_or_else(|| "a record".to_owned(), |p| p.display().to_string())
@@ -226,7 +242,7 @@ pub fn calibrate_array(
             "placed from the other records only"
         };
         cal.undetermined.push(format!(
-            "sensor positions: {} {} not turn (|ω|² within {ROTATION_SIGMAS} standard errors of zero), and positions are unobservable without rotation; {fitted}",
+            "sensor positions: {} {} not turn (|ω|² = −tr(sym P)/2 within {ROTATION_SIGMAS} standard errors of rest), and positions are unobservable without rotation; {fitted}",
             still.join(", "),
             if still.len() == 1 { "does" } else { "do" }
         ));
