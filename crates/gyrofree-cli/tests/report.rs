@@ -32,7 +32,9 @@ fn html_escape(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
-/// Every key of `metrics --json` of `kin` is in the page with the same value.
+/// Every key of `metrics --json` of `kin` is in the page with the same value, in an element of
+/// the measures table (`data-key`, `data-value`); numbers shown with 4 significant digits and
+/// their unit, times in ms; the measures named as a person reads them (no raw key as a row).
 fn assert_measures_match(html: &str, kin: &Path) {
     let o = run(&["metrics", s(kin), "--json"]);
     ok(&o);
@@ -45,43 +47,62 @@ fn assert_measures_match(html: &str, kin: &Path) {
             html_escape(&serde_json::to_string(value).unwrap())
         );
         assert!(html.contains(&cell), "{key} = {value} is not in the page");
-        // Shown with 4 significant digits and the unit.
-        if let Some(x) = value.as_f64() {
-            let at = html.find(&cell).unwrap() + cell.len();
-            let text = &html[at..at + html[at..].find('<').unwrap()];
-            let number: f64 = text.split_whitespace().next().unwrap().parse().unwrap();
+        assert!(
+            !html.contains(&format!("<td>{key}</td>")),
+            "{key}: a raw key as a measure's name"
+        );
+        let Some(x) = value.as_f64() else { continue };
+        let at = html.find(&cell).unwrap() + cell.len();
+        let text = &html[at..at + html[at..].find('<').unwrap()];
+        let is_time = key.ends_with("_time") || key.ends_with("_t1") || key.ends_with("_t2");
+        let number: f64 = text.split_whitespace().next().unwrap().parse().unwrap();
+        if is_time {
+            // In ms, to 0.01 ms below 10 ms and 0.1 ms from there.
+            assert!(text.ends_with(" ms"), "{key}: {text:?} is not in ms");
             assert!(
-                (number - x).abs() <= 5e-4 * x.abs(),
-                "{key}: shown {text:?} for {x}"
+                (number - 1e3 * x).abs() <= 0.051,
+                "{key}: shown {text:?} for {x} s"
             );
-            let digits = text
-                .split_whitespace()
-                .next()
-                .unwrap()
-                .split('e')
-                .next()
-                .unwrap()
-                .trim_start_matches('-')
-                .replace('.', "")
-                .trim_start_matches('0')
-                .len();
-            assert!(
-                x == 0.0 || digits == 4,
-                "{key}: {text:?} has not 4 significant digits"
-            );
-            let unit = if key.ends_with("_g") {
-                " g"
-            } else if key.ends_with("_time") || key.ends_with("_t1") || key.ends_with("_t2") {
-                " s"
-            } else {
-                ""
-            };
-            assert!(
-                text.ends_with(unit),
-                "{key}: {text:?} lacks its unit {unit:?}"
-            );
+            continue;
         }
+        assert!(
+            (number - x).abs() <= 5e-4 * x.abs(),
+            "{key}: shown {text:?} for {x}"
+        );
+        let digits = text
+            .split_whitespace()
+            .next()
+            .unwrap()
+            .split('e')
+            .next()
+            .unwrap()
+            .trim_start_matches('-')
+            .replace('.', "")
+            .trim_start_matches('0')
+            .len();
+        assert!(
+            x == 0.0 || digits == 4,
+            "{key}: {text:?} has not 4 significant digits"
+        );
+        let unit = if key.ends_with("_g") { " g" } else { "" };
+        assert!(
+            text.ends_with(unit),
+            "{key}: {text:?} lacks its unit {unit:?}"
+        );
     }
+    for name in [
+        "PLA (peak linear acceleration)",
+        "HIC15",
+        "BrIC",
+        "DAMAGE",
+        "Settings:",
+    ] {
+        assert!(html.contains(name), "the measures table lacks {name:?}");
+    }
+    assert!(
+        html.contains(" constants)</span>"),
+        "BrIC's constants are not named"
+    );
 }
 
 fn chromium() -> Option<String> {
@@ -200,6 +221,33 @@ fn the_report_renders_in_a_browser_with_its_plots_and_measures() {
         assert!(!html.contains(fetch), "{fetch}");
     }
     assert_measures_match(&html, &d.join("kin_fused.csv"));
+    // The comparison against the truth in per cent with 3 significant digits (16 digits before),
+    // and the truth drawn dashed, on top (its legend says so).
+    let cmp = &html[html.find("<h2>Comparison</h2>").unwrap()..];
+    let cmp = &cmp[..cmp.find("</table>").unwrap()];
+    let cells: Vec<&str> = cmp
+        .split("<td class=\"v\" data-value=\"")
+        .skip(1)
+        .map(|c| &c[c.find('>').unwrap() + 1..c.find("</td>").unwrap()])
+        .collect();
+    assert!(cells.len() >= 12, "{cmp}");
+    for c in &cells {
+        let number = c.split_whitespace().next().unwrap();
+        let digits = number
+            .trim_start_matches('-')
+            .replace('.', "")
+            .trim_start_matches('0')
+            .len();
+        assert!(
+            digits <= 3,
+            "comparison cell {c:?} has more than 3 significant digits"
+        );
+        assert!(c.ends_with(" %") || c.ends_with(" rad"), "{c:?}");
+    }
+    assert!(
+        html.contains("truth (dashed)"),
+        "the truth's legend does not say dashed"
+    );
     // The report command: a record with its quality column, compared with the others.
     let q = d.join("kin_q.csv");
     ok(&run(&[

@@ -71,7 +71,7 @@ mod table;
 
 use bands::{Band, acc_band, vector_bands};
 
-use table::{measure_rows, shown_with_sd, uncertainty_rows};
+use table::{name_of, people_rows, percent, shown_with_sd, three_digits, uncertainty_rows};
 
 const G: f64 = gyrofree::record::STANDARD_GRAVITY;
 const WIDTH: u32 = 1100;
@@ -92,7 +92,25 @@ struct Line {
     label: Option<String>,
     color: RGBColor,
     width: u32,
+    /// Drawn dashed (the truth, on top of the estimate, so that a reader sees where they part).
+    dashed: bool,
     points: Vec<(f64, f64)>,
+}
+
+/// The order the traces are drawn in: the others from the last, then the primary, then the
+/// truth (`truth`: its index) on top of all.
+fn drawing_order(n: usize, truth: Option<usize>) -> Vec<usize> {
+    (0..n)
+        .rev()
+        .filter(|&k| Some(k) != truth)
+        .chain(truth)
+        .collect()
+}
+
+/// A colour darkened towards black by `f` (0: unchanged).
+fn darker(c: RGBColor, f: f64) -> RGBColor {
+    let mix = |x: u8| (f64::from(x) * (1.0 - f)).round() as u8;
+    RGBColor(mix(c.0), mix(c.1), mix(c.2))
 }
 
 /// One plot: title, axis label, lines, an optional shaded time window (ms).
@@ -176,7 +194,7 @@ fn vector_plot(
     id: &str,
     title: &str,
     y_label: &str,
-    traces: &[Trace<'_>],
+    (traces, truth): (&[Trace<'_>], Option<usize>),
     t0: f64,
     get: impl Fn(&Kinematics) -> &[Vec3],
     get_sd: impl Fn(&Kinematics) -> Option<&[Vec3]>,
@@ -186,7 +204,9 @@ fn vector_plot(
         .first()
         .map(|p| vector_bands(p.kin, t0, &get, &get_sd))
         .unwrap_or_default();
-    for (k, tr) in traces.iter().enumerate().rev() {
+    for k in drawing_order(traces.len(), truth) {
+        let tr = &traces[k];
+        let is_truth = Some(k) == truth;
         let x = ms(&tr.kin.t, t0);
         let v = get(tr.kin);
         for (i, name) in ["x", "y", "z", "|·|"].iter().enumerate() {
@@ -197,6 +217,8 @@ fn vector_plot(
             // The legend names the primary's axes, and each other record once (its resultant).
             let label = if k == 0 {
                 Some(format!("{} {name}", tr.label))
+            } else if i == 3 && is_truth {
+                Some(format!("{} (dashed)", tr.label))
             } else if i == 3 {
                 Some(format!("{} (lighter shades)", tr.label))
             } else {
@@ -204,8 +226,13 @@ fn vector_plot(
             };
             lines.push(Line {
                 label,
-                color: lighter(AXES[i], k),
-                width: if k == 0 { 2 } else { 1 },
+                color: if is_truth {
+                    darker(AXES[i], 0.35)
+                } else {
+                    lighter(AXES[i], k)
+                },
+                width: if k == 0 || is_truth { 2 } else { 1 },
+                dashed: is_truth,
                 points: series(&x, y.into_iter()),
             });
         }
@@ -224,23 +251,30 @@ fn scalar_plot(
     id: &str,
     title: &str,
     y_label: &str,
-    traces: &[Trace<'_>],
+    (traces, truth): (&[Trace<'_>], Option<usize>),
     t0: f64,
     get: impl Fn(&Kinematics) -> Vec<f64>,
 ) -> Plot {
-    let lines = traces
-        .iter()
-        .enumerate()
-        .rev()
-        .map(|(k, tr)| Line {
-            label: Some(tr.label.to_owned()),
-            color: if k == 0 {
-                AXES[3]
-            } else {
-                PALETTE[(k - 1) % PALETTE.len()]
-            },
-            width: if k == 0 { 2 } else { 1 },
-            points: series(&ms(&tr.kin.t, t0), get(tr.kin).into_iter()),
+    let lines = drawing_order(traces.len(), truth)
+        .into_iter()
+        .map(|k| {
+            let tr = &traces[k];
+            let is_truth = Some(k) == truth;
+            Line {
+                label: Some(if is_truth {
+                    format!("{} (dashed)", tr.label)
+                } else {
+                    tr.label.to_owned()
+                }),
+                color: if k == 0 {
+                    AXES[3]
+                } else {
+                    PALETTE[(k - 1) % PALETTE.len()]
+                },
+                width: if k == 0 || is_truth { 2 } else { 1 },
+                dashed: is_truth,
+                points: series(&ms(&tr.kin.t, t0), get(tr.kin).into_iter()),
+            }
         })
         .collect();
     Plot {
@@ -275,12 +309,14 @@ fn plots(input: &ReportInput<'_>) -> Result<Vec<Plot>, ReportError> {
     let mut traces = vec![p];
     traces.extend(input.truth);
     traces.extend(input.others.iter().copied());
+    // The truth (when given) is the second trace: drawn dashed, on top.
+    let with_truth = (traces.as_slice(), input.truth.map(|_| 1));
     let mut out = Vec::new();
     let mut acc = scalar_plot(
         "acc",
         "Resultant specific force at the reference point",
         "|f| [g]",
-        &traces,
+        with_truth,
         t0,
         |k| k.acc.iter().map(|a| a.norm() / G).collect(),
     );
@@ -303,7 +339,7 @@ fn plots(input: &ReportInput<'_>) -> Result<Vec<Plot>, ReportError> {
         "omega",
         "Angular velocity (body frame)",
         "ω [rad/s]",
-        &traces,
+        with_truth,
         t0,
         |k| &k.omega,
         |k| k.sd.as_ref().map(|s| s.omega.as_slice()),
@@ -312,7 +348,7 @@ fn plots(input: &ReportInput<'_>) -> Result<Vec<Plot>, ReportError> {
         "alpha",
         "Angular acceleration (body frame)",
         "α [rad/s²]",
-        &traces,
+        with_truth,
         t0,
         |k| &k.alpha,
         |k| k.sd.as_ref().map(|s| s.alpha.as_slice()),
@@ -321,7 +357,7 @@ fn plots(input: &ReportInput<'_>) -> Result<Vec<Plot>, ReportError> {
         "orientation",
         "Orientation: rotation angle from the first sample",
         "angle [deg]",
-        &traces,
+        with_truth,
         t0,
         angle_from_first,
     ));
@@ -334,6 +370,7 @@ fn plots(input: &ReportInput<'_>) -> Result<Vec<Plot>, ReportError> {
                 label: Some(p.label.to_owned()),
                 color: AXES[3],
                 width: 1,
+                dashed: false,
                 points: series(&ms(&p.kin.t, t0), q.iter().copied()),
             }],
             shade: None,
@@ -368,6 +405,7 @@ fn plots(input: &ReportInput<'_>) -> Result<Vec<Plot>, ReportError> {
                     label: Some(tr.label.to_owned()),
                     color: PALETTE[k % PALETTE.len()],
                     width: 1,
+                    dashed: false,
                     points: series(&ms(&tr.kin.t, t0), f(tr.kin, reference.kin).into_iter()),
                 })
                 .collect(),
@@ -555,18 +593,39 @@ where
     for l in &plot.lines {
         let color = l.color;
         let width = l.width;
-        let drawn = chart
-            .draw_series(LineSeries::new(
-                l.points
-                    .iter()
-                    .copied()
-                    .filter(|(x, y)| x.is_finite() && y.is_finite()),
-                color.stroke_width(width),
-            ))
-            .map_err(|e| e.to_string())?;
+        let points = l
+            .points
+            .iter()
+            .copied()
+            .filter(|(x, y)| x.is_finite() && y.is_finite());
+        let drawn = if l.dashed {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    points,
+                    6,
+                    4,
+                    color.stroke_width(width),
+                ))
+                .map_err(|e| e.to_string())?
+        } else {
+            chart
+                .draw_series(LineSeries::new(points, color.stroke_width(width)))
+                .map_err(|e| e.to_string())?
+        };
         if let Some(label) = &l.label {
+            let dashed = l.dashed;
             drawn.label(label.as_str()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                let style = color.stroke_width(2);
+                // A dashed line's legend: two dashes (the second one's length 0 for a solid line
+                // drawn as one).
+                let (first, second) = if dashed {
+                    ((0, 6), (10, 16))
+                } else {
+                    ((0, 18), (18, 18))
+                };
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(first.0, 0), (first.1, 0)], style)
+                    + PathElement::new(vec![(second.0, 0), (second.1, 0)], style)
             });
         }
     }
@@ -661,18 +720,17 @@ pub fn render_html(input: &ReportInput<'_>) -> Result<String, ReportError> {
             .map(|t| format!(" · truth: {}", escape(t.label)))
             .unwrap_or_default(),
     ));
-    h.push_str("<h2>Measures</h2>\n<p class=\"meta\">As <code>gyrofree metrics --json</code> gives them, shown with 4 significant digits (each cell's <code>data-value</code> holds the exact number; –: no input for it).</p>\n<div class=\"grid\">\n");
-    let rows = measure_rows(input.measures);
+    let (rows, caption) = people_rows(input.measures);
+    h.push_str(&format!(
+        "<h2>Measures</h2>\n<p class=\"meta\">As <code>gyrofree metrics</code> computes them, values with 4 significant digits, times in ms from the record's start of time (each element's <code>data-value</code> holds the exact number of <code>metrics --json</code>, its <code>data-key</code> the key; –: no input for it). {caption}</p>\n<div class=\"grid\">\n"
+    ));
     let per = rows.len().div_ceil(3);
     for chunk in rows.chunks(per.max(1)) {
         h.push_str("<table><tr><th>measure</th><th>value</th></tr>\n");
-        for (key, exact, value) in chunk {
+        for (name, cell) in chunk {
             h.push_str(&format!(
-                "<tr><td>{}</td><td class=\"v\" data-key=\"{}\" data-value=\"{}\">{}</td></tr>\n",
-                escape(key),
-                escape(key),
-                escape(exact),
-                escape(value)
+                "<tr><td>{}</td><td class=\"v\">{cell}</td></tr>\n",
+                escape(name)
             ));
         }
         h.push_str("</table>\n");
@@ -683,7 +741,7 @@ pub fn render_html(input: &ReportInput<'_>) -> Result<String, ReportError> {
         for (key, value, s) in uncertainty_rows(m, sd) {
             h.push_str(&format!(
                 "<tr><td>{}</td><td class=\"v\" data-key=\"{}_sd\" data-value=\"{}\" data-sd=\"{}\">{}</td></tr>\n",
-                escape(&key),
+                escape(name_of(&key)),
                 escape(&key),
                 value.map_or_else(|| "null".into(), |x| x.to_string()),
                 s.map_or_else(|| "null".into(), |x| x.to_string()),
@@ -694,11 +752,23 @@ pub fn render_html(input: &ReportInput<'_>) -> Result<String, ReportError> {
     }
     let cmp = comparisons(input);
     if !cmp.is_empty() {
-        h.push_str("<h2>Comparison</h2>\n<p class=\"meta\">As <code>gyrofree compare</code>: peak error norm over the reference's peak norm (ω, α, specific force); peak orientation angle.</p>\n<table><tr><th>record</th><th>against</th><th>ω</th><th>α</th><th>acc</th><th>orientation [rad]</th><th>samples</th></tr>\n");
+        h.push_str("<h2>Comparison</h2>\n<p class=\"meta\">As <code>gyrofree compare</code>: peak error norm over the reference's peak norm (ω, α, specific force), in per cent with 3 significant digits; peak orientation angle (each cell's <code>data-value</code> holds the exact number).</p>\n<table><tr><th>record</th><th>against</th><th>ω</th><th>α</th><th>acc</th><th>orientation</th><th>samples</th></tr>\n");
         for (label, reference, c) in &cmp {
+            let cell = |x: f64, shown: String| {
+                format!("<td class=\"v\" data-value=\"{x}\">{}</td>", escape(&shown))
+            };
             h.push_str(&format!(
-                "<tr><td>{}</td><td>{}</td><td class=\"v\">{}</td><td class=\"v\">{}</td><td class=\"v\">{}</td><td class=\"v\">{}</td><td class=\"v\">{}</td></tr>\n",
-                escape(label), escape(reference), c.omega, c.alpha, c.acc, c.orientation_rad, c.samples
+                "<tr><td>{}</td><td>{}</td>{}{}{}{}<td class=\"v\">{}</td></tr>\n",
+                escape(label),
+                escape(reference),
+                cell(c.omega, percent(c.omega)),
+                cell(c.alpha, percent(c.alpha)),
+                cell(c.acc, percent(c.acc)),
+                cell(
+                    c.orientation_rad,
+                    format!("{} rad", three_digits(c.orientation_rad))
+                ),
+                c.samples
             ));
         }
         h.push_str("</table>\n");
@@ -763,7 +833,48 @@ pub fn render_pngs(input: &ReportInput<'_>) -> Result<Vec<(String, Vec<u8>)>, Re
 
 #[cfg(test)]
 mod tests {
-    use super::decimate;
+    use super::{Trace, decimate, drawing_order, vector_plot};
+
+    /// The truth is drawn last (on top of the estimate and the others), dashed, darker than
+    /// its axis' colour; the other records under the primary.
+    #[test]
+    fn the_truth_is_drawn_dashed_on_top() {
+        assert_eq!(drawing_order(4, Some(1)), vec![3, 2, 0, 1]);
+        assert_eq!(drawing_order(3, None), vec![2, 1, 0]);
+        let kin = gyrofree::Kinematics {
+            t: vec![0.0, 1e-3, 2e-3],
+            omega: vec![gyrofree::so3::Vec3::new(1.0, 2.0, 3.0); 3],
+            ..gyrofree::Kinematics::default()
+        };
+        let traces = [
+            Trace {
+                label: "fused",
+                kin: &kin,
+            },
+            Trace {
+                label: "truth",
+                kin: &kin,
+            },
+            Trace {
+                label: "sqrt",
+                kin: &kin,
+            },
+        ];
+        let plot = vector_plot(
+            "omega",
+            "ω",
+            "ω",
+            (&traces, Some(1)),
+            0.0,
+            |k| &k.omega,
+            |_| None,
+        );
+        let n = plot.lines.len();
+        assert_eq!(n, 12);
+        assert!(plot.lines[n - 4..].iter().all(|l| l.dashed && l.width == 2));
+        assert!(plot.lines[..n - 4].iter().all(|l| !l.dashed));
+        assert_eq!(plot.lines[n - 1].label.as_deref(), Some("truth (dashed)"));
+    }
 
     #[test]
     fn decimation_keeps_the_extremes_in_time_order() {
