@@ -278,7 +278,7 @@ mod tests {
         assert_eq!(shown("bric_constants", &serde_json::json!("mps")), "mps");
         assert_eq!(percent(0.000_989_906_762_775_430_3), "0.0990 %");
         assert_eq!(percent(0.1234), "12.3 %");
-        assert_eq!(three_digits(0.031_4159), "0.0314");
+        assert_eq!(three_digits(0.031_415_9), "0.0314");
         assert_eq!(ms_text(0.0258), "25.8 ms");
         assert_eq!(ms_text(0.00075), "0.75 ms");
         assert_eq!(ms_text(-0.00415), "-4.15 ms");
