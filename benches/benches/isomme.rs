@@ -72,7 +72,7 @@ fn bench(c: &mut Criterion) {
     // The same rows behind a DTS header block (units m/s^2, the channels named by their codes).
     let dts = dir.path().join("bench-dts.csv");
     let mut head = String::from("\u{feff}Headers,,\r\n");
-    let per = |v: &str| vec![v; 12].join(",");
+    let per = |v: &str| [v; 12].join(",");
     head += &format!(
         "Test ID,{}\r\nSample Rate (Hz),{}\r\n",
         per("bench"),
