@@ -13,6 +13,9 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
+#[path = "architecture/modules.rs"]
+mod modules;
+
 /// The most lines a source file under a crate's `src/` may have.
 const MAX_LINES: usize = 800;
 
@@ -293,6 +296,17 @@ mod architecture {
         assert!(
             missing.is_empty(),
             "constants of noise, diagnostics, clipping, isolation, rest or rate disagreement missing from THEORY.md's table \"Thresholds\" (value, where, why, measured): {missing:?}"
+        );
+    }
+
+    #[test]
+    fn no_module_cycle_and_no_glob_import() {
+        let src = sources(&root());
+        let cycles = modules::module_cycles(&root(), &src, code_of);
+        let globs = modules::glob_imports(&root(), &src, code_of);
+        assert!(
+            cycles.is_empty() && globs.is_empty(),
+            "import cycles between modules (move what both use to a module of its own): {cycles:?}; glob imports outside test modules (name what the file uses): {globs:?}"
         );
     }
 

@@ -1,7 +1,10 @@
 //! The dynamic stage: sensor positions from records with rotation.
 
-#[allow(unused_imports)]
-use super::*;
+use super::rest::same_channels;
+use super::{
+    Calibration, CalibrationError, DVector, Estimate, Lm, Readings, Vec3, fd_jacobian,
+    gauge_fixed_cov, least_squares, sensors,
+};
 
 /// Options of [`calibrate_positions`].
 #[derive(Debug, Clone, Copy, PartialEq)]

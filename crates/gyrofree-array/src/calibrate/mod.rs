@@ -481,8 +481,8 @@ fn tangent_basis(u: &Vec3) -> (Vec3, Vec3) {
 }
 
 mod rest;
-pub use rest::*;
+pub use rest::calibrate_rest;
 mod dynamic;
-pub use dynamic::*;
+pub use dynamic::{DynamicOptions, calibrate_positions};
 #[cfg(test)]
 mod tests;

@@ -1,7 +1,10 @@
 //! The rest stage: gains, offsets and sensor turns from records at rest in several orientations.
 
-#[allow(unused_imports)]
-use super::*;
+use super::{
+    ArrayGeometry, Calibration, CalibrationError, ChannelCalibration, DMatrix, DVector, Estimate,
+    Lm, Mat3, Readings, RestOptions, RestPose, SensorCalibration, Vec3, fd_jacobian,
+    gauge_fixed_cov, least_squares, rest_poses, rotation, sensors, tangent_basis,
+};
 
 struct RestProblem<'a> {
     geometry: &'a ArrayGeometry,

@@ -697,4 +697,5 @@ pub fn four_triad_field(
 }
 
 mod projector;
-pub use projector::*;
+pub use projector::SampleProjector;
+use projector::reconstruct_batch;

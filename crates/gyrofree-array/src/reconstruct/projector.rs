@@ -1,7 +1,6 @@
 //! The reconstruction composed with the maps to sym P, α and the specific force: one mat-vec per sample.
 
-#[allow(unused_imports)]
-use super::*;
+use super::{AccelerationField, ArrayError, Sym3, UNKNOWNS, Vec3, map_batch};
 
 /// `(sym P, α, f*(x))` of every sample in one mat-vec per sample: the reconstruction composed
 /// once with the linear maps `P ↦ sym P`, `P ↦ vee(P)` and `(P, q) ↦ P x + q`, so nothing else is

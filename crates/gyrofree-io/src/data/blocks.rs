@@ -1,8 +1,10 @@
 //! Reading a data CSV in blocks: a reader thread, pieces parsed by two threads in turn (a file
 //! that fits one block is read whole by the calling thread).
 
-#[allow(unused_imports)]
-use super::*;
+use super::{
+    ArrayGeometry, BLOCK, DataLayout, Error, LineMap, MAX_LINE, Parsed, Path, Readings, is_skipped,
+    line_end, require_column, strip_cr,
+};
 
 /// [`read_data`] from any reader (`path` is used in messages only).
 ///

@@ -7,7 +7,6 @@ use crate::number::{parse_fast, parse_value, push_f64, scan_decimal};
 use gyrofree_array::ArrayGeometry;
 use gyrofree_record::{LineMap, Readings};
 use std::fs::File;
-use std::io::Write;
 use std::path::Path;
 
 /// Reads the data CSV of FORMATS.md for `geometry`: header first, `t` strictly increasing, one
@@ -229,8 +228,10 @@ impl DataLayout<'_> {
 }
 
 mod blocks;
-pub use blocks::*;
+pub use blocks::read_data_from;
+use blocks::read_data_sized;
+pub(crate) use blocks::{parse_rows, split_channels};
 mod write;
-pub use write::*;
+pub use write::{stage_data, write_data};
 #[cfg(test)]
 mod tests;

@@ -1,5 +1,6 @@
 //! Unit tests of the data reader and writer.
 
+use super::blocks::read_data_blocks;
 use super::*;
 use gyrofree_so3::{Mat3, Vec3};
 

@@ -1,7 +1,7 @@
 //! Writing data CSVs (what `simulate` writes).
 
-#[allow(unused_imports)]
-use super::*;
+use super::{ArrayGeometry, Error, Outputs, Path, Readings, push_f64};
+use std::io::Write;
 
 /// Writes a data CSV (`t`, then one column per channel in the array's `acceleration_unit`, the
 /// rate columns in its `rate_unit`, then `clipped`: 1 where any channel of the sample saturated)

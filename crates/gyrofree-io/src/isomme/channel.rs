@@ -3,7 +3,11 @@
 //! [`MAX_KEYS_FILE`] for the header) is checked while reading, so a zip entry that expands to
 //! gigabytes costs at most the cap's worth of values.
 
-use super::*;
+use super::{
+    ChannelFile, Error, MAX_CHANNEL_FILE, MAX_CHANNEL_SAMPLES, MAX_HEADER_LINE, MAX_KEYS_FILE,
+    Path, PathBuf, Read, decode, find, format_err, long_line, mme_err, parse_fast, parse_keys,
+    quote,
+};
 use std::io::BufRead;
 
 /// Where a channel file is: opened by whichever thread parses it (a zip archive is opened again

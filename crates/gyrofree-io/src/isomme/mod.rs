@@ -20,7 +20,7 @@ use gyrofree_array::ArrayGeometry;
 use gyrofree_record::Kinematics;
 use gyrofree_record::{LineMap, Readings};
 use gyrofree_so3::Vec3;
-use std::io::{Read, Write};
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// Largest channel file read, bytes (a channel of 10⁷ samples at 20 bytes a line fits); a larger

@@ -1,6 +1,9 @@
 //! Reading a test's channels as readings (the array's columns) or as measure series.
 
-use super::*;
+use super::{
+    ArrayGeometry, ChannelFile, Dimension, Error, LineMap, Meta, Path, Readings, Test, Vec3, find,
+    format_err, mme_err, quote, unit,
+};
 
 /// A channel's values in SI after checking its unit is `want` (taken out of `ch`, scaled in
 /// place): NOVALUE is an error naming the channel file and line.

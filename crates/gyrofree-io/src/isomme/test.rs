@@ -2,7 +2,10 @@
 //! its channels read one at a time.
 
 use super::channel::ChannelSource;
-use super::*;
+use super::{
+    Entry, Error, MAX_KEYS_FILE, Path, PathBuf, check_header_lines, decode, find, format_err,
+    lower, mme_err, mme_files, parse_keys, quote, read_capped, read_keys_text,
+};
 
 /// A channel as the `.chn` file lists it.
 #[derive(Debug, Clone, PartialEq, Eq)]

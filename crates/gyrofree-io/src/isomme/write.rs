@@ -1,6 +1,7 @@
 //! Writing kinematics as an ISO-MME test: the `.mme`, `.chn` and channel files, folder or zip.
 
-use super::*;
+use super::{ArrayGeometry, Error, Kinematics, Path, Test, Vec3, format_err};
+use std::io::Write;
 
 /// What an output test takes from the input: its `.mme` keys and the object, position and dummy
 /// of its channel codes.

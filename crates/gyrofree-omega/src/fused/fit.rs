@@ -1,6 +1,6 @@
 //! The fit of ω(0), the α bias and the sym-P offset: the least-squares problem and its solution.
 
-use super::*;
+use super::{FusedOptions, M12, Mat3, Sym3, V12, Vec3};
 
 /// `∂ hat(ω)²_c / ∂ω` (unweighted) for the components c = xx, yy, zz, xy, xz, yz.
 pub(super) fn d_hat_squared(w: &Vec3) -> [Vec3; 6] {

@@ -63,14 +63,16 @@ pub use sign::{SIGN_MARGIN_CLEAR, SignEvidence};
 
 use crate::integrate::{CumulativeSteps, checked_uniform_step};
 use crate::{OmegaError, check_len};
-use fit::*;
+use fit::{COARSE_FIT_SAMPLES, Fitted, Problem, W2, d_hat_squared, hth_sym, unpack, with_omega0};
 use gyrofree_so3::{
     Mat3, Sym3, Vec3,
     roots::{skew_square_approx, skew_square_residual_sym},
 };
 use nalgebra::{SMatrix, SVector};
-use noise::*;
-use smoother::*;
+use noise::NoiseLevels;
+use smoother::{
+    Cell, CellMoments, MAX_STEP_SIGMA, build_cells, filter, for_each_correction, smooth,
+};
 
 type M12 = SMatrix<f64, 12, 12>;
 type V12 = SVector<f64, 12>;

@@ -1,6 +1,6 @@
 //! Noise levels of the smoother, estimated from the record itself.
 
-use super::*;
+use super::{Sym3, skew_square_residual_sym};
 
 /// Noise levels of the smoother, estimated from the record itself.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,7 +1,11 @@
 //! The fused estimator on arrays that observe α but only some components of sym P (the 3-2-2-2
 //! package observes the three products ω_iω_j, i ≠ j): THEORY §8a.
 
-use super::*;
+use super::{
+    COARSE_FIT_SAMPLES, Cell, FusedFit, FusedOptions, FusedSeries, FusedWorkspace, Mat3,
+    NoiseLevels, OmegaError, Problem, RateInput, Sym3, V12, Vec3, W2, check_len,
+    checked_uniform_step, d_hat_squared, filter, for_each_correction, sign, unpack, with_omega0,
+};
 use crate::integrate::cumulative_into;
 
 /// Median of a χ² variable with `m` degrees of freedom, m = 1…6.

@@ -21,7 +21,10 @@
 //! no rest leaves the rate biases at their prior; a saturated channel adds nothing, and the estimate bridges
 //! its interval from the array.
 
-use super::*;
+use super::{
+    Cell, CellMoments, Fitted, FusedWorkspace, MAX_STEP_SIGMA, NoiseLevels, OmegaError, Vec3,
+    check_len,
+};
 use nalgebra::{DMatrix, DVector};
 
 /// Angular-rate readings for the fused estimator, one row of `R` values per sample.

@@ -1,7 +1,12 @@
 //! The streaming first pass ([`FusedRecorder`]) and the solve that runs the fit, the smoother and
 //! the final pass.
 
-use super::*;
+use super::{
+    COARSE_FIT_SAMPLES, CellMoments, CumulativeSteps, FusedFit, FusedOptions, FusedWorkspace,
+    NoiseLevels, OmegaError, Problem, RateInput, Sym3, V12, Vec3, build_cells, check_len,
+    checked_uniform_step, for_each_correction, rates, sign, skew_square_approx, smooth, unpack,
+    with_omega0,
+};
 
 /// The fused estimator in two passes over a record, for callers that produce `sym P` and α
 /// sample by sample (the pipeline, straight from the readings) and need not store `sym P`.

@@ -14,7 +14,7 @@
 //! and `E(mirrored ω) / E(ω)` is the gravity margin. A spin about the vertical leaves gravity
 //! fixed in the body and gives no evidence (margin ≈ 1).
 
-use super::*;
+use super::{Fitted, FusedFit, Mat3, Problem, Sym3, V12, Vec3, unpack, with_omega0};
 
 /// Sign margins at or above this say the sign is fixed (by α, or by gravity).
 pub const SIGN_MARGIN_CLEAR: f64 = 1.5;

@@ -1,6 +1,6 @@
 //! The two-filter smoother of ω on cells with exact sufficient statistics.
 
-use super::*;
+use super::{Fitted, FusedWorkspace, Mat3, NoiseLevels, Sym3, Vec3, hth_sym};
 
 /// Exact sufficient statistics of a cell's measurements for a common correction `δ`: with
 /// `ωₖ = fₖ + δ` (`fₖ` the fitted ω) and `Zₖ = zₖ − tr(zₖ) I`, `zₖ = sym Pₖ − S₀`, the sums

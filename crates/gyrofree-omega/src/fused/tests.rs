@@ -1,5 +1,6 @@
 //! Unit tests of the fused estimator's internals.
 
+use super::fit::hth;
 use super::*;
 use gyrofree_so3::hat_squared;
 
