@@ -21,13 +21,13 @@ mod geometry;
 mod kernels;
 mod rates;
 mod reconstruct;
+mod spec;
 mod theta;
 mod units;
 
 pub use error::ArrayError;
-pub use geometry::{
-    AXIS_UNIT_TOLERANCE, ArrayGeometry, ArraySpec, Channel, GAIN_RANGE, OFFSET_LIMIT, SensorSpec,
-};
+pub use geometry::{ArrayGeometry, ArraySpec, Channel, SensorSpec};
+pub use spec::{AXIS_UNIT_TOLERANCE, GAIN_RANGE, OFFSET_LIMIT};
 
 pub use rates::{AxisSolver, BiasSd, DEFAULT_BIAS_SD, RateChannel, RateSensorSpec};
 pub use reconstruct::{

@@ -2,7 +2,9 @@
 //! read ω directly, the same everywhere on a rigid body, so a rate sensor has no position.
 
 use crate::ArrayError;
-use crate::geometry::{axis_columns, check_gains_and_offsets, drop_nominal, unit_axis_and_column};
+use crate::spec::{
+    axis_columns, check_gains_and_offsets, check_range, drop_nominal, unit_axis_and_column,
+};
 use gyrofree_so3::{Mat3, Vec3};
 use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
@@ -74,21 +76,6 @@ impl RateChannel {
     #[must_use]
     pub fn clipped(&self, raw: f64) -> bool {
         self.range.is_some_and(|r| raw.abs() >= r)
-    }
-}
-
-/// A validated range: positive and finite, in the file's unit (`None` stays `None`).
-pub(crate) fn check_range(
-    range: Option<f64>,
-    field: impl FnOnce() -> String,
-) -> Result<Option<f64>, ArrayError> {
-    match range {
-        Some(r) if !(r.is_finite() && r > 0.0) => Err(ArrayError::OutOfRange {
-            field: field(),
-            value: r,
-            rule: "a range must be positive and finite (the |reading| at which a channel saturates)",
-        }),
-        other => Ok(other),
     }
 }
 

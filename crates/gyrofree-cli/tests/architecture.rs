@@ -5,7 +5,11 @@
 //! - `unsafe` only in the kernel module (`crates/gyrofree-array/src/kernels.rs`);
 //! - every normal or build dependency of a workspace crate on another workspace crate is an
 //!   edge of the crate map in ARCHITECTURE.md (section "Crate map"), read from
-//!   `cargo metadata`. Dev-dependencies may reach up (tests of a low crate use the formats).
+//!   `cargo metadata`. Dev-dependencies may reach up (tests of a low crate use the formats);
+//! - no import cycle between the modules of a crate (a module may use its ancestors' and
+//!   descendants' items; two unrelated modules must not reach each other), and no glob import
+//!   outside test modules (an external crate's `prelude::*` excepted): `architecture/modules.rs`;
+//! - every numeric constant of the threshold modules in THEORY.md's table "Thresholds".
 //!
 //! Each checker is a function of a tree, so the tests below also run it on a made-up tree that
 //! breaks the rule, and see it fail.
@@ -373,6 +377,28 @@ mod architecture {
         edges.insert("a".to_owned(), BTreeSet::from(["b".to_owned()]));
         edges.insert("b".to_owned(), BTreeSet::from(["a".to_owned()]));
         assert_eq!(forbidden_edges(&map, &edges), vec!["a → b"]);
+        // A module cycle (a → b → a, one of them through a use group) and a glob import are
+        // found; a glob in a test module, a prelude and a parent–child use are not.
+        let cyc = dir.path().join("crates/cyc/src");
+        std::fs::create_dir_all(cyc.join("p")).unwrap();
+        std::fs::write(cyc.join("lib.rs"), "mod a;\nmod b;\nmod p;\n").unwrap();
+        std::fs::write(cyc.join("a.rs"), "use crate::b::f;\npub fn g() {}\n").unwrap();
+        std::fs::write(cyc.join("b.rs"), "use crate::{a::g, p};\npub fn f() {}\n").unwrap();
+        std::fs::write(
+            cyc.join("p/mod.rs"),
+            "mod q;\nuse q::h;\nuse rayon::prelude::*;\n#[cfg(test)]\nmod tests {\n    use super::*;\n}\n",
+        )
+        .unwrap();
+        std::fs::write(cyc.join("p/q.rs"), "use super::*;\npub fn h() {}\n").unwrap();
+        let src = sources(dir.path());
+        assert_eq!(
+            modules::module_cycles(dir.path(), &src, code_of),
+            vec!["cyc: a → b → a"]
+        );
+        assert_eq!(
+            modules::glob_imports(dir.path(), &src, code_of),
+            vec!["crates/cyc/src/p/q.rs:1"]
+        );
         // A threshold constant missing from THEORY's table.
         let noise = dir.path().join("crates/gyrofree/src/noise");
         std::fs::create_dir_all(&noise).unwrap();

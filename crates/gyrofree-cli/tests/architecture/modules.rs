@@ -190,7 +190,7 @@ pub fn module_cycles(root: &Path, sources: &[PathBuf], code_of: fn(&str) -> Stri
     let graph = module_graph(root, sources, code_of);
     let mut seen: BTreeSet<BTreeSet<Vec<String>>> = BTreeSet::new();
     let mut out = Vec::new();
-    for ((krate, start), _) in &graph {
+    for (krate, start) in graph.keys() {
         // Breadth-first from `start` back to itself.
         let mut parent: BTreeMap<Vec<String>, Vec<String>> = BTreeMap::new();
         let mut queue = std::collections::VecDeque::from([start.clone()]);

@@ -314,14 +314,6 @@ pub fn fused_partial_with_rates(
     ))
 }
 
-/// The sign margin `(other + ε) / (best + ε)`, ε the round-off level of `samples` residuals of
-/// sym P of magnitude `scale`, so exact records whose two branches both fit to round-off give 1,
-/// not a ratio of rounding errors.
-pub(super) fn margin(best: f64, other: f64, samples: usize, scale: f64) -> f64 {
-    let eps = samples as f64 * (1e-12 * scale).powi(2) + f64::MIN_POSITIVE;
-    (other + eps) / (best + eps)
-}
-
 /// The ω (up to sign) that fit one sample's observed components: Gauss–Newton on
 /// `Σ_obs W2 (s_c − hat(ω)²_c)²` from the six axis directions at the sample's scale, the
 /// distinct minima kept (the closed form `|ω_x| = √(s_xy s_xz / s_yz)` … of the 3-2-2-2 package

@@ -243,7 +243,7 @@ pub(super) fn settle(
         with_omega0(x, &(-w_star - i_star + b * t_star))
     };
     let mut mirror = mirror_of(&x);
-    let alpha_margin = super::partial::margin(cost, problem.cost(&mirror), problem.len(), scale);
+    let alpha_margin = margin(cost, problem.cost(&mirror), problem.len(), scale);
     let gravity = if alpha_margin < SIGN_MARGIN_CLEAR {
         gravity(&x, &mirror)
     } else {
@@ -270,4 +270,12 @@ pub(super) fn settle(
         evidence,
         gravity_margin: gravity.map(|g| g.0),
     }
+}
+
+/// The sign margin `(other + ε) / (best + ε)`, ε the round-off level of `samples` residuals of
+/// sym P of magnitude `scale`, so exact records whose two branches both fit to round-off give 1,
+/// not a ratio of rounding errors.
+pub(super) fn margin(best: f64, other: f64, samples: usize, scale: f64) -> f64 {
+    let eps = samples as f64 * (1e-12 * scale).powi(2) + f64::MIN_POSITIVE;
+    (other + eps) / (best + eps)
 }

@@ -13,6 +13,7 @@
 
 use super::clipping;
 use super::rates::{disagreement, saturation_warnings};
+use super::shared::{floored, uniform_step};
 use super::{
     ArrayParts, Method, Options, Pipeline, Reconstruction, check_finite, overflows, overflows3,
 };
@@ -32,15 +33,9 @@ use gyrofree_omega::fused::{
 use gyrofree_omega::integrate::cumulative_into;
 use gyrofree_omega::orientation::OrientationIntegrator;
 use gyrofree_omega::sqrt::sqrt_record_into;
-use gyrofree_record::{Kinematics, LineMap, SampleTimes};
+use gyrofree_record::{Kinematics, LineMap};
 use gyrofree_so3::{Sym3, Vec3};
 use std::borrow::Cow;
-
-/// Channel noise levels for the uncertainty, each at least round-off of a unit reading (a record
-/// without noise still has its floating-point error).
-pub(super) fn floored(sigma: &[f64]) -> Vec<f64> {
-    sigma.iter().map(|s| s.max(f64::EPSILON)).collect()
-}
 
 /// What one record's run keeps, decided from the method and the array before any pass.
 #[derive(Debug, Clone, Copy)]
@@ -782,10 +777,4 @@ fn complete(projector: &SampleProjector, series: &mut Series<'_>) {
 #[inline]
 fn non_finite3(v: &Vec3) -> bool {
     !(v.x.is_finite() & v.y.is_finite() & v.z.is_finite())
-}
-
-/// The sampling interval of uniformly sampled times, as [`SampleTimes`] defines uniform (the
-/// J211 filters' and the fused estimator's definition); `None` otherwise.
-pub(super) fn uniform_step(t: &[f64]) -> Option<f64> {
-    SampleTimes::new(t).ok()?.uniform_step()
 }

@@ -6,6 +6,7 @@ mod isolate;
 mod offsets;
 mod rates;
 mod rest;
+mod shared;
 
 pub use isolate::{RailSpan, SensorFinding, suspect};
 pub use offsets::Offsets;
@@ -651,7 +652,7 @@ fn declared_filters(readings: &Readings) -> (Vec<f64>, Option<f64>) {
     let dt = if filters.is_empty() {
         None
     } else {
-        chain::uniform_step(readings.t())
+        shared::uniform_step(readings.t())
     };
     (filters, dt)
 }
@@ -703,7 +704,7 @@ impl Pipeline {
         let mut out = self.run(readings)?;
         if let Some(c) = output_cfc {
             warnings.extend(filter_kinematics(&mut out.kinematics, c, padding)?);
-            if let Some(dt) = chain::uniform_step(&out.kinematics.t) {
+            if let Some(dt) = shared::uniform_step(&out.kinematics.t) {
                 out.filtered(c.number(), dt);
             }
         }

@@ -392,7 +392,7 @@ impl super::Pipeline {
         noise.estimate(
             values,
             self.accel_channels,
-            super::chain::uniform_step(&k.t),
+            super::shared::uniform_step(&k.t),
             &mut self.scratch,
         );
         let mut warnings = saturation_warnings(setup, &self.rate_clipping, &k.t, &k.lines, false);
@@ -417,7 +417,7 @@ impl super::Pipeline {
                 bias_var: &setup.bias_var,
                 rest: 0,
             };
-            let sigma = super::chain::floored(&noise.sigma);
+            let sigma = super::shared::floored(&noise.sigma);
             let var = sigma.iter().map(|s| s * s).sum::<f64>() / sigma.len().max(1) as f64;
             crate::uncertainty::rate_only(&rows, n, Vec3::repeat(var))
         });
