@@ -315,6 +315,22 @@ mod architecture {
     }
 
     #[test]
+    fn no_flag_name_in_the_engine_and_every_command_an_entry_point() {
+        let flags = modules::flag_names(&root(), &sources(&root()));
+        assert!(
+            flags.is_empty(),
+            "engine messages naming a command-line flag (they reach Python and library users; say what, not which flag): {flags:?}"
+        );
+        let cli = std::fs::read_to_string(root().join("crates/gyrofree-cli/src/cli.rs")).unwrap();
+        let arch = std::fs::read_to_string(root().join("docs/ARCHITECTURE.md")).unwrap();
+        let missing = modules::missing_entry_points(&cli, &arch);
+        assert!(
+            missing.is_empty(),
+            "subcommands missing from ARCHITECTURE.md's \"Entry points\": {missing:?}"
+        );
+    }
+
+    #[test]
     fn no_source_file_over_the_line_limit() {
         let long = long_files(&root());
         assert!(
@@ -398,6 +414,25 @@ mod architecture {
         assert_eq!(
             modules::glob_imports(dir.path(), &src, code_of),
             vec!["crates/cyc/src/p/q.rs:1"]
+        );
+        // A flag name in an engine crate's message; a subcommand without an entry point.
+        let engine = dir.path().join("crates/gyrofree/src");
+        std::fs::create_dir_all(&engine).unwrap();
+        std::fs::write(
+            engine.join("lib.rs"),
+            "// --method in a comment is prose\nfn e() -> String { format!(\"give --method fused\") }\n",
+        )
+        .unwrap();
+        assert_eq!(
+            modules::flag_names(dir.path(), &sources(dir.path())),
+            vec!["crates/gyrofree/src/lib.rs:2"]
+        );
+        assert_eq!(
+            modules::missing_entry_points(
+                "enum Command {\n    Demo(DemoArgs),\n    Export(ExportArgs),\n}\n",
+                "## Entry points\n- `demo`: demo.rs\n## Next\n- `export`: not here\n"
+            ),
+            vec!["export"]
         );
         // A threshold constant missing from THEORY's table.
         let noise = dir.path().join("crates/gyrofree/src/noise");

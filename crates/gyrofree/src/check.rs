@@ -334,7 +334,7 @@ pub fn exclude(geometry: &ArrayGeometry, names: &[String]) -> Result<ArrayGeomet
             return Err(Error::Unobservable {
                 path: None,
                 message: format!(
-                    "--exclude {name}: the array has no sensor or channel of that name"
+                    "excluded {name}: the array has no sensor or channel of that name"
                 ),
             });
         }

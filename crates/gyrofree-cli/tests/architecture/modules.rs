@@ -268,3 +268,106 @@ pub fn glob_imports(root: &Path, sources: &[PathBuf], code_of: fn(&str) -> Strin
     }
     out
 }
+
+/// The crates of the engine: their messages reach Python and library users as well as the
+/// command line, so none names a command-line flag (the CLI adds those).
+pub const ENGINE_CRATES: [&str; 9] = [
+    "gyrofree",
+    "gyrofree-array",
+    "gyrofree-metrics",
+    "gyrofree-omega",
+    "gyrofree-record",
+    "gyrofree-sim",
+    "gyrofree-so3",
+    "gyrofree-stats",
+    "gyrofree-truth",
+];
+
+/// The contents of the string literals of a line (not inside a `//` comment).
+fn strings_of(line: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut cur: Option<String> = None;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (&mut cur, c) {
+            (None, '/') if chars.peek() == Some(&'/') => break,
+            (None, '"') => cur = Some(String::new()),
+            (Some(s), '\\') => {
+                s.push('\\');
+                if let Some(n) = chars.next() {
+                    s.push(n);
+                }
+            }
+            (Some(_), '"') => out.push(cur.take().unwrap_or_default()),
+            (Some(s), c) => s.push(c),
+            (None, _) => {}
+        }
+    }
+    out
+}
+
+/// `file:line` of each string literal of an engine crate (outside test modules) that names a
+/// command-line flag (`--` and a lower-case letter).
+pub fn flag_names(root: &Path, sources: &[PathBuf]) -> Vec<String> {
+    let mut out = Vec::new();
+    for p in sources {
+        let Some((krate, _)) = module_of(p) else {
+            continue;
+        };
+        if !ENGINE_CRATES.contains(&krate.as_str())
+            || p.file_name().is_some_and(|n| n == "tests.rs")
+        {
+            continue;
+        }
+        let text = std::fs::read_to_string(root.join(p)).unwrap_or_default();
+        for (i, line) in text.lines().enumerate() {
+            if line.trim_start().starts_with("#[cfg(test)]") {
+                break;
+            }
+            let flag = strings_of(line).iter().any(|s| {
+                s.as_bytes()
+                    .windows(3)
+                    .any(|w| w[0] == b'-' && w[1] == b'-' && w[2].is_ascii_lowercase())
+            });
+            if flag {
+                out.push(format!("{}:{}", p.display(), i + 1));
+            }
+        }
+    }
+    out
+}
+
+/// The CLI's subcommands (the variants of `cli.rs`'s `enum Command`, in kebab case) that
+/// ARCHITECTURE.md's "## Entry points" does not list as `` - `name` `` (or in a list after one).
+pub fn missing_entry_points(cli: &str, architecture: &str) -> Vec<String> {
+    let Some(start) = cli.find("enum Command {") else {
+        return vec!["no enum Command in cli.rs".into()];
+    };
+    let body = &cli[start..cli[start..].find("\n}").map_or(cli.len(), |e| start + e)];
+    let commands: Vec<String> = body
+        .lines()
+        .filter_map(|l| {
+            let t = l.trim();
+            let name = t.split('(').next()?;
+            (t.contains('(') && name.chars().next()?.is_ascii_uppercase() && !t.starts_with("#["))
+                .then(|| name.to_ascii_lowercase())
+        })
+        .collect();
+    let section = architecture
+        .split_once("## Entry points")
+        .map_or("", |(_, rest)| rest.split("\n## ").next().unwrap_or(""));
+    let listed: Vec<String> = section
+        .lines()
+        .filter_map(|l| l.strip_prefix("- "))
+        .flat_map(|l| {
+            let head = l.split(':').next().unwrap_or("");
+            head.split(',')
+                .map(|c| c.trim().trim_matches('`').to_owned())
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    commands
+        .into_iter()
+        .filter(|c| !listed.contains(c))
+        .collect()
+}

@@ -530,7 +530,7 @@ impl Pipeline {
                 ));
             } else {
                 out_diagnostics.warnings.push(format!(
-                    "the rate channels are not used by --method {}: ω comes from the accelerometers alone (the fused method uses them)",
+                    "the rate channels are not used by the {} method: ω comes from the accelerometers alone (the fused method uses them)",
                     options.method.name()
                 ));
             }

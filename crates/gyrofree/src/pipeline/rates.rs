@@ -398,7 +398,7 @@ impl super::Pipeline {
         let mut warnings = saturation_warnings(setup, &self.rate_clipping, &k.t, &k.lines, false);
         if self.options.method != super::Method::Fused {
             warnings.push(format!(
-                "--method {} is not used: ω comes from the rate sensors (the accelerometers do not determine α)",
+                "the {} method is not used: ω comes from the rate sensors (the accelerometers do not determine α)",
                 self.options.method.name()
             ));
         }
