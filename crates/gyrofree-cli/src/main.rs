@@ -1,5 +1,5 @@
 //! The `gyrofree` command line (FORMATS.md): `demo`, `simulate`, `reconstruct`, `compare`,
-//! `metrics`, `batch`, `report`, `filter`, `field`, `calibrate`.
+//! `check`, `metrics`, `batch`, `calibrate`, `report`, `filter`, `field`, `export`.
 //!
 //! `main` owns the exit codes and nothing else: 0 success, 2 bad input or usage (one line on
 //! stderr, the library's message, which names the file), 1 internal failure. The flags live in

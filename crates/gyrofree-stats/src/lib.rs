@@ -173,8 +173,8 @@ pub fn chi2_tail(d: usize, x: f64) -> f64 {
 }
 
 /// The `x` with `P(χ²_d > x) = p` (`d ≥ 1`, `0 < p < 1`): a test's threshold for a false-alarm
-/// chance `p`. Bisection on the tail (monotone) to 1e-12 relative, from a bracket around the
-/// Wilson–Hilferty point.
+/// chance `p`. Bisection on the tail (monotone) to 1e-12 relative, from the bracket `[0, d]`
+/// doubled until it holds the point.
 #[must_use]
 pub fn chi2_quantile(d: usize, p: f64) -> f64 {
     let d = d.max(1);

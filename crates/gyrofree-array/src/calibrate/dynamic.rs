@@ -78,7 +78,7 @@ fn triple_residual(rec: &crate::Reconstructor, tr: &Triple, out: &mut Vec<f64>) 
 }
 
 /// The dynamic stage: sensor positions from records with rotation, the rest stage's gains,
-/// offsets and turns held (`rest` is [`calibrate_rest`]'s result; the records are raw readings
+/// offsets and turns held (`rest` is [`calibrate_rest`](super::calibrate_rest)'s result; the records are raw readings
 /// in m/s² of its array). The shifts have zero mean over the sensors (a common shift is the
 /// choice of origin). Gauss–Newton with Levenberg–Marquardt damping and a trust region from the
 /// nominal positions, on the drift-free residual of THEORY §8b, each kind weighted by its median

@@ -5,7 +5,7 @@ use super::{AccelerationField, ArrayError, Sym3, UNKNOWNS, Vec3, map_batch};
 /// `(sym P, α, f*(x))` of every sample in one mat-vec per sample: the reconstruction composed
 /// once with the linear maps `P ↦ sym P`, `P ↦ vee(P)` and `(P, q) ↦ P x + q`, so nothing else is
 /// computed or stored per sample (what the angular-velocity estimators and the kinematics need).
-/// Equal to [`Reconstructor::reconstruct_into`] followed by those maps to round-off.
+/// Equal to [`Reconstructor::reconstruct_into`](crate::Reconstructor::reconstruct_into) followed by those maps to round-off.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SampleProjector {
     pub(super) columns: Vec<[f64; UNKNOWNS]>,
@@ -15,7 +15,7 @@ pub struct SampleProjector {
 }
 
 impl SampleProjector {
-    /// `true` for a partial array (see [`Reconstructor::is_partial`]): the unobserved components
+    /// `true` for a partial array (see [`Reconstructor::is_partial`](crate::Reconstructor::is_partial)): the unobserved components
     /// of sym P come out as 0 and the specific force lacks their part until
     /// [`SampleProjector::completion`] is added.
     #[must_use]
@@ -87,7 +87,7 @@ impl SampleProjector {
 
     /// Calls `sink(sym P, α, f*(x))` for every sample of a sample-major buffer, in order
     /// (`readings[s·K + k]` is channel `k` of sample `s`, m/s²). Allocates nothing; the same
-    /// run-time kernel choice as [`Reconstructor::reconstruct_into`].
+    /// run-time kernel choice as [`Reconstructor::reconstruct_into`](crate::Reconstructor::reconstruct_into).
     ///
     /// # Errors
     /// [`ArrayError::BufferLength`] when the length is not a multiple of the channel count.

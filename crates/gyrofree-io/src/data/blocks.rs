@@ -6,10 +6,10 @@ use super::{
     line_end, require_column, strip_cr,
 };
 
-/// [`read_data`] from any reader (`path` is used in messages only).
+/// [`read_data`](super::read_data) from any reader (`path` is used in messages only).
 ///
 /// # Errors
-/// As [`read_data`].
+/// As [`read_data`](super::read_data).
 pub fn read_data_from<R: std::io::Read + Send>(
     reader: R,
     path: &Path,
@@ -28,7 +28,7 @@ pub(super) fn read_data_sized<R: std::io::Read + Send>(
     read_data_blocks(reader, path, geometry, size, BLOCK, PARALLEL_BLOCK)
 }
 
-/// The block reader behind [`read_data`], with the block size and the smallest block parsed by
+/// The block reader behind [`read_data`](super::read_data), with the block size and the smallest block parsed by
 /// two threads as parameters (tests use tiny blocks to exercise every boundary).
 ///
 /// A file of known `size` below one block is read whole, here. Otherwise a reader thread reads

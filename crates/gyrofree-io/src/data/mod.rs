@@ -14,7 +14,8 @@ use std::path::Path;
 /// `acceleration_unit`, converted to m/s², and the rate columns of its rate sensors in its
 /// `rate_unit`, converted to rad/s (the readings' rates).
 ///
-/// The file is read in blocks of a few megabytes (never whole) by a reader thread, each block
+/// A file under one block (8 MiB) is read whole; a larger one in blocks of that size by a
+/// reader thread, each block
 /// parsed by two threads; a row of numbers is read in one pass over its bytes (other lines, and
 /// numbers with more than 19 digits or exponents past ±22, by `str::parse`, with the same result).
 ///

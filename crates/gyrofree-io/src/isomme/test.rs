@@ -386,11 +386,11 @@ impl Test {
     /// Reads channel `index` of [`Test::channels`] whole, parsing it as it is read.
     ///
     /// # Errors
-    /// [`Error::Io`] for a missing or unreadable file or one past [`MAX_CHANNEL_FILE`];
+    /// [`Error::Io`] for a missing or unreadable file or one past [`MAX_CHANNEL_FILE`](super::MAX_CHANNEL_FILE);
     /// [`Error::Csv`] naming the channel file and line for a value that is not a number, a
     /// missing or malformed header key (`Time of first sample`, `Sampling interval`, `Number of
     /// samples`), a sample count that differs from the header's, a line past
-    /// [`MAX_HEADER_LINE`] or more than [`MAX_CHANNEL_SAMPLES`] values.
+    /// [`MAX_HEADER_LINE`](super::MAX_HEADER_LINE) or more than [`MAX_CHANNEL_SAMPLES`](super::MAX_CHANNEL_SAMPLES) values.
     pub fn read_channel(&mut self, index: usize) -> Result<ChannelFile, Error> {
         let (file, code, source) = self.channel_source(index)?;
         source.parse(file, &code)

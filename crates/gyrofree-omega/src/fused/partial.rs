@@ -24,11 +24,11 @@ const MEDIAN_CHI2: [f64; 6] = [
 /// the fitted ω). The components not observed are ignored in `series.sym_p`; the quality is
 /// `‖(sym P − S₀ − hat(ω)²)_observed‖_F / (|ω|² + rms)`.
 ///
-/// Unlike [`fused_in_place`] this keeps `∫α` per sample (one more vector per sample); partial
+/// Unlike [`fused_in_place`](super::fused_in_place) this keeps `∫α` per sample (one more vector per sample); partial
 /// arrays are the exception, and their records are short.
 ///
 /// # Errors
-/// As [`fused`]; [`OmegaError::NothingObserved`] when no component of sym P is observed.
+/// As [`fused`](super::fused); [`OmegaError::NothingObserved`] when no component of sym P is observed.
 ///
 /// # Examples
 /// ```
@@ -55,7 +55,7 @@ pub fn fused_partial(
     fused_partial_with_rates(series, observed, opts, ws, None, sink)
 }
 
-/// [`fused_partial`] with angular-rate rows in the smoother (as [`FusedRecorder::with_rates`]
+/// [`fused_partial`] with angular-rate rows in the smoother (as [`FusedRecorder::with_rates`](super::FusedRecorder::with_rates)
 /// adds them for a complete array): the rate channels' biases are fitted too
 /// ([`FusedWorkspace::rate_biases`]).
 ///
@@ -388,8 +388,8 @@ fn sample_roots(s: &Sym3, observed: &[bool; 6]) -> Vec<Vec3> {
             roots.push((w, c));
         }
     }
-    // Keep the roots that fit as well as the best one does (within noise-free round-off, or the
-    // best three otherwise).
+    // The three that fit best (distinct up to sign; the closed form of the 3-2-2-2 package is
+    // among them when it exists): the sign and the fit choose among them later.
     roots.sort_by(|a, b| a.1.total_cmp(&b.1));
     roots.truncate(3);
     roots.into_iter().map(|(w, _)| w).collect()

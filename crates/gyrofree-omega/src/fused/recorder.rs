@@ -21,7 +21,7 @@ use super::{
 /// and the bias-corrected α (`I` re-integrated with the first pass's arithmetic, so it is never
 /// stored).
 ///
-/// The estimate equals [`fused`]'s (which runs this) bit for bit.
+/// The estimate equals [`fused`](super::fused)'s (which runs this) bit for bit.
 #[derive(Debug)]
 pub struct FusedRecorder<'a> {
     t: &'a [f64],
@@ -196,7 +196,7 @@ impl<'a> FusedRecorder<'a> {
     /// bias-corrected α into `alpha`, calling `sink(k, ω, α)` for every sample. The quality is
     /// computed into `quality` when [`FusedOptions::quality`] is on and `sym_p` is given
     /// (otherwise `quality` is left empty). `specific_force` (at any body point, one per sample)
-    /// lets gravity fix the sign of ω when α does not ([`FusedSeries::specific_force`]).
+    /// lets gravity fix the sign of ω when α does not ([`FusedSeries::specific_force`](super::FusedSeries::specific_force)).
     ///
     /// # Errors
     /// [`OmegaError::LengthMismatch`] when fewer samples were pushed than the record has or the

@@ -27,7 +27,7 @@ pub enum SignEvidence {
     Alpha,
     /// Gravity turning in the body frame (the record's α left it open).
     Gravity,
-    /// The caller's ω(0) ([`FusedOptions::omega0_hint`]): the record fixed no sign.
+    /// The caller's ω(0) ([`FusedOptions::omega0_hint`](super::FusedOptions::omega0_hint)): the record fixed no sign.
     Hint,
     /// Nothing: the two signs fit the record equally well (a steady spin about the vertical,
     /// say); the + branch at the sample of largest |ω| of the Algorithm I seed is returned.

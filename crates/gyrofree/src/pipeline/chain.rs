@@ -1,15 +1,19 @@
-//! The reconstruction chain of one record, stage by stage:
+//! The reconstruction chain of one record, in order:
 //!
+//! 0. the channels' noise model (white level, quantisation step, filter) and the saturated
+//!    accelerometer channels, from the raw readings;
 //! 1. [`Plan`]: what the method and the array need kept (sym P for all samples or only at the
-//!    examined ones, the fused method streaming or not);
-//! 2. `examine`: the diagnostics' inputs from the raw readings (noise per channel, the
-//!    redundant-channel residual, sym P at the examined samples);
+//!    examined ones, the fused method streaming or not) — a record with saturated channels
+//!    under the fused method keeps sym P for all and does not stream;
+//! 2. `examine`: the diagnostics' inputs from the raw readings (the redundant-channel residual,
+//!    sym P at the examined samples);
 //! 3. `project`: the readings through the projected kernel once (sym P, α and the specific
 //!    force at the reference point), the fused method's first pass fed on the way, overflows
 //!    refused at their first sample; the readings are released after it;
 //! 4. `estimate`: ω and the orientation by the chosen method;
 //! 5. `complete`: a partial array's specific force completed from hat(ω)²;
-//! 6. the diagnostics and the quality column, then the final finiteness check.
+//! 6. the diagnostics and the quality column (the record's consistency test and, when it fails,
+//!    the isolation of `isolate.rs`, after the chain), then the final finiteness check.
 
 use super::clipping;
 use super::rates::{disagreement, saturation_warnings};
@@ -37,7 +41,8 @@ use gyrofree_record::{Kinematics, LineMap};
 use gyrofree_so3::{Sym3, Vec3};
 use std::borrow::Cow;
 
-/// What one record's run keeps, decided from the method and the array before any pass.
+/// What one record's run keeps, decided from the method and the array after the noise pass (and
+/// widened when the record has saturated channels), before the kernel pass.
 #[derive(Debug, Clone, Copy)]
 struct Plan {
     /// A partial array (sym P not fully observed: completed from hat(ω)²).

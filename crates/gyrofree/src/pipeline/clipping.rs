@@ -54,10 +54,8 @@ pub(super) fn detect(
     if n == 0 {
         return None;
     }
-    // Per channel, what marks a saturated reading, from two passes over the rows (row-major,
-    // as the readings lie): the extremes and the declared ranges reached, then how often the
-    // extremes repeat. Nothing is allocated for a record without saturation beyond the
-    // per-channel figures.
+    // Per channel, what marks a saturated reading (nothing is allocated for a record without
+    // saturation beyond the per-channel figures).
     scratch.clear();
     scratch.resize(k, Extremes::default());
     let e = scratch;

@@ -685,8 +685,10 @@ fn refilter(out: &mut Reconstruction, (filters, dt): &(Vec<f64>, Option<f64>)) {
 impl Pipeline {
     /// A record as `gyrofree reconstruct` processes it: the readings filtered with `cfc`,
     /// reconstructed, then ω, α and the specific force filtered with `output_cfc` (both zero
-    /// phase, ends padded as `padding` says), with the filters' low-rate warnings. The one code
-    /// path of the command line, the batch and the Python package.
+    /// phase, ends padded as `padding` says), with the filters' low-rate warnings: what
+    /// `reconstruct` and `batch` call, and Python's `reconstruct` when it filters, converts or
+    /// has rate channels (else it takes [`Pipeline::run_borrowed`], the same numbers without a
+    /// copy); the demo calls [`Pipeline::run_into`].
     ///
     /// # Errors
     /// As [`filter_readings`], [`Pipeline::run`] and [`filter_kinematics`].

@@ -2,8 +2,9 @@
 //! force per sample, and draws of whole trajectories from the estimate's distribution for the
 //! measures' figures.
 //!
-//! The noise is the record's own: each accelerometer channel's white-noise level (the
-//! diagnostics' estimate), carried through the array's least squares to the covariance of one
+//! The noise is the record's own: each accelerometer channel's white-noise level (from its
+//! fourth differences, which a smooth motion does not reach, or for a filtered record the noise
+//! model's level before the filter — not the diagnostics' residual), carried through the array's least squares to the covariance of one
 //! sample's `(sym P, α, f*)`. What comes of it depends on the method:
 //! - `fused`: the posterior of the joint model of THEORY §8c (ω at every sample, the α bias, the
 //!   sym-P offset, a bias per rate channel) linearised at the estimate, from a block-tridiagonal
