@@ -201,21 +201,8 @@ pub struct BatchArgs {
     /// Records processed at once (default: every core; at most 4 per core and one per record).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024), allow_hyphen_values = true)]
     pub jobs: Option<u32>,
-    /// How ω is obtained.
-    #[arg(long, value_parser = choice::<Method>(), default_value = "fused")]
-    pub method: Method,
-    /// The channels were already filtered with this SAE J211 class before gyrofree read them
-    /// (60, 180, 600, 1000): the filter is undone before the reconstruction and ω, α and the
-    /// specific force are filtered with it after (over what an ISO-MME test's `Channel
-    /// frequency class` says).
-    #[arg(long, value_name = "CLASS", value_parser = parse_cfc, allow_hyphen_values = true)]
-    pub input_cfc: Option<Cfc>,
-    /// Filter the raw channels with this SAE J211 class before reconstruction.
-    #[arg(long, value_name = "CLASS", value_parser = parse_cfc, allow_hyphen_values = true)]
-    pub cfc: Option<Cfc>,
-    /// Filter ω, α and the specific force with this class after reconstruction.
-    #[arg(long, value_name = "CLASS", value_parser = parse_cfc, allow_hyphen_values = true)]
-    pub output_cfc: Option<Cfc>,
+    #[command(flatten)]
+    pub run: RunArgs,
     /// Add each measure's standard deviation (`pla_g_sd`, `prv_sd`, `pra_sd`, `hic15_sd`,
     /// `hic36_sd`, `bric_sd`, `damage_sd`, after `damage`) from draws of the record's
     /// trajectory; the measures are then bias-corrected (a peak of a noisy estimate is biased
@@ -347,29 +334,12 @@ pub struct SimulateArgs {
     pub truth: Option<PathBuf>,
 }
 
+/// How a record is reconstructed and filtered: the flags `reconstruct` and `batch` share.
 #[derive(Args)]
-pub struct ReconstructArgs {
-    /// Array file (JSON); may be left out when the data are a DTS export or an ISO-MME test
-    /// whose ISO-coded channels form one triad (with or without three angular-rate channels)
-    /// at one location: the array is then that sensor, on the axes the codes name.
-    #[arg(long, value_name = "A.json")]
-    pub array: Option<PathBuf>,
-    /// Data: a CSV file, a DTS SLICEWare CSV export, or an ISO-MME test (its .mme file, its
-    /// folder or a .zip; the array's columns name the channels by their 16-character codes).
-    #[arg(long, value_name = "in.csv|TEST.mme|TEST.zip")]
-    pub data: PathBuf,
-    /// Output kinematics file (CSV), or an ISO-MME test (NAME.mme with a Channel folder beside
-    /// it, or NAME.zip) with the head's AV, AA and AC channels at the reference point.
-    #[arg(long, value_name = "kin.csv|NAME.mme|NAME.zip")]
-    pub out: PathBuf,
+pub struct RunArgs {
     /// How ω is obtained.
     #[arg(long, value_parser = choice::<Method>(), default_value = "fused")]
     pub method: Method,
-    /// Body-frame ω at the first sample, rad/s, for --method integrate (default 0, a body at
-    /// rest); the initial sign guess for --method sqrt; for fused, the sign of ω when the
-    /// record fixes none (a steady spin about the vertical).
-    #[arg(long, value_name = "WX,WY,WZ", value_parser = parse_vec3, allow_hyphen_values = true)]
-    pub omega0: Option<Vec3>,
     /// The channels were already filtered with this SAE J211 class before gyrofree read them
     /// (60, 180, 600, 1000): the filter is undone before the reconstruction and ω, α and the
     /// specific force are filtered with it after (over what an ISO-MME test's `Channel
@@ -386,6 +356,30 @@ pub struct ReconstructArgs {
     /// End padding for --cfc/--output-cfc.
     #[arg(long, value_parser = choice::<Padding>(), default_value = "odd")]
     pub padding: Padding,
+}
+
+#[derive(Args)]
+pub struct ReconstructArgs {
+    /// Array file (JSON); may be left out when the data are a DTS export or an ISO-MME test
+    /// whose ISO-coded channels form one triad (with or without three angular-rate channels)
+    /// at one location: the array is then that sensor, on the axes the codes name.
+    #[arg(long, value_name = "A.json")]
+    pub array: Option<PathBuf>,
+    /// Data: a CSV file, a DTS SLICEWare CSV export, or an ISO-MME test (its .mme file, its
+    /// folder or a .zip; the array's columns name the channels by their 16-character codes).
+    #[arg(long, value_name = "in.csv|TEST.mme|TEST.zip")]
+    pub data: PathBuf,
+    /// Output kinematics file (CSV), or an ISO-MME test (NAME.mme with a Channel folder beside
+    /// it, or NAME.zip) with the head's AV, AA and AC channels at the reference point.
+    #[arg(long, value_name = "kin.csv|NAME.mme|NAME.zip")]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// Body-frame ω at the first sample, rad/s, for --method integrate (default 0, a body at
+    /// rest); the initial sign guess for --method sqrt; for fused, the sign of ω when the
+    /// record fixes none (a steady spin about the vertical).
+    #[arg(long, value_name = "WX,WY,WZ", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub omega0: Option<Vec3>,
     /// Append a `quality` column: per sample, the rigid-consistency figure over its limit
     /// (sym P − S₀ against hat(ω)², and with redundant channels the readings against every
     /// rigid field, over what the record's noise explains); above 1 where the record does not

@@ -267,13 +267,7 @@ fn reconstruct_native(
     padding: Padding,
     (quality, uncertainty): (bool, bool),
 ) -> Result<Reconstructed, String> {
-    let options = Options {
-        method,
-        omega0: omega0.map(Vec3::from),
-        skip_quality: !quality,
-        uncertainty,
-        ..Options::default()
-    };
+    let options = Options::asked(method, omega0.map(Vec3::from), quality, uncertainty);
     let mut pipeline = Pipeline::new(geometry, options).map_err(|e| e.to_string())?;
     let r = pipeline.reconstructor();
     let (condition, gain) = (r.map(|r| r.condition()), r.map(|r| r.noise_gain()));

@@ -112,9 +112,9 @@ fn process(
             )));
         }
         let mut readings = gyrofree_io::open_record(path, array)?.readings;
-        super::declare_input_cfc(&mut readings, a.input_cfc);
-        let padding = gyrofree::metrics::filter::Padding::default();
-        let (rec, warnings) = pipeline.run_filtered(readings, a.cfc, a.output_cfc, padding)?;
+        super::declare_input_cfc(&mut readings, a.run.input_cfc);
+        let (rec, warnings) =
+            pipeline.run_filtered(readings, a.run.cfc, a.run.output_cfc, a.run.padding)?;
         row.warnings
             .extend(warnings.iter().map(ToString::to_string));
         row.warnings
@@ -256,12 +256,8 @@ pub fn run(a: &BatchArgs) -> super::Result {
     // Without --array, the first record's ISO codes make the array of all of them.
     let first = files.first().map_or(Path::new(""), PathBuf::as_path);
     let (array, array_path, _) = super::resolve_array(a.array.as_deref(), first, &a.exclude)?;
-    let options = Options {
-        method: a.method,
-        skip_quality: false,
-        uncertainty: a.uncertainty,
-        ..Options::default()
-    };
+    // The batch's summary has the quality figures: the quality is always computed.
+    let options = Options::asked(a.run.method, None, true, a.uncertainty);
     // The array is factored once; each worker clones the factored pipeline.
     let pipeline = Pipeline::new(&array, options).map_err(|e| e.in_file(Some(&array_path)))?;
     // Each worker is CPU-bound and starts up to two reader threads of its own: more workers than

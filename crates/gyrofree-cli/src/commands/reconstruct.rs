@@ -11,13 +11,7 @@ pub fn run(a: &ReconstructArgs) -> super::Result {
     inputs.extend(a.array.as_deref().map(|p| ("--array", p)));
     refuse_overwriting(&inputs, &[("--out", &a.out)])?;
     let (array, array_path, _) = super::resolve_array(a.array.as_deref(), &a.data, &a.exclude)?;
-    let options = Options {
-        method: a.method,
-        omega0: a.omega0,
-        skip_quality: !a.quality,
-        uncertainty: a.uncertainty,
-        ..Options::default()
-    };
+    let options = Options::asked(a.run.method, a.omega0, a.quality, a.uncertainty);
     // The array is factored once, before the (large) data file is read.
     let mut pipeline = Pipeline::new(&array, options).map_err(|e| e.in_file(Some(&array_path)))?;
     super::warn_conditioning(&pipeline, &array_path);
@@ -25,11 +19,12 @@ pub fn run(a: &ReconstructArgs) -> super::Result {
         mut readings,
         origin,
     } = open_record(&a.data, &array)?;
-    super::declare_input_cfc(&mut readings, a.input_cfc);
+    super::declare_input_cfc(&mut readings, a.run.input_cfc);
     if !is_csv(&a.out) {
         uniform_for_isomme(&readings, &a.data, &a.out)?;
     }
-    let (kin, warnings) = pipeline.run_filtered(readings, a.cfc, a.output_cfc, a.padding)?;
+    let (kin, warnings) =
+        pipeline.run_filtered(readings, a.run.cfc, a.run.output_cfc, a.run.padding)?;
     warn_all(&warnings);
     super::warn_diagnostics(&kin.diagnostics, &a.data);
     if a.uncertainty && !is_csv(&a.out) {
@@ -38,7 +33,7 @@ pub fn run(a: &ReconstructArgs) -> super::Result {
             a.out.display()
         );
     }
-    let cfc = a.output_cfc.map(|c| c.number() as u32);
+    let cfc = a.run.output_cfc.map(|c| c.number() as u32);
     write_output(&a.out, &kin.kinematics, &origin, cfc)?;
     Ok(())
 }

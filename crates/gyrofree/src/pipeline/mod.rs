@@ -4,12 +4,14 @@ mod chain;
 mod clipping;
 mod isolate;
 mod offsets;
+mod options;
 mod rates;
 mod rest;
 mod shared;
 
 pub use isolate::{RailSpan, SensorFinding, suspect};
 pub use offsets::Offsets;
+pub use options::Options;
 
 use crate::Error;
 use crate::conditioning::{self, filter_kinematics, filter_readings};
@@ -19,7 +21,6 @@ use gyrofree_array::{ArrayGeometry, Reconstructor, SampleProjector};
 use gyrofree_metrics::choice::UnknownChoice;
 use gyrofree_metrics::filter::{Cfc, LowRateWarning, Padding};
 use gyrofree_omega::fused::FusedWorkspace;
-use gyrofree_omega::orientation::Order;
 use gyrofree_record::{Kinematics, Readings};
 use gyrofree_so3::{Sym3, Vec3};
 use rates::{PointForce, RateSetup};
@@ -101,28 +102,6 @@ impl std::fmt::Display for Method {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())
     }
-}
-
-/// Pipeline options.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Options {
-    /// How ω is obtained.
-    pub method: Method,
-    /// ω at the first sample for [`Method::Integrate`] (default 0), the initial sign guess of
-    /// [`Method::Sqrt`], and for [`Method::Fused`] the sign of ω when the record fixes none
-    /// (neither α nor gravity: a steady spin about the vertical).
-    pub omega0: Option<Vec3>,
-    /// Order of the orientation integration (default fourth).
-    pub order: Order,
-    /// Skip the per-sample quality figure ([`Kinematics::quality`] is then `None`).
-    pub skip_quality: bool,
-    /// Compute one standard deviation of ω, α and the specific force per sample
-    /// ([`Kinematics::sd`]) and keep the estimate's distribution ([`Reconstruction::posterior`])
-    /// for the measures' figures (THEORY §8e).
-    pub uncertainty: bool,
-    /// Do not look for the sensor that does not fit the others when a record is not rigid
-    /// (the warning then says only that the record does not fit).
-    pub skip_isolation: bool,
 }
 
 /// What a run of the pipeline gives: the motion as a kinematics file holds it, how well the
