@@ -14,21 +14,10 @@
 //! minimum of functions linear in t₁ between the breakpoints `tₖ` and `tₖ − D`, so it is attained
 //! at a breakpoint or where two of them cross.
 
-use crate::{MetricsError, check_series};
+use crate::MetricsError;
 
 /// The clip duration, s.
 pub const CLIP_DURATION: f64 = 0.003;
-
-fn check(t: &[f64], a: &[f64]) -> Result<(), MetricsError> {
-    check_series(t, a.len(), "acceleration")?;
-    if let Some(i) = a.iter().position(|x| !x.is_finite()) {
-        return Err(MetricsError::BadSample {
-            index: i,
-            message: "acceleration is not finite".into(),
-        });
-    }
-    Ok(())
-}
 
 /// `|{t : a(t) ≥ level}|` for a linear between samples.
 fn measure_above(t: &[f64], a: &[f64], level: f64) -> f64 {
@@ -69,7 +58,7 @@ fn share_above(min: f64, max: f64, h: f64, level: f64) -> f64 {
 /// assert!((c - 51.0).abs() < 1e-12);
 /// ```
 pub fn clip_cumulative(t: &[f64], a: &[f64], duration: f64) -> Result<Option<f64>, MetricsError> {
-    check(t, a)?;
+    crate::check_acceleration(t, a)?;
     let n = t.len();
     if n < 2 || t[n - 1] - t[0] < duration {
         return Ok(None);
@@ -156,7 +145,7 @@ fn value_at(t: &[f64], a: &[f64], k: usize, x: f64) -> f64 {
 /// assert!((cont - 40.0).abs() < 1e-9 && cum > 79.0);
 /// ```
 pub fn clip_continuous(t: &[f64], a: &[f64], duration: f64) -> Result<Option<f64>, MetricsError> {
-    check(t, a)?;
+    crate::check_acceleration(t, a)?;
     let n = t.len();
     if n < 2 || t[n - 1] - t[0] < duration {
         return Ok(None);

@@ -14,7 +14,7 @@
 //! the maximum); ranges of at most 16 ends that survive are evaluated whole. [`hic_naive`] tries every pair. Both evaluate the same expression, the pairs that can
 //! matter in the same order, so their results are identical.
 
-use crate::{MetricsError, check_series};
+use crate::MetricsError;
 use serde::Serialize;
 use std::collections::VecDeque;
 
@@ -69,21 +69,10 @@ fn consider(best: &mut Hic, c: &[f64], t: &[f64], i: usize, j: usize) {
 /// rounding).
 const WINDOW_TOLERANCE: f64 = 1e-9;
 
-fn check(t: &[f64], a: &[f64]) -> Result<(), MetricsError> {
-    check_series(t, a.len(), "acceleration")?;
-    if let Some(i) = a.iter().position(|x| !x.is_finite()) {
-        return Err(MetricsError::BadSample {
-            index: i,
-            message: "acceleration is not finite".into(),
-        });
-    }
-    Ok(())
-}
-
 /// What both searches start from: the input checked, an empty best window at the first sample,
 /// the prefix integral and the window length with its tolerance.
 fn start(t: &[f64], a: &[f64], window: f64) -> Result<(Hic, Vec<f64>, f64), MetricsError> {
-    check(t, a)?;
+    crate::check_acceleration(t, a)?;
     let t0 = t.first().copied().unwrap_or(0.0);
     let best = Hic {
         value: 0.0,

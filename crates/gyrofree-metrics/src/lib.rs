@@ -88,6 +88,19 @@ fn check_length(t: &[f64], n: usize, what: &'static str) -> Result<(), MetricsEr
     }
 }
 
+/// An acceleration series for a measure (HIC, the 3 ms clips): [`check_series`], and every value
+/// finite.
+pub(crate) fn check_acceleration(t: &[f64], a: &[f64]) -> Result<(), MetricsError> {
+    check_series(t, a.len(), "acceleration")?;
+    if let Some(i) = a.iter().position(|x| !x.is_finite()) {
+        return Err(MetricsError::BadSample {
+            index: i,
+            message: "acceleration is not finite".into(),
+        });
+    }
+    Ok(())
+}
+
 /// [`check_length`] and the times checked ([`gyrofree_record::SampleTimes`]).
 pub(crate) fn check_series(t: &[f64], n: usize, what: &'static str) -> Result<(), MetricsError> {
     check_length(t, n, what)?;

@@ -67,8 +67,9 @@ impl RateInput<'_> {
     }
 }
 
-/// At most this many triples estimate a rate channel's noise ([`rate_noise`]).
-pub const RATE_NOISE_SAMPLES: usize = 2000;
+/// At most this many triples estimate a rate channel's noise ([`rate_noise`]): the fused
+/// estimator's budget for a noise level, as for sym P and α.
+pub const RATE_NOISE_SAMPLES: usize = super::noise::NOISE_SAMPLES;
 
 /// Prior standard deviation of the correction δ when rate rows are present, rad/s: far wider
 /// than any fit's error of ω(0), so the gyroscope, not the prior, decides.

@@ -156,11 +156,10 @@ pub(super) fn differentiate(t: &[f64], w: &[Vec3], out: &mut Vec<Vec3>) {
         out.resize(n, Vec3::zeros());
         return;
     }
-    let h = (t[n - 1] - t[0]) / (n - 1) as f64;
-    let uniform = n >= 5
-        && t.windows(2)
-            .all(|p| ((p[1] - p[0]) - h).abs() <= 1e-9 * h.abs());
-    if uniform {
+    // Uniform as everything else in the pipeline calls times uniform (`SampleTimes`).
+    let step = (n >= 5).then(|| super::shared::uniform_step(t)).flatten();
+    let h = step.unwrap_or((t[n - 1] - t[0]) / (n - 1) as f64);
+    if step.is_some() {
         let c = 1.0 / (12.0 * h);
         out.push((w[0] * -25.0 + w[1] * 48.0 - w[2] * 36.0 + w[3] * 16.0 - w[4] * 3.0) * c);
         out.push((w[0] * -3.0 - w[1] * 10.0 + w[2] * 18.0 - w[3] * 6.0 + w[4]) * c);

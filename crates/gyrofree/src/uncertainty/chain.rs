@@ -8,7 +8,7 @@ use nalgebra::{DMatrix, SMatrix, SVector};
 
 /// At most this many cells of consecutive samples carry ω's posterior (so its memory is bounded
 /// whatever the record's length); a record with more samples has `⌈N / MAX_CELLS⌉` per cell.
-pub(crate) const MAX_CELLS: usize = 16_384;
+pub(crate) const MAX_CELLS: usize = gyrofree_omega::fused::MAX_SMOOTH_CELLS;
 
 /// Prior standard deviations that only keep the algebra regular where a record carries no
 /// information at all (a body at rest and no rate sensor): far beyond any motion, so wherever
