@@ -337,10 +337,20 @@ fn abaqus_amplitudes_are_the_closed_form_motion() {
         ),
         "{boundaries:?}"
     );
-    // The head turns 69 degrees here: the fixed axes of Abaqus's boundary conditions are said.
+    // The head turns far here: the fixed axes of Abaqus's boundary conditions are said, with
+    // the largest turn of the closed form (2 acos |q_w| over the record; 68.8 deg).
+    let turn = truth
+        .t
+        .iter()
+        .map(|&t| {
+            let q = motion(t, REST).2;
+            2.0 * q[0].abs().min(1.0).acos().to_degrees()
+        })
+        .fold(0.0, f64::max);
+    assert!(turn > 30.0, "{turn}");
     assert!(
-        stderr(&o).contains("turns up to 68.8 deg"),
-        "{}",
+        stderr(&o).contains(&format!("turns up to {turn:.1} deg")),
+        "{turn:.2}: {}",
         stderr(&o)
     );
 }

@@ -27,6 +27,9 @@ def cli():
     if built:
         # The newest build: a stale one would compare against old code.
         return str(max(built, key=lambda p: p.stat().st_mtime))
+    # In CI (.ci/run sets GYROFREE_BIN; CI is set) a missing binary is a failure, not a skip.
+    if os.environ.get("CI"):
+        pytest.fail("no gyrofree binary in CI: .ci/run must build it and set GYROFREE_BIN")
     pytest.skip("no gyrofree binary (set GYROFREE_BIN or cargo build -p gyrofree-cli)")
 
 

@@ -15,8 +15,14 @@ fn array(p: &str) -> ArrayGeometry {
 
 /// Peak ω error of the fused reconstruction of the helmet impact (noise 0.5 m/s², bias 0.2) with
 /// the channels clipped at `range` m/s² (0: none), the clipped samples, the most channels
-/// clipped at once, and the warnings.
-fn run(geo: &ArrayGeometry, range: f64, seed: u64, load: f64) -> (f64, usize, usize, Vec<String>) {
+/// clipped at once, and the warnings; readings quantised to a step of `lsb` m/s² (0: none).
+fn run_q(
+    geo: &ArrayGeometry,
+    range: f64,
+    seed: u64,
+    load: f64,
+    lsb: f64,
+) -> (f64, usize, usize, Vec<String>) {
     let mut sc =
         gyrofree_io::scenario_from_str(&fixture("scenarios/helmet-impact.json"), Path::new("s"))
             .unwrap();
@@ -25,6 +31,7 @@ fn run(geo: &ArrayGeometry, range: f64, seed: u64, load: f64) -> (f64, usize, us
     }
     sc.sensor_errors.range = range;
     sc.sensor_errors.seed = seed;
+    sc.sensor_errors.lsb = lsb;
     let (tr, rec) = gyrofree::simulate_record(&sc, geo).unwrap();
     let truth = gyrofree::truth_kinematics(&tr, &geo.reference_point());
     let k = geo.len();
@@ -52,11 +59,18 @@ fn run(geo: &ArrayGeometry, range: f64, seed: u64, load: f64) -> (f64, usize, us
     )
 }
 
+/// [`run_q`] of readings as read (no quantisation).
+fn run(geo: &ArrayGeometry, range: f64, seed: u64, load: f64) -> (f64, usize, usize, Vec<String>) {
+    run_q(geo, range, seed, load, 0.0)
+}
+
 /// Channels clipped at ±50 g, the range not declared: found by their repeated extremes, left
 /// out of their samples' solve, and reported as saturation (never as a record that does not fit
-/// a rigid motion). Peak ω error at most 5× the same record's unclipped with four triads and 2×
-/// with six, on impacts whose clipping leaves at least six channels per sample (up to 4 of 12
-/// and 6 of 18 channels clipped at once here). (With the clipped readings used as read, the
+/// a rigid motion). Peak ω error at most 1.5× the same record's unclipped, four triads and six
+/// (measured 0.93–1.26× and 0.77–1.12×), on impacts whose clipping leaves at least six channels
+/// per sample (up to 4 of 12 and 11 of 18 channels clipped at once here); the same with the
+/// readings quantised to 0.05 m/s² (a 16-bit converter), where two equal neighbours are normal
+/// and only the rail is saturation. (With the clipped readings used as read, the
 /// first four-triad case errs by 52 rad/s, 658×.) Seven of twelve channels at once (the
 /// unscaled impact on four triads) leave one direction of α to interpolation: 4.8–23× there, not
 /// asserted.
@@ -65,21 +79,21 @@ fn clipped_accelerometers_are_left_out_and_reported() {
     for (name, limit, cases) in [
         (
             "arrays/mouthguard-tetra.json",
-            5.0,
+            1.5,
             &[(2, 0.8), (3, 0.7), (4, 0.6)][..],
         ),
         (
             "arrays/helmet-six-triad.json",
-            2.0,
+            1.5,
             &[(1, 1.0), (2, 0.8), (3, 0.7), (4, 0.6)][..],
         ),
     ] {
         let geo = array(name);
-        for &(seed, load) in cases {
-            let (e0, _, _, w0) = run(&geo, 0.0, seed, load);
-            let (e1, n, most, w) = run(&geo, 50.0 * 9.80665, seed, load);
+        for (&(seed, load), lsb) in cases.iter().flat_map(|c| [(c, 0.0), (c, 0.05)]) {
+            let (e0, _, _, w0) = run_q(&geo, 0.0, seed, load, lsb);
+            let (e1, n, most, w) = run_q(&geo, 50.0 * 9.80665, seed, load, lsb);
             println!(
-                "{name}, load ×{load}: peak ω error {e0:.4} unclipped, {e1:.4} clipped ({:.2}×; {n} samples clipped, up to {most} channels at once)",
+                "{name}, load ×{load}, lsb {lsb}: peak ω error {e0:.4} unclipped, {e1:.4} clipped ({:.2}×; {n} samples clipped, up to {most} channels at once)",
                 e1 / e0
             );
             assert!(n > 50, "{name}: {n} clipped samples");
@@ -109,7 +123,8 @@ fn a_declared_range_is_used() {
     assert!(geo.channels().iter().all(|c| c.range == Some(490.3325)));
     let (e0, _, _, _) = run(&geo, 0.0, 2, 0.8);
     let (e1, _, _, w) = run(&geo, 490.3325, 2, 0.8);
-    assert!(e1 <= 5.0 * e0, "{e1} vs {e0}");
+    println!("declared range: {:.2}× the unclipped peak ω error", e1 / e0);
+    assert!(e1 <= 1.5 * e0, "{e1} vs {e0}");
     assert!(
         w[0].contains("at its range") && !w[0].contains("repeats"),
         "{w:?}"

@@ -107,11 +107,14 @@ fn prefiltered_records_of_correct_arrays_do_not_warn() {
                 assert!(rigid_warnings(&rec).is_empty(), "{:?}", d.warnings);
                 // The quality keeps its meaning: ≤ 1 where the record is consistent.
                 assert!(qmax <= 1.0, "{qmax}");
-                // The filter is recognised within a factor 2 of its class.
+                // The filter is recognised within ±15 % of its class (measured: 1022, 603, 182
+                // Hz for CFC 1000, 600, 180 — the classes' 1.65 × 3 dB points, 1.2–2.2 % off):
+                // a CFC 600 record read as 1000 fails here (a factor 2 let it pass).
                 let seen = d.input_filter.expect("a filter is recognised");
                 assert!(
-                    seen > 0.5 * cfc.number() && seen < 2.0 * cfc.number(),
-                    "{seen}"
+                    (seen - cfc.number()).abs() <= 0.15 * cfc.number(),
+                    "CFC {} seen as {seen}",
+                    cfc.number()
                 );
             }
         }

@@ -131,7 +131,7 @@ fn per_sample_figures_cover_the_truth() {
         for s in c.shares() {
             assert!((0.90..=0.99).contains(&s), "{name}: {:?}", c.shares());
         }
-        assert!(c.ratio() <= 2.5, "{name}: {}", c.ratio());
+        assert!(c.ratio() <= 2.0, "{name}: {}", c.ratio());
     }
 }
 
@@ -184,8 +184,9 @@ fn measures_cover_the_truth() {
     for i in 0..6 {
         let share = inside[i] as f64 / records as f64;
         let ratio = median(sds[i].clone()) / median(errs[i].clone());
+        // Measured 0.93–1.00 within 2 sd, ratios 1.25–1.82: figures twice too wide fail here.
         assert!(share >= 0.8, "{}: {share}", names[i]);
-        assert!(ratio <= 3.0, "{}: {ratio}", names[i]);
+        assert!(ratio <= 2.0, "{}: {ratio}", names[i]);
     }
 }
 
@@ -272,7 +273,7 @@ fn the_other_methods_have_their_own_figures() {
         let most = if method == gyrofree::Method::Sqrt {
             3.5
         } else {
-            2.5
+            2.0
         };
         assert!(ratio <= most, "{method}: {ratio}");
     }
@@ -304,7 +305,7 @@ fn rate_sensors_and_partial_arrays_are_covered() {
     for s in shares {
         assert!((0.90..=0.99).contains(&s), "gyroscope: {shares:?}");
     }
-    assert!(ratio <= 2.5, "gyroscope: {ratio}");
+    assert!(ratio <= 2.0, "gyroscope: {ratio}");
     let p = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../fixtures/arrays/nine-accelerometer-3222.json");
     let package = gyrofree_io::array_from_str(&std::fs::read_to_string(&p).unwrap(), &p).unwrap();
@@ -313,7 +314,7 @@ fn rate_sensors_and_partial_arrays_are_covered() {
     for s in shares {
         assert!((0.90..=0.995).contains(&s), "3-2-2-2: {shares:?}");
     }
-    assert!(ratio <= 2.5, "3-2-2-2: {ratio}");
+    assert!(ratio <= 2.0, "3-2-2-2: {ratio}");
 }
 
 /// A record longer than the posterior's cells (2 s at 20 kHz: 40 001 samples, 3 per cell):
@@ -335,7 +336,7 @@ fn long_records_are_covered_on_cells() {
     for s in shares {
         assert!((0.90..=0.99).contains(&s), "2 s: {shares:?}");
     }
-    assert!(ratio <= 2.5, "2 s: {ratio}");
+    assert!(ratio <= 2.0, "2 s: {ratio}");
 }
 
 /// Edge cases give finite figures: a body at rest (no information about ω's direction at all:
@@ -351,9 +352,23 @@ fn rest_and_an_undecided_sign_give_finite_honest_figures() {
     };
     let (rest, _) = common::record(&geo, 200, |_| common::struck_at_rest(0.0));
     let out = Pipeline::new(&geo, options).unwrap().run(rest).unwrap();
-    let sd = out.kinematics.sd.unwrap();
+    let sd = out.kinematics.sd.clone().unwrap();
     for v in sd.omega.iter().chain(&sd.alpha).chain(&sd.acc) {
         assert!(v.iter().all(|x| x.is_finite() && *x >= 0.0), "{v}");
+    }
+    // Not only finite: the truth (ω = 0, α = 0) lies within 2 sd of the estimate everywhere.
+    for (k, (w, s)) in out.kinematics.omega.iter().zip(&sd.omega).enumerate() {
+        for a in 0..3 {
+            assert!(w[a].abs() <= 2.0 * s[a] + 1e-12, "sample {k}: ω {w} sd {s}");
+        }
+    }
+    for (k, (al, s)) in out.kinematics.alpha.iter().zip(&sd.alpha).enumerate() {
+        for a in 0..3 {
+            assert!(
+                al[a].abs() <= 2.0 * s[a] + 1e-12,
+                "sample {k}: α {al} sd {s}"
+            );
+        }
     }
     // A steady spin about z, gravity along the spin axis: neither α nor gravity fixes the sign.
     let w = Vec3::new(0.0, 0.0, 20.0);
@@ -431,7 +446,7 @@ fn declared_filters_are_covered() {
                     c.shares()
                 );
             }
-            assert!(c.ratio() <= 2.5, "CFC {class} {name}: {}", c.ratio());
+            assert!(c.ratio() <= 2.0, "CFC {class} {name}: {}", c.ratio());
         }
     }
 }
