@@ -2,7 +2,8 @@
 //! continuous clip's sweep against the scan of every window's samples (O(N·W)), the cumulative
 //! clip's bracket narrowing against the bisection over the sorted sample values (O(N log N)):
 //! equal values on thousands of random, noisy, plateau, multi-pulse and irregularly sampled
-//! records at several rates.
+//! records at several rates; and the sweep against a brute force over window starts on a fine
+//! grid, which shares none of the candidate analysis.
 
 use gyrofree_metrics::clip::{CLIP_DURATION, clip_continuous, clip_cumulative};
 
@@ -260,4 +261,45 @@ fn the_cumulative_narrowing_equals_the_sorted_bisection_on_random_records() {
         identical * 100 >= compared * 99,
         "{identical} of {compared}"
     );
+}
+
+/// An oracle that shares nothing with the sweep's candidate analysis: the minimum of a over
+/// `[x, x + D]` at window starts on a grid 1/64 of the shortest sample interval apart (and at
+/// every sample and sample − D), its largest value a lower bound of the clip, and that plus the
+/// largest slope times the grid step an upper one. The sweep lies between on 400 random records.
+#[test]
+fn the_sweep_lies_within_a_brute_force_over_window_starts() {
+    for seed in 0..400 {
+        let (t, a) = record(seed);
+        let n = t.len();
+        let Some(clip) = clip_continuous(&t, &a, CLIP_DURATION).unwrap() else {
+            continue;
+        };
+        let (start, end) = (t[0], t[n - 1] - CLIP_DURATION);
+        let dt_min = t
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .fold(f64::INFINITY, f64::min);
+        let h = dt_min / 64.0;
+        let slope = t
+            .windows(2)
+            .zip(a.windows(2))
+            .map(|(tw, aw)| ((aw[1] - aw[0]) / (tw[1] - tw[0])).abs())
+            .fold(0.0, f64::max);
+        let steps = ((end - start) / h).ceil() as usize;
+        let mut lower = f64::NEG_INFINITY;
+        let starts = (0..=steps)
+            .map(|i| (start + i as f64 * h).min(end))
+            .chain(t.iter().flat_map(|&tk| [tk, tk - CLIP_DURATION]))
+            .filter(|&x| x >= start && x <= end);
+        for x in starts {
+            lower = lower.max(window_min(&t, &a, x, CLIP_DURATION));
+        }
+        let scale = a.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+        assert!(
+            clip >= lower - 1e-9 * scale && clip <= lower + slope * h + 1e-9 * scale,
+            "record {seed}: sweep {clip}, brute force in [{lower}, {}]",
+            lower + slope * h
+        );
+    }
 }
