@@ -344,6 +344,27 @@ def test_read_data_takes_an_iso_mme_test():
         assert kin.diagnostics["warnings"] == []
 
 
+def test_read_data_takes_a_dts_export_and_reconstructs_as_the_command_line(tmp_path):
+    # The DTS sample (BOM, CRLF, channels Z, Y, X, deg/sec and g): gf.read_data gives the values
+    # of its text in the array's units (g, deg/s), and gf.reconstruct of them equals
+    # `gyrofree reconstruct` of the file.
+    d = FIXTURES / "dts"
+    array = gf.Array.from_json(d / "sample-6dx.array.json")
+    t, m = gf.read_data(array, d / "sample-6dx.csv")
+    lines = (d / "sample-6dx.csv").read_text(encoding="utf-8-sig").splitlines()
+    start = next(i for i, l in enumerate(lines) if l.startswith("Time,")) + 1
+    rows = np.array([[float(x) for x in l.split(",") if x.strip()] for l in lines[start:] if l.strip()])
+    np.testing.assert_array_equal(t, rows[:, 0])
+    # Array columns: AC X, Y, Z (file columns 6, 5, 4), then AV X, Y, Z (3, 2, 1).
+    np.testing.assert_allclose(m, rows[:, [6, 5, 4, 3, 2, 1]], rtol=1e-14, atol=1e-14)
+    out = tmp_path / "k.csv"
+    subprocess.run([cli(), "reconstruct", "--array", str(d / "sample-6dx.array.json"), "--data",
+                    str(d / "sample-6dx.csv"), "--out", str(out)], check=True, capture_output=True)
+    header, want = read_csv(out)
+    kin = gf.reconstruct(array, t, m)
+    np.testing.assert_allclose(kin.omega, want[:, 1:4], rtol=1e-12, atol=1e-12)
+
+
 def _rotation(axis, angle):
     a = np.asarray(axis, float)
     a = a / np.linalg.norm(a)
