@@ -2,6 +2,7 @@
 //! significant digits and its unit (times in ms), the settings as a caption; the exact value
 //! of every `metrics --json` key kept in its element's `data-value`.
 
+use super::escape;
 use gyrofree::metrics::Measures;
 
 /// One key's element: `<span data-key=… data-value=…>shown</span>`, the exact value as
@@ -17,13 +18,6 @@ fn span(o: &serde_json::Map<String, serde_json::Value>, key: &str, shown: &str) 
         escape(&exact),
         escape(shown)
     )
-}
-
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
 }
 
 /// A time in s as ms: two decimals below 10 ms, one from there.

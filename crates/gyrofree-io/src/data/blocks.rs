@@ -145,7 +145,35 @@ const MIN_PIECE: usize = 64 << 10;
 /// Pieces a block is cut into (at most).
 const PIECES: usize = 16;
 
-impl Rows<'_> {
+impl<'a> Rows<'a> {
+    /// No rows yet: fields named `header`, `slot[f]` of field `f` (0 = t, 1 + k = channel k,
+    /// `usize::MAX` = ignored), channel k scaled by `scales[k]`, the first line numbered
+    /// `first_line`, blocks from `parallel_from` bytes parsed by two threads.
+    fn new(
+        path: &'a Path,
+        header: Vec<String>,
+        slot: Vec<usize>,
+        scales: Vec<f64>,
+        first_line: usize,
+        parallel_from: usize,
+    ) -> Self {
+        let last_needed = slot.iter().rposition(|&s| s != usize::MAX).unwrap_or(0);
+        Self {
+            layout: DataLayout {
+                path,
+                header,
+                slot,
+                last_needed,
+                channels: scales.len(),
+                scales,
+            },
+            out: Parsed::default(),
+            next_line: first_line,
+            pieces: [Parsed::default(), Parsed::default()],
+            parallel_from,
+        }
+    }
+
     /// Parses complete lines (`bytes` ends at a line end or the end of the file).
     ///
     /// A large block is cut into pieces at line ends; two threads take the pieces in order as
@@ -290,21 +318,7 @@ fn parse_blocks(
     let (k_acc, k_rate) = (columns.len(), rate_columns.len());
     let mut scales = vec![geometry.acceleration_scale(); k_acc];
     scales.resize(k_acc + k_rate, geometry.rate_scale());
-    let last_needed = slot.iter().rposition(|&s| s != usize::MAX).unwrap_or(0);
-    let mut rows = Rows {
-        layout: DataLayout {
-            path,
-            header,
-            slot,
-            last_needed,
-            channels: k_acc + k_rate,
-            scales,
-        },
-        out: Parsed::default(),
-        next_line: line_no + 1,
-        pieces: [Parsed::default(), Parsed::default()],
-        parallel_from,
-    };
+    let mut rows = Rows::new(path, header, slot, scales, line_no + 1, parallel_from);
     // The incomplete last line of the bytes seen so far.
     let mut carry: Vec<u8> = Vec::new();
     let mut reserved = false;
@@ -415,21 +429,7 @@ pub(crate) fn parse_rows(
     bytes: &[u8],
     first_line: usize,
 ) -> Result<(Vec<f64>, Vec<f64>, LineMap), Error> {
-    let last_needed = slot.iter().rposition(|&s| s != usize::MAX).unwrap_or(0);
-    let mut rows = Rows {
-        layout: DataLayout {
-            path,
-            header,
-            slot,
-            last_needed,
-            channels: scales.len(),
-            scales,
-        },
-        out: Parsed::default(),
-        next_line: first_line,
-        pieces: [Parsed::default(), Parsed::default()],
-        parallel_from: PARALLEL_BLOCK,
-    };
+    let mut rows = Rows::new(path, header, slot, scales, first_line, PARALLEL_BLOCK);
     rows.parse(bytes)?;
     let Parsed { t, values, rows } = rows.out;
     Ok((t, values, rows))
