@@ -170,7 +170,8 @@ fn bad_exports_are_refused_naming_the_row_and_channel() {
 
 /// Without `--array`: the sample export's ISO codes (one triad and three rate channels at
 /// D0HEADCG0000) are the array — ω is then the rate channels, in rad/s, on the codes' axes
-/// (1e-12); `check` says the array came from the codes; an ISO-MME test with such channels
+/// (1e-12); `check` says the array came from the codes and lists the triad (which the
+/// rates-only chain left out of its table before) and the rate sensor; an ISO-MME test with such channels
 /// reconstructs as with the array file that only restates them (byte for byte); a data CSV
 /// without `--array` is refused saying it is needed.
 #[test]
@@ -207,6 +208,18 @@ fn no_array_file_is_needed_for_an_iso_coded_triad() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(report["record"]["array"], "iso");
+    // Both sensors listed: the triad (its noise from its readings) and the rate sensor.
+    let sensors = report["sensors"].as_array().unwrap();
+    assert_eq!(sensors.len(), 2, "{sensors:?}");
+    assert_eq!(sensors[0]["channels"][0], "D0HEADCG0000ACXA");
+    assert!(
+        sensors[0]["noise"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|v| v.as_f64().unwrap() > 0.0)
+    );
+    assert_eq!(sensors[1]["channels"][0], "D0HEADCG0000AVXC");
 
     let (with, without) = (d.join("with.csv"), d.join("without.csv"));
     let test = fixture("isomme/dummy-rates.zip");

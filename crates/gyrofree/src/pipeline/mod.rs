@@ -489,13 +489,29 @@ impl Pipeline {
         let saved = self.options;
         self.options.skip_quality = false;
         self.options.skip_isolation = true;
+        // A rates-only array (one triad): its accelerometers' noise model from their readings,
+        // which that chain does not need; the triad is listed, with nothing to leave out.
+        if self.array.is_none() {
+            let dt = shared::uniform_step(readings.t());
+            let k = self.accel.len();
+            self.noise
+                .estimate(readings.values(), k, dt, &mut self.scratch);
+        }
         let result = self.run(readings);
         self.options = saved;
         let rec = result?;
         let findings = if self.array.is_some() {
             self.isolate(&rec, true)
         } else {
-            Vec::new()
+            self.sensors()
+                .into_iter()
+                .map(|(name, channels)| SensorFinding {
+                    name,
+                    channels,
+                    figure_without: None,
+                    fault: None,
+                })
+                .collect()
         };
         Ok((rec, findings))
     }
