@@ -255,7 +255,31 @@ fn omega_coverage(
 /// `integrate` from the true ω(0) (rest) on records with noise and no bias: its random walk
 /// covers the truth; `sqrt` its per-sample figure, which is conservative where Algorithm I
 /// carries ω by the integral of α instead (small |ω|): measured median sd over median |error|
-/// 3.1 (integrate 1.7). (Biases are in neither figure: neither method fits them.)
+/// 3.1 (integrate 1.8). (On biased records integrate's figure carries the bias drift: the test
+/// above; sqrt's does not yet.)
+/// `integrate` from the true ω(0) on 40 impacts with noise 0.5 m/s² and bias ±0.2 m/s² per
+/// channel: the channels' bias drifts the integral, and its level — the channels' common bias
+/// variance the fused fit's constants show (α bias and sym-P offset together), through the
+/// array's α rows — is in the figure (measured 95.1 / 97.3 / 96.3 %, ratio 1.89; before: ω within
+/// 2 sd on ≈ 12 % of samples).
+#[test]
+fn integrate_carries_the_channel_bias_drift() {
+    let geo = array(TETRA);
+    let options = Options {
+        method: gyrofree::Method::Integrate,
+        uncertainty: true,
+        ..Options::default()
+    };
+    let (shares, ratio) = omega_coverage(&geo, options, 1..=40, |s| impact(s, 0.2));
+    println!(
+        "integrate, biased: ω within 2 sd {shares:?}, median sd over median |error| {ratio:.2}"
+    );
+    for s in shares {
+        assert!((0.90..=0.99).contains(&s), "{shares:?}");
+    }
+    assert!(ratio <= 2.5, "{ratio}");
+}
+
 #[test]
 fn the_other_methods_have_their_own_figures() {
     let geo = array(TETRA);

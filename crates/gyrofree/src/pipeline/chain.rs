@@ -352,6 +352,9 @@ impl Pipeline {
         // estimate — whatever method gave the output (Algorithms I and II leave the channel
         // biases in ω, which the judgement of the readings must not blame on them).
         let mut judged = (series.omega as &[Vec3], s0);
+        // The fused fit a record of another method is judged against (its constants also give
+        // the channels' bias level an integration carries into ω unseen).
+        let mut judge_fit = None;
         if options.method != Method::Fused
             && !plan.partial
             && n >= gyrofree_omega::fused::MIN_FUSED_SAMPLES
@@ -370,6 +373,7 @@ impl Pipeline {
                 |_, _, _| {},
             ) {
                 judged = (&self.judge_omega, Sym3::from_mat(&fit.sym_offset));
+                judge_fit = Some(fit);
             }
         }
         let examined = self.diag_rows.len() / self.accel.len().max(1);
@@ -494,10 +498,16 @@ impl Pipeline {
                     });
                     match summary {
                         Some(s) => uncertainty::fused(&model, &noise, &s),
-                        None => uncertainty::walk(&noise),
+                        None => uncertainty::walk(&noise, gyrofree_so3::Mat3::zeros()),
                     }
                 }
-                Method::Integrate => uncertainty::walk(&noise),
+                Method::Integrate => uncertainty::integrated(
+                    &noise,
+                    t,
+                    judge_fit.as_ref().map(|f| (f, self.judge_omega.as_slice())),
+                    plan.observed,
+                    parts.projector.columns(),
+                ),
                 Method::Sqrt => uncertainty::square_root(series.omega, &noise, plan.observed),
             }
         });

@@ -159,7 +159,10 @@ impl Posterior {
                 let b = Vec3::new(c[0], c[1], c[2]);
                 ea.iter_mut().for_each(|a| *a -= b);
             }
-            OmegaPart::Walk => {
+            OmegaPart::Walk(bias) => {
+                // One bias per trajectory, in α and so in ω's integral.
+                let b = super::chain::chol3(bias) * rng.vec3();
+                ea.iter_mut().for_each(|a| *a += b);
                 ew.push(Vec3::zeros());
                 for k in 1..n {
                     let h = t[k] - t[k - 1];

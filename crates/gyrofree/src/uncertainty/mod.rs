@@ -10,7 +10,9 @@
 //!   sym-P offset, a bias per rate channel) linearised at the estimate, from a block-tridiagonal
 //!   covariance recursion over at most [`chain::MAX_CELLS`] cells; α's figure adds the bias's,
 //!   ω's the sign decision's where its margin is small;
-//! - `integrate`: a random walk from `--omega0`, which is taken as exact;
+//! - `integrate`: a random walk from the given ω(0), which is taken as exact, and the drift of
+//!   the α bias the channels' biases leave (the level the record's fused fit shows, through
+//!   the array's α rows: Algorithm II fits no bias);
 //! - `sqrt`: each sample's own linearised square root (samples are solved independently);
 //! - a rate-only array: each sample's least squares over its valid rate channels, α's figure that
 //!   of the differentiation.
@@ -32,8 +34,10 @@ use gyrofree_so3::{Mat3, Vec3};
 pub(crate) enum OmegaPart {
     /// The fused estimator's posterior.
     Fused(OmegaPosterior),
-    /// ω = ω(0) + ∫α with ω(0) exact: its error is the integral of α's.
-    Walk,
+    /// ω = ω(0) + ∫α with ω(0) exact: its error is the integral of α's — white noise, and a
+    /// constant α bias of this covariance ((rad/s²)², the level the channels' biases show in the
+    /// record), which drifts ω by `b (t − t₀)`.
+    Walk(Mat3),
     /// Each sample on its own: the lower Cholesky factor of its covariance.
     PerSample(Vec<Mat3>),
 }
@@ -194,18 +198,21 @@ impl Posterior {
                 }
                 out.alpha = (0..n).map(|k| sqrt3(alpha_white * end(k) + bias)).collect();
             }
-            OmegaPart::Walk => {
-                // Trapezoid sums of white α noise: h²(k − ½) per unit variance after k steps.
+            OmegaPart::Walk(bias) => {
+                // Trapezoid sums of white α noise: h²(k − ½) per unit variance after k steps;
+                // the bias drifts ω by b (t − t₀) and shifts α by b.
                 let var = Vec3::new(c[(0, 0)], c[(1, 1)], c[(2, 2)]);
+                let b = Vec3::new(bias[(0, 0)], bias[(1, 1)], bias[(2, 2)]);
                 let mut acc_var = 0.0;
                 for k in 0..n {
                     if k > 0 {
                         let h = t[k] - t[k - 1];
                         acc_var += h * h * if k == 1 { 0.5 } else { 1.0 };
                     }
-                    out.omega.push(sqrt3(var * acc_var));
+                    let span = t[k] - t[0];
+                    out.omega.push(sqrt3(var * acc_var + b * (span * span)));
                 }
-                out.alpha = (0..n).map(|k| sqrt3(alpha_white * end(k))).collect();
+                out.alpha = (0..n).map(|k| sqrt3(alpha_white * end(k) + b)).collect();
             }
             OmegaPart::PerSample(l) => {
                 for lk in l {
@@ -274,6 +281,15 @@ pub(crate) struct FitSummary<'a> {
 /// `G β` plus their estimation error, so `E vᵀ(GGᵀ)⁻¹v = β² d + tr((GGᵀ)⁻¹ Cov v)` (d = their
 /// number) gives β², and the offset `G_f β` has covariance `β² G_f G_fᵀ`.
 fn offset_covariance(fit: &FitSummary<'_>, p: &OmegaPosterior, observed: [bool; 6]) -> Mat3 {
+    let beta2 = bias_level(fit, p, observed);
+    let gf = nalgebra::DMatrix::from_fn(3, fit.columns.len(), |r, k| fit.columns[k][9 + r]);
+    let c = &gf * gf.transpose() * beta2;
+    Mat3::from_fn(|i, j| c[(i, j)])
+}
+
+/// The channels' common bias level β² ((m/s²)²) the fitted constants show, as
+/// [`offset_covariance`] says.
+fn bias_level(fit: &FitSummary<'_>, p: &OmegaPosterior, observed: [bool; 6]) -> f64 {
     let obs: Vec<usize> = (0..6).filter(|&i| observed[i]).collect();
     let d = 3 + obs.len();
     // Rows of G: α (outputs 6..8), then the observed sym components.
@@ -299,9 +315,23 @@ fn offset_covariance(fit: &FitSummary<'_>, p: &OmegaPosterior, observed: [bool; 
     let cov_v = p.constants.view((0, 0), (d, d));
     let signal = (v.transpose() * &ggt_inv * &v)[(0, 0)];
     let noise = (&ggt_inv * cov_v).trace();
-    let beta2 = ((signal - noise) / d as f64).max(0.0);
-    let gf = nalgebra::DMatrix::from_fn(3, fit.columns.len(), |r, k| fit.columns[k][9 + r]);
-    let c = &gf * gf.transpose() * beta2;
+    ((signal - noise) / d as f64).max(0.0)
+}
+
+/// The covariance of the constant α bias ((rad/s²)²) the channels' biases put into α at the
+/// level a fused fit of the record shows (`model` its estimate, `fit` its constants): `β² G_α
+/// G_αᵀ`, β² as [`offset_covariance`] has it. What Algorithm II, which fits no bias, carries
+/// into ω as a drift.
+pub(crate) fn alpha_bias_covariance(model: &chain::Model<'_>, fit: &FitSummary<'_>) -> Mat3 {
+    let fitted = (model.rates.is_none() && model.observed.iter().all(|&o| o)).then(|| {
+        let stride = model.t.len().div_ceil(fit.samples.max(1)).max(1);
+        let c = chain::fit_covariance(model, stride);
+        nalgebra::DMatrix::from_fn(9, 9, |i, j| c[(3 + i, 3 + j)])
+    });
+    let p = chain::posterior(model, fitted.as_ref());
+    let beta2 = bias_level(fit, &p, model.observed);
+    let ga = nalgebra::DMatrix::from_fn(3, fit.columns.len(), |r, k| fit.columns[k][6 + r]);
+    let c = &ga * ga.transpose() * beta2;
     Mat3::from_fn(|i, j| c[(i, j)])
 }
 
@@ -367,9 +397,44 @@ impl Posterior {
     }
 }
 
-/// The posterior of Algorithm II from an exact ω(0).
-pub(crate) fn walk(noise: &SampleNoise) -> Posterior {
-    Posterior::plain(OmegaPart::Walk, noise)
+/// The posterior of Algorithm II from an exact ω(0) on a record at times `t`: its random walk,
+/// and the drift of the α bias the channels' biases leave at the level the record's fused fit
+/// (`judge`: its constants and ω) shows ([`alpha_bias_covariance`]; none without a fit).
+pub(crate) fn integrated(
+    noise: &SampleNoise,
+    t: &[f64],
+    judge: Option<(&gyrofree_omega::fused::FusedFit, &[Vec3])>,
+    observed: [bool; 6],
+    columns: &[[f64; 12]],
+) -> Posterior {
+    let bias = judge.map_or_else(Mat3::zeros, |(f, omega)| {
+        let model = chain::Model {
+            t,
+            omega,
+            sym_cov: noise.sym,
+            alpha_cov: noise.alpha,
+            observed,
+            rates: None,
+        };
+        alpha_bias_covariance(
+            &model,
+            &FitSummary {
+                margin: f.sign_margin,
+                sign_given: false,
+                samples: f.samples_used,
+                alpha_bias: f.alpha_bias,
+                sym_offset: f.sym_offset,
+                columns,
+            },
+        )
+    });
+    walk(noise, bias)
+}
+
+/// The posterior of Algorithm II from an exact ω(0), its α carrying a constant bias of
+/// covariance `bias` ((rad/s²)²; zero when none is known).
+pub(crate) fn walk(noise: &SampleNoise, bias: Mat3) -> Posterior {
+    Posterior::plain(OmegaPart::Walk(bias), noise)
 }
 
 /// The posterior of Algorithm I: each sample's linearised square root, `(DᵀWD)⁻¹` with D the
