@@ -129,6 +129,10 @@ pub struct DtsHeader {
     pub channels: Vec<DtsChannel>,
     /// The line of the column heading (1-based); data rows follow it.
     pub heading_line: usize,
+    /// The lines of the `Engineering Unit` and `Sample Rate (Hz)` rows, for messages.
+    pub unit_line: usize,
+    /// See `unit_line`.
+    pub rate_line: usize,
 }
 
 /// The fields of a CSV line, trimmed, with empty trailing fields (trailing commas) dropped.
@@ -342,19 +346,9 @@ fn header_of(
         sample_rate,
         channels,
         heading_line,
+        unit_line: row("Engineering Unit").map_or(heading_line, |r| r.0),
+        rate_line: *rate_line,
     })
-}
-
-/// The line of the block's row `key` in the file `bytes` (for messages), or the heading's.
-fn row_line(bytes: &[u8], key: &str, fallback: usize) -> usize {
-    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
-    lines_with_offsets(bytes)
-        .take(MAX_HEADER_LINES)
-        .find(|(_, l, _)| {
-            std::str::from_utf8(l)
-                .is_ok_and(|t| t.split(',').next().is_some_and(|k| k.trim() == key))
-        })
-        .map_or(fallback, |(no, _, _)| no)
 }
 
 /// A channel's software filter class: `Ok(None)` for none (`NONE`, empty, `0`), `Ok(Some)` for
@@ -419,7 +413,7 @@ pub fn read_dts(path: &Path, geometry: &ArrayGeometry) -> Result<Readings, Error
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, &e))?;
     let (header, offset) = read_header(path, &bytes)?;
     let body = &bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(&bytes)[offset..];
-    let unit_line = row_line(&bytes, "Engineering Unit", header.heading_line);
+    let unit_line = header.unit_line;
     let columns = geometry.columns();
     let rate_columns = geometry.rate_columns();
     let (k_acc, k_rate) = (columns.len(), rate_columns.len());
@@ -505,7 +499,7 @@ pub fn read_dts(path: &Path, geometry: &ArrayGeometry) -> Result<Readings, Error
             }
         }
     }
-    check_rate(path, &bytes, &header, &t)?;
+    check_rate(path, &header, &t)?;
     let (mut acc, mut rates) = if k_rate > 0 {
         crate::data::split_channels(&values, k_acc, k_rate)
     } else {
@@ -557,7 +551,7 @@ pub fn read_dts(path: &Path, geometry: &ArrayGeometry) -> Result<Readings, Error
 }
 
 /// The `Sample Rate (Hz)` against the times: their mean step within 0.1 % of its inverse.
-fn check_rate(path: &Path, bytes: &[u8], header: &DtsHeader, t: &[f64]) -> Result<(), Error> {
+fn check_rate(path: &Path, header: &DtsHeader, t: &[f64]) -> Result<(), Error> {
     let n = t.len();
     if n < 2 {
         return Ok(());
@@ -569,7 +563,7 @@ fn check_rate(path: &Path, bytes: &[u8], header: &DtsHeader, t: &[f64]) -> Resul
     }
     Err(dts_error(
         path,
-        row_line(bytes, "Sample Rate (Hz)", header.heading_line),
+        header.rate_line,
         Some("Sample Rate (Hz)"),
         format!(
             "the header says {} Hz, the times {rate:.6} Hz (a mean step of {step:e} s over {n} rows)",

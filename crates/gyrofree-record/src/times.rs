@@ -106,6 +106,21 @@ impl<'a> SampleTimes<'a> {
     pub fn uniform_step(&self) -> Option<f64> {
         self.step
     }
+
+    /// The first sample whose interval from the one before departs from the mean interval by
+    /// more than [`UNIFORM_TOLERANCE`] of it (what makes [`SampleTimes::uniform_step`] `None`);
+    /// `None` for uniform times or fewer than 2 samples.
+    #[must_use]
+    pub fn first_uneven(&self) -> Option<usize> {
+        let t = self.t;
+        if self.step.is_some() || t.len() < 2 {
+            return None;
+        }
+        let h = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+        t.windows(2)
+            .position(|w| ((w[1] - w[0]) - h).abs() > UNIFORM_TOLERANCE * h)
+            .map(|i| i + 1)
+    }
 }
 
 /// A time for messages, as the sample's time reads: rounded to 12 significant digits, then

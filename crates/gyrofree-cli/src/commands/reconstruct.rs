@@ -52,22 +52,19 @@ fn uniform_for_isomme(
     out: &std::path::Path,
 ) -> super::Result {
     let t = readings.t();
-    let n = t.len();
-    if n < 2 {
-        return Ok(());
-    }
-    let dt = (t[n - 1] - t[0]) / (n - 1) as f64;
-    let uneven = t
-        .windows(2)
-        .position(|w| ((w[1] - w[0]) - dt).abs() > gyrofree::record::UNIFORM_TOLERANCE * dt.abs());
-    let Some(k) = uneven else {
+    // The readings' times were checked increasing when they were read.
+    let Some(k) = gyrofree::record::SampleTimes::new(t)
+        .ok()
+        .and_then(|s| s.first_uneven())
+    else {
         return Ok(());
     };
+    let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
     Err(crate::error::CliError::Usage(format!(
         "{}: {}: the times are not uniformly sampled (a step of {:e} s there, {dt:e} s on average), which the ISO-MME output {} needs (its channels give a first time and one interval); write a CSV output instead",
         data.display(),
-        readings.lines().describe(k + 1),
-        t[k + 1] - t[k],
+        readings.lines().describe(k),
+        t[k] - t[k - 1],
         out.display()
     )))
 }

@@ -67,10 +67,14 @@ fn referenced(code: &str, here: &[String]) -> Vec<Vec<String>> {
             i += 1;
             continue;
         }
-        let rest: String = bytes[i..bytes.len().min(i + 7)].iter().collect();
-        let (mut base, mut j) = if rest.starts_with("crate::") {
+        let at = |j: usize, word: &str| {
+            word.chars()
+                .enumerate()
+                .all(|(k, c)| bytes.get(j + k) == Some(&c))
+        };
+        let (mut base, mut j) = if at(i, "crate::") {
             (Vec::new(), i + 7)
-        } else if rest.starts_with("super::") {
+        } else if at(i, "super::") {
             let mut b = here.to_vec();
             b.pop();
             (b, i + 7)
@@ -79,7 +83,7 @@ fn referenced(code: &str, here: &[String]) -> Vec<Vec<String>> {
             continue;
         };
         // Further `super::`.
-        while bytes[j..].iter().collect::<String>().starts_with("super::") {
+        while at(j, "super::") {
             base.pop();
             j += 7;
         }

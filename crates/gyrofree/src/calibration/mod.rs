@@ -192,14 +192,12 @@ pub fn calibrate_array(
         .map_err(Error::array)?;
     // Positions need rotation: a --dynamic record that does not turn carries nothing on them
     // (fitting it would move the sensors on noise) and is left out of their fit.
-    let turning: Vec<Readings> = dynamics
+    let (turning, still): (Vec<&Readings>, Vec<&Readings>) = dynamics
         .iter()
-        .filter(|r| turns(&rest.geometry, r, !statics.is_empty()))
-        .cloned()
-        .collect();
-    let still: Vec<String> = dynamics
+        .partition(|r| turns(&rest.geometry, r, !statics.is_empty()));
+    let turning: Vec<Readings> = turning.into_iter().cloned().collect();
+    let still: Vec<String> = still
         .iter()
-        .filter(|r| !turns(&rest.geometry, r, !statics.is_empty()))
         .map(|r| {
             r.source()
                 .map_or_else(|| "a record".to_owned(), |p| p.display().to_string())
