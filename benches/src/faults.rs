@@ -32,6 +32,18 @@ pub enum Motion {
     LongSlow,
 }
 
+impl Motion {
+    /// Its sample rate (Hz).
+    #[must_use]
+    pub fn sample_rate(self) -> f64 {
+        match self {
+            Self::Impact | Self::Tumble => 20_000.0,
+            Self::Slow => 10_000.0,
+            Self::LongSlow => 1_000.0,
+        }
+    }
+}
+
 /// How the record reached gyrofree.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Condition {
@@ -59,6 +71,14 @@ impl Condition {
         Self::Cfc180,
         Self::Cfc180Declared,
     ];
+
+    /// Whether a record sampled at `rate` (Hz) can carry this condition's filter: the J211 design
+    /// holds for a class below 0.24 × the rate (at 1 kHz, CFC 180 but not 600 or 1000, whose
+    /// bilinear pre-warp wraps past Nyquist into some other low-pass filter no lab applies).
+    #[must_use]
+    pub fn carried_at(self, rate: f64) -> bool {
+        self.cfc().is_none_or(|c| c.number() < 0.24 * rate)
+    }
 
     fn cfc(self) -> Option<Cfc> {
         match self {
@@ -296,7 +316,7 @@ pub fn scenario(motion: Motion, seed: u64, lsb: f64) -> Scenario {
                 // onto the anvil (a drop test).
                 loads.push(support(0.06));
             }
-            (0.06, 20_000.0, 1e-6, [0.0; 3], loads)
+            (0.06, motion.sample_rate(), 1e-6, [0.0; 3], loads)
         }
         Motion::Tumble => {
             let loads = vec![
@@ -318,14 +338,15 @@ pub fn scenario(motion: Motion, seed: u64, lsb: f64) -> Scenario {
                 },
             ];
             let w = vec3(&mut rng, 100.0, 115.0);
-            (0.06, 20_000.0, 1e-6, w, loads)
+            (0.06, motion.sample_rate(), 1e-6, w, loads)
         }
         Motion::Slow | Motion::LongSlow => {
-            let (duration, rate, dt) = if motion == Motion::Slow {
-                (1.0, 10_000.0, 1e-5)
+            let (duration, dt) = if motion == Motion::Slow {
+                (1.0, 1e-5)
             } else {
-                (50.0, 1_000.0, 1e-4)
+                (50.0, 1e-4)
             };
+            let rate = motion.sample_rate();
             let mut loads = Vec::new();
             // Gentle torques and forces over the record: a head nodding and turning.
             let pulses = if motion == Motion::Slow { 3 } else { 40 };

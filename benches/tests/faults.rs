@@ -105,3 +105,30 @@ fn planted_faults_are_warned_named_and_identified() {
         "kind {kind_right} of {named_sensors}"
     );
 }
+
+/// A 50 s slow record at 1 kHz whose |ω| stays near 1–4 rad/s for its first 12 s: the
+/// smoother's one linearisation lost the branch of `hat(ω)²` there (ω off by up to 4.6 rad/s,
+/// a false "does not fit a rigid motion" at figure 6.2); relinearised until its corrections
+/// settle (15 passes) it keeps it. Measured: peak ω error 17 % of the peak (was 48 %), no
+/// warning. The simulator's truth, not the estimator's.
+#[test]
+fn a_long_slow_record_keeps_the_branch_of_omega() {
+    let b = build(&Case {
+        motion: Motion::LongSlow,
+        triads: 4,
+        condition: Condition::Raw,
+        fault: None,
+        seed: 101,
+    });
+    let rec = Pipeline::new(&b.array, Options::default())
+        .unwrap()
+        .run(b.readings.clone())
+        .unwrap();
+    let e = peak_error(&rec.kinematics.omega, &b.truth.omega);
+    assert!(e < 0.25, "peak ω error {e:.3} of the peak");
+    assert!(
+        rec.diagnostics.warnings.is_empty(),
+        "{:?}",
+        rec.diagnostics.warnings
+    );
+}

@@ -25,6 +25,9 @@ fn main() {
             Motion::LongSlow,
         ] {
             for condition in Condition::ALL {
+                if !condition.carried_at(motion.sample_rate()) {
+                    continue;
+                }
                 for triads in [4, 6] {
                     for seed in 0..seeds {
                         let b = build(&Case {

@@ -31,7 +31,12 @@
 //! After the fit, a two-filter extended Kalman smoother corrects the integration noise that the fit
 //! (three constants for ω) cannot: see [`FusedOptions::smooth`]. On records longer than
 //! [`MAX_SMOOTH_CELLS`] samples it works on cells of consecutive samples, each cell contributing
-//! all its measurements through exact sufficient statistics, so no sample is discarded.
+//! all its measurements through exact sufficient statistics, so no sample is discarded. Where
+//! its forward and backward filters disagree beyond chance at some cell (χ²₃ above its upper
+//! 10⁻⁶ quantile: on a long slow record one linearisation can lose the branch of `hat(ω)²` near
+//! ω = 0 and go on confident), it is relinearised at its own corrections until no cell's moves
+//! by 0.05 posterior sd (an iterated extended smoother, at most 40 passes); records whose filters
+//! agree cost one pass.
 //!
 //! # Cost
 //! One thread, O(N) with small constants, in two passes: [`FusedRecorder`] takes the samples in
@@ -182,6 +187,8 @@ pub struct FusedWorkspace {
     /// The backward filter's prediction (δ, Λ) at each cell.
     backward: Vec<(Vec3, Sym3)>,
     corr: Vec<Vec3>,
+    /// The smoother's linearisation points (the last pass's corrections).
+    lin: Vec<Vec3>,
     segments: Vec<sign::Segment>,
     /// `∫α` per sample ([`fused_partial`] only).
     integral: Vec<Vec3>,

@@ -157,11 +157,25 @@ impl Cell {
 /// ```
 ///
 /// Returns `(δ⁺, P⁺, Λ⁺, P⁻¹)`, symmetric matrices by their six components.
-pub(super) fn update(d: &Vec3, p: &Sym3, cell: &Cell, r: f64) -> (Vec3, Sym3, Sym3, Sym3) {
+pub(super) fn update(
+    d: &Vec3,
+    p: &Sym3,
+    cell: &Cell,
+    r: f64,
+    at: Option<&Vec3>,
+) -> (Vec3, Sym3, Sym3, Sym3) {
     let Some(p_inv) = sym_inverse(p) else {
         return (*d, *p, Sym3::default(), Sym3::default());
     };
-    let (hh, hr) = cell.normal_sym(d);
+    // Linearised at `at` (the last pass's smoothed correction) or at the prediction: the
+    // innovation at `d` of `hat(ω)²` linearised at x is `Σ Hᵀρ(x) + Σ HᵀH (x − d)`.
+    let (hh, hr) = match at {
+        None => cell.normal_sym(d),
+        Some(x) => {
+            let (hh, hr) = cell.normal_sym(x);
+            (hh, hr + hh.mul_vec(&(x - d)))
+        }
+    };
     let ir = 1.0 / r;
     let lambda = p_inv + hh * ir;
     match sym_inverse(&lambda) {
@@ -252,6 +266,41 @@ pub(super) fn build_cells(n: usize, fitted: &Fitted, m: usize, ws: &mut FusedWor
 /// The forward and backward filters over the cells in `ws.cells`, the combined corrections into
 /// `ws.corr`.
 pub(super) fn filter(t: &[f64], noise: &NoiseLevels, ws: &mut FusedWorkspace) {
+    if filter_at(t, noise, ws, false).disagreement <= RELINEARISE_CHI2 {
+        return;
+    }
+    for _ in 0..MAX_RELINEARISATIONS {
+        ws.lin.clear();
+        ws.lin.extend_from_slice(&ws.corr);
+        if filter_at(t, noise, ws, true).step < RELINEARISE_STEP {
+            break;
+        }
+    }
+}
+
+/// What one pass of the filters found.
+struct Pass {
+    /// The largest forward–backward disagreement of a cell (χ² with 3 degrees of freedom).
+    disagreement: f64,
+    /// The largest change of a cell's correction from its linearisation point, in posterior
+    /// standard deviations (0 on the first pass).
+    step: f64,
+}
+
+/// Above this χ²₃ of a cell's forward and backward estimates against their covariances (the
+/// upper 10⁻⁶ quantile) the one linearisation has failed somewhere (on a slow record the filters
+/// can lose the branch of `hat(ω)²` near ω = 0 and go on confident) and the smoother is
+/// relinearised at its own corrections until they settle (an iterated extended smoother).
+pub(super) const RELINEARISE_CHI2: f64 = 30.66;
+
+/// At most this many relinearised passes.
+pub(super) const MAX_RELINEARISATIONS: usize = 40;
+
+/// The passes stop when no cell's correction moves by more than this many of its posterior
+/// standard deviations.
+pub(super) const RELINEARISE_STEP: f64 = 0.05;
+
+fn filter_at(t: &[f64], noise: &NoiseLevels, ws: &mut FusedWorkspace, iterated: bool) -> Pass {
     let n = t.len();
     let cells = &ws.cells;
     let nc = cells.len();
@@ -277,27 +326,41 @@ pub(super) fn filter(t: &[f64], noise: &NoiseLevels, ws: &mut FusedWorkspace) {
         if j > 0 {
             p += Sym3::scalar(q_between(j));
         }
-        let (dn, pn, lambda, _) = update(&d, &p, cell, r);
+        let (dn, pn, lambda, _) = update(&d, &p, cell, r, iterated.then(|| &ws.lin[j]));
         (d, p) = (dn, pn);
         ws.forward.push((d, lambda));
         let jb = nc - 1 - j;
-        let (dbn, pbn, _, lb) = update(&db, &pb, &cells[jb], r);
+        let (dbn, pbn, _, lb) = update(&db, &pb, &cells[jb], r, iterated.then(|| &ws.lin[jb]));
         ws.backward[jb] = (db, lb);
         if jb > 0 {
             (db, pb) = (dbn, pbn + Sym3::scalar(q_between(jb)));
         }
     }
-    // Combined: Λ_s = Λ_f + Λ_b, δ_s = Λ_s⁻¹(Λ_f δ_f + Λ_b δ_b).
+    // Combined: Λ_s = Λ_f + Λ_b, δ_s = Λ_s⁻¹(Λ_f δ_f + Λ_b δ_b); the disagreement
+    // (δ_f − δ_b)ᵀ (Λ_f⁻¹ + Λ_b⁻¹)⁻¹ (δ_f − δ_b) with (Λ_f⁻¹ + Λ_b⁻¹)⁻¹ = Λ_f Λ_s⁻¹ Λ_b.
+    let mut pass = Pass {
+        disagreement: 0.0,
+        step: 0.0,
+    };
     ws.corr.clear();
-    ws.corr.extend(
-        ws.forward
-            .iter()
-            .zip(&ws.backward)
-            .map(|(&(df, lf), &(db, lb))| match sym_inverse(&(lf + lb)) {
-                Some(ps) => ps.mul_vec(&(lf.mul_vec(&df) + lb.mul_vec(&db))),
-                None => df,
-            }),
-    );
+    for (j, (&(df, lf), &(db, lb))) in ws.forward.iter().zip(&ws.backward).enumerate() {
+        let ls = lf + lb;
+        let c = match sym_inverse(&ls) {
+            Some(ps) => {
+                let e = df - db;
+                let chi2 = lf.mul_vec(&e).dot(&ps.mul_vec(&lb.mul_vec(&e)));
+                pass.disagreement = pass.disagreement.max(chi2);
+                ps.mul_vec(&(lf.mul_vec(&df) + lb.mul_vec(&db)))
+            }
+            None => df,
+        };
+        if iterated {
+            let m = c - ws.lin[j];
+            pass.step = pass.step.max(m.dot(&ls.mul_vec(&m)).max(0.0).sqrt());
+        }
+        ws.corr.push(c);
+    }
+    pass
 }
 
 /// Calls `f(k, δₖ)` for every sample `k < n` in order, with the correction `δ` of the cells

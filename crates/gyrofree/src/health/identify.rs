@@ -223,9 +223,8 @@ fn least_squares(
     let sol = if p == 0 {
         DVector::zeros(0)
     } else {
-        ata.clone()
-            .pseudo_inverse(1e-12 * ata.norm().max(f64::MIN_POSITIVE))
-            .map_or_else(|_| DVector::zeros(p), |inv| inv * &atb)
+        super::gram_pseudo_inverse(ata.clone(), 1e-12)
+            .map_or_else(|| DVector::zeros(p), |inv| inv * &atb)
     };
     let mut chi2 = 0.0;
     let mut resid: Vec<Vec<f64>> = Vec::with_capacity(yc.len());
@@ -245,9 +244,8 @@ fn least_squares(
     let cov = if p == 0 {
         Vec::new()
     } else {
-        let eps = 1e-12 * ata.norm().max(f64::MIN_POSITIVE);
-        ata.pseudo_inverse(eps).map_or_else(
-            |_| vec![f64::INFINITY; p * p],
+        super::gram_pseudo_inverse(ata, 1e-12).map_or_else(
+            || vec![f64::INFINITY; p * p],
             |inv| inv.iter().map(|x| x * scale).collect(),
         )
     };
@@ -323,6 +321,11 @@ pub(crate) fn identify(
                 channel,
                 other| {
         let p = params.len() as f64;
+        // A model the readings cannot size (its normal equations singular: a gain of a channel
+        // the motion leaves still) identifies nothing.
+        if cov.iter().any(|x| !x.is_finite()) || params.iter().any(|x| !x.is_finite()) {
+            return;
+        }
         fits.push(Fit {
             kind,
             cost: chi2 + p * penalty,
@@ -497,6 +500,11 @@ pub(crate) fn identify(
             .find(|f| f.kind == FaultKind::Polarity && f.channel == best.channel)
     {
         best = p;
+    }
+    // A model no better than none by at least one parameter's worth (a polarity or gain of a
+    // channel that reads ≈ 0 throughout) identifies nothing.
+    if best.kind != FaultKind::Dead && best.cost + penalty >= chi2_none {
+        return None;
     }
     // Explained: the best model removes at least half the misfit, or leaves no more than the
     // noise would.

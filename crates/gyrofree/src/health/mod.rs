@@ -27,6 +27,30 @@ pub const FALSE_ALARM: f64 = 1e-4;
 /// 0.5 % produce during a motion.
 pub const MODEL_TOLERANCE: f64 = 5e-4;
 
+/// The pseudo-inverse of a symmetric positive semi-definite matrix (a Gram matrix), its
+/// eigenvalues below `rel_tol` times the largest taken as zero; `None` when an entry is not
+/// finite or the eigen-decomposition does not converge in 200 sweeps (nalgebra's own
+/// `pseudo_inverse` never returns on a NaN).
+pub(crate) fn gram_pseudo_inverse(
+    m: nalgebra::DMatrix<f64>,
+    rel_tol: f64,
+) -> Option<nalgebra::DMatrix<f64>> {
+    if !m.iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    let e = nalgebra::SymmetricEigen::try_new(m, f64::EPSILON, 200)?;
+    let top = e.eigenvalues.iter().copied().fold(0.0, f64::max);
+    let inv = e.eigenvalues.map(|l| {
+        if l > rel_tol * top && l > 0.0 {
+            1.0 / l
+        } else {
+            0.0
+        }
+    });
+    let v = &e.eigenvectors;
+    Some(v * nalgebra::DMatrix::from_diagonal(&inv) * v.transpose())
+}
+
 /// The inputs of [`detect`] for one record.
 pub(crate) struct Record<'a> {
     /// The accelerometer channels.
@@ -127,5 +151,25 @@ pub(crate) fn detect(
         figure,
         worst,
         dim: parity.dim,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::gram_pseudo_inverse;
+    use nalgebra::DMatrix;
+
+    #[test]
+    fn the_pseudo_inverse_of_a_gram_matrix_and_of_one_with_a_nan() {
+        // Rank 2 in three dimensions: the pseudo-inverse's defining identities.
+        let a = DMatrix::from_row_slice(3, 2, &[1.0, 2.0, 0.5, -1.0, 3.0, 0.25]);
+        let g = &a * a.transpose();
+        let p = gram_pseudo_inverse(g.clone(), 1e-12).unwrap();
+        assert!((&g * &p * &g - &g).norm() < 1e-10 * g.norm());
+        assert!((&p * &g * &p - &p).norm() < 1e-10 * p.norm());
+        // A NaN: refused, where nalgebra's own pseudo-inverse would not return.
+        let mut bad = g;
+        bad[(1, 1)] = f64::NAN;
+        assert!(gram_pseudo_inverse(bad, 1e-12).is_none());
     }
 }

@@ -196,7 +196,7 @@ impl Pipeline {
                         .map(|(x, y)| x * y)
                         .sum::<f64>()
                 });
-                let Some(ginv) = g.clone().pseudo_inverse(1e-10 * g.norm().max(1e-300)).ok() else {
+                let Some(ginv) = crate::health::gram_pseudo_inverse(g, 1e-10) else {
                     return 0.0;
                 };
                 let mut explained = 0.0;
