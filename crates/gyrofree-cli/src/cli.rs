@@ -58,6 +58,9 @@ pub enum Command {
     /// reference node), or a MAT-file with the struct array `impact` of the deep-learning head
     /// models.
     Export(ExportArgs),
+    /// Where to put the sensors: places triads or single-axis accelerometers on a device's
+    /// surface for the least information limit of ω over the motions; writes the array file.
+    Design(DesignArgs),
 }
 
 /// A library [`Choice`] as a flag's value: its names are the possible values (with their
@@ -114,6 +117,56 @@ pub struct FieldArgs {
     /// instead of the specific force.
     #[arg(long)]
     pub gravity_removed: bool,
+}
+
+#[derive(Args)]
+#[command(group(clap::ArgGroup::new("count").required(true).args(["triads", "single"])))]
+pub struct DesignArgs {
+    /// The surface sensors can sit on, body frame: .stl, .obj, .vtk (a mesh: on its faces) or
+    /// .csv (x,y,z points: at them).
+    #[arg(long, value_name = "S")]
+    pub surface: PathBuf,
+    /// Place N triaxial accelerometers.
+    #[arg(long, value_name = "N")]
+    pub triads: Option<usize>,
+    /// Place N single-axis accelerometers (position and direction each; nine: the 3-2-2-2
+    /// structure).
+    #[arg(long, value_name = "N")]
+    pub single: Option<usize>,
+    /// Add a gyroscope triad (noise 0.017 rad/s, bias sd 0.05 rad/s) at the reference point.
+    #[arg(long)]
+    pub rate_sensor: bool,
+    /// Motions to judge the design on: `demo` (the built-in impact, turned to each body axis)
+    /// or scenario files (repeatable). Default: demo.
+    #[arg(long, value_name = "demo|SCENARIO.json", num_args = 1..)]
+    pub motion: Vec<String>,
+    /// Accelerometer noise per channel, m/s².
+    #[arg(long, value_name = "SIGMA", default_value_t = 0.5)]
+    pub noise: f64,
+    /// Sample rate, Hz (default: each motion's own).
+    #[arg(long, value_name = "HZ")]
+    pub rate: Option<f64>,
+    /// Length unit of the surface file.
+    #[arg(long, value_enum, default_value_t = UnitArg::M)]
+    pub unit: UnitArg,
+    /// An array to start from and compare with.
+    #[arg(long, value_name = "A.json")]
+    pub start: Option<PathBuf>,
+    /// Least distance between sensors, mm (single-axis sensors sharing a site excepted).
+    #[arg(long, value_name = "MM", default_value_t = 5.0)]
+    pub min_spacing: f64,
+    /// The array file's reference point, in the surface's unit.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub reference_point: Option<Vec3>,
+    /// Seed of the candidate sites and the search's starts.
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    pub seed: u64,
+    /// The array file to write.
+    #[arg(long, value_name = "A.json")]
+    pub out: PathBuf,
+    /// Print the figures as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Args)]

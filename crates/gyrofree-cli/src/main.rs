@@ -113,6 +113,7 @@ fn run(cli: Cli, out: &mut Stdout) -> commands::Result {
         Command::Check(a) => commands::check::run(&a, out),
         Command::Metrics(a) => commands::metrics::run(&a, out),
         Command::Field(a) => commands::field::run(&a),
+        Command::Design(a) => commands::design::run(&a, out),
         Command::Filter(a) => commands::filter::run(&a),
         Command::Report(a) => commands::report::run(&a),
         Command::Batch(a) => commands::batch::run(&a),

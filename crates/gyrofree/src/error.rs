@@ -13,6 +13,9 @@ fn at(path: &Option<PathBuf>) -> String {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
+    /// A design problem (`gyrofree design`) that has no answer: what is wrong with it.
+    #[error("{0}")]
+    Design(String),
     /// A geometry that cannot reconstruct P and q.
     #[error("{}{source}", at(path))]
     Array {
@@ -261,6 +264,7 @@ impl Error {
             }
             #[cfg(feature = "sim")]
             Self::Scenario { path, .. } => path,
+            Self::Design(_) => return self,
         };
         if slot.is_none() {
             *slot = Some(file.to_owned());

@@ -44,6 +44,7 @@ mod calibration;
 mod check;
 mod compare;
 mod conditioning;
+pub mod design;
 mod diagnostics;
 mod error;
 mod export;

@@ -5,6 +5,7 @@ pub mod calibrate;
 pub mod check;
 pub mod compare;
 pub mod demo;
+pub mod design;
 pub mod export;
 pub mod field;
 pub mod filter;
