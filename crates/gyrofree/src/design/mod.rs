@@ -2,7 +2,7 @@
 //! (THEORY §8c turned around).
 //!
 //! The criterion is the information limit of ω of the fused model over the given motions — the
-//! RMS over every sample of the per-sample bound ([`bound`]), α's as the tie-breaker. The search
+//! RMS over every sample of the per-sample bound (`bound.rs`), α's as the tie-breaker. The search
 //! is by exchange: from a seeded start, each sensor in turn is moved to the candidate site (drawn
 //! uniformly by area on the surface, seeded) that lowers the bound most, the candidates first
 //! ranked by the static surrogate (`tr F⁻¹` of the design matrix of P and q) and only the best
