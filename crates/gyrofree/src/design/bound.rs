@@ -11,6 +11,7 @@
 //! recursion and a backward sweep, the constants' part from their Schur complement. A rate
 //! sensor (a gyroscope triad) adds the rows `ω_k + b_g` with noise σ_g and a bias prior.
 
+use crate::health::parity::{motion_coefficients, sym_coefficients};
 use gyrofree_so3::Vec3;
 use nalgebra::{Matrix3, Matrix6, SMatrix, SymmetricEigen};
 
@@ -46,20 +47,13 @@ pub(crate) struct Static {
     pub(crate) f: M9,
 }
 
-/// The coefficients of α (`(X × n)`) and of the six sym-P components in `n·(P X)`.
+/// The coefficients of α (`(X × n)`, the parity's motion coefficients without q's) and of the
+/// six sym-P components in `n·(P X)`.
 fn coefficients(a: &Axis) -> ([f64; 3], [f64; 6]) {
-    let (n, x) = (&a.direction, &a.position);
-    let c = x.cross(n);
+    let m = motion_coefficients(&a.direction, &a.position);
     (
-        [c.x, c.y, c.z],
-        [
-            n.x * x.x,
-            n.y * x.y,
-            n.z * x.z,
-            n.x * x.y + n.y * x.x,
-            n.x * x.z + n.z * x.x,
-            n.y * x.z + n.z * x.y,
-        ],
+        [m[0], m[1], m[2]],
+        sym_coefficients(&a.direction, &a.position),
     )
 }
 
@@ -76,7 +70,7 @@ impl Static {
             xn += row * a.direction.transpose();
             nn += a.direction * a.direction.transpose();
         }
-        let nn_inv = pseudo_inverse3(&nn);
+        let nn_inv = pseudo_inverse(&nn);
         let f = (xx - xn * nn_inv * xn.transpose()) / (sigma * sigma);
         Self { f }
     }
@@ -95,7 +89,7 @@ impl Static {
     /// complement): the array determines α when it is positive definite.
     pub(crate) fn alpha_information(&self) -> Matrix3<f64> {
         let gas = self.gas();
-        self.gaa() - gas * pseudo_inverse6(&self.gss()) * gas.transpose()
+        self.gaa() - gas * pseudo_inverse(&self.gss()) * gas.transpose()
     }
 
     /// Whether the array determines α at every sample, whatever ω is: α's information is
@@ -121,43 +115,15 @@ impl Static {
     }
 }
 
-fn pseudo_inverse3(m: &Matrix3<f64>) -> Matrix3<f64> {
-    let e = SymmetricEigen::new(*m);
-    let top = e.eigenvalues.iter().copied().fold(0.0, f64::max);
-    let d = e.eigenvalues.map(|l| {
-        if l > 1e-12 * top && l > 0.0 {
-            1.0 / l
-        } else {
-            0.0
-        }
-    });
-    e.eigenvectors * Matrix3::from_diagonal(&d) * e.eigenvectors.transpose()
-}
-
-fn pseudo_inverse6(m: &Matrix6<f64>) -> Matrix6<f64> {
-    let e = SymmetricEigen::new(*m);
-    let top = e.eigenvalues.iter().copied().fold(0.0, f64::max);
-    let d = e.eigenvalues.map(|l| {
-        if l > 1e-12 * top && l > 0.0 {
-            1.0 / l
-        } else {
-            0.0
-        }
-    });
-    e.eigenvectors * Matrix6::from_diagonal(&d) * e.eigenvectors.transpose()
-}
-
-fn pseudo_inverse_c(m: &Mc) -> Mc {
-    let e = SymmetricEigen::new(*m);
-    let top = e.eigenvalues.iter().copied().fold(0.0, f64::max);
-    let d = e.eigenvalues.map(|l| {
-        if l > 1e-12 * top && l > 0.0 {
-            1.0 / l
-        } else {
-            0.0
-        }
-    });
-    e.eigenvectors * Mc::from_diagonal(&d) * e.eigenvectors.transpose()
+/// The pseudo-inverse of a symmetric positive semi-definite D × D matrix (the health
+/// module's, eigenvalues below 10⁻¹² of the largest taken as zero); NaN where it has none (a
+/// non-finite entry), so the bound it enters is refused.
+fn pseudo_inverse<const D: usize>(m: &SMatrix<f64, D, D>) -> SMatrix<f64, D, D> {
+    let dynamic = nalgebra::DMatrix::from_fn(D, D, |r, c| m[(r, c)]);
+    crate::health::gram_pseudo_inverse(dynamic, 1e-12).map_or_else(
+        || SMatrix::<f64, D, D>::from_element(f64::NAN),
+        |p| SMatrix::<f64, D, D>::from_fn(|r, c| p[(r, c)]),
+    )
 }
 
 /// `∂ s(ω) / ∂ω`, s by its components (xx, yy, zz, xy, xz, yz).
@@ -325,7 +291,7 @@ pub(crate) fn add_motion(
     }
     let schur = e - btab;
     let schur = (schur + schur.transpose()) * 0.5;
-    let s_inv = pseudo_inverse_c(&schur);
+    let s_inv = pseudo_inverse(&schur);
     let cov = |a: usize, b: usize| x[a] * s_inv * x[b].transpose();
     for k in 0..n {
         let ckk = g[k] + cov(k, k);
