@@ -170,6 +170,8 @@ pub(crate) struct Work {
     y: Vec<M3c>,
     x: Vec<M3c>,
     g: Vec<Matrix3<f64>>,
+    /// The blocks `Cov(ω_k, ω_{k+1})` of A⁻¹.
+    off: Vec<Matrix3<f64>>,
 }
 
 /// Adds the bound of one motion (true ω at every sample, step `h` s) to `sums`; `None` when the
@@ -196,6 +198,7 @@ pub(crate) fn add_motion(
         y,
         x,
         g,
+        off,
     } = work;
     diag.clear();
     diag.resize(n, Matrix3::zeros());
@@ -277,14 +280,14 @@ pub(crate) fn add_motion(
     g.resize(n, Matrix3::zeros());
     x[n - 1] = sig_inv[n - 1] * y[n - 1];
     g[n - 1] = sig_inv[n - 1];
-    let mut off = Vec::with_capacity(n);
+    off.clear();
+    off.resize(n, Matrix3::zeros());
     for k in (0..n - 1).rev() {
         x[k] = sig_inv[k] * (y[k] - upper[k] * x[k + 1]);
         let l = sig_inv[k] * upper[k];
         g[k] = sig_inv[k] + l * g[k + 1] * l.transpose();
-        off.push(-l * g[k + 1]);
+        off[k] = -l * g[k + 1];
     }
-    off.reverse();
     let mut btab = Mc::zeros();
     for k in 0..n {
         btab += cross[k].transpose() * x[k];

@@ -111,26 +111,7 @@ pub fn information_limit(
     noise: f64,
     rate_sensor: Option<RateSensor>,
 ) -> Option<(f64, f64)> {
-    let surface = Surface {
-        triangles: Vec::new(),
-        points: vec![Vec3::zeros()],
-    };
-    let req = Request {
-        surface: &surface,
-        kind: Kind::Triads(0),
-        rate_sensor,
-        motions,
-        noise,
-        start: None,
-        min_spacing: 0.0,
-        reference_point: Vec3::zeros(),
-        seed: 0,
-    };
-    Judge {
-        req: &req,
-        work: Work::default(),
-    }
-    .bound(axes)
+    Judge::new(motions, noise, rate_sensor).bound(axes)
 }
 
 /// One sensor of a candidate design: a site and its sensing directions.
@@ -154,22 +135,33 @@ fn axes_of(design: &[Placed]) -> Vec<Axis> {
 
 /// The judge of designs: the bound over the motions.
 struct Judge<'a> {
-    req: &'a Request<'a>,
+    motions: &'a [DesignMotion],
+    noise: f64,
+    rate_sensor: Option<RateSensor>,
     work: Work,
 }
 
-impl Judge<'_> {
+impl<'a> Judge<'a> {
+    fn new(motions: &'a [DesignMotion], noise: f64, rate_sensor: Option<RateSensor>) -> Self {
+        Self {
+            motions,
+            noise,
+            rate_sensor,
+            work: Work::default(),
+        }
+    }
+
     /// `(bound ω, bound α)` of the channels, `None` when they do not determine the motion.
     fn bound(&mut self, axes: &[Axis]) -> Option<(f64, f64)> {
-        let st = Static::new(axes, self.req.noise);
-        if self.req.rate_sensor.is_none() && !st.determines_alpha() {
+        let st = Static::new(axes, self.noise);
+        if self.rate_sensor.is_none() && !st.determines_alpha() {
             return None;
         }
         let mut sums = Sums::default();
-        for m in self.req.motions {
+        for m in self.motions {
             bound::add_motion(
                 &st,
-                self.req.rate_sensor.as_ref(),
+                self.rate_sensor.as_ref(),
                 &m.omega,
                 m.dt,
                 &mut self.work,
@@ -181,8 +173,8 @@ impl Judge<'_> {
     }
 
     fn surrogate(&self, axes: &[Axis]) -> f64 {
-        let st = Static::new(axes, self.req.noise);
-        if self.req.rate_sensor.is_none() && !st.determines_alpha() {
+        let st = Static::new(axes, self.noise);
+        if self.rate_sensor.is_none() && !st.determines_alpha() {
             return f64::INFINITY;
         }
         st.surrogate()
@@ -270,10 +262,7 @@ pub fn design(req: &Request<'_>) -> Result<Design, Error> {
     }
     let mut rng = Rng::new(req.seed);
     let cands = req.surface.candidates(CANDIDATES, &mut rng);
-    let mut judge = Judge {
-        req,
-        work: Work::default(),
-    };
+    let mut judge = Judge::new(req.motions, req.noise, req.rate_sensor);
     let start_axes = req.start.map(|a| {
         a.channels()
             .iter()
