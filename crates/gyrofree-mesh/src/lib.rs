@@ -52,6 +52,51 @@ pub struct Mesh {
     pub topology: Topology,
 }
 
+/// VTK cell types that are surfaces: triangle, triangle strip, polygon, pixel, quad.
+const SURFACE_CELLS: [u32; 5] = [5, 6, 7, 8, 9];
+
+impl Mesh {
+    /// What sensors can sit on, times `scale`: the faces as triangles (polygons fanned from
+    /// their first corner, strips by consecutive corners, pixels in their corner order 0, 1, 3,
+    /// 2) for a mesh, the points for a point set.
+    ///
+    /// # Errors
+    /// A message naming the first VTK cell type that is not a surface cell (a volume).
+    pub fn surface(&self, scale: f64) -> Result<(Vec<[Vec3; 3]>, Vec<Vec3>), String> {
+        let mut triangles = Vec::new();
+        let mut fan = |cell: &[usize]| {
+            for w in 1..cell.len().saturating_sub(1) {
+                let corner = |i: usize| self.points.get(cell[i]).map(|x| x * scale);
+                if let (Some(a), Some(b), Some(c)) = (corner(0), corner(w), corner(w + 1)) {
+                    triangles.push([a, b, c]);
+                }
+            }
+        };
+        match &self.topology {
+            Topology::Points => {
+                return Ok((Vec::new(), self.points.iter().map(|x| x * scale).collect()));
+            }
+            Topology::Polygons(cells) => cells.iter().for_each(|c| fan(c)),
+            Topology::Unstructured { cells, types } => {
+                if let Some(t) = types.iter().find(|t| !SURFACE_CELLS.contains(t)) {
+                    return Err(format!(
+                        "the mesh has cells of VTK type {t}, which are not surface cells \
+                         (triangles, quads or polygons): sensors sit on a surface"
+                    ));
+                }
+                for (c, t) in cells.iter().zip(types) {
+                    match (*t, c.len()) {
+                        (8, 4) => fan(&[c[0], c[1], c[3], c[2]]),
+                        (6, _) => c.windows(3).for_each(&mut fan),
+                        _ => fan(c),
+                    }
+                }
+            }
+        }
+        Ok((triangles, Vec::new()))
+    }
+}
+
 pub(crate) fn err(path: &Path, line: usize, message: impl Into<String>) -> MeshError {
     MeshError::Syntax {
         path: path.to_owned(),

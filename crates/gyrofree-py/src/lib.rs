@@ -21,6 +21,7 @@ use pyo3::types::PyDict;
 use std::path::PathBuf;
 
 mod check;
+mod design;
 mod export;
 
 create_exception!(
@@ -762,6 +763,7 @@ fn _gyrofree(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_write_kinematics, m)?)?;
     m.add_function(wrap_pyfunction!(_calibrate, m)?)?;
     m.add_function(wrap_pyfunction!(check::_check, m)?)?;
+    m.add_function(wrap_pyfunction!(design::_design, m)?)?;
     m.add_function(wrap_pyfunction!(export::_export, m)?)?;
     Ok(())
 }

@@ -565,3 +565,35 @@ def test_check_names_the_turned_sensor_and_exclude_leaves_it_out():
     assert gf.check(array, t, m, exclude="s2")["record"]["verdict"] == "consistent"
     with pytest.raises(gf.InputError, match="no sensor or channel"):
         gf.check(array, t, m, exclude=["s9"])
+
+
+def test_design_is_the_command_line_design(tmp_path):
+    # gf.design of the mouthguard fixture equals `gyrofree design --json` of it: the same
+    # figures (FORMATS.md's keys) and the same array file, beating the built-in array.
+    surface = FIXTURES / "surfaces" / "mouthguard.stl"
+    start = gf.Array.from_json(MOUTHGUARD)
+    array, figures = gf.design(surface, triads=4, start=start)
+    keys = {"bound_omega", "bound_alpha", "start_bound_omega", "start_bound_alpha", "condition", "min_spacing_mm"}
+    assert set(figures) == keys
+    assert figures["bound_omega"] <= 0.8 * figures["start_bound_omega"]
+    out = tmp_path / "cli.json"
+    r = subprocess.run(
+        [cli(), "design", "--surface", str(surface), "--triads", "4", "--start", str(MOUTHGUARD), "--out", str(out), "--json"],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout) == figures
+    mine = tmp_path / "py.json"
+    array.to_json(mine)
+    assert json.loads(mine.read_text()) == json.loads(out.read_text())
+    # Points instead of a mesh, and the refusals.
+    pts = np.array([[x, y, z] for x in (-0.03, 0.03) for y in (-0.03, 0.03) for z in (-0.03, 0.03)])
+    _, f = gf.design(pts, triads=4)
+    assert np.isfinite(f["bound_omega"]) and f["start_bound_omega"] is None
+    with pytest.raises(gf.InputError, match="cannot determine"):
+        gf.design(surface, triads=3)
+    with pytest.raises(gf.InputError, match="one of triads= and single="):
+        gf.design(surface)
+    with pytest.raises(gf.InputError, match="not finite"):
+        gf.design(np.array([[0.0, 0.0, np.nan]]), triads=4)

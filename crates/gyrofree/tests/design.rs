@@ -23,19 +23,9 @@ fn mouthguard() -> Surface {
 
 fn demo_motions() -> Vec<DesignMotion> {
     let tr = gyrofree::sim::simulate(&gyrofree_io::builtin::scenario()).unwrap();
-    let omega: Vec<Vec3> = tr.samples.iter().map(|s| s.omega).collect();
-    let cycle = gyrofree::so3::Mat3::new(0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0);
-    let mut r = gyrofree::so3::Mat3::identity();
-    (0..3)
-        .map(|_| {
-            let m = DesignMotion {
-                omega: omega.iter().map(|w| r * w).collect(),
-                dt: 1.0 / tr.sample_rate,
-            };
-            r = cycle * r;
-            m
-        })
-        .collect()
+    DesignMotion::from_trajectory(&tr)
+        .about_each_axis()
+        .to_vec()
 }
 
 fn triad_axes(p: &[Vec3]) -> Vec<Axis> {

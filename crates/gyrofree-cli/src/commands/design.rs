@@ -6,13 +6,9 @@ use crate::cli::DesignArgs;
 use crate::error::CliError;
 use crate::stdout::{Stdout, outln};
 use gyrofree::design::{DesignMotion, Kind, RateSensor, Request, Surface};
-use gyrofree::so3::{Mat3, Vec3};
+use gyrofree::so3::Vec3;
 use gyrofree_io::{read_array, read_scenario, refuse_overwriting};
-use gyrofree_mesh::{Mesh, Topology};
-
-/// VTK cell types that are surfaces: triangle, polygon, pixel, quad (and strips, fanned by
-/// their triangles).
-const SURFACE_CELLS: [u32; 5] = [5, 6, 7, 8, 9];
+use gyrofree_mesh::Mesh;
 
 /// The gyroscope of `--rate-sensor`: noise and bias prior, rad/s.
 const RATE_NOISE: f64 = 0.017;
@@ -61,20 +57,11 @@ pub fn run(a: &DesignArgs, out: &mut Stdout) -> super::Result {
     };
     let d = gyrofree::design::design(&req).map_err(|e| in_surface(e, a))?;
     gyrofree_io::write_array(&a.out, &d.array)?;
-    let opt = |x: Option<f64>| x.map_or(serde_json::Value::Null, serde_json::Value::from);
     if a.json {
-        let v = serde_json::json!({
-            "bound_omega": d.bound_omega,
-            "bound_alpha": d.bound_alpha,
-            "start_bound_omega": opt(d.start_bound.map(|b| b.0)),
-            "start_bound_alpha": opt(d.start_bound.map(|b| b.1)),
-            "condition": if d.condition.is_finite() { serde_json::Value::from(d.condition) } else { serde_json::Value::Null },
-            "min_spacing_mm": d.min_spacing_mm,
-        });
         outln!(
             out,
             "{}",
-            serde_json::to_string_pretty(&v).unwrap_or_default()
+            serde_json::to_string_pretty(&d.figures()).unwrap_or_default()
         );
     } else {
         outln!(
@@ -111,42 +98,9 @@ fn in_surface(e: gyrofree::Error, a: &DesignArgs) -> CliError {
     }
 }
 
-/// The triangles (faces fanned) or points of a mesh read by `read_mesh`, times `scale`.
+/// The surface of a mesh or point set read by `read_mesh`, times `scale` (to m).
 fn surface_of(mesh: &Mesh, scale: f64) -> Result<Surface, gyrofree::Error> {
-    let p = |i: usize| mesh.points.get(i).map(|x| x * scale);
-    let mut triangles = Vec::new();
-    let mut fan = |cell: &[usize]| {
-        for w in 1..cell.len().saturating_sub(1) {
-            if let (Some(a), Some(b), Some(c)) = (p(cell[0]), p(cell[w]), p(cell[w + 1])) {
-                triangles.push([a, b, c]);
-            }
-        }
-    };
-    let points = match &mesh.topology {
-        Topology::Points => mesh.points.iter().map(|x| x * scale).collect(),
-        Topology::Polygons(cells) => {
-            cells.iter().for_each(|c| fan(c));
-            Vec::new()
-        }
-        Topology::Unstructured { cells, types } => {
-            if let Some(t) = types.iter().find(|t| !SURFACE_CELLS.contains(t)) {
-                return Err(gyrofree::Error::Design(format!(
-                    "the mesh has cells of VTK type {t}, which are not surface cells (triangles, \
-                     quads or polygons): sensors sit on a surface"
-                )));
-            }
-            for (c, t) in cells.iter().zip(types) {
-                match (*t, c.len()) {
-                    // A pixel's corners go 0, 1, 3, 2 around it.
-                    (8, 4) => fan(&[c[0], c[1], c[3], c[2]]),
-                    // A strip: triangles of consecutive corners.
-                    (6, _) => c.windows(3).for_each(&mut fan),
-                    _ => fan(c),
-                }
-            }
-            Vec::new()
-        }
-    };
+    let (triangles, points) = mesh.surface(scale).map_err(gyrofree::Error::Design)?;
     Surface::new(triangles, points)
 }
 
@@ -173,21 +127,11 @@ fn motions(a: &DesignArgs) -> Result<Vec<DesignMotion>, CliError> {
                 path: (!demo).then(|| name.into()),
                 source,
             })?;
-        let omega: Vec<Vec3> = tr.samples.iter().map(|s| s.omega).collect();
-        let dt = 1.0 / tr.sample_rate;
+        let motion = DesignMotion::from_trajectory(&tr);
         if demo {
-            // The impact about each body axis in turn: the axes cycled.
-            let cycle = Mat3::new(0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0);
-            let mut r = Mat3::identity();
-            for _ in 0..3 {
-                out.push(DesignMotion {
-                    omega: omega.iter().map(|w| r * w).collect(),
-                    dt,
-                });
-                r = cycle * r;
-            }
+            out.extend(motion.about_each_axis());
         } else {
-            out.push(DesignMotion { omega, dt });
+            out.push(motion);
         }
     }
     Ok(out)

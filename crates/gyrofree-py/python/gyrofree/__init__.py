@@ -44,6 +44,7 @@ __all__ = [
     "calibrate",
     "check",
     "export",
+    "design",
 ]
 
 __version__ = "0.1.0"
@@ -426,3 +427,57 @@ def export(
         str(node),
         bool(fixed_axes),
     )
+
+
+def design(
+    surface,
+    triads: int | None = None,
+    single: int | None = None,
+    rate_sensor: bool = False,
+    motion=None,
+    noise: float = 0.5,
+    rate: float | None = None,
+    unit: str = "m",
+    start: Array | None = None,
+    min_spacing: float = 5.0,
+    reference_point=None,
+    seed: int = 1,
+) -> tuple[Array, dict]:
+    """Places ``triads=N`` triaxial or ``single=N`` single-axis accelerometers (and a gyroscope
+    with ``rate_sensor``) on ``surface`` — a mesh or point file (.stl, .obj, .vtk, .csv) or an
+    (M, 3) array of points — for the least information limit of ω over ``motion`` (``"demo"``,
+    the built-in impact about each body axis, or scenario paths), as ``gyrofree design`` does.
+    ``unit`` ("m" or "mm") is the surface's and ``reference_point``'s; ``min_spacing`` in mm.
+    Returns the array (``array.to_json(path)`` writes it) and the figures of
+    ``gyrofree design --json`` as a dict (``bound_omega``, ``bound_alpha``,
+    ``start_bound_omega``, ``start_bound_alpha``, ``condition``, ``min_spacing_mm``). Raises
+    InputError with the reason."""
+    scale = {"m": 1.0, "mm": 1e-3}.get(unit)
+    if scale is None:
+        raise InputError(f"design: unit {unit!r} is not 'm' or 'mm'")
+    if isinstance(surface, (str, bytes, _os.PathLike)):
+        path, points = _os.fspath(surface), []
+    else:
+        path, points = None, _vector(surface, "surface", 2, 3).ravel().tolist()
+    if isinstance(motion, (str, bytes, _os.PathLike)):
+        motion = [motion]
+    motions = [_os.fspath(x) for x in (motion or [])]
+    ref = None if reference_point is None else [float(x) for x in reference_point]
+    if ref is not None and len(ref) != 3:
+        raise InputError("design: reference_point takes three coordinates")
+    array, figures = _gyrofree._design(
+        path,
+        points,
+        triads,
+        single,
+        bool(rate_sensor),
+        motions,
+        float(noise),
+        rate,
+        scale,
+        start,
+        float(min_spacing),
+        ref,
+        int(seed),
+    )
+    return array, _json.loads(figures)

@@ -105,3 +105,17 @@ def export(
     node: str = ...,
     fixed_axes: bool = ...,
 ) -> None: ...
+def design(
+    surface: _Path | npt.ArrayLike,
+    triads: int | None = ...,
+    single: int | None = ...,
+    rate_sensor: bool = ...,
+    motion: _Path | Sequence[_Path] | None = ...,
+    noise: float = ...,
+    rate: float | None = ...,
+    unit: str = ...,
+    start: Array | None = ...,
+    min_spacing: float = ...,
+    reference_point: Sequence[float] | None = ...,
+    seed: int = ...,
+) -> tuple[Array, dict[str, Any]]: ...

@@ -60,6 +60,31 @@ pub struct DesignMotion {
     pub dt: f64,
 }
 
+impl DesignMotion {
+    /// The true ω of a simulated trajectory, at its sample rate.
+    #[cfg(feature = "sim")]
+    #[must_use]
+    pub fn from_trajectory(trajectory: &gyrofree_sim::Trajectory) -> Self {
+        Self {
+            omega: trajectory.samples.iter().map(|s| s.omega).collect(),
+            dt: 1.0 / trajectory.sample_rate,
+        }
+    }
+
+    /// The motion as it is and turned twice by the cycle of the body axes x → y → z → x: the
+    /// same motion about each axis in turn (the default motions of `gyrofree design`: the
+    /// built-in impact in three directions).
+    #[must_use]
+    pub fn about_each_axis(&self) -> [Self; 3] {
+        let cycle = gyrofree_so3::Mat3::new(0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0);
+        let turned = |r: gyrofree_so3::Mat3| Self {
+            omega: self.omega.iter().map(|w| r * w).collect(),
+            dt: self.dt,
+        };
+        [self.clone(), turned(cycle), turned(cycle * cycle)]
+    }
+}
+
 /// A design problem.
 #[derive(Debug, Clone)]
 pub struct Request<'a> {
@@ -112,6 +137,38 @@ pub fn information_limit(
     rate_sensor: Option<RateSensor>,
 ) -> Option<(f64, f64)> {
     Judge::new(motions, noise, rate_sensor).bound(axes)
+}
+
+/// The figures `gyrofree design --json` prints (FORMATS.md "Array design").
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Figures {
+    /// [`Design::bound_omega`].
+    pub bound_omega: f64,
+    /// [`Design::bound_alpha`].
+    pub bound_alpha: f64,
+    /// `start`'s bound of ω (`None`: no start, or one that does not determine the motion).
+    pub start_bound_omega: Option<f64>,
+    /// `start`'s bound of α.
+    pub start_bound_alpha: Option<f64>,
+    /// [`Design::condition`] (`None` when infinite).
+    pub condition: Option<f64>,
+    /// [`Design::min_spacing_mm`].
+    pub min_spacing_mm: f64,
+}
+
+impl Design {
+    /// Its figures, as printed.
+    #[must_use]
+    pub fn figures(&self) -> Figures {
+        Figures {
+            bound_omega: self.bound_omega,
+            bound_alpha: self.bound_alpha,
+            start_bound_omega: self.start_bound.map(|b| b.0),
+            start_bound_alpha: self.start_bound.map(|b| b.1),
+            condition: self.condition.is_finite().then_some(self.condition),
+            min_spacing_mm: self.min_spacing_mm,
+        }
+    }
 }
 
 /// One sensor of a candidate design: a site and its sensing directions.
