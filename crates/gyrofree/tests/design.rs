@@ -136,3 +136,88 @@ fn the_designed_mouthguard_array_beats_random_placements_and_the_built_in_one() 
     eprintln!("fused RMS ω error: designed {designed:.4}, built-in {built_in:.4} rad/s");
     assert!(designed <= 0.85 * built_in, "{designed} vs {built_in}");
 }
+
+/// Nine single-axis accelerometers on the helmet fixture against the 3-2-2-2 layout placed on
+/// the same shell: its triad at the crown, its three arms along a cube's corner frame there
+/// (each 54.7° from the inward normal, so every arm meets the shell again above the rim), each
+/// arm's two sensors along the frame's other two axes — the classical package, exactly on the
+/// ellipsoid the fixture's mesh is made from.
+#[test]
+fn nine_single_axis_sensors_on_the_helmet_beat_the_3_2_2_2_layout() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/surfaces/helmet.stl");
+    let mesh = gyrofree_mesh::read_mesh(&path).unwrap();
+    let (tris, pts) = mesh.surface(1.0).unwrap();
+    let surface = Surface::new(tris, pts).unwrap();
+    let motions = demo_motions();
+    let (a, b, c) = (0.125, 0.100, 0.115);
+    let crown = Vec3::new(0.0, 0.0, c);
+    // The cube-corner frame about −z: columns e₁, e₂, e₃, each with e·(−z) = 1/√3.
+    let down = Vec3::new(0.0, 0.0, -1.0);
+    let h = Vec3::new(1.0, 0.0, 0.0);
+    let w = down.cross(&h);
+    let frame: Vec<Vec3> = (0..3)
+        .map(|i| {
+            let phi = 2.0 * std::f64::consts::PI * i as f64 / 3.0;
+            let horizontal = h * phi.cos() + w * phi.sin();
+            (down / 3f64.sqrt() + horizontal * (2.0f64 / 3.0).sqrt()).normalize()
+        })
+        .collect();
+    for i in 0..3 {
+        for j in i + 1..3 {
+            assert!(frame[i].dot(&frame[j]).abs() < 1e-12);
+        }
+    }
+    // Where the ray from the crown along e meets the ellipsoid again.
+    let hit = |e: &Vec3| {
+        let q = |v: &Vec3| (v.x / a).powi(2) + (v.y / b).powi(2) + (v.z / c).powi(2);
+        let lin =
+            2.0 * (crown.x * e.x / (a * a) + crown.y * e.y / (b * b) + crown.z * e.z / (c * c));
+        crown + e * (-lin / q(e))
+    };
+    let mut layout = Vec::new();
+    for e in &frame {
+        layout.push(Axis {
+            position: crown,
+            direction: *e,
+        });
+    }
+    for (i, e) in frame.iter().enumerate() {
+        let arm = hit(e);
+        assert!(arm.z > 0.0, "the arm leaves the shell");
+        assert!(surface.distance(&arm) < 2e-3);
+        for (j, n) in frame.iter().enumerate() {
+            if j != i {
+                layout.push(Axis {
+                    position: arm,
+                    direction: *n,
+                });
+            }
+        }
+    }
+    let (classical, _) =
+        information_limit(&layout, &motions, 0.5, None).expect("3-2-2-2 determines α");
+    let req = Request {
+        surface: &surface,
+        kind: Kind::Single(9),
+        rate_sensor: None,
+        motions: &motions,
+        noise: 0.5,
+        start: None,
+        min_spacing: 5e-3,
+        reference_point: Vec3::zeros(),
+        seed: 1,
+    };
+    let d = design(&req).unwrap();
+    eprintln!(
+        "helmet, 9 single-axis: designed {:.4}, 3-2-2-2 {classical:.4} rad/s",
+        d.bound_omega
+    );
+    assert!(
+        d.bound_omega <= classical,
+        "{} > {classical}",
+        d.bound_omega
+    );
+    for ch in d.array.channels() {
+        assert!(surface.distance(&ch.position) <= 1e-5);
+    }
+}
