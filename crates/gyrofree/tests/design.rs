@@ -137,8 +137,9 @@ fn the_designed_mouthguard_array_beats_random_placements_and_the_built_in_one() 
     assert!(designed <= 0.85 * built_in, "{designed} vs {built_in}");
 }
 
-/// Nine single-axis accelerometers on the helmet fixture against the 3-2-2-2 layout placed on
-/// the same shell: its triad at the crown, its three arms along a cube's corner frame there
+/// Nine single-axis accelerometers on the helmet fixture (the design's 3-2-2-2 with body-axis
+/// arms, which the reconstruction completes) against the 3-2-2-2 layout placed on the same
+/// shell by its textbook recipe: its triad at the crown, its three arms along a cube's corner frame there
 /// (each 54.7° from the inward normal, so every arm meets the shell again above the rim), each
 /// arm's two sensors along the frame's other two axes — the classical package, exactly on the
 /// ellipsoid the fixture's mesh is made from.

@@ -13,11 +13,12 @@
 //!   axes point, so only positions are searched (the axes are the surface's frame, or
 //!   `start`'s).
 //! - `Single(n ≥ 9)`: single-axis accelerometers. Nine determine α only in the 3-2-2-2
-//!   structure (a triad site and three arm sites of two sensors each); for any four sites with
-//!   non-coplanar arms `d_i` (from the triad site), the arm sensors perpendicular to
-//!   `m_i = d_j × d_k` leave only the symmetric matrices `Σ λ_i m_i m_iᵀ` unseen, so α is
-//!   determined — the search moves the four sites; sensors beyond nine are placed by exchange
-//!   among the sites' normal, tangent and body-axis directions.
+//!   structure: a triad site and three arm sites of two sensors each. The reconstruction
+//!   completes the unseen diagonal of sym P from ω, so the arms lie along the body axes: each
+//!   where the line through the triad site along an axis meets the surface again (the farthest
+//!   such point), its two sensors along the other two axes. The search moves the triad site;
+//!   sensors beyond nine are placed by exchange among the sites' normal, tangent and body-axis
+//!   directions.
 
 pub(crate) mod bound;
 pub mod surface;
@@ -247,8 +248,9 @@ fn spaced(design: &[Placed], i: usize, site: &Site, min: f64) -> bool {
     })
 }
 
-/// The 3-2-2-2 directions for a triad site `c` and arm sites `arms`: the arm sensors
-/// perpendicular to `m_i = d_j × d_k` (see the module's docs); `None` for coplanar arms.
+/// The 3-2-2-2 sensors for a triad site `c` and arm sites `arms` (offsets `d_i`): the triad
+/// along the body axes, each arm's two sensors perpendicular to `m_i = d_j × d_k` — with arms
+/// along the body axes (as [`core`] gives them), the other two axes; `None` for coplanar arms.
 fn structured(c: &Site, arms: [&Site; 3]) -> Option<Vec<Placed>> {
     let d: Vec<Vec3> = arms.iter().map(|a| a.position - c.position).collect();
     let vol = d[0].dot(&d[1].cross(&d[2]));
@@ -280,6 +282,18 @@ fn structured(c: &Site, arms: [&Site; 3]) -> Option<Vec<Placed>> {
         }
     }
     Some(out)
+}
+
+/// The 3-2-2-2 core of single-axis sensors with its triad at `c`: each arm where the line
+/// through `c` along a body axis meets the surface again (farthest, at least the spacing away),
+/// so the array's unseen part of sym P is its diagonal — the components the reconstruction
+/// completes from ω; `None` where a body axis's line does not meet the surface again.
+fn core(req: &Request<'_>, c: &Site) -> Option<Vec<Placed>> {
+    let arms = [0, 1, 2].map(|i| req.surface.along(&c.position, i, req.min_spacing));
+    let [Some(a0), Some(a1), Some(a2)] = arms else {
+        return None;
+    };
+    structured(c, [&a0, &a1, &a2])
 }
 
 /// Places the sensors; see the module's docs.
@@ -341,6 +355,14 @@ pub fn design(req: &Request<'_>) -> Result<Design, Error> {
         }
     }
     let Some((placed, (bw, ba))) = best else {
+        if let Kind::Single(_) = req.kind {
+            return Err(Error::Design(format!(
+                "no site of the surface from which the lines along the three body axes meet it \
+                 again at least {:.3} mm away: the 3-2-2-2 layout's arms lie along the body axes \
+                 (its triad at one site, each arm where an axis's line leaves the surface)",
+                req.min_spacing * 1e3
+            )));
+        }
         return Err(Error::Design(format!(
             "no placement of the sensors on the surface meets the spacing of {:.3} mm and \
              determines the motion",
@@ -424,13 +446,12 @@ fn initial(
                 false
             }),
             Kind::Single(n) => {
-                let pick = |rng: &mut Rng| cands[rng.below(cands.len())];
-                let (c, a0, a1, a2) = (pick(rng), pick(rng), pick(rng), pick(rng));
-                match structured(&c, [&a0, &a1, &a2]) {
-                    Some(core) if n >= 9 => {
+                let c = cands[rng.below(cands.len())];
+                match core(req, &c) {
+                    Some(core) => {
                         placed = core;
                         for _ in 9..n {
-                            let site = pick(rng);
+                            let site = cands[rng.below(cands.len())];
                             placed.push(Placed {
                                 site,
                                 directions: vec![site.normal],
@@ -438,7 +459,7 @@ fn initial(
                         }
                         true
                     }
-                    Some(_) | None => false,
+                    None => false,
                 }
             }
         };
@@ -466,7 +487,7 @@ fn exchange(
     // single sensor beyond nine.
     let units = match req.kind {
         Kind::Triads(n) => n,
-        Kind::Single(n) => 4 + (n - 9),
+        Kind::Single(n) => 1 + (n - 9),
     };
     for _ in 0..MAX_SWEEPS {
         let mut moved = false;
@@ -510,17 +531,10 @@ fn moves(req: &Request<'_>, design: &[Placed], u: usize, site: &Site) -> Vec<Vec
                 out.push(d);
             }
         }
-        Kind::Single(_) if u < 4 => {
-            // The core's sites: 0 the triad (sensors 0–2), 1–3 the arms (3–4, 5–6, 7–8).
-            let mut sites = [
-                design[0].site,
-                design[3].site,
-                design[5].site,
-                design[7].site,
-            ];
-            sites[u] = *site;
-            if let Some(core) = structured(&sites[0], [&sites[1], &sites[2], &sites[3]]) {
-                let mut d = core;
+        Kind::Single(_) if u == 0 => {
+            // The core moves with its triad site (the arms re-derived from it).
+            if let Some(c) = core(req, site) {
+                let mut d = c;
                 d.extend_from_slice(&design[9..]);
                 if (0..d.len()).all(|i| spaced(&d, i, &d[i].site, req.min_spacing)) {
                     out.push(d);
@@ -528,7 +542,7 @@ fn moves(req: &Request<'_>, design: &[Placed], u: usize, site: &Site) -> Vec<Vec
             }
         }
         Kind::Single(_) => {
-            let i = 9 + (u - 4);
+            let i = 9 + (u - 1);
             for dir in [
                 site.normal,
                 site.tangents[0],

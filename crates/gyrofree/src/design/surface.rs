@@ -147,6 +147,56 @@ impl Surface {
     }
 }
 
+impl Surface {
+    /// Where the line through `from` along `axis` (a body axis) meets the surface again, at
+    /// least `min` away: the site farthest from `from`, its offset exactly along the axis (the
+    /// other two coordinates are `from`'s). `None` when the line does not meet it again (on a
+    /// point set: no other point on the line).
+    pub(crate) fn along(&self, from: &Vec3, axis: usize, min: f64) -> Option<Site> {
+        let mut best: Option<(f64, Site)> = None;
+        let mut keep = |t: f64, normal: Vec3| {
+            if t.abs() >= min.max(f64::MIN_POSITIVE) && best.as_ref().is_none_or(|b| t.abs() > b.0)
+            {
+                let mut position = *from;
+                position[axis] += t;
+                best = Some((
+                    t.abs(),
+                    Site {
+                        position,
+                        normal,
+                        tangents: frame(normal),
+                    },
+                ));
+            }
+        };
+        for [a, b, c] in &self.triangles {
+            // The line from + t e meets the triangle's plane where n·(from + t e − a) = 0.
+            let n = (b - a).cross(&(c - a));
+            if n[axis] == 0.0 {
+                continue;
+            }
+            let t = n.dot(&(a - from)) / n[axis];
+            let mut x = *from;
+            x[axis] += t;
+            // Inside: the three edge tests of the point in the plane.
+            let inside = [(a, b), (b, c), (c, a)]
+                .iter()
+                .all(|(p, q)| (*q - *p).cross(&(x - *p)).dot(&n) >= 0.0);
+            if inside {
+                keep(t, n.normalize());
+            }
+        }
+        for p in &self.points {
+            let d = p - from;
+            let others = (0..3).filter(|&i| i != axis).all(|i| d[i] == 0.0);
+            if others {
+                keep(d[axis], Vec3::z());
+            }
+        }
+        best.map(|b| b.1)
+    }
+}
+
 /// The point of triangle `t` nearest to `p` (by the regions of the triangle's Voronoi diagram).
 fn closest_on_triangle(p: &Vec3, t: &[Vec3; 3]) -> Vec3 {
     let [a, b, c] = *t;
@@ -209,6 +259,26 @@ impl Rng {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two parallel unit squares 1 apart: from a point of one, the line along z meets the other
+    /// exactly above it; along x it meets nothing again (the squares are open at their sides).
+    #[test]
+    fn the_line_along_an_axis_meets_the_surface_again() {
+        let sq = |z: f64| {
+            let p = |x: f64, y: f64| Vec3::new(x, y, z);
+            [
+                [p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1.0)],
+                [p(0.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)],
+            ]
+        };
+        let s = Surface::new([sq(0.0), sq(1.0)].concat(), Vec::new()).unwrap();
+        let from = Vec3::new(0.3, 0.6, 0.0);
+        let hit = s.along(&from, 2, 1e-3).unwrap();
+        assert_eq!(hit.position, Vec3::new(0.3, 0.6, 1.0));
+        assert!(s.along(&from, 0, 1e-3).is_none());
+        // Nearer than the spacing: not an arm.
+        assert!(s.along(&from, 2, 1.5).is_none());
+    }
 
     /// The nearest point of a triangle, against a brute-force search over a fine grid of its
     /// points.
