@@ -207,6 +207,38 @@ fn bad_design_requests_exit_2_and_write_nothing() {
         assert!(stderr(&o).contains(says), "{extra:?}: {}", stderr(&o));
         assert!(!out.exists(), "{extra:?} wrote a file");
     }
+    // A scenario given as a motion is an input: --out may not overwrite it; a noise that is
+    // not positive is refused naming the flag.
+    let dir = tmp("design-motion");
+    let scenario = dir.join("impact.json");
+    std::fs::copy(fixture("scenarios/helmet-impact.json"), &scenario).unwrap();
+    let before = std::fs::read(&scenario).unwrap();
+    let o = run(&[
+        "design",
+        "--surface",
+        s(&surface),
+        "--triads",
+        "4",
+        "--motion",
+        s(&scenario),
+        "--out",
+        s(&scenario),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(std::fs::read(&scenario).unwrap(), before);
+    let o = run(&[
+        "design",
+        "--surface",
+        s(&surface),
+        "--triads",
+        "4",
+        "--noise",
+        "0",
+        "--out",
+        s(&dir.join("x.json")),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--noise"), "{}", stderr(&o));
     let out = tmp("design-refused-empty").join("design-refused-empty.json");
     let o = run(&[
         "design",

@@ -17,7 +17,19 @@ const RATE_BIAS_SD: f64 = 0.05;
 pub fn run(a: &DesignArgs, out: &mut Stdout) -> super::Result {
     let mut inputs = vec![("--surface", a.surface.as_path())];
     inputs.extend(a.start.as_deref().map(|p| ("--start", p)));
+    inputs.extend(
+        a.motion
+            .iter()
+            .filter(|m| *m != "demo")
+            .map(|m| ("--motion", std::path::Path::new(m))),
+    );
     refuse_overwriting(&inputs, &[("--out", &a.out)])?;
+    if !(a.noise.is_finite() && a.noise > 0.0) {
+        return Err(CliError::Usage(format!(
+            "--noise {}: must be a positive noise level in m/s²",
+            a.noise
+        )));
+    }
     if !(a.min_spacing.is_finite() && a.min_spacing >= 0.0) {
         return Err(CliError::Usage(format!(
             "--min-spacing {}: must be a distance of 0 mm or more",
