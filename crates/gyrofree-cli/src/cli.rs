@@ -209,9 +209,11 @@ pub struct MetricsArgs {
 #[derive(Args)]
 pub struct CalibrateArgs {
     /// The nominal array file (JSON); its records are read raw (any gains and offsets it has are
-    /// ignored and fitted anew).
+    /// ignored and fitted anew). May be left out when the records are DTS exports or ISO-MME
+    /// tests whose ISO-coded channels form one triad (with or without three angular-rate
+    /// channels) at one location: the first record's codes then make the nominal array.
     #[arg(long, value_name = "NOMINAL.json")]
-    pub array: PathBuf,
+    pub array: Option<PathBuf>,
     /// Records of the body at rest in different orientations (several after one flag, or the
     /// flag repeated; a record may hold several rest intervals separated by motion).
     #[arg(long = "static", value_name = "REST.csv", num_args = 1..)]
@@ -282,8 +284,11 @@ pub struct ReportArgs {
     /// repeated).
     #[arg(long, value_name = "OTHER.csv", num_args = 1..)]
     pub compare: Vec<PathBuf>,
-    /// Array file whose `anatomical_from_body` gives the SAE J211 head frame (BrIC, DAMAGE).
-    #[arg(long, value_name = "A.json")]
+    /// The array the record was reconstructed with: its file, whose `anatomical_from_body`
+    /// gives the SAE J211 head frame (BrIC, DAMAGE) — or, for a record reconstructed without
+    /// `--array`, the DTS export or ISO-MME test whose ISO codes made the array. The page says
+    /// which array it is.
+    #[arg(long, value_name = "A.json|DATA")]
     pub array: Option<PathBuf>,
     /// Page title (default: the file name).
     #[arg(long, value_name = "T")]

@@ -245,6 +245,70 @@ fn no_array_file_is_needed_for_an_iso_coded_triad() {
     assert!(stderr(&o).contains("--array is needed"), "{}", stderr(&o));
 }
 
+/// The report says which array the record was read with — the array file, the ISO codes of the
+/// export (when it was reconstructed without `--array`), or none — and `calibrate` needs no array
+/// file for an ISO-coded export: the nominal array is the codes' one (its columns the `AC` and
+/// `AV` codes), and with one triad it says why positions stay as given (not that the record
+/// "does not turn": the sample's head turns at 62 rad/s).
+#[test]
+fn the_report_and_calibrate_know_the_array_of_the_codes() {
+    let d = tmp("dts-report");
+    let data = fixture("dts/sample-6dx.csv");
+    let kin = d.join("k.csv");
+    let o = run(&["reconstruct", "--data", s(&data), "--out", s(&kin)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let page = |extra: &[&str]| {
+        let out = d.join("r.html");
+        let _ = std::fs::remove_file(&out);
+        let mut args = vec!["report", s(&kin), "--out", s(&out)];
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        std::fs::read_to_string(&out).unwrap()
+    };
+    let html = page(&["--array", s(&data)]);
+    assert!(
+        html.contains("array: the ISO codes of sample-6dx.csv (1 sensor, 3 accelerometer channels, 3 angular-rate channels)"),
+        "{html}"
+    );
+    let file = fixture("dts/sample-6dx.array.json");
+    assert!(page(&["--array", s(&file)]).contains("array: sample-6dx.array.json (1 sensor"));
+    assert!(page(&[]).contains("array: none given"));
+
+    let cal = d.join("cal.json");
+    let o = run(&[
+        "calibrate",
+        "--dynamic",
+        s(&data),
+        "--out",
+        s(&cal),
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let written = gyrofree_io::read_array(&cal).unwrap();
+    assert_eq!(
+        written.columns(),
+        ["D0HEADCG0000ACXA", "D0HEADCG0000ACYA", "D0HEADCG0000ACZA"]
+    );
+    assert_eq!(
+        written.rate_columns(),
+        ["D0HEADCG0000AVXC", "D0HEADCG0000AVYC", "D0HEADCG0000AVZC"]
+    );
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let why = report["undetermined"].to_string();
+    assert!(why.contains("do not determine sym P"), "{why}");
+    assert!(!why.contains("not turn"), "{why}");
+
+    // A plain data CSV still needs its array file, and nothing is written.
+    let csv = d.join("plain.csv");
+    std::fs::write(&csv, "t,a_x\n0,1\n").unwrap();
+    let cal2 = d.join("cal2.json");
+    let o = run(&["calibrate", "--dynamic", s(&csv), "--out", s(&cal2)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--array is needed"), "{}", stderr(&o));
+    assert!(!cal2.exists());
+}
+
 /// `batch` over a folder of DTS exports (with the array file, and without it) writes each
 /// record's kinematics as `reconstruct` does, byte for byte.
 #[test]

@@ -27,7 +27,7 @@ pub fn render_html(input: &ReportInput<'_>) -> Result<String, ReportError> {
     );
     h.push_str(&format!("<h1>{}</h1>\n", escape(&input.title)));
     h.push_str(&format!(
-        "<p class=\"meta\">Input: <b>{}</b> · {} samples · {:.0} Hz · {:.2} ms{}{}</p>\n",
+        "<p class=\"meta\">Input: <b>{}</b> · {} samples · {:.0} Hz · {:.2} ms{}{}{}</p>\n",
         escape(input.primary.label),
         k.len(),
         rate,
@@ -36,6 +36,11 @@ pub fn render_html(input: &ReportInput<'_>) -> Result<String, ReportError> {
             .method
             .as_ref()
             .map(|m| format!(" · method: {}", escape(m)))
+            .unwrap_or_default(),
+        input
+            .array
+            .as_ref()
+            .map(|a| format!(" · array: {}", escape(a)))
             .unwrap_or_default(),
         input
             .truth

@@ -11,7 +11,12 @@ use gyrofree_io::refuse_overwriting;
 use std::path::{Path, PathBuf};
 
 pub fn run(a: &CalibrateArgs, out: &mut Stdout) -> super::Result {
-    let mut inputs: Vec<(&str, &Path)> = vec![("--array", &a.array)];
+    let mut inputs: Vec<(&str, &Path)> = a
+        .array
+        .as_deref()
+        .map(|p| ("--array", p))
+        .into_iter()
+        .collect();
     inputs.extend(a.statics.iter().map(|p| ("--static", p.as_path())));
     inputs.extend(a.dynamics.iter().map(|p| ("--dynamic", p.as_path())));
     refuse_overwriting(&inputs, &[("--out", &a.out)])?;
@@ -20,7 +25,12 @@ pub fn run(a: &CalibrateArgs, out: &mut Stdout) -> super::Result {
             "no records: give --static records (rest poses in 3 or more orientations fix the gains, offsets and sensor turns) and/or --dynamic records (rotation fixes the sensor positions)".into(),
         ));
     }
-    let nominal = super::array_without(&a.array, &a.exclude)?;
+    let first = a.statics.iter().chain(&a.dynamics).next();
+    let (nominal, _, _) = super::resolve_array(
+        a.array.as_deref(),
+        first.map_or(Path::new(""), PathBuf::as_path),
+        &a.exclude,
+    )?;
     // The records are raw: read with the nominal geometry stripped of gains and offsets.
     let raw = raw_geometry(&nominal);
     let read = |p: &PathBuf| {

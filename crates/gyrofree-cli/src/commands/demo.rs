@@ -186,6 +186,10 @@ pub fn run(a: &DemoArgs, out: &mut Stdout) -> super::Result {
                 kin: primary,
             },
             method: Some(labels[0].clone()),
+            array: Some(format!(
+                "the built-in mouthguard array, array.json ({})",
+                super::array_in_words(&array)
+            )),
             measures: &frame_measures,
             truth: Some(gyrofree_report::Trace {
                 label: "truth",

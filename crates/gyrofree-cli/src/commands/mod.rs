@@ -167,6 +167,31 @@ pub(crate) fn array_without(
     Ok(gyrofree::exclude(&array, exclude).map_err(|e| e.in_file(Some(path)))?)
 }
 
+/// An array in words for a page or a table: its sensors and channels, e.g. `4 sensors, 12
+/// accelerometer channels, 3 angular-rate channels`.
+pub(crate) fn array_in_words(geometry: &gyrofree::array::ArrayGeometry) -> String {
+    let mut sensors: Vec<&str> = geometry
+        .channels()
+        .iter()
+        .map(|c| c.sensor.as_str())
+        .collect();
+    sensors.sort_unstable();
+    sensors.dedup();
+    let plural = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
+    let mut words = format!(
+        "{}, {}",
+        plural(sensors.len(), "sensor"),
+        plural(geometry.len(), "accelerometer channel")
+    );
+    if !geometry.rate_channels().is_empty() {
+        words.push_str(&format!(
+            ", {}",
+            plural(geometry.rate_channels().len(), "angular-rate channel")
+        ));
+    }
+    words
+}
+
 /// The array of a command that reads `data`: the `--array` file less `--exclude`, or — when it
 /// is left out — the one the ISO codes of a DTS export or an ISO-MME test imply
 /// ([`gyrofree_io::iso_array`]). Returns the geometry, the file messages about it name (the

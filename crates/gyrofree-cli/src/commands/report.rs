@@ -40,9 +40,28 @@ pub fn run(a: &ReportArgs) -> super::Result {
         .iter()
         .map(|p| read_kinematics(p))
         .collect::<Result<Vec<_>, _>>()?;
-    let frame = match &a.array {
-        Some(p) => read_array(p)?.anatomical_from_body(),
-        None => gyrofree::so3::Mat3::identity(),
+    let (frame, array) = match &a.array {
+        Some(p) => {
+            let is_file = p
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("json"));
+            let (geometry, whose) = if is_file {
+                (read_array(p)?, label(p))
+            } else {
+                (
+                    gyrofree_io::iso_array(p)?,
+                    format!("the ISO codes of {}", label(p)),
+                )
+            };
+            (
+                geometry.anatomical_from_body(),
+                format!("{whose} ({})", super::array_in_words(&geometry)),
+            )
+        }
+        None => (
+            gyrofree::so3::Mat3::identity(),
+            "none given (the measures are in the kinematics' own axes)".to_owned(),
+        ),
     };
     let measures = gyrofree::kinematics_measures(&kin, &frame, &MeasureOptions::default())?;
     let primary_label = label(&a.kinematics);
@@ -58,6 +77,7 @@ pub fn run(a: &ReportArgs) -> super::Result {
             kin: &kin,
         },
         method: None,
+        array: Some(array),
         measures: &measures,
         truth: truth
             .as_ref()

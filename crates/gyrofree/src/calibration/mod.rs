@@ -192,9 +192,12 @@ pub fn calibrate_array(
         .map_err(Error::array)?;
     // Positions need rotation: a --dynamic record that does not turn carries nothing on them
     // (fitting it would move the sensors on noise) and is left out of their fit.
+    // Accelerometers that do not determine sym P (one triad) see no rotation at all, and the
+    // positions of one sensor have nothing to be placed against: no record turns for them.
+    let blind = gyrofree_array::Reconstructor::new(&rest.geometry).is_err();
     let (turning, still): (Vec<&Readings>, Vec<&Readings>) = dynamics
         .iter()
-        .partition(|r| turns(&rest.geometry, r, !statics.is_empty()));
+        .partition(|r| !blind && turns(&rest.geometry, r, !statics.is_empty()));
     let turning: Vec<Readings> = turning.into_iter().cloned().collect();
     let still: Vec<String> = still
         .iter()
@@ -239,11 +242,18 @@ pub fn calibrate_array(
         } else {
             "placed from the other records only"
         };
-        cal.undetermined.push(format!(
-            "sensor positions: {} {} not turn (|ω|² = −tr(sym P)/2 within {ROTATION_SIGMAS} standard errors of rest), and positions are unobservable without rotation; {fitted}",
-            still.join(", "),
-            if still.len() == 1 { "does" } else { "do" }
-        ));
+        cal.undetermined.push(if blind {
+            format!(
+                "sensor positions: the accelerometers alone do not determine sym P (one triad, or too few axes), so no record ({}) shows them the rotation that places sensors against each other; left as given",
+                still.join(", ")
+            )
+        } else {
+            format!(
+                "sensor positions: {} {} not turn (|ω|² = −tr(sym P)/2 within {ROTATION_SIGMAS} standard errors of rest), and positions are unobservable without rotation; {fitted}",
+                still.join(", "),
+                if still.len() == 1 { "does" } else { "do" }
+            )
+        });
     }
     // The rate channels' gains from the records with rotation, then all into the geometry.
     // ω ∝ √P: its relative scale error is half an accelerometer gain's (the RMS of their standard
