@@ -132,3 +132,33 @@ fn a_long_slow_record_keeps_the_branch_of_omega() {
         rec.diagnostics.warnings
     );
 }
+
+/// Correct 50 s slow records at 1 kHz (|ω| ≤ 5 rad/s, 50 000 samples), four and six triads, as
+/// read: none warns. The test judged ω̂ as exact, and the smoother's error of ω (≈ 0.02 σ per
+/// channel and sample) summed over 2–4 s windows past the threshold: 3 of these 8 warned at
+/// figures 1.2–1.5 (two of them blaming a sensor "12.5 mm from its position"). Judged with the
+/// smoother's covariance of ω, none does.
+#[test]
+fn long_slow_correct_records_draw_no_warning() {
+    let mut alarms = Vec::new();
+    for triads in [4, 6] {
+        for seed in 100..104 {
+            let case = Case {
+                motion: Motion::LongSlow,
+                triads,
+                condition: Condition::Raw,
+                fault: None,
+                seed,
+            };
+            let b = build(&case);
+            let rec = Pipeline::new(&b.array, Options::default())
+                .unwrap()
+                .run(b.readings.clone())
+                .unwrap();
+            if !rec.diagnostics.warnings.is_empty() {
+                alarms.push(format!("{case:?}: {:?}", rec.diagnostics.warnings));
+            }
+        }
+    }
+    assert!(alarms.is_empty(), "{alarms:#?}");
+}

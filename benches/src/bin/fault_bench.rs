@@ -24,6 +24,11 @@ fn main() {
             Motion::Slow,
             Motion::LongSlow,
         ] {
+            if std::env::var("MOTION")
+                .is_ok_and(|m| !format!("{motion:?}").eq_ignore_ascii_case(&m))
+            {
+                continue;
+            }
             for condition in Condition::ALL {
                 if !condition.carried_at(motion.sample_rate()) {
                     continue;

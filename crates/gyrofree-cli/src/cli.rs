@@ -290,6 +290,15 @@ pub struct ReportArgs {
     /// which array it is.
     #[arg(long, value_name = "A.json|DATA")]
     pub array: Option<PathBuf>,
+    /// The record KIN.csv was reconstructed from (CSV, DTS export, ISO-MME): the page then shows
+    /// `gyrofree check`'s table of it, judged with `--array`'s array file (or, without one, the
+    /// array its ISO codes make).
+    #[arg(long, value_name = "D.csv|TEST.mme|TEST/|TEST.zip")]
+    pub data: Option<PathBuf>,
+    /// The channels of `--data` were filtered with this SAE J211 class before gyrofree read
+    /// them (as `reconstruct --input-cfc`).
+    #[arg(long, value_name = "CLASS", value_parser = parse_cfc, allow_hyphen_values = true, requires = "data")]
+    pub input_cfc: Option<Cfc>,
     /// Page title (default: the file name).
     #[arg(long, value_name = "T")]
     pub title: Option<String>,

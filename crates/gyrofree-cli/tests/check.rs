@@ -196,3 +196,83 @@ fn the_batch_summary_names_the_suspect() {
     let row = lines.next().unwrap();
     assert!(row.contains(",s1,"), "{row}");
 }
+
+/// `report --data` shows the check's table: one row per sensor, the swapped pair of s1 named
+/// with its kind in s1's row, the verdict with its exact figure — the same as `check --json`
+/// gives — and the page names the array file it was judged with.
+#[test]
+fn the_report_shows_the_checks_table() {
+    let (d, _, wrong, data) = record("report-check");
+    let kin = d.join("k.csv");
+    let o = run(&[
+        "reconstruct",
+        "--array",
+        s(&wrong),
+        "--data",
+        s(&data),
+        "--out",
+        s(&kin),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let page = d.join("r.html");
+    let o = run(&[
+        "report",
+        s(&kin),
+        "--array",
+        s(&wrong),
+        "--data",
+        s(&data),
+        "--out",
+        s(&page),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let html = std::fs::read_to_string(&page).unwrap();
+    let json = check_json(&wrong, &data, &[]);
+    assert!(html.contains("<h2>Check of the record</h2>"));
+    for x in json["sensors"].as_array().unwrap() {
+        let name = x["name"].as_str().unwrap();
+        let row = html
+            .lines()
+            .find(|l| l.starts_with(&format!("<tr data-sensor=\"{name}\">")))
+            .unwrap_or_else(|| panic!("no row for {name}"));
+        if name == "s1" {
+            assert!(row.contains("swapped_axes s1_y,s1_x"), "{row}");
+        } else {
+            assert!(row.ends_with("<td>–</td></tr>"), "{row}");
+        }
+    }
+    // The verdict with its exact figure (serde_json reads the last digit of a JSON number to
+    // within an ulp: compared as numbers).
+    let figure = json["record"]["figure"].as_f64().unwrap();
+    let verdict = html
+        .lines()
+        .find(|l| l.contains("id=\"check-verdict\""))
+        .expect("a verdict");
+    assert!(verdict.contains("data-verdict=\"inconsistent\""), "{verdict}");
+    let shown: f64 = verdict
+        .split("data-figure=\"")
+        .nth(1)
+        .and_then(|r| r.split('"').next())
+        .and_then(|x| x.parse().ok())
+        .expect("a figure");
+    assert!((shown - figure).abs() <= 1e-12 * figure, "{shown} vs {figure}");
+    assert!(html.contains("array: swapped.json (4 sensors, 12 accelerometer channels)"));
+    // Without --data there is no table; --input-cfc needs --data.
+    let plain = d.join("p.html");
+    let o = run(&["report", s(&kin), "--out", s(&plain)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        !std::fs::read_to_string(&plain)
+            .unwrap()
+            .contains("Check of the record")
+    );
+    let o = run(&[
+        "report",
+        s(&kin),
+        "--input-cfc",
+        "180",
+        "--out",
+        s(&d.join("q.html")),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -274,6 +274,11 @@ fn the_report_and_calibrate_know_the_array_of_the_codes() {
     let file = fixture("dts/sample-6dx.array.json");
     assert!(page(&["--array", s(&file)]).contains("array: sample-6dx.array.json (1 sensor"));
     assert!(page(&[]).contains("array: none given"));
+    // --data without --array: judged with the codes' array, its table on the page.
+    let html = page(&["--data", s(&data)]);
+    assert!(html.contains("array: the ISO codes of sample-6dx.csv"));
+    assert!(html.contains("<tr data-sensor=\"D0HEADCG0000\">"), "{html}");
+    assert!(html.contains("array from the ISO codes"));
 
     let cal = d.join("cal.json");
     let o = run(&[

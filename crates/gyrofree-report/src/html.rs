@@ -77,6 +77,9 @@ pub fn render_html(input: &ReportInput<'_>) -> Result<String, ReportError> {
         }
         h.push_str("</table>\n");
     }
+    if let Some(c) = input.check {
+        h.push_str(&super::check::check_section(c));
+    }
     let cmp = comparisons(input);
     if !cmp.is_empty() {
         h.push_str("<h2>Comparison</h2>\n<p class=\"meta\">As <code>gyrofree compare</code>: peak error norm over the reference's peak norm (ω, α, specific force), in per cent with 3 significant digits; peak orientation angle (each cell's <code>data-value</code> holds the exact number).</p>\n<table><tr><th>record</th><th>against</th><th>ω</th><th>α</th><th>acc</th><th>orientation</th><th>samples</th></tr>\n");

@@ -53,4 +53,7 @@ pub struct ReportInput<'a> {
     /// where the record was reconstructed (a kinematics file alone cannot give them: its `_sd`
     /// columns do not say how the errors are correlated in time). Shown in a table of their own.
     pub measure_sd: Option<(&'a Measures, &'a gyrofree::MeasureUncertainty)>,
+    /// `gyrofree check`'s judgement of the readings the primary record was reconstructed from,
+    /// when they were at hand: shown as its table.
+    pub check: Option<&'a gyrofree::CheckReport>,
 }

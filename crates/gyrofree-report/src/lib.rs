@@ -18,6 +18,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 mod bands;
+mod check;
 mod html;
 mod input;
 mod table;

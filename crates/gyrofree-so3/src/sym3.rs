@@ -158,6 +158,40 @@ impl Sym3 {
         )
     }
 
+    /// The quadratic form `vᵀ S v`.
+    #[inline]
+    #[must_use]
+    pub fn quadratic(&self, v: &Vec3) -> f64 {
+        v.dot(&self.mul_vec(v))
+    }
+
+    /// The solution x of `S x = b` by the cofactors of S; `None` when S is singular (its
+    /// determinant 0 or not finite).
+    #[inline]
+    #[must_use]
+    pub fn solve(&self, b: &Vec3) -> Option<Vec3> {
+        let Self {
+            xx: a,
+            xy: p,
+            xz: q,
+            yy: d,
+            yz: e,
+            zz: f,
+        } = *self;
+        let (c00, c01, c02) = (d * f - e * e, q * e - p * f, p * e - q * d);
+        let det = a * c00 + p * c01 + q * c02;
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let (c11, c12, c22) = (a * f - q * q, p * q - a * e, a * d - p * p);
+        let r = 1.0 / det;
+        Some(Vec3::new(
+            (c00 * b.x + c01 * b.y + c02 * b.z) * r,
+            (c01 * b.x + c11 * b.y + c12 * b.z) * r,
+            (c02 * b.x + c12 * b.y + c22 * b.z) * r,
+        ))
+    }
+
     /// `true` when every component is finite.
     #[inline]
     #[must_use]
@@ -235,6 +269,16 @@ mod tests {
         assert_eq!(s.trace(), a.trace());
         let v = Vec3::new(0.3, -1.1, 2.0);
         approx::assert_relative_eq!(s.mul_vec(&v), sym(&a) * v, epsilon = 1e-15);
+        approx::assert_relative_eq!(s.quadratic(&v), v.dot(&(sym(&a) * v)), epsilon = 1e-13);
+        let x = s.solve(&v).unwrap();
+        approx::assert_relative_eq!(sym(&a) * x, v, epsilon = 1e-12);
+        let singular = Sym3 {
+            zz: 0.0,
+            xz: 0.0,
+            yz: 0.0,
+            ..Sym3::scalar(1.0)
+        };
+        assert_eq!(singular.solve(&v), None);
         assert_eq!(Sym3::hat_squared(&v).to_mat(), hat_squared(&v));
         assert_eq!(Sym3::outer(&v).to_mat(), v * v.transpose());
         assert_eq!(

@@ -88,7 +88,53 @@ pub struct FaultReport {
     pub axis: Option<[f64; 3]>,
 }
 
+/// `x` with 3 significant digits (as `gyrofree check` prints its numbers).
+#[must_use]
+pub fn three_significant(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let digits = (2 - x.abs().log10().floor() as i32).max(0) as usize;
+    format!("{x:.digits$}")
+}
+
+impl Saturated {
+    /// The rail in words: `s1_x + 0.0125–0.0180 s`.
+    #[must_use]
+    pub fn in_words(&self) -> String {
+        format!(
+            "{} {} {}–{} s",
+            self.channel,
+            self.rail,
+            three_significant(self.t_first),
+            three_significant(self.t_last)
+        )
+    }
+}
+
 impl FaultReport {
+    /// The fault in words: its kind, its channel, and its size ± sd in its unit
+    /// (`gain s1_y 9.87 ± 0.412 %`).
+    #[must_use]
+    pub fn in_words(&self) -> String {
+        let ch = self
+            .channel
+            .as_deref()
+            .map(|c| format!(" {c}"))
+            .unwrap_or_default();
+        if self.unit.is_empty() {
+            format!("{}{ch}", self.kind)
+        } else {
+            format!(
+                "{}{ch} {} ± {} {}",
+                self.kind,
+                three_significant(self.size),
+                three_significant(self.sd),
+                self.unit
+            )
+        }
+    }
+
     fn new(f: &Fault, acceleration_scale: f64) -> Self {
         let (size, sd, unit) = if f.unit == "m/s^2" {
             (

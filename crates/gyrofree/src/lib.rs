@@ -63,7 +63,7 @@ pub use calibration::{
 };
 pub use check::{
     CheckReport, Checked, FaultReport, RecordHealth, Saturated, SensorHealth, check_record,
-    exclude, fixed_geometry,
+    exclude, fixed_geometry, three_significant,
 };
 pub use compare::{Comparison, compare};
 pub use conditioning::{filter_kinematics, filter_readings};

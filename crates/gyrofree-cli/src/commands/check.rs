@@ -5,7 +5,7 @@
 use crate::cli::CheckArgs;
 use crate::error::CliError;
 use crate::stdout::{Stdout, outln};
-use gyrofree::{CheckReport, Options};
+use gyrofree::{CheckReport, FaultReport, Options, Saturated, three_significant as sig};
 use gyrofree_io::{open_record, refuse_overwriting};
 
 pub fn run(a: &CheckArgs, out: &mut Stdout) -> super::Result {
@@ -50,15 +50,6 @@ pub fn run(a: &CheckArgs, out: &mut Stdout) -> super::Result {
     Ok(())
 }
 
-/// A number with 3 significant digits.
-fn sig(x: f64) -> String {
-    if x == 0.0 || !x.is_finite() {
-        return format!("{x}");
-    }
-    let digits = (2 - x.abs().log10().floor() as i32).max(0) as usize;
-    format!("{x:.digits$}")
-}
-
 fn print_table(out: &mut Stdout, r: &CheckReport) {
     outln!(
         out,
@@ -77,37 +68,14 @@ fn print_table(out: &mut Stdout, r: &CheckReport) {
             .iter()
             .map(|q| q.map_or_else(|| "–".to_owned(), sig))
             .collect();
-        let sat: Vec<String> = s
-            .saturated
-            .iter()
-            .map(|x| {
-                format!(
-                    "{} {} {}–{} s",
-                    x.channel,
-                    x.rail,
-                    sig(x.t_first),
-                    sig(x.t_last)
-                )
-            })
-            .collect();
+        let sat: Vec<String> = s.saturated.iter().map(Saturated::in_words).collect();
         let without = s
             .figure_without
             .map_or_else(|| "–".to_owned(), |f| format!("{f:.2}"));
-        let fault = s.fault.as_ref().map_or_else(
-            || "–".to_owned(),
-            |f| {
-                let ch = f
-                    .channel
-                    .as_deref()
-                    .map(|c| format!(" {c}"))
-                    .unwrap_or_default();
-                if f.unit.is_empty() {
-                    format!("{}{ch}", f.kind)
-                } else {
-                    format!("{}{ch} {} ± {} {}", f.kind, sig(f.size), sig(f.sd), f.unit)
-                }
-            },
-        );
+        let fault = s
+            .fault
+            .as_ref()
+            .map_or_else(|| "–".to_owned(), FaultReport::in_words);
         outln!(
             out,
             "{:<8} {:<24} {:<24} {:<16} {:<28} {:>17}  {fault}",

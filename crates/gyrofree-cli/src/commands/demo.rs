@@ -179,6 +179,8 @@ pub fn run(a: &DemoArgs, out: &mut Stdout) -> super::Result {
         let figures = results[0].2.as_ref().map(|(m, sd)| (m, sd));
         let primary = &fused_kin;
         let labels: Vec<String> = results.iter().map(|(m, _, _)| m.to_string()).collect();
+        // The readings judged as `gyrofree check` judges them, for the page's table.
+        let checked = gyrofree::check_record(&array, Options::default(), readings.clone(), "file")?;
         let report = gyrofree_report::render_html(&gyrofree_report::ReportInput {
             title: "gyrofree demo: built-in helmet impact, every method against the truth".into(),
             primary: gyrofree_report::Trace {
@@ -201,6 +203,7 @@ pub fn run(a: &DemoArgs, out: &mut Stdout) -> super::Result {
                 .map(|((_, k, _), l)| gyrofree_report::Trace { label: l, kin: k })
                 .collect(),
             measure_sd: figures,
+            check: Some(&checked.report),
         })
         .map_err(|e| crate::error::CliError::Usage(e.to_string()))?;
         stage_text(&mut files, &dir.join("report.html"), &report)?;

@@ -24,6 +24,9 @@ pub fn run(a: &ReportArgs) -> super::Result {
     if let Some(p) = &a.array {
         inputs.push(("--array", p.as_path()));
     }
+    if let Some(p) = &a.data {
+        inputs.push(("--data", p.as_path()));
+    }
     // Every file the command may write, the PNGs of every plot it can have included.
     let pngs: Vec<std::path::PathBuf> = a
         .png
@@ -40,28 +43,46 @@ pub fn run(a: &ReportArgs) -> super::Result {
         .iter()
         .map(|p| read_kinematics(p))
         .collect::<Result<Vec<_>, _>>()?;
-    let (frame, array) = match &a.array {
-        Some(p) => {
-            let is_file = p
-                .extension()
-                .is_some_and(|e| e.eq_ignore_ascii_case("json"));
-            let (geometry, whose) = if is_file {
-                (read_array(p)?, label(p))
-            } else {
-                (
-                    gyrofree_io::iso_array(p)?,
-                    format!("the ISO codes of {}", label(p)),
-                )
-            };
-            (
-                geometry.anatomical_from_body(),
-                format!("{whose} ({})", super::array_in_words(&geometry)),
-            )
-        }
+    // The array: a file, or the ISO codes of a DTS export or ISO-MME test (`--array` naming
+    // one, or `--data` without `--array`).
+    let file = a.array.as_deref().filter(|p| {
+        p.extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+    });
+    let codes = match (&a.array, file) {
+        (Some(p), None) => Some(p.as_path()),
+        (None, _) => a.data.as_deref(),
+        _ => None,
+    };
+    let geometry = match (file, codes) {
+        (Some(p), _) => Some((read_array(p)?, label(p))),
+        (None, Some(p)) => Some((
+            gyrofree_io::iso_array(p)?,
+            format!("the ISO codes of {}", label(p)),
+        )),
+        (None, None) => None,
+    };
+    let (frame, array) = match &geometry {
+        Some((g, whose)) => (
+            g.anatomical_from_body(),
+            format!("{whose} ({})", super::array_in_words(g)),
+        ),
         None => (
             gyrofree::so3::Mat3::identity(),
             "none given (the measures are in the kinematics' own axes)".to_owned(),
         ),
+    };
+    let checked = match (&a.data, &geometry) {
+        (Some(data), Some((g, _))) => {
+            let mut readings = gyrofree_io::open_record(data, g)?.readings;
+            super::declare_input_cfc(&mut readings, a.input_cfc);
+            let from = if file.is_some() { "file" } else { "iso" };
+            Some(
+                gyrofree::check_record(g, gyrofree::Options::default(), readings, from)
+                    .map_err(|e| e.in_file(Some(data)))?,
+            )
+        }
+        _ => None,
     };
     let measures = gyrofree::kinematics_measures(&kin, &frame, &MeasureOptions::default())?;
     let primary_label = label(&a.kinematics);
@@ -89,6 +110,7 @@ pub fn run(a: &ReportArgs) -> super::Result {
             .map(|(k, l)| Trace { label: l, kin: k })
             .collect(),
         measure_sd: None,
+        check: checked.as_ref().map(|c| &c.report),
     };
     let html = render_html(&input).map_err(|e| CliError::Usage(e.to_string()))?;
     let pngs = match &a.png {

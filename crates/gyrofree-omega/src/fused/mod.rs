@@ -187,6 +187,9 @@ pub struct FusedWorkspace {
     /// The backward filter's prediction (δ, Λ) at each cell.
     backward: Vec<(Vec3, Sym3)>,
     corr: Vec<Vec3>,
+    /// Per cell, the posterior information of its correction (`Λ_s`, (rad/s)⁻²) where the last
+    /// estimate ran the smoother of sym P alone; empty otherwise.
+    corr_info: Vec<Sym3>,
     /// The smoother's linearisation points (the last pass's corrections).
     lin: Vec<Vec3>,
     segments: Vec<sign::Segment>,
@@ -208,6 +211,27 @@ impl FusedWorkspace {
     #[must_use]
     pub fn rate_biases(&self) -> &[f64] {
         &self.rate_bias
+    }
+
+    /// The posterior information of ω (the inverse of its covariance, (rad/s)⁻²) that the last
+    /// estimate's smoother gives every `stride`-th of its `n` samples, into `out`: that of the
+    /// correction of the sample's cell given the fit (the fit's own constants — α bias, sym-P
+    /// offset — taken as known). `out` is left empty where the last estimate did not smooth with
+    /// sym P alone (rate rows, no smoothing) or was of another length.
+    pub fn omega_information(&self, n: usize, stride: usize, out: &mut Vec<Sym3>) {
+        out.clear();
+        let cells = &self.cells;
+        let covered = cells.last().map_or(0, |c| c.start + c.n);
+        if cells.is_empty() || self.corr_info.len() != cells.len() || covered != n {
+            return;
+        }
+        let mut j = 0;
+        for k in (0..n).step_by(stride.max(1)) {
+            while k >= cells[j].start + cells[j].n {
+                j += 1;
+            }
+            out.push(self.corr_info[j]);
+        }
     }
 
     /// The posterior standard deviation of each of [`FusedWorkspace::rate_biases`] (rad/s): the

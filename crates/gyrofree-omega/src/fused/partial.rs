@@ -263,6 +263,7 @@ pub fn fused_partial_with_rates(
         }
     } else {
         ws.corr.clear();
+        ws.corr_info.clear();
     }
     quality.clear();
     if opts.quality {

@@ -317,6 +317,7 @@ pub(super) fn filter_rates(
         forward.push((x.clone(), lambda));
     }
     ws.corr.clear();
+    ws.corr_info.clear();
     ws.corr.resize(nc, Vec3::zeros());
     let mut biases = vec![0.0; nr];
     let (mut xb, mut pb) = (DVector::zeros(dim), p0);

@@ -324,6 +324,7 @@ impl<'a> FusedRecorder<'a> {
         } else {
             ws.cells.clear();
             ws.corr.clear();
+            ws.corr_info.clear();
         }
         // One pass writes ω = ω_fit + δ, the bias-corrected α and the quality.
         quality.clear();

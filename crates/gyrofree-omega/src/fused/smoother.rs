@@ -343,8 +343,10 @@ fn filter_at(t: &[f64], noise: &NoiseLevels, ws: &mut FusedWorkspace, iterated: 
         step: 0.0,
     };
     ws.corr.clear();
+    ws.corr_info.clear();
     for (j, (&(df, lf), &(db, lb))) in ws.forward.iter().zip(&ws.backward).enumerate() {
         let ls = lf + lb;
+        ws.corr_info.push(ls);
         let c = match sym_inverse(&ls) {
             Some(ps) => {
                 let e = df - db;

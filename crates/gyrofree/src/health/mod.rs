@@ -15,7 +15,7 @@ pub(crate) mod scan;
 use gyrofree_array::Channel;
 use gyrofree_so3::{Sym3, Vec3};
 use parity::Parity;
-use scan::{Correlation, Scan, ScanWork, scan};
+use scan::{Correlation, OmegaError, Scan, ScanWork, scan};
 
 /// The chance that a correct record (rigid, its array file right) is flagged, per record.
 /// Bonferroni's sharing makes the real chance lower (the windows overlap).
@@ -64,6 +64,9 @@ pub(crate) struct Record<'a> {
     pub(crate) stride: usize,
     /// The fitted sym-P offset.
     pub(crate) s0: Sym3,
+    /// Per examined sample, the posterior information of `omega` there (its covariance's
+    /// inverse, (rad/s)⁻²); empty: ω taken as exact.
+    pub(crate) omega_info: &'a [Sym3],
 }
 
 /// The test's buffers and the record's per-sample inputs, reused from record to record.
@@ -81,6 +84,9 @@ pub(crate) struct Workspace {
     /// How the noise of consecutive examined samples is correlated.
     pub(crate) correlation: Correlation,
     scan: ScanWork,
+    /// The examined samples' ω, and the parity's sensitivity to an error of ω.
+    omega: Vec<Vec3>,
+    sensitivity: Vec<f64>,
 }
 
 /// The test's result on one record.
@@ -112,6 +118,8 @@ pub(crate) fn detect(
         factor,
         correlation,
         scan: scan_work,
+        omega,
+        sensitivity,
     } = work;
     if !parity.set(r.channels, r.sigma, left_out) {
         if let Some(q) = per_sample {
@@ -135,6 +143,18 @@ pub(crate) fn detect(
         parity.sample(row, &(h + r.s0), out);
         tol.push(parity.sym_gain * MODEL_TOLERANCE * h.norm());
     }
+    // ω is an estimate: where its error is known, a window's parity is judged with the part
+    // that error puts there.
+    let uncertain = (r.omega_info.len() == m).then(|| {
+        omega.clear();
+        omega.extend(r.omega.iter().step_by(r.stride.max(1)).take(m));
+        parity.omega_sensitivity(sensitivity);
+        OmegaError {
+            omega,
+            info: r.omega_info,
+            sensitivity,
+        }
+    });
     let Scan { figure, worst } = scan(
         p,
         width,
@@ -143,6 +163,7 @@ pub(crate) fn detect(
         tol,
         factor,
         correlation,
+        uncertain.as_ref(),
         FALSE_ALARM,
         per_sample,
         scan_work,

@@ -16,7 +16,7 @@
 //! the stack), so a reused pipeline allocates nothing here.
 
 use gyrofree_array::Channel;
-use gyrofree_so3::{Sym3, Vec3};
+use gyrofree_so3::{Mat3, Sym3, Vec3};
 use nalgebra::{Matrix6, SymmetricEigen, Vector6};
 
 /// The parity operator of an array for given channel noise levels.
@@ -221,6 +221,29 @@ impl Parity {
         self.scratch = v;
         self.used = used_col;
         self.dim > 0
+    }
+
+    /// How an error of ω moves the parity: `out[3a + i]` (`dim` values each) is the parity's
+    /// change per unit of `Ω_a δ_i` (Ω a sum of ω over samples, δ a common error of ω), so a
+    /// window whose ω sum is Ω gains `−Σ_{a,i} Ω_a δ_i out[3a + i]` from an error δ
+    /// (`hat(ω)²` is quadratic: its change `ωδᵀ + δωᵀ − 2(ω·δ)I` is bilinear in ω and δ).
+    pub(crate) fn omega_sensitivity(&self, out: &mut Vec<f64>) {
+        out.clear();
+        for a in 0..3 {
+            for i in 0..3 {
+                let (mut w, mut d) = (Vec3::zeros(), Vec3::zeros());
+                w[a] = 1.0;
+                d[i] = 1.0;
+                let j =
+                    (w * d.transpose() + d * w.transpose()) - Mat3::identity() * (2.0 * w.dot(&d));
+                let c = Sym3::from_mat(&j).components();
+                out.extend(
+                    self.on_sym
+                        .iter()
+                        .map(|row| row.iter().zip(&c).map(|(x, y)| x * y).sum::<f64>()),
+                );
+            }
+        }
     }
 
     /// Values of one sample's parity vector (its degrees of freedom).

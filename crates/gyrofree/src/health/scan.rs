@@ -15,6 +15,7 @@
 //! window lengths, and within a length between its windows — so a long record, with more
 //! windows, gets higher thresholds, and its chance of a false alarm stays what is stated.
 
+use gyrofree_so3::{Sym3, Vec3};
 use gyrofree_stats::chi2_quantile;
 
 /// A window's noise variance is at least this share of its samples' own (a filter's negative
@@ -59,6 +60,19 @@ impl Correlation {
     }
 }
 
+/// The error of the ω the parity was formed with: per examined sample ω and its posterior
+/// information (the inverse of its covariance), and the parity's sensitivity to an error of ω
+/// ([`super::parity::Parity::omega_sensitivity`]). A window's parity sum then holds, besides
+/// the noise, `−G δ` (G the window's sensitivity to a common error δ, from its centred ω sum) —
+/// δ taken as common to the window's samples (the smoother's error varies slowly: its cells are
+/// many samples long, and neighbouring cells share their evidence) with the window's mean
+/// information Λ — and is judged against `v I + G Λ⁻¹ Gᵀ`.
+pub(crate) struct OmegaError<'a> {
+    pub(crate) omega: &'a [Vec3],
+    pub(crate) info: &'a [Sym3],
+    pub(crate) sensitivity: &'a [f64],
+}
+
 /// The scan's buffers, reused from record to record.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct ScanWork {
@@ -66,6 +80,11 @@ pub(crate) struct ScanWork {
     count: Vec<usize>,
     tsum: Vec<f64>,
     fsum: Vec<f64>,
+    /// Prefix sums of the tested samples' ω and of their ω information.
+    osum: Vec<Vec3>,
+    isum: Vec<Sym3>,
+    /// The sensitivity by parity component: its nine values `T[k]` each.
+    rows: Vec<[f64; 9]>,
     mean: Vec<f64>,
     /// Per window length (1, 2, 4, …), its threshold, for `key`.
     thresholds: Vec<f64>,
@@ -98,6 +117,7 @@ pub(crate) fn scan(
     tol: &[f64],
     factor: &[f64],
     corr: &Correlation,
+    uncertain: Option<&OmegaError<'_>>,
     alpha: f64,
     mut per_sample: Option<&mut Vec<f64>>,
     work: &mut ScanWork,
@@ -117,6 +137,9 @@ pub(crate) fn scan(
         count,
         tsum,
         fsum,
+        osum,
+        isum,
+        rows,
         mean,
         thresholds,
         key,
@@ -154,6 +177,29 @@ pub(crate) fn scan(
         tsum[j + 1] = tsum[j] + if on { tol[j] } else { 0.0 };
         fsum[j + 1] = fsum[j] + if on { factor[j] } else { 0.0 };
     }
+    osum.clear();
+    isum.clear();
+    if let Some(u) = uncertain {
+        osum.push(Vec3::zeros());
+        isum.push(Sym3::default());
+        for j in 0..m {
+            let (o, c) = (osum[j], isum[j]);
+            if include[j] {
+                osum.push(o + u.omega[j]);
+                isum.push(c + u.info[j]);
+            } else {
+                osum.push(o);
+                isum.push(c);
+            }
+        }
+    }
+    let omega_mean = osum.last().map_or(Vec3::zeros(), |s| s / used as f64);
+    let gram = uncertain.map_or([[0.0; 6]; 6], |u| sensitivity_gram(u.sensitivity, width));
+    rows.clear();
+    if let Some(u) = uncertain {
+        rows.extend((0..width).map(|c| std::array::from_fn(|k| u.sensitivity[k * width + c])));
+    }
+    let rows = rows.as_slice();
     let scales = (usize::BITS - m.leading_zeros()) as usize;
     if *key != (dof, m, alpha.to_bits()) {
         thresholds.clear();
@@ -164,41 +210,77 @@ pub(crate) fn scan(
         }
         *key = (dof, m, alpha.to_bits());
     }
-    // Squared figures (a square root only for the record's largest).
-    let mut best2 = -1.0;
+    // Squared figures (a square root only for the record's largest). A window's figure with
+    // the error of ω accounted for is at most its plain one: where no figure of every window is
+    // wanted, the plain pass finds the largest, and only windows whose plain figure passes the
+    // largest corrected one so far are corrected (the record's figure exactly, at a few
+    // corrections). Otherwise every window is corrected.
     let tolerant = tsum[m] > 0.0;
-    for (i, &c) in thresholds.iter().enumerate() {
+    let mut v_fulls = [0.0; usize::BITS as usize];
+    for (i, v) in v_fulls.iter_mut().enumerate().take(thresholds.len()) {
+        *v = corr.window_variance(1 << i);
+    }
+    let window = |i: usize, a: usize, correct: bool| -> Option<f64> {
         let w = 1usize << i;
-        let v_full = corr.window_variance(w);
-        // Figure² = excess² / (v c), v = v_full · (the window's summed factors) / w.
-        let scale = w as f64 / (v_full * c);
-        for a in starts(m, w) {
-            let b = a + w;
-            if count[b] == count[a] {
+        let b = a + w;
+        if count[b] == count[a] {
+            return None;
+        }
+        let v_full = v_fulls[i];
+        let (sa, sb) = (
+            &sum[a * width..(a + 1) * width],
+            &sum[b * width..(b + 1) * width],
+        );
+        let mut s2: f64 = sa.iter().zip(sb).map(|(x, y)| (y - x) * (y - x)).sum();
+        if uncertain.is_some() && correct {
+            let n = (count[b] - count[a]) as f64;
+            let omega = osum[b] - osum[a] - omega_mean * n;
+            let info = (isum[b] - isum[a]) * (1.0 / n);
+            let v = v_full * (fsum[b] - fsum[a]) / w as f64;
+            s2 = (s2 - explained(rows, &gram, &omega, &info, v, sa, sb)).max(0.0);
+        }
+        let excess2 = if tolerant {
+            let e = (s2.sqrt() - (tsum[b] - tsum[a])).max(0.0);
+            e * e
+        } else {
+            s2
+        };
+        // Figure² = excess² / (v c), v = v_full · (the window's summed factors) / w: the
+        // window's own variance, its tested share of a full window's, each sample's raised by
+        // its end factor (a filter's padding leaves more noise at the ends).
+        Some(excess2 * w as f64 / (v_full * thresholds[i]) / (fsum[b] - fsum[a]))
+    };
+    let every = per_sample.is_some() || uncertain.is_none();
+    let mut best2 = -1.0;
+    for i in 0..thresholds.len() {
+        for a in starts(m, 1 << i) {
+            let Some(f2) = window(i, a, every) else {
                 continue;
-            }
-            let (sa, sb) = (
-                &sum[a * width..(a + 1) * width],
-                &sum[b * width..(b + 1) * width],
-            );
-            let s2: f64 = sa.iter().zip(sb).map(|(x, y)| (y - x) * (y - x)).sum();
-            let excess2 = if tolerant {
-                let e = (s2.sqrt() - (tsum[b] - tsum[a])).max(0.0);
-                e * e
-            } else {
-                s2
             };
-            // The window's own variance: its tested share of a full window's, each sample's
-            // raised by its end factor (a filter's padding leaves more noise at the ends).
-            let f2 = excess2 * scale / (fsum[b] - fsum[a]);
             if f2 > best2 {
                 best2 = f2;
-                out.worst = (a, b);
+                out.worst = (a, a + (1 << i));
             }
             if let Some(q) = per_sample.as_deref_mut() {
                 let f = f2.sqrt();
-                for x in &mut q[a..b] {
+                for x in &mut q[a..a + (1 << i)] {
                     *x = x.max(f);
+                }
+            }
+        }
+    }
+    if !every && best2 >= 0.0 {
+        let (a0, b0) = out.worst;
+        let i0 = (b0 - a0).trailing_zeros() as usize;
+        best2 = window(i0, a0, true).unwrap_or(0.0);
+        for i in 0..thresholds.len() {
+            for a in starts(m, 1 << i) {
+                if window(i, a, false).is_none_or(|f2| f2 <= best2) {
+                    continue;
+                }
+                if let Some(f2) = window(i, a, true).filter(|&f2| f2 > best2) {
+                    best2 = f2;
+                    out.worst = (a, a + (1 << i));
                 }
             }
         }
@@ -206,6 +288,65 @@ pub(crate) fn scan(
     let best = if best2 >= 0.0 { best2.sqrt() } else { -1.0 };
     out.figure = best.max(0.0);
     out
+}
+
+/// The part of a window's squared parity sum `|S|²` that an error of ω accounts for:
+/// `|S|² − v Sᵀ(v I + G Λ⁻¹ Gᵀ)⁻¹ S = uᵀ (v Λ + GᵀG)⁻¹ u` with `u = Gᵀ S` (Woodbury), S the
+/// difference of the prefix sums `sb − sa`, G the window's sensitivity to a common error of ω
+/// (`dim` × 3, `G[:, i] = Σ_a Ω_a T[3a + i]`, Ω the window's centred ω sum; `rows` holds T by
+/// parity component), Λ its information, v the window's noise variance. `gram` gives `GᵀG`
+/// ([`sensitivity_gram`]); 0 where `v Λ + GᵀG` is singular.
+fn explained(
+    rows: &[[f64; 9]],
+    gram: &[[f64; 6]; 6],
+    omega: &Vec3,
+    info: &Sym3,
+    v: f64,
+    sa: &[f64],
+    sb: &[f64],
+) -> f64 {
+    if omega.norm_squared() == 0.0 {
+        return 0.0;
+    }
+    // ⟨T[k], S⟩ for the nine k, then u_i = Σ_a Ω_a ⟨T[3a + i], S⟩.
+    let mut ts = [0.0; 9];
+    for ((t, a), b) in rows.iter().zip(sa).zip(sb) {
+        let d = b - a;
+        for (x, y) in ts.iter_mut().zip(t) {
+            *x += y * d;
+        }
+    }
+    let u = Vec3::new(
+        omega.x * ts[0] + omega.y * ts[3] + omega.z * ts[6],
+        omega.x * ts[1] + omega.y * ts[4] + omega.z * ts[7],
+        omega.x * ts[2] + omega.y * ts[5] + omega.z * ts[8],
+    );
+    let (x, y, z) = (omega.x, omega.y, omega.z);
+    let products = [x * x, y * y, z * z, 2.0 * x * y, 2.0 * x * z, 2.0 * y * z];
+    let a = |e: usize| -> f64 { gram[e].iter().zip(&products).map(|(g, p)| g * p).sum() };
+    let m = *info * v
+        + Sym3 {
+            xx: a(0),
+            yy: a(1),
+            zz: a(2),
+            xy: a(3),
+            xz: a(4),
+            yz: a(5),
+        };
+    m.solve(&u).map_or(0.0, |z| u.dot(&z).max(0.0))
+}
+
+/// `GᵀG`'s entries (xx, yy, zz, xy, xz, yz), each as a row of six coefficients of the window's
+/// ω-sum products `(Ωx², Ωy², Ωz², 2ΩxΩy, 2ΩxΩz, 2ΩyΩz)`: `(GᵀG)_ij = Σ_ab Ω_a Ω_b ⟨T[3a + i],
+/// T[3b + j]⟩`, symmetrised in (a, b). `sensitivity` holds the nine T of `dim` values each.
+pub(crate) fn sensitivity_gram(sensitivity: &[f64], dim: usize) -> [[f64; 6]; 6] {
+    let col = |k: usize| &sensitivity[k * dim..(k + 1) * dim];
+    let dot = |k: usize, l: usize| -> f64 { col(k).iter().zip(col(l)).map(|(x, y)| x * y).sum() };
+    let pairs = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)];
+    pairs.map(|(i, j)| {
+        let e = |a: usize, b: usize| 0.5 * (dot(3 * a + i, 3 * b + j) + dot(3 * b + i, 3 * a + j));
+        pairs.map(|(a, b)| e(a, b))
+    })
 }
 
 #[cfg(test)]
@@ -225,6 +366,67 @@ mod tests {
             .collect()
     }
 
+    /// A parity formed with an ω that is off by a common δ (drawn from its covariance P): the
+    /// error sums coherently over long windows and alone flags the record; judged with P it
+    /// passes at the stated rate, and a steady offset of 0.4 σ on one component over half the
+    /// record (partly outside what an ω error does) is still found.
+    #[test]
+    fn an_error_of_omega_within_its_covariance_is_not_a_fault() {
+        let (dim, m) = (6, 20_000);
+        let include = vec![true; m];
+        let tol = vec![0.0; m];
+        let f = vec![1.0; m];
+        let mut white = Correlation::default();
+        white.set_white();
+        let mut work = ScanWork::default();
+        let sensitivity: Vec<f64> = gaussian(9 * dim, 99).iter().map(|x| 0.05 * x).collect();
+        let omega: Vec<Vec3> = (0..m)
+            .map(|j| {
+                let x = j as f64 / m as f64 * std::f64::consts::TAU;
+                Vec3::new(4.0 * x.sin(), 2.0 + 3.0 * (2.0 * x).cos(), -1.0 + x)
+            })
+            .collect();
+        let sd = 0.5;
+        let info = vec![Sym3::scalar(1.0 / (sd * sd)); m];
+        let uncertain = OmegaError {
+            omega: &omega,
+            info: &info,
+            sensitivity: &sensitivity,
+        };
+        // p_t = noise − G(ω_t) δ.
+        let parity = |seed: u64, delta: Vec3| {
+            let mut p = gaussian(dim * m, seed);
+            for (j, w) in omega.iter().enumerate() {
+                for (k, t) in sensitivity.chunks_exact(dim).enumerate() {
+                    let c = w[k / 3] * delta[k % 3];
+                    for (x, y) in p[j * dim..(j + 1) * dim].iter_mut().zip(t) {
+                        *x -= c * y;
+                    }
+                }
+            }
+            p
+        };
+        let run = |p: &[f64], u: Option<&OmegaError<'_>>, work: &mut ScanWork| {
+            scan(p, dim, dim, &include, &tol, &f, &white, u, 1e-2, None, work).figure
+        };
+        let one_sd = parity(1, Vec3::new(sd, -sd, sd));
+        assert!(run(&one_sd, None, &mut work) > 1.5);
+        assert!(run(&one_sd, Some(&uncertain), &mut work) < 1.0);
+        let mut alarms = 0;
+        for seed in 0..100 {
+            let d = gaussian(3, 1000 + seed);
+            let p = parity(seed, Vec3::new(d[0], d[1], d[2]) * sd);
+            alarms += usize::from(run(&p, Some(&uncertain), &mut work) > 1.0);
+        }
+        assert!(alarms <= 3, "{alarms}");
+        let mut p = one_sd;
+        for j in m / 2..m {
+            p[j * dim + 2] += 0.4;
+        }
+        let figure = run(&p, Some(&uncertain), &mut work);
+        assert!(figure > 1.5, "{figure}");
+    }
+
     #[test]
     fn white_noise_passes_and_a_small_steady_offset_over_half_the_record_does_not() {
         let (dim, m) = (6, 20_000);
@@ -238,7 +440,7 @@ mod tests {
         for seed in 0..200 {
             let p = gaussian(dim * m, seed);
             let s = scan(
-                &p, dim, dim, &include, &tol, &f, &white, 1e-2, None, &mut work,
+                &p, dim, dim, &include, &tol, &f, &white, None, 1e-2, None, &mut work,
             );
             alarms += usize::from(s.figure > 1.0);
         }
@@ -250,7 +452,7 @@ mod tests {
             p[j * dim] += 0.2;
         }
         let s = scan(
-            &p, dim, dim, &include, &tol, &f, &white, 1e-4, None, &mut work,
+            &p, dim, dim, &include, &tol, &f, &white, None, 1e-4, None, &mut work,
         );
         assert!(s.figure > 1.5, "{} {:?}", s.figure, s.worst);
         assert!(s.worst.0 >= m / 4 && s.worst.1 <= m, "{:?}", s.worst);

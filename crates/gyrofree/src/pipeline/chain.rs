@@ -16,6 +16,7 @@
 //!    the isolation of `isolate.rs`, after the chain), then the final finiteness check.
 
 use super::clipping;
+use super::judge;
 use super::rates::{disagreement, saturation_warnings};
 use super::shared::{floored, uniform_step};
 use super::{
@@ -24,7 +25,6 @@ use super::{
 use crate::Error;
 use crate::diagnostics::{self, DIAGNOSTIC_SAMPLES, diagnose};
 use crate::health;
-use crate::noise::yardstick;
 use crate::uncertainty::{
     self, SampleNoise,
     chain::{Model, RateRows},
@@ -381,42 +381,15 @@ impl Pipeline {
         self.diag_omega
             .extend(judged.0.iter().step_by(plan.stride.max(1)));
         self.diag_s0 = judged.1;
-        let work = &mut self.health;
-        work.include.clear();
-        work.include.resize(examined, true);
-        if let Some(c) = &clipped {
-            // A clipped sample's readings measure the clipping, which is reported as such.
-            for (s, _) in &c.samples {
-                if s % plan.stride == 0
-                    && let Some(x) = work.include.get_mut(s / plan.stride)
-                {
-                    *x = false;
-                }
-            }
+        // The judged ω's own uncertainty (the smoother's information, where it ran): the test must not take
+        // an estimate's error for the readings'.
+        self.fused
+            .omega_information(n, plan.stride, &mut self.diag_omega_info);
+        if self.diag_omega_info.len() != examined {
+            self.diag_omega_info.clear();
         }
-        if let Some((_, guard)) = self.noise.declared_guard {
-            // A declared filter undone: where its padding left the raw noise at the ends, the
-            // undoing is not to be judged.
-            for (j, x) in work.include.iter_mut().enumerate() {
-                let s = j * plan.stride;
-                if s < guard || s + guard >= n {
-                    *x = false;
-                }
-            }
-        }
-        work.factor.clear();
-        match (self.noise.shown_class, self.noise.correlated) {
-            (Some(ratio), true) => {
-                yardstick::correlation_into(ratio, plan.stride, &mut work.correlation.r);
-                work.factor
-                    .extend((0..examined).map(|j| self.noise.factor(j * plan.stride, n)));
-            }
-            _ => {
-                work.correlation.set_white();
-                work.factor.resize(examined, 1.0);
-            }
-        }
-        let detection = health::detect(
+        let detection = judge::judge(
+            &mut self.health,
             &health::Record {
                 channels: &self.accel,
                 sigma: &self.noise.yardstick,
@@ -424,9 +397,11 @@ impl Pipeline {
                 omega: judged.0,
                 stride: plan.stride,
                 s0: judged.1,
+                omega_info: &self.diag_omega_info,
             },
-            &[],
-            work,
+            &self.noise,
+            clipped.as_ref(),
+            n,
             (!options.skip_quality).then_some(&mut q),
         );
         let sym_noise = {

@@ -89,6 +89,8 @@ pub fn suspect(findings: &[SensorFinding], figure: f64) -> Option<usize> {
 /// The motion of a leave-out estimate at the examined samples.
 struct LeftOut {
     omega: Vec<Vec3>,
+    /// The posterior information of `omega` (empty: not known).
+    omega_info: Vec<Sym3>,
     s0: Sym3,
     p: Vec<Mat3>,
     q: Vec<Vec3>,
@@ -230,6 +232,7 @@ impl Pipeline {
                 omega: &left.omega,
                 stride: 1,
                 s0: left.s0,
+                omega_info: &left.omega_info,
             },
             &mask,
             &mut work,
@@ -287,7 +290,10 @@ impl Pipeline {
                 .collect();
             let rec = p.run_borrowed(t, &rows, rates).ok()?;
             let s0 = rec.offsets.map_or(Sym3::default(), |o| o.sym_offset);
-            return Some(self.motion_given(&rec.kinematics.omega, s0, chans));
+            let omega = rec.kinematics.omega;
+            let mut cov = Vec::new();
+            p.fused.omega_information(m, 1, &mut cov);
+            return Some(self.motion_given(&omega, cov, s0, chans));
         }
         // They need the rigid model: substitute and estimate again until ω settles, the
         // rounds accelerated by SQUAREM (Varadhan & Roland 2008: two rounds give a step's
@@ -300,7 +306,10 @@ impl Pipeline {
             self.substitute(rows, chans, x);
             let rec = p.run_borrowed(t, rows, rates).ok()?;
             let s0 = rec.offsets.map_or(Sym3::default(), |o| o.sym_offset);
-            let motion = self.motion_given(&rec.kinematics.omega, s0, chans);
+            let omega = rec.kinematics.omega;
+            let mut cov = Vec::new();
+            p.fused.omega_information(m, 1, &mut cov);
+            let motion = self.motion_given(&omega, cov, s0, chans);
             Some((self.predicted(&motion, chans), motion))
         };
         let mut x = self.predicted_from_rows(chans);
@@ -374,7 +383,13 @@ impl Pipeline {
 
     /// α and q at each examined sample from every channel but `chans` given ω and S₀ (weighted
     /// least squares, each channel by its noise level), and P there.
-    fn motion_given(&self, omega: &[Vec3], s0: Sym3, chans: &[usize]) -> LeftOut {
+    fn motion_given(
+        &self,
+        omega: &[Vec3],
+        omega_info: Vec<Sym3>,
+        s0: Sym3,
+        chans: &[usize],
+    ) -> LeftOut {
         let k = self.accel.len();
         let s0m = s0.to_mat();
         let mut p = Vec::with_capacity(omega.len());
@@ -405,6 +420,7 @@ impl Pipeline {
         }
         LeftOut {
             omega: omega.to_vec(),
+            omega_info,
             s0,
             p,
             q,

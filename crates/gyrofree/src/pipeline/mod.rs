@@ -3,6 +3,7 @@
 mod chain;
 mod clipping;
 mod isolate;
+mod judge;
 mod offsets;
 mod options;
 mod rates;
@@ -205,6 +206,8 @@ pub struct Pipeline {
     diag_stride: usize,
     /// ω at the examined samples and the sym-P offset the record was judged with.
     diag_omega: Vec<Vec3>,
+    /// The posterior information of the judged ω at the examined samples (empty: not known).
+    diag_omega_info: Vec<Sym3>,
     diag_s0: Sym3,
     /// Per accelerometer channel, the rail it sat on in the last record (`None`: none).
     rails: Vec<Option<RailSpan>>,
@@ -285,6 +288,7 @@ impl Pipeline {
             diag_rates: Vec::new(),
             diag_stride: 1,
             diag_omega: Vec::new(),
+            diag_omega_info: Vec::new(),
             diag_s0: Sym3::default(),
             rails: Vec::new(),
             judge_omega: Vec::new(),
