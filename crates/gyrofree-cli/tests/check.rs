@@ -248,14 +248,20 @@ fn the_report_shows_the_checks_table() {
         .lines()
         .find(|l| l.contains("id=\"check-verdict\""))
         .expect("a verdict");
-    assert!(verdict.contains("data-verdict=\"inconsistent\""), "{verdict}");
+    assert!(
+        verdict.contains("data-verdict=\"inconsistent\""),
+        "{verdict}"
+    );
     let shown: f64 = verdict
         .split("data-figure=\"")
         .nth(1)
         .and_then(|r| r.split('"').next())
         .and_then(|x| x.parse().ok())
         .expect("a figure");
-    assert!((shown - figure).abs() <= 1e-12 * figure, "{shown} vs {figure}");
+    assert!(
+        (shown - figure).abs() <= 1e-12 * figure,
+        "{shown} vs {figure}"
+    );
     assert!(html.contains("array: swapped.json (4 sensors, 12 accelerometer channels)"));
     // Without --data there is no table; --input-cfc needs --data.
     let plain = d.join("p.html");

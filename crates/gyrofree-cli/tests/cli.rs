@@ -51,6 +51,58 @@ fn demo_runs_and_prints_the_table() {
     }
 }
 
+/// Every `value ± sd` the demo prints for the measures covers the truth within 3 sd, for every
+/// method (#41: the square root's DAMAGE was 10 sd off and its BrIC 3, the channels' biases
+/// left out of its draws).
+#[test]
+fn the_demos_figures_cover_the_truth() {
+    let out = run(&["demo"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    let table: Vec<&str> = text
+        .lines()
+        .skip_while(|l| !l.contains("estimates ± one standard deviation"))
+        .skip(2)
+        .take(4)
+        .collect();
+    // Each row: its name, then per measure `value` or `value ± sd`.
+    let parse = |line: &str| -> (String, Vec<(f64, Option<f64>)>) {
+        let mut tokens = line.split_whitespace();
+        let name = tokens.next().unwrap().to_owned();
+        let mut cells = Vec::new();
+        let rest: Vec<&str> = tokens.collect();
+        let mut i = 0;
+        while i < rest.len() {
+            let v: f64 = rest[i].parse().unwrap();
+            if rest.get(i + 1) == Some(&"±") {
+                cells.push((v, Some(rest[i + 2].parse().unwrap())));
+                i += 3;
+            } else {
+                cells.push((v, None));
+                i += 1;
+            }
+        }
+        (name, cells)
+    };
+    let (name, truth) = parse(table[0]);
+    assert_eq!(name, "truth", "{text}");
+    let mut checked = 0;
+    for line in &table[1..] {
+        let (method, cells) = parse(line);
+        assert_eq!(cells.len(), truth.len(), "{line}");
+        for (k, ((v, sd), (t, _))) in cells.iter().zip(&truth).enumerate() {
+            if let Some(sd) = sd {
+                assert!(
+                    (v - t).abs() <= 3.0 * sd.max(1e-12),
+                    "{method} measure {k}: {v} ± {sd} against the truth {t}\n{text}"
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 20, "{checked} figures\n{text}");
+}
+
 #[test]
 fn demo_out_dir_lets_every_step_be_rerun() {
     let d = tmp("demo");

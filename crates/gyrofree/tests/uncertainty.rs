@@ -135,24 +135,29 @@ fn per_sample_figures_cover_the_truth() {
     }
 }
 
-/// Over 40 noisy impacts the true PLA, PRV, PRA, HIC15, BrIC and DAMAGE lie within 2 sd of the
-/// reported (bias-corrected) value in at least 80 % of the records, with the median sd at most 3×
-/// the median absolute error. (Measured: 97, 93, 93, 97, 95 and 100 %; median sd over median
-/// |error| 1.25–1.82.)
-#[test]
-fn measures_cover_the_truth() {
+/// Per measure (PLA, PRV, PRA, HIC15, BrIC, DAMAGE), over `records` noisy impacts with a bias
+/// of 0.2 m/s² per channel reconstructed by `method` with its figures: the share of records whose
+/// truth lies within 2 sd of the reported (bias-corrected) value, and the median sd over the
+/// median absolute error.
+fn measures_coverage(method: gyrofree::Method, records: u64) -> ([f64; 6], [f64; 6]) {
     let geo = array(TETRA);
-    let names = ["pla_g", "prv", "pra", "hic15", "bric", "damage"];
     let mut inside = [0usize; 6];
     let (mut sds, mut errs) = (vec![Vec::new(); 6], vec![Vec::new(); 6]);
-    let records = 40;
     let anat = geo.anatomical_from_body();
     let opts = MeasureOptions::default();
+    let options = Options {
+        method,
+        uncertainty: true,
+        ..Options::default()
+    };
     for seed in 1..=records {
         let (tr, rec) = gyrofree::simulate_record(&impact(100 + seed, 0.2), &geo).unwrap();
         let truth = gyrofree::truth_kinematics(&tr, &geo.reference_point());
         let tm = gyrofree::kinematics_measures(&truth, &anat, &opts).unwrap();
-        let out = reconstruct(&geo, &rec);
+        let out = Pipeline::new(&geo, options)
+            .unwrap()
+            .run(rec.readings.clone())
+            .unwrap();
         let (m, sd) = gyrofree::measures_with_uncertainty(
             &out.kinematics,
             out.posterior.as_ref().unwrap(),
@@ -173,20 +178,55 @@ fn measures_cover_the_truth() {
             errs[i].push(e);
         }
     }
+    let shares = inside.map(|x| x as f64 / records as f64);
+    let ratios = std::array::from_fn(|i| median(sds[i].clone()) / median(errs[i].clone()));
+    let names = ["pla_g", "prv", "pra", "hic15", "bric", "damage"];
     for i in 0..6 {
-        let share = inside[i] as f64 / records as f64;
-        let ratio = median(sds[i].clone()) / median(errs[i].clone());
         println!(
-            "{}: within 2 sd {share:.2}, median sd over median |error| {ratio:.2}",
-            names[i]
+            "{method} {}: within 2 sd {:.2}, median sd over median |error| {:.2}",
+            names[i], shares[i], ratios[i]
         );
     }
+    (shares, ratios)
+}
+
+/// Over 40 noisy impacts the true PLA, PRV, PRA, HIC15, BrIC and DAMAGE lie within 2 sd of the
+/// fused estimate's (bias-corrected) value in at least 80 % of the records, with the median sd
+/// at most 2× the median absolute error. (Measured: 97, 93, 93, 97, 95 and 100 %; median sd
+/// over median |error| 1.25–1.82: figures twice too wide fail here.)
+#[test]
+fn measures_cover_the_truth() {
+    let (shares, ratios) = measures_coverage(gyrofree::Method::Fused, 40);
     for i in 0..6 {
-        let share = inside[i] as f64 / records as f64;
-        let ratio = median(sds[i].clone()) / median(errs[i].clone());
-        // Measured 0.93–1.00 within 2 sd, ratios 1.25–1.82: figures twice too wide fail here.
-        assert!(share >= 0.8, "{}: {share}", names[i]);
-        assert!(ratio <= 2.0, "{}: {ratio}", names[i]);
+        assert!(shares[i] >= 0.8, "{i}: {shares:?}");
+        assert!(ratios[i] <= 2.0, "{i}: {ratios:?}");
+    }
+}
+
+/// The same for `integrate` (from the true ω(0), rest) and `sqrt` on 20 impacts: each draws its
+/// measures from its own posterior — integrate's the random walk, the bias drift and the
+/// specific force's offset, sqrt's each sample's square root and the constant offsets of α, sym
+/// P and the specific force that the channels' biases leave in every sample (Algorithm I fits
+/// none), its draws centred on ω smoothed as α is (its per-sample root is noisy: centred on
+/// the estimate itself, a peak's bias was corrected by a quarter). Measured: integrate 85–100 %
+/// within 2 sd, ratios 0.97–1.75 (HIC15 was 20 % before the specific force's offset); sqrt PLA
+/// 100 %, PRA 90 %, HIC15 95 %, BrIC 90 % (was 58 %), DAMAGE 95 % (was 33 %), PRV 70 % (was
+/// 25 %): sqrt's PRV is not yet honest — its peak sits 0.1–0.3 % above the truth on every record
+/// (none without noise: the peak of the noisy root, 0.07 rad/s rms per sample over the ≈ 700
+/// samples near it), and the draws' bias correction, centred on a smoothed ω whose peak the
+/// noise still raises a little, removes most but not all of it; left to #41.
+#[test]
+fn the_other_methods_measures_cover_the_truth() {
+    let (shares, ratios) = measures_coverage(gyrofree::Method::Integrate, 20);
+    for i in 0..6 {
+        assert!(shares[i] >= 0.8, "integrate {i}: {shares:?}");
+        assert!(ratios[i] <= 3.0, "integrate {i}: {ratios:?}");
+    }
+    let (shares, ratios) = measures_coverage(gyrofree::Method::Sqrt, 20);
+    // All but PRV (index 1).
+    for i in [0, 2, 3, 4, 5] {
+        assert!(shares[i] >= 0.8, "sqrt {i}: {shares:?}");
+        assert!(ratios[i] <= 3.0, "sqrt {i}: {ratios:?}");
     }
 }
 
@@ -255,8 +295,8 @@ fn omega_coverage(
 /// `integrate` from the true ω(0) (rest) on records with noise and no bias: its random walk
 /// covers the truth; `sqrt` its per-sample figure, which is conservative where Algorithm I
 /// carries ω by the integral of α instead (small |ω|): measured median sd over median |error|
-/// 3.1 (integrate 1.8). (On biased records integrate's figure carries the bias drift: the test
-/// above; sqrt's does not yet.)
+/// 3.1 (integrate 1.8). (On biased records integrate's figure carries the bias drift, the test
+/// above, and sqrt's the constant offsets: the measures' test.)
 /// `integrate` from the true ω(0) on 40 impacts with noise 0.5 m/s² and bias ±0.2 m/s² per
 /// channel: the channels' bias drifts the integral, and its level — the channels' common bias
 /// variance the fused fit's constants show (α bias and sym-P offset together), through the

@@ -483,7 +483,14 @@ impl Pipeline {
                     plan.observed,
                     parts.projector.columns(),
                 ),
-                Method::Sqrt => uncertainty::square_root(series.omega, &noise, plan.observed),
+                Method::Sqrt => uncertainty::square_root(
+                    series.omega,
+                    &noise,
+                    plan.observed,
+                    t,
+                    judge_fit.as_ref().map(|f| (f, self.judge_omega.as_slice())),
+                    parts.projector.columns(),
+                ),
             }
         });
         if let (Some(p), Some((class, dt))) = (posterior.as_mut(), filtered) {

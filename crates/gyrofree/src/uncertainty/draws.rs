@@ -170,6 +170,23 @@ impl Posterior {
                     ew.push(prev + (ea[k - 1] + ea[k]) * (0.5 * h));
                 }
             }
+            OmegaPart::SquareRoot {
+                chol,
+                gain,
+                offsets,
+            } => {
+                // One offset of α, sym P and the specific force per trajectory, in every sample.
+                let v = offsets.as_ref() * SVector::<f64, 12>::from_fn(|_, _| rng.next());
+                let b = Vec3::new(v[0], v[1], v[2]);
+                ea.iter_mut().for_each(|a| *a += b);
+                let f = Vec3::new(v[9], v[10], v[11]);
+                ef.iter_mut().for_each(|x| *x += f);
+                ew.extend(chol.iter().zip(gain).map(|(lk, g)| {
+                    let from_offset =
+                        Vec3::from_fn(|a, _| (0..6).map(|i| g[a][i] * v[3 + i]).sum());
+                    lk * rng.vec3() + from_offset
+                }));
+            }
             OmegaPart::PerSample(l) => {
                 ew.extend(l.iter().map(|lk| lk * rng.vec3()));
                 if self.alpha_from_omega {
@@ -306,13 +323,18 @@ pub fn measures_with_uncertainty(
             Ok([d.pla_g, d.prv, d.pra, d.hic15, d.hic36, d.bric, d.damage])
         }
     };
-    // The draws' centre: α and the specific force smoothed (their per-sample noise is white;
-    // ω's estimate is already smooth).
+    // The draws' centre: α and the specific force smoothed (their per-sample noise is white),
+    // and ω where each sample's is its own (Algorithm I, a rate-only array); the fused ω is
+    // already smooth.
     let h = gyrofree_record::SampleTimes::new(&kin.t)
         .ok()
         .and_then(|s| s.uniform_step());
     let (alpha_c, acc_c) = (smoothed(&kin.alpha, h), smoothed(&kin.acc, h));
-    drawn.omega.clone_from(&kin.omega);
+    let omega_c = match &posterior.omega {
+        OmegaPart::SquareRoot { .. } | OmegaPart::PerSample(_) => smoothed(&kin.omega, h),
+        OmegaPart::Fused(_) | OmegaPart::Walk(_) => kin.omega.clone(),
+    };
+    drawn.omega.clone_from(&omega_c);
     drawn.alpha.clone_from(&alpha_c);
     drawn.acc.clone_from(&acc_c);
     let centre = measure(&drawn)?;
@@ -323,7 +345,7 @@ pub fn measures_with_uncertainty(
     };
     for _ in 0..draws {
         posterior.draw(&kin.t, &chol, &mut rng, (&mut ew, &mut ea, &mut ef));
-        drawn.omega = kin.omega.iter().zip(&ew).map(|(w, e)| w + e).collect();
+        drawn.omega = omega_c.iter().zip(&ew).map(|(w, e)| w + e).collect();
         drawn.alpha = alpha_c.iter().zip(&ea).map(|(a, e)| a + e).collect();
         drawn.acc = acc_c.iter().zip(&ef).map(|(a, e)| a + e).collect();
         got.push(measure(&drawn)?);

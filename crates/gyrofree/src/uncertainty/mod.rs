@@ -12,13 +12,16 @@
 //!   ω's the sign decision's where its margin is small;
 //! - `integrate`: a random walk from the given ω(0), which is taken as exact, and the drift of
 //!   the α bias the channels' biases leave (the level the record's fused fit shows, through
-//!   the array's α rows: Algorithm II fits no bias);
-//! - `sqrt`: each sample's own linearised square root (samples are solved independently);
+//!   the array's α rows: Algorithm II fits no bias), the specific force their offset;
+//! - `sqrt`: each sample's own linearised square root (samples are solved independently), and
+//!   the constant offsets the channels' biases leave in every sample's α, sym P (carried into ω
+//!   through each sample's square root) and specific force, at the same level;
 //! - a rate-only array: each sample's least squares over its valid rate channels, α's figure that
 //!   of the differentiation.
 //!
-//! The specific force carries its white noise only: a constant channel bias is indistinguishable
-//! from a constant acceleration, so no record can bound it.
+//! The specific force carries its white noise and the offset the channels' biases leave in it,
+//! at the level the record's fused fit shows through its other constants (a constant channel
+//! bias is indistinguishable from a constant acceleration: only that level bounds it).
 
 pub(crate) mod chain;
 mod draws;
@@ -40,6 +43,16 @@ pub(crate) enum OmegaPart {
     Walk(Mat3),
     /// Each sample on its own: the lower Cholesky factor of its covariance.
     PerSample(Vec<Mat3>),
+    /// Algorithm I: each sample's own square root (the lower Cholesky factor of its white
+    /// covariance), and the constant offsets the channels' biases leave in every sample's α
+    /// and sym P, which the square root carries into ω through each sample's gain.
+    SquareRoot {
+        chol: Vec<Mat3>,
+        /// Per sample, `(DᵀWD + I/σ_s)⁻¹ DᵀW`: ω's change per unit of each sym-P component.
+        gain: Vec<[[f64; 6]; 3]>,
+        /// A square root of the covariance of the offsets (α, sym P, specific force).
+        offsets: Box<Offsets>,
+    },
 }
 
 /// The distribution of one reconstruction's errors, linearised at the estimate: what
@@ -214,6 +227,35 @@ impl Posterior {
                 }
                 out.alpha = (0..n).map(|k| sqrt3(alpha_white * end(k) + b)).collect();
             }
+            OmegaPart::SquareRoot {
+                chol,
+                gain,
+                offsets,
+            } => {
+                let c = offsets.as_ref() * offsets.transpose();
+                for (lk, g) in chol.iter().zip(gain) {
+                    let cv = lk * lk.transpose();
+                    // The offset's part: g C_ss gᵀ on the diagonal.
+                    let from_offset = Vec3::from_fn(|a, _| {
+                        (0..6)
+                            .map(|i| {
+                                (0..6)
+                                    .map(|j| g[a][i] * c[(3 + i, 3 + j)] * g[a][j])
+                                    .sum::<f64>()
+                            })
+                            .sum()
+                    });
+                    out.omega.push(sqrt3(
+                        Vec3::new(cv[(0, 0)], cv[(1, 1)], cv[(2, 2)]) + from_offset + sign_var,
+                    ));
+                }
+                let bias = Vec3::new(c[(0, 0)], c[(1, 1)], c[(2, 2)]);
+                out.alpha = (0..n).map(|k| sqrt3(alpha_white * end(k) + bias)).collect();
+                let f = Vec3::new(c[(9, 9)], c[(10, 10)], c[(11, 11)]);
+                out.acc = (0..n)
+                    .map(|k| sqrt3(white_acc * end(k) + offset + f))
+                    .collect();
+            }
             OmegaPart::PerSample(l) => {
                 for lk in l {
                     let cv = lk * lk.transpose();
@@ -318,23 +360,6 @@ fn bias_level(fit: &FitSummary<'_>, p: &OmegaPosterior, observed: [bool; 6]) -> 
     ((signal - noise) / d as f64).max(0.0)
 }
 
-/// The covariance of the constant α bias ((rad/s²)²) the channels' biases put into α at the
-/// level a fused fit of the record shows (`model` its estimate, `fit` its constants): `β² G_α
-/// G_αᵀ`, β² as [`offset_covariance`] has it. What Algorithm II, which fits no bias, carries
-/// into ω as a drift.
-pub(crate) fn alpha_bias_covariance(model: &chain::Model<'_>, fit: &FitSummary<'_>) -> Mat3 {
-    let fitted = (model.rates.is_none() && model.observed.iter().all(|&o| o)).then(|| {
-        let stride = model.t.len().div_ceil(fit.samples.max(1)).max(1);
-        let c = chain::fit_covariance(model, stride);
-        nalgebra::DMatrix::from_fn(9, 9, |i, j| c[(3 + i, 3 + j)])
-    });
-    let p = chain::posterior(model, fitted.as_ref());
-    let beta2 = bias_level(fit, &p, model.observed);
-    let ga = nalgebra::DMatrix::from_fn(3, fit.columns.len(), |r, k| fit.columns[k][6 + r]);
-    let c = &ga * ga.transpose() * beta2;
-    Mat3::from_fn(|i, j| c[(i, j)])
-}
-
 /// Builds the posterior of a fused estimate.
 pub(crate) fn fused(
     model: &chain::Model<'_>,
@@ -398,8 +423,9 @@ impl Posterior {
 }
 
 /// The posterior of Algorithm II from an exact ω(0) on a record at times `t`: its random walk,
-/// and the drift of the α bias the channels' biases leave at the level the record's fused fit
-/// (`judge`: its constants and ω) shows ([`alpha_bias_covariance`]; none without a fit).
+/// the drift of the α bias the channels' biases leave, and the offset they leave in the specific
+/// force, at the level the record's fused fit (`judge`: its constants and ω) shows
+/// ([`offsets_covariance`]; none without a fit).
 pub(crate) fn integrated(
     noise: &SampleNoise,
     t: &[f64],
@@ -407,7 +433,24 @@ pub(crate) fn integrated(
     observed: [bool; 6],
     columns: &[[f64; 12]],
 ) -> Posterior {
-    let bias = judge.map_or_else(Mat3::zeros, |(f, omega)| {
+    let c = judge_offsets(noise, t, judge, observed, columns);
+    let block = |r: usize| Mat3::from_fn(|i, j| c[(r + i, r + j)]);
+    Posterior {
+        acc_offset: block(9),
+        ..walk(noise, block(0))
+    }
+}
+
+/// [`offsets_covariance`] at the level a fused fit of the record (`judge`: its constants and ω)
+/// shows; zero without a fit.
+fn judge_offsets(
+    noise: &SampleNoise,
+    t: &[f64],
+    judge: Option<(&gyrofree_omega::fused::FusedFit, &[Vec3])>,
+    observed: [bool; 6],
+    columns: &[[f64; 12]],
+) -> Offsets {
+    judge.map_or_else(Offsets::zeros, |(f, omega)| {
         let model = chain::Model {
             t,
             omega,
@@ -416,7 +459,7 @@ pub(crate) fn integrated(
             observed,
             rates: None,
         };
-        alpha_bias_covariance(
+        offsets_covariance(
             &model,
             &FitSummary {
                 margin: f.sign_margin,
@@ -427,8 +470,7 @@ pub(crate) fn integrated(
                 columns,
             },
         )
-    });
-    walk(noise, bias)
+    })
 }
 
 /// The posterior of Algorithm II from an exact ω(0), its α carrying a constant bias of
@@ -438,14 +480,126 @@ pub(crate) fn walk(noise: &SampleNoise, bias: Mat3) -> Posterior {
 }
 
 /// The posterior of Algorithm I: each sample's linearised square root, `(DᵀWD)⁻¹` with D the
-/// derivative of `sym(hat(ω)²)` at the estimate.
-pub(crate) fn square_root(omega: &[Vec3], noise: &SampleNoise, observed: [bool; 6]) -> Posterior {
-    let per = omega
+/// derivative of `sym(hat(ω)²)` at the estimate, and the constant offsets of α and sym P that
+/// the channels' biases leave — Algorithm I fits none, so every sample carries them — at the
+/// level the record's fused fit (`judge`) shows ([`offsets_covariance`]; none without a fit).
+pub(crate) fn square_root(
+    omega: &[Vec3],
+    noise: &SampleNoise,
+    observed: [bool; 6],
+    t: &[f64],
+    judge: Option<(&gyrofree_omega::fused::FusedFit, &[Vec3])>,
+    columns: &[[f64; 12]],
+) -> Posterior {
+    let (chol, gain): (Vec<Mat3>, Vec<[[f64; 6]; 3]>) = omega
         .iter()
-        .map(|w| chol3(&information_only(w, noise, observed)))
-        .collect();
-    Posterior::plain(OmegaPart::PerSample(per), noise)
+        .map(|w| {
+            let (cov, gain) = square_root_gain(w, noise, observed);
+            (chol3(&cov), gain)
+        })
+        .unzip();
+    let c = judge_offsets(noise, t, judge, observed, columns);
+    let offsets = Box::new(symmetric_root(&c));
+    Posterior::plain(
+        OmegaPart::SquareRoot {
+            chol,
+            gain,
+            offsets,
+        },
+        noise,
+    )
 }
+
+/// The covariance of the constant offsets the channels' biases put into every sample of a method
+/// that fits no constant: α's three, sym P's six (xx, yy, zz, xy, xz, yz), the specific force's
+/// three.
+pub(crate) type Offsets = nalgebra::SMatrix<f64, 12, 12>;
+
+/// A square root L (L Lᵀ = C) of a covariance of [`Offsets`], its null directions (a zero bias
+/// level) given zero: symmetric, for draws that need no triangle.
+fn symmetric_root(c: &Offsets) -> Offsets {
+    let e = nalgebra::SymmetricEigen::new(*c);
+    let root = Offsets::from_diagonal(&e.eigenvalues.map(|l| l.max(0.0).sqrt()));
+    e.eigenvectors * root * e.eigenvectors.transpose()
+}
+
+/// [`Offsets`] at the level a fused fit of the record shows: `β² G Gᵀ` over the projector's α,
+/// sym and specific-force rows, β² as [`offset_covariance`] has it.
+pub(crate) fn offsets_covariance(model: &chain::Model<'_>, fit: &FitSummary<'_>) -> Offsets {
+    let fitted = (model.rates.is_none() && model.observed.iter().all(|&o| o)).then(|| {
+        let stride = model.t.len().div_ceil(fit.samples.max(1)).max(1);
+        let c = chain::fit_covariance(model, stride);
+        nalgebra::DMatrix::from_fn(9, 9, |i, j| c[(3 + i, 3 + j)])
+    });
+    let p = chain::posterior(model, fitted.as_ref());
+    let beta2 = bias_level(fit, &p, model.observed);
+    // Rows: α (outputs 6..9), sym P (0..6), the specific force (9..12).
+    let row = |r: usize| match r {
+        0..3 => 6 + r,
+        3..9 => r - 3,
+        _ => r,
+    };
+    let g = nalgebra::DMatrix::from_fn(12, fit.columns.len(), |r, k| fit.columns[k][row(r)]);
+    let c = &g * g.transpose() * beta2;
+    Offsets::from_fn(|i, j| c[(i, j)])
+}
+
+/// One sample's square root linearised: its covariance and its gain on the sym-P components
+/// (zero on those not observed). Where `|ω|²` stands clear of the noise (above
+/// [`ROOT_CLEAR`] σ_s) the gain is that of Algorithm I's own estimator — the axis of the largest
+/// eigenvalue of sym P and `|ω|² = (λ₁ − tr)/2`, so `δω = v (vᵀδS v − tr δS)/(4μ) + (I − vvᵀ) δS
+/// v/μ` (v = ω/μ, μ = |ω|), which weighs the components as the eigen-decomposition does, not as
+/// a least-squares fit would, and is noisier than `(DᵀWD)⁻¹` — and the covariance `K C Kᵀ`;
+/// below, the least-squares figure with its prior ([`information_only`]), where Algorithm I
+/// carries ω by the integral of α.
+fn square_root_gain(w: &Vec3, noise: &SampleNoise, observed: [bool; 6]) -> (Mat3, [[f64; 6]; 3]) {
+    let obs: Vec<usize> = (0..6).filter(|&i| observed[i]).collect();
+    let ns = obs.len();
+    let cs = nalgebra::DMatrix::from_fn(ns, ns, |a, b| noise.sym[obs[a]][obs[b]]);
+    let sigma_s = (cs.trace() / ns.max(1) as f64).sqrt();
+    let mu2 = w.norm_squared();
+    let mut gain = [[0.0; 6]; 3];
+    if ns == 6 && mu2 > ROOT_CLEAR * sigma_s {
+        let mu = mu2.sqrt();
+        let v = w / mu;
+        let perp = Mat3::identity() - v * v.transpose();
+        for c in 0..6 {
+            let mut e = Mat3::zeros();
+            let (i, j) = [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)][c];
+            e[(i, j)] = 1.0;
+            e[(j, i)] = 1.0;
+            let dw = v * ((v.dot(&(e * v)) - e.trace()) / (4.0 * mu)) + perp * (e * v) / mu;
+            for a in 0..3 {
+                gain[a][c] = dw[a];
+            }
+        }
+        let cov = Mat3::from_fn(|a, b| {
+            (0..6)
+                .map(|i| {
+                    (0..6)
+                        .map(|j| gain[a][i] * noise.sym[i][j] * gain[b][j])
+                        .sum::<f64>()
+                })
+                .sum()
+        });
+        return (cov, gain);
+    }
+    let wm = chain::spd_inverse(&cs);
+    let d = chain::d_of(w);
+    let dm = nalgebra::DMatrix::from_fn(ns, 3, |a, c| d[obs[a]][c]);
+    let cov = information_only(w, noise, observed);
+    let k = nalgebra::DMatrix::from_fn(3, 3, |a, b| cov[(a, b)]) * dm.transpose() * wm;
+    for (a, row) in gain.iter_mut().enumerate() {
+        for (j, &i) in obs.iter().enumerate() {
+            row[i] = k[(a, j)];
+        }
+    }
+    (cov, gain)
+}
+
+/// `|ω|²` above this many standard deviations σ_s of a sym-P component: Algorithm I's root is
+/// linear in the noise there (its eigenvalue gap `|ω|²` ≫ the noise).
+pub(crate) const ROOT_CLEAR: f64 = 10.0;
 
 /// `(DᵀWD + I/σ_s)⁻¹` at ω for the sym rows of one sample. The linearisation fails as ω → 0,
 /// where `hat(ω)²` sinks below the noise: there the figure is the size of ω whose square is the
