@@ -3,8 +3,9 @@
 //! rebound, peak |ω| from 1.5 to 30 rad/s, 6–60 g —, 100 ms at 10 kHz starting with 10 ms at
 //! rest (the neck holds the head up against gravity), read by the built-in mouthguard array (`fixtures/arrays/mouthguard-tetra.json`, noise
 //! 0.5 m/s², bias ±0.2 m/s² per channel) and a triaxial gyroscope on the body axes (noise
-//! 0.017 rad/s, a 34.9 rad/s range, bias ±`rate_bias` per axis). With `MILD_NO_REST` set in the
-//! environment the blow comes at the first sample (no rest to measure the bias on).
+//! 0.017 rad/s, a 34.9 rad/s range, bias ±`rate_bias` per axis). Without the rest (`rest`
+//! false; `mild_bench` with `MILD_NO_REST` set) the blow comes at the first sample (no rest to
+//! measure the bias on).
 
 use gyrofree::Kinematics;
 use gyrofree::array::ArrayGeometry;
@@ -50,12 +51,13 @@ pub fn array(bias_sd: Option<f64>) -> ArrayGeometry {
         .expect("the mouthguard array with a gyroscope")
 }
 
-/// The mild impact of `seed` aiming at a peak |ω| of `target` rad/s; gyroscope bias ±`rate_bias`.
+/// The mild impact of `seed` aiming at a peak |ω| of `target` rad/s; gyroscope bias ±`rate_bias`;
+/// with `rest`, 10–20 ms at rest before the blow.
 ///
 /// # Panics
 /// On a simulator error (the scenario is built here and valid).
 #[must_use]
-pub fn build(seed: u64, target: f64, rate_bias: f64, geo: &ArrayGeometry) -> Mild {
+pub fn build(seed: u64, target: f64, rate_bias: f64, rest: bool, geo: &ArrayGeometry) -> Mild {
     let mut rng = SplitMix64::new(0x6d69_6c64 ^ seed);
     let dir = |rng: &mut SplitMix64| {
         let v = Vec3::new(
@@ -67,8 +69,7 @@ pub fn build(seed: u64, target: f64, rate_bias: f64, geo: &ArrayGeometry) -> Mil
     };
     let inertia = 0.02;
     let blow = rng.uniform(0.006, 0.016);
-    let start =
-        rng.uniform(0.010, 0.020) * f64::from(u8::from(std::env::var_os("MILD_NO_REST").is_none()));
+    let start = rng.uniform(0.010, 0.020) * f64::from(u8::from(rest));
     // A haversine torque of peak T over d changes ω by ≈ T d / (2 I).
     let torque = dir(&mut rng) * (2.0 * inertia * target / blow);
     let rebound_delay = rng.uniform(0.015, 0.035);

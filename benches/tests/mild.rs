@@ -22,7 +22,7 @@ fn an_unbiased_gyroscope_is_never_overruled() {
     let records = 20;
     let mut within2 = 0;
     for i in 0..records {
-        let m = build(i, target(i, records), 0.0, &geo);
+        let m = build(i, target(i, records), 0.0, true, &geo);
         let out = Pipeline::new(&geo, Options::default())
             .unwrap()
             .run(m.readings.clone())
@@ -58,8 +58,8 @@ fn a_biased_gyroscope_is_measured_at_rest() {
     let geo = array(None);
     let records = 10;
     for i in 0..records {
-        let biased = build(i, target(i, records), 0.05, &geo);
-        let unbiased = build(i, target(i, records), 0.0, &geo);
+        let biased = build(i, target(i, records), 0.05, true, &geo);
+        let unbiased = build(i, target(i, records), 0.0, true, &geo);
         let run = |m: &gyrofree_benches::mild::Mild| {
             Pipeline::new(&geo, Options::default())
                 .unwrap()
@@ -106,7 +106,7 @@ fn swapped_gyroscope_axes_are_named() {
     let records = 10;
     let mut named = 0;
     for i in 0..records {
-        let m = build(i, 2.0 * 15.0f64.powf(i as f64 / 9.0), 0.0, &geo);
+        let m = build(i, 2.0 * 15.0f64.powf(i as f64 / 9.0), 0.0, true, &geo);
         let out = Pipeline::new(&wrong, Options::default())
             .unwrap()
             .run(m.readings.clone())

@@ -242,6 +242,20 @@ fn main() {
                             }
                         }
                         kinds[1] += 1;
+                        if std::env::var_os("RANK").is_some() && warned && !named {
+                            let mut ranked: Vec<(String, f64)> = rec
+                                .diagnostics
+                                .sensors
+                                .iter()
+                                .map(|f| (f.name.clone(), f.figure_without.unwrap_or(f64::NAN)))
+                                .collect();
+                            ranked.sort_by(|a, b| a.1.total_cmp(&b.1));
+                            println!(
+                                "RANK {motion:?} {condition:?} {triads} {seed} {fault:?} planted {:?} figure {:.1}: {ranked:?}",
+                                pl.sensor,
+                                rec.diagnostics.figure()
+                            );
+                        }
                         if verbose && warned && !named {
                             println!(
                                 "UNNAMED {motion:?} {condition:?} {triads} {seed} {fault:?}: {:?}",

@@ -19,6 +19,8 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(0.0);
     let bias_sd = std::env::var("BIAS_SD").ok().and_then(|s| s.parse().ok());
+    // MILD_NO_REST=1: the blow at the first sample (no rest to measure the gyroscope's bias on).
+    let rest = std::env::var_os("MILD_NO_REST").is_none();
     let geo = array(bias_sd);
     // SWAP=1: the array file read with the gyroscope's x and y axes swapped (a wrong file).
     let read_as = if std::env::var("SWAP").is_ok() {
@@ -30,7 +32,7 @@ fn main() {
     let mut covered = [0.0; 3];
     for seed in 0..records {
         let target = 1.5 * (20.0f64).powf(seed as f64 / (records.max(2) - 1) as f64);
-        let m = build(seed, target, rate_bias, &geo);
+        let m = build(seed, target, rate_bias, rest, &geo);
         let options = Options {
             uncertainty: true,
             ..Options::default()

@@ -234,10 +234,8 @@ pub struct CalibrateArgs {
     /// Print the result as one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
-    /// Leave these sensors, or single channels such as s1_y, out (several after one flag, or
-    /// comma-separated); refused when the rest no longer determines the motion.
-    #[arg(long, value_name = "NAME[,NAME]", value_delimiter = ',', num_args = 1..)]
-    pub exclude: Vec<String>,
+    #[command(flatten)]
+    pub exclude: Exclude,
 }
 
 #[derive(Args)]
@@ -264,10 +262,8 @@ pub struct BatchArgs {
     /// upward). Kinematics files get the `_sd` columns.
     #[arg(long)]
     pub uncertainty: bool,
-    /// Leave these sensors, or single channels such as s1_y, out (several after one flag, or
-    /// comma-separated); refused when the rest no longer determines the motion.
-    #[arg(long, value_name = "NAME[,NAME]", value_delimiter = ',', num_args = 1..)]
-    pub exclude: Vec<String>,
+    #[command(flatten)]
+    pub exclude: Exclude,
     /// Data files, or folders (every *.csv in them, sorted by name).
     #[arg(required = true, value_name = "INPUT")]
     pub inputs: Vec<PathBuf>,
@@ -308,6 +304,15 @@ pub struct ReportArgs {
     /// Also write each plot as PNG into this folder.
     #[arg(long, value_name = "DIR")]
     pub png: Option<PathBuf>,
+}
+
+/// `--exclude` (reconstruct, batch, check, calibrate): sensors or channels left out.
+#[derive(Args)]
+pub struct Exclude {
+    /// Leave these sensors, or single channels such as s1_y, out (several after one flag, or
+    /// comma-separated); refused when the rest no longer determines the motion.
+    #[arg(long = "exclude", value_name = "NAME[,NAME]", value_delimiter = ',', num_args = 1..)]
+    pub names: Vec<String>,
 }
 
 /// A library option parsed by its own `FromStr` (the one the Python package uses).
@@ -458,10 +463,8 @@ pub struct ReconstructArgs {
     /// `quality` when both are asked; CSV outputs only).
     #[arg(long)]
     pub uncertainty: bool,
-    /// Leave these sensors, or single channels such as s1_y, out (several after one flag, or
-    /// comma-separated); refused when the rest no longer determines the motion.
-    #[arg(long, value_name = "NAME[,NAME]", value_delimiter = ',', num_args = 1..)]
-    pub exclude: Vec<String>,
+    #[command(flatten)]
+    pub exclude: Exclude,
 }
 
 #[derive(Args)]
@@ -479,10 +482,8 @@ pub struct CheckArgs {
     /// (60, 180, 600, 1000).
     #[arg(long, value_name = "CLASS", value_parser = parse_cfc, allow_hyphen_values = true)]
     pub input_cfc: Option<Cfc>,
-    /// Leave these sensors, or single channels such as s1_y, out (several after one flag, or
-    /// comma-separated); refused when the rest no longer determines the motion.
-    #[arg(long, value_name = "NAME[,NAME]", value_delimiter = ',', num_args = 1..)]
-    pub exclude: Vec<String>,
+    #[command(flatten)]
+    pub exclude: Exclude,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,

@@ -160,9 +160,5 @@ pub fn sqrt_record_into(
 fn noise_floor(residuals: impl Iterator<Item = f64>, scratch: &mut Vec<f64>) -> f64 {
     scratch.clear();
     scratch.extend(residuals);
-    if scratch.is_empty() {
-        return 0.0;
-    }
-    let mid = scratch.len() / 2;
-    *scratch.select_nth_unstable_by(mid, f64::total_cmp).1
+    gyrofree_stats::median(scratch)
 }

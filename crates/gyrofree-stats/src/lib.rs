@@ -65,6 +65,15 @@ pub fn robust_variance_of_squares(v: &mut [f64]) -> f64 {
     var
 }
 
+/// Sample budget of a channel's noise level per difference lag (the noise model): at most this
+/// many evenly spaced samples — the median of 4000 χ²₁ draws is within ≈ 5 % of its value.
+pub const CHANNEL_NOISE_SAMPLES: usize = 4_000;
+
+/// Sample budget of the fused fit's noise levels (sym P's, α's, each rate channel's): at most
+/// this many evenly spaced samples — the median of 2000 χ²₃ draws is within ≈ 4 % of its value
+/// (of χ²₁ draws, a few per cent).
+pub const FIT_NOISE_SAMPLES: usize = 2_000;
+
 /// The median of a χ² variable with `d` = 1…6 degrees of freedom (the levels that medians of
 /// squared sums of 1 to 6 Gaussian components are divided by).
 pub const MEDIAN_CHI2: [f64; 6] = [

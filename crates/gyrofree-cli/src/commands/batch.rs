@@ -255,7 +255,7 @@ pub fn run(a: &BatchArgs) -> super::Result {
     }
     // Without --array, the first record's ISO codes make the array of all of them.
     let first = files.first().map_or(Path::new(""), PathBuf::as_path);
-    let (array, array_path, _) = super::resolve_array(a.array.as_deref(), first, &a.exclude)?;
+    let (array, array_path, _) = super::resolve_array(a.array.as_deref(), first, &a.exclude.names)?;
     // The batch's summary has the quality figures: the quality is always computed.
     let options = Options::asked(a.run.method, None, true, a.uncertainty);
     // The array is factored once; each worker clones the factored pipeline.

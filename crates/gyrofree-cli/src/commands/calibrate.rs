@@ -29,7 +29,7 @@ pub fn run(a: &CalibrateArgs, out: &mut Stdout) -> super::Result {
     let (nominal, _, _) = super::resolve_array(
         a.array.as_deref(),
         first.map_or(Path::new(""), PathBuf::as_path),
-        &a.exclude,
+        &a.exclude.names,
     )?;
     // The records are raw: read with the nominal geometry stripped of gains and offsets.
     let raw = raw_geometry(&nominal);

@@ -17,7 +17,8 @@ pub fn run(a: &CheckArgs, out: &mut Stdout) -> super::Result {
     let mut inputs = vec![("--data", a.data.as_path())];
     inputs.extend(a.array.as_deref().map(|p| ("--array", p)));
     refuse_overwriting(&inputs, &outputs)?;
-    let (array, _, from_codes) = super::resolve_array(a.array.as_deref(), &a.data, &a.exclude)?;
+    let (array, _, from_codes) =
+        super::resolve_array(a.array.as_deref(), &a.data, &a.exclude.names)?;
     let opened = open_record(&a.data, &array)?;
     let mut readings = opened.readings;
     super::declare_input_cfc(&mut readings, a.input_cfc);

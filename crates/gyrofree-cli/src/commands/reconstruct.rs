@@ -10,7 +10,8 @@ pub fn run(a: &ReconstructArgs) -> super::Result {
     let mut inputs = vec![("--data", a.data.as_path())];
     inputs.extend(a.array.as_deref().map(|p| ("--array", p)));
     refuse_overwriting(&inputs, &[("--out", &a.out)])?;
-    let (array, array_path, _) = super::resolve_array(a.array.as_deref(), &a.data, &a.exclude)?;
+    let (array, array_path, _) =
+        super::resolve_array(a.array.as_deref(), &a.data, &a.exclude.names)?;
     let options = Options::asked(a.run.method, a.omega0, a.quality, a.uncertainty);
     // The array is factored once, before the (large) data file is read.
     let mut pipeline = Pipeline::new(&array, options).map_err(|e| e.in_file(Some(&array_path)))?;

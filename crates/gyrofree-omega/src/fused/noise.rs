@@ -13,9 +13,9 @@ pub(super) struct NoiseLevels {
     pub(super) alpha_var: f64,
 }
 
-/// At most this many samples (evenly spaced among the fitted ones) estimate the sym-P noise:
-/// the median of 2000 χ²₃ draws is within ≈ 4 % of its value.
-pub(super) const NOISE_SAMPLES: usize = 2000;
+/// At most this many samples (evenly spaced among the fitted ones) estimate the sym-P noise
+/// (the fit's budget, [`gyrofree_stats::FIT_NOISE_SAMPLES`]).
+pub(super) const NOISE_SAMPLES: usize = gyrofree_stats::FIT_NOISE_SAMPLES;
 
 impl NoiseLevels {
     /// Robust (median-based) estimates: a χ²₃ variable has median ≈ 2.366 times its mean/3, and
@@ -29,16 +29,9 @@ impl NoiseLevels {
         amax: f64,
         scratch: &mut Vec<f64>,
     ) -> Self {
-        const MEDIAN_CHI2_3: f64 = 2.365_973_884_375_338;
-        // Both series are squares (never of negative sign), whose bits order them as their
-        // values do: the same median by integer comparisons.
-        fn median(v: &mut [f64]) -> f64 {
-            if v.is_empty() {
-                return 0.0;
-            }
-            let mid = v.len() / 2;
-            *v.select_nth_unstable_by_key(mid, |x| x.to_bits()).1
-        }
+        const MEDIAN_CHI2_3: f64 = gyrofree_stats::MEDIAN_CHI2[2];
+        // Both series are squares: their median by their bits.
+        let median = gyrofree_stats::median_of_squares;
         let scale = fit_s.iter().map(Sym3::norm).fold(0.0, f64::max);
         let step = fit_s.len().div_ceil(NOISE_SAMPLES).max(1);
         scratch.clear();

@@ -7,16 +7,7 @@ use super::{
     checked_uniform_step, d_hat_squared, filter, for_each_correction, sign, unpack, with_omega0,
 };
 use crate::integrate::cumulative_into;
-
-/// Median of a χ² variable with `m` degrees of freedom, m = 1…6.
-const MEDIAN_CHI2: [f64; 6] = [
-    0.454_936_423_119_572_8,
-    1.386_294_361_119_890_6,
-    2.365_973_884_375_338,
-    3.356_693_980_033_322,
-    4.351_460_191_096_471,
-    5.348_120_627_502_12,
-];
+use gyrofree_stats::MEDIAN_CHI2;
 
 /// The fused estimator when only the components of sym P flagged in `observed` (xx, yy, zz, xy,
 /// xz, yz) are measured: ω(0), the α bias and the offsets of the observed components are fitted
@@ -193,13 +184,7 @@ pub fn fused_partial_with_rates(
         let da = alpha[k + 1] - alpha[k] * 2.0 + alpha[k - 1];
         ws.d2.push(da.norm_squared());
     }
-    let median = |v: &mut [f64]| -> f64 {
-        if v.is_empty() {
-            return 0.0;
-        }
-        let mid = v.len() / 2;
-        *v.select_nth_unstable_by(mid, f64::total_cmp).1
-    };
+    let median = gyrofree_stats::median;
     let amax = alpha.iter().map(|a| a.norm()).fold(0.0, f64::max);
     let noise = NoiseLevels {
         sym_var: (median(&mut ws.scratch) / (6.0 * MEDIAN_CHI2[m_obs - 1]))

@@ -361,7 +361,7 @@ pub(super) fn filter_rates(
 /// consecutive valid samples get the floor of all channels.
 #[must_use]
 pub fn rate_noise(values: &[f64], valid: &[bool], channels: usize) -> Vec<f64> {
-    const MEDIAN_CHI2_1: f64 = 0.454_936_423_119_572_7;
+    use gyrofree_stats::MEDIAN_CHI2_1;
     let n = values.len().checked_div(channels).unwrap_or(0);
     let mut d2 = Vec::new();
     (0..channels)
@@ -382,9 +382,7 @@ pub fn rate_noise(values: &[f64], valid: &[bool], channels: usize) -> Vec<f64> {
             if d2.is_empty() {
                 return floor;
             }
-            let mid = d2.len() / 2;
-            let med = *d2.select_nth_unstable_by(mid, f64::total_cmp).1;
-            (med / (6.0 * MEDIAN_CHI2_1)).max(floor)
+            (gyrofree_stats::median(&mut d2) / (6.0 * MEDIAN_CHI2_1)).max(floor)
         })
         .collect()
 }

@@ -30,9 +30,9 @@ const CORRELATED: f64 = 1.5;
 /// The lags are followed upwards while each exceeds the previous by this factor.
 const GROWS: f64 = 1.15;
 
-/// At most this many evenly spaced samples per lag and channel (the median of 4000 χ²₁ draws is
-/// within ≈ 5 % of its value).
-pub(crate) const NOISE_SAMPLES: usize = 4_000;
+/// At most this many evenly spaced samples per lag and channel (the channel budget,
+/// [`gyrofree_stats::CHANNEL_NOISE_SAMPLES`]).
+pub(crate) const NOISE_SAMPLES: usize = gyrofree_stats::CHANNEL_NOISE_SAMPLES;
 
 /// Lags 1, 2, 4, …, 4096 samples at most.
 const LAGS: usize = 13;
