@@ -500,23 +500,13 @@ pub fn read_dts(path: &Path, geometry: &ArrayGeometry) -> Result<Readings, Error
         }
     }
     check_rate(path, &header, &t)?;
-    let (mut acc, mut rates) = if k_rate > 0 {
-        crate::data::split_channels(&values, k_acc, k_rate)
-    } else {
-        (std::mem::take(&mut values), Vec::new())
-    };
-    geometry.calibrate_readings(&mut acc);
-    geometry.calibrate_rates(&mut rates);
-    let invalid = |e| {
+    let mut readings = crate::data::assemble(geometry, t, values, k_rate, path.to_owned(), lines)
+        .map_err(|e| {
         Error::io(
             path,
             &std::io::Error::new(std::io::ErrorKind::InvalidData, e),
         )
-    };
-    let mut readings = Readings::new(t, acc, k_acc)
-        .and_then(|r| r.with_rates(rates, k_rate))
-        .map_err(invalid)?
-        .from_file(path.to_owned(), lines);
+    })?;
     let classes: Vec<(String, Result<Option<f64>, String>)> = used[..k_acc]
         .iter()
         .map(|&j| {

@@ -382,31 +382,45 @@ fn parse_blocks(
     }
     let Parsed {
         t,
-        mut values,
+        values,
         rows: lines,
     } = rows.out;
-    // The rate columns, read after the accelerometers', into their own readings.
-    let mut rates = Vec::new();
-    if k_rate > 0 {
-        (values, rates) = split_channels(&values, k_acc, k_rate);
-    }
-    // The array's per-channel gains and offsets (FORMATS.md), when it has any.
-    geometry.calibrate_readings(&mut values);
-    geometry.calibrate_rates(&mut rates);
-    let invalid = |e| {
+    assemble(geometry, t, values, k_rate, path.to_owned(), lines).map_err(|e| {
         Error::io(
             path,
             &std::io::Error::new(std::io::ErrorKind::InvalidData, e),
         )
+    })
+}
+
+/// Every reader's last step: the readings of its parsed rows (`values` sample-major, the
+/// accelerometer columns then `k_rate` rate columns) — the rate columns split into their own
+/// readings, the array's per-channel gains and offsets applied (FORMATS.md), the file and its
+/// lines attached. A readings' inconsistency comes back as text, for the reader to name its file.
+pub(crate) fn assemble(
+    geometry: &ArrayGeometry,
+    t: Vec<f64>,
+    values: Vec<f64>,
+    k_rate: usize,
+    source: std::path::PathBuf,
+    lines: LineMap,
+) -> Result<Readings, String> {
+    let k_acc = geometry.len();
+    let (mut values, mut rates) = if k_rate > 0 {
+        split_channels(&values, k_acc, k_rate)
+    } else {
+        (values, Vec::new())
     };
-    let readings = Readings::new(t, values, k_acc)
+    geometry.calibrate_readings(&mut values);
+    geometry.calibrate_rates(&mut rates);
+    Readings::new(t, values, k_acc)
         .and_then(|r| r.with_rates(rates, k_rate))
-        .map_err(invalid)?;
-    Ok(readings.from_file(path.to_owned(), lines))
+        .map(|r| r.from_file(source, lines))
+        .map_err(|e| e.to_string())
 }
 
 /// Sample-major rows of `a + b` values split into rows of the first `a` and rows of the last `b`.
-pub(crate) fn split_channels(values: &[f64], a: usize, b: usize) -> (Vec<f64>, Vec<f64>) {
+fn split_channels(values: &[f64], a: usize, b: usize) -> (Vec<f64>, Vec<f64>) {
     let n = values.len() / (a + b).max(1);
     let (mut first, mut second) = (Vec::with_capacity(n * a), Vec::with_capacity(n * b));
     for row in values.chunks_exact(a + b) {

@@ -231,7 +231,7 @@ impl DataLayout<'_> {
 mod blocks;
 pub use blocks::read_data_from;
 use blocks::read_data_sized;
-pub(crate) use blocks::{parse_rows, split_channels};
+pub(crate) use blocks::{assemble, parse_rows};
 mod write;
 pub use write::{stage_data, write_data};
 #[cfg(test)]

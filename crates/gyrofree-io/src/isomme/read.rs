@@ -195,17 +195,8 @@ pub fn read_test(path: &Path, geometry: &ArrayGeometry) -> Result<(Readings, Met
     lines.push(0, first.first_line);
     gyrofree_record::SampleTimes::new(&t)
         .map_err(|e| format_err(&source, format!("times: {e}")))?;
-    let (mut values, mut rates) = if k > k_acc {
-        crate::data::split_channels(&values, k_acc, k - k_acc)
-    } else {
-        (values, Vec::new())
-    };
-    geometry.calibrate_readings(&mut values);
-    geometry.calibrate_rates(&mut rates);
-    let mut readings = Readings::new(t, values, k_acc)
-        .and_then(|r| r.with_rates(rates, k - k_acc))
-        .map_err(|e| format_err(&source, e.to_string()))?
-        .from_file(source, lines);
+    let mut readings = crate::data::assemble(geometry, t, values, k - k_acc, source.clone(), lines)
+        .map_err(|e| format_err(&source, e))?;
     declare_classes(&mut readings, &classes);
     Ok((readings, meta))
 }
