@@ -343,6 +343,39 @@ fn the_other_methods_have_their_own_figures() {
     }
 }
 
+/// One triad and a gyroscope at the head's centre (a 6DX): ω is the gyroscope's (each sample's
+/// least squares over its rate channels, their bias prior of 0.05 rad/s in the figure), on 12
+/// impacts with a gyroscope noise of 0.017 rad/s and bias ±0.05 rad/s, inside its range: the
+/// figure is not narrower than the errors. Measured 99.9 % within 2 sd, median sd over median
+/// |error| 1.06: the error is the bias, which the simulator draws as exactly ±0.05 (not
+/// Gaussian) and the rates-only chain does not measure (it does not use the record's rest), so
+/// every sample sits at 0.94 sd — no upper bound on the share can hold here.
+#[test]
+fn one_triad_and_a_gyroscope_are_covered() {
+    let six_dx = array(
+        r#"{ "name": "6dx", "acceleration_unit": "m/s^2", "length_unit": "m",
+  "reference_point": [0, 0, 0], "rate_unit": "rad/s",
+  "sensors": [ { "name": "cg", "position": [0.0, 0.0, 0.0], "axes": [[1, 0, 0], [0, 1, 0], [0, 0, 1]] } ],
+  "rate_sensors": [ { "name": "ars", "axes": [[1, 0, 0], [0, 1, 0], [0, 0, 1]] } ] }"#,
+    );
+    let with_rates = |seed: u64| {
+        let mut sc = impact(seed, 0.2);
+        sc.sensor_errors.rate_noise_std = 0.017;
+        sc.sensor_errors.rate_bias = 0.05;
+        sc
+    };
+    let options = Options {
+        uncertainty: true,
+        ..Options::default()
+    };
+    let (shares, ratio) = omega_coverage(&six_dx, options, 1..=12, with_rates);
+    println!("one triad + gyroscope: ω within 2 sd {shares:?}, ratio {ratio:.2}");
+    for s in shares {
+        assert!(s >= 0.90, "one triad + gyroscope: {shares:?}");
+    }
+    assert!(ratio <= 2.5, "one triad + gyroscope: {ratio}");
+}
+
 /// Four triads with a gyroscope clipping at 34.9 rad/s (the rate rows and their biases in the
 /// posterior), and the 3-2-2-2 package (a partial array): the fused figures cover the truth
 /// (measured: 91.6–95.2 % with the gyroscope; 97.0–99.3 % for the package, whose figure is a
