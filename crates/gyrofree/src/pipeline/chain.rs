@@ -17,6 +17,7 @@
 
 use super::clipping;
 use super::judge;
+use super::posterior;
 use super::rates::{disagreement, saturation_warnings};
 use super::shared::{floored, uniform_step};
 use super::{
@@ -25,10 +26,7 @@ use super::{
 use crate::Error;
 use crate::diagnostics::{self, DIAGNOSTIC_SAMPLES, diagnose};
 use crate::health;
-use crate::uncertainty::{
-    self, SampleNoise,
-    chain::{Model, RateRows},
-};
+use crate::uncertainty::{self, SampleNoise, chain::RateRows};
 use gyrofree_array::SampleProjector;
 use gyrofree_omega::fused::{
     FusedFit, FusedOptions, FusedRecorder, FusedSeries, FusedWorkspace, RateInput,
@@ -445,53 +443,24 @@ impl Pipeline {
             .filter(|_| self.noise.correlated)
             .map(|(ratio, dt)| (ratio / dt, dt));
         *posterior = levels.map(|levels| {
-            let noise = SampleNoise::from_covariance(&parts.projector.output_covariance(&levels));
-            match options.method {
-                Method::Fused => {
-                    let rates = self.rates.as_ref().map(|setup| RateRows {
-                        directions: &setup.directions,
-                        valid: &self.rate_valid,
-                        noise_var: &self.rate_noise,
-                        bias_var: &setup.bias_var,
-                        rest: rest_samples,
-                    });
-                    let model = Model {
-                        t,
-                        omega: series.omega,
-                        sym_cov: noise.sym,
-                        alpha_cov: noise.alpha,
-                        observed: plan.observed,
-                        rates,
-                    };
-                    let summary = fitted.as_ref().map(|f| uncertainty::FitSummary {
-                        margin: f.sign_margin,
-                        sign_given: f.sign_evidence == gyrofree_omega::fused::SignEvidence::Hint,
-                        samples: f.samples_used,
-                        alpha_bias: f.alpha_bias,
-                        sym_offset: f.sym_offset,
-                        columns: parts.projector.columns(),
-                    });
-                    match summary {
-                        Some(s) => uncertainty::fused(&model, &noise, &s),
-                        None => uncertainty::walk(&noise, gyrofree_so3::Mat3::zeros()),
-                    }
-                }
-                Method::Integrate => uncertainty::integrated(
-                    &noise,
-                    t,
-                    judge_fit.as_ref().map(|f| (f, self.judge_omega.as_slice())),
-                    plan.observed,
-                    parts.projector.columns(),
-                ),
-                Method::Sqrt => uncertainty::square_root(
-                    series.omega,
-                    &noise,
-                    plan.observed,
-                    t,
-                    judge_fit.as_ref().map(|f| (f, self.judge_omega.as_slice())),
-                    parts.projector.columns(),
-                ),
-            }
+            let rates = self.rates.as_ref().map(|setup| RateRows {
+                directions: &setup.directions,
+                valid: &self.rate_valid,
+                noise_var: &self.rate_noise,
+                bias_var: &setup.bias_var,
+                rest: rest_samples,
+            });
+            posterior::of_method(&posterior::Inputs {
+                method: options.method,
+                t,
+                omega: series.omega,
+                noise: SampleNoise::from_covariance(&parts.projector.output_covariance(&levels)),
+                observed: plan.observed,
+                columns: parts.projector.columns(),
+                rates,
+                fitted: fitted.as_ref(),
+                judge: judge_fit.as_ref().map(|f| (f, self.judge_omega.as_slice())),
+            })
         });
         if let (Some(p), Some((class, dt))) = (posterior.as_mut(), filtered) {
             p.push_filter(class, dt);

@@ -6,6 +6,7 @@ mod isolate;
 mod judge;
 mod offsets;
 mod options;
+mod posterior;
 mod rates;
 mod rest;
 mod shared;
