@@ -282,6 +282,36 @@ fn correlation_inflation(resid: &[Vec<f64>], include: &[bool]) -> f64 {
     total.max(1.0)
 }
 
+/// `v` (uniformly sampled) delayed by `shift` samples: `v(j − shift)` by the cubic through the
+/// four nearest samples (exact for a cubic), the ends held — [`inside_shift`] says which
+/// samples need no held end.
+fn shifted(v: &[f64], shift: f64) -> Vec<f64> {
+    let n = v.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let at = |i: isize| v[i.clamp(0, n as isize - 1) as usize];
+    (0..n)
+        .map(|j| {
+            let x = j as f64 - shift;
+            let i = x.floor();
+            let f = x - i;
+            let i = i as isize;
+            let w0 = -f * (f - 1.0) * (f - 2.0) / 6.0;
+            let w1 = (f + 1.0) * (f - 1.0) * (f - 2.0) / 2.0;
+            let w2 = -(f + 1.0) * f * (f - 2.0) / 2.0;
+            let w3 = (f + 1.0) * f * (f - 1.0) / 6.0;
+            w0 * at(i - 1) + w1 * at(i) + w2 * at(i + 1) + w3 * at(i + 2)
+        })
+        .collect()
+}
+
+/// Whether sample `j` of `n` delayed by `shift` samples is interpolated from samples that exist.
+fn inside_shift(j: usize, n: usize, shift: f64) -> bool {
+    let x = j as f64 - shift;
+    x.floor() >= 1.0 && x.floor() + 2.0 <= (n as f64) - 1.0
+}
+
 /// The fault of the sensor whose channels are `sensor` (indices into `channels`), from its
 /// readings at the examined samples (`rows`, every channel of each), the others' motion, the
 /// channels' noise levels and which samples count. `None` when nothing is examined.
@@ -402,27 +432,61 @@ pub(crate) fn identify(
         None,
         None,
     );
-    // Delay: −τ dr/dt.
-    let design: Vec<Vec<Vec<f64>>> = r
-        .iter()
-        .map(|rc| {
-            vec![
-                (0..m)
-                    .map(|j| {
-                        let (a, b) = (j.saturating_sub(1), (j + 1).min(m - 1));
-                        -(rc[b] - rc[a]) / ((b - a).max(1) as f64 * motion.dt)
-                    })
-                    .collect(),
-            ]
-        })
-        .collect();
-    push(
-        &mut fits,
-        FaultKind::Delay,
-        least_squares(&y0, &design, &w, include, 1),
-        None,
-        None,
-    );
+    // Delay: Gauss–Newton on τ, the readings the predicted ones shifted, `r(t − τ)` (cubic
+    // interpolation between the examined samples), each step linear in `−Δτ dr/dt` — the first
+    // step alone is the first-order model, which misses a 2-sample delay by 2–5 %.
+    let mut tau = 0.0;
+    let mut last = None;
+    for _ in 0..4 {
+        let shift = tau / motion.dt;
+        let moved: Vec<Vec<f64>> = r.iter().map(|rc| shifted(rc, shift)).collect();
+        let y: Vec<Vec<f64>> = sensor
+            .iter()
+            .zip(&moved)
+            .map(|(&c, rc)| (0..m).map(|j| reading(c, j) - rc[j]).collect())
+            .collect();
+        let design: Vec<Vec<Vec<f64>>> = moved
+            .iter()
+            .map(|rc| {
+                vec![
+                    (0..m)
+                        .map(|j| {
+                            let (a, b) = (j.saturating_sub(1), (j + 1).min(m - 1));
+                            -(rc[b] - rc[a]) / ((b - a).max(1) as f64 * motion.dt)
+                        })
+                        .collect(),
+                ]
+            })
+            .collect();
+        let inside: Vec<bool> = include
+            .iter()
+            .enumerate()
+            .map(|(j, &x)| x && inside_shift(j, m, shift))
+            .collect();
+        let (params, chi2, cov) = least_squares(&y, &design, &w, &inside, 1);
+        // Compared with the other models over all the samples they fit: the left-out ends
+        // counted at the mean residual of the rest.
+        let used = inside.iter().filter(|&&x| x).count().max(1) as f64;
+        let chi2 = chi2 * include.iter().filter(|&&x| x).count() as f64 / used;
+        let step = params.first().copied().unwrap_or(0.0);
+        if !step.is_finite() {
+            break;
+        }
+        tau += step;
+        last = Some((chi2, cov));
+        if step.abs() < 1e-6 * motion.dt {
+            break;
+        }
+    }
+    if let Some((chi2, cov)) = last {
+        push(
+            &mut fits,
+            FaultKind::Delay,
+            (vec![tau], chi2, cov),
+            None,
+            None,
+        );
+    }
     // Orientation: Gauss–Newton on θ, the readings (R n)·f.
     let mut turn = Mat3::identity();
     let mut last = None;
@@ -620,5 +684,81 @@ fn describe(fit: &Fit, channels: &[Channel], motion: &Motion<'_>) -> Fault {
         unit,
         axis,
         correction,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{FaultKind, Motion, identify, shifted};
+    use gyrofree_array::ArrayGeometry;
+    use gyrofree_so3::{Mat3, Vec3, hat, hat_squared};
+
+    #[test]
+    fn a_cubic_is_shifted_exactly_and_integer_shifts_are_the_samples() {
+        let v: Vec<f64> = (0..40)
+            .map(|j| f64::from(j).powi(3) * 1e-3 - f64::from(j))
+            .collect();
+        let s = shifted(&v, 2.0);
+        assert_eq!(&s[2..], &v[..38]);
+        let f = shifted(&v, 0.3);
+        for (j, got) in f.iter().enumerate().take(37).skip(3) {
+            let x = j as f64 - 0.3;
+            let want = x.powi(3) * 1e-3 - x;
+            assert!((got - want).abs() < 1e-12, "{j}: {got} vs {want}");
+        }
+    }
+
+    /// A closed-form motion (ω and α in closed form, ω̇ = α), four triads, exact readings with
+    /// sensor s0's three channels 2 samples late: identified as a delay of 2 samples to 10⁻³
+    /// (the first-order model `−τ dr/dt` alone gave 1.95–1.98 on the benchmark's impacts).
+    #[test]
+    fn a_two_sample_delay_is_sized_in_closed_form() {
+        let positions = [
+            Vec3::new(0.03, 0.0, 0.0),
+            Vec3::new(-0.015, 0.03, 0.0),
+            Vec3::new(-0.015, -0.03, 0.01),
+            Vec3::new(0.0, 0.0, 0.04),
+        ];
+        let geo = ArrayGeometry::triads("t", &positions, &[Mat3::identity(); 4], Vec3::zeros());
+        let channels = geo.channels();
+        let dt = 1e-4;
+        let omega = |t: f64| {
+            Vec3::new(
+                20.0 * (40.0 * t).sin(),
+                5.0 + 30.0 * t,
+                -8.0 * (25.0 * t).cos(),
+            )
+        };
+        let alpha = |t: f64| Vec3::new(800.0 * (40.0 * t).cos(), 30.0, 200.0 * (25.0 * t).sin());
+        let q = |t: f64| Vec3::new(9.0 * (30.0 * t).sin(), 2.0, 9.8 + t);
+        let p = |t: f64| hat(&alpha(t)) + hat_squared(&omega(t));
+        let m = 600;
+        let times: Vec<f64> = (0..m).map(|j| j as f64 * dt).collect();
+        let ps: Vec<Mat3> = times.iter().map(|&t| p(t)).collect();
+        let qs: Vec<Vec3> = times.iter().map(|&t| q(t)).collect();
+        let k = channels.len();
+        let mut rows = vec![0.0; m * k];
+        for (j, &t) in times.iter().enumerate() {
+            for (c, ch) in channels.iter().enumerate() {
+                let at = if c < 3 { t - 2.0 * dt } else { t };
+                rows[j * k + c] = ch.direction.dot(&(p(at) * ch.position + q(at)));
+            }
+        }
+        let fault = identify(
+            channels,
+            &[0, 1, 2],
+            &rows,
+            &Motion {
+                p: &ps,
+                q: &qs,
+                dt,
+                stride: 1,
+            },
+            &[0.01; 12],
+            &vec![true; m],
+        )
+        .expect("a fault");
+        assert_eq!(fault.kind, FaultKind::Delay, "{fault:?}");
+        assert!((fault.size - 2.0).abs() < 1e-3, "{fault:?}");
     }
 }
