@@ -165,31 +165,42 @@ impl Sym3 {
         v.dot(&self.mul_vec(v))
     }
 
-    /// The solution x of `S x = b` by the cofactors of S; `None` when S is singular (its
-    /// determinant 0 or not finite).
+    /// The inverse by the six cofactors; `None` when the determinant is 0.
     #[inline]
     #[must_use]
-    pub fn solve(&self, b: &Vec3) -> Option<Vec3> {
+    pub fn inverse(&self) -> Option<Self> {
         let Self {
             xx: a,
-            xy: p,
-            xz: q,
+            xy: b,
+            xz: c,
             yy: d,
             yz: e,
             zz: f,
         } = *self;
-        let (c00, c01, c02) = (d * f - e * e, q * e - p * f, p * e - q * d);
-        let det = a * c00 + p * c01 + q * c02;
-        if det == 0.0 || !det.is_finite() {
+        let (c00, c01, c02) = (d * f - e * e, c * e - b * f, b * e - c * d);
+        let det = a * c00 + b * c01 + c * c02;
+        if det == 0.0 {
             return None;
         }
-        let (c11, c12, c22) = (a * f - q * q, p * q - a * e, a * d - p * p);
         let r = 1.0 / det;
-        Some(Vec3::new(
-            (c00 * b.x + c01 * b.y + c02 * b.z) * r,
-            (c01 * b.x + c11 * b.y + c12 * b.z) * r,
-            (c02 * b.x + c12 * b.y + c22 * b.z) * r,
-        ))
+        Some(Self {
+            xx: c00 * r,
+            xy: c01 * r,
+            xz: c02 * r,
+            yy: (a * f - c * c) * r,
+            yz: (b * c - a * e) * r,
+            zz: (a * d - b * b) * r,
+        })
+    }
+
+    /// The solution x of `S x = b` ([`Sym3::inverse`]); `None` when S is singular or x is not
+    /// finite.
+    #[inline]
+    #[must_use]
+    pub fn solve(&self, b: &Vec3) -> Option<Vec3> {
+        self.inverse()
+            .map(|i| i.mul_vec(b))
+            .filter(|x| x.iter().all(|v| v.is_finite()))
     }
 
     /// `true` when every component is finite.

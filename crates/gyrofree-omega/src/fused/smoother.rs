@@ -193,30 +193,10 @@ pub(super) fn update(
     }
 }
 
-/// The inverse of a symmetric 3×3 matrix by its six cofactors; `None` when the determinant is 0.
+/// The inverse of a symmetric 3×3 matrix by its six cofactors ([`Sym3::inverse`]); `None` when
+/// the determinant is 0.
 pub(super) fn sym_inverse(m: &Sym3) -> Option<Sym3> {
-    let Sym3 {
-        xx: a,
-        xy: b,
-        xz: c,
-        yy: d,
-        yz: e,
-        zz: f,
-    } = *m;
-    let (c00, c01, c02) = (d * f - e * e, c * e - b * f, b * e - c * d);
-    let det = a * c00 + b * c01 + c * c02;
-    if det == 0.0 {
-        return None;
-    }
-    let r = 1.0 / det;
-    Some(Sym3 {
-        xx: c00 * r,
-        xy: c01 * r,
-        xz: c02 * r,
-        yy: (a * f - c * c) * r,
-        yz: (b * c - a * e) * r,
-        zz: (a * d - b * b) * r,
-    })
+    m.inverse()
 }
 
 /// Largest smoother update, in prior standard deviations.
