@@ -4,7 +4,7 @@
 //! them (each row's `data-sensor` the sensor's name, the figures' cells their exact values).
 
 use super::escape;
-use gyrofree::{CheckReport, FaultReport, three_significant as sig};
+use gyrofree::{CheckReport, three_significant as sig};
 
 /// The check's section of the page.
 pub(crate) fn check_section(r: &CheckReport) -> String {
@@ -12,26 +12,13 @@ pub(crate) fn check_section(r: &CheckReport) -> String {
         "<h2>Check of the record</h2>\n<p class=\"meta\">As <code>gyrofree check</code> judges the readings: each channel's white noise level and quantisation step (–: none), the channels on a rail, the record's rigid-consistency figure with every sensor and with this one left out (above the threshold the readings depart from every rigid motion beyond their noise), and the fault identified.</p>\n<table><tr><th>sensor</th><th>channels</th><th>noise</th><th>step</th><th>saturated</th><th>figure with / without</th><th>fault</th></tr>\n",
     );
     for s in &r.sensors {
-        let joined = |v: Vec<String>| v.join(", ");
-        let noise = joined(s.noise.iter().map(|&x| sig(x)).collect());
-        let step = joined(
-            s.step
-                .iter()
-                .map(|q| q.map_or_else(|| "–".to_owned(), sig))
-                .collect(),
-        );
+        let (noise, step) = (s.noise_in_words().join(", "), s.step_in_words().join(", "));
         let saturated: Vec<String> = s
             .saturated
             .iter()
             .map(|x| format!("{} ({} samples)", x.in_words(), x.samples))
             .collect();
-        let without = s
-            .figure_without
-            .map_or_else(|| "–".to_owned(), |f| format!("{f:.2}"));
-        let fault = s
-            .fault
-            .as_ref()
-            .map_or_else(|| "–".to_owned(), FaultReport::in_words);
+        let (without, fault) = (s.figure_without_in_words(), s.fault_in_words());
         h.push_str(&format!(
             "<tr data-sensor=\"{}\"><td>{}</td><td>{}</td><td class=\"v\">{}</td><td class=\"v\">{}</td><td>{}</td><td class=\"v\" data-value=\"{}\">{:.2} / {}</td><td>{}</td></tr>\n",
             escape(&s.name),

@@ -98,6 +98,38 @@ pub fn three_significant(x: f64) -> String {
     format!("{x:.digits$}")
 }
 
+impl SensorHealth {
+    /// Each channel's noise level with 3 significant digits.
+    #[must_use]
+    pub fn noise_in_words(&self) -> Vec<String> {
+        self.noise.iter().map(|&x| three_significant(x)).collect()
+    }
+
+    /// Each channel's quantisation step with 3 significant digits, `–` where none was found.
+    #[must_use]
+    pub fn step_in_words(&self) -> Vec<String> {
+        self.step
+            .iter()
+            .map(|q| q.map_or_else(|| "–".to_owned(), three_significant))
+            .collect()
+    }
+
+    /// The figure without this sensor with 2 decimals, `–` where there is none.
+    #[must_use]
+    pub fn figure_without_in_words(&self) -> String {
+        self.figure_without
+            .map_or_else(|| "–".to_owned(), |f| format!("{f:.2}"))
+    }
+
+    /// The fault identified in words ([`FaultReport::in_words`]), `–` where there is none.
+    #[must_use]
+    pub fn fault_in_words(&self) -> String {
+        self.fault
+            .as_ref()
+            .map_or_else(|| "–".to_owned(), FaultReport::in_words)
+    }
+}
+
 impl Saturated {
     /// The rail in words: `s1_x + 0.0125–0.0180 s`.
     #[must_use]

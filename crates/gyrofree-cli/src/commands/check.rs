@@ -5,7 +5,7 @@
 use crate::cli::CheckArgs;
 use crate::error::CliError;
 use crate::stdout::{Stdout, outln};
-use gyrofree::{CheckReport, FaultReport, Options, Saturated, three_significant as sig};
+use gyrofree::{CheckReport, Options, Saturated, three_significant as sig};
 use gyrofree_io::{open_record, refuse_overwriting};
 
 pub fn run(a: &CheckArgs, out: &mut Stdout) -> super::Result {
@@ -63,20 +63,9 @@ fn print_table(out: &mut Stdout, r: &CheckReport) {
         "figure with/without"
     );
     for s in &r.sensors {
-        let noise: Vec<String> = s.noise.iter().map(|&x| sig(x)).collect();
-        let step: Vec<String> = s
-            .step
-            .iter()
-            .map(|q| q.map_or_else(|| "–".to_owned(), sig))
-            .collect();
+        let (noise, step) = (s.noise_in_words(), s.step_in_words());
         let sat: Vec<String> = s.saturated.iter().map(Saturated::in_words).collect();
-        let without = s
-            .figure_without
-            .map_or_else(|| "–".to_owned(), |f| format!("{f:.2}"));
-        let fault = s
-            .fault
-            .as_ref()
-            .map_or_else(|| "–".to_owned(), FaultReport::in_words);
+        let (without, fault) = (s.figure_without_in_words(), s.fault_in_words());
         outln!(
             out,
             "{:<8} {:<24} {:<24} {:<16} {:<28} {:>17}  {fault}",
