@@ -92,6 +92,18 @@ pub struct Channel {
     pub range: Option<f64>,
 }
 
+impl Channel {
+    /// `true` when the reading `reading` (m/s², calibrated: `(raw − offset) / gain`, as the
+    /// readers give it) came from a raw value at or beyond the channel's declared range. The one
+    /// test of an accelerometer range (the range is the sensor's, on its raw output).
+    #[inline]
+    #[must_use]
+    pub fn clipped(&self, reading: f64) -> bool {
+        self.range
+            .is_some_and(|r| (reading * self.gain + self.offset).abs() >= r)
+    }
+}
+
 /// A validated array geometry in SI units. Its fields are read through accessors and set only by
 /// the constructors ([`ArrayGeometry::from_spec`], [`ArrayGeometry::from_channels`],
 /// [`ArrayGeometry::triads`]), which validate them: no caller can give a channel a zero gain or

@@ -70,12 +70,14 @@ pub struct RateChannel {
 }
 
 impl RateChannel {
-    /// `true` when the raw reading `raw` (rad/s, before gain and offset) is at or beyond the
-    /// channel's range: it says nothing about ω but its sign and a lower bound.
+    /// `true` when the reading `reading` (rad/s, calibrated: `(raw − offset) / gain`, as the
+    /// readers give it) came from a raw value at or beyond the channel's range: it says nothing
+    /// about ω but its sign and a lower bound. The one test of a rate range.
     #[inline]
     #[must_use]
-    pub fn clipped(&self, raw: f64) -> bool {
-        self.range.is_some_and(|r| raw.abs() >= r)
+    pub fn clipped(&self, reading: f64) -> bool {
+        self.range
+            .is_some_and(|r| (reading * self.gain + self.offset).abs() >= r)
     }
 }
 

@@ -63,7 +63,33 @@ pub(super) fn unpack(x: &V12) -> (Vec3, Vec3, Sym3) {
     (w0, b, s0)
 }
 
-impl Problem<'_> {
+impl<'a> Problem<'a> {
+    /// The fit on every fitted sample (`t`, `s`, `integral`: the subsample, times from the
+    /// record's first) and its coarse version on at most [`COARSE_FIT_SAMPLES`] of them (both
+    /// sign branches are tried there, the better one refined on all): `(fine, coarse, its step)`.
+    pub(super) fn fine_and_coarse(
+        t: &'a [f64],
+        s: &'a [Sym3],
+        integral: &'a [Vec3],
+        opts: &'a FusedOptions,
+        mask: [bool; 6],
+    ) -> (Self, Self, usize) {
+        let coarse_step = t.len().div_ceil(COARSE_FIT_SAMPLES).max(1);
+        let fine = Problem {
+            t,
+            s,
+            integral,
+            step: 1,
+            opts,
+            mask,
+        };
+        let coarse = Problem {
+            step: coarse_step,
+            ..fine
+        };
+        (fine, coarse, coarse_step)
+    }
+
     pub(super) fn samples(&self) -> impl Iterator<Item = ((&f64, &Sym3), &Vec3)> {
         // By index: a stepped range is a counted loop, where a stepped zip of three slices
         // walked each of them with `nth` (10 % of a batch run).

@@ -68,16 +68,14 @@ pub use sign::{SIGN_MARGIN_CLEAR, SignEvidence};
 
 use crate::integrate::{CumulativeSteps, checked_uniform_step};
 use crate::{OmegaError, check_len};
-use fit::{COARSE_FIT_SAMPLES, Fitted, Problem, W2, d_hat_squared, hth_sym, unpack, with_omega0};
+use fit::{Fitted, Problem, W2, d_hat_squared, hth_sym, unpack, with_omega0};
 use gyrofree_so3::{
     Mat3, Sym3, Vec3,
     roots::{skew_square_approx, skew_square_residual_sym},
 };
 use nalgebra::{SMatrix, SVector};
 use noise::NoiseLevels;
-use smoother::{
-    Cell, CellMoments, MAX_STEP_SIGMA, build_cells, filter, for_each_correction, smooth,
-};
+use smoother::{Cell, CellMoments, MAX_STEP_SIGMA, build_cells, filter, for_each_correction};
 
 type M12 = SMatrix<f64, 12, 12>;
 type V12 = SVector<f64, 12>;
@@ -290,6 +288,58 @@ pub fn fused(
         alpha,
         quality,
     })
+}
+
+/// The start both estimators share ([`FusedRecorder::new`], [`fused_partial_with_rates`]): at
+/// least [`MIN_FUSED_SAMPLES`] samples, the times checked once ([`checked_uniform_step`]), the
+/// workspace's fit subsample and cell moments emptied. Returns the uniform step (`None`: times
+/// not uniform).
+fn begin(t: &[f64], ws: &mut FusedWorkspace) -> Result<Option<f64>, OmegaError> {
+    let n = t.len();
+    if n < MIN_FUSED_SAMPLES {
+        return Err(OmegaError::TooFewSamples {
+            method: "the fused estimator",
+            needed: MIN_FUSED_SAMPLES,
+            found: n,
+        });
+    }
+    let step = checked_uniform_step(t)?;
+    ws.fit_idx.clear();
+    ws.fit_t.clear();
+    ws.fit_s.clear();
+    ws.fit_i.clear();
+    ws.d2.clear();
+    ws.moments.clear();
+    ws.rate_moments.clear();
+    Ok(step)
+}
+
+/// The smoother's filters over the cells in `ws` (built first), with the rate rows (their sums
+/// per cell in `ws.rate_sums`) when `rates` is given: the corrections into `ws.corr`, the rate
+/// channels' biases and their standard deviations into `ws.rate_bias`, `ws.rate_bias_sd`.
+fn run_filters(
+    t: &[f64],
+    noise: &NoiseLevels,
+    ws: &mut FusedWorkspace,
+    rates: Option<&RateInput<'_>>,
+) {
+    ws.rate_bias.clear();
+    ws.rate_bias_sd.clear();
+    match rates {
+        None => filter(t, noise, ws),
+        Some(rates) => {
+            let mut sds = std::mem::take(&mut ws.rate_bias_sd);
+            ws.rate_bias = rates::filter_rates(t, noise, ws, rates, &mut sds);
+            ws.rate_bias_sd = sds;
+        }
+    }
+}
+
+/// No smoother ran: no corrections (ω is the fit's).
+fn without_smoother(ws: &mut FusedWorkspace) {
+    ws.cells.clear();
+    ws.corr.clear();
+    ws.corr_info.clear();
 }
 
 /// The series of one record for [`fused_in_place`]: inputs, and outputs written in place.

@@ -2,9 +2,9 @@
 //! package observes the three products ω_iω_j, i ≠ j): THEORY §8a.
 
 use super::{
-    COARSE_FIT_SAMPLES, Cell, FusedFit, FusedOptions, FusedSeries, FusedWorkspace, Mat3,
-    NoiseLevels, OmegaError, Problem, RateInput, Sym3, V12, Vec3, W2, check_len,
-    checked_uniform_step, d_hat_squared, filter, for_each_correction, sign, unpack, with_omega0,
+    Cell, Fitted, FusedFit, FusedOptions, FusedSeries, FusedWorkspace, Mat3, NoiseLevels,
+    OmegaError, Problem, RateInput, Sym3, V12, Vec3, W2, check_len, d_hat_squared,
+    for_each_correction, sign, unpack, with_omega0,
 };
 use crate::integrate::cumulative_into;
 use gyrofree_stats::MEDIAN_CHI2;
@@ -70,20 +70,13 @@ pub fn fused_partial_with_rates(
         specific_force,
     } = series;
     let n = t.len();
-    if n < super::MIN_FUSED_SAMPLES {
-        return Err(OmegaError::TooFewSamples {
-            method: "the fused estimator",
-            needed: super::MIN_FUSED_SAMPLES,
-            found: n,
-        });
-    }
+    super::begin(t, ws)?;
     check_len("sym P", n, sym_p.len())?;
     check_len("alpha", n, alpha.len())?;
     let m_obs = observed.iter().filter(|&&b| b).count();
     if m_obs == 0 {
         return Err(OmegaError::NothingObserved);
     }
-    checked_uniform_step(t)?;
     if let Some(index) = sym_p.iter().position(|s| !s.is_finite()) {
         return Err(OmegaError::NonFinite {
             index,
@@ -103,153 +96,28 @@ pub fn fused_partial_with_rates(
             what: "∫α (overflow)",
         });
     }
-    let t0 = t[0];
     let stride = n.div_ceil(opts.max_fit_samples.max(8));
-    ws.fit_idx.clear();
-    ws.fit_t.clear();
-    ws.fit_s.clear();
-    ws.fit_i.clear();
-    ws.d2.clear();
     for k in (0..n).step_by(stride) {
         ws.fit_idx.push(k);
-        ws.fit_t.push(t[k] - t0);
+        ws.fit_t.push(t[k] - t[0]);
         ws.fit_s.push(sym_p[k]);
         ws.fit_i.push(integral[k]);
     }
-    let coarse_step = ws.fit_t.len().div_ceil(COARSE_FIT_SAMPLES).max(1);
-    let fine = Problem {
-        t: &ws.fit_t,
-        s: &ws.fit_s,
-        integral: &ws.fit_i,
-        step: 1,
-        opts,
-        mask: observed,
-    };
-    let coarse = Problem {
-        step: coarse_step,
-        ..fine
-    };
-    // Seeds: ω(0) = 0 (a body struck at rest) and, at the fitted sample where the observed part
-    // is largest, every ω that fits it (each sign).
-    let best = (0..ws.fit_s.len())
-        .max_by(|&a, &b| {
-            ws.fit_s[a]
-                .masked_norm_squared(&observed)
-                .total_cmp(&ws.fit_s[b].masked_norm_squared(&observed))
-        })
-        .unwrap_or(0);
-    let best_i = ws.fit_idx[best];
-    let i_star = ws.fit_i[best];
-    let mut seeds = vec![V12::zeros()];
-    for w in sample_roots(&ws.fit_s[best], &observed) {
-        for sign in [1.0, -1.0] {
-            seeds.push(with_omega0(&V12::zeros(), &(w * sign - i_star)));
-        }
-    }
-    let best_coarse = seeds
-        .iter()
-        .map(|s| coarse.solve(*s))
-        .min_by(|a, b| a.1.total_cmp(&b.1))
-        .unwrap_or((V12::zeros(), f64::INFINITY, 0));
-    let segments = &mut ws.segments;
-    let solved = sign::Solved::new(
-        &fine,
-        best_coarse,
-        coarse_step,
-        (i_star, t[best_i] - t0),
-        t0,
-        opts.omega0_hint.as_ref(),
-        |x, mirror| {
-            let f = specific_force.filter(|f| f.len() == n)?;
-            let b = unpack(x).1;
-            sign::segments(t, f, |k| integral[k] - b * (t[k] - t0), segments);
-            Some(sign::gravity_margin(
-                segments,
-                &unpack(x).0,
-                &unpack(mirror).0,
-            ))
-        },
-    );
-    let (fitted, rms_residual, scale) = (&solved.fitted, solved.rms_residual, solved.scale);
-    let (b, s0) = (fitted.b, fitted.s0);
-    // Noise levels from the record's high-frequency content: second differences of the observed
-    // components (white noise: variance 6σ²) and of α, centred on the fitted samples.
-    ws.scratch.clear();
-    for &k in &ws.fit_idx {
-        if k == 0 || k + 1 >= n {
-            continue;
-        }
-        let d = sym_p[k + 1] - sym_p[k] * 2.0 + sym_p[k - 1];
-        ws.scratch.push(d.masked_norm_squared(&observed));
-        let da = alpha[k + 1] - alpha[k] * 2.0 + alpha[k - 1];
-        ws.d2.push(da.norm_squared());
-    }
-    let median = gyrofree_stats::median;
-    let amax = alpha.iter().map(|a| a.norm()).fold(0.0, f64::max);
-    let noise = NoiseLevels {
-        sym_var: (median(&mut ws.scratch) / (6.0 * MEDIAN_CHI2[m_obs - 1]))
-            .max(rms_residual * rms_residual / m_obs as f64)
-            .max((1e-14 * scale).powi(2))
-            .max(f64::MIN_POSITIVE),
-        alpha_var: (median(&mut ws.d2) / (6.0 * MEDIAN_CHI2[2]))
-            .max((1e-14 * amax).powi(2))
-            .max(f64::MIN_POSITIVE),
-    };
-    ws.cells.clear();
+    let solved = fit_observed(t, &integral, observed, opts, specific_force, ws);
+    let (fitted, b, s0) = (&solved.fitted, solved.fitted.b, solved.fitted.s0);
+    let noise = noise_levels(sym_p, alpha, observed, &solved, ws);
     if opts.smooth {
-        // Cells linearised at the fitted ω: Σ HᵀWH and Σ HᵀW(z − hat(f)²) over the observed
-        // components.
-        let cell = n.div_ceil(opts.max_smooth_cells.max(1)).max(1);
-        for start in (0..n).step_by(cell) {
-            let end = (start + cell).min(n);
-            let (mut hh, mut hr) = (Mat3::zeros(), Vec3::zeros());
-            for k in start..end {
-                let f = fitted.omega(&integral[k], t[k]);
-                let r = (sym_p[k] - s0 - Sym3::hat_squared(&f)).components();
-                let d = d_hat_squared(&f);
-                for c in (0..6).filter(|&c| observed[c]) {
-                    hh += d[c] * d[c].transpose() * W2[c];
-                    hr += d[c] * (W2[c] * r[c]);
-                }
-            }
-            ws.cells.push(Cell {
-                start,
-                n: end - start,
-                linear: Some((hh, hr)),
-                ..Cell::default()
-            });
+        linear_cells(t, sym_p, &integral, observed, fitted, opts, ws);
+        let rates = rates.filter(|r| r.channels() > 0);
+        if let Some(rates) = &rates {
+            rates.check(n)?;
+            rate_sums(t, &integral, fitted, rates, ws);
         }
-        ws.rate_bias.clear();
-        ws.rate_bias_sd.clear();
-        match rates.filter(|r| r.channels() > 0) {
-            None => filter(t, &noise, ws),
-            Some(rates) => {
-                rates.check(n)?;
-                // The rate rows' sums per cell, from the stored ∫α.
-                let r = rates.channels();
-                ws.rate_sums.clear();
-                ws.rate_sums.resize(ws.cells.len() * r, (0.0, 0.0));
-                for (c, cell) in ws.cells.iter().enumerate() {
-                    for k in cell.start..cell.start + cell.n {
-                        let f = fitted.omega(&integral[k], t[k]);
-                        for i in 0..r {
-                            if rates.valid[k * r + i] {
-                                let slot = &mut ws.rate_sums[c * r + i];
-                                slot.0 += 1.0;
-                                slot.1 += rates.values[k * r + i] - rates.directions[i].dot(&f);
-                            }
-                        }
-                    }
-                }
-                let mut sds = std::mem::take(&mut ws.rate_bias_sd);
-                ws.rate_bias = super::rates::filter_rates(t, &noise, ws, &rates, &mut sds);
-                ws.rate_bias_sd = sds;
-            }
-        }
+        super::run_filters(t, &noise, ws, rates.as_ref());
     } else {
-        ws.corr.clear();
-        ws.corr_info.clear();
+        super::without_smoother(ws);
     }
+    // One pass writes ω = ω_fit + δ, the bias-corrected α and the quality.
     quality.clear();
     if opts.quality {
         quality.reserve(n);
@@ -285,19 +153,162 @@ pub fn fused_partial_with_rates(
             *v = 0.0;
         }
     }
-    Ok(solved.report(
-        s0m.to_mat(),
-        if opts.smooth {
-            noise.sym_var.sqrt()
-        } else {
-            0.0
+    let sd = |var: f64| if opts.smooth { var.sqrt() } else { 0.0 };
+    Ok(solved.report(s0m.to_mat(), sd(noise.sym_var), sd(noise.alpha_var)))
+}
+
+/// The fit of ω(0), the α bias and the observed offsets to the fitted subsample in `ws`, from
+/// ω(0) = 0 (a body struck at rest) and, at the fitted sample where the observed part is
+/// largest, every ω that fits it (each sign); the sign settled with gravity when
+/// `specific_force` is given.
+fn fit_observed(
+    t: &[f64],
+    integral: &[Vec3],
+    observed: [bool; 6],
+    opts: &FusedOptions,
+    specific_force: Option<&[Vec3]>,
+    ws: &mut FusedWorkspace,
+) -> sign::Solved {
+    let (n, t0) = (t.len(), t[0]);
+    let (fine, coarse, coarse_step) =
+        Problem::fine_and_coarse(&ws.fit_t, &ws.fit_s, &ws.fit_i, opts, observed);
+    let best = (0..ws.fit_s.len())
+        .max_by(|&a, &b| {
+            ws.fit_s[a]
+                .masked_norm_squared(&observed)
+                .total_cmp(&ws.fit_s[b].masked_norm_squared(&observed))
+        })
+        .unwrap_or(0);
+    let best_i = ws.fit_idx[best];
+    let i_star = ws.fit_i[best];
+    let mut seeds = vec![V12::zeros()];
+    for w in sample_roots(&ws.fit_s[best], &observed) {
+        for sign in [1.0, -1.0] {
+            seeds.push(with_omega0(&V12::zeros(), &(w * sign - i_star)));
+        }
+    }
+    let best_coarse = seeds
+        .iter()
+        .map(|s| coarse.solve(*s))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((V12::zeros(), f64::INFINITY, 0));
+    let segments = &mut ws.segments;
+    sign::Solved::new(
+        &fine,
+        best_coarse,
+        coarse_step,
+        (i_star, t[best_i] - t0),
+        t0,
+        opts.omega0_hint.as_ref(),
+        |x, mirror| {
+            let f = specific_force.filter(|f| f.len() == n)?;
+            let b = unpack(x).1;
+            sign::segments(t, f, |k| integral[k] - b * (t[k] - t0), segments);
+            Some(sign::gravity_margin(
+                segments,
+                &unpack(x).0,
+                &unpack(mirror).0,
+            ))
         },
-        if opts.smooth {
-            noise.alpha_var.sqrt()
-        } else {
-            0.0
-        },
-    ))
+    )
+}
+
+/// The smoother's noise levels from the record's high-frequency content: second differences of
+/// the observed components (white noise: variance 6σ²) and of α, centred on the fitted samples;
+/// never below what the fit leaves per observed component.
+fn noise_levels(
+    sym_p: &[Sym3],
+    alpha: &[Vec3],
+    observed: [bool; 6],
+    solved: &sign::Solved,
+    ws: &mut FusedWorkspace,
+) -> NoiseLevels {
+    let n = sym_p.len();
+    let m_obs = observed.iter().filter(|&&b| b).count();
+    ws.scratch.clear();
+    for &k in &ws.fit_idx {
+        if k == 0 || k + 1 >= n {
+            continue;
+        }
+        let d = sym_p[k + 1] - sym_p[k] * 2.0 + sym_p[k - 1];
+        ws.scratch.push(d.masked_norm_squared(&observed));
+        let da = alpha[k + 1] - alpha[k] * 2.0 + alpha[k - 1];
+        ws.d2.push(da.norm_squared());
+    }
+    let median = gyrofree_stats::median;
+    let amax = alpha.iter().map(|a| a.norm()).fold(0.0, f64::max);
+    let rms = solved.rms_residual;
+    NoiseLevels {
+        sym_var: (median(&mut ws.scratch) / (6.0 * MEDIAN_CHI2[m_obs - 1]))
+            .max(rms * rms / m_obs as f64)
+            .max((1e-14 * solved.scale).powi(2))
+            .max(f64::MIN_POSITIVE),
+        alpha_var: (median(&mut ws.d2) / (6.0 * MEDIAN_CHI2[2]))
+            .max((1e-14 * amax).powi(2))
+            .max(f64::MIN_POSITIVE),
+    }
+}
+
+/// The smoother's cells linearised at the fitted ω: per cell `Σ HᵀWH` and `Σ HᵀW(z − hat(f)²)`
+/// over the observed components, into `ws.cells`.
+fn linear_cells(
+    t: &[f64],
+    sym_p: &[Sym3],
+    integral: &[Vec3],
+    observed: [bool; 6],
+    fitted: &Fitted,
+    opts: &FusedOptions,
+    ws: &mut FusedWorkspace,
+) {
+    let n = t.len();
+    let s0 = fitted.s0;
+    ws.cells.clear();
+    let cell = n.div_ceil(opts.max_smooth_cells.max(1)).max(1);
+    for start in (0..n).step_by(cell) {
+        let end = (start + cell).min(n);
+        let (mut hh, mut hr) = (Mat3::zeros(), Vec3::zeros());
+        for k in start..end {
+            let f = fitted.omega(&integral[k], t[k]);
+            let r = (sym_p[k] - s0 - Sym3::hat_squared(&f)).components();
+            let d = d_hat_squared(&f);
+            for c in (0..6).filter(|&c| observed[c]) {
+                hh += d[c] * d[c].transpose() * W2[c];
+                hr += d[c] * (W2[c] * r[c]);
+            }
+        }
+        ws.cells.push(Cell {
+            start,
+            n: end - start,
+            linear: Some((hh, hr)),
+            ..Cell::default()
+        });
+    }
+}
+
+/// The rate rows' sums per cell (valid readings and `Σ (r − n·ω_fit)`), from the stored ∫α,
+/// into `ws.rate_sums`.
+fn rate_sums(
+    t: &[f64],
+    integral: &[Vec3],
+    fitted: &Fitted,
+    rates: &RateInput<'_>,
+    ws: &mut FusedWorkspace,
+) {
+    let r = rates.channels();
+    ws.rate_sums.clear();
+    ws.rate_sums.resize(ws.cells.len() * r, (0.0, 0.0));
+    for (c, cell) in ws.cells.iter().enumerate() {
+        for k in cell.start..cell.start + cell.n {
+            let f = fitted.omega(&integral[k], t[k]);
+            for i in 0..r {
+                if rates.valid[k * r + i] {
+                    let slot = &mut ws.rate_sums[c * r + i];
+                    slot.0 += 1.0;
+                    slot.1 += rates.values[k * r + i] - rates.directions[i].dot(&f);
+                }
+            }
+        }
+    }
 }
 
 /// The ω (up to sign) that fit one sample's observed components: Gauss–Newton on

@@ -2,10 +2,9 @@
 //! the final pass.
 
 use super::{
-    COARSE_FIT_SAMPLES, CellMoments, CumulativeSteps, FusedFit, FusedOptions, FusedWorkspace,
-    NoiseLevels, OmegaError, Problem, RateInput, Sym3, V12, Vec3, build_cells, check_len,
-    checked_uniform_step, for_each_correction, rates, sign, skew_square_approx, smooth, unpack,
-    with_omega0,
+    CellMoments, CumulativeSteps, FusedFit, FusedOptions, FusedWorkspace, NoiseLevels, OmegaError,
+    Problem, RateInput, Sym3, V12, Vec3, build_cells, check_len, for_each_correction, rates, sign,
+    skew_square_approx, unpack, with_omega0,
 };
 
 /// The fused estimator in two passes over a record, for callers that produce `sym P` and α
@@ -58,21 +57,7 @@ impl<'a> FusedRecorder<'a> {
         ws: &'a mut FusedWorkspace,
     ) -> Result<Self, OmegaError> {
         let n = t.len();
-        if n < super::MIN_FUSED_SAMPLES {
-            return Err(OmegaError::TooFewSamples {
-                method: "the fused estimator",
-                needed: super::MIN_FUSED_SAMPLES,
-                found: n,
-            });
-        }
-        let steps = CumulativeSteps::new(checked_uniform_step(t)?);
-        ws.fit_idx.clear();
-        ws.fit_t.clear();
-        ws.fit_s.clear();
-        ws.fit_i.clear();
-        ws.d2.clear();
-        ws.moments.clear();
-        ws.rate_moments.clear();
+        let steps = CumulativeSteps::new(super::begin(t, ws)?);
         Ok(Self {
             t,
             ws,
@@ -243,21 +228,8 @@ impl<'a> FusedRecorder<'a> {
             });
         }
         let t0 = t[0];
-        // Coarse to fine: both sign branches on at most COARSE_FIT_SAMPLES of the fitted samples,
-        // the better one refined on all of them.
-        let coarse_step = ws.fit_t.len().div_ceil(COARSE_FIT_SAMPLES).max(1);
-        let fine = Problem {
-            t: &ws.fit_t,
-            s: &ws.fit_s,
-            integral: &ws.fit_i,
-            step: 1,
-            opts: &opts,
-            mask: [true; 6],
-        };
-        let coarse = Problem {
-            step: coarse_step,
-            ..fine
-        };
+        let (fine, coarse, coarse_step) =
+            Problem::fine_and_coarse(&ws.fit_t, &ws.fit_s, &ws.fit_i, &opts, [true; 6]);
         // Seeds: Algorithm I at the sample of largest |ω| (tr hat(ω)² = −2|ω|²), both signs.
         let best = (0..ws.fit_s.len())
             .max_by(|&a, &b| (-ws.fit_s[a].trace()).total_cmp(&-ws.fit_s[b].trace()))
@@ -299,32 +271,23 @@ impl<'a> FusedRecorder<'a> {
             // The fit's own residual bounds how well the model explains sym P (quadrature,
             // rounding): never trust a single component more than that.
             nz.sym_var = nz.sym_var.max(rms_residual * rms_residual / 6.0);
-            ws.rate_bias.clear();
-            ws.rate_bias_sd.clear();
-            match &self.rates {
-                None => smooth(t, fitted, &nz, self.cell, ws),
-                Some(rates) => {
-                    build_cells(n, fitted, self.cell, ws);
-                    let group = rates::merge_group(&ws.cells);
-                    rates::merge_cells(&mut ws.cells);
-                    rates::rate_cells(
-                        rates,
-                        &ws.moments,
-                        &ws.rate_moments,
-                        fitted,
-                        group,
-                        &mut ws.rate_sums,
-                    );
-                    let mut sds = std::mem::take(&mut ws.rate_bias_sd);
-                    ws.rate_bias = rates::filter_rates(t, &nz, ws, rates, &mut sds);
-                    ws.rate_bias_sd = sds;
-                }
+            build_cells(n, fitted, self.cell, ws);
+            if let Some(rates) = &self.rates {
+                let group = rates::merge_group(&ws.cells);
+                rates::merge_cells(&mut ws.cells);
+                rates::rate_cells(
+                    rates,
+                    &ws.moments,
+                    &ws.rate_moments,
+                    fitted,
+                    group,
+                    &mut ws.rate_sums,
+                );
             }
+            super::run_filters(t, &nz, ws, self.rates.as_ref());
             noise = Some(nz);
         } else {
-            ws.cells.clear();
-            ws.corr.clear();
-            ws.corr_info.clear();
+            super::without_smoother(ws);
         }
         // One pass writes ω = ω_fit + δ, the bias-corrected α and the quality.
         quality.clear();

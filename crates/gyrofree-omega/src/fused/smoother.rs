@@ -202,24 +202,6 @@ pub(super) fn sym_inverse(m: &Sym3) -> Option<Sym3> {
 /// Largest smoother update, in prior standard deviations.
 pub(super) const MAX_STEP_SIGMA: f64 = 3.0;
 
-/// Two-filter extended Kalman smoother of ω: a forward and a backward filter of the correction
-/// `δ = ω − ω_fit` (a random walk: process noise `σ_α² Δt²` per sample step, since ω_fit already
-/// follows the increments of the bias-corrected α), each updating with `hat(ω)² = sym P − S₀`
-/// cell by cell, combined at every cell as `Λ_s = Λ_f + Λ_b`, `δ_s = Λ_s⁻¹(Λ_f δ_f + Λ_b δ_b)`
-/// (the backward filter's prediction, so no measurement counts twice). Both start from `δ = 0`
-/// with a prior covariance of 10³ process-noise steps. Cells hold `m` samples; leaves the cells
-/// and their corrections in `ws` (for [`for_each_correction`]).
-pub(super) fn smooth(
-    t: &[f64],
-    fitted: &Fitted,
-    noise: &NoiseLevels,
-    m: usize,
-    ws: &mut FusedWorkspace,
-) {
-    build_cells(t.len(), fitted, m, ws);
-    filter(t, noise, ws);
-}
-
 /// The cells' sums of ω_fit and sym P (`m` samples each), all from the first pass's moments,
 /// into `ws.cells`.
 pub(super) fn build_cells(n: usize, fitted: &Fitted, m: usize, ws: &mut FusedWorkspace) {
@@ -243,8 +225,13 @@ pub(super) fn build_cells(n: usize, fitted: &Fitted, m: usize, ws: &mut FusedWor
     }
 }
 
-/// The forward and backward filters over the cells in `ws.cells`, the combined corrections into
-/// `ws.corr`.
+/// Two-filter extended Kalman smoother of ω: a forward and a backward filter of the correction
+/// `δ = ω − ω_fit` (a random walk: process noise `σ_α² Δt²` per sample step, since ω_fit already
+/// follows the increments of the bias-corrected α), each updating with `hat(ω)² = sym P − S₀`
+/// cell by cell, combined at every cell as `Λ_s = Λ_f + Λ_b`, `δ_s = Λ_s⁻¹(Λ_f δ_f + Λ_b δ_b)`
+/// (the backward filter's prediction, so no measurement counts twice). Both start from `δ = 0`
+/// with a prior covariance of 10³ process-noise steps. Runs over the cells in `ws.cells`
+/// ([`build_cells`]), the combined corrections into `ws.corr` (for [`for_each_correction`]).
 pub(super) fn filter(t: &[f64], noise: &NoiseLevels, ws: &mut FusedWorkspace) {
     if filter_at(t, noise, ws, false).disagreement <= RELINEARISE_CHI2 {
         return;

@@ -69,9 +69,7 @@ pub(super) fn detect(
         }
         if ranges {
             for ((&v, ch), x) in row.iter().zip(channels).zip(e.iter_mut()) {
-                if let Some(range) = ch.range {
-                    x.reached |= (v * ch.gain + ch.offset).abs() >= range;
-                }
+                x.reached |= ch.clipped(v);
             }
         }
     }
@@ -79,10 +77,9 @@ pub(super) fn detect(
     // first value — a value held from the first sample is then the rest, not a rail.
     let rest = 4 * e.iter().filter(|x| x.lead >= 2).count() >= 3 * k;
     let mut rules: Vec<(usize, Rule)> = Vec::new();
-    for (c, ch) in channels.iter().enumerate() {
-        let x = e[c];
-        if let (true, Some(range)) = (x.reached, ch.range) {
-            rules.push((c, Rule::Range(range)));
+    for (c, x) in e.iter().enumerate() {
+        if x.reached {
+            rules.push((c, Rule::Range));
             continue;
         }
         if x.hi == x.lo {
@@ -105,12 +102,12 @@ pub(super) fn detect(
         for &(c, rule) in &rules {
             let v = values[s * k + c];
             let hit = match rule {
-                Rule::Range(r) => (v * channels[c].gain + channels[c].offset).abs() >= r,
+                Rule::Range => channels[c].clipped(v),
                 Rule::Extreme(x) => v.to_bits() == x.to_bits(),
             };
             if hit && !chs.contains(&c) {
                 chs.push(c);
-                declared[c] = matches!(rule, Rule::Range(_));
+                declared[c] = matches!(rule, Rule::Range);
             }
         }
         if !chs.is_empty() {
@@ -284,8 +281,8 @@ impl Extremes {
 /// What marks a channel's saturated readings.
 #[derive(Debug, Clone, Copy)]
 enum Rule {
-    /// The declared range (raw |reading| at or beyond it).
-    Range(f64),
+    /// The declared range ([`Channel::clipped`](gyrofree_array::Channel::clipped)).
+    Range,
     /// The repeated extreme value (bitwise).
     Extreme(f64),
 }

@@ -47,8 +47,8 @@ impl RateSetup {
         self.channels.len()
     }
 
-    /// Per reading, whether it carries information: its raw value (before gain and offset) is
-    /// below the channel's range. Returns, per channel, what clipped: `(samples, first sample,
+    /// Per reading, whether it carries information: not clipped
+    /// ([`RateChannel::clipped`](gyrofree_array::RateChannel::clipped)). Returns, per channel, what clipped: `(samples, first sample,
     /// last sample, intervals)` (`samples` 0 when none), from the same pass.
     pub(super) fn valid_into(&self, rates: &[f64], valid: &mut Vec<bool>) -> Vec<Clipping> {
         let r = self.len();
@@ -62,7 +62,7 @@ impl RateSetup {
         let mut previous = vec![true; r];
         for (k, row) in rates.chunks_exact(r).enumerate() {
             for (i, (v, c)) in row.iter().zip(&self.channels).enumerate() {
-                let ok = !c.clipped(v * c.gain + c.offset);
+                let ok = !c.clipped(*v);
                 valid.push(ok);
                 if !ok {
                     let s = &mut clipping[i];
@@ -137,11 +137,7 @@ impl PointForce {
         let c = &self.channels;
         self.solver.solve(
             |k| m[k] - c[k].direction.dot(&(p * self.offsets[k])),
-            |k| {
-                !c[k]
-                    .range
-                    .is_some_and(|lim| (m[k] * c[k].gain + c[k].offset).abs() >= lim)
-            },
+            |k| !c[k].clipped(m[k]),
         )
     }
 }
