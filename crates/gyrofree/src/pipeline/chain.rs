@@ -97,22 +97,22 @@ impl Pipeline {
                 quantity: "an angular-rate reading",
             });
         }
-        match &self.rates {
+        match &self.array.rates {
             Some(setup) => {
-                self.rate_clipping = setup.valid_into(rates, &mut self.rate_valid);
-                self.rate_noise = rate_noise(rates, &self.rate_valid, setup.len());
+                self.run.rate_clipping = setup.valid_into(rates, &mut self.run.rate_valid);
+                self.run.rate_noise = rate_noise(rates, &self.run.rate_valid, setup.len());
             }
             None => {
-                self.rate_valid.clear();
-                self.rate_noise.clear();
-                self.rate_clipping.clear();
+                self.run.rate_valid.clear();
+                self.run.rate_noise.clear();
+                self.run.rate_clipping.clear();
             }
         }
-        let Some(parts) = self.array.take() else {
+        let Some(parts) = self.array.parts.take() else {
             return self.rate_only_chain(&values, rates, out);
         };
         let result = self.array_chain(&parts, values, rates, out);
-        self.array = Some(parts);
+        self.array.parts = Some(parts);
         result
     }
 
@@ -131,24 +131,24 @@ impl Pipeline {
         // then the saturated accelerometer channels, as the plan depends on them (the fused
         // method on a complete array leaves them out, which needs sym P kept).
         let dt = uniform_step(&out.kinematics.t);
-        self.noise.estimate(
+        self.run.noise.estimate(
             &values,
             parts.reconstructor.channels(),
             dt,
-            &mut self.scratch,
+            &mut self.run.scratch,
         );
         let clipped = clipping::detect(
             &values,
-            &self.accel,
-            &self.noise.step,
-            &mut self.clip_scratch,
+            &self.array.accel,
+            &self.run.noise.step,
+            &mut self.run.clip_scratch,
         );
         // The channels' white noise for the uncertainty (THEORY §8e): from fourth differences,
         // which a smooth motion does not reach, or — for noise a filter correlated — the noise
         // model's level before the filter (its yardstick).
         let levels = options.uncertainty.then(|| {
-            if self.noise.correlated {
-                floored(&self.noise.yardstick)
+            if self.run.noise.correlated {
+                floored(&self.run.noise.yardstick)
             } else {
                 uncertainty::channel_levels(&values, parts.reconstructor.channels())
             }
@@ -165,16 +165,22 @@ impl Pipeline {
         }
         self.examine(parts, &values, plan)?;
         let rc = self.rate_channels();
-        self.diag_times.clear();
-        self.diag_times
+        self.run.diag_times.clear();
+        self.run
+            .diag_times
             .extend(out.kinematics.t.iter().step_by(plan.stride));
-        self.diag_rates.clear();
+        self.run.diag_rates.clear();
         if rc > 0 {
             for row in rates.chunks_exact(rc).step_by(plan.stride) {
-                self.diag_rates.extend_from_slice(row);
+                self.run.diag_rates.extend_from_slice(row);
             }
         }
-        super::isolate::rail_spans(&mut self.rails, clipped.as_ref(), &values, self.accel.len());
+        super::isolate::rail_spans(
+            &mut self.run.rails,
+            clipped.as_ref(),
+            &values,
+            self.array.accel.len(),
+        );
         let Reconstruction {
             kinematics: k,
             diagnostics: out_diagnostics,
@@ -210,11 +216,11 @@ impl Pipeline {
         };
         // Where the record starts at rest, ω = 0 there measures the rate biases.
         let rest_samples = self.rest_samples(&values, rates, dt);
-        let rate_input = self.rates.as_ref().map(|setup| RateInput {
+        let rate_input = self.array.rates.as_ref().map(|setup| RateInput {
             directions: &setup.directions,
             values: rates,
-            valid: &self.rate_valid,
-            noise_var: &self.rate_noise,
+            valid: &self.run.rate_valid,
+            noise_var: &self.run.rate_noise,
             bias_var: &setup.bias_var,
             rest: rest_samples,
         });
@@ -222,13 +228,13 @@ impl Pipeline {
         let fuses_rates = options.method == Method::Fused && rate_input.is_some();
         let mut estimator = if fix_clipped {
             // Fed after the clipped samples are solved again (below).
-            Estimator::Plain(&mut self.scratch)
+            Estimator::Plain(&mut self.run.scratch)
         } else if plan.streaming {
-            Estimator::Streaming(recorder(t, &fopts, &mut self.fused, rate_input, None)?)
+            Estimator::Streaming(recorder(t, &fopts, &mut self.run.fused, rate_input, None)?)
         } else if options.method == Method::Fused {
-            Estimator::Partial(&mut self.fused)
+            Estimator::Partial(&mut self.run.fused)
         } else {
-            Estimator::Plain(&mut self.scratch)
+            Estimator::Plain(&mut self.run.scratch)
         };
         project(
             &parts.projector,
@@ -237,12 +243,12 @@ impl Pipeline {
             &mut estimator,
             (t, lines),
             &mut series,
-            &mut self.sym_p,
+            &mut self.run.sym_p,
         )?;
         let mut undetermined = 0;
         let mut clip_rows = Vec::new();
         if let (true, Some(c)) = (fix_clipped, &clipped) {
-            let k_ch = self.accel.len();
+            let k_ch = self.array.accel.len();
             for (s, _) in &c.samples {
                 clip_rows.extend_from_slice(&values[s * k_ch..(s + 1) * k_ch]);
             }
@@ -252,43 +258,48 @@ impl Pipeline {
             // Round 1: ω from α and sym P bridged across the clipped intervals; then rounds of
             // α and the specific force there from the unclipped channels given that ω (sym P
             // neutral) and ω again from them, until ω there settles.
-            clipping::bridge(c, series.alpha, &mut self.sym_p);
+            clipping::bridge(c, series.alpha, &mut self.run.sym_p);
             let (mut w1, mut a1, mut q1) = (Vec::new(), Vec::new(), Vec::new());
             for round in 0..clipping::MAX_ROUNDS {
                 a1.clear();
                 a1.extend_from_slice(series.alpha);
-                let stored = Some((self.sym_p.as_slice(), series.alpha.as_slice()));
-                let rec = recorder(t, &fopts, &mut self.fused, rate_input, stored)?;
+                let stored = Some((self.run.sym_p.as_slice(), series.alpha.as_slice()));
+                let rec = recorder(t, &fopts, &mut self.run.fused, rate_input, stored)?;
                 let acc_ro: &[Vec3] = series.acc;
                 let previous = (round > 0).then(|| clipping::omega_at(c, &w1));
                 let fit1 =
                     rec.solve(&mut a1, &mut w1, None, &mut q1, Some(acc_ro), |_, _, _| {})?;
                 undetermined = clipping::resolve(
                     c,
-                    &self.accel,
+                    &self.array.accel,
                     &clip_rows,
                     &w1,
                     &Sym3::from_mat(&fit1.sym_offset),
-                    &self.reference_point,
+                    &self.array.reference_point,
                     Vec3::zeros(),
                     series.alpha,
-                    Some(&mut self.sym_p),
+                    Some(&mut self.run.sym_p),
                     series.acc,
                 );
                 if previous.is_some_and(|p| clipping::settled(&p, &clipping::omega_at(c, &w1))) {
                     break;
                 }
             }
-            let stored = Some((self.sym_p.as_slice(), series.alpha.as_slice()));
-            estimator =
-                Estimator::Streaming(recorder(t, &fopts, &mut self.fused, rate_input, stored)?);
+            let stored = Some((self.run.sym_p.as_slice(), series.alpha.as_slice()));
+            estimator = Estimator::Streaming(recorder(
+                t,
+                &fopts,
+                &mut self.run.fused,
+                rate_input,
+                stored,
+            )?);
         }
         let mut integ = OrientationIntegrator::new(options.order);
         let (fitted, checked_in_pass) = estimate(
             estimator,
             t,
             &mut series,
-            &self.sym_p,
+            &self.run.sym_p,
             &mut q,
             plan.observed,
             &fopts,
@@ -302,12 +313,12 @@ impl Pipeline {
             alpha_bias: f.alpha_bias,
             sym_offset: Sym3::from_mat(&f.sym_offset),
             rate_bias: if with_rates {
-                self.fused.rate_biases().to_vec()
+                self.run.fused.rate_biases().to_vec()
             } else {
                 Vec::new()
             },
             rate_bias_sd: if with_rates {
-                self.fused.rate_bias_sds().to_vec()
+                self.run.fused.rate_bias_sds().to_vec()
             } else {
                 Vec::new()
             },
@@ -317,11 +328,11 @@ impl Pipeline {
             // The final ω gives the final α (bias removed, as elsewhere) and specific force.
             clipping::resolve(
                 c,
-                &self.accel,
+                &self.array.accel,
                 &clip_rows,
                 series.omega,
                 &Sym3::from_mat(&f.sym_offset),
-                &self.reference_point,
+                &self.array.reference_point,
                 f.alpha_bias,
                 series.alpha,
                 None,
@@ -356,62 +367,64 @@ impl Pipeline {
         if options.method != Method::Fused
             && !plan.partial
             && n >= gyrofree_omega::fused::MIN_FUSED_SAMPLES
-            && self.sym_p.len() == n
+            && self.run.sym_p.len() == n
         {
-            let stored = Some((self.sym_p.as_slice(), series.alpha.as_slice()));
-            let rec = recorder(t, &fopts, &mut self.fused, rate_input, stored)?;
-            self.judge_alpha.clear();
-            self.judge_alpha.extend_from_slice(series.alpha);
+            let stored = Some((self.run.sym_p.as_slice(), series.alpha.as_slice()));
+            let rec = recorder(t, &fopts, &mut self.run.fused, rate_input, stored)?;
+            self.run.judge_alpha.clear();
+            self.run.judge_alpha.extend_from_slice(series.alpha);
             if let Ok(fit) = rec.solve(
-                &mut self.judge_alpha,
-                &mut self.judge_omega,
+                &mut self.run.judge_alpha,
+                &mut self.run.judge_omega,
                 None,
-                &mut self.judge_quality,
+                &mut self.run.judge_quality,
                 None,
                 |_, _, _| {},
             ) {
-                judged = (&self.judge_omega, Sym3::from_mat(&fit.sym_offset));
+                judged = (&self.run.judge_omega, Sym3::from_mat(&fit.sym_offset));
                 judge_fit = Some(fit);
             }
         }
-        let examined = self.diag_rows.len() / self.accel.len().max(1);
-        self.diag_omega.clear();
-        self.diag_omega
+        let examined = self.run.diag_rows.len() / self.array.accel.len().max(1);
+        self.run.diag_omega.clear();
+        self.run
+            .diag_omega
             .extend(judged.0.iter().step_by(plan.stride.max(1)));
-        self.diag_s0 = judged.1;
+        self.run.diag_s0 = judged.1;
         // The judged ω's own uncertainty (the smoother's information, where it ran): the test must not take
         // an estimate's error for the readings'.
-        self.fused
-            .omega_information(n, plan.stride, &mut self.diag_omega_info);
-        if self.diag_omega_info.len() != examined {
-            self.diag_omega_info.clear();
+        self.run
+            .fused
+            .omega_information(n, plan.stride, &mut self.run.diag_omega_info);
+        if self.run.diag_omega_info.len() != examined {
+            self.run.diag_omega_info.clear();
         }
         let detection = judge::judge(
-            &mut self.health,
+            &mut self.run.health,
             &health::Record {
-                channels: &self.accel,
-                sigma: &self.noise.yardstick,
-                rows: &self.diag_rows,
+                channels: &self.array.accel,
+                sigma: &self.run.noise.yardstick,
+                rows: &self.run.diag_rows,
                 omega: judged.0,
                 stride: plan.stride,
                 s0: judged.1,
-                omega_info: &self.diag_omega_info,
+                omega_info: &self.run.diag_omega_info,
             },
-            &self.noise,
+            &self.run.noise,
             clipped.as_ref(),
             n,
             (!options.skip_quality).then_some(&mut q),
         );
         let sym_noise = {
-            let noise = parts.projector.output_noise(&self.noise.yardstick);
+            let noise = parts.projector.output_noise(&self.run.noise.yardstick);
             (0..6)
                 .filter(|&c| plan.observed[c])
                 .map(|c| Sym3::FROBENIUS_WEIGHTS[c] * noise[c] * noise[c])
                 .sum::<f64>()
                 .sqrt()
         };
-        let channel_noise = (self.noise.yardstick.iter().map(|s| s * s).sum::<f64>()
-            / self.noise.yardstick.len().max(1) as f64)
+        let channel_noise = (self.run.noise.yardstick.iter().map(|s| s * s).sum::<f64>()
+            / self.run.noise.yardstick.len().max(1) as f64)
             .sqrt();
         *out_diagnostics = diagnose(
             &diagnostics::Inputs {
@@ -421,14 +434,14 @@ impl Pipeline {
                 detection: &detection,
                 examined,
                 sym: if plan.keep_sym {
-                    &self.sym_p
+                    &self.run.sym_p
                 } else {
-                    &self.diag_sym
+                    &self.run.diag_sym
                 },
                 observed: plan.observed,
                 sym_noise,
                 channel_noise,
-                input_filter: self.noise.shown_class.zip(dt).map(|(c, dt)| c / dt),
+                input_filter: self.run.noise.shown_class.zip(dt).map(|(c, dt)| c / dt),
                 fit: fitted.as_ref(),
             },
             (!options.skip_quality).then_some(&mut q),
@@ -437,16 +450,17 @@ impl Pipeline {
         // A record whose noise a filter correlated (nothing declared): the levels are the white
         // noise's before the filter, and the outputs' white parts carry the filter (THEORY §8e).
         let filtered = self
+            .run
             .noise
             .shown_class
             .zip(dt)
-            .filter(|_| self.noise.correlated)
+            .filter(|_| self.run.noise.correlated)
             .map(|(ratio, dt)| (ratio / dt, dt));
         *posterior = levels.map(|levels| {
-            let rates = self.rates.as_ref().map(|setup| RateRows {
+            let rates = self.array.rates.as_ref().map(|setup| RateRows {
                 directions: &setup.directions,
-                valid: &self.rate_valid,
-                noise_var: &self.rate_noise,
+                valid: &self.run.rate_valid,
+                noise_var: &self.run.rate_noise,
                 bias_var: &setup.bias_var,
                 rest: rest_samples,
             });
@@ -459,7 +473,9 @@ impl Pipeline {
                 columns: parts.projector.columns(),
                 rates,
                 fitted: fitted.as_ref(),
-                judge: judge_fit.as_ref().map(|f| (f, self.judge_omega.as_slice())),
+                judge: judge_fit
+                    .as_ref()
+                    .map(|f| (f, self.run.judge_omega.as_slice())),
             })
         });
         if let (Some(p), Some((class, dt))) = (posterior.as_mut(), filtered) {
@@ -470,17 +486,17 @@ impl Pipeline {
             let first = c.samples.first().map_or(0, |x| x.0);
             out_diagnostics.warnings.push(clipping::warning(
                 c,
-                &self.accel,
+                &self.array.accel,
                 t,
                 &lines.describe(first),
                 fix_clipped,
                 undetermined,
             ));
         }
-        if let Some(setup) = &self.rates {
+        if let Some(setup) = &self.array.rates {
             out_diagnostics.warnings.extend(saturation_warnings(
                 setup,
-                &self.rate_clipping,
+                &self.run.rate_clipping,
                 t,
                 lines,
                 fuses_rates,
@@ -489,10 +505,10 @@ impl Pipeline {
                 out_diagnostics.warnings.extend(disagreement(
                     setup,
                     rates,
-                    &self.rate_valid,
+                    &self.run.rate_valid,
                     series.omega,
-                    self.fused.rate_biases(),
-                    &self.rate_noise,
+                    self.run.fused.rate_biases(),
+                    &self.run.rate_noise,
                 ));
             } else {
                 out_diagnostics.warnings.push(format!(
@@ -540,12 +556,12 @@ impl Pipeline {
     /// there when it is not kept for all (one row each, so the record's pass stays as it is).
     fn examine(&mut self, parts: &ArrayParts, values: &[f64], plan: Plan) -> Result<(), Error> {
         let k_ch = parts.reconstructor.channels();
-        self.diag_rows.clear();
+        self.run.diag_rows.clear();
         for row in values.chunks_exact(k_ch).step_by(plan.stride) {
-            self.diag_rows.extend_from_slice(row);
+            self.run.diag_rows.extend_from_slice(row);
         }
-        self.diag_stride = plan.stride;
-        let diag_sym = &mut self.diag_sym;
+        self.run.diag_stride = plan.stride;
+        let diag_sym = &mut self.run.diag_sym;
         diag_sym.clear();
         if !plan.keep_sym {
             for row in values.chunks_exact(k_ch).step_by(plan.stride) {

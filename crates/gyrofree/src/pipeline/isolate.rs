@@ -100,7 +100,7 @@ impl Pipeline {
     /// The sensors of the array: the channels grouped by their sensor's name, in file order.
     pub(crate) fn sensors(&self) -> Vec<(String, Vec<usize>)> {
         let mut out: Vec<(String, Vec<usize>)> = Vec::new();
-        for (c, ch) in self.accel.iter().enumerate() {
+        for (c, ch) in self.array.accel.iter().enumerate() {
             match out.iter_mut().find(|(n, _)| *n == ch.sensor) {
                 Some((_, v)) => v.push(c),
                 None => out.push((ch.sensor.clone(), vec![c])),
@@ -154,9 +154,9 @@ impl Pipeline {
     /// Per sensor, the share of the record's parity (its time-varying part) that its channels'
     /// directions in parity space explain.
     fn parity_screen(&self, sensors: &[(String, Vec<usize>)]) -> Vec<f64> {
-        let parity = &self.health.parity;
+        let parity = &self.run.health.parity;
         let (channels, k) = (parity.channels(), parity.width());
-        let p = &self.health.p;
+        let p = &self.run.health.p;
         let m = p.len().checked_div(k).unwrap_or(0);
         if m == 0 || parity.dim == 0 {
             return vec![0.0; sensors.len()];
@@ -219,16 +219,16 @@ impl Pipeline {
 
     /// The record's consistency with the channels `chans` left out, given the others' motion.
     fn figure_without(&self, left: &LeftOut, chans: &[usize]) -> Option<f64> {
-        let mut mask = vec![false; self.accel.len()];
+        let mut mask = vec![false; self.array.accel.len()];
         for &c in chans {
             mask[c] = true;
         }
-        let mut work = self.health.clone();
+        let mut work = self.run.health.clone();
         let d = health::detect(
             &Record {
-                channels: &self.accel,
-                sigma: &self.noise.yardstick,
-                rows: &self.diag_rows,
+                channels: &self.array.accel,
+                sigma: &self.run.noise.yardstick,
+                rows: &self.run.diag_rows,
                 omega: &left.omega,
                 stride: 1,
                 s0: left.s0,
@@ -243,10 +243,10 @@ impl Pipeline {
 
     /// The motion from every sensor but the channels `chans`, at the examined samples.
     fn leave_out(&self, chans: &[usize]) -> Option<LeftOut> {
-        let k = self.accel.len();
-        let t = &self.diag_times;
+        let k = self.array.accel.len();
+        let t = &self.run.diag_times;
         let m = t.len();
-        if m < gyrofree_omega::fused::MIN_FUSED_SAMPLES || self.diag_rows.len() != m * k {
+        if m < gyrofree_omega::fused::MIN_FUSED_SAMPLES || self.run.diag_rows.len() != m * k {
             return None;
         }
         let options = Options {
@@ -256,29 +256,34 @@ impl Pipeline {
             skip_isolation: true,
             ..self.options
         };
-        let rates = &self.diag_rates;
+        let rates = &self.run.diag_rates;
         let others: Vec<Channel> = self
+            .array
             .accel
             .iter()
             .enumerate()
             .filter(|(c, _)| !chans.contains(c))
             .map(|(_, ch)| ch.clone())
             .collect();
-        let sub = ArrayGeometry::from_channels("left out", others, self.reference_point)
+        let sub = ArrayGeometry::from_channels("left out", others, self.array.reference_point)
             .ok()
             .and_then(|g| {
                 g.with_rate_channels(
-                    self.geometry.rate_channels().to_vec(),
-                    self.geometry.rate_scale(),
+                    self.array.geometry.rate_channels().to_vec(),
+                    self.array.geometry.rate_scale(),
                 )
                 .ok()
             });
         // The others determine α on their own: their pipeline.
         if let Some(sub) = sub.as_ref()
             && let Ok(mut p) = Pipeline::new(sub, options)
-            && p.array.as_ref().is_some_and(|a| !a.projector.is_partial())
+            && p.array
+                .parts
+                .as_ref()
+                .is_some_and(|a| !a.projector.is_partial())
         {
             let rows: Vec<f64> = self
+                .run
                 .diag_rows
                 .chunks_exact(k)
                 .flat_map(|r| {
@@ -292,7 +297,7 @@ impl Pipeline {
             let s0 = rec.offsets.map_or(Sym3::default(), |o| o.sym_offset);
             let omega = rec.kinematics.omega;
             let mut cov = Vec::new();
-            p.fused.omega_information(m, 1, &mut cov);
+            p.run.fused.omega_information(m, 1, &mut cov);
             return Some(self.motion_given(&omega, cov, s0, chans));
         }
         // They need the rigid model: substitute and estimate again until ω settles, the
@@ -301,14 +306,14 @@ impl Pipeline {
         // slow mode, then one plain round steadies it).
         let mut p = self.clone();
         p.options = options;
-        let mut rows = self.diag_rows.clone();
+        let mut rows = self.run.diag_rows.clone();
         let mut round = |x: &[f64], rows: &mut Vec<f64>| -> Option<(Vec<f64>, LeftOut)> {
             self.substitute(rows, chans, x);
             let rec = p.run_borrowed(t, rows, rates).ok()?;
             let s0 = rec.offsets.map_or(Sym3::default(), |o| o.sym_offset);
             let omega = rec.kinematics.omega;
             let mut cov = Vec::new();
-            p.fused.omega_information(m, 1, &mut cov);
+            p.run.fused.omega_information(m, 1, &mut cov);
             let motion = self.motion_given(&omega, cov, s0, chans);
             Some((self.predicted(&motion, chans), motion))
         };
@@ -351,7 +356,7 @@ impl Pipeline {
     /// The readings of channels `chans` at the examined samples, as `x` (sample-major, the
     /// channels in order), into `rows`.
     fn substitute(&self, rows: &mut [f64], chans: &[usize], x: &[f64]) {
-        let k = self.accel.len();
+        let k = self.array.accel.len();
         let n = chans.len();
         for (j, row) in rows.chunks_exact_mut(k).enumerate() {
             for (i, &c) in chans.iter().enumerate() {
@@ -365,7 +370,7 @@ impl Pipeline {
         let mut out = Vec::with_capacity(motion.p.len() * chans.len());
         for j in 0..motion.p.len() {
             for &c in chans {
-                let ch = &self.accel[c];
+                let ch = &self.array.accel[c];
                 out.push(ch.direction.dot(&(motion.p[j] * ch.position + motion.q[j])));
             }
         }
@@ -374,8 +379,9 @@ impl Pipeline {
 
     /// The channels `chans` as read at the examined samples.
     fn predicted_from_rows(&self, chans: &[usize]) -> Vec<f64> {
-        let k = self.accel.len();
-        self.diag_rows
+        let k = self.array.accel.len();
+        self.run
+            .diag_rows
             .chunks_exact(k)
             .flat_map(|row| chans.iter().map(|&c| row[c]))
             .collect()
@@ -390,19 +396,19 @@ impl Pipeline {
         s0: Sym3,
         chans: &[usize],
     ) -> LeftOut {
-        let k = self.accel.len();
+        let k = self.array.accel.len();
         let s0m = s0.to_mat();
         let mut p = Vec::with_capacity(omega.len());
         let mut q = Vec::with_capacity(omega.len());
-        for (row, w) in self.diag_rows.chunks_exact(k).zip(omega) {
+        for (row, w) in self.run.diag_rows.chunks_exact(k).zip(omega) {
             let sym = hat_squared(w) + s0m;
             let mut ata = nalgebra::SMatrix::<f64, 6, 6>::zeros();
             let mut atb = nalgebra::SVector::<f64, 6>::zeros();
-            for (c, ch) in self.accel.iter().enumerate() {
+            for (c, ch) in self.array.accel.iter().enumerate() {
                 if chans.contains(&c) {
                     continue;
                 }
-                let wt = 1.0 / self.noise.yardstick[c].powi(2);
+                let wt = 1.0 / self.run.noise.yardstick[c].powi(2);
                 let a = ch.position.cross(&ch.direction);
                 let n = ch.direction;
                 let r =
@@ -431,6 +437,7 @@ impl Pipeline {
     fn identify_sensor(&self, left: &LeftOut, chans: &[usize]) -> Option<Fault> {
         let m = left.p.len();
         let include: Vec<bool> = self
+            .run
             .health
             .include
             .iter()
@@ -438,36 +445,36 @@ impl Pipeline {
             .chain(std::iter::repeat(true))
             .take(m)
             .collect();
-        let n = self.diag_times.len();
+        let n = self.run.diag_times.len();
         let dt = if n > 1 {
-            (self.diag_times[n - 1] - self.diag_times[0]) / (n - 1) as f64
+            (self.run.diag_times[n - 1] - self.run.diag_times[0]) / (n - 1) as f64
         } else {
             1.0
         };
         identify::identify(
-            &self.accel,
+            &self.array.accel,
             chans,
-            &self.diag_rows,
+            &self.run.diag_rows,
             &Motion {
                 p: &left.p,
                 q: &left.q,
                 dt,
-                stride: self.diag_stride,
+                stride: self.run.diag_stride,
             },
-            &self.noise.yardstick,
+            &self.run.noise.yardstick,
             &include,
         )
     }
 
     /// The sensors with a channel on a rail get `saturation` as their fault.
     fn mark_rails(&self, findings: &mut [SensorFinding]) {
-        for (c, rail) in self.rails.iter().enumerate() {
+        for (c, rail) in self.run.rails.iter().enumerate() {
             let Some(rail) = rail else { continue };
             let rail = &rail.value;
             if let Some(f) = findings.iter_mut().find(|f| f.channels.contains(&c)) {
                 f.fault = Some(Fault {
                     kind: FaultKind::Saturation,
-                    channel: Some(self.accel[c].column.clone()),
+                    channel: Some(self.array.accel[c].column.clone()),
                     size: *rail,
                     sd: 0.0,
                     unit: "m/s^2",

@@ -10,6 +10,7 @@ mod posterior;
 mod rates;
 mod rest;
 mod shared;
+mod workspace;
 
 pub use isolate::{RailSpan, SensorFinding, suspect};
 pub use offsets::Offsets;
@@ -22,11 +23,11 @@ use crate::health::identify::FaultKind;
 use gyrofree_array::{ArrayGeometry, Reconstructor, SampleProjector};
 use gyrofree_metrics::choice::UnknownChoice;
 use gyrofree_metrics::filter::{Cfc, LowRateWarning, Padding};
-use gyrofree_omega::fused::FusedWorkspace;
 use gyrofree_record::{Kinematics, Readings};
-use gyrofree_so3::{Sym3, Vec3};
+use gyrofree_so3::Vec3;
 use rates::{PointForce, RateSetup};
 use std::borrow::Cow;
+use workspace::Workspace;
 
 /// The factored accelerometer array of a pipeline.
 #[derive(Debug, Clone)]
@@ -166,10 +167,21 @@ impl Reconstruction {
 /// ```
 #[derive(Debug, Clone)]
 pub struct Pipeline {
+    /// What the pipeline knows of its array, factored once.
+    array: Factored,
+    options: Options,
+    /// One record's buffers, reused by the next.
+    run: Workspace,
+}
+
+/// What a pipeline knows of its array: the factorisation and the channels, fixed at
+/// [`Pipeline::new`].
+#[derive(Debug, Clone)]
+struct Factored {
     /// The factored accelerometer array (`None` for an array whose accelerometers determine
     /// only the specific force at one point: its rate sensors give ω); taken out of the
     /// pipeline while a record runs through it.
-    array: Option<ArrayParts>,
+    parts: Option<ArrayParts>,
     /// The rate channels, when the array has them.
     rates: Option<RateSetup>,
     /// The accelerometers of a rate-only array.
@@ -178,44 +190,10 @@ pub struct Pipeline {
     accel_channels: usize,
     /// The accelerometer channels (for the solve of samples with saturated channels).
     accel: Vec<gyrofree_array::Channel>,
-    /// Per accelerometer channel, its extremes over a record (reused).
-    clip_scratch: Vec<clipping::Extremes>,
     /// The array's reference point (m, body frame).
     reference_point: Vec3,
-    /// Per rate reading, whether it is below its channel's range (one run's).
-    rate_valid: Vec<bool>,
-    /// White-noise variance of each rate channel, (rad/s)² (one run's).
-    rate_noise: Vec<f64>,
-    /// What each rate channel's saturation covered (one run's).
-    rate_clipping: Vec<rates::Clipping>,
-    options: Options,
-    sym_p: Vec<Sym3>,
-    fused: FusedWorkspace,
-    scratch: Vec<f64>,
-    /// The channels' noise, sym P and the redundant-channel residual at the examined samples.
-    noise: crate::noise::NoiseModel,
-    diag_sym: Vec<Sym3>,
-    /// The readings at the examined samples (the consistency test's input).
-    diag_rows: Vec<f64>,
-    /// The consistency test's buffers.
-    health: crate::health::Workspace,
     /// The array as given (the isolation's sub-arrays are made from it).
     geometry: ArrayGeometry,
-    /// The examined samples' times, rate readings and spacing (samples of the record).
-    diag_times: Vec<f64>,
-    diag_rates: Vec<f64>,
-    diag_stride: usize,
-    /// ω at the examined samples and the sym-P offset the record was judged with.
-    diag_omega: Vec<Vec3>,
-    /// The posterior information of the judged ω at the examined samples (empty: not known).
-    diag_omega_info: Vec<Sym3>,
-    diag_s0: Sym3,
-    /// Per accelerometer channel, the rail it sat on in the last record (`None`: none).
-    rails: Vec<Option<RailSpan>>,
-    /// The fused estimate a record of another method is judged against (ω, α, quality).
-    judge_omega: Vec<Vec3>,
-    judge_alpha: Vec<Vec3>,
-    judge_quality: Vec<f64>,
 }
 
 impl Pipeline {
@@ -266,35 +244,17 @@ impl Pipeline {
             },
         };
         Ok(Self {
-            array,
-            rates,
-            point,
-            accel_channels: geometry.len(),
-            accel: geometry.channels().to_vec(),
-            clip_scratch: Vec::new(),
-            reference_point: geometry.reference_point(),
-            rate_valid: Vec::new(),
-            rate_noise: Vec::new(),
-            rate_clipping: Vec::new(),
+            array: Factored {
+                parts: array,
+                rates,
+                point,
+                accel_channels: geometry.len(),
+                accel: geometry.channels().to_vec(),
+                reference_point: geometry.reference_point(),
+                geometry: geometry.clone(),
+            },
             options,
-            sym_p: Vec::new(),
-            fused: FusedWorkspace::default(),
-            scratch: Vec::new(),
-            noise: crate::noise::NoiseModel::default(),
-            diag_sym: Vec::new(),
-            diag_rows: Vec::new(),
-            health: crate::health::Workspace::default(),
-            geometry: geometry.clone(),
-            diag_times: Vec::new(),
-            diag_rates: Vec::new(),
-            diag_stride: 1,
-            diag_omega: Vec::new(),
-            diag_omega_info: Vec::new(),
-            diag_s0: Sym3::default(),
-            rails: Vec::new(),
-            judge_omega: Vec::new(),
-            judge_alpha: Vec::new(),
-            judge_quality: Vec::new(),
+            run: Workspace::default(),
         })
     }
 
@@ -313,39 +273,39 @@ impl Pipeline {
     /// specific force at one point and the rate sensors give ω.
     #[must_use]
     pub fn reconstructor(&self) -> Option<&Reconstructor> {
-        self.array.as_ref().map(|a| &a.reconstructor)
+        self.array.parts.as_ref().map(|a| &a.reconstructor)
     }
 
     /// The array's reference point (m, body frame), where the specific force is reported.
     #[must_use]
     pub fn reference_point(&self) -> Vec3 {
-        self.reference_point
+        self.array.reference_point
     }
 
     /// The last record's accelerometer channels: each one's white noise level (m/s², the
     /// consistency test's yardstick) and the quantisation step its readings sit on (0: none).
     #[must_use]
     pub fn channel_noise(&self) -> (&[f64], &[f64]) {
-        (&self.noise.yardstick, &self.noise.step)
+        (&self.run.noise.yardstick, &self.run.noise.step)
     }
 
     /// The last record's rails: per accelerometer channel, where it sat on one (`None`: it
     /// did not).
     #[must_use]
     pub fn rails(&self) -> &[Option<RailSpan>] {
-        &self.rails
+        &self.run.rails
     }
 
     /// The last record's rate channels' white-noise variances, (rad/s)².
     #[must_use]
     pub fn rate_noise_levels(&self) -> &[f64] {
-        &self.rate_noise
+        &self.run.rate_noise
     }
 
     /// Rate channels per sample (0 without rate sensors).
     #[must_use]
     pub fn rate_channels(&self) -> usize {
-        self.rates.as_ref().map_or(0, RateSetup::len)
+        self.array.rates.as_ref().map_or(0, RateSetup::len)
     }
 
     /// Reconstructs a record taken by value: its readings are released as soon as the kernel has
@@ -365,14 +325,14 @@ impl Pipeline {
         let rates = readings.take_rates();
         let (t, mut values, source, lines) = readings.into_parts();
         if let (filters, Some(dt)) = &declared {
-            self.noise.measure_declared(
+            self.run.noise.measure_declared(
                 &values,
-                self.accel_channels,
+                self.array.accel_channels,
                 *dt,
                 filters,
-                &mut self.scratch,
+                &mut self.run.scratch,
             );
-            conditioning::unfilter(&mut values, self.accel_channels, *dt, filters);
+            conditioning::unfilter(&mut values, self.array.accel_channels, *dt, filters);
         }
         let mut out = Reconstruction {
             kinematics: Kinematics {
@@ -430,15 +390,15 @@ impl Pipeline {
         let declared = declared_filters(readings);
         let values = match &declared {
             (filters, Some(dt)) => {
-                self.noise.measure_declared(
+                self.run.noise.measure_declared(
                     readings.values(),
-                    self.accel_channels,
+                    self.array.accel_channels,
                     *dt,
                     filters,
-                    &mut self.scratch,
+                    &mut self.run.scratch,
                 );
                 let mut v = readings.values().to_vec();
-                conditioning::unfilter(&mut v, self.accel_channels, *dt, filters);
+                conditioning::unfilter(&mut v, self.array.accel_channels, *dt, filters);
                 Cow::Owned(v)
             }
             _ => Cow::Borrowed(readings.values()),
@@ -466,7 +426,7 @@ impl Pipeline {
         values: &[f64],
         rates: &[f64],
     ) -> Result<Reconstruction, Error> {
-        self.check_layout(self.accel_channels, t.len(), values.len())?;
+        self.check_layout(self.array.accel_channels, t.len(), values.len())?;
         self.check_rates(self.rate_channels(), t.len(), rates.len())?;
         let mut out = Reconstruction {
             kinematics: Kinematics {
@@ -496,16 +456,17 @@ impl Pipeline {
         self.options.skip_isolation = true;
         // A rates-only array (one triad): its accelerometers' noise model from their readings,
         // which that chain does not need; the triad is listed, with nothing to leave out.
-        if self.array.is_none() {
+        if self.array.parts.is_none() {
             let dt = shared::uniform_step(readings.t());
-            let k = self.accel.len();
-            self.noise
-                .estimate(readings.values(), k, dt, &mut self.scratch);
+            let k = self.array.accel.len();
+            self.run
+                .noise
+                .estimate(readings.values(), k, dt, &mut self.run.scratch);
         }
         let result = self.run(readings);
         self.options = saved;
         let rec = result?;
-        let findings = if self.array.is_some() {
+        let findings = if self.array.parts.is_some() {
             self.isolate(&rec, true)
         } else {
             self.sensors()
@@ -537,7 +498,7 @@ impl Pipeline {
             .any(|w| w.contains("disagrees with the accelerometer array"));
         if self.options.skip_isolation
             || out.diagnostics.is_rigid()
-            || self.array.is_none()
+            || self.array.parts.is_none()
             || rates_blamed
         {
             return;
@@ -616,7 +577,7 @@ impl Pipeline {
 
     /// Channels, samples × channels = values, and enough samples for the method.
     fn check_layout(&self, channels: usize, samples: usize, values: usize) -> Result<(), Error> {
-        let k = self.accel_channels;
+        let k = self.array.accel_channels;
         if channels != k {
             return Err(Error::ChannelCount {
                 path: None,

@@ -353,7 +353,7 @@ impl super::Pipeline {
         out: &mut super::Reconstruction,
     ) -> Result<(), crate::Error> {
         use crate::Error;
-        let (Some(setup), Some(point)) = (&self.rates, &self.point) else {
+        let (Some(setup), Some(point)) = (&self.array.rates, &self.array.point) else {
             return Err(Error::Unobservable {
                 path: None,
                 message: "the array has neither accelerometers that determine α nor rate sensors that observe ω".into(),
@@ -367,7 +367,7 @@ impl super::Pipeline {
                 &k.t,
                 values,
                 rates,
-                &self.rate_valid,
+                &self.run.rate_valid,
                 (&mut k.omega, &mut k.alpha, &mut k.acc),
             )
             .map_err(|s| Error::ClippedAccelerometers {
@@ -386,11 +386,12 @@ impl super::Pipeline {
         let mut noise = crate::noise::NoiseModel::default();
         noise.estimate(
             values,
-            self.accel_channels,
+            self.array.accel_channels,
             super::shared::uniform_step(&k.t),
-            &mut self.scratch,
+            &mut self.run.scratch,
         );
-        let mut warnings = saturation_warnings(setup, &self.rate_clipping, &k.t, &k.lines, false);
+        let mut warnings =
+            saturation_warnings(setup, &self.run.rate_clipping, &k.t, &k.lines, false);
         if self.options.method != super::Method::Fused {
             warnings.push(format!(
                 "the {} method is not used: ω comes from the rate sensors (the accelerometers do not determine α)",
@@ -407,8 +408,8 @@ impl super::Pipeline {
         out.posterior = self.options.uncertainty.then(|| {
             let rows = crate::uncertainty::chain::RateRows {
                 directions: &setup.directions,
-                valid: &self.rate_valid,
-                noise_var: &self.rate_noise,
+                valid: &self.run.rate_valid,
+                noise_var: &self.run.rate_noise,
                 bias_var: &setup.bias_var,
                 rest: 0,
             };

@@ -144,14 +144,14 @@ impl super::Pipeline {
     /// without rate sensors, whose biases are what the rest measures, or without a uniform
     /// step), with the channels' noise levels of the noise pass.
     pub(super) fn rest_samples(&self, values: &[f64], rates: &[f64], dt: Option<f64>) -> usize {
-        match (&self.rates, dt) {
+        match (&self.array.rates, dt) {
             (Some(setup), Some(dt)) => rest_samples(&RestInput {
                 values,
-                channels: &self.accel,
-                levels: &self.noise.yardstick,
+                channels: &self.array.accel,
+                levels: &self.run.noise.yardstick,
                 rates,
-                valid: &self.rate_valid,
-                rate_var: &self.rate_noise,
+                valid: &self.run.rate_valid,
+                rate_var: &self.run.rate_noise,
                 bias_var: &setup.bias_var,
                 dt,
             }),
