@@ -20,9 +20,9 @@
 //! is `loose` (it moves on its own). The size's standard deviation is the fit's, its residual's
 //! variance and correlation over time included (the other sensors' motion is not exact either).
 
+use super::lsq::{inside_shift, least_squares, shifted};
 use gyrofree_array::Channel;
 use gyrofree_so3::{Mat3, Rotation, Vec3};
-use nalgebra::{DMatrix, DVector};
 
 /// A sensor is explained by a fault when the fault's model leaves at most this share of the
 /// misfit without one.
@@ -177,141 +177,6 @@ struct Fit {
     other: Option<usize>,
 }
 
-/// The readings of the sensor's channels less the prediction, per channel and sample, with a
-/// design of `p` columns; the fit with one bias per channel (each channel's mean removed), its
-/// χ² (weights 1/σ²) and the parameters' covariance from the residual's variance and its
-/// correlation over time.
-fn least_squares(
-    y: &[Vec<f64>],
-    design: &[Vec<Vec<f64>>],
-    w: &[f64],
-    include: &[bool],
-    p: usize,
-) -> (Vec<f64>, f64, Vec<f64>) {
-    let centred = |v: &[f64]| -> Vec<f64> {
-        let n = include.iter().filter(|&&x| x).count().max(1) as f64;
-        let mean = v
-            .iter()
-            .zip(include)
-            .filter(|x| *x.1)
-            .map(|x| x.0)
-            .sum::<f64>()
-            / n;
-        v.iter()
-            .zip(include)
-            .map(|(x, &on)| if on { x - mean } else { 0.0 })
-            .collect()
-    };
-    let yc: Vec<Vec<f64>> = y.iter().map(|v| centred(v)).collect();
-    let jc: Vec<Vec<Vec<f64>>> = design
-        .iter()
-        .map(|cols| cols.iter().map(|v| centred(v)).collect())
-        .collect();
-    let mut ata = DMatrix::<f64>::zeros(p, p);
-    let mut atb = DVector::<f64>::zeros(p);
-    for (c, yv) in yc.iter().enumerate() {
-        for j in 0..yv.len() {
-            for a in 0..p {
-                let ja = jc[c][a][j];
-                atb[a] += w[c] * ja * yv[j];
-                for b in 0..p {
-                    ata[(a, b)] += w[c] * ja * jc[c][b][j];
-                }
-            }
-        }
-    }
-    let sol = if p == 0 {
-        DVector::zeros(0)
-    } else {
-        super::gram_pseudo_inverse(ata.clone(), 1e-12)
-            .map_or_else(|| DVector::zeros(p), |inv| inv * &atb)
-    };
-    let mut chi2 = 0.0;
-    let mut resid: Vec<Vec<f64>> = Vec::with_capacity(yc.len());
-    for (c, yv) in yc.iter().enumerate() {
-        let r: Vec<f64> = (0..yv.len())
-            .map(|j| {
-                let fit: f64 = (0..p).map(|a| jc[c][a][j] * sol[a]).sum();
-                (yv[j] - fit) * w[c].sqrt()
-            })
-            .collect();
-        chi2 += r.iter().map(|x| x * x).sum::<f64>();
-        resid.push(r);
-    }
-    let n: usize = include.iter().filter(|&&x| x).count() * y.len();
-    let dof = n.saturating_sub(p + y.len()).max(1) as f64;
-    let scale = (chi2 / dof) * correlation_inflation(&resid, include);
-    let cov = if p == 0 {
-        Vec::new()
-    } else {
-        super::gram_pseudo_inverse(ata, 1e-12).map_or_else(
-            || vec![f64::INFINITY; p * p],
-            |inv| inv.iter().map(|x| x * scale).collect(),
-        )
-    };
-    (sol.iter().copied().collect(), chi2, cov)
-}
-
-/// `1 + 2 Σ ρ_l` of residuals pooled over channels (Bartlett-weighted, up to lag 200 or where
-/// ρ falls below 0.05): how much more a sum of them varies than independent samples would.
-fn correlation_inflation(resid: &[Vec<f64>], include: &[bool]) -> f64 {
-    let lag_sum = |l: usize| -> f64 {
-        resid
-            .iter()
-            .map(|r| {
-                (l..r.len())
-                    .filter(|&j| include[j] && include[j - l])
-                    .map(|j| r[j] * r[j - l])
-                    .sum::<f64>()
-            })
-            .sum()
-    };
-    let r0 = lag_sum(0);
-    if r0 <= 0.0 {
-        return 1.0;
-    }
-    let max_lag = 200.min(include.len() / 4);
-    let mut total = 1.0;
-    for l in 1..max_lag {
-        let rho = lag_sum(l) / r0;
-        if rho < 0.05 {
-            break;
-        }
-        total += 2.0 * rho * (1.0 - l as f64 / max_lag as f64);
-    }
-    total.max(1.0)
-}
-
-/// `v` (uniformly sampled) delayed by `shift` samples: `v(j − shift)` by the cubic through the
-/// four nearest samples (exact for a cubic), the ends held — [`inside_shift`] says which
-/// samples need no held end.
-fn shifted(v: &[f64], shift: f64) -> Vec<f64> {
-    let n = v.len();
-    if n == 0 {
-        return Vec::new();
-    }
-    let at = |i: isize| v[i.clamp(0, n as isize - 1) as usize];
-    (0..n)
-        .map(|j| {
-            let x = j as f64 - shift;
-            let i = x.floor();
-            let f = x - i;
-            let i = i as isize;
-            let w0 = -f * (f - 1.0) * (f - 2.0) / 6.0;
-            let w1 = (f + 1.0) * (f - 1.0) * (f - 2.0) / 2.0;
-            let w2 = -(f + 1.0) * f * (f - 2.0) / 2.0;
-            let w3 = (f + 1.0) * f * (f - 1.0) / 6.0;
-            w0 * at(i - 1) + w1 * at(i) + w2 * at(i + 1) + w3 * at(i + 2)
-        })
-        .collect()
-}
-
-/// Whether sample `j` of `n` delayed by `shift` samples is interpolated from samples that exist.
-fn inside_shift(j: usize, n: usize, shift: f64) -> bool {
-    let x = j as f64 - shift;
-    x.floor() >= 1.0 && x.floor() + 2.0 <= (n as f64) - 1.0
-}
-
 /// The fault of the sensor whose channels are `sensor` (indices into `channels`), from its
 /// readings at the examined samples (`rows`, every channel of each), the others' motion, the
 /// channels' noise levels and which samples count. `None` when nothing is examined.
@@ -323,270 +188,347 @@ pub(crate) fn identify(
     sigma: &[f64],
     include: &[bool],
 ) -> Option<Fault> {
-    let k = channels.len();
     let m = motion.p.len();
     if sensor.is_empty() || m < 8 {
         return None;
     }
-    let w: Vec<f64> = sensor.iter().map(|&c| 1.0 / sigma[c].powi(2)).collect();
-    let field = |c: usize, j: usize| motion.p[j] * channels[c].position + motion.q[j];
-    let reading = |c: usize, j: usize| rows[j * k + c];
-    let predicted =
-        |c: usize, n: &Vec3| -> Vec<f64> { (0..m).map(|j| n.dot(&field(c, j))).collect() };
-    let r: Vec<Vec<f64>> = sensor
-        .iter()
-        .map(|&c| predicted(c, &channels[c].direction))
-        .collect();
-    let y0: Vec<Vec<f64>> = sensor
-        .iter()
-        .zip(&r)
-        .map(|(&c, rc)| (0..m).map(|j| reading(c, j) - rc[j]).collect())
-        .collect();
-    let n_read = (include.iter().filter(|&&x| x).count() * sensor.len()) as f64;
-    let penalty = n_read.max(2.0).ln();
-    let mut fits: Vec<Fit> = Vec::new();
-    let push = |fits: &mut Vec<Fit>,
-                kind,
-                (params, chi2, cov): (Vec<f64>, f64, Vec<f64>),
-                channel,
-                other| {
+    let mut c = Candidates::new(channels, sensor, rows, motion, sigma, include);
+    let chi2_none = least_squares(&c.y0, &c.no_design(), &c.w, include, 0).1;
+    c.gains_and_polarities();
+    c.swaps();
+    c.position();
+    c.delay();
+    c.orientation();
+    c.dead(sigma);
+    c.choose(chi2_none)
+}
+
+/// The fault models of one sensor fitted against the others' motion: the prediction `r = n·f`
+/// of each of its channels, the readings less it (`y0`), their weights, and the fits so far.
+struct Candidates<'a> {
+    channels: &'a [Channel],
+    sensor: &'a [usize],
+    rows: &'a [f64],
+    motion: &'a Motion<'a>,
+    include: &'a [bool],
+    /// Per channel of the sensor, 1/σ².
+    w: Vec<f64>,
+    /// Per channel of the sensor, the predicted readings.
+    r: Vec<Vec<f64>>,
+    /// Per channel of the sensor, the readings less the prediction.
+    y0: Vec<Vec<f64>>,
+    /// Readings that count, and Schwarz's penalty per parameter `ln N`.
+    n_read: f64,
+    penalty: f64,
+    fits: Vec<Fit>,
+}
+
+impl<'a> Candidates<'a> {
+    fn new(
+        channels: &'a [Channel],
+        sensor: &'a [usize],
+        rows: &'a [f64],
+        motion: &'a Motion<'a>,
+        sigma: &[f64],
+        include: &'a [bool],
+    ) -> Self {
+        let n_read = (include.iter().filter(|&&x| x).count() * sensor.len()) as f64;
+        let mut c = Self {
+            channels,
+            sensor,
+            rows,
+            motion,
+            include,
+            w: sensor.iter().map(|&c| 1.0 / sigma[c].powi(2)).collect(),
+            r: Vec::new(),
+            y0: Vec::new(),
+            n_read,
+            penalty: n_read.max(2.0).ln(),
+            fits: Vec::new(),
+        };
+        c.r = sensor
+            .iter()
+            .map(|&ch| c.predicted(ch, &channels[ch].direction))
+            .collect();
+        c.y0 = sensor
+            .iter()
+            .zip(&c.r)
+            .map(|(&ch, rc)| (0..rc.len()).map(|j| c.reading(ch, j) - rc[j]).collect())
+            .collect();
+        c
+    }
+
+    /// Examined samples.
+    fn m(&self) -> usize {
+        self.motion.p.len()
+    }
+
+    /// The field at channel `c`'s position at examined sample `j`.
+    fn field(&self, c: usize, j: usize) -> Vec3 {
+        self.motion.p[j] * self.channels[c].position + self.motion.q[j]
+    }
+
+    fn reading(&self, c: usize, j: usize) -> f64 {
+        self.rows[j * self.channels.len() + c]
+    }
+
+    /// Channel `c`'s readings were its axis `n`.
+    fn predicted(&self, c: usize, n: &Vec3) -> Vec<f64> {
+        (0..self.m()).map(|j| n.dot(&self.field(c, j))).collect()
+    }
+
+    /// A design without columns (a model with no parameter).
+    fn no_design(&self) -> Vec<Vec<Vec<f64>>> {
+        vec![Vec::new(); self.sensor.len()]
+    }
+
+    fn push(
+        &mut self,
+        kind: FaultKind,
+        (params, chi2, cov): (Vec<f64>, f64, Vec<f64>),
+        channel: Option<usize>,
+        other: Option<usize>,
+    ) {
         let p = params.len() as f64;
         // A model the readings cannot size (its normal equations singular: a gain of a channel
         // the motion leaves still) identifies nothing.
         if cov.iter().any(|x| !x.is_finite()) || params.iter().any(|x| !x.is_finite()) {
             return;
         }
-        fits.push(Fit {
+        self.fits.push(Fit {
             kind,
-            cost: chi2 + p * penalty,
+            cost: chi2 + p * self.penalty,
             chi2,
             params,
             cov,
             channel,
             other,
         });
-    };
-    let none = least_squares(&y0, &vec![Vec::new(); sensor.len()], &w, include, 0);
-    let chi2_none = none.1;
-    // Gain and polarity, channel by channel.
-    for (i, &c) in sensor.iter().enumerate() {
-        let mut design = vec![Vec::new(); sensor.len()];
-        design[i] = vec![r[i].clone()];
-        for (d, other) in design.iter_mut().enumerate() {
-            if d != i {
-                *other = vec![vec![0.0; m]];
+    }
+
+    /// Gain and polarity, channel by channel.
+    fn gains_and_polarities(&mut self) {
+        let (m, include) = (self.m(), self.include);
+        for (i, &c) in self.sensor.iter().enumerate() {
+            let mut design = self.no_design();
+            design[i] = vec![self.r[i].clone()];
+            for (d, other) in design.iter_mut().enumerate() {
+                if d != i {
+                    *other = vec![vec![0.0; m]];
+                }
+            }
+            let gain = least_squares(&self.y0, &design, &self.w, include, 1);
+            self.push(FaultKind::Gain, gain, Some(c), None);
+            let mut y = self.y0.clone();
+            y[i] = (0..m).map(|j| self.y0[i][j] + 2.0 * self.r[i][j]).collect();
+            let reversed = least_squares(&y, &self.no_design(), &self.w, include, 0);
+            self.push(FaultKind::Polarity, reversed, Some(c), None);
+        }
+    }
+
+    /// Two channels swapped.
+    fn swaps(&mut self) {
+        let (m, sensor) = (self.m(), self.sensor);
+        for a in 0..sensor.len() {
+            for b in a + 1..sensor.len() {
+                let (ca, cb) = (sensor[a], sensor[b]);
+                let mut y = self.y0.clone();
+                let ra = self.predicted(ca, &self.channels[cb].direction);
+                let rb = self.predicted(cb, &self.channels[ca].direction);
+                y[a] = (0..m).map(|j| self.reading(ca, j) - ra[j]).collect();
+                y[b] = (0..m).map(|j| self.reading(cb, j) - rb[j]).collect();
+                let fit = least_squares(&y, &self.no_design(), &self.w, self.include, 0);
+                self.push(FaultKind::SwappedAxes, fit, Some(ca), Some(cb));
             }
         }
-        push(
-            &mut fits,
-            FaultKind::Gain,
-            least_squares(&y0, &design, &w, include, 1),
-            Some(c),
-            None,
-        );
-        let mut y = y0.clone();
-        y[i] = (0..m).map(|j| y0[i][j] + 2.0 * r[i][j]).collect();
-        push(
-            &mut fits,
-            FaultKind::Polarity,
-            least_squares(&y, &vec![Vec::new(); sensor.len()], &w, include, 0),
-            Some(c),
-            None,
-        );
     }
-    // Two channels swapped.
-    for a in 0..sensor.len() {
-        for b in a + 1..sensor.len() {
-            let (ca, cb) = (sensor[a], sensor[b]);
-            let mut y = y0.clone();
-            let ra = predicted(ca, &channels[cb].direction);
-            let rb = predicted(cb, &channels[ca].direction);
-            y[a] = (0..m).map(|j| reading(ca, j) - ra[j]).collect();
-            y[b] = (0..m).map(|j| reading(cb, j) - rb[j]).collect();
-            push(
-                &mut fits,
-                FaultKind::SwappedAxes,
-                least_squares(&y, &vec![Vec::new(); sensor.len()], &w, include, 0),
-                Some(ca),
-                Some(cb),
-            );
-        }
-    }
-    // Position: n·(P δ).
-    let design: Vec<Vec<Vec<f64>>> = sensor
-        .iter()
-        .map(|&c| {
-            (0..3)
-                .map(|a| {
-                    (0..m)
-                        .map(|j| (motion.p[j].transpose() * channels[c].direction)[a])
-                        .collect()
-                })
-                .collect()
-        })
-        .collect();
-    push(
-        &mut fits,
-        FaultKind::Position,
-        least_squares(&y0, &design, &w, include, 3),
-        None,
-        None,
-    );
-    // Delay: Gauss–Newton on τ, the readings the predicted ones shifted, `r(t − τ)` (cubic
-    // interpolation between the examined samples), each step linear in `−Δτ dr/dt` — the first
-    // step alone is the first-order model, which misses a 2-sample delay by 2–5 %.
-    let mut tau = 0.0;
-    let mut last = None;
-    for _ in 0..4 {
-        let shift = tau / motion.dt;
-        let moved: Vec<Vec<f64>> = r.iter().map(|rc| shifted(rc, shift)).collect();
-        let y: Vec<Vec<f64>> = sensor
+
+    /// Position: n·(P δ).
+    fn position(&mut self) {
+        let m = self.m();
+        let design: Vec<Vec<Vec<f64>>> = self
+            .sensor
             .iter()
-            .zip(&moved)
-            .map(|(&c, rc)| (0..m).map(|j| reading(c, j) - rc[j]).collect())
-            .collect();
-        let design: Vec<Vec<Vec<f64>>> = moved
-            .iter()
-            .map(|rc| {
-                vec![
-                    (0..m)
-                        .map(|j| {
-                            let (a, b) = (j.saturating_sub(1), (j + 1).min(m - 1));
-                            -(rc[b] - rc[a]) / ((b - a).max(1) as f64 * motion.dt)
-                        })
-                        .collect(),
-                ]
-            })
-            .collect();
-        let inside: Vec<bool> = include
-            .iter()
-            .enumerate()
-            .map(|(j, &x)| x && inside_shift(j, m, shift))
-            .collect();
-        let (params, chi2, cov) = least_squares(&y, &design, &w, &inside, 1);
-        // Compared with the other models over all the samples they fit: the left-out ends
-        // counted at the mean residual of the rest.
-        let used = inside.iter().filter(|&&x| x).count().max(1) as f64;
-        let chi2 = chi2 * include.iter().filter(|&&x| x).count() as f64 / used;
-        let step = params.first().copied().unwrap_or(0.0);
-        if !step.is_finite() {
-            break;
-        }
-        tau += step;
-        last = Some((chi2, cov));
-        if step.abs() < 1e-6 * motion.dt {
-            break;
-        }
-    }
-    if let Some((chi2, cov)) = last {
-        push(
-            &mut fits,
-            FaultKind::Delay,
-            (vec![tau], chi2, cov),
-            None,
-            None,
-        );
-    }
-    // Orientation: Gauss–Newton on θ, the readings (R n)·f.
-    let mut turn = Mat3::identity();
-    let mut last = None;
-    for _ in 0..4 {
-        let dirs: Vec<Vec3> = sensor
-            .iter()
-            .map(|&c| turn * channels[c].direction)
-            .collect();
-        let y: Vec<Vec<f64>> = sensor
-            .iter()
-            .zip(&dirs)
-            .map(|(&c, n)| {
-                let rc = predicted(c, n);
-                (0..m).map(|j| reading(c, j) - rc[j]).collect()
-            })
-            .collect();
-        let design: Vec<Vec<Vec<f64>>> = sensor
-            .iter()
-            .zip(&dirs)
-            .map(|(&c, n)| {
+            .map(|&c| {
                 (0..3)
-                    .map(|a| (0..m).map(|j| n.cross(&field(c, j))[a]).collect())
+                    .map(|a| {
+                        (0..m)
+                            .map(|j| (self.motion.p[j].transpose() * self.channels[c].direction)[a])
+                            .collect()
+                    })
                     .collect()
             })
             .collect();
-        let (params, chi2, cov) = least_squares(&y, &design, &w, include, 3);
-        let step = Vec3::new(params[0], params[1], params[2]);
-        turn = *Rotation::exp(&step).matrix() * turn;
-        last = Some((chi2, cov));
-        if step.norm() < 1e-9 {
-            break;
+        let fit = least_squares(&self.y0, &design, &self.w, self.include, 3);
+        self.push(FaultKind::Position, fit, None, None);
+    }
+
+    /// Delay: Gauss–Newton on τ, the readings the predicted ones shifted, `r(t − τ)` (cubic
+    /// interpolation between the examined samples), each step linear in `−Δτ dr/dt` — the first
+    /// step alone is the first-order model, which misses a 2-sample delay by 2–5 %.
+    fn delay(&mut self) {
+        let (m, dt, include) = (self.m(), self.motion.dt, self.include);
+        let mut tau = 0.0;
+        let mut last = None;
+        for _ in 0..4 {
+            let shift = tau / dt;
+            let moved: Vec<Vec<f64>> = self.r.iter().map(|rc| shifted(rc, shift)).collect();
+            let y: Vec<Vec<f64>> = self
+                .sensor
+                .iter()
+                .zip(&moved)
+                .map(|(&c, rc)| (0..m).map(|j| self.reading(c, j) - rc[j]).collect())
+                .collect();
+            let design: Vec<Vec<Vec<f64>>> = moved
+                .iter()
+                .map(|rc| {
+                    vec![
+                        (0..m)
+                            .map(|j| {
+                                let (a, b) = (j.saturating_sub(1), (j + 1).min(m - 1));
+                                -(rc[b] - rc[a]) / ((b - a).max(1) as f64 * dt)
+                            })
+                            .collect(),
+                    ]
+                })
+                .collect();
+            let inside: Vec<bool> = include
+                .iter()
+                .enumerate()
+                .map(|(j, &x)| x && inside_shift(j, m, shift))
+                .collect();
+            let (params, chi2, cov) = least_squares(&y, &design, &self.w, &inside, 1);
+            // Compared with the other models over all the samples they fit: the left-out ends
+            // counted at the mean residual of the rest.
+            let used = inside.iter().filter(|&&x| x).count().max(1) as f64;
+            let chi2 = chi2 * include.iter().filter(|&&x| x).count() as f64 / used;
+            let step = params.first().copied().unwrap_or(0.0);
+            if !step.is_finite() {
+                break;
+            }
+            tau += step;
+            last = Some((chi2, cov));
+            if step.abs() < 1e-6 * dt {
+                break;
+            }
+        }
+        if let Some((chi2, cov)) = last {
+            self.push(FaultKind::Delay, (vec![tau], chi2, cov), None, None);
         }
     }
-    if let Some((chi2, cov)) = last {
-        let theta = Rotation::from_matrix_unchecked(turn).log();
-        push(
-            &mut fits,
-            FaultKind::Orientation,
-            (theta.as_slice().to_vec(), chi2, cov),
-            None,
-            None,
-        );
+
+    /// Orientation: Gauss–Newton on θ, the readings (R n)·f.
+    fn orientation(&mut self) {
+        let m = self.m();
+        let mut turn = Mat3::identity();
+        let mut last = None;
+        for _ in 0..4 {
+            let dirs: Vec<Vec3> = self
+                .sensor
+                .iter()
+                .map(|&c| turn * self.channels[c].direction)
+                .collect();
+            let y: Vec<Vec<f64>> = self
+                .sensor
+                .iter()
+                .zip(&dirs)
+                .map(|(&c, n)| {
+                    let rc = self.predicted(c, n);
+                    (0..m).map(|j| self.reading(c, j) - rc[j]).collect()
+                })
+                .collect();
+            let design: Vec<Vec<Vec<f64>>> = self
+                .sensor
+                .iter()
+                .zip(&dirs)
+                .map(|(&c, n)| {
+                    (0..3)
+                        .map(|a| (0..m).map(|j| n.cross(&self.field(c, j))[a]).collect())
+                        .collect()
+                })
+                .collect();
+            let (params, chi2, cov) = least_squares(&y, &design, &self.w, self.include, 3);
+            let step = Vec3::new(params[0], params[1], params[2]);
+            turn = *Rotation::exp(&step).matrix() * turn;
+            last = Some((chi2, cov));
+            if step.norm() < 1e-9 {
+                break;
+            }
+        }
+        if let Some((chi2, cov)) = last {
+            let theta = Rotation::from_matrix_unchecked(turn).log();
+            let fit = (theta.as_slice().to_vec(), chi2, cov);
+            self.push(FaultKind::Orientation, fit, None, None);
+        }
     }
-    // A dead channel: constant where the motion moves it.
-    for (i, &c) in sensor.iter().enumerate() {
-        let vals: Vec<f64> = (0..m)
-            .filter(|&j| include[j])
-            .map(|j| reading(c, j))
-            .collect();
-        let spread = vals.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
-            - vals.iter().fold(f64::INFINITY, |a, &b| a.min(b));
-        let moves = r[i].iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
-            - r[i].iter().fold(f64::INFINITY, |a, &b| a.min(b));
-        if spread <= DEAD_SPREAD * vals.iter().fold(0.0f64, |a, &b| a.max(b.abs())).max(1e-300)
-            && moves > DEAD_MOTION * sigma[c]
+
+    /// A dead channel: constant where the motion moves it.
+    fn dead(&mut self, sigma: &[f64]) {
+        let m = self.m();
+        for (i, &c) in self.sensor.iter().enumerate() {
+            let vals: Vec<f64> = (0..m)
+                .filter(|&j| self.include[j])
+                .map(|j| self.reading(c, j))
+                .collect();
+            let spread = vals.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
+                - vals.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+            let r = &self.r[i];
+            let moves = r.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
+                - r.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+            if spread <= DEAD_SPREAD * vals.iter().fold(0.0f64, |a, &b| a.max(b.abs())).max(1e-300)
+                && moves > DEAD_MOTION * sigma[c]
+            {
+                self.fits.push(Fit {
+                    kind: FaultKind::Dead,
+                    cost: f64::NEG_INFINITY,
+                    chi2: 0.0,
+                    params: Vec::new(),
+                    cov: Vec::new(),
+                    channel: Some(c),
+                    other: None,
+                });
+            }
+        }
+    }
+
+    /// The fault: the model of least cost, unless it is no better than none (`chi2_none`) by a
+    /// parameter's worth; `loose` when even it leaves the misfit unexplained.
+    fn choose(&self, chi2_none: f64) -> Option<Fault> {
+        let fits = &self.fits;
+        let mut best = fits.iter().min_by(|a, b| a.cost.total_cmp(&b.cost))?;
+        // A gain below −100 % reverses the channel: that is its polarity (no sensor reads a fraction
+        // of the truth with the sign turned), whatever the others' motion leaves of the size.
+        if best.kind == FaultKind::Gain
+            && best.params.first().is_some_and(|&g| g < REVERSED)
+            && let Some(p) = fits
+                .iter()
+                .find(|f| f.kind == FaultKind::Polarity && f.channel == best.channel)
         {
-            fits.push(Fit {
-                kind: FaultKind::Dead,
-                cost: f64::NEG_INFINITY,
-                chi2: 0.0,
-                params: Vec::new(),
-                cov: Vec::new(),
-                channel: Some(c),
-                other: None,
+            best = p;
+        }
+        // A model no better than none by at least one parameter's worth (a polarity or gain of a
+        // channel that reads ≈ 0 throughout) identifies nothing.
+        if best.kind != FaultKind::Dead && best.cost + self.penalty >= chi2_none {
+            return None;
+        }
+        // Explained: the best model removes at least half the misfit, or leaves no more than the
+        // noise would.
+        let explained = best.kind == FaultKind::Dead
+            || best.chi2 <= EXPLAINED * chi2_none
+            || best.chi2 <= NOISE_ONLY * self.n_read;
+        if !explained {
+            return Some(Fault {
+                kind: FaultKind::Loose,
+                channel: None,
+                size: 0.0,
+                sd: 0.0,
+                unit: "",
+                axis: None,
+                correction: Correction::None,
             });
         }
+        Some(describe(best, self.channels, self.motion))
     }
-    let mut best = fits.iter().min_by(|a, b| a.cost.total_cmp(&b.cost))?;
-    // A gain below −100 % reverses the channel: that is its polarity (no sensor reads a fraction
-    // of the truth with the sign turned), whatever the others' motion leaves of the size.
-    if best.kind == FaultKind::Gain
-        && best.params.first().is_some_and(|&g| g < REVERSED)
-        && let Some(p) = fits
-            .iter()
-            .find(|f| f.kind == FaultKind::Polarity && f.channel == best.channel)
-    {
-        best = p;
-    }
-    // A model no better than none by at least one parameter's worth (a polarity or gain of a
-    // channel that reads ≈ 0 throughout) identifies nothing.
-    if best.kind != FaultKind::Dead && best.cost + penalty >= chi2_none {
-        return None;
-    }
-    // Explained: the best model removes at least half the misfit, or leaves no more than the
-    // noise would.
-    let explained = best.kind == FaultKind::Dead
-        || best.chi2 <= EXPLAINED * chi2_none
-        || best.chi2 <= NOISE_ONLY * n_read;
-    if !explained {
-        return Some(Fault {
-            kind: FaultKind::Loose,
-            channel: None,
-            size: 0.0,
-            sd: 0.0,
-            unit: "",
-            axis: None,
-            correction: Correction::None,
-        });
-    }
-    Some(describe(best, channels, motion))
 }
 
 /// The fault a fit found, in the units `gyrofree check` reports.
@@ -689,7 +631,8 @@ fn describe(fit: &Fit, channels: &[Channel], motion: &Motion<'_>) -> Fault {
 
 #[cfg(test)]
 mod tests {
-    use super::{FaultKind, Motion, identify, shifted};
+    use super::super::lsq::shifted;
+    use super::{FaultKind, Motion, identify};
     use gyrofree_array::ArrayGeometry;
     use gyrofree_so3::{Mat3, Vec3, hat, hat_squared};
 

@@ -9,6 +9,7 @@
 //!   flagged with chance at most [`FALSE_ALARM`].
 
 pub mod identify;
+mod lsq;
 pub(crate) mod parity;
 pub(crate) mod scan;
 

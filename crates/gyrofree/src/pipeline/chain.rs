@@ -16,17 +16,15 @@
 //!    the isolation of `isolate.rs`, after the chain), then the final finiteness check.
 
 use super::clipping;
-use super::judge;
-use super::posterior;
-use super::rates::{disagreement, saturation_warnings};
-use super::shared::{floored, uniform_step};
+use super::judge::{judge_fit, observed_offset};
+use super::rates::rate_warnings;
+use super::shared::{floored, recorder, uniform_step};
 use super::{
     ArrayParts, Method, Options, Pipeline, Reconstruction, check_finite, overflows, overflows3,
 };
 use crate::Error;
-use crate::diagnostics::{self, DIAGNOSTIC_SAMPLES, diagnose};
-use crate::health;
-use crate::uncertainty::{self, SampleNoise, chain::RateRows};
+use crate::diagnostics::DIAGNOSTIC_SAMPLES;
+use crate::uncertainty;
 use gyrofree_array::SampleProjector;
 use gyrofree_omega::fused::{
     FusedFit, FusedOptions, FusedRecorder, FusedSeries, FusedWorkspace, RateInput,
@@ -53,6 +51,43 @@ struct Plan {
     keep_sym: bool,
     /// Every `stride`-th sample is examined by the diagnostics.
     stride: usize,
+}
+
+/// What [`Pipeline::prepare`] found before the kernel pass.
+struct Prepared {
+    /// The uniform sampling step (`None`: not uniform).
+    dt: Option<f64>,
+    /// The saturated accelerometer channels.
+    clipped: Option<clipping::Clipped>,
+    /// The channels' white noise for the uncertainty (when asked).
+    levels: Option<Vec<f64>>,
+    plan: Plan,
+    /// The fused method on a complete array solves the clipped samples again.
+    fix_clipped: bool,
+}
+
+/// What [`Pipeline::estimate_omega`] gives: the fused fit (fused method), whether the pass
+/// checked the outputs finite, and the clipped samples the unclipped channels left undetermined.
+struct Estimated {
+    fitted: Option<FusedFit>,
+    checked_in_pass: Option<bool>,
+    undetermined: usize,
+}
+
+/// The rate rows of the fused estimator (`None` without rate channels).
+fn rate_input<'a>(
+    setup: Option<&'a super::rates::RateSetup>,
+    (values, valid, noise_var): (&'a [f64], &'a [bool], &'a [f64]),
+    rest: usize,
+) -> Option<RateInput<'a>> {
+    setup.map(|setup| RateInput {
+        directions: &setup.directions,
+        values,
+        valid,
+        noise_var,
+        bias_var: &setup.bias_var,
+        rest,
+    })
 }
 
 /// The per-sample outputs the stages write (the kinematics' columns but its times).
@@ -117,7 +152,8 @@ impl Pipeline {
     }
 
     /// The chain of an array that determines α (with its rate rows, if any, in the fused
-    /// estimator).
+    /// estimator): the record examined ([`Pipeline::prepare`]), projected, ω estimated (the
+    /// clipped samples solved again), then judged, its posterior and its warnings.
     fn array_chain(
         &mut self,
         parts: &ArrayParts,
@@ -125,62 +161,14 @@ impl Pipeline {
         rates: &[f64],
         out: &mut Reconstruction,
     ) -> Result<(), Error> {
-        let n = out.kinematics.t.len();
         let options = self.options;
-        // The channels' noise first (its quantisation steps tell a rail from a repeated value),
-        // then the saturated accelerometer channels, as the plan depends on them (the fused
-        // method on a complete array leaves them out, which needs sym P kept).
-        let dt = uniform_step(&out.kinematics.t);
-        self.run.noise.estimate(
-            &values,
-            parts.reconstructor.channels(),
+        let Prepared {
             dt,
-            &mut self.run.scratch,
-        );
-        let clipped = clipping::detect(
-            &values,
-            &self.array.accel,
-            &self.run.noise.step,
-            &mut self.run.clip_scratch,
-        );
-        // The channels' white noise for the uncertainty (THEORY §8e): from fourth differences,
-        // which a smooth motion does not reach, or — for noise a filter correlated — the noise
-        // model's level before the filter (its yardstick).
-        let levels = options.uncertainty.then(|| {
-            if self.run.noise.correlated {
-                floored(&self.run.noise.yardstick)
-            } else {
-                uncertainty::channel_levels(&values, parts.reconstructor.channels())
-            }
-        });
-        let mut plan = self.plan(parts, n)?;
-        let fix_clipped = clipped.is_some() && options.method == Method::Fused && !plan.partial;
-        if fix_clipped {
-            plan = Plan {
-                streaming: false,
-                keep_sym: true,
-                stride: 1,
-                ..plan
-            };
-        }
-        self.examine(parts, &values, plan)?;
-        let rc = self.rate_channels();
-        self.run.diag_times.clear();
-        self.run
-            .diag_times
-            .extend(out.kinematics.t.iter().step_by(plan.stride));
-        self.run.diag_rates.clear();
-        if rc > 0 {
-            for row in rates.chunks_exact(rc).step_by(plan.stride) {
-                self.run.diag_rates.extend_from_slice(row);
-            }
-        }
-        super::isolate::rail_spans(
-            &mut self.run.rails,
-            clipped.as_ref(),
-            &values,
-            self.array.accel.len(),
-        );
+            clipped,
+            levels,
+            plan,
+            fix_clipped,
+        } = self.prepare(parts, &values, rates, &out.kinematics.t)?;
         let Reconstruction {
             kinematics: k,
             diagnostics: out_diagnostics,
@@ -216,21 +204,178 @@ impl Pipeline {
         };
         // Where the record starts at rest, ω = 0 there measures the rate biases.
         let rest_samples = self.rest_samples(&values, rates, dt);
-        let rate_input = self.array.rates.as_ref().map(|setup| RateInput {
-            directions: &setup.directions,
-            values: rates,
-            valid: &self.run.rate_valid,
-            noise_var: &self.run.rate_noise,
-            bias_var: &setup.bias_var,
-            rest: rest_samples,
-        });
         // The fused method uses the rate rows on every array it runs on.
-        let fuses_rates = options.method == Method::Fused && rate_input.is_some();
+        let fuses_rates = options.method == Method::Fused && self.array.rates.is_some();
+        let Estimated {
+            fitted,
+            checked_in_pass,
+            undetermined,
+        } = self.estimate_omega(
+            parts,
+            values,
+            (rates, rest_samples),
+            (plan, clipped.as_ref().filter(|_| fix_clipped)),
+            (t, lines),
+            &mut series,
+            &mut q,
+            &fopts,
+        )?;
+        *sign_margin = fitted.as_ref().map(|f| f.sign_margin);
+        *offsets = fitted.as_ref().map(|f| {
+            // The rate biases the fused method's smoother fitted.
+            let fw = &self.run.fused;
+            let biases = fuses_rates.then(|| (fw.rate_biases(), fw.rate_bias_sds()));
+            super::Offsets::of_fit(f, biases, rest_samples)
+        });
+        if plan.partial {
+            complete(&parts.projector, &mut series);
+        }
+        // The record is judged against the best rigid motion its readings allow — the fused
+        // estimate — whatever method gave the output (Algorithms I and II leave the channel
+        // biases in ω, which the judgement of the readings must not blame on them). A record of
+        // another method is judged against a fused fit of its own (whose constants also give
+        // the channels' bias level an integration carries into ω unseen).
+        let judge_fit = self.judge_fit_of(
+            plan.partial,
+            (t, series.alpha),
+            (rates, rest_samples),
+            &fopts,
+        )?;
+        *out_diagnostics = self.diagnose_record(
+            parts,
+            (plan.stride, plan.observed, plan.keep_sym),
+            (
+                series.omega,
+                observed_offset(fitted.as_ref(), plan.observed),
+            ),
+            judge_fit.as_ref(),
+            clipped.as_ref(),
+            (t, lines, dt),
+            fitted.as_ref(),
+            (!options.skip_quality).then_some(&mut q),
+        );
+        *quality = (!options.skip_quality).then_some(q);
+        *posterior = levels.map(|levels| {
+            self.posterior_of(
+                parts,
+                &levels,
+                (t, dt),
+                (series.omega, plan.observed),
+                (fitted.as_ref(), judge_fit.as_ref()),
+                rest_samples,
+            )
+        });
+        *sd = posterior.as_ref().map(|p| p.standard_deviations(t));
+        self.push_warnings(
+            &mut out_diagnostics.warnings,
+            clipped.as_ref().map(|c| (c, fix_clipped, undetermined)),
+            (t, lines),
+            (rates, series.omega),
+        );
+        if checked_in_pass == Some(false) && !plan.partial && k.quality.is_none() && !fix_clipped {
+            return Ok(());
+        }
+        check_finite(k)
+    }
+
+    /// Stage 0: the channels' noise first (its quantisation steps tell a rail from a repeated
+    /// value), then the saturated accelerometer channels, as the plan depends on them (the
+    /// fused method on a complete array leaves them out, which needs sym P kept); the white
+    /// noise levels of the uncertainty; the plan; the examined samples (readings, times, rate
+    /// rows) and the rails.
+    fn prepare(
+        &mut self,
+        parts: &ArrayParts,
+        values: &[f64],
+        rates: &[f64],
+        t: &[f64],
+    ) -> Result<Prepared, Error> {
+        let options = self.options;
+        let dt = uniform_step(t);
+        self.run.noise.estimate(
+            values,
+            parts.reconstructor.channels(),
+            dt,
+            &mut self.run.scratch,
+        );
+        let clipped = clipping::detect(
+            values,
+            &self.array.accel,
+            &self.run.noise.step,
+            &mut self.run.clip_scratch,
+        );
+        // The channels' white noise for the uncertainty (THEORY §8e): from fourth differences,
+        // which a smooth motion does not reach, or — for noise a filter correlated — the noise
+        // model's level before the filter (its yardstick).
+        let levels = options.uncertainty.then(|| {
+            if self.run.noise.correlated {
+                floored(&self.run.noise.yardstick)
+            } else {
+                uncertainty::channel_levels(values, parts.reconstructor.channels())
+            }
+        });
+        let mut plan = self.plan(parts, t.len())?;
+        let fix_clipped = clipped.is_some() && options.method == Method::Fused && !plan.partial;
+        if fix_clipped {
+            plan = Plan {
+                streaming: false,
+                keep_sym: true,
+                stride: 1,
+                ..plan
+            };
+        }
+        self.examine(parts, values, plan)?;
+        let rc = self.rate_channels();
+        self.run.diag_times.clear();
+        self.run.diag_times.extend(t.iter().step_by(plan.stride));
+        self.run.diag_rates.clear();
+        if rc > 0 {
+            for row in rates.chunks_exact(rc).step_by(plan.stride) {
+                self.run.diag_rates.extend_from_slice(row);
+            }
+        }
+        super::isolate::rail_spans(
+            &mut self.run.rails,
+            clipped.as_ref(),
+            values,
+            self.array.accel.len(),
+        );
+        Ok(Prepared {
+            dt,
+            clipped,
+            levels,
+            plan,
+            fix_clipped,
+        })
+    }
+
+    /// Stages 3 and 4: the kernel pass into the estimator the plan chose — the clipped samples
+    /// (`clipped`, when the fused method solves them again) solved again first —, then ω (and
+    /// the clipped samples' final α and specific force from it).
+    #[allow(clippy::too_many_arguments)]
+    fn estimate_omega(
+        &mut self,
+        parts: &ArrayParts,
+        values: Cow<'_, [f64]>,
+        (rates, rest_samples): (&[f64], usize),
+        (plan, clipped): (Plan, Option<&clipping::Clipped>),
+        (t, lines): (&[f64], &LineMap),
+        series: &mut Series<'_>,
+        q: &mut Vec<f64>,
+        fopts: &FusedOptions,
+    ) -> Result<Estimated, Error> {
+        let options = self.options;
+        let rate_input = rate_input(
+            self.array.rates.as_ref(),
+            (rates, &self.run.rate_valid, &self.run.rate_noise),
+            rest_samples,
+        );
+        let fix_clipped = clipped.is_some();
         let mut estimator = if fix_clipped {
             // Fed after the clipped samples are solved again (below).
             Estimator::Plain(&mut self.run.scratch)
         } else if plan.streaming {
-            Estimator::Streaming(recorder(t, &fopts, &mut self.run.fused, rate_input, None)?)
+            Estimator::Streaming(recorder(t, fopts, &mut self.run.fused, rate_input, None)?)
         } else if options.method == Method::Fused {
             Estimator::Partial(&mut self.run.fused)
         } else {
@@ -242,89 +387,52 @@ impl Pipeline {
             plan,
             &mut estimator,
             (t, lines),
-            &mut series,
+            series,
             &mut self.run.sym_p,
         )?;
         let mut undetermined = 0;
         let mut clip_rows = Vec::new();
-        if let (true, Some(c)) = (fix_clipped, &clipped) {
+        if let Some(c) = clipped {
             let k_ch = self.array.accel.len();
             for (s, _) in &c.samples {
                 clip_rows.extend_from_slice(&values[s * k_ch..(s + 1) * k_ch]);
             }
         }
         drop(values);
-        if let (true, Some(c)) = (fix_clipped, &clipped) {
-            // Round 1: ω from α and sym P bridged across the clipped intervals; then rounds of
-            // α and the specific force there from the unclipped channels given that ω (sym P
-            // neutral) and ω again from them, until ω there settles.
-            clipping::bridge(c, series.alpha, &mut self.run.sym_p);
-            let (mut w1, mut a1, mut q1) = (Vec::new(), Vec::new(), Vec::new());
-            for round in 0..clipping::MAX_ROUNDS {
-                a1.clear();
-                a1.extend_from_slice(series.alpha);
-                let stored = Some((self.run.sym_p.as_slice(), series.alpha.as_slice()));
-                let rec = recorder(t, &fopts, &mut self.run.fused, rate_input, stored)?;
-                let acc_ro: &[Vec3] = series.acc;
-                let previous = (round > 0).then(|| clipping::omega_at(c, &w1));
-                let fit1 =
-                    rec.solve(&mut a1, &mut w1, None, &mut q1, Some(acc_ro), |_, _, _| {})?;
-                undetermined = clipping::resolve(
-                    c,
-                    &self.array.accel,
-                    &clip_rows,
-                    &w1,
-                    &Sym3::from_mat(&fit1.sym_offset),
-                    &self.array.reference_point,
-                    Vec3::zeros(),
-                    series.alpha,
-                    Some(&mut self.run.sym_p),
-                    series.acc,
-                );
-                if previous.is_some_and(|p| clipping::settled(&p, &clipping::omega_at(c, &w1))) {
-                    break;
-                }
-            }
-            let stored = Some((self.run.sym_p.as_slice(), series.alpha.as_slice()));
-            estimator = Estimator::Streaming(recorder(
-                t,
-                &fopts,
+        if let Some(c) = clipped {
+            undetermined = clipping::refit(
+                c,
+                &clipping::Refit {
+                    t,
+                    fopts,
+                    rates: rate_input,
+                    channels: &self.array.accel,
+                    rows: &clip_rows,
+                    reference_point: &self.array.reference_point,
+                },
                 &mut self.run.fused,
-                rate_input,
-                stored,
-            )?);
+                &mut self.run.sym_p,
+                series.alpha,
+                series.acc,
+            )?;
+            let stored = Some((self.run.sym_p.as_slice(), series.alpha.as_slice()));
+            estimator =
+                Estimator::Streaming(recorder(t, fopts, &mut self.run.fused, rate_input, stored)?);
         }
         let mut integ = OrientationIntegrator::new(options.order);
         let (fitted, checked_in_pass) = estimate(
             estimator,
             t,
-            &mut series,
+            series,
             &self.run.sym_p,
-            &mut q,
+            q,
             plan.observed,
-            &fopts,
+            fopts,
             options,
             &mut integ,
             rate_input,
         )?;
-        *sign_margin = fitted.as_ref().map(|f| f.sign_margin);
-        let with_rates = fuses_rates && fitted.is_some();
-        *offsets = fitted.as_ref().map(|f| super::Offsets {
-            alpha_bias: f.alpha_bias,
-            sym_offset: Sym3::from_mat(&f.sym_offset),
-            rate_bias: if with_rates {
-                self.run.fused.rate_biases().to_vec()
-            } else {
-                Vec::new()
-            },
-            rate_bias_sd: if with_rates {
-                self.run.fused.rate_bias_sds().to_vec()
-            } else {
-                Vec::new()
-            },
-            rest_samples,
-        });
-        if let (true, Some(c), Some(f)) = (fix_clipped, &clipped, &fitted) {
+        if let (Some(c), Some(f)) = (clipped, &fitted) {
             // The final ω gives the final α (bias removed, as elsewhere) and specific force.
             clipping::resolve(
                 c,
@@ -339,152 +447,65 @@ impl Pipeline {
                 series.acc,
             );
         }
-        if plan.partial {
-            complete(&parts.projector, &mut series);
-        }
-        // The fitted offset of the observed components (a partial array's fit leaves the
-        // others undetermined).
-        let s0 = fitted.as_ref().map_or(Sym3::default(), |f| {
-            let c = Sym3::from_mat(&f.sym_offset).components();
-            let o = plan.observed;
-            let at = |i: usize| if o[i] { c[i] } else { 0.0 };
-            Sym3 {
-                xx: at(0),
-                yy: at(1),
-                zz: at(2),
-                xy: at(3),
-                xz: at(4),
-                yz: at(5),
-            }
-        });
-        // The record is judged against the best rigid motion its readings allow — the fused
-        // estimate — whatever method gave the output (Algorithms I and II leave the channel
-        // biases in ω, which the judgement of the readings must not blame on them).
-        let mut judged = (series.omega as &[Vec3], s0);
-        // The fused fit a record of another method is judged against (its constants also give
-        // the channels' bias level an integration carries into ω unseen).
-        let mut judge_fit = None;
-        if options.method != Method::Fused
-            && !plan.partial
-            && n >= gyrofree_omega::fused::MIN_FUSED_SAMPLES
-            && self.run.sym_p.len() == n
+        Ok(Estimated {
+            fitted,
+            checked_in_pass,
+            undetermined,
+        })
+    }
+
+    /// The record is judged against the best rigid motion its readings allow — the fused
+    /// estimate — whatever method gave the output (Algorithms I and II leave the channel biases
+    /// in ω, which the judgement of the readings must not blame on them): a record of another
+    /// method on a complete array gets a fused fit of its own from its stored sym P and α
+    /// (whose constants also give the channels' bias level an integration carries into ω
+    /// unseen), its ω into the workspace; `None` for the fused method or when that fit fails.
+    fn judge_fit_of(
+        &mut self,
+        partial: bool,
+        (t, alpha): (&[f64], &[Vec3]),
+        (rates, rest_samples): (&[f64], usize),
+        fopts: &FusedOptions,
+    ) -> Result<Option<FusedFit>, Error> {
+        if self.options.method == Method::Fused
+            || partial
+            || t.len() < gyrofree_omega::fused::MIN_FUSED_SAMPLES
+            || self.run.sym_p.len() != t.len()
         {
-            let stored = Some((self.run.sym_p.as_slice(), series.alpha.as_slice()));
-            let rec = recorder(t, &fopts, &mut self.run.fused, rate_input, stored)?;
-            self.run.judge_alpha.clear();
-            self.run.judge_alpha.extend_from_slice(series.alpha);
-            if let Ok(fit) = rec.solve(
+            return Ok(None);
+        }
+        judge_fit(
+            (t, &self.run.sym_p, alpha),
+            (
+                fopts,
+                rate_input(
+                    self.array.rates.as_ref(),
+                    (rates, &self.run.rate_valid, &self.run.rate_noise),
+                    rest_samples,
+                ),
+            ),
+            &mut self.run.fused,
+            (
                 &mut self.run.judge_alpha,
                 &mut self.run.judge_omega,
-                None,
                 &mut self.run.judge_quality,
-                None,
-                |_, _, _| {},
-            ) {
-                judged = (&self.run.judge_omega, Sym3::from_mat(&fit.sym_offset));
-                judge_fit = Some(fit);
-            }
-        }
-        let examined = self.run.diag_rows.len() / self.array.accel.len().max(1);
-        self.run.diag_omega.clear();
-        self.run
-            .diag_omega
-            .extend(judged.0.iter().step_by(plan.stride.max(1)));
-        self.run.diag_s0 = judged.1;
-        // The judged ω's own uncertainty (the smoother's information, where it ran): the test must not take
-        // an estimate's error for the readings'.
-        self.run
-            .fused
-            .omega_information(n, plan.stride, &mut self.run.diag_omega_info);
-        if self.run.diag_omega_info.len() != examined {
-            self.run.diag_omega_info.clear();
-        }
-        let detection = judge::judge(
-            &mut self.run.health,
-            &health::Record {
-                channels: &self.array.accel,
-                sigma: &self.run.noise.yardstick,
-                rows: &self.run.diag_rows,
-                omega: judged.0,
-                stride: plan.stride,
-                s0: judged.1,
-                omega_info: &self.run.diag_omega_info,
-            },
-            &self.run.noise,
-            clipped.as_ref(),
-            n,
-            (!options.skip_quality).then_some(&mut q),
-        );
-        let sym_noise = {
-            let noise = parts.projector.output_noise(&self.run.noise.yardstick);
-            (0..6)
-                .filter(|&c| plan.observed[c])
-                .map(|c| Sym3::FROBENIUS_WEIGHTS[c] * noise[c] * noise[c])
-                .sum::<f64>()
-                .sqrt()
-        };
-        let channel_noise = (self.run.noise.yardstick.iter().map(|s| s * s).sum::<f64>()
-            / self.run.noise.yardstick.len().max(1) as f64)
-            .sqrt();
-        *out_diagnostics = diagnose(
-            &diagnostics::Inputs {
-                t,
-                lines,
-                stride: plan.stride,
-                detection: &detection,
-                examined,
-                sym: if plan.keep_sym {
-                    &self.run.sym_p
-                } else {
-                    &self.run.diag_sym
-                },
-                observed: plan.observed,
-                sym_noise,
-                channel_noise,
-                input_filter: self.run.noise.shown_class.zip(dt).map(|(c, dt)| c / dt),
-                fit: fitted.as_ref(),
-            },
-            (!options.skip_quality).then_some(&mut q),
-        );
-        *quality = (!options.skip_quality).then_some(q);
-        // A record whose noise a filter correlated (nothing declared): the levels are the white
-        // noise's before the filter, and the outputs' white parts carry the filter (THEORY §8e).
-        let filtered = self
-            .run
-            .noise
-            .shown_class
-            .zip(dt)
-            .filter(|_| self.run.noise.correlated)
-            .map(|(ratio, dt)| (ratio / dt, dt));
-        *posterior = levels.map(|levels| {
-            let rates = self.array.rates.as_ref().map(|setup| RateRows {
-                directions: &setup.directions,
-                valid: &self.run.rate_valid,
-                noise_var: &self.run.rate_noise,
-                bias_var: &setup.bias_var,
-                rest: rest_samples,
-            });
-            posterior::of_method(&posterior::Inputs {
-                method: options.method,
-                t,
-                omega: series.omega,
-                noise: SampleNoise::from_covariance(&parts.projector.output_covariance(&levels)),
-                observed: plan.observed,
-                columns: parts.projector.columns(),
-                rates,
-                fitted: fitted.as_ref(),
-                judge: judge_fit
-                    .as_ref()
-                    .map(|f| (f, self.run.judge_omega.as_slice())),
-            })
-        });
-        if let (Some(p), Some((class, dt))) = (posterior.as_mut(), filtered) {
-            p.push_filter(class, dt);
-        }
-        *sd = posterior.as_ref().map(|p| p.standard_deviations(t));
-        if let Some(c) = &clipped {
+            ),
+        )
+    }
+
+    /// The record's warnings of saturation: the accelerometer channels' (`clipped`, whether
+    /// the fused method solved them again and how many samples stayed undetermined) and the
+    /// rate channels' (with their disagreement with the array, where the fused method used them).
+    fn push_warnings(
+        &self,
+        warnings: &mut Vec<String>,
+        clipped: Option<(&clipping::Clipped, bool, usize)>,
+        (t, lines): (&[f64], &LineMap),
+        (rates, omega): (&[f64], &[Vec3]),
+    ) {
+        if let Some((c, fix_clipped, undetermined)) = clipped {
             let first = c.samples.first().map_or(0, |x| x.0);
-            out_diagnostics.warnings.push(clipping::warning(
+            warnings.push(clipping::warning(
                 c,
                 &self.array.accel,
                 t,
@@ -494,33 +515,16 @@ impl Pipeline {
             ));
         }
         if let Some(setup) = &self.array.rates {
-            out_diagnostics.warnings.extend(saturation_warnings(
+            let fuses_rates = self.options.method == Method::Fused;
+            warnings.extend(rate_warnings(
                 setup,
                 &self.run.rate_clipping,
-                t,
-                lines,
-                fuses_rates,
+                (rates, &self.run.rate_valid, &self.run.rate_noise),
+                (omega, self.run.fused.rate_biases()),
+                (t, lines),
+                (!fuses_rates).then_some(self.options.method),
             ));
-            if fuses_rates {
-                out_diagnostics.warnings.extend(disagreement(
-                    setup,
-                    rates,
-                    &self.run.rate_valid,
-                    series.omega,
-                    self.run.fused.rate_biases(),
-                    &self.run.rate_noise,
-                ));
-            } else {
-                out_diagnostics.warnings.push(format!(
-                    "the rate channels are not used by the {} method: ω comes from the accelerometers alone (the fused method uses them)",
-                    options.method.name()
-                ));
-            }
         }
-        if checked_in_pass == Some(false) && !plan.partial && k.quality.is_none() && !fix_clipped {
-            return Ok(());
-        }
-        check_finite(k)
     }
 
     /// Stage 1: what the run keeps. A partial array cannot take Algorithm I.
@@ -573,27 +577,6 @@ impl Pipeline {
         }
         Ok(())
     }
-}
-
-/// The fused estimator's first pass over a record at times `t`, with its rate rows if any,
-/// fed here from `stored` sym P and α (else by the projection pass).
-fn recorder<'a>(
-    t: &'a [f64],
-    fopts: &FusedOptions,
-    ws: &'a mut FusedWorkspace,
-    rates: Option<RateInput<'a>>,
-    stored: Option<(&[Sym3], &[Vec3])>,
-) -> Result<FusedRecorder<'a>, Error> {
-    let mut rec = FusedRecorder::new(t, fopts, ws)?;
-    if let Some(r) = rates {
-        rec = rec.with_rates(r)?;
-    }
-    if let Some((sym, alpha)) = stored {
-        for (s, a) in sym.iter().zip(alpha) {
-            rec.push(s, a);
-        }
-    }
-    Ok(rec)
 }
 
 /// Stage 3: the kernel pass. α and the specific force go to `k`, sym P to `sym_p` when the plan

@@ -28,7 +28,10 @@
 //! and sym P set to `hat(ω)² + S₀` there (neutral for the fit and the smoother); the final ω
 //! gives the final α and specific force there.
 
+use super::shared::recorder;
+use crate::Error;
 use gyrofree_array::Channel;
+use gyrofree_omega::fused::{FusedOptions, FusedWorkspace, RateInput};
 use gyrofree_so3::{Mat3, Sym3, Vec3, hat, hat_squared};
 
 /// The saturated readings of a record: per sample with any, its index and the channels.
@@ -498,6 +501,59 @@ pub(super) fn warning(
 
 /// Most rounds of the estimator on the clipped samples' solve.
 pub(super) const MAX_ROUNDS: usize = 8;
+
+/// What the refit of a record's clipped samples reads: its times, the fused options and rate
+/// rows, the accelerometer channels, their readings at the clipped samples (`rows`, one row
+/// each) and the reference point.
+pub(super) struct Refit<'a> {
+    pub(super) t: &'a [f64],
+    pub(super) fopts: &'a FusedOptions,
+    pub(super) rates: Option<RateInput<'a>>,
+    pub(super) channels: &'a [Channel],
+    pub(super) rows: &'a [f64],
+    pub(super) reference_point: &'a Vec3,
+}
+
+/// The clipped samples solved again: round 1, ω from α and sym P bridged across the clipped
+/// intervals ([`bridge`]); then rounds of α and the specific force there from the unclipped
+/// channels given that ω (sym P neutral, [`resolve`]) and ω again from them, until ω there
+/// settles (at most [`MAX_ROUNDS`]). Returns how many samples the unclipped channels left
+/// undetermined.
+pub(super) fn refit(
+    clipped: &Clipped,
+    r: &Refit<'_>,
+    fused: &mut FusedWorkspace,
+    sym_p: &mut [Sym3],
+    alpha: &mut [Vec3],
+    acc: &mut [Vec3],
+) -> Result<usize, Error> {
+    bridge(clipped, alpha, sym_p);
+    let (mut w1, mut a1, mut q1) = (Vec::new(), Vec::new(), Vec::new());
+    let mut undetermined = 0;
+    for round in 0..MAX_ROUNDS {
+        a1.clear();
+        a1.extend_from_slice(alpha);
+        let rec = recorder(r.t, r.fopts, fused, r.rates, Some((&*sym_p, &*alpha)))?;
+        let previous = (round > 0).then(|| omega_at(clipped, &w1));
+        let fit1 = rec.solve(&mut a1, &mut w1, None, &mut q1, Some(&*acc), |_, _, _| {})?;
+        undetermined = resolve(
+            clipped,
+            r.channels,
+            r.rows,
+            &w1,
+            &Sym3::from_mat(&fit1.sym_offset),
+            r.reference_point,
+            Vec3::zeros(),
+            alpha,
+            Some(&mut *sym_p),
+            acc,
+        );
+        if previous.is_some_and(|p| settled(&p, &omega_at(clipped, &w1))) {
+            break;
+        }
+    }
+    Ok(undetermined)
+}
 
 /// ω at the clipped samples.
 pub(super) fn omega_at(clipped: &Clipped, omega: &[Vec3]) -> Vec<Vec3> {

@@ -3,8 +3,15 @@
 //! noise is correlated and raised at the ends, then [`health::detect`].
 
 use super::clipping::Clipped;
+use super::shared::recorder;
+use super::{ArrayParts, Pipeline};
+use crate::Error;
+use crate::diagnostics::{self, Diagnostics, diagnose};
 use crate::health;
 use crate::noise::{NoiseModel, yardstick};
+use gyrofree_omega::fused::{FusedFit, FusedOptions, FusedWorkspace, RateInput};
+use gyrofree_record::LineMap;
+use gyrofree_so3::{Sym3, Vec3};
 
 /// The consistency test of `record` (the pipeline's examined samples), its inputs set in
 /// `work` from the noise model and the clipped samples; `per_sample` receives each examined
@@ -54,4 +61,133 @@ pub(super) fn judge(
         }
     }
     health::detect(record, &[], work, per_sample)
+}
+
+/// The fused fit a record of another method is judged against, from its stored sym P and α
+/// (`alpha` copied into the first of `out`, the fit's ω into the second): `None` when the fit
+/// fails (the record is then judged against the method's own ω).
+pub(super) fn judge_fit(
+    (t, sym_p, alpha): (&[f64], &[Sym3], &[Vec3]),
+    (fopts, rates): (&FusedOptions, Option<RateInput<'_>>),
+    fused: &mut FusedWorkspace,
+    (judge_alpha, judge_omega, judge_quality): (&mut Vec<Vec3>, &mut Vec<Vec3>, &mut Vec<f64>),
+) -> Result<Option<FusedFit>, Error> {
+    let rec = recorder(t, fopts, fused, rates, Some((sym_p, alpha)))?;
+    judge_alpha.clear();
+    judge_alpha.extend_from_slice(alpha);
+    Ok(rec
+        .solve(
+            judge_alpha,
+            judge_omega,
+            None,
+            judge_quality,
+            None,
+            |_, _, _| {},
+        )
+        .ok())
+}
+
+/// The fitted sym-P offset of the observed components (a partial array's fit leaves the others
+/// undetermined: 0 there); 0 without a fit.
+pub(super) fn observed_offset(fitted: Option<&FusedFit>, observed: [bool; 6]) -> Sym3 {
+    fitted.map_or(Sym3::default(), |f| {
+        let c = Sym3::from_mat(&f.sym_offset).components();
+        let at = |i: usize| if observed[i] { c[i] } else { 0.0 };
+        Sym3 {
+            xx: at(0),
+            yy: at(1),
+            zz: at(2),
+            xy: at(3),
+            xz: at(4),
+            yz: at(5),
+        }
+    })
+}
+
+impl Pipeline {
+    /// The judgement of a record against its judged ω — the fused fit of another method's
+    /// record (`against`, its ω in the workspace) or the output's own ω with the fitted offset of
+    /// the observed components (`own`) — at the examined samples, with that ω's own uncertainty
+    /// (the smoother's information, where it ran: the test must not take an estimate's error
+    /// for the readings'); then the diagnostics.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn diagnose_record(
+        &mut self,
+        parts: &ArrayParts,
+        (stride, observed, keep_sym): (usize, [bool; 6], bool),
+        own: (&[Vec3], Sym3),
+        against: Option<&FusedFit>,
+        clipped: Option<&Clipped>,
+        (t, lines, dt): (&[f64], &LineMap, Option<f64>),
+        fitted: Option<&FusedFit>,
+        mut per_sample: Option<&mut Vec<f64>>,
+    ) -> Diagnostics {
+        let n = t.len();
+        let (omega, s0) = match against {
+            Some(fit) => (
+                self.run.judge_omega.as_slice(),
+                Sym3::from_mat(&fit.sym_offset),
+            ),
+            None => own,
+        };
+        let examined = self.run.diag_rows.len() / self.array.accel.len().max(1);
+        self.run.diag_omega.clear();
+        self.run
+            .diag_omega
+            .extend(omega.iter().step_by(stride.max(1)));
+        self.run.diag_s0 = s0;
+        self.run
+            .fused
+            .omega_information(n, stride, &mut self.run.diag_omega_info);
+        if self.run.diag_omega_info.len() != examined {
+            self.run.diag_omega_info.clear();
+        }
+        let detection = judge(
+            &mut self.run.health,
+            &health::Record {
+                channels: &self.array.accel,
+                sigma: &self.run.noise.yardstick,
+                rows: &self.run.diag_rows,
+                omega,
+                stride,
+                s0,
+                omega_info: &self.run.diag_omega_info,
+            },
+            &self.run.noise,
+            clipped,
+            n,
+            per_sample.as_deref_mut(),
+        );
+        let sym_noise = {
+            let noise = parts.projector.output_noise(&self.run.noise.yardstick);
+            (0..6)
+                .filter(|&c| observed[c])
+                .map(|c| Sym3::FROBENIUS_WEIGHTS[c] * noise[c] * noise[c])
+                .sum::<f64>()
+                .sqrt()
+        };
+        let channel_noise = (self.run.noise.yardstick.iter().map(|s| s * s).sum::<f64>()
+            / self.run.noise.yardstick.len().max(1) as f64)
+            .sqrt();
+        diagnose(
+            &diagnostics::Inputs {
+                t,
+                lines,
+                stride,
+                detection: &detection,
+                examined,
+                sym: if keep_sym {
+                    &self.run.sym_p
+                } else {
+                    &self.run.diag_sym
+                },
+                observed,
+                sym_noise,
+                channel_noise,
+                input_filter: self.run.noise.shown_class.zip(dt).map(|(c, dt)| c / dt),
+                fit: fitted,
+            },
+            per_sample,
+        )
+    }
 }

@@ -2,7 +2,7 @@
 //! (THEORY §8e) — the fused estimate's joint model, integrate's walk and drift, sqrt's
 //! per-sample roots and offsets — from the record's noise and fits.
 
-use super::Method;
+use super::{ArrayParts, Method, Pipeline};
 use crate::uncertainty::{
     self, Posterior, SampleNoise,
     chain::{Model, RateRows},
@@ -62,5 +62,51 @@ pub(super) fn of_method(m: &Inputs<'_>) -> Posterior {
         Method::Sqrt => {
             uncertainty::square_root(m.omega, noise, m.observed, m.t, m.judge, m.columns)
         }
+    }
+}
+
+impl Pipeline {
+    /// The posterior of the method's estimate `omega` from the channels' white noise `levels`
+    /// (and its own fit, or the fused fit it was judged against); for a record whose noise a
+    /// filter correlated (nothing declared), the levels are the white noise's before the filter,
+    /// and the outputs' white parts carry the filter (THEORY §8e).
+    pub(super) fn posterior_of(
+        &self,
+        parts: &ArrayParts,
+        levels: &[f64],
+        (t, dt): (&[f64], Option<f64>),
+        (omega, observed): (&[Vec3], [bool; 6]),
+        (fitted, judge): (Option<&FusedFit>, Option<&FusedFit>),
+        rest_samples: usize,
+    ) -> Posterior {
+        let filtered = self
+            .run
+            .noise
+            .shown_class
+            .zip(dt)
+            .filter(|_| self.run.noise.correlated)
+            .map(|(ratio, dt)| (ratio / dt, dt));
+        let rates = self.array.rates.as_ref().map(|setup| RateRows {
+            directions: &setup.directions,
+            valid: &self.run.rate_valid,
+            noise_var: &self.run.rate_noise,
+            bias_var: &setup.bias_var,
+            rest: rest_samples,
+        });
+        let mut p = of_method(&Inputs {
+            method: self.options.method,
+            t,
+            omega,
+            noise: SampleNoise::from_covariance(&parts.projector.output_covariance(levels)),
+            observed,
+            columns: parts.projector.columns(),
+            rates,
+            fitted,
+            judge: judge.map(|f| (f, self.run.judge_omega.as_slice())),
+        });
+        if let Some((class, dt)) = filtered {
+            p.push_filter(class, dt);
+        }
+        p
     }
 }

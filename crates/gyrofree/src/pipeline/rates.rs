@@ -13,6 +13,7 @@
 //! Either way a saturated rate channel is reported: the interval, and whether the accelerometers
 //! bridged it.
 
+use super::Method;
 use gyrofree_array::{ArrayGeometry, AxisSolver, Channel, RateChannel};
 use gyrofree_record::LineMap;
 use gyrofree_so3::{Vec3, hat, hat_squared};
@@ -190,10 +191,32 @@ pub(super) fn differentiate(t: &[f64], w: &[Vec3], out: &mut Vec<Vec3>) {
     }
 }
 
+/// The rate channels' warnings of a record: which saturated, and — where the fused method used
+/// them (`unused_by` `None`) — whether they disagree with the array beyond their noise (ω and
+/// the fitted `biases`); otherwise that the method `unused_by` did not use them.
+pub(super) fn rate_warnings(
+    setup: &RateSetup,
+    clipping: &[Clipping],
+    (rates, valid, noise_var): (&[f64], &[bool], &[f64]),
+    (omega, biases): (&[Vec3], &[f64]),
+    (t, lines): (&[f64], &LineMap),
+    unused_by: Option<Method>,
+) -> Vec<String> {
+    let mut out = saturation_warnings(setup, clipping, t, lines, unused_by.is_none());
+    match unused_by {
+        None => out.extend(disagreement(setup, rates, valid, omega, biases, noise_var)),
+        Some(method) => out.push(format!(
+            "the rate channels are not used by the {} method: ω comes from the accelerometers alone (the fused method uses them)",
+            method.name()
+        )),
+    }
+    out
+}
+
 /// The saturation warnings of the rate channels, one per channel that clips: its column, the
 /// interval (times and the first line), the samples clipped, the range, and whether the
 /// accelerometers bridged it.
-pub(super) fn saturation_warnings(
+fn saturation_warnings(
     setup: &RateSetup,
     clipping: &[Clipping],
     t: &[f64],
@@ -287,7 +310,7 @@ pub(super) const MEDIAN_VARIANCE_SPREAD: f64 = 2.0 * 5.44;
 /// [`DISAGREEMENT_FALSE_ALARM`] (shared by the channels), widened by the uncertainty of σ²
 /// itself (estimated from the channel's own readings, [`MEDIAN_VARIANCE_SPREAD`]), and above
 /// 1 % of the channel's largest valid |reading| (the model's own tolerance).
-pub(super) fn disagreement(
+fn disagreement(
     setup: &RateSetup,
     rates: &[f64],
     valid: &[bool],

@@ -269,30 +269,18 @@ pub(crate) fn posterior(model: &Model<'_>, fitted: Option<&DMatrix<f64>>) -> Ome
     }
 }
 
-/// [`posterior`] with the cells' blocks `3 × N` and the constants' `N × N` (N ≥ their number,
-/// at most [`NC`]).
-fn posterior_in<const N: usize>(
+/// A cell's `3 × N` block of the recursion.
+type Row<const N: usize> = SMatrix<f64, 3, N>;
+/// The constants' `N × N` block.
+type Square<const N: usize> = SMatrix<f64, N, N>;
+
+/// The sym rows' weight `W` (the inverse of the observed components' covariance), the unit
+/// blocks `D_i` (D linear in ω: `D(ω) = Σ ω_i D_i`, observed rows) and `M_il = D_iᵀ W D_l`.
+fn sym_weight(
     model: &Model<'_>,
-    fitted: Option<&DMatrix<f64>>,
-) -> OmegaPosterior {
-    type Row<const N: usize> = SMatrix<f64, 3, N>;
-    type Square<const N: usize> = SMatrix<f64, N, N>;
-    let n = model.t.len();
-    let m = n.div_ceil(MAX_CELLS).max(1);
-    let cells = n.div_ceil(m);
-    let obs: Vec<usize> = (0..6).filter(|&i| model.observed[i]).collect();
+    obs: &[usize],
+) -> (DMatrix<f64>, Vec<DMatrix<f64>>, [[Mat3; 3]; 3]) {
     let ns = obs.len();
-    // Rate channels beyond the constants' room (more than N − 3 − ns of them) count with known
-    // biases: their rows still inform ω.
-    let r_all = model.rates.map_or(0, |g| g.directions.len());
-    let r = r_all.min(N - 3 - ns);
-    let nc = 3 + ns + r;
-    let h = if n > 1 {
-        (model.t[n - 1] - model.t[0]) / (n - 1) as f64
-    } else {
-        1.0
-    };
-    // The sym rows' weight, and M_il = D_iᵀ W D_l (D linear in ω: D(ω) = Σ ω_i D_i).
     let w = spd_inverse(&DMatrix::from_fn(ns, ns, |a, b| {
         model.sym_cov[obs[a]][obs[b]]
     }));
@@ -309,7 +297,12 @@ fn posterior_in<const N: usize>(
             mil[i][l] = Mat3::from_fn(|a, b| p[(a, b)]);
         }
     }
-    // Per cell: sums of ω, ωωᵀ, its mean time, and per rate channel its valid readings.
+    (w, d_unit, mil)
+}
+
+/// Per cell of `m` samples: sums of ω, ωωᵀ, its mean time, and per rate channel (the first
+/// `r`) its valid readings.
+fn cell_sums(model: &Model<'_>, m: usize, cells: usize, r: usize) -> (Vec<CellSums>, Vec<f64>) {
     let mut sums = vec![CellSums::default(); cells];
     let mut counts = vec![0.0; cells * r];
     for (k, (w_k, &t_k)) in model.omega.iter().zip(model.t).enumerate() {
@@ -329,6 +322,142 @@ fn posterior_in<const N: usize>(
     for c in &mut sums {
         c.tc /= c.n.max(1.0);
     }
+    (sums, counts)
+}
+
+/// The constants' own block (priors, the offset's rows over all `n` samples, the rate biases'
+/// priors and rows, `rate_w` their weights), padded to N.
+fn constants_block<const N: usize>(
+    model: &Model<'_>,
+    (n, ns, r): (usize, usize, usize),
+    w: &DMatrix<f64>,
+    counts: &[f64],
+    rate_w: &[f64],
+) -> Square<N> {
+    let cells = counts.len().checked_div(r).unwrap_or(0);
+    let mut s = Square::<N>::zeros();
+    for i in 0..3 {
+        s[(i, i)] += PRIOR_ALPHA_BIAS.powi(-2);
+    }
+    for a in 0..ns {
+        s[(3 + a, 3 + a)] += PRIOR_SYM_OFFSET.powi(-2);
+        for b in 0..ns {
+            s[(3 + a, 3 + b)] += n as f64 * w[(a, b)];
+        }
+    }
+    for i in 0..r {
+        let total: f64 = (0..cells).map(|j| counts[j * r + i]).sum();
+        let prior = model.rates.map_or(1.0, |g| g.bias_var[i]);
+        s[(3 + ns + i, 3 + ns + i)] += 1.0 / prior.max(f64::MIN_POSITIVE) + total * rate_w[i];
+    }
+    s
+}
+
+/// The forward elimination's results per cell: `Σ_j⁻¹`, the coupling `U_j` to the next cell
+/// and `y_j` (the constants' block of the cell after elimination).
+struct Forward<const N: usize> {
+    sig_inv: Vec<Mat3>,
+    upper: Vec<Mat3>,
+    y: Vec<Row<N>>,
+}
+
+/// The constants' covariance from their information `s_nc`; where the estimator's own fit
+/// (`fitted`, its α bias and sym-P offset) errs more than the joint posterior says, the fit's
+/// matrix replaces the joint one for them: the estimate carries its fit's errors.
+fn constants_covariance(s_nc: &DMatrix<f64>, fitted: Option<&DMatrix<f64>>) -> DMatrix<f64> {
+    let nc = s_nc.nrows();
+    let mut constants = spd_inverse(s_nc);
+    if let Some(f) = fitted.filter(|f| f.nrows() <= nc) {
+        let d = f.nrows();
+        // The fit's errors are not smaller than the joint posterior's: keep, per constant, the
+        // larger (the fit's matrix where it dominates).
+        let joint = constants.view((0, 0), (d, d)).trace();
+        if f.trace() > joint {
+            constants.view_mut((0, 0), (d, d)).copy_from(f);
+            for i in 0..d {
+                for j in d..nc {
+                    constants[(i, j)] = 0.0;
+                    constants[(j, i)] = 0.0;
+                }
+            }
+        }
+    }
+    constants
+}
+
+/// [`posterior`] with the cells' blocks `3 × N` and the constants' `N × N` (N ≥ their number,
+/// at most [`NC`]).
+fn posterior_in<const N: usize>(
+    model: &Model<'_>,
+    fitted: Option<&DMatrix<f64>>,
+) -> OmegaPosterior {
+    let n = model.t.len();
+    let m = n.div_ceil(MAX_CELLS).max(1);
+    let cells = n.div_ceil(m);
+    let obs: Vec<usize> = (0..6).filter(|&i| model.observed[i]).collect();
+    let ns = obs.len();
+    // Rate channels beyond the constants' room (more than N − 3 − ns of them) count with known
+    // biases: their rows still inform ω.
+    let r_all = model.rates.map_or(0, |g| g.directions.len());
+    let r = r_all.min(N - 3 - ns);
+    let nc = 3 + ns + r;
+    let (w, d_unit, mil) = sym_weight(model, &obs);
+    let (sums, counts) = cell_sums(model, m, cells, r);
+    let rate_w: Vec<f64> = (0..r)
+        .map(|i| {
+            let v = model.rates.map_or(1.0, |g| g.noise_var[i]);
+            1.0 / v.max(f64::MIN_POSITIVE)
+        })
+        .collect();
+    let mut s = constants_block::<N>(model, (n, ns, r), &w, &counts, &rate_w);
+    let fw = forward::<N>(
+        model,
+        (m, ns, r),
+        (&w, &d_unit, &mil),
+        (&sums, &counts, &rate_w),
+        &mut s,
+    );
+    let constants = constants_covariance(&DMatrix::from_fn(nc, nc, |i, j| s[(i, j)]), fitted);
+    let constants_chol = psd_root(&constants);
+    let cov_c = Square::<N>::from_fn(|i, j| {
+        if i < nc && j < nc {
+            constants[(i, j)]
+        } else {
+            0.0
+        }
+    });
+    let (link, cov, x) = backward::<N>(&fw, &cov_c, nc);
+    OmegaPosterior {
+        m,
+        nc,
+        link,
+        conditional: fw.sig_inv,
+        x,
+        cov,
+        constants,
+        constants_chol,
+    }
+}
+
+/// Forward elimination over the cells: `Σ_j`, `y_j = B_j − U_{j−1}ᵀ Σ_{j−1}⁻¹ y_{j−1}`, and the
+/// constants' block `s` reduced to `S = E − Σ y_jᵀ Σ_j⁻¹ y_j`. Each cell's rows: its prior and
+/// rest, the sym rows (`M_il` over its ΣωωᵀΣ, the offset's columns through `D(Σω)ᵀ W`), the rate
+/// rows, and the increment rows between cell centres `h Σ (α + b) = ω_{j+1} − ω_j + T b` (noise
+/// `T h C_α`).
+fn forward<const N: usize>(
+    model: &Model<'_>,
+    (m, ns, r): (usize, usize, usize),
+    (w, d_unit, mil): (&DMatrix<f64>, &[DMatrix<f64>], &[[Mat3; 3]; 3]),
+    (sums, counts, rate_w): (&[CellSums], &[f64], &[f64]),
+    s: &mut Square<N>,
+) -> Forward<N> {
+    let n = model.t.len();
+    let cells = sums.len();
+    let h = if n > 1 {
+        (model.t[n - 1] - model.t[0]) / (n - 1) as f64
+    } else {
+        1.0
+    };
     // The rest's rows ω = 0 per cell: the samples of the cell in the rest, over their variance.
     let rest_info = |j: usize| {
         model.rates.map_or(0.0, |g| {
@@ -342,43 +471,19 @@ fn posterior_in<const N: usize>(
             inside / var
         })
     };
-    // The constants' own block (priors, the offset's and the rate biases' rows), padded to NC.
-    let mut s = Square::<N>::zeros();
-    for i in 0..3 {
-        s[(i, i)] += PRIOR_ALPHA_BIAS.powi(-2);
-    }
-    for a in 0..ns {
-        s[(3 + a, 3 + a)] += PRIOR_SYM_OFFSET.powi(-2);
-        for b in 0..ns {
-            s[(3 + a, 3 + b)] += n as f64 * w[(a, b)];
-        }
-    }
-    let rate_w: Vec<f64> = (0..r)
-        .map(|i| {
-            let v = model.rates.map_or(1.0, |g| g.noise_var[i]);
-            1.0 / v.max(f64::MIN_POSITIVE)
-        })
-        .collect();
-    for i in 0..r {
-        let total: f64 = (0..cells).map(|j| counts[j * r + i]).sum();
-        let prior = model.rates.map_or(1.0, |g| g.bias_var[i]);
-        s[(3 + ns + i, 3 + ns + i)] += 1.0 / prior.max(f64::MIN_POSITIVE) + total * rate_w[i];
-    }
     // D(Σω)ᵀ W for the offset's columns: linear in Σω, so three 3 × ns blocks.
     let dw_unit: Vec<SMatrix<f64, 3, 6>> = d_unit
         .iter()
         .map(|d| {
-            let p = d.transpose() * &w;
+            let p = d.transpose() * w;
             SMatrix::<f64, 3, 6>::from_fn(|a, b| if b < ns { p[(a, b)] } else { 0.0 })
         })
         .collect();
-    // The increment rows between cell centres: h Σ (α + b) = ω_{j+1} − ω_j + T b, noise T h C_α.
     let alpha_info = inverse3(&model.alpha_cov);
     let increment = |j: usize| {
         let tj = sums[j + 1].tc - sums[j].tc;
         (tj, alpha_info / (tj * h).max(f64::MIN_POSITIVE))
     };
-    // Forward elimination: Σ_j, y_j = B_j − U_{j−1}ᵀ Σ_{j−1}⁻¹ y_{j−1}, S = E − Σ y_jᵀ Σ_j⁻¹ y_j.
     let mut sig_inv: Vec<Mat3> = Vec::with_capacity(cells);
     let mut upper: Vec<Mat3> = Vec::with_capacity(cells);
     let mut y: Vec<Row<N>> = Vec::with_capacity(cells);
@@ -427,41 +532,26 @@ fn posterior_in<const N: usize>(
             cross -= g * y[j - 1];
         }
         let si = inverse3(&diag);
-        s -= cross.transpose() * si * cross;
+        *s -= cross.transpose() * si * cross;
         y.push(cross);
         sig_inv.push(si);
         upper.push(next.map_or(Mat3::zeros(), |(_, q)| -q));
         prev = next;
     }
-    let s_nc = DMatrix::from_fn(nc, nc, |i, j| s[(i, j)]);
-    let mut constants = spd_inverse(&s_nc);
-    if let Some(f) = fitted.filter(|f| f.nrows() <= nc) {
-        let d = f.nrows();
-        // The fit's errors are not smaller than the joint posterior's: keep, per constant, the
-        // larger (the fit's matrix where it dominates).
-        let joint = constants.view((0, 0), (d, d)).trace();
-        if f.trace() > joint {
-            constants.view_mut((0, 0), (d, d)).copy_from(f);
-            for i in 0..d {
-                for j in d..nc {
-                    constants[(i, j)] = 0.0;
-                    constants[(j, i)] = 0.0;
-                }
-            }
-        }
-    }
-    let constants_chol = psd_root(&constants);
-    let cov_c = Square::<N>::from_fn(|i, j| {
-        if i < nc && j < nc {
-            constants[(i, j)]
-        } else {
-            0.0
-        }
-    });
-    // Backward: x_j = Σ_j⁻¹ (y_j − U_j x_{j+1}), G_j = Σ_j⁻¹ + L_j G_{j+1} L_jᵀ, and
-    // Cov ω_j = G_j + x_j Cov(c) x_jᵀ.
-    let mut link = vec![Mat3::zeros(); cells];
+    Forward { sig_inv, upper, y }
+}
 
+/// Backward: `x_j = Σ_j⁻¹ (y_j − U_j x_{j+1})`, `G_j = Σ_j⁻¹ + L_j G_{j+1} L_jᵀ`, and
+/// `Cov ω_j = G_j + x_j Cov(c) x_jᵀ`: per cell the link `L_j`, the covariance and `x_j` (row
+/// major, `3 × nc`).
+fn backward<const N: usize>(
+    fw: &Forward<N>,
+    cov_c: &Square<N>,
+    nc: usize,
+) -> (Vec<Mat3>, Vec<Mat3>, Vec<f64>) {
+    let Forward { sig_inv, upper, y } = fw;
+    let cells = sig_inv.len();
+    let mut link = vec![Mat3::zeros(); cells];
     let mut cov = vec![Mat3::zeros(); cells];
     let mut x = vec![0.0; cells * 3 * nc];
     let mut g_next = Mat3::zeros();
@@ -487,18 +577,8 @@ fn posterior_in<const N: usize>(
             }
         }
         link[j] = l;
-
         g_next = g;
         x_next = xj;
     }
-    OmegaPosterior {
-        m,
-        nc,
-        link,
-        conditional: sig_inv,
-        x,
-        cov,
-        constants,
-        constants_chol,
-    }
+    (link, cov, x)
 }
