@@ -9,7 +9,9 @@
 //! - no import cycle between the modules of a crate (a module may use its ancestors' and
 //!   descendants' items; two unrelated modules must not reach each other), and no glob import
 //!   outside test modules (an external crate's `prelude::*` excepted): `architecture/modules.rs`;
-//! - every numeric constant of the threshold modules in THEORY.md's table "Thresholds".
+//! - every numeric constant of the threshold modules in THEORY.md's table "Thresholds";
+//! - no function over `functions::MAX_FUNCTION_LINES` lines but those listed as not yet split
+//!   (a list that may only shrink): `architecture/functions.rs`.
 //!
 //! Each checker is a function of a tree, so the tests below also run it on a made-up tree that
 //! breaks the rule, and see it fail.
@@ -17,6 +19,8 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
+#[path = "architecture/functions.rs"]
+mod functions;
 #[path = "architecture/modules.rs"]
 mod modules;
 
@@ -340,6 +344,33 @@ mod architecture {
     }
 
     #[test]
+    fn no_function_over_the_line_limit_but_those_listed() {
+        let long = functions::long_functions(&root(), &sources(&root()));
+        let found: BTreeSet<(String, String)> = long
+            .iter()
+            .map(|(f, n, _)| (f.clone(), n.clone()))
+            .collect();
+        let listed: BTreeSet<(String, String)> = functions::NOT_YET_SPLIT
+            .iter()
+            .map(|(f, n)| ((*f).to_owned(), (*n).to_owned()))
+            .collect();
+        let new: Vec<_> = long
+            .iter()
+            .filter(|(f, n, _)| !listed.contains(&(f.clone(), n.clone())))
+            .collect();
+        assert!(
+            new.is_empty(),
+            "functions over {} lines (split them where a stage ends): {new:?}",
+            functions::MAX_FUNCTION_LINES
+        );
+        let split: Vec<_> = listed.difference(&found).collect();
+        assert!(
+            split.is_empty(),
+            "listed as not yet split but within the limit now (take them off the list): {split:?}"
+        );
+    }
+
+    #[test]
     fn unsafe_only_in_the_kernel_module() {
         let stray = stray_unsafe(&root());
         assert!(stray.is_empty(), "unsafe outside {UNSAFE_HOME}: {stray:?}");
@@ -433,6 +464,26 @@ mod architecture {
                 "## Entry points\n- `demo`: demo.rs\n## Next\n- `export`: not here\n"
             ),
             vec!["export"]
+        );
+        // A function over the limit is found (its braces in code only: a brace in a string,
+        // a character or a comment does not count); one at the limit and a test module's are not.
+        let body = |n: usize| "    let x = 1;\n".repeat(n);
+        let at_limit = format!(
+            "fn short() {{\n{}}}\n",
+            body(functions::MAX_FUNCTION_LINES - 2)
+        );
+        let over = format!(
+            "pub(crate) fn long(a: &str) -> char {{\n    let s = \"}}\"; // }}\n{}    '}}'\n}}\n",
+            body(functions::MAX_FUNCTION_LINES - 3)
+        );
+        let tests = format!(
+            "#[cfg(test)]\nmod tests {{\n    fn t() {{\n{}    }}\n}}\n",
+            body(200)
+        );
+        assert!(functions::long_functions_of(&(at_limit.clone() + &tests)).is_empty());
+        assert_eq!(
+            functions::long_functions_of(&(at_limit + &over)),
+            vec![("long".to_owned(), functions::MAX_FUNCTION_LINES + 1)]
         );
         // A threshold constant missing from THEORY's table.
         let noise = dir.path().join("crates/gyrofree/src/noise");
