@@ -26,58 +26,71 @@ pub(crate) fn read(path: &Path, bytes: &[u8]) -> Result<Mesh, MeshError> {
     let looks_ascii = !exact_binary
         && bytes.trim_ascii_start().starts_with(b"solid")
         && std::str::from_utf8(bytes).is_ok_and(|t| t.contains("facet") || t.contains("endsolid"));
-    if !looks_ascii {
-        let Some(n) = count else {
-            return Err(at_byte(
-                path,
-                bytes.len(),
-                format!(
-                    "binary STL truncated in the header: {} of 84 bytes",
-                    bytes.len()
-                ),
-            ));
-        };
-        if bytes.len() < binary_len(n) {
-            let complete = (bytes.len() - 84) / 50;
-            return Err(at_byte(
-                path,
-                bytes.len(),
-                format!(
-                    "binary STL truncated: header announces {n} triangles ({} bytes), triangle {} is incomplete",
-                    binary_len(n),
-                    complete + 1
-                ),
-            ));
-        }
-        let mut points = Vec::new();
-        let mut map = HashMap::new();
-        let mut faces = Vec::with_capacity(n);
-        for k in 0..n {
-            let base = 84 + 50 * k + 12;
-            let mut face = Vec::with_capacity(3);
-            for v in 0..3 {
-                let o = base + 12 * v;
-                let f = |j: usize| {
-                    f64::from(f32::from_le_bytes([
-                        bytes[o + 4 * j],
-                        bytes[o + 4 * j + 1],
-                        bytes[o + 4 * j + 2],
-                        bytes[o + 4 * j + 3],
-                    ]))
-                };
-                let p = Vec3::new(f(0), f(1), f(2));
-                if p.iter().any(|c| !c.is_finite()) {
-                    return Err(at_byte(path, o, "binary STL: non-finite vertex"));
-                }
-                face.push(index_of(&mut map, &mut points, p));
-            }
-            faces.push(face);
-        }
-        return Ok(Mesh {
-            points,
-            topology: Topology::Polygons(faces),
-        });
+    if looks_ascii {
+        read_ascii(path, bytes)
+    } else {
+        read_binary(path, bytes, count)
     }
+}
+
+/// A binary STL (`count`: the triangles its header announces, `None` when it is shorter than
+/// the header).
+fn read_binary(path: &Path, bytes: &[u8], count: Option<usize>) -> Result<Mesh, MeshError> {
+    let binary_len = |n: usize| 84 + 50 * n;
+    let Some(n) = count else {
+        return Err(at_byte(
+            path,
+            bytes.len(),
+            format!(
+                "binary STL truncated in the header: {} of 84 bytes",
+                bytes.len()
+            ),
+        ));
+    };
+    if bytes.len() < binary_len(n) {
+        let complete = (bytes.len() - 84) / 50;
+        return Err(at_byte(
+            path,
+            bytes.len(),
+            format!(
+                "binary STL truncated: header announces {n} triangles ({} bytes), triangle {} is incomplete",
+                binary_len(n),
+                complete + 1
+            ),
+        ));
+    }
+    let mut points = Vec::new();
+    let mut map = HashMap::new();
+    let mut faces = Vec::with_capacity(n);
+    for k in 0..n {
+        let base = 84 + 50 * k + 12;
+        let mut face = Vec::with_capacity(3);
+        for v in 0..3 {
+            let o = base + 12 * v;
+            let f = |j: usize| {
+                f64::from(f32::from_le_bytes([
+                    bytes[o + 4 * j],
+                    bytes[o + 4 * j + 1],
+                    bytes[o + 4 * j + 2],
+                    bytes[o + 4 * j + 3],
+                ]))
+            };
+            let p = Vec3::new(f(0), f(1), f(2));
+            if p.iter().any(|c| !c.is_finite()) {
+                return Err(at_byte(path, o, "binary STL: non-finite vertex"));
+            }
+            face.push(index_of(&mut map, &mut points, p));
+        }
+        faces.push(face);
+    }
+    Ok(Mesh {
+        points,
+        topology: Topology::Polygons(faces),
+    })
+}
+
+/// An ASCII STL: facets of `outer loop` … `endloop`, ended by `endsolid`.
+fn read_ascii(path: &Path, bytes: &[u8]) -> Result<Mesh, MeshError> {
     let text = std::str::from_utf8(bytes).map_err(|_| err(path, 1, "not valid UTF-8 text"))?;
     let mut points = Vec::new();
     let mut map = HashMap::new();

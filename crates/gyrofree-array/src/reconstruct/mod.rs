@@ -236,28 +236,7 @@ impl Reconstructor {
         let mut observable = Observability::COMPLETE;
         let mut fill = None;
         if rank < UNKNOWNS {
-            // A functional c·θ is observable iff, written in the scaled coordinates θ', it is
-            // orthogonal to the null space of A' (the columns of V beyond the rank).
-            let flags: Vec<bool> = functionals()
-                .iter()
-                .map(|c| {
-                    let cs = functional_in_scaled(c, &centroid, scale);
-                    let cn = cs.iter().map(|x| x * x).sum::<f64>().sqrt();
-                    let leak = (rank..UNKNOWNS)
-                        .map(|j| {
-                            let d: f64 = (0..UNKNOWNS).map(|i| v[(i, j)] * cs[i]).sum();
-                            d * d
-                        })
-                        .sum::<f64>()
-                        .sqrt();
-                    leak <= 1e-8 * cn
-                })
-                .collect();
-            observable = Observability {
-                alpha: [flags[0], flags[1], flags[2]],
-                sym_p: [flags[3], flags[4], flags[5], flags[6], flags[7], flags[8]],
-                q: [flags[9], flags[10], flags[11]],
-            };
+            observable = observability(v, rank, &centroid, scale);
             // Reconstructed anyway when α is observable and sym P, once known, fixes the rest.
             fill = if observable.alpha.iter().all(|&b| b) {
                 completion(&null)
@@ -699,3 +678,34 @@ pub fn four_triad_field(
 mod projector;
 pub use projector::SampleProjector;
 use projector::reconstruct_batch;
+
+/// Which parts of `(P, q)` a design of rank `rank` determines: a functional `c·θ` is observable
+/// iff, written in the scaled coordinates θ' (`centroid`, `scale`), it is orthogonal to the null
+/// space of A' (the columns of V beyond the rank).
+fn observability(
+    v: faer::MatRef<'_, f64>,
+    rank: usize,
+    centroid: &Vec3,
+    scale: f64,
+) -> Observability {
+    let flags: Vec<bool> = functionals()
+        .iter()
+        .map(|c| {
+            let cs = functional_in_scaled(c, &centroid, scale);
+            let cn = cs.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let leak = (rank..UNKNOWNS)
+                .map(|j| {
+                    let d: f64 = (0..UNKNOWNS).map(|i| v[(i, j)] * cs[i]).sum();
+                    d * d
+                })
+                .sum::<f64>()
+                .sqrt();
+            leak <= 1e-8 * cn
+        })
+        .collect();
+    Observability {
+        alpha: [flags[0], flags[1], flags[2]],
+        sym_p: [flags[3], flags[4], flags[5], flags[6], flags[7], flags[8]],
+        q: [flags[9], flags[10], flags[11]],
+    }
+}

@@ -14,7 +14,6 @@ pub const NOT_YET_SPLIT: &[(&str, &str)] = &[
     ("crates/gyrofree/src/design/bound.rs", "add_motion"),
     ("crates/gyrofree/src/health/parity.rs", "set"),
     ("crates/gyrofree/src/health/scan.rs", "scan"),
-    ("crates/gyrofree/src/pipeline/chain.rs", "array_chain"),
     (
         "crates/gyrofree-array/src/calibrate/dynamic.rs",
         "calibrate_positions",
@@ -23,7 +22,6 @@ pub const NOT_YET_SPLIT: &[(&str, &str)] = &[
         "crates/gyrofree-array/src/calibrate/rest.rs",
         "calibrate_rest",
     ),
-    ("crates/gyrofree-array/src/reconstruct/mod.rs", "new"),
     ("crates/gyrofree-cli/src/commands/batch.rs", "run"),
     ("crates/gyrofree-cli/src/commands/demo.rs", "run"),
     ("crates/gyrofree-cli/src/commands/report.rs", "run"),
@@ -32,9 +30,7 @@ pub const NOT_YET_SPLIT: &[(&str, &str)] = &[
     ("crates/gyrofree-io/src/dts.rs", "read_dts"),
     ("crates/gyrofree-io/src/export/lsdyna.rs", "deck"),
     ("crates/gyrofree-io/src/isomme/channel.rs", "parse_channel"),
-    ("crates/gyrofree-mesh/src/stl.rs", "read"),
     ("crates/gyrofree-metrics/src/hic.rs", "hic_interpolated"),
-    ("crates/gyrofree-omega/src/fused/recorder.rs", "solve"),
     ("crates/gyrofree-report/src/lib.rs", "plots"),
 ];
 

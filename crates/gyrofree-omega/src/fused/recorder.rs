@@ -2,9 +2,9 @@
 //! the final pass.
 
 use super::{
-    CellMoments, CumulativeSteps, FusedFit, FusedOptions, FusedWorkspace, NoiseLevels, OmegaError,
-    Problem, RateInput, Sym3, V12, Vec3, build_cells, check_len, for_each_correction, rates, sign,
-    skew_square_approx, unpack, with_omega0,
+    Cell, CellMoments, CumulativeSteps, Fitted, FusedFit, FusedOptions, FusedWorkspace,
+    NoiseLevels, OmegaError, Problem, RateInput, Sym3, V12, Vec3, build_cells, check_len,
+    for_each_correction, rates, sign, skew_square_approx, unpack, with_omega0,
 };
 
 /// The fused estimator in two passes over a record, for callers that produce `sym P` and α
@@ -263,7 +263,6 @@ impl<'a> FusedRecorder<'a> {
             },
         );
         let (fitted, rms_residual) = (&solved.fitted, solved.rms_residual);
-        let b = fitted.b;
         let mut noise = None;
         if opts.smooth {
             let amax = self.amax2.sqrt();
@@ -291,34 +290,54 @@ impl<'a> FusedRecorder<'a> {
         }
         // One pass writes ω = ω_fit + δ, the bias-corrected α and the quality.
         quality.clear();
-        let sym_q = sym_p.filter(|_| opts.quality);
-        if sym_q.is_some() {
-            quality.reserve(n);
-        }
-        omega.clear();
-        omega.reserve(n);
-        // I is re-integrated from the raw α, read ahead into a ring before α is overwritten.
-        let mut ring = [Vec3::zeros(); 8];
-        let mut loaded = 0;
-        for_each_correction(&ws.cells, &ws.corr, n, |k, c| {
-            while loaded <= (k + 2).min(n - 1) {
-                ring[loaded % 8] = alpha[loaded];
-                loaded += 1;
-            }
-            let i = steps.step(k, n, |j| ring[j % 8], |j| t[j] - t[j - 1]);
-            let w = fitted.omega(&i, t[k]) + c;
-            omega.push(w);
-            let a = ring[k % 8] - b;
-            alpha[k] = a;
-            if let Some(s) = sym_q {
-                quality.push(fitted.quality(&w, &s[k]));
-            }
-            sink(k, &w, &a);
-        });
+        final_pass(
+            (t, &mut steps, fitted),
+            (&ws.cells, &ws.corr),
+            (alpha, omega),
+            sym_p.filter(|_| opts.quality).map(|s| (s, quality)),
+            &mut sink,
+        );
         Ok(solved.report(
             fitted.s0.to_mat(),
             noise.map_or(0.0, |n| n.sym_var.sqrt()),
             noise.map_or(0.0, |n| n.alpha_var.sqrt()),
         ))
     }
+}
+
+/// The final pass: ω = ω_fit + δ (the smoother's corrections per cell) into `omega`, the
+/// bias-corrected α over `alpha` (its integral re-integrated from the raw α with the first
+/// pass's arithmetic, read ahead into a ring before α is overwritten), the quality into the
+/// second of `quality` (from the stored sym P, the first) when asked, `sink` per sample.
+fn final_pass(
+    (t, steps, fitted): (&[f64], &mut CumulativeSteps, &Fitted),
+    (cells, corr): (&[Cell], &[Vec3]),
+    (alpha, omega): (&mut [Vec3], &mut Vec<Vec3>),
+    mut quality: Option<(&[Sym3], &mut Vec<f64>)>,
+    sink: &mut impl FnMut(usize, &Vec3, &Vec3),
+) {
+    let n = t.len();
+    let b = fitted.b;
+    if let Some((_, q)) = quality.as_mut() {
+        q.reserve(n);
+    }
+    omega.clear();
+    omega.reserve(n);
+    let mut ring = [Vec3::zeros(); 8];
+    let mut loaded = 0;
+    for_each_correction(cells, corr, n, |k, c| {
+        while loaded <= (k + 2).min(n - 1) {
+            ring[loaded % 8] = alpha[loaded];
+            loaded += 1;
+        }
+        let i = steps.step(k, n, |j| ring[j % 8], |j| t[j] - t[j - 1]);
+        let w = fitted.omega(&i, t[k]) + c;
+        omega.push(w);
+        let a = ring[k % 8] - b;
+        alpha[k] = a;
+        if let Some((s, q)) = quality.as_mut() {
+            q.push(fitted.quality(&w, &s[k]));
+        }
+        sink(k, &w, &a);
+    });
 }

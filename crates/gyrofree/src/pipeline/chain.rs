@@ -74,6 +74,16 @@ struct Estimated {
     undetermined: usize,
 }
 
+/// The fused estimator's options in the chain: no quality of its own (the pipeline's comes from
+/// the diagnostics), the given ω(0) as the hint of its sign.
+fn fused_options(options: &Options) -> FusedOptions {
+    FusedOptions {
+        quality: false,
+        omega0_hint: options.omega0,
+        ..FusedOptions::default()
+    }
+}
+
 /// The rate rows of the fused estimator (`None` without rate channels).
 fn rate_input<'a>(
     setup: Option<&'a super::rates::RateSetup>,
@@ -196,12 +206,7 @@ impl Pipeline {
         };
         let mut q = quality.take().unwrap_or_default();
         q.clear();
-        let fopts = FusedOptions {
-            // The pipeline's quality comes from the diagnostics.
-            quality: false,
-            omega0_hint: options.omega0,
-            ..FusedOptions::default()
-        };
+        let fopts = fused_options(&options);
         // Where the record starts at rest, ω = 0 there measures the rate biases.
         let rest_samples = self.rest_samples(&values, rates, dt);
         // The fused method uses the rate rows on every array it runs on.
