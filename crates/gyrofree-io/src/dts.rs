@@ -230,24 +230,7 @@ fn header_of(
 ) -> Result<DtsHeader, Error> {
     let n = heading.len();
     let row = |key: &str| rows.iter().find(|(_, k, _)| k.eq_ignore_ascii_case(key));
-    // Every per-channel row holds one value per channel (the block's first row, `Headers`, and
-    // rows that hold nothing are left alone).
-    for (line, key, values) in rows {
-        if key == FIRST_KEY || values.is_empty() {
-            continue;
-        }
-        if values.len() != n && values.len() > 1 {
-            return Err(dts_error(
-                path,
-                *line,
-                Some(key),
-                format!(
-                    "the row has {} channel values, the column heading (line {heading_line}) {n} channels",
-                    values.len()
-                ),
-            ));
-        }
-    }
+    row_lengths(path, rows, n, heading_line)?;
     let per_channel = |key: &str| -> Vec<String> {
         row(key).map_or_else(
             || vec![String::new(); n],
@@ -258,29 +241,7 @@ fn header_of(
             },
         )
     };
-    let Some((rate_line, _, rate_values)) = row("Sample Rate (Hz)") else {
-        return Err(dts_error(
-            path,
-            heading_line,
-            Some("Sample Rate (Hz)"),
-            "the DTS header has no Sample Rate (Hz) row",
-        ));
-    };
-    let sample_rate = rate_values
-        .first()
-        .and_then(|v| v.parse::<f64>().ok())
-        .filter(|r| r.is_finite() && *r > 0.0)
-        .ok_or_else(|| {
-            dts_error(
-                path,
-                *rate_line,
-                Some("Sample Rate (Hz)"),
-                format!(
-                    "{} is not a positive sample rate",
-                    quote(rate_values.first().map_or("", String::as_str))
-                ),
-            )
-        })?;
+    let (sample_rate, rate_line) = sample_rate_of(path, rows, heading_line)?;
     if row("Engineering Unit").is_none() {
         return Err(dts_error(
             path,
@@ -347,8 +308,71 @@ fn header_of(
         channels,
         heading_line,
         unit_line: row("Engineering Unit").map_or(heading_line, |r| r.0),
-        rate_line: *rate_line,
+        rate_line,
     })
+}
+
+/// Every per-channel row of the header holds one value per channel of the `n` the column
+/// heading (at `heading_line`) names (the block's first row, `Headers`, and rows that hold
+/// nothing are left alone).
+fn row_lengths(
+    path: &Path,
+    rows: &[(usize, String, Vec<String>)],
+    n: usize,
+    heading_line: usize,
+) -> Result<(), Error> {
+    for (line, key, values) in rows {
+        if key == FIRST_KEY || values.is_empty() {
+            continue;
+        }
+        if values.len() != n && values.len() > 1 {
+            return Err(dts_error(
+                path,
+                *line,
+                Some(key),
+                format!(
+                    "the row has {} channel values, the column heading (line {heading_line}) {n} channels",
+                    values.len()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The header's sample rate (Hz, positive) and its line.
+fn sample_rate_of(
+    path: &Path,
+    rows: &[(usize, String, Vec<String>)],
+    heading_line: usize,
+) -> Result<(f64, usize), Error> {
+    let row = rows
+        .iter()
+        .find(|(_, k, _)| k.eq_ignore_ascii_case("Sample Rate (Hz)"));
+    let Some((rate_line, _, rate_values)) = row else {
+        return Err(dts_error(
+            path,
+            heading_line,
+            Some("Sample Rate (Hz)"),
+            "the DTS header has no Sample Rate (Hz) row",
+        ));
+    };
+    let sample_rate = rate_values
+        .first()
+        .and_then(|v| v.parse::<f64>().ok())
+        .filter(|r| r.is_finite() && *r > 0.0)
+        .ok_or_else(|| {
+            dts_error(
+                path,
+                *rate_line,
+                Some("Sample Rate (Hz)"),
+                format!(
+                    "{} is not a positive sample rate",
+                    quote(rate_values.first().map_or("", String::as_str))
+                ),
+            )
+        })?;
+    Ok((sample_rate, *rate_line))
 }
 
 /// A channel's software filter class: `Ok(None)` for none (`NONE`, empty, `0`), `Ok(Some)` for
@@ -426,51 +450,7 @@ pub fn read_dts(path: &Path, geometry: &ArrayGeometry) -> Result<Readings, Error
     for (k, name) in columns.iter().chain(&rate_columns).enumerate() {
         let j = find_channel(path, &header, name)?;
         let c = &header.channels[j];
-        let is_rate = k >= k_acc;
-        let bad_unit = |why: &str| {
-            dts_error(
-                path,
-                unit_line,
-                Some("Engineering Unit"),
-                format!(
-                    "channel {} ({}) has unit {}: {why}",
-                    c.heading,
-                    if c.iso_code.is_empty() {
-                        *name
-                    } else {
-                        c.iso_code.as_str()
-                    },
-                    quote(&c.unit)
-                ),
-            )
-        };
-        let (scale, count) = match (unit(&c.unit), is_rate) {
-            (None, _) => {
-                return Err(bad_unit(
-                    "not a unit gyrofree reads (g, m/s^2, deg/sec, deg/s, rad/s, counts)",
-                ));
-            }
-            (Some(Unit::Acceleration(s)), false) | (Some(Unit::Rate(s)), true) => (s, None),
-            (Some(Unit::Acceleration(_)), true) => {
-                return Err(bad_unit(
-                    "an acceleration, but the array reads it as an angular rate",
-                ));
-            }
-            (Some(Unit::Rate(_)), false) => {
-                return Err(bad_unit(
-                    "an angular rate, but the array reads it as an acceleration",
-                ));
-            }
-            (Some(Unit::Counts), _) => {
-                // The engineering unit of counts: the dimension the sensor reads.
-                let si = if is_rate {
-                    std::f64::consts::PI / 180.0
-                } else {
-                    G
-                };
-                (1.0, Some((c.zero, c.scale * si)))
-            }
-        };
+        let (scale, count) = scale_of(path, unit_line, c, name, k >= k_acc)?;
         if slot[j + 1] != usize::MAX {
             return Err(dts_error(
                 path,
@@ -538,6 +518,62 @@ pub fn read_dts(path: &Path, geometry: &ArrayGeometry) -> Result<Readings, Error
         ));
     }
     Ok(readings)
+}
+
+/// How the channel `c` (the array's column `name`, an angular rate when `is_rate`) is read:
+/// its scale to SI and, for counts, `(zero, SI per count)`; an error naming the header's unit
+/// row (`unit_line`) when its unit is not one gyrofree reads or not the array's dimension.
+fn scale_of(
+    path: &Path,
+    unit_line: usize,
+    c: &DtsChannel,
+    name: &str,
+    is_rate: bool,
+) -> Result<(f64, Option<(f64, f64)>), Error> {
+    let bad_unit = |why: &str| {
+        dts_error(
+            path,
+            unit_line,
+            Some("Engineering Unit"),
+            format!(
+                "channel {} ({}) has unit {}: {why}",
+                c.heading,
+                if c.iso_code.is_empty() {
+                    name
+                } else {
+                    c.iso_code.as_str()
+                },
+                quote(&c.unit)
+            ),
+        )
+    };
+    Ok(match (unit(&c.unit), is_rate) {
+        (None, _) => {
+            return Err(bad_unit(
+                "not a unit gyrofree reads (g, m/s^2, deg/sec, deg/s, rad/s, counts)",
+            ));
+        }
+        (Some(Unit::Acceleration(s)), false) | (Some(Unit::Rate(s)), true) => (s, None),
+        (Some(Unit::Acceleration(_)), true) => {
+            return Err(bad_unit(
+                "an acceleration, but the array reads it as an angular rate",
+            ));
+        }
+        (Some(Unit::Rate(_)), false) => {
+            return Err(bad_unit(
+                "an angular rate, but the array reads it as an acceleration",
+            ));
+        }
+        (Some(Unit::Counts), _) => {
+            // The engineering unit of counts: the dimension the sensor reads.
+            let si = if is_rate {
+                std::f64::consts::PI / 180.0
+            } else {
+                G
+            };
+            (1.0, Some((c.zero, c.scale * si)))
+        }
+    })
 }
 
 /// The `Sample Rate (Hz)` against the times: their mean step within 0.1 % of its inverse.

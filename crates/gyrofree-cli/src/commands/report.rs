@@ -121,21 +121,31 @@ pub fn run(a: &ReportArgs) -> super::Result {
             .collect(),
         None => Vec::new(),
     };
-    // The page and the PNGs together: all of them, or none (an output that fails, a full disk,
-    // leaves every previous file as it was and no PNG behind).
-    let created = match &a.png {
+    write_page(&a.out, &html, a.png.as_deref(), &pngs)
+}
+
+/// The page (`out`) and the PNGs (into `png`, created when missing) together: all of them, or
+/// none (an output that fails, a full disk, leaves every previous file as it was and no PNG
+/// behind).
+fn write_page(
+    out: &std::path::Path,
+    html: &str,
+    png: Option<&std::path::Path>,
+    pngs: &[(std::path::PathBuf, Vec<u8>)],
+) -> super::Result {
+    let created = match png {
         Some(dir) if !dir.exists() => {
             std::fs::create_dir_all(dir).map_err(|e| gyrofree_io::Error::io(dir, &e))?;
-            Some(dir.clone())
+            Some(dir.to_owned())
         }
         _ => None,
     };
     let written = (|| {
         let mut files = Outputs::new();
-        for (path, bytes) in &pngs {
+        for (path, bytes) in pngs {
             files.stage(path, |w| w.write_all(bytes))?;
         }
-        stage_text(&mut files, &a.out, &html)?;
+        stage_text(&mut files, out, html)?;
         files.commit()
     })();
     if written.is_err()

@@ -11,7 +11,6 @@ pub const MAX_FUNCTION_LINES: usize = 120;
 /// The functions over the limit not yet split where a stage ends (`file`, `name`), issue #40.
 pub const NOT_YET_SPLIT: &[(&str, &str)] = &[
     ("crates/gyrofree/src/calibration/mod.rs", "calibrate_array"),
-    ("crates/gyrofree/src/design/bound.rs", "add_motion"),
     ("crates/gyrofree/src/health/parity.rs", "set"),
     ("crates/gyrofree/src/health/scan.rs", "scan"),
     (
@@ -24,10 +23,7 @@ pub const NOT_YET_SPLIT: &[(&str, &str)] = &[
     ),
     ("crates/gyrofree-cli/src/commands/batch.rs", "run"),
     ("crates/gyrofree-cli/src/commands/demo.rs", "run"),
-    ("crates/gyrofree-cli/src/commands/report.rs", "run"),
     ("crates/gyrofree-io/src/data/blocks.rs", "parse_blocks"),
-    ("crates/gyrofree-io/src/dts.rs", "header_of"),
-    ("crates/gyrofree-io/src/dts.rs", "read_dts"),
     ("crates/gyrofree-io/src/export/lsdyna.rs", "deck"),
     ("crates/gyrofree-io/src/isomme/channel.rs", "parse_channel"),
     ("crates/gyrofree-metrics/src/hic.rs", "hic_interpolated"),

@@ -255,7 +255,41 @@ pub(crate) fn add_motion(
             }
         }
     }
-    // Forward Schur recursion.
+    recursion((diag, upper, cross), (sig_inv, y), (x, g, off))?;
+    let mut btab = Mc::zeros();
+    for k in 0..n {
+        btab += cross[k].transpose() * x[k];
+    }
+    let schur = e - btab;
+    let schur = (schur + schur.transpose()) * 0.5;
+    let s_inv = pseudo_inverse(&schur);
+    let cov = |a: usize, b: usize| x[a] * s_inv * x[b].transpose();
+    for k in 0..n {
+        let ckk = g[k] + cov(k, k);
+        sums.omega += ckk.trace();
+        if k + 1 < n {
+            let c1 = g[k + 1] + cov(k + 1, k + 1);
+            let ck1 = off[k] + cov(k, k + 1);
+            sums.alpha += (ckk + c1 - ck1 - ck1.transpose()).trace() * ih * ih;
+        }
+    }
+    sums.samples += n;
+    (sums.omega.is_finite() && sums.alpha.is_finite()).then_some(())
+}
+
+/// The block-tridiagonal information of ω (`diag`, `upper`) with its coupling to the constants
+/// (`cross`) solved: forward Schur recursion (`Σ_k⁻¹`, `y_k`), then backward `x = A⁻¹ B`, the
+/// diagonal blocks `g` of A⁻¹ and the next-diagonal ones `off`. `None` when a block is singular.
+fn recursion(
+    (diag, upper, cross): (&[Matrix3<f64>], &[Matrix3<f64>], &[M3c]),
+    (sig_inv, y): (&mut Vec<Matrix3<f64>>, &mut Vec<M3c>),
+    (x, g, off): (
+        &mut Vec<M3c>,
+        &mut Vec<Matrix3<f64>>,
+        &mut Vec<Matrix3<f64>>,
+    ),
+) -> Option<()> {
+    let n = diag.len();
     sig_inv.clear();
     y.clear();
     for k in 0..n {
@@ -288,25 +322,7 @@ pub(crate) fn add_motion(
         g[k] = sig_inv[k] + l * g[k + 1] * l.transpose();
         off[k] = -l * g[k + 1];
     }
-    let mut btab = Mc::zeros();
-    for k in 0..n {
-        btab += cross[k].transpose() * x[k];
-    }
-    let schur = e - btab;
-    let schur = (schur + schur.transpose()) * 0.5;
-    let s_inv = pseudo_inverse(&schur);
-    let cov = |a: usize, b: usize| x[a] * s_inv * x[b].transpose();
-    for k in 0..n {
-        let ckk = g[k] + cov(k, k);
-        sums.omega += ckk.trace();
-        if k + 1 < n {
-            let c1 = g[k + 1] + cov(k + 1, k + 1);
-            let ck1 = off[k] + cov(k, k + 1);
-            sums.alpha += (ckk + c1 - ck1 - ck1.transpose()).trace() * ih * ih;
-        }
-    }
-    sums.samples += n;
-    (sums.omega.is_finite() && sums.alpha.is_finite()).then_some(())
+    Some(())
 }
 
 #[cfg(test)]
