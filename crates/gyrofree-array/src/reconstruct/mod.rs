@@ -691,7 +691,7 @@ fn observability(
     let flags: Vec<bool> = functionals()
         .iter()
         .map(|c| {
-            let cs = functional_in_scaled(c, &centroid, scale);
+            let cs = functional_in_scaled(c, centroid, scale);
             let cn = cs.iter().map(|x| x * x).sum::<f64>().sqrt();
             let leak = (rank..UNKNOWNS)
                 .map(|j| {

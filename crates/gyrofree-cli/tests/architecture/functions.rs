@@ -22,7 +22,6 @@ pub const NOT_YET_SPLIT: &[(&str, &str)] = &[
         "calibrate_rest",
     ),
     ("crates/gyrofree-cli/src/commands/batch.rs", "run"),
-    ("crates/gyrofree-cli/src/commands/demo.rs", "run"),
     ("crates/gyrofree-io/src/data/blocks.rs", "parse_blocks"),
     ("crates/gyrofree-io/src/export/lsdyna.rs", "deck"),
     ("crates/gyrofree-io/src/isomme/channel.rs", "parse_channel"),
