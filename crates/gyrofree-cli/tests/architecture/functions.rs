@@ -12,7 +12,6 @@ pub const MAX_FUNCTION_LINES: usize = 120;
 pub const NOT_YET_SPLIT: &[(&str, &str)] = &[
     ("crates/gyrofree/src/calibration/mod.rs", "calibrate_array"),
     ("crates/gyrofree/src/health/parity.rs", "set"),
-    ("crates/gyrofree/src/health/scan.rs", "scan"),
     (
         "crates/gyrofree-array/src/calibrate/dynamic.rs",
         "calibrate_positions",

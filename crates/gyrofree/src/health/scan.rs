@@ -92,6 +92,99 @@ pub(crate) struct ScanWork {
     key: (usize, usize, u64),
 }
 
+impl ScanWork {
+    /// The record's mean parity over the `used` tested samples, then the prefix sums of the
+    /// centred parity, of the tested samples' count, of the tolerance and of the variance
+    /// factors.
+    fn prefix_sums(
+        &mut self,
+        p: &[f64],
+        width: usize,
+        (include, used): (&[bool], usize),
+        tol: &[f64],
+        factor: &[f64],
+    ) {
+        let m = p.len() / width;
+        let Self {
+            sum,
+            count,
+            tsum,
+            fsum,
+            mean,
+            ..
+        } = self;
+        // The record's mean parity over the tested samples.
+        mean.clear();
+        mean.resize(width, 0.0);
+        for (j, row) in p.chunks_exact(width).enumerate() {
+            if include[j] {
+                for (a, v) in mean.iter_mut().zip(row) {
+                    *a += v;
+                }
+            }
+        }
+        mean.iter_mut().for_each(|a| *a /= used as f64);
+        // Prefix sums of the centred parity, of the tested samples' count, of the tolerance and of
+        // the variance factors.
+        sum.clear();
+        sum.resize((m + 1) * width, 0.0);
+        count.clear();
+        count.resize(m + 1, 0);
+        tsum.clear();
+        tsum.resize(m + 1, 0.0);
+        fsum.clear();
+        fsum.resize(m + 1, 0.0);
+        for (j, row) in p.chunks_exact(width).enumerate() {
+            let (head, tail) = sum.split_at_mut((j + 1) * width);
+            let prev = &head[j * width..];
+            let next = &mut tail[..width];
+            let on = include[j];
+            for c in 0..width {
+                next[c] = prev[c] + if on { row[c] - mean[c] } else { 0.0 };
+            }
+            count[j + 1] = count[j] + usize::from(on);
+            tsum[j + 1] = tsum[j] + if on { tol[j] } else { 0.0 };
+            fsum[j + 1] = fsum[j] + if on { factor[j] } else { 0.0 };
+        }
+    }
+
+    /// Prefix sums of the tested samples' ω and of their ω information (empty without `u`).
+    fn omega_sums(&mut self, uncertain: Option<&OmegaError<'_>>, include: &[bool], m: usize) {
+        self.osum.clear();
+        self.isum.clear();
+        if let Some(u) = uncertain {
+            self.osum.push(Vec3::zeros());
+            self.isum.push(Sym3::default());
+            for j in 0..m {
+                let (o, c) = (self.osum[j], self.isum[j]);
+                if include[j] {
+                    self.osum.push(o + u.omega[j]);
+                    self.isum.push(c + u.info[j]);
+                } else {
+                    self.osum.push(o);
+                    self.isum.push(c);
+                }
+            }
+        }
+    }
+
+    /// Per window length (1, 2, 4, … up to `m` samples), its threshold: the χ² quantile of
+    /// `dof` at the false-alarm chance `alpha` shared by the lengths and the windows of each.
+    fn set_thresholds(&mut self, dof: usize, m: usize, alpha: f64) {
+        let scales = (usize::BITS - m.leading_zeros()) as usize;
+        if self.key != (dof, m, alpha.to_bits()) {
+            self.thresholds.clear();
+            let per_scale = alpha / scales as f64;
+            for i in 0..scales {
+                let n = starts(m, 1 << i).count().max(1);
+                self.thresholds
+                    .push(chi2_quantile(dof, per_scale / n as f64));
+            }
+            self.key = (dof, m, alpha.to_bits());
+        }
+    }
+}
+
 /// The window starts of length `w` over `m` samples: every half window, and one ending at the
 /// last sample when the grid does not.
 fn starts(m: usize, w: usize) -> impl Iterator<Item = usize> {
@@ -132,6 +225,9 @@ pub(crate) fn scan(
     if m == 0 || dof == 0 || used < 2 {
         return out;
     }
+    work.prefix_sums(p, width, (include, used), tol, factor);
+    work.omega_sums(uncertain, include, m);
+    work.set_thresholds(dof, m, alpha);
     let ScanWork {
         sum,
         count,
@@ -140,59 +236,9 @@ pub(crate) fn scan(
         osum,
         isum,
         rows,
-        mean,
         thresholds,
-        key,
+        ..
     } = work;
-    // The record's mean parity over the tested samples.
-    mean.clear();
-    mean.resize(width, 0.0);
-    for (j, row) in p.chunks_exact(width).enumerate() {
-        if include[j] {
-            for (a, v) in mean.iter_mut().zip(row) {
-                *a += v;
-            }
-        }
-    }
-    mean.iter_mut().for_each(|a| *a /= used as f64);
-    // Prefix sums of the centred parity, of the tested samples' count, of the tolerance and of
-    // the variance factors.
-    sum.clear();
-    sum.resize((m + 1) * width, 0.0);
-    count.clear();
-    count.resize(m + 1, 0);
-    tsum.clear();
-    tsum.resize(m + 1, 0.0);
-    fsum.clear();
-    fsum.resize(m + 1, 0.0);
-    for (j, row) in p.chunks_exact(width).enumerate() {
-        let (head, tail) = sum.split_at_mut((j + 1) * width);
-        let prev = &head[j * width..];
-        let next = &mut tail[..width];
-        let on = include[j];
-        for c in 0..width {
-            next[c] = prev[c] + if on { row[c] - mean[c] } else { 0.0 };
-        }
-        count[j + 1] = count[j] + usize::from(on);
-        tsum[j + 1] = tsum[j] + if on { tol[j] } else { 0.0 };
-        fsum[j + 1] = fsum[j] + if on { factor[j] } else { 0.0 };
-    }
-    osum.clear();
-    isum.clear();
-    if let Some(u) = uncertain {
-        osum.push(Vec3::zeros());
-        isum.push(Sym3::default());
-        for j in 0..m {
-            let (o, c) = (osum[j], isum[j]);
-            if include[j] {
-                osum.push(o + u.omega[j]);
-                isum.push(c + u.info[j]);
-            } else {
-                osum.push(o);
-                isum.push(c);
-            }
-        }
-    }
     let omega_mean = osum.last().map_or(Vec3::zeros(), |s| s / used as f64);
     let gram = uncertain.map_or([[0.0; 6]; 6], |u| sensitivity_gram(u.sensitivity, width));
     rows.clear();
@@ -200,16 +246,6 @@ pub(crate) fn scan(
         rows.extend((0..width).map(|c| std::array::from_fn(|k| u.sensitivity[k * width + c])));
     }
     let rows = rows.as_slice();
-    let scales = (usize::BITS - m.leading_zeros()) as usize;
-    if *key != (dof, m, alpha.to_bits()) {
-        thresholds.clear();
-        let per_scale = alpha / scales as f64;
-        for i in 0..scales {
-            let n = starts(m, 1 << i).count().max(1);
-            thresholds.push(chi2_quantile(dof, per_scale / n as f64));
-        }
-        *key = (dof, m, alpha.to_bits());
-    }
     // Squared figures (a square root only for the record's largest). A window's figure with
     // the error of ω accounted for is at most its plain one: where no figure of every window is
     // wanted, the plain pass finds the largest, and only windows whose plain figure passes the
