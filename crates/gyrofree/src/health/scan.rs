@@ -148,16 +148,25 @@ impl ScanWork {
         }
     }
 
-    /// Prefix sums of the tested samples' ω and of their ω information (empty without `u`).
-    fn omega_sums(&mut self, uncertain: Option<&OmegaError<'_>>, include: &[bool], m: usize) {
+    /// Prefix sums of the tested samples' ω and of their ω information, and the sensitivity by
+    /// parity component (all empty without `uncertain`).
+    fn omega_sums(
+        &mut self,
+        uncertain: Option<&OmegaError<'_>>,
+        include: &[bool],
+        (m, width): (usize, usize),
+    ) {
         self.osum.clear();
         self.isum.clear();
+        self.rows.clear();
         if let Some(u) = uncertain {
+            self.rows
+                .extend((0..width).map(|c| std::array::from_fn(|k| u.sensitivity[k * width + c])));
             self.osum.push(Vec3::zeros());
             self.isum.push(Sym3::default());
-            for j in 0..m {
+            for (j, &on) in include.iter().enumerate().take(m) {
                 let (o, c) = (self.osum[j], self.isum[j]);
-                if include[j] {
+                if on {
                     self.osum.push(o + u.omega[j]);
                     self.isum.push(c + u.info[j]);
                 } else {
@@ -226,7 +235,7 @@ pub(crate) fn scan(
         return out;
     }
     work.prefix_sums(p, width, (include, used), tol, factor);
-    work.omega_sums(uncertain, include, m);
+    work.omega_sums(uncertain, include, (m, width));
     work.set_thresholds(dof, m, alpha);
     let ScanWork {
         sum,
@@ -241,10 +250,6 @@ pub(crate) fn scan(
     } = work;
     let omega_mean = osum.last().map_or(Vec3::zeros(), |s| s / used as f64);
     let gram = uncertain.map_or([[0.0; 6]; 6], |u| sensitivity_gram(u.sensitivity, width));
-    rows.clear();
-    if let Some(u) = uncertain {
-        rows.extend((0..width).map(|c| std::array::from_fn(|k| u.sensitivity[k * width + c])));
-    }
     let rows = rows.as_slice();
     // Squared figures (a square root only for the record's largest). A window's figure with
     // the error of ω accounted for is at most its plain one: where no figure of every window is
