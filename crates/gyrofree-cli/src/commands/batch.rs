@@ -302,62 +302,9 @@ pub fn run(a: &BatchArgs) -> super::Result {
     }
     let failed = rows.iter().filter(|r| r.error.is_some()).count();
     let text = if ext == "json" {
-        let list: Vec<serde_json::Value> = rows
-            .iter()
-            .map(|r| {
-                let mut o = serde_json::Map::new();
-                o.insert("file".into(), r.file.clone().into());
-                for (k, v) in r.named(a.uncertainty) {
-                    let value = v
-                        .filter(|x| x.is_finite())
-                        .map_or(serde_json::Value::Null, |x| {
-                            if k == "samples" {
-                                (x as u64).into()
-                            } else {
-                                x.into()
-                            }
-                        });
-                    o.insert(k.into(), value);
-                }
-                o.insert("warnings".into(), r.warnings.join("; ").into());
-                o.insert(
-                    "suspect".into(),
-                    r.suspect.clone().unwrap_or_default().into(),
-                );
-                o.insert(
-                    "error".into(),
-                    r.error.clone().map_or(serde_json::Value::Null, Into::into),
-                );
-                serde_json::Value::Object(o)
-            })
-            .collect();
-        serde_json::to_string_pretty(&list).unwrap_or_else(|e| unreachable!("{e}")) + "\n"
+        summary_json(&rows, a.uncertainty)
     } else {
-        let names: Vec<&str> = Row::default()
-            .named(a.uncertainty)
-            .into_iter()
-            .map(|(k, _)| k)
-            .collect();
-        let mut s = format!("file,{},warnings,suspect,error\n", names.join(","));
-        for r in &rows {
-            s.push_str(&csv_field(&r.file));
-            for (k, v) in r.named(a.uncertainty) {
-                s.push(',');
-                if k == "samples" {
-                    s.push_str(&v.map_or_else(String::new, |x| format!("{}", x as u64)));
-                } else {
-                    s.push_str(&number(v));
-                }
-            }
-            s.push(',');
-            s.push_str(&csv_field(&r.warnings.join("; ")));
-            s.push(',');
-            s.push_str(&csv_field(r.suspect.as_deref().unwrap_or("")));
-            s.push(',');
-            s.push_str(&csv_field(r.error.as_deref().unwrap_or("")));
-            s.push('\n');
-        }
-        s
+        summary_csv(&rows, a.uncertainty)
     };
     write_text(&a.out, &text)?;
     if failed > 0 {
@@ -378,4 +325,67 @@ pub fn run(a: &BatchArgs) -> super::Result {
         )));
     }
     Ok(())
+}
+
+/// The summary as JSON: one object per record, in input order.
+fn summary_json(rows: &[Row], uncertainty: bool) -> String {
+    let list: Vec<serde_json::Value> = rows
+        .iter()
+        .map(|r| {
+            let mut o = serde_json::Map::new();
+            o.insert("file".into(), r.file.clone().into());
+            for (k, v) in r.named(uncertainty) {
+                let value = v
+                    .filter(|x| x.is_finite())
+                    .map_or(serde_json::Value::Null, |x| {
+                        if k == "samples" {
+                            (x as u64).into()
+                        } else {
+                            x.into()
+                        }
+                    });
+                o.insert(k.into(), value);
+            }
+            o.insert("warnings".into(), r.warnings.join("; ").into());
+            o.insert(
+                "suspect".into(),
+                r.suspect.clone().unwrap_or_default().into(),
+            );
+            o.insert(
+                "error".into(),
+                r.error.clone().map_or(serde_json::Value::Null, Into::into),
+            );
+            serde_json::Value::Object(o)
+        })
+        .collect();
+    serde_json::to_string_pretty(&list).unwrap_or_else(|e| unreachable!("{e}")) + "\n"
+}
+
+/// The summary as CSV: a header, then one row per record, in input order.
+fn summary_csv(rows: &[Row], uncertainty: bool) -> String {
+    let names: Vec<&str> = Row::default()
+        .named(uncertainty)
+        .into_iter()
+        .map(|(k, _)| k)
+        .collect();
+    let mut s = format!("file,{},warnings,suspect,error\n", names.join(","));
+    for r in rows {
+        s.push_str(&csv_field(&r.file));
+        for (k, v) in r.named(uncertainty) {
+            s.push(',');
+            if k == "samples" {
+                s.push_str(&v.map_or_else(String::new, |x| format!("{}", x as u64)));
+            } else {
+                s.push_str(&number(v));
+            }
+        }
+        s.push(',');
+        s.push_str(&csv_field(&r.warnings.join("; ")));
+        s.push(',');
+        s.push_str(&csv_field(r.suspect.as_deref().unwrap_or("")));
+        s.push(',');
+        s.push_str(&csv_field(r.error.as_deref().unwrap_or("")));
+        s.push('\n');
+    }
+    s
 }

@@ -20,10 +20,8 @@ pub const NOT_YET_SPLIT: &[(&str, &str)] = &[
         "crates/gyrofree-array/src/calibrate/rest.rs",
         "calibrate_rest",
     ),
-    ("crates/gyrofree-cli/src/commands/batch.rs", "run"),
     ("crates/gyrofree-io/src/data/blocks.rs", "parse_blocks"),
     ("crates/gyrofree-io/src/export/lsdyna.rs", "deck"),
-    ("crates/gyrofree-io/src/isomme/channel.rs", "parse_channel"),
     ("crates/gyrofree-metrics/src/hic.rs", "hic_interpolated"),
     ("crates/gyrofree-report/src/lib.rs", "plots"),
 ];

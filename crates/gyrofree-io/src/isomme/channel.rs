@@ -4,9 +4,9 @@
 //! gigabytes costs at most the cap's worth of values.
 
 use super::{
-    ChannelFile, Error, MAX_CHANNEL_FILE, MAX_CHANNEL_SAMPLES, MAX_HEADER_LINE, MAX_KEYS_FILE,
-    Path, PathBuf, Read, decode, find, format_err, long_line, mme_err, parse_fast, parse_keys,
-    quote,
+    ChannelFile, Entry, Error, MAX_CHANNEL_FILE, MAX_CHANNEL_SAMPLES, MAX_HEADER_LINE,
+    MAX_KEYS_FILE, Path, PathBuf, Read, decode, find, format_err, long_line, mme_err, parse_fast,
+    parse_keys, quote,
 };
 use std::io::BufRead;
 
@@ -131,27 +131,6 @@ pub(super) fn parse_channel(
     drop(header_bytes);
     let (header, _) = parse_keys(&header_text, false);
     let key = |k: &str| find(&header, k);
-    let number = |k: &str| -> Result<Option<f64>, Error> {
-        key(k)
-            .filter(|e| !e.value.eq_ignore_ascii_case("novalue"))
-            .map(|e| {
-                e.value
-                    .trim_start_matches(':')
-                    .trim()
-                    .parse::<f64>()
-                    .ok()
-                    .filter(|v| v.is_finite())
-                    .ok_or_else(|| {
-                        mme_err(
-                            &file,
-                            e.line,
-                            Some(k),
-                            format!("cannot read {} as a number", quote(&e.value)),
-                        )
-                    })
-            })
-            .transpose()
-    };
     let code = key("Channel code").map_or(chn_code.to_owned(), |e| e.value.clone());
     let unit = key("Unit").map_or(String::new(), |e| e.value.clone());
     let reference = key("Reference channel")
@@ -161,34 +140,7 @@ pub(super) fn parse_channel(
                 && !v.is_empty()
                 && !v.eq_ignore_ascii_case("novalue")
         });
-    let t0 = number("Time of first sample")?;
-    let dt = number("Sampling interval")?;
-    let (t0, dt) = match (t0, dt, &reference) {
-        (Some(t0), Some(dt), _) if dt > 0.0 => (t0, dt),
-        (_, Some(dt), None) if dt <= 0.0 => {
-            let e = key("Sampling interval").map_or(0, |e| e.line);
-            return Err(mme_err(
-                &file,
-                e,
-                Some("Sampling interval"),
-                format!("{dt} is not positive"),
-            ));
-        }
-        (_, _, Some(_)) => (f64::NAN, f64::NAN),
-        _ => {
-            let missing = if t0.is_none() {
-                "Time of first sample"
-            } else {
-                "Sampling interval"
-            };
-            return Err(mme_err(
-                &file,
-                1,
-                Some(missing),
-                "missing key (needed for implicit times)",
-            ));
-        }
-    };
+    let (t0, dt) = times_of(&file, &header, reference.as_ref())?;
     let declared = key("Number of samples");
     let expected = declared
         .map(|n| {
@@ -203,41 +155,11 @@ pub(super) fn parse_channel(
         })
         .transpose()?;
     let first_line = data_line.unwrap_or(line_no + 1);
-    // Trust no declared count: reserve at most a million values up front (`Number of samples
-    // :99999999999` reserves nothing large); the vector grows with the lines actually read, a
-    // count that differs from them is refused below.
-    let mut values = Vec::with_capacity(expected.unwrap_or(0).min(1 << 20));
-    let mut missing = None;
-    if data_line.is_some() {
-        let mut at = first_line;
-        loop {
-            let v = line.trim_ascii();
-            if !v.is_empty() {
-                if values.len() >= MAX_CHANNEL_SAMPLES {
-                    return Err(mme_err(
-                        &file,
-                        at,
-                        None,
-                        format!("more than {MAX_CHANNEL_SAMPLES} samples, the cap for a channel"),
-                    ));
-                }
-                if values.len() == values.capacity() {
-                    // Doubling, but never past the cap: a channel's values never hold more
-                    // than MAX_CHANNEL_SAMPLES of room.
-                    let room = values
-                        .len()
-                        .max(1 << 10)
-                        .min(MAX_CHANNEL_SAMPLES - values.len());
-                    values.reserve_exact(room);
-                }
-                values.push(value(v, &file, at, &mut missing)?);
-            }
-            at += 1;
-            if read_line(&mut r, &mut line, &file, at)? == 0 {
-                break;
-            }
-        }
-    }
+    let (values, missing) = if data_line.is_some() {
+        read_values(&mut r, &mut line, &file, first_line, expected)?
+    } else {
+        (Vec::new(), None)
+    };
     if let (Some(want), Some(n)) = (expected, declared)
         && want != values.len()
     {
@@ -263,6 +185,112 @@ pub(super) fn parse_channel(
         first_line,
         reference,
     })
+}
+
+/// A header key's value as a finite number (`None`: absent or NOVALUE); an error naming the
+/// key's line when it is not a number.
+fn header_number(file: &Path, header: &[Entry], k: &str) -> Result<Option<f64>, Error> {
+    find(header, k)
+        .filter(|e| !e.value.eq_ignore_ascii_case("novalue"))
+        .map(|e| {
+            e.value
+                .trim_start_matches(':')
+                .trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    mme_err(
+                        file,
+                        e.line,
+                        Some(k),
+                        format!("cannot read {} as a number", quote(&e.value)),
+                    )
+                })
+        })
+        .transpose()
+}
+
+/// The channel's implicit times: `(time of first sample, sampling interval)`, NaN for both
+/// when the channel names a reference channel (its times are that one's).
+fn times_of(
+    file: &Path,
+    header: &[Entry],
+    reference: Option<&String>,
+) -> Result<(f64, f64), Error> {
+    let t0 = header_number(file, header, "Time of first sample")?;
+    let dt = header_number(file, header, "Sampling interval")?;
+    Ok(match (t0, dt, reference) {
+        (Some(t0), Some(dt), _) if dt > 0.0 => (t0, dt),
+        (_, Some(dt), None) if dt <= 0.0 => {
+            let e = find(header, "Sampling interval").map_or(0, |e| e.line);
+            return Err(mme_err(
+                file,
+                e,
+                Some("Sampling interval"),
+                format!("{dt} is not positive"),
+            ));
+        }
+        (_, _, Some(_)) => (f64::NAN, f64::NAN),
+        _ => {
+            let missing = if t0.is_none() {
+                "Time of first sample"
+            } else {
+                "Sampling interval"
+            };
+            return Err(mme_err(
+                file,
+                1,
+                Some(missing),
+                "missing key (needed for implicit times)",
+            ));
+        }
+    })
+}
+
+/// The values of a channel's data lines, the first (`first_line`) already in `line`: NaN for
+/// NOVALUE (the first such line returned too), else finite numbers, at most
+/// [`MAX_CHANNEL_SAMPLES`]. Trusts no declared count (`expected`): reserves at most a million
+/// values up front (`Number of samples :99999999999` reserves nothing large); the vector grows
+/// with the lines actually read.
+fn read_values<R: Read>(
+    r: &mut Capped<R>,
+    line: &mut Vec<u8>,
+    file: &Path,
+    first_line: usize,
+    expected: Option<usize>,
+) -> Result<(Vec<f64>, Option<usize>), Error> {
+    let mut values = Vec::with_capacity(expected.unwrap_or(0).min(1 << 20));
+    let mut missing = None;
+    let mut at = first_line;
+    loop {
+        let v = line.trim_ascii();
+        if !v.is_empty() {
+            if values.len() >= MAX_CHANNEL_SAMPLES {
+                return Err(mme_err(
+                    file,
+                    at,
+                    None,
+                    format!("more than {MAX_CHANNEL_SAMPLES} samples, the cap for a channel"),
+                ));
+            }
+            if values.len() == values.capacity() {
+                // Doubling, but never past the cap: a channel's values never hold more
+                // than MAX_CHANNEL_SAMPLES of room.
+                let room = values
+                    .len()
+                    .max(1 << 10)
+                    .min(MAX_CHANNEL_SAMPLES - values.len());
+                values.reserve_exact(room);
+            }
+            values.push(value(v, file, at, &mut missing)?);
+        }
+        at += 1;
+        if read_line(r, line, file, at)? == 0 {
+            break;
+        }
+    }
+    Ok((values, missing))
 }
 
 /// The value of a data line `v` (trimmed, not empty) at `line`: NaN for NOVALUE (its first line
