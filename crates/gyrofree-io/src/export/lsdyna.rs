@@ -106,77 +106,15 @@ fn pow10(k: i32) -> f64 {
 /// The deck for `m` (see the module's documentation).
 pub(super) fn deck(m: &PrescribedMotion, o: &ExportOptions) -> Result<Vec<u8>, String> {
     let s = o.units.scales();
-    let (t_unit, l_unit) = o.units.names();
-    let rotation_vad = match o.rotation {
-        RotationAs::Velocity => 0,
-        RotationAs::Acceleration => 1,
-    };
-    let (rot_values, rot_scale, rot_unit) = rotation_series(m, o);
-    // The axes the motion is along: the part's, or the model's global ones (`--fixed-axes`).
-    let axes = if m.fixed_axes { "global" } else { "local" };
-    let mut curves: Vec<Curve<'_>> = (0..3)
-        .map(|axis| Curve {
-            dof: 5 + axis as u32,
-            vad: rotation_vad,
-            values: rot_values,
-            axis,
-            scale: rot_scale,
-            what: format!(
-                "{} about {axes} {}, {rot_unit}",
-                o.rotation.quantity(),
-                AXES[axis]
-            ),
-        })
-        .collect();
-    if let Some(acc) = &m.acc {
-        curves.extend((0..3).map(|axis| Curve {
-            dof: 1 + axis as u32,
-            vad: 1,
-            values: acc,
-            axis,
-            scale: s.acc,
-            what: format!(
-                "acceleration without gravity along {axes} {}, {l_unit}/{t_unit}^2",
-                AXES[axis]
-            ),
-        }));
-    }
+    let curves = curves_of(m, o);
     let mut out = String::with_capacity(64 * m.len() * curves.len() + 4096);
     out.push_str("*KEYWORD\n");
-    let mut lines = vec![format!(
-        "gyrofree {} export: prescribed motion of rigid part {} (LS-DYNA keyword input)",
-        env!("CARGO_PKG_VERSION"),
-        o.part
-    )];
-    lines.extend(header_lines(m, &o.units.describe(), Some(o.rotation)));
-    let last = o.first_curve + curves.len() as u64 - 1;
     let keyword = if m.fixed_axes {
         "*BOUNDARY_PRESCRIBED_MOTION_RIGID"
     } else {
         "*BOUNDARY_PRESCRIBED_MOTION_RIGID_LOCAL"
     };
-    lines.push(format!(
-        "curves {}-{last}: abscissa time, ordinate {}; {keyword} applies them {}",
-        o.first_curve,
-        if m.acc.is_some() {
-            "rotations (DOF 5, 6, 7) then translations (DOF 1, 2, 3)"
-        } else {
-            "rotations (DOF 5, 6, 7)"
-        },
-        if m.fixed_axes {
-            "about and along the global axes (the frame above at the first sample)"
-        } else {
-            "about and along the part's local axes"
-        }
-    ));
-    lines.push(format!(
-        "check: the part is rigid (*MAT_RIGID) and {} the frame above; the analysis starts at time 0",
-        if m.fixed_axes {
-            "the model's global axes are"
-        } else {
-            "its local axes are"
-        }
-    ));
+    let lines = deck_comments(m, o, curves.len(), keyword);
     push_comments(&mut out, "$ ", &lines);
     // The abscissae, formatted once for all the curves.
     let mut scratch = String::new();
@@ -242,6 +180,88 @@ pub(super) fn deck(m: &PrescribedMotion, o: &ExportOptions) -> Result<Vec<u8>, S
     }
     out.push_str("*END\n");
     Ok(out.into_bytes())
+}
+
+/// The deck's curves: the rotation about each axis (DOF 5, 6, 7) and, where the motion has one,
+/// the acceleration along each (DOF 1, 2, 3), in the export's units.
+fn curves_of<'a>(m: &'a PrescribedMotion, o: &ExportOptions) -> Vec<Curve<'a>> {
+    let s = o.units.scales();
+    let (t_unit, l_unit) = o.units.names();
+    let rotation_vad = match o.rotation {
+        RotationAs::Velocity => 0,
+        RotationAs::Acceleration => 1,
+    };
+    let (rot_values, rot_scale, rot_unit) = rotation_series(m, o);
+    // The axes the motion is along: the part's, or the model's global ones (`--fixed-axes`).
+    let axes = if m.fixed_axes { "global" } else { "local" };
+    let mut curves: Vec<Curve<'_>> = (0..3)
+        .map(|axis| Curve {
+            dof: 5 + axis as u32,
+            vad: rotation_vad,
+            values: rot_values,
+            axis,
+            scale: rot_scale,
+            what: format!(
+                "{} about {axes} {}, {rot_unit}",
+                o.rotation.quantity(),
+                AXES[axis]
+            ),
+        })
+        .collect();
+    if let Some(acc) = &m.acc {
+        curves.extend((0..3).map(|axis| Curve {
+            dof: 1 + axis as u32,
+            vad: 1,
+            values: acc,
+            axis,
+            scale: s.acc,
+            what: format!(
+                "acceleration without gravity along {axes} {}, {l_unit}/{t_unit}^2",
+                AXES[axis]
+            ),
+        }));
+    }
+    curves
+}
+
+/// The deck's header comments: what it is, the motion's frame and units, which curves the
+/// `keyword` applies and what the model must have.
+fn deck_comments(
+    m: &PrescribedMotion,
+    o: &ExportOptions,
+    curves: usize,
+    keyword: &str,
+) -> Vec<String> {
+    let mut lines = vec![format!(
+        "gyrofree {} export: prescribed motion of rigid part {} (LS-DYNA keyword input)",
+        env!("CARGO_PKG_VERSION"),
+        o.part
+    )];
+    lines.extend(header_lines(m, &o.units.describe(), Some(o.rotation)));
+    let last = o.first_curve + curves as u64 - 1;
+    lines.push(format!(
+        "curves {}-{last}: abscissa time, ordinate {}; {keyword} applies them {}",
+        o.first_curve,
+        if m.acc.is_some() {
+            "rotations (DOF 5, 6, 7) then translations (DOF 1, 2, 3)"
+        } else {
+            "rotations (DOF 5, 6, 7)"
+        },
+        if m.fixed_axes {
+            "about and along the global axes (the frame above at the first sample)"
+        } else {
+            "about and along the part's local axes"
+        }
+    ));
+    lines.push(format!(
+        "check: the part is rigid (*MAT_RIGID) and {} the frame above; the analysis starts at time 0",
+        if m.fixed_axes {
+            "the model's global axes are"
+        } else {
+            "its local axes are"
+        }
+    ));
+    lines
 }
 
 const AXES: [&str; 3] = ["x", "y", "z"];
