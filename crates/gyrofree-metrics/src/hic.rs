@@ -385,9 +385,6 @@ pub fn hic_interpolated(t: &[f64], a: &[f64], window: f64) -> Result<Hic, Metric
         if reach * amax * amax * amax.sqrt() * (1.0 + 1e-12) <= best.value {
             continue;
         }
-        let (ti, ai) = (t[i], a[i]);
-        let si = (a[i + 1] - a[i]) / (t[i + 1] - t[i]);
-        let ci = c[i];
         let mut j = i;
         while j <= jmax {
             // For a ≥ 0, the segments j..=j1 hold no window with more area than
@@ -410,75 +407,7 @@ pub fn hic_interpolated(t: &[f64], a: &[f64], window: f64) -> Result<Hic, Metric
                     continue;
                 }
             }
-            let (tj, aj) = (t[j], a[j]);
-            let sj = (a[j + 1] - a[j]) / (t[j + 1] - t[j]);
-            let cj = c[j];
-            let mut cands = Candidates::default();
-            // Vertices of the rectangle and of the diagonal d = W.
-            for x1 in [ti, t[i + 1]] {
-                for x2 in [tj, t[j + 1]] {
-                    cands.push((x1, x2));
-                }
-                cands.push((x1, x1 + window));
-            }
-            for x2 in [tj, t[j + 1]] {
-                cands.push((x2 - window, x2));
-            }
-            // Edges t₁ = x1: 2.5 a(t₂) d = 1.5 S, a quadratic in u = t₂ − t_j.
-            for x1 in [ti, t[i + 1]] {
-                let e = tj - x1;
-                let i1 = integral_at(&c, t, a, i, x1);
-                let roots =
-                    quadratic_roots(1.75 * sj, aj + 2.5 * sj * e, 2.5 * aj * e - 1.5 * (cj - i1));
-                for u in roots.into_iter().flatten() {
-                    cands.push((x1, tj + u));
-                }
-            }
-            // Edges t₂ = x2: 2.5 a(t₁) d = 1.5 S, a quadratic in v = t₁ − t_i.
-            for x2 in [tj, t[j + 1]] {
-                let fl = x2 - ti;
-                let i2 = integral_at(&c, t, a, j, x2);
-                let roots = quadratic_roots(
-                    -1.75 * si,
-                    2.5 * si * fl - ai,
-                    2.5 * ai * fl - 1.5 * (i2 - ci),
-                );
-                for v in roots.into_iter().flatten() {
-                    cands.push((ti + v, x2));
-                }
-            }
-            // The diagonal d = W: a(t₁ + W) = a(t₁).
-            if si != sj {
-                let v = (aj + sj * (ti + window - tj) - ai) / (si - sj);
-                cands.push((ti + v, ti + v + window));
-            }
-            // Interior: a(t₁) = a(t₂) = 0.6 S/d.
-            if sj != 0.0 {
-                let (p, q) = ((ai - aj) / sj, si / sj);
-                let (d0, d1) = (tj - ti + p, q - 1.0);
-                let s0 = cj - ci + aj * p + 0.5 * sj * p * p;
-                let s1 = aj * q + sj * p * q - ai;
-                let s2 = 0.5 * sj * q * q - 0.5 * si;
-                let roots = quadratic_roots(
-                    2.5 * si * d1 - 1.5 * s2,
-                    2.5 * (ai * d1 + si * d0) - 1.5 * s1,
-                    2.5 * ai * d0 - 1.5 * s0,
-                );
-                for v in roots.into_iter().flatten() {
-                    cands.push((ti + v, tj + p + q * v));
-                }
-            } else if si != 0.0 {
-                // a(t₂) = a_j on the whole segment: t₁ where a(t₁) = a_j, then an edge problem.
-                let x1 = ti + (aj - ai) / si;
-                if x1 >= ti && x1 <= t[i + 1] {
-                    let e = tj - x1;
-                    let i1 = integral_at(&c, t, a, i, x1);
-                    let roots = quadratic_roots(0.0, aj, 2.5 * aj * e - 1.5 * (cj - i1));
-                    for u in roots.into_iter().flatten() {
-                        cands.push((x1, tj + u));
-                    }
-                }
-            }
+            let cands = pair_candidates(t, a, &c, window, (i, j));
             for &(x1, x2) in cands.as_slice() {
                 take(&mut best, i, x1, j, x2);
             }
@@ -486,6 +415,90 @@ pub fn hic_interpolated(t: &[f64], a: &[f64], window: f64) -> Result<Hic, Metric
         }
     }
     Ok(best)
+}
+
+/// The candidate windows `(t₁, t₂)` with t₁ on segment `i` and t₂ on segment `j` (`c` the
+/// prefix integrals): the vertices of the rectangle and of the diagonal d = W, the stationary
+/// points on its edges and diagonal, and the interior ones.
+fn pair_candidates(
+    t: &[f64],
+    a: &[f64],
+    c: &[f64],
+    window: f64,
+    (i, j): (usize, usize),
+) -> Candidates {
+    let (ti, ai) = (t[i], a[i]);
+    let si = (a[i + 1] - a[i]) / (t[i + 1] - t[i]);
+    let ci = c[i];
+    let (tj, aj) = (t[j], a[j]);
+    let sj = (a[j + 1] - a[j]) / (t[j + 1] - t[j]);
+    let cj = c[j];
+    let mut cands = Candidates::default();
+    // Vertices of the rectangle and of the diagonal d = W.
+    for x1 in [ti, t[i + 1]] {
+        for x2 in [tj, t[j + 1]] {
+            cands.push((x1, x2));
+        }
+        cands.push((x1, x1 + window));
+    }
+    for x2 in [tj, t[j + 1]] {
+        cands.push((x2 - window, x2));
+    }
+    // Edges t₁ = x1: 2.5 a(t₂) d = 1.5 S, a quadratic in u = t₂ − t_j.
+    for x1 in [ti, t[i + 1]] {
+        let e = tj - x1;
+        let i1 = integral_at(c, t, a, i, x1);
+        let roots = quadratic_roots(1.75 * sj, aj + 2.5 * sj * e, 2.5 * aj * e - 1.5 * (cj - i1));
+        for u in roots.into_iter().flatten() {
+            cands.push((x1, tj + u));
+        }
+    }
+    // Edges t₂ = x2: 2.5 a(t₁) d = 1.5 S, a quadratic in v = t₁ − t_i.
+    for x2 in [tj, t[j + 1]] {
+        let fl = x2 - ti;
+        let i2 = integral_at(c, t, a, j, x2);
+        let roots = quadratic_roots(
+            -1.75 * si,
+            2.5 * si * fl - ai,
+            2.5 * ai * fl - 1.5 * (i2 - ci),
+        );
+        for v in roots.into_iter().flatten() {
+            cands.push((ti + v, x2));
+        }
+    }
+    // The diagonal d = W: a(t₁ + W) = a(t₁).
+    if si != sj {
+        let v = (aj + sj * (ti + window - tj) - ai) / (si - sj);
+        cands.push((ti + v, ti + v + window));
+    }
+    // Interior: a(t₁) = a(t₂) = 0.6 S/d.
+    if sj != 0.0 {
+        let (p, q) = ((ai - aj) / sj, si / sj);
+        let (d0, d1) = (tj - ti + p, q - 1.0);
+        let s0 = cj - ci + aj * p + 0.5 * sj * p * p;
+        let s1 = aj * q + sj * p * q - ai;
+        let s2 = 0.5 * sj * q * q - 0.5 * si;
+        let roots = quadratic_roots(
+            2.5 * si * d1 - 1.5 * s2,
+            2.5 * (ai * d1 + si * d0) - 1.5 * s1,
+            2.5 * ai * d0 - 1.5 * s0,
+        );
+        for v in roots.into_iter().flatten() {
+            cands.push((ti + v, tj + p + q * v));
+        }
+    } else if si != 0.0 {
+        // a(t₂) = a_j on the whole segment: t₁ where a(t₁) = a_j, then an edge problem.
+        let x1 = ti + (aj - ai) / si;
+        if x1 >= ti && x1 <= t[i + 1] {
+            let e = tj - x1;
+            let i1 = integral_at(c, t, a, i, x1);
+            let roots = quadratic_roots(0.0, aj, 2.5 * aj * e - 1.5 * (cj - i1));
+            for u in roots.into_iter().flatten() {
+                cands.push((x1, tj + u));
+            }
+        }
+    }
+    cands
 }
 
 /// The candidate windows of one pair of segments (at most 19: 8 vertices, 4 + 4 on the edges,
