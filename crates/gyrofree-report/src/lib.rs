@@ -332,7 +332,15 @@ fn plots(input: &ReportInput<'_>) -> Result<Vec<Plot>, ReportError> {
             bands: Vec::new(),
         });
     }
-    // Error traces: every record against the truth, or the others against the primary.
+    out.extend(error_plots(input, t0)?);
+    Ok(out)
+}
+
+/// The error plots: every record against the truth, or the others against the primary (none
+/// when there is nothing to compare).
+fn error_plots(input: &ReportInput<'_>, t0: f64) -> Result<Vec<Plot>, ReportError> {
+    let p = input.primary;
+    let mut out = Vec::new();
     let (reference, compared): (Trace<'_>, Vec<Trace<'_>>) = match input.truth {
         Some(truth) => (
             truth,

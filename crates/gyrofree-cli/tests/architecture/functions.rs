@@ -21,7 +21,6 @@ pub const NOT_YET_SPLIT: &[(&str, &str)] = &[
         "calibrate_rest",
     ),
     ("crates/gyrofree-io/src/data/blocks.rs", "parse_blocks"),
-    ("crates/gyrofree-report/src/lib.rs", "plots"),
 ];
 
 /// The text with comments and the contents of string and character literals blanked (each
