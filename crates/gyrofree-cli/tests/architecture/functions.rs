@@ -20,7 +20,6 @@ pub const NOT_YET_SPLIT: &[(&str, &str)] = &[
         "crates/gyrofree-array/src/calibrate/rest.rs",
         "calibrate_rest",
     ),
-    ("crates/gyrofree-io/src/data/blocks.rs", "parse_blocks"),
 ];
 
 /// The text with comments and the contents of string and character literals blanked (each

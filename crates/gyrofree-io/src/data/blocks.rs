@@ -236,21 +236,26 @@ impl<'a> Rows<'a> {
     }
 }
 
-fn parse_blocks(
-    blocks: Blocks,
-    path: &Path,
-    geometry: &ArrayGeometry,
-    size: usize,
-    parallel_from: usize,
-) -> Result<Readings, Error> {
+/// The bytes read until the header and where they stand: the data after the header start at
+/// `pos` of `bytes`, `eof` when the file ended there, `line_no` the header's line (also
+/// `header_line`), `header` its fields trimmed.
+struct Head {
+    bytes: Vec<u8>,
+    pos: usize,
+    eof: bool,
+    line_no: usize,
+    header: Vec<String>,
+    header_line: usize,
+}
+
+/// The header: the first non-comment, non-blank line (whole lines gathered from `blocks` until
+/// there is one).
+fn read_head(blocks: &Blocks, path: &Path) -> Result<Head, Error> {
     let io = |e: std::io::Error| Error::io(path, &e);
-    // Header: the first non-comment, non-blank line (whole lines gathered until there is one).
     let mut head: Vec<u8> = Vec::new();
     let mut line_no = 0usize;
     let mut pos = 0;
     let mut eof = false;
-    let header: Vec<String>;
-    let header_line;
     loop {
         let Some(nl) = head[pos..]
             .iter()
@@ -302,11 +307,37 @@ fn parse_blocks(
         if !is_skipped(line) {
             let text = std::str::from_utf8(line)
                 .map_err(|_| Error::csv(path, line_no, None, "header is not valid UTF-8 text"))?;
-            header = text.split(',').map(|s| s.trim().to_owned()).collect();
-            header_line = line_no;
-            break;
+            return Ok(Head {
+                header: text.split(',').map(|s| s.trim().to_owned()).collect(),
+                header_line: line_no,
+                bytes: head,
+                pos,
+                eof,
+                line_no,
+            });
         }
     }
+}
+
+/// The data CSV from its `blocks` (the file is `size` bytes; row blocks past `parallel_from`
+/// bytes parsed by two threads): its header, the array's columns found in it, the rows fed
+/// block by block with the incomplete last line carried, then the readings.
+fn parse_blocks(
+    blocks: Blocks,
+    path: &Path,
+    geometry: &ArrayGeometry,
+    size: usize,
+    parallel_from: usize,
+) -> Result<Readings, Error> {
+    let io = |e: std::io::Error| Error::io(path, &e);
+    let Head {
+        bytes: head,
+        pos,
+        eof,
+        line_no,
+        header,
+        header_line,
+    } = read_head(&blocks, path)?;
     let find = |name: &str| require_column(&header, name, path, header_line);
     let mut slot = vec![usize::MAX; header.len()];
     slot[find("t")?] = 0;
