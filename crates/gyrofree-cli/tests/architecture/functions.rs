@@ -11,7 +11,6 @@ pub const MAX_FUNCTION_LINES: usize = 120;
 /// The functions over the limit not yet split where a stage ends (`file`, `name`), issue #40.
 pub const NOT_YET_SPLIT: &[(&str, &str)] = &[
     ("crates/gyrofree/src/calibration/mod.rs", "calibrate_array"),
-    ("crates/gyrofree/src/health/parity.rs", "set"),
     (
         "crates/gyrofree-array/src/calibrate/dynamic.rs",
         "calibrate_positions",

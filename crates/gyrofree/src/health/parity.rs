@@ -168,6 +168,14 @@ impl Parity {
                 self.proj[a * k + b] = v + if a == b && !out(a) { 1.0 } else { 0.0 };
             }
         }
+        self.range_basis(k);
+        self.dim > 0
+    }
+
+    /// An orthonormal basis of Π's range (`self.proj`, k × k) by Gram–Schmidt on its columns
+    /// (largest remaining first), at most `dim` of them (`dim` set to how many there are), and
+    /// each basis vector's coefficients on the readings and on sym P.
+    fn range_basis(&mut self, k: usize) {
         let dim = self.dim;
         let mut basis = std::mem::take(&mut self.basis);
         let mut v = std::mem::take(&mut self.scratch);
@@ -220,7 +228,6 @@ impl Parity {
         self.basis = basis;
         self.scratch = v;
         self.used = used_col;
-        self.dim > 0
     }
 
     /// How an error of ω moves the parity: `out[3a + i]` (`dim` values each) is the parity's
