@@ -118,6 +118,23 @@ impl Sym3 {
         [self.xx, self.yy, self.zz, self.xy, self.xz, self.yz]
     }
 
+    /// The components flagged in `mask` (xx, yy, zz, xy, xz, yz), the others 0: what a partial
+    /// array determines of sym P.
+    #[inline]
+    #[must_use]
+    pub fn masked(&self, mask: &[bool; 6]) -> Self {
+        let c = self.components();
+        let at = |i: usize| if mask[i] { c[i] } else { 0.0 };
+        Self {
+            xx: at(0),
+            yy: at(1),
+            zz: at(2),
+            xy: at(3),
+            xz: at(4),
+            yz: at(5),
+        }
+    }
+
     /// The squared Frobenius norm over the components flagged in `mask` (xx, yy, zz, xy, xz,
     /// yz): what a partial array observes of sym P.
     #[inline]
@@ -270,6 +287,23 @@ impl std::ops::Mul<f64> for Sym3 {
 mod tests {
     use super::*;
     use crate::{hat_squared, sym};
+
+    #[test]
+    fn masked_keeps_the_flagged_components_and_zeroes_the_others() {
+        let s = Sym3 {
+            xx: 1.0,
+            yy: -2.0,
+            zz: 3.0,
+            xy: 4.0,
+            xz: -5.0,
+            yz: 6.0,
+        };
+        let mask = [false, true, false, true, false, true];
+        let m = s.masked(&mask);
+        assert_eq!(m.components(), [0.0, -2.0, 0.0, 4.0, 0.0, 6.0]);
+        assert_eq!(m.norm_squared(), s.masked_norm_squared(&mask));
+        assert_eq!(s.masked(&[true; 6]), s);
+    }
 
     #[test]
     fn agrees_with_the_matrix_forms() {

@@ -137,24 +137,12 @@ pub fn fused_partial_with_rates(
         sink(k, &w, &a);
     });
     ws.integral = integral;
-    let mut s0m = s0;
-    for (c, v) in [
-        &mut s0m.xx,
-        &mut s0m.yy,
-        &mut s0m.zz,
-        &mut s0m.xy,
-        &mut s0m.xz,
-        &mut s0m.yz,
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        if !observed[c] {
-            *v = 0.0;
-        }
-    }
     let sd = |var: f64| if opts.smooth { var.sqrt() } else { 0.0 };
-    Ok(solved.report(s0m.to_mat(), sd(noise.sym_var), sd(noise.alpha_var)))
+    Ok(solved.report(
+        s0.masked(&observed).to_mat(),
+        sd(noise.sym_var),
+        sd(noise.alpha_var),
+    ))
 }
 
 /// The fit of ω(0), the α bias and the observed offsets to the fitted subsample in `ws`, from

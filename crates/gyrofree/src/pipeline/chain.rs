@@ -520,14 +520,15 @@ impl Pipeline {
             ));
         }
         if let Some(setup) = &self.array.rates {
-            let fuses_rates = self.options.method == Method::Fused;
+            let method = self.options.method;
             warnings.extend(rate_warnings(
                 setup,
                 &self.run.rate_clipping,
                 (rates, &self.run.rate_valid, &self.run.rate_noise),
                 (omega, self.run.fused.rate_biases()),
                 (t, lines),
-                (!fuses_rates).then_some(self.options.method),
+                // The fused method uses them; any other does not.
+                Some(method).filter(|&m| m != Method::Fused),
             ));
         }
     }

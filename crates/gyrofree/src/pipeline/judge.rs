@@ -91,16 +91,7 @@ pub(super) fn judge_fit(
 /// undetermined: 0 there); 0 without a fit.
 pub(super) fn observed_offset(fitted: Option<&FusedFit>, observed: [bool; 6]) -> Sym3 {
     fitted.map_or(Sym3::default(), |f| {
-        let c = Sym3::from_mat(&f.sym_offset).components();
-        let at = |i: usize| if observed[i] { c[i] } else { 0.0 };
-        Sym3 {
-            xx: at(0),
-            yy: at(1),
-            zz: at(2),
-            xy: at(3),
-            xz: at(4),
-            yz: at(5),
-        }
+        Sym3::from_mat(&f.sym_offset).masked(&observed)
     })
 }
 
