@@ -344,29 +344,12 @@ mod architecture {
     }
 
     #[test]
-    fn no_function_over_the_line_limit_but_those_listed() {
+    fn no_function_over_the_line_limit() {
         let long = functions::long_functions(&root(), &sources(&root()));
-        let found: BTreeSet<(String, String)> = long
-            .iter()
-            .map(|(f, n, _)| (f.clone(), n.clone()))
-            .collect();
-        let listed: BTreeSet<(String, String)> = functions::NOT_YET_SPLIT
-            .iter()
-            .map(|(f, n)| ((*f).to_owned(), (*n).to_owned()))
-            .collect();
-        let new: Vec<_> = long
-            .iter()
-            .filter(|(f, n, _)| !listed.contains(&(f.clone(), n.clone())))
-            .collect();
         assert!(
-            new.is_empty(),
-            "functions over {} lines (split them where a stage ends): {new:?}",
+            long.is_empty(),
+            "functions over {} lines (split them where a stage ends): {long:?}",
             functions::MAX_FUNCTION_LINES
-        );
-        let split: Vec<_> = listed.difference(&found).collect();
-        assert!(
-            split.is_empty(),
-            "listed as not yet split but within the limit now (take them off the list): {split:?}"
         );
     }
 

@@ -2,8 +2,8 @@
 
 use super::rest::same_channels;
 use super::{
-    Calibration, CalibrationError, DVector, Estimate, Lm, Readings, Vec3, fd_jacobian,
-    gauge_fixed_cov, least_squares, sensors,
+    ArrayGeometry, Calibration, CalibrationError, DVector, Estimate, Lm, Readings, Vec3,
+    fd_jacobian, gauge_fixed_cov, least_squares, sensors,
 };
 
 /// Options of [`calibrate_positions`].
@@ -98,63 +98,10 @@ pub fn calibrate_positions(
     opts: &DynamicOptions,
 ) -> Result<Calibration, CalibrationError> {
     let geo0 = &rest.geometry;
-    let k = geo0.len();
     let mut triples = Vec::new();
     for (i, r) in records.iter().enumerate() {
-        same_channels(i, r, k)?;
-        let n = r.len();
-        if n < 3 {
-            return Err(CalibrationError::TooShort {
-                record: i,
-                samples: n,
-            });
-        }
-        let mut values = r.values().to_vec();
-        geo0.calibrate_readings(&mut values);
-        // The derivative's baseline: ±`derivative_span` (at least one sample), so that the
-        // noise of dω/dt (and the bias it brings into the fit) stays small.
-        let dt = (r.t()[n - 1] - r.t()[0]) / (n - 1) as f64;
-        let lag = ((opts.derivative_span / dt).round() as usize).clamp(1, ((n - 1) / 4).max(1));
-        let row = |s: usize| values[s * k..(s + 1) * k].to_vec();
-        // The samples of largest |ω|² = −tr(sym P)/2 (nominal positions), evenly thinned.
-        let rec = crate::Reconstructor::new(geo0).map_err(|_| CalibrationError::TooShort {
-            record: i,
-            samples: n,
-        })?;
         let reference = omega.get(i).copied().unwrap_or(&[]);
-        if reference.len() != n {
-            return Err(CalibrationError::OmegaLength {
-                record: i,
-                found: reference.len(),
-                expected: n,
-            });
-        }
-        let mut w2: Vec<(f64, usize)> = (2 * lag..n.saturating_sub(2 * lag))
-            .map(|s| {
-                let f = rec
-                    .reconstruct(&values[s * k..(s + 1) * k])
-                    .unwrap_or_default();
-                (-0.5 * f.sym_p().trace(), s)
-            })
-            .collect();
-        w2.sort_by(|a, b| b.0.total_cmp(&a.0));
-        w2.truncate(w2.len().div_ceil(2));
-        w2.sort_by_key(|x| x.1);
-        let step = w2.len().div_ceil(opts.max_samples.max(1)).max(1);
-        for &(_, s) in w2.iter().step_by(step) {
-            let h = 0.5 * (r.t()[s + lag] - r.t()[s - lag]);
-            triples.push(Triple {
-                rows: [
-                    row(s - 2 * lag),
-                    row(s - lag),
-                    row(s),
-                    row(s + lag),
-                    row(s + 2 * lag),
-                ],
-                h,
-                reference: reference[s],
-            });
-        }
+        triples.extend(record_triples(geo0, i, r, reference, opts)?);
     }
     let (sensor_names, sensor_of) = sensors(geo0);
     let ns = sensor_names.len();
@@ -242,4 +189,70 @@ pub fn calibrate_positions(
     out.undetermined
         .retain(|u| !u.starts_with("sensor positions"));
     Ok(out)
+}
+
+/// The sample groups record `i` (`r`, raw readings of `geometry`'s array) enters the fit with:
+/// its samples of largest |ω|² = −tr(sym P)/2 (nominal positions), evenly thinned to
+/// `opts.max_samples`, each with `reference`'s ω there.
+fn record_triples(
+    geometry: &ArrayGeometry,
+    i: usize,
+    r: &Readings,
+    reference: &[Vec3],
+    opts: &DynamicOptions,
+) -> Result<Vec<Triple>, CalibrationError> {
+    let k = geometry.len();
+    same_channels(i, r, k)?;
+    let n = r.len();
+    if n < 3 {
+        return Err(CalibrationError::TooShort {
+            record: i,
+            samples: n,
+        });
+    }
+    let mut values = r.values().to_vec();
+    geometry.calibrate_readings(&mut values);
+    // The derivative's baseline: ±`derivative_span` (at least one sample), so that the
+    // noise of dω/dt (and the bias it brings into the fit) stays small.
+    let dt = (r.t()[n - 1] - r.t()[0]) / (n - 1) as f64;
+    let lag = ((opts.derivative_span / dt).round() as usize).clamp(1, ((n - 1) / 4).max(1));
+    let row = |s: usize| values[s * k..(s + 1) * k].to_vec();
+    let rec = crate::Reconstructor::new(geometry).map_err(|_| CalibrationError::TooShort {
+        record: i,
+        samples: n,
+    })?;
+    if reference.len() != n {
+        return Err(CalibrationError::OmegaLength {
+            record: i,
+            found: reference.len(),
+            expected: n,
+        });
+    }
+    let mut w2: Vec<(f64, usize)> = (2 * lag..n.saturating_sub(2 * lag))
+        .map(|s| {
+            let f = rec
+                .reconstruct(&values[s * k..(s + 1) * k])
+                .unwrap_or_default();
+            (-0.5 * f.sym_p().trace(), s)
+        })
+        .collect();
+    w2.sort_by(|a, b| b.0.total_cmp(&a.0));
+    w2.truncate(w2.len().div_ceil(2));
+    w2.sort_by_key(|x| x.1);
+    let step = w2.len().div_ceil(opts.max_samples.max(1)).max(1);
+    Ok(w2
+        .iter()
+        .step_by(step)
+        .map(|&(_, s)| Triple {
+            rows: [
+                row(s - 2 * lag),
+                row(s - lag),
+                row(s),
+                row(s + lag),
+                row(s + 2 * lag),
+            ],
+            h: 0.5 * (r.t()[s + lag] - r.t()[s - lag]),
+            reference: reference[s],
+        })
+        .collect())
 }

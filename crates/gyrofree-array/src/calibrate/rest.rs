@@ -99,47 +99,8 @@ pub fn calibrate_rest(
     opts: &RestOptions,
 ) -> Result<Calibration, CalibrationError> {
     let k = nominal.len();
-    let mut poses = Vec::new();
-    for (i, r) in records.iter().enumerate() {
-        same_channels(i, r, k)?;
-        let p = rest_poses(nominal, i, r, opts)?;
-        if p.is_empty() {
-            return Err(CalibrationError::NoRest {
-                record: i,
-                window: opts.window,
-                gravity: opts.gravity,
-            });
-        }
-        poses.extend(p);
-    }
-    // The nominal gravity direction of each pose.
-    let nmat = DMatrix::from_fn(k, 3, |r, c| nominal.channels[r].direction[c]);
-    let pinv = nmat
-        .pseudo_inverse(1e-12)
-        .unwrap_or_else(|_| DMatrix::zeros(3, k));
-    let dirs: Vec<Vec3> = poses
-        .iter()
-        .map(|p| {
-            let u = &pinv * DVector::from_column_slice(&p.mean);
-            Vec3::new(u[0], u[1], u[2]).normalize()
-        })
-        .collect();
-    let spread = {
-        let m = DMatrix::from_fn(dirs.len(), 3, |r, c| dirs[r][c]);
-        let sv = m.singular_values();
-        let smax = sv.max();
-        sv.iter().filter(|&&s| s > 0.15 * smax).count()
-    };
-    if poses.len() < 3 || spread < 3 {
-        return Err(CalibrationError::TooFewOrientations {
-            poses: poses.len(),
-            spread: match spread {
-                0 | 1 => "one direction".into(),
-                2 => "directions in one plane".into(),
-                _ => "3 directions".into(),
-            },
-        });
-    }
+    let poses = rest_poses_of(nominal, records, opts)?;
+    let dirs = gravity_directions(nominal, &poses)?;
     let (sensor_names, sensor_of) = sensors(nominal);
     let sigma_all: Vec<f64> = poses.iter().flat_map(|p| p.sigma.iter().copied()).collect();
     let mut sorted = sigma_all.clone();
@@ -214,37 +175,7 @@ pub fn calibrate_rest(
         ch.gain = gains[c];
         ch.offset = offsets[c];
     }
-    let pose_count = poses.len();
-    let undetermined = {
-        let mut u = vec![
-                "sensor positions: a body at rest has no rotation, so rest records cannot place the sensors; left nominal".to_owned(),
-            ];
-        let names: Vec<String> = (0..np)
-            .filter(|&i| blind[i])
-            .map(|i| match i {
-                i if i < k => format!("{} gain", nominal.channels[i].column),
-                i if i < 2 * k => format!("{} offset", nominal.channels[i - k].column),
-                i if i < 2 * k + 3 * problem.sensors => {
-                    let s = (i - 2 * k) / 3;
-                    format!(
-                        "{} turn about {}",
-                        sensor_names[s],
-                        ["x", "y", "z"][(i - 2 * k) % 3]
-                    )
-                }
-                _ => String::new(),
-            })
-            .filter(|n| !n.is_empty())
-            .collect();
-        if !names.is_empty() {
-            u.push(format!(
-                    "{}: the {} rest orientations carry no information on them (standard deviations unknown; more orientations, not in one plane, determine them)",
-                    names.join(", "),
-                    pose_count
-                ));
-        }
-        u
-    };
+    let undetermined = undetermined(nominal, &sensor_names, &blind, poses.len());
     Ok(Calibration {
         geometry,
         channels,
@@ -253,4 +184,103 @@ pub fn calibrate_rest(
         rest_rms: (before, after),
         undetermined,
     })
+}
+
+/// The rest poses of every record, refused when a record is of another array or has none.
+fn rest_poses_of(
+    nominal: &ArrayGeometry,
+    records: &[&Readings],
+    opts: &RestOptions,
+) -> Result<Vec<RestPose>, CalibrationError> {
+    let mut poses = Vec::new();
+    for (i, r) in records.iter().enumerate() {
+        same_channels(i, r, nominal.len())?;
+        let p = rest_poses(nominal, i, r, opts)?;
+        if p.is_empty() {
+            return Err(CalibrationError::NoRest {
+                record: i,
+                window: opts.window,
+                gravity: opts.gravity,
+            });
+        }
+        poses.extend(p);
+    }
+    Ok(poses)
+}
+
+/// The nominal gravity direction of each pose (the channels' means through the nominal axes'
+/// pseudo-inverse), refused unless there are 3 poses and they span 3 directions.
+fn gravity_directions(
+    nominal: &ArrayGeometry,
+    poses: &[RestPose],
+) -> Result<Vec<Vec3>, CalibrationError> {
+    let k = nominal.len();
+    let nmat = DMatrix::from_fn(k, 3, |r, c| nominal.channels[r].direction[c]);
+    let pinv = nmat
+        .pseudo_inverse(1e-12)
+        .unwrap_or_else(|_| DMatrix::zeros(3, k));
+    let dirs: Vec<Vec3> = poses
+        .iter()
+        .map(|p| {
+            let u = &pinv * DVector::from_column_slice(&p.mean);
+            Vec3::new(u[0], u[1], u[2]).normalize()
+        })
+        .collect();
+    let spread = {
+        let m = DMatrix::from_fn(dirs.len(), 3, |r, c| dirs[r][c]);
+        let sv = m.singular_values();
+        let smax = sv.max();
+        sv.iter().filter(|&&s| s > 0.15 * smax).count()
+    };
+    if poses.len() < 3 || spread < 3 {
+        return Err(CalibrationError::TooFewOrientations {
+            poses: poses.len(),
+            spread: match spread {
+                0 | 1 => "one direction".into(),
+                2 => "directions in one plane".into(),
+                _ => "3 directions".into(),
+            },
+        });
+    }
+    Ok(dirs)
+}
+
+/// What the rest stage leaves undetermined: the positions always, and the parameters (gains,
+/// offsets, turns, in the fit's order) the `poses` poses carry no information on (`blind`).
+fn undetermined(
+    nominal: &ArrayGeometry,
+    sensor_names: &[String],
+    blind: &[bool],
+    poses: usize,
+) -> Vec<String> {
+    let k = nominal.len();
+    let mut u = vec![
+        "sensor positions: a body at rest has no rotation, so rest records cannot place the sensors; left nominal".to_owned(),
+    ];
+    let names: Vec<String> = blind
+        .iter()
+        .enumerate()
+        .filter(|&(_, &b)| b)
+        .map(|(i, _)| match i {
+            i if i < k => format!("{} gain", nominal.channels[i].column),
+            i if i < 2 * k => format!("{} offset", nominal.channels[i - k].column),
+            i if i < 2 * k + 3 * sensor_names.len() => {
+                let s = (i - 2 * k) / 3;
+                format!(
+                    "{} turn about {}",
+                    sensor_names[s],
+                    ["x", "y", "z"][(i - 2 * k) % 3]
+                )
+            }
+            _ => String::new(),
+        })
+        .filter(|n| !n.is_empty())
+        .collect();
+    if !names.is_empty() {
+        u.push(format!(
+            "{}: the {poses} rest orientations carry no information on them (standard deviations unknown; more orientations, not in one plane, determine them)",
+            names.join(", "),
+        ));
+    }
+    u
 }

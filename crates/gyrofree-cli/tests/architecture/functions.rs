@@ -1,25 +1,10 @@
 //! The function-length rule: no function under a crate's `src/` (test modules aside) longer
-//! than [`MAX_FUNCTION_LINES`] lines from its `fn` line to its closing brace, but those still
-//! listed in [`NOT_YET_SPLIT`] — a list that may only shrink: the test fails on a function over
-//! the limit that is not listed, and on a listed one that is no longer over it.
+//! than [`MAX_FUNCTION_LINES`] lines from its `fn` line to its closing brace.
 
 use std::path::{Path, PathBuf};
 
 /// The most lines a function may span (its `fn` line to its closing brace).
 pub const MAX_FUNCTION_LINES: usize = 120;
-
-/// The functions over the limit not yet split where a stage ends (`file`, `name`), issue #40.
-pub const NOT_YET_SPLIT: &[(&str, &str)] = &[
-    ("crates/gyrofree/src/calibration/mod.rs", "calibrate_array"),
-    (
-        "crates/gyrofree-array/src/calibrate/dynamic.rs",
-        "calibrate_positions",
-    ),
-    (
-        "crates/gyrofree-array/src/calibrate/rest.rs",
-        "calibrate_rest",
-    ),
-];
 
 /// The text with comments and the contents of string and character literals blanked (each
 /// blanked character a space, newlines kept), so that braces and `fn` are counted in code only.

@@ -183,97 +183,19 @@ pub fn calibrate_array(
     };
     // The rate channels' offsets from the rest poses (ω = 0 there).
     let mut rate_fits = rates::offsets(raw.rate_channels(), statics, &rest.poses);
-    // The accelerometers alone give the dynamic records' ω (the rate channels, raw, would
-    // pull it): they are dropped for that.
-    let accelerometers = rest
-        .geometry
-        .clone()
-        .with_rate_channels(Vec::new(), 1.0)
-        .map_err(Error::array)?;
-    // Positions need rotation: a --dynamic record that does not turn carries nothing on them
-    // (fitting it would move the sensors on noise) and is left out of their fit.
-    // Accelerometers that do not determine sym P (one triad) see no rotation at all, and the
-    // positions of one sensor have nothing to be placed against: no record turns for them.
-    let blind = gyrofree_array::Reconstructor::new(&rest.geometry).is_err();
-    let (turning, still): (Vec<&Readings>, Vec<&Readings>) = dynamics
-        .iter()
-        .partition(|r| !blind && turns(&rest.geometry, r, !statics.is_empty()));
-    let turning: Vec<Readings> = turning.into_iter().cloned().collect();
-    let still: Vec<String> = still
-        .iter()
-        .map(|r| {
-            r.source()
-                .map_or_else(|| "a record".to_owned(), |p| p.display().to_string())
-        })
-        .collect();
-    let given = dynamics;
-    let dynamics = turning.as_slice();
-    let (mut cal, omega) = if dynamics.is_empty() {
-        (rest, Vec::new())
-    } else {
-        let omega: Vec<Vec<gyrofree_so3::Vec3>> = dynamics
-            .iter()
-            .map(|r| {
-                let mut r = r.clone();
-                let _ = r.take_rates();
-                rest.geometry.calibrate_readings(r.values_mut());
-                let source = r.source().map(Path::to_path_buf);
-                let omega = Pipeline::new(&accelerometers, QUIET)
-                    .and_then(|mut p| p.run(r))
-                    .map(|out| out.kinematics.omega)
-                    .map_err(|e| e.in_file(source.as_deref()))?;
-                Ok(omega)
-            })
-            .collect::<Result<_, Error>>()?;
-        let cal = calibrate_positions(
-            &rest,
-            &dynamics.iter().collect::<Vec<_>>(),
-            &omega.iter().map(Vec::as_slice).collect::<Vec<_>>(),
-            &DynamicOptions::default(),
-        )
-        .map_err(|e| naming(&e, dynamics, "dynamic"))?;
-        (cal, omega)
-    };
-    if !still.is_empty() {
+    let split = Turning::of(&rest.geometry, dynamics, !statics.is_empty());
+    let (mut cal, omega) = positions(rest, &split.turning)?;
+    if let Some(note) = split.note(!split.turning.is_empty()) {
         cal.undetermined
             .retain(|u| !u.starts_with("sensor positions"));
-        let fitted = if dynamics.is_empty() {
-            "left as given"
-        } else {
-            "placed from the other records only"
-        };
-        cal.undetermined.push(if blind {
-            format!(
-                "sensor positions: the accelerometers alone do not determine sym P (one triad, or too few axes), so no record ({}) shows them the rotation that places sensors against each other; left as given",
-                still.join(", ")
-            )
-        } else {
-            format!(
-                "sensor positions: {} {} not turn (|ω|² = −tr(sym P)/2 within {ROTATION_SIGMAS} standard errors of rest), and positions are unobservable without rotation; {fitted}",
-                still.join(", "),
-                if still.len() == 1 { "does" } else { "do" }
-            )
-        });
+        cal.undetermined.push(note);
     }
     // The rate channels' gains from the records with rotation, then all into the geometry.
-    // ω ∝ √P: its relative scale error is half an accelerometer gain's (the RMS of their standard
-    // deviations, a conservative figure: it does not average over the channels).
-    let known_gain_var: Vec<f64> = cal
-        .channels
-        .iter()
-        .map(|c| c.gain.std * c.gain.std)
-        .filter(|v| v.is_finite())
-        .collect();
-    let omega_scale_std = if known_gain_var.is_empty() {
-        0.0
-    } else {
-        0.5 * (known_gain_var.iter().sum::<f64>() / known_gain_var.len() as f64).sqrt()
-    };
     rates::gains(
         raw.rate_channels(),
-        dynamics,
+        &split.turning,
         &omega,
-        omega_scale_std,
+        omega_scale_std(&cal),
         &mut rate_fits,
     );
     let (rate_channels, rate_report) = rates::apply(&cal.geometry, &rate_fits);
@@ -290,7 +212,7 @@ pub fn calibrate_array(
     let figures = statics
         .iter()
         .map(|r| (r, "static"))
-        .chain(given.iter().map(|r| (r, "dynamic")))
+        .chain(dynamics.iter().map(|r| (r, "dynamic")))
         .map(|(r, kind)| RecordReport {
             file: r
                 .source()
@@ -312,6 +234,119 @@ pub fn calibrate_array(
         calibration: cal,
         report,
     })
+}
+
+/// The dynamic records split by whether they turn: positions need rotation, so a record that
+/// does not turn carries nothing on them (fitting it would move the sensors on noise) and is
+/// left out of their fit.
+struct Turning {
+    /// The records that turn, in their order.
+    turning: Vec<Readings>,
+    /// The files of those that do not.
+    still: Vec<String>,
+    /// The accelerometers do not determine sym P (one triad, or too few axes): they see no
+    /// rotation at all, and the positions of one sensor have nothing to be placed against.
+    blind: bool,
+}
+
+impl Turning {
+    fn of(geometry: &ArrayGeometry, dynamics: &[Readings], offsets_known: bool) -> Self {
+        let blind = gyrofree_array::Reconstructor::new(geometry).is_err();
+        let (turning, still): (Vec<&Readings>, Vec<&Readings>) = dynamics
+            .iter()
+            .partition(|r| !blind && turns(geometry, r, offsets_known));
+        Self {
+            turning: turning.into_iter().cloned().collect(),
+            still: still
+                .iter()
+                .map(|r| {
+                    r.source()
+                        .map_or_else(|| "a record".to_owned(), |p| p.display().to_string())
+                })
+                .collect(),
+            blind,
+        }
+    }
+
+    /// What the report says of the positions when some record did not turn (`fitted`: others
+    /// did and placed them).
+    fn note(&self, fitted: bool) -> Option<String> {
+        if self.still.is_empty() {
+            return None;
+        }
+        let still = self.still.join(", ");
+        Some(if self.blind {
+            format!(
+                "sensor positions: the accelerometers alone do not determine sym P (one triad, or too few axes), so no record ({still}) shows them the rotation that places sensors against each other; left as given",
+            )
+        } else {
+            let fitted = if fitted {
+                "placed from the other records only"
+            } else {
+                "left as given"
+            };
+            format!(
+                "sensor positions: {still} {} not turn (|ω|² = −tr(sym P)/2 within {ROTATION_SIGMAS} standard errors of rest), and positions are unobservable without rotation; {fitted}",
+                if self.still.len() == 1 { "does" } else { "do" }
+            )
+        })
+    }
+}
+
+/// The positions fitted to the records that turn (`rest` as it is with none), with each
+/// record's ω. The accelerometers alone give that ω (the rate channels, raw, would pull it):
+/// they are dropped for it.
+fn positions(
+    rest: Calibration,
+    dynamics: &[Readings],
+) -> Result<(Calibration, Vec<Vec<gyrofree_so3::Vec3>>), Error> {
+    if dynamics.is_empty() {
+        return Ok((rest, Vec::new()));
+    }
+    let accelerometers = rest
+        .geometry
+        .clone()
+        .with_rate_channels(Vec::new(), 1.0)
+        .map_err(Error::array)?;
+    let omega: Vec<Vec<gyrofree_so3::Vec3>> = dynamics
+        .iter()
+        .map(|r| {
+            let mut r = r.clone();
+            let _ = r.take_rates();
+            rest.geometry.calibrate_readings(r.values_mut());
+            let source = r.source().map(Path::to_path_buf);
+            let omega = Pipeline::new(&accelerometers, QUIET)
+                .and_then(|mut p| p.run(r))
+                .map(|out| out.kinematics.omega)
+                .map_err(|e| e.in_file(source.as_deref()))?;
+            Ok(omega)
+        })
+        .collect::<Result<_, Error>>()?;
+    let cal = calibrate_positions(
+        &rest,
+        &dynamics.iter().collect::<Vec<_>>(),
+        &omega.iter().map(Vec::as_slice).collect::<Vec<_>>(),
+        &DynamicOptions::default(),
+    )
+    .map_err(|e| naming(&e, dynamics, "dynamic"))?;
+    Ok((cal, omega))
+}
+
+/// The relative scale error of the accelerometers' ω, which the rate channels' gains inherit:
+/// ω ∝ √P, so half an accelerometer gain's (the RMS of their standard deviations, a
+/// conservative figure: it does not average over the channels).
+fn omega_scale_std(cal: &Calibration) -> f64 {
+    let known_gain_var: Vec<f64> = cal
+        .channels
+        .iter()
+        .map(|c| c.gain.std * c.gain.std)
+        .filter(|v| v.is_finite())
+        .collect();
+    if known_gain_var.is_empty() {
+        0.0
+    } else {
+        0.5 * (known_gain_var.iter().sum::<f64>() / known_gain_var.len() as f64).sqrt()
+    }
 }
 
 /// The pipeline's options in the calibration: the records' figures and ω are what it needs,
