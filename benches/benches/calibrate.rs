@@ -80,11 +80,9 @@ fn bench(c: &mut Criterion) {
     .unwrap();
     // The sign reference: ω by the fused method with the rest-calibrated geometry (timed too).
     let omega_of = |rest: &gyrofree_array::calibrate::Calibration| {
-        let mut r = tumble.clone();
-        rest.geometry.calibrate_readings(r.values_mut());
         gyrofree::Pipeline::new(&rest.geometry, gyrofree::Options::default())
             .unwrap()
-            .run(r)
+            .run(tumble.clone())
             .unwrap()
             .kinematics
             .omega

@@ -94,7 +94,7 @@ pub struct Channel {
 
 impl Channel {
     /// `true` when the reading `reading` (m/s², calibrated: `(raw − offset) / gain`, as the
-    /// readers give it) came from a raw value at or beyond the channel's declared range. The one
+    /// pipeline holds it once a run has started) came from a raw value at or beyond the channel's declared range. The one
     /// test of an accelerometer range (the range is the sensor's, on its raw output).
     #[inline]
     #[must_use]

@@ -71,7 +71,7 @@ pub struct RateChannel {
 
 impl RateChannel {
     /// `true` when the reading `reading` (rad/s, calibrated: `(raw − offset) / gain`, as the
-    /// readers give it) came from a raw value at or beyond the channel's range: it says nothing
+    /// pipeline holds it once a run has started) came from a raw value at or beyond the channel's range: it says nothing
     /// about ω but its sign and a lower bound. The one test of a rate range.
     #[inline]
     #[must_use]

@@ -426,7 +426,8 @@ fn find_channel(path: &Path, header: &DtsHeader, name: &str) -> Result<usize, Er
 /// an `AC` ISO code and deg/s for an `AV` one); the sample rate checked against the times; the
 /// accelerometer channels' software filter class declared on the readings as ISO-MME's
 /// `Channel frequency class` is; a hardware anti-alias filter below the band of CFC 1000 (or of
-/// the declared class), 1.65 × the class, noted. Then the array's gains and offsets.
+/// the declared class), 1.65 × the class, noted. The readings stay raw: the array's gains and
+/// offsets are the pipeline's to apply.
 ///
 /// # Errors
 /// [`Error::Io`]; [`Error::Csv`] naming the file, the line and the row or channel: the header's

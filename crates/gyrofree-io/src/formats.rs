@@ -39,7 +39,7 @@ impl Origin {
 /// A record read from any input form.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OpenedRecord {
-    /// The readings in SI, calibrated with the geometry's gains and offsets.
+    /// The readings in SI, raw (the geometry's gains and offsets are the pipeline's to apply).
     pub readings: Readings,
     /// Where they came from.
     pub origin: Origin,

@@ -655,13 +655,16 @@ fn simulate<'py>(
             Ok((rec, truth))
         })
         .map_err(input_error)?;
+    let mut readings = rec.readings;
     let (n, k) = (
-        rec.readings.len(),
-        rec.readings.channels() + rec.readings.rate_channels(),
+        readings.len(),
+        readings.channels() + readings.rate_channels(),
     );
-    let values = file_units(geometry, &rec.readings);
+    // What a calibrated array's sensors read raw, as the data file `simulate` writes holds.
+    geometry.uncalibrate_readings(readings.values_mut());
+    let values = file_units(geometry, &readings);
     Ok((
-        PyArray1::from_vec(py, rec.readings.t().to_vec()).into_any(),
+        PyArray1::from_vec(py, readings.t().to_vec()).into_any(),
         PyArray1::from_vec(py, values).reshape([n, k])?.into_any(),
         kinematics_dict(py, truth)?,
     ))

@@ -597,3 +597,58 @@ def test_design_is_the_command_line_design(tmp_path):
         gf.design(surface)
     with pytest.raises(gf.InputError, match="not finite"):
         gf.design(np.array([[0.0, 0.0, np.nan]]), triads=4)
+
+
+def test_an_array_files_gains_and_offsets_apply_once_to_raw_readings(tmp_path):
+    # The closed-form spin-up read by a sensor whose channels read raw = gain · true + offset:
+    # the array file that says so gives the true motion from the raw readings, through numpy
+    # as through a data file (read_data gives the file's raw numbers back), and the same numbers
+    # as the command line.
+    d = tetra()
+    t = np.arange(2000) * 1e-4
+    axis = np.array([1.0, 2.0, 2.0]) / 3.0
+    omega = np.outer(50.0 + 30.0 * np.sin(20.0 * t), axis)
+    alpha = np.outer(600.0 * np.cos(20.0 * t), axis)
+    q = np.tile([0.0, 0.0, 9.80665], (len(t), 1))
+    true = closed_form_readings(d, t, omega, alpha, q)
+    gains = [[1.02, 0.97, 1.05], [0.99, 1.03, 1.01], [1.04, 0.98, 0.96], [1.0, 1.06, 0.95]]
+    offsets = [[0.3, -0.2, 0.5], [0.1, 0.0, -0.4], [-0.3, 0.2, 0.1], [0.6, -0.5, 0.2]]
+    for s, g, o in zip(d["sensors"], gains, offsets):
+        s["gain"], s["offset"] = g, o
+    raw = true * np.ravel(gains) + np.ravel(offsets)
+    array = gf.Array.from_dict(d)
+    kin = gf.reconstruct(array, t, raw)
+    assert np.abs(kin.omega - omega).max() < 1e-6 * np.abs(omega).max()
+    # Read as raw it is off: the gains matter.
+    plain = {**d, "sensors": [{k: v for k, v in s.items() if k not in ("gain", "offset")} for s in d["sensors"]]}
+    off = gf.reconstruct(gf.Array.from_dict(plain), t, raw)
+    assert np.abs(off.omega - omega).max() > 1e-2 * np.abs(omega).max()
+    # A data file of the raw readings: read_data gives them back as they are written.
+    data = tmp_path / "raw.csv"
+    with open(data, "w") as fh:
+        fh.write("t," + ",".join(array.channels) + "\n")
+        for k in range(len(t)):
+            fh.write(f"{float(t[k])!r}," + ",".join(repr(float(x)) for x in raw[k]) + "\n")
+    t2, m2 = gf.read_data(array, data)
+    assert np.array_equal(t2, t) and np.array_equal(m2, raw)
+    # The command line on the file: the same ω as Python on the numbers.
+    spec = tmp_path / "array.json"
+    spec.write_text(json.dumps(d))
+    out = tmp_path / "kin.csv"
+    o = subprocess.run([cli(), "reconstruct", "--array", str(spec), "--data", str(data), "--out", str(out)],
+                       capture_output=True, text=True)
+    assert o.returncode == 0, o.stderr
+    header, values = read_csv(out)
+    cols = [header.index(c) for c in ("omega_x", "omega_y", "omega_z")]
+    assert np.array_equal(values[:, cols], kin.omega)
+    # gf.simulate gives what a calibrated array's sensors read raw, as the file simulate writes.
+    sc = FIXTURES / "scenarios" / "helmet-impact.json"
+    ts, ms, truth = gf.simulate(sc, array)
+    sim = tmp_path / "sim.csv"
+    o = subprocess.run([cli(), "simulate", "--scenario", str(sc), "--array", str(spec), "--data", str(sim)],
+                       capture_output=True, text=True)
+    assert o.returncode == 0, o.stderr
+    t3, m3 = gf.read_data(array, sim)
+    assert np.allclose(m3, ms, rtol=1e-12, atol=1e-12)
+    back = gf.reconstruct(array, ts, ms)
+    assert np.abs(back.omega - truth.omega).max() < 0.05 * np.abs(truth.omega).max()

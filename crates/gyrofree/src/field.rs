@@ -49,8 +49,12 @@ impl Pipeline {
         // reconstruction below (P = hat(α) + hat(ω)², q from the specific force there).
         let rate_only = self.reconstructor().is_none();
         if let Some(r) = self.reconstructor() {
-            r.reconstruct_into(readings.values(), &mut fields)
-                .map_err(Error::array)?;
+            let mut buffer = Vec::new();
+            r.reconstruct_into(
+                self.calibrated(readings.values(), &mut buffer).as_ref(),
+                &mut fields,
+            )
+            .map_err(Error::array)?;
         }
         // Readings so large that the field overflows (1e300 m/s², say) are refused at the first
         // such sample, not written as infinite peaks.

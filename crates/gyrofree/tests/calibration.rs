@@ -216,12 +216,10 @@ fn calibration_from_rest_and_a_tumble() {
     .unwrap();
     // ω of the tumble by the fused method with the rest-calibrated geometry: its sign orients
     // the dynamic stage's square roots.
-    let mut calibrated_tumble = tumble.clone();
-    rest.geometry
-        .calibrate_readings(calibrated_tumble.values_mut());
+    // (The pipeline applies the geometry's gains and offsets to the raw readings.)
     let omega = Pipeline::new(&rest.geometry, Options::default())
         .unwrap()
-        .run(calibrated_tumble)
+        .run(tumble.clone())
         .unwrap()
         .kinematics
         .omega;
@@ -282,12 +280,8 @@ fn calibration_from_rest_and_a_tumble() {
     assert!(cal.undetermined.is_empty(), "{:?}", cal.undetermined);
     // A head impact: nominal versus calibrated file.
     let (imp, imp_truth) = truth.record(&geo, 20_000.0, 2001, &mut rng, 0.05, impact);
-    let mut calibrated_readings = imp.clone();
-    cal.geometry
-        .calibrate_readings(calibrated_readings.values_mut());
     let (nw, na, nwarn, nfig) = peak_errors(&geo, &imp, &imp_truth, &Mat3::identity());
-    let (cw, ca, cwarn, cfig) =
-        peak_errors(&cal.geometry, &calibrated_readings, &imp_truth, &frame);
+    let (cw, ca, cwarn, cfig) = peak_errors(&cal.geometry, &imp, &imp_truth, &frame);
     eprintln!(
         "impact: nominal ω {nw:.3} α {na:.1} figure {nfig:.1}; calibrated ω {cw:.4} α {ca:.2} figure {cfig:.2}"
     );

@@ -426,8 +426,8 @@ fn parse_blocks(
 
 /// Every reader's last step: the readings of its parsed rows (`values` sample-major, the
 /// accelerometer columns then `k_rate` rate columns) — the rate columns split into their own
-/// readings, the array's per-channel gains and offsets applied (FORMATS.md), the file and its
-/// lines attached. A readings' inconsistency comes back as text, for the reader to name its file.
+/// readings, the file and its lines attached. The readings stay raw: the array's gains and
+/// offsets are the pipeline's to apply. A readings' inconsistency comes back as text, for the reader to name its file.
 pub(crate) fn assemble(
     geometry: &ArrayGeometry,
     t: Vec<f64>,
@@ -437,13 +437,11 @@ pub(crate) fn assemble(
     lines: LineMap,
 ) -> Result<Readings, String> {
     let k_acc = geometry.len();
-    let (mut values, mut rates) = if k_rate > 0 {
+    let (values, rates) = if k_rate > 0 {
         split_channels(&values, k_acc, k_rate)
     } else {
         (values, Vec::new())
     };
-    geometry.calibrate_readings(&mut values);
-    geometry.calibrate_rates(&mut rates);
     Readings::new(t, values, k_acc)
         .and_then(|r| r.with_rates(rates, k_rate))
         .map(|r| r.from_file(source, lines))

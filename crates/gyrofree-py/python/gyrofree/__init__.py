@@ -148,7 +148,9 @@ def read_data(array: Array, path) -> tuple[_np.ndarray, _np.ndarray]:
     """Reads a data file (CSV or ISO-MME) for ``array``: ``t`` (N,) in s and ``m`` (N, K), the
     channels in the order of ``array.channels`` — the accelerometer channels in the array's
     acceleration unit (m/s² unless the array file says g), then its angular-rate channels in its
-    ``rate_unit``. Raises InputError naming the file, line and column."""
+    ``rate_unit``, as the file holds them (an array's ``gain`` and ``offset`` are applied by
+    ``reconstruct``, ``check`` and ``field``, not here). Raises InputError naming the file, line
+    and column."""
     return _gyrofree.read_data(array, _os.fspath(path))
 
 
@@ -168,10 +170,11 @@ def reconstruct(
 ) -> Kinematics:
     """Reconstructs the motion from readings ``m`` (N, K) at times ``t`` (N,) in s.
 
-    ``m`` holds the readings as used, in the array's units (the accelerometer channels, then the
-    angular-rate channels after them, as ``array.channels`` lists them): ``gf.read_data``
-    applies an array file's per-axis ``gain`` and ``offset``; raw readings from elsewhere need
-    ``(raw − offset) / gain`` first.
+    ``m`` holds the readings as the sensors gave them, in the array's units (the accelerometer
+    channels, then the angular-rate channels after them, as ``array.channels`` lists them), as
+    ``gf.read_data`` and ``gf.simulate`` give them: an array file's per-axis ``gain`` and
+    ``offset`` are applied here (the reading used is ``(raw − offset) / gain``), once, as for a
+    data file.
 
     - ``method``: ``"fused"`` (default; needs no ω(0)), ``"integrate"`` (∫α from ``omega0``,
       default rest) or ``"sqrt"`` (square root of sym P, sign from ``omega0``; refused for

@@ -313,7 +313,6 @@ fn positions(
         .map(|r| {
             let mut r = r.clone();
             let _ = r.take_rates();
-            rest.geometry.calibrate_readings(r.values_mut());
             let source = r.source().map(Path::to_path_buf);
             let omega = Pipeline::new(&accelerometers, QUIET)
                 .and_then(|mut p| p.run(r))
@@ -362,10 +361,7 @@ const QUIET: Options = Options {
 
 /// The rigid-consistency figure of a raw record read with `geometry`.
 fn figure(geometry: &ArrayGeometry, raw: &Readings) -> Option<f64> {
-    let mut r = raw.clone();
-    geometry.calibrate_readings(r.values_mut());
-    geometry.calibrate_rates(r.rates_mut());
-    let out = Pipeline::new(geometry, QUIET).ok()?.run(r).ok()?;
+    let out = Pipeline::new(geometry, QUIET).ok()?.run(raw.clone()).ok()?;
     known(out.diagnostics.figure())
 }
 

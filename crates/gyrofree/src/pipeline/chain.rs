@@ -142,6 +142,28 @@ impl Pipeline {
                 quantity: "an angular-rate reading",
             });
         }
+        // The rate channels' gains and offsets, where the array has some: the one place.
+        let mut calibrated_rates = std::mem::take(&mut self.run.calibrated_rates);
+        let rates = if self.array.calibrates.1 {
+            calibrated_rates.clear();
+            calibrated_rates.extend_from_slice(rates);
+            self.array.geometry.calibrate_rates(&mut calibrated_rates);
+            &calibrated_rates
+        } else {
+            rates
+        };
+        let result = self.chain_calibrated(values, rates, out);
+        self.run.calibrated_rates = calibrated_rates;
+        result
+    }
+
+    /// [`Pipeline::chain`] on calibrated rate readings.
+    fn chain_calibrated(
+        &mut self,
+        values: Cow<'_, [f64]>,
+        rates: &[f64],
+        out: &mut Reconstruction,
+    ) -> Result<(), Error> {
         match &self.array.rates {
             Some(setup) => {
                 self.run.rate_clipping = setup.valid_into(rates, &mut self.run.rate_valid);

@@ -276,7 +276,7 @@ impl Pipeline {
             });
         // The others determine α on their own: their pipeline.
         if let Some(sub) = sub.as_ref()
-            && let Ok(mut p) = Pipeline::new(sub, options)
+            && let Ok(mut p) = Pipeline::new(sub, options).map(Pipeline::on_calibrated_readings)
             && p.array
                 .parts
                 .as_ref()
@@ -304,7 +304,7 @@ impl Pipeline {
         // rounds accelerated by SQUAREM (Varadhan & Roland 2008: two rounds give a step's
         // direction and its curvature, the step is taken with the length that cancels the
         // slow mode, then one plain round steadies it).
-        let mut p = self.clone();
+        let mut p = self.clone().on_calibrated_readings();
         p.options = options;
         let mut rows = self.run.diag_rows.clone();
         let mut round = |x: &[f64], rows: &mut Vec<f64>| -> Option<(Vec<f64>, LeftOut)> {

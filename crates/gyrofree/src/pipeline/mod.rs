@@ -2,6 +2,7 @@
 
 mod chain;
 mod clipping;
+mod input;
 mod isolate;
 mod judge;
 mod offsets;
@@ -194,6 +195,11 @@ struct Factored {
     reference_point: Vec3,
     /// The array as given (the isolation's sub-arrays are made from it).
     geometry: ArrayGeometry,
+    /// Whether a run's readings are raw and the array's gains and offsets are applied to them
+    /// as it starts (`reading = (raw − offset) / gain`, FORMATS.md: the one place they are),
+    /// for the accelerometers and the rate channels: an array with some. The isolation's
+    /// pipelines, fed readings a run has calibrated, apply none.
+    calibrates: (bool, bool),
 }
 
 impl Pipeline {
@@ -252,6 +258,13 @@ impl Pipeline {
                 accel: geometry.channels().to_vec(),
                 reference_point: geometry.reference_point(),
                 geometry: geometry.clone(),
+                calibrates: (
+                    geometry.is_calibrated(),
+                    geometry
+                        .rate_channels()
+                        .iter()
+                        .any(|c| c.gain != 1.0 || c.offset != 0.0),
+                ),
             },
             options,
             run: Workspace::default(),
@@ -324,6 +337,9 @@ impl Pipeline {
         let notes = readings.notes().to_vec();
         let rates = readings.take_rates();
         let (t, mut values, source, lines) = readings.into_parts();
+        if self.array.calibrates.0 {
+            self.array.geometry.calibrate_readings(&mut values);
+        }
         if let (filters, Some(dt)) = &declared {
             self.run.noise.measure_declared(
                 &values,
@@ -388,23 +404,26 @@ impl Pipeline {
         }
         k.lines.clone_from(readings.lines());
         let declared = declared_filters(readings);
+        let mut buffer = std::mem::take(&mut self.run.calibrated);
+        let values = self.calibrated(readings.values(), &mut buffer);
         let values = match &declared {
             (filters, Some(dt)) => {
                 self.run.noise.measure_declared(
-                    readings.values(),
+                    &values,
                     self.array.accel_channels,
                     *dt,
                     filters,
                     &mut self.run.scratch,
                 );
-                let mut v = readings.values().to_vec();
+                let mut v = values.into_owned();
                 conditioning::unfilter(&mut v, self.array.accel_channels, *dt, filters);
                 Cow::Owned(v)
             }
-            _ => Cow::Borrowed(readings.values()),
+            _ => values,
         };
-        self.chain(values, readings.rates(), out)
-            .map_err(|e| at_line(e, &out.kinematics).in_file(source))?;
+        let result = self.chain(values, readings.rates(), out);
+        self.run.calibrated = buffer;
+        result.map_err(|e| at_line(e, &out.kinematics).in_file(source))?;
         self.name_the_odd_sensor(out);
         refilter(out, &declared);
         out.diagnostics
@@ -435,8 +454,11 @@ impl Pipeline {
             },
             ..Reconstruction::default()
         };
-        self.chain(Cow::Borrowed(values), rates, &mut out)
-            .map_err(|e| at_line(e, &out.kinematics))?;
+        let mut buffer = std::mem::take(&mut self.run.calibrated);
+        let values = self.calibrated(values, &mut buffer);
+        let result = self.chain(values, rates, &mut out);
+        self.run.calibrated = buffer;
+        result.map_err(|e| at_line(e, &out.kinematics))?;
         self.name_the_odd_sensor(&mut out);
         Ok(out)
     }
@@ -459,9 +481,13 @@ impl Pipeline {
         if self.array.parts.is_none() {
             let dt = shared::uniform_step(readings.t());
             let k = self.array.accel.len();
+            let mut buffer = std::mem::take(&mut self.run.calibrated);
+            let values = self.calibrated(readings.values(), &mut buffer);
             self.run
                 .noise
-                .estimate(readings.values(), k, dt, &mut self.run.scratch);
+                .estimate(&values, k, dt, &mut self.run.scratch);
+            drop(values);
+            self.run.calibrated = buffer;
         }
         let result = self.run(readings);
         self.options = saved;
@@ -542,67 +568,6 @@ impl Pipeline {
             }
         }
         out.diagnostics.sensors = findings;
-    }
-
-    fn check_input(&self, readings: &Readings) -> Result<(), Error> {
-        self.check_layout(readings.channels(), readings.len(), readings.values().len())?;
-        self.check_rates(
-            readings.rate_channels(),
-            readings.len(),
-            readings.rates().len(),
-        )
-    }
-
-    /// The rate channels of a record against the array's.
-    fn check_rates(&self, channels: usize, samples: usize, values: usize) -> Result<(), Error> {
-        let r = self.rate_channels();
-        // A record without any rate readings is taken as rates = 0 only when the array has none.
-        if channels != r && !(r == 0 && values == 0) {
-            return Err(Error::RateChannelCount {
-                path: None,
-                expected: r,
-                found: channels,
-            });
-        }
-        if values != samples * r {
-            return Err(Error::Layout {
-                path: None,
-                values,
-                samples,
-                channels: r,
-            });
-        }
-        Ok(())
-    }
-
-    /// Channels, samples × channels = values, and enough samples for the method.
-    fn check_layout(&self, channels: usize, samples: usize, values: usize) -> Result<(), Error> {
-        let k = self.array.accel_channels;
-        if channels != k {
-            return Err(Error::ChannelCount {
-                path: None,
-                expected: k,
-                found: channels,
-            });
-        }
-        if values != samples * k {
-            return Err(Error::Layout {
-                path: None,
-                values,
-                samples,
-                channels: k,
-            });
-        }
-        let method = self.options.method;
-        if samples < method.min_samples() {
-            return Err(Error::TooFewSamples {
-                path: None,
-                method,
-                needed: method.min_samples(),
-                found: samples,
-            });
-        }
-        Ok(())
     }
 }
 

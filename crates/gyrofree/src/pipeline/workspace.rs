@@ -49,6 +49,10 @@ pub(super) struct Workspace {
     pub(super) judge_omega: Vec<Vec3>,
     pub(super) judge_alpha: Vec<Vec3>,
     pub(super) judge_quality: Vec<f64>,
+    /// A borrowed record's readings and its rate readings with the array's gains and offsets
+    /// applied (an array with some; reused).
+    pub(super) calibrated: Vec<f64>,
+    pub(super) calibrated_rates: Vec<f64>,
 }
 
 impl Default for Workspace {
@@ -75,6 +79,8 @@ impl Default for Workspace {
             judge_omega: Vec::new(),
             judge_alpha: Vec::new(),
             judge_quality: Vec::new(),
+            calibrated: Vec::new(),
+            calibrated_rates: Vec::new(),
         }
     }
 }
