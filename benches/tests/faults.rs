@@ -162,3 +162,87 @@ fn long_slow_correct_records_draw_no_warning() {
     }
     assert!(alarms.is_empty(), "{alarms:#?}");
 }
+
+/// Four triads tumbling (the whole array determined sample by sample: the leave-out by
+/// substitution alone named none of the 8 harmful faults of this seed): each sensor's faults
+/// corrected and the whole array judged name the sensor of every harmful fault but the clipping
+/// (every channel clipped: no one sensor), with the planted kind, and size it to within 5 %.
+/// The planted faults are the simulator's, independent of the isolation.
+#[test]
+fn four_triad_tumbles_are_named_by_their_faults_corrected() {
+    let base = Case {
+        motion: Motion::Tumble,
+        triads: 4,
+        condition: Condition::Raw,
+        fault: None,
+        seed: 1,
+    };
+    let good = build(&base);
+    let rec = Pipeline::new(&good.array, Options::default())
+        .unwrap()
+        .run(good.readings.clone())
+        .unwrap();
+    assert!(
+        rec.diagnostics.warnings.is_empty(),
+        "{:?}",
+        rec.diagnostics.warnings
+    );
+    let e0 = peak_error(&rec.kinematics.omega, &good.truth.omega);
+    let (mut harmful, mut named, mut right, mut sized) = (0, 0, 0, 0);
+    let mut report = Vec::new();
+    for fault in Fault::ALL
+        .into_iter()
+        .filter(|f| !matches!(f, Fault::Clip(_)))
+    {
+        let case = Case {
+            fault: Some(fault),
+            ..base
+        };
+        let b = build(&case);
+        let rec = Pipeline::new(&b.array, Options::default())
+            .unwrap()
+            .run(b.readings.clone())
+            .unwrap();
+        let e1 = peak_error(&rec.kinematics.omega, &b.truth.omega);
+        if !(e1 > 2.0 * e0 && e1 > 0.01) {
+            continue;
+        }
+        harmful += 1;
+        let p = b.planted.as_ref().unwrap();
+        let sensor = p.sensor.as_deref().unwrap();
+        let d = &rec.diagnostics;
+        if !d
+            .warnings
+            .iter()
+            .any(|w| w.contains(&format!("sensor {sensor} ")))
+        {
+            report.push(format!("not named {fault:?}: {:?}", d.warnings));
+            continue;
+        }
+        named += 1;
+        let found = d
+            .sensors
+            .iter()
+            .find(|f| f.name == sensor)
+            .and_then(|f| f.fault.clone());
+        match found {
+            Some(f) if f.kind.name() == p.kind => {
+                right += 1;
+                if p.size == 0.0 || (f.size.abs() - p.size).abs() <= 0.05 * p.size {
+                    sized += 1;
+                } else {
+                    report.push(format!("{fault:?} sized {:.3} ± {:.3}", f.size, f.sd));
+                }
+            }
+            other => report.push(format!("{fault:?} found {other:?}")),
+        }
+    }
+    eprintln!(
+        "harmful {harmful}, named {named}, kind right {right}, sized {sized}\n{}",
+        report.join("\n")
+    );
+    assert!(harmful >= 8, "{harmful}");
+    assert_eq!(named, harmful, "{report:?}");
+    assert_eq!(right, named, "{report:?}");
+    assert_eq!(sized, right, "{report:?}");
+}

@@ -343,6 +343,18 @@ pub fn debug_case(spec: &str) {
         }
         println!("max |ω0 + ∫α − ω| over the truth: {worst:.3e}");
     }
+    if let Ok(path) = std::env::var("DUMP") {
+        let k = b.readings.channels();
+        let mut text = String::new();
+        for (i, t) in b.readings.t().iter().enumerate() {
+            text.push_str(&format!("{t}"));
+            for v in &b.readings.values()[i * k..(i + 1) * k] {
+                text.push_str(&format!(",{v}"));
+            }
+            text.push('\n');
+        }
+        std::fs::write(path, text).unwrap();
+    }
     if std::env::var("TRACE").is_ok() {
         for i in (0..b.truth.t.len()).step_by(40) {
             println!(

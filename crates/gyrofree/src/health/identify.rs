@@ -125,27 +125,31 @@ impl Fault {
     #[must_use]
     pub fn words(&self) -> String {
         let ch = self.channel.as_deref().unwrap_or("");
+        let (size, sd) = (self.size, self.sd);
+        // The size to the decimals its standard deviation's two first digits need (one at
+        // least, three at most): `10.13 ± 0.03 %`, not `10.1 ± 0.0 %`.
+        let decimals = if sd > 0.0 && sd.is_finite() {
+            (1.0 - sd.log10().floor()).clamp(1.0, 3.0) as usize
+        } else {
+            1
+        };
+        let signed = |x: f64| format!("{x:+.decimals$} ± {sd:.decimals$}");
+        let plain = |x: f64| format!("{x:.decimals$} ± {sd:.decimals$}");
         match self.kind {
             FaultKind::Orientation => format!(
-                "its axes are turned by {:.1} ± {:.1}° from the array file's (orientation)",
-                self.size, self.sd
+                "its axes are turned by {}° from the array file's (orientation)",
+                plain(size)
             ),
             FaultKind::Position => format!(
-                "it sits {:.1} ± {:.1} mm from the array file's position (position)",
-                self.size, self.sd
+                "it sits {} mm from the array file's position (position)",
+                plain(size)
             ),
-            FaultKind::Gain => format!(
-                "its channel {ch} reads {:+.1} ± {:.1} % (gain)",
-                self.size, self.sd
-            ),
+            FaultKind::Gain => format!("its channel {ch} reads {} % (gain)", signed(size)),
             FaultKind::Polarity => format!("its channel {ch} reads reversed (polarity)"),
             FaultKind::SwappedAxes => {
                 format!("its channels {ch} are swapped in the array file (swapped axes)")
             }
-            FaultKind::Delay => format!(
-                "its channels are {:+.1} ± {:.1} samples late (delay)",
-                self.size, self.sd
-            ),
+            FaultKind::Delay => format!("its channels are {} samples late (delay)", signed(size)),
             FaultKind::Saturation => format!("its channel {ch} sits on a rail (saturation)"),
             FaultKind::Dead => format!("its channel {ch} does not change (dead)"),
             FaultKind::Loose => {

@@ -102,6 +102,71 @@ pub(crate) struct Detection {
     pub(crate) dim: usize,
 }
 
+/// The parity of `r`'s channels but those `left_out` at its `m` examined samples into `p` (one
+/// vector of the parity's width a sample, each channel over its noise level) and each sample's
+/// model tolerance into `tol`; `false` when the channels leave nothing to test.
+fn fill_parity(
+    r: &Record<'_>,
+    left_out: &[bool],
+    parity: &mut Parity,
+    p: &mut Vec<f64>,
+    tol: &mut Vec<f64>,
+    m: usize,
+) -> bool {
+    if !parity.set(r.channels, r.sigma, left_out) {
+        return false;
+    }
+    let (k, width) = (parity.channels(), parity.width());
+    p.clear();
+    p.resize(m * width, 0.0);
+    tol.clear();
+    for ((row, w), out) in r
+        .rows
+        .chunks_exact(k)
+        .zip(r.omega.iter().step_by(r.stride.max(1)))
+        .zip(p.chunks_exact_mut(width))
+    {
+        let h = Sym3::hat_squared(w);
+        parity.sample(row, &(h + r.s0), out);
+        tol.push(parity.sym_gain * MODEL_TOLERANCE * h.norm());
+    }
+    true
+}
+
+/// The parity series of `r` (every channel, [`fill_parity`]) at the examined samples the
+/// workspace's `include` counts, less its mean (a constant is no fault: the channels' biases
+/// put one there): the residual whose squares a fault's correction is fitted to make least.
+/// `None` when the channels leave nothing to test; else the residual and the parity's width
+/// (its values per sample).
+pub(crate) fn parity_residual(r: &Record<'_>, work: &mut Workspace) -> Option<(Vec<f64>, usize)> {
+    let m = work.include.len();
+    let all = vec![false; r.channels.len()];
+    if !fill_parity(r, &all, &mut work.parity, &mut work.p, &mut work.tol, m) {
+        return None;
+    }
+    let width = work.parity.width();
+    let rows: Vec<&[f64]> = work
+        .p
+        .chunks_exact(width)
+        .zip(&work.include)
+        .filter(|(_, keep)| **keep)
+        .map(|(row, _)| row)
+        .collect();
+    let n = rows.len().max(1) as f64;
+    let mut mean = vec![0.0; width];
+    for row in &rows {
+        for (a, v) in mean.iter_mut().zip(*row) {
+            *a += v / n;
+        }
+    }
+    Some((
+        rows.iter()
+            .flat_map(|row| row.iter().zip(&mean).map(|(v, a)| v - a))
+            .collect(),
+        width,
+    ))
+}
+
 /// The consistency test of one record (the workspace's `include`, `factor` and `correlation`
 /// set for it, one entry per examined sample); `per_sample` receives each examined sample's
 /// figure.
@@ -122,28 +187,15 @@ pub(crate) fn detect(
         omega,
         sensitivity,
     } = work;
-    if !parity.set(r.channels, r.sigma, left_out) {
+    let m = include.len();
+    if !fill_parity(r, left_out, parity, p, tol, m) {
         if let Some(q) = per_sample {
             q.clear();
-            q.resize(include.len(), 0.0);
+            q.resize(m, 0.0);
         }
         return Detection::default();
     }
-    let (k, width) = (parity.channels(), parity.width());
-    let m = include.len();
-    p.clear();
-    p.resize(m * width, 0.0);
-    tol.clear();
-    for ((row, w), out) in r
-        .rows
-        .chunks_exact(k)
-        .zip(r.omega.iter().step_by(r.stride.max(1)))
-        .zip(p.chunks_exact_mut(width))
-    {
-        let h = Sym3::hat_squared(w);
-        parity.sample(row, &(h + r.s0), out);
-        tol.push(parity.sym_gain * MODEL_TOLERANCE * h.norm());
-    }
+    let width = parity.width();
     // ω is an estimate: where its error is known, a window's parity is judged with the part
     // that error puts there.
     let uncertain = (r.omega_info.len() == m).then(|| {

@@ -13,9 +13,10 @@
 //! record has at most `DIAGNOSTIC_SAMPLES`), with the run's noise levels: a sensor is judged by
 //! the same yardstick with or without it.
 
+mod hypotheses;
+
 use super::{Method, Options, Pipeline, Reconstruction};
 use crate::health::identify::{self, Fault, FaultKind, Motion};
-use crate::health::{self, Record};
 use gyrofree_array::{ArrayGeometry, Channel};
 use gyrofree_so3::{Mat3, Sym3, Vec3, hat, hat_squared};
 
@@ -87,6 +88,7 @@ pub fn suspect(findings: &[SensorFinding], figure: f64) -> Option<usize> {
 }
 
 /// The motion of a leave-out estimate at the examined samples.
+#[derive(Clone)]
 struct LeftOut {
     omega: Vec<Vec3>,
     /// The posterior information of `omega` (empty: not known).
@@ -109,9 +111,14 @@ impl Pipeline {
         out
     }
 
-    /// After a run into `out`: each sensor's figure without it and, for the one that does not
-    /// fit the others (or every sensor when `all`), its fault.
-    pub(crate) fn isolate(&self, out: &Reconstruction, every: bool) -> Vec<SensorFinding> {
+    /// After a run into `out`: each sensor's figure without it (every sensor left out when
+    /// `every`, else those the parity screens first) and the one that does not fit the others,
+    /// with its fault.
+    pub(crate) fn isolate(
+        &self,
+        out: &Reconstruction,
+        every: bool,
+    ) -> (Vec<SensorFinding>, Option<usize>) {
         let sensors = self.sensors();
         // Every sensor left out in turn (`every`), or those whose directions in parity space
         // explain most of the record's parity first.
@@ -133,22 +140,56 @@ impl Pipeline {
             })
             .collect();
         let mut motions: Vec<Option<LeftOut>> = (0..sensors.len()).map(|_| None).collect();
+        let mut substituted = vec![false; sensors.len()];
         for &i in &exact {
             let left = self.leave_out(&sensors[i].1);
             findings[i].figure_without = left
                 .as_ref()
-                .and_then(|l| self.figure_without(l, &sensors[i].1));
-            motions[i] = left;
+                .and_then(|(l, _)| self.figure_without(l, &sensors[i].1));
+            substituted[i] = left.as_ref().is_some_and(|(_, s)| *s);
+            motions[i] = left.map(|(l, _)| l);
         }
         let figure = out.diagnostics.figure();
-        if let Some(i) = suspect(&findings, figure)
-            && let Some(m) = &motions[i]
+        let mut chosen = suspect(&findings, figure);
+        let mut fault = None;
+        // Where the others need the rigid model their motion is rough: when no sensor stands
+        // out by it (and no channel sat on a rail, which is its own fault), the sensors' faults
+        // are tried on the whole array.
+        if chosen.is_none()
+            && figure > crate::FIGURE_LIMIT
+            && self.run.rails.iter().all(Option::is_none)
         {
-            findings[i].fault = self.identify_sensor(m, &findings[i].channels);
+            let tried: Vec<(usize, &[usize])> = exact
+                .iter()
+                .filter(|&&i| substituted[i])
+                .map(|&i| (i, sensors[i].1.as_slice()))
+                .collect();
+            if let Some(h) = self.best_hypothesis(&tried, figure) {
+                let chans = &sensors[h.sensor].1;
+                // The leave-out again, from what the corrected motion predicts the sensor reads
+                // (nearer its fixed point than the readings): the better of the two is kept.
+                let again = self
+                    .substituted_leave_out(chans, self.predicted(&h.motion, chans))
+                    .and_then(|left| self.figure_without(&left, chans));
+                if let Some(g) = again
+                    && findings[h.sensor].figure_without.is_none_or(|f| g < f)
+                {
+                    findings[h.sensor].figure_without = Some(g);
+                }
+                chosen = Some(h.sensor);
+                fault = Some(h.fault);
+            }
+        }
+        if let Some(i) = chosen {
+            findings[i].fault = fault.or_else(|| {
+                motions[i]
+                    .as_ref()
+                    .and_then(|m| self.identify_sensor(m, &findings[i].channels))
+            });
         }
         // A rail the saturation rule found is the fault of its sensor, whatever else fits.
         self.mark_rails(&mut findings);
-        findings
+        (findings, chosen)
     }
 
     /// Per sensor, the share of the record's parity (its time-varying part) that its channels'
@@ -219,44 +260,42 @@ impl Pipeline {
 
     /// The record's consistency with the channels `chans` left out, given the others' motion.
     fn figure_without(&self, left: &LeftOut, chans: &[usize]) -> Option<f64> {
-        let mut mask = vec![false; self.array.accel.len()];
-        for &c in chans {
-            mask[c] = true;
-        }
-        let mut work = self.run.health.clone();
-        let d = health::detect(
-            &Record {
-                channels: &self.array.accel,
-                sigma: &self.run.noise.yardstick,
-                rows: &self.run.diag_rows,
-                omega: &left.omega,
-                stride: 1,
-                s0: left.s0,
-                omega_info: &left.omega_info,
-            },
-            &mask,
-            &mut work,
-            None,
-        );
-        (d.dim > 0).then_some(d.figure)
+        self.figure_of(&self.array.accel, &self.run.diag_rows, left, chans)
     }
 
-    /// The motion from every sensor but the channels `chans`, at the examined samples.
-    fn leave_out(&self, chans: &[usize]) -> Option<LeftOut> {
+    /// The options of a leave-out estimate: the fused method, nothing judged.
+    fn leave_out_options(&self) -> Options {
+        Options {
+            method: Method::Fused,
+            skip_quality: true,
+            uncertainty: false,
+            skip_isolation: true,
+            ..self.options
+        }
+    }
+
+    /// The array of `channels` with the array's rate channels.
+    fn array_of(&self, name: &str, channels: Vec<Channel>) -> Option<ArrayGeometry> {
+        ArrayGeometry::from_channels(name, channels, self.array.reference_point)
+            .ok()
+            .and_then(|g| {
+                g.with_rate_channels(
+                    self.array.geometry.rate_channels().to_vec(),
+                    self.array.geometry.rate_scale(),
+                )
+                .ok()
+            })
+    }
+
+    /// The motion from every sensor but the channels `chans`, at the examined samples, and
+    /// whether it needed the substitution (the others do not determine α on their own).
+    fn leave_out(&self, chans: &[usize]) -> Option<(LeftOut, bool)> {
         let k = self.array.accel.len();
         let t = &self.run.diag_times;
         let m = t.len();
         if m < gyrofree_omega::fused::MIN_FUSED_SAMPLES || self.run.diag_rows.len() != m * k {
             return None;
         }
-        let options = Options {
-            method: Method::Fused,
-            skip_quality: true,
-            uncertainty: false,
-            skip_isolation: true,
-            ..self.options
-        };
-        let rates = &self.run.diag_rates;
         let others: Vec<Channel> = self
             .array
             .accel
@@ -265,18 +304,11 @@ impl Pipeline {
             .filter(|(c, _)| !chans.contains(c))
             .map(|(_, ch)| ch.clone())
             .collect();
-        let sub = ArrayGeometry::from_channels("left out", others, self.array.reference_point)
-            .ok()
-            .and_then(|g| {
-                g.with_rate_channels(
-                    self.array.geometry.rate_channels().to_vec(),
-                    self.array.geometry.rate_scale(),
-                )
-                .ok()
-            });
+        let sub = self.array_of("left out", others);
         // The others determine α on their own: their pipeline.
         if let Some(sub) = sub.as_ref()
-            && let Ok(mut p) = Pipeline::new(sub, options).map(Pipeline::on_calibrated_readings)
+            && let Ok(mut p) =
+                Pipeline::new(sub, self.leave_out_options()).map(Pipeline::on_calibrated_readings)
             && p.array
                 .parts
                 .as_ref()
@@ -293,19 +325,29 @@ impl Pipeline {
                         .map(|(_, v)| *v)
                 })
                 .collect();
-            let rec = p.run_borrowed(t, &rows, rates).ok()?;
+            let rec = p.run_borrowed(t, &rows, &self.run.diag_rates).ok()?;
             let s0 = rec.offsets.map_or(Sym3::default(), |o| o.sym_offset);
             let omega = rec.kinematics.omega;
             let mut cov = Vec::new();
             p.run.fused.omega_information(m, 1, &mut cov);
-            return Some(self.motion_given(&omega, cov, s0, chans));
+            return Some((self.motion_given(&omega, cov, s0, chans), false));
         }
-        // They need the rigid model: substitute and estimate again until ω settles, the
-        // rounds accelerated by SQUAREM (Varadhan & Roland 2008: two rounds give a step's
-        // direction and its curvature, the step is taken with the length that cancels the
-        // slow mode, then one plain round steadies it).
+        let start = self.predicted_from_rows(chans);
+        self.substituted_leave_out(chans, start)
+            .map(|left| (left, true))
+    }
+
+    /// The others' motion when they need the rigid model: the channels `chans` substituted by
+    /// what the estimate predicts for them (from `start`, their readings at first) and the array
+    /// estimated again until ω settles, the rounds accelerated by SQUAREM (Varadhan & Roland
+    /// 2008: two rounds give a step's direction and its curvature, the step is taken with the
+    /// length that cancels the slow mode, then one plain round steadies it).
+    fn substituted_leave_out(&self, chans: &[usize], start: Vec<f64>) -> Option<LeftOut> {
+        let t = &self.run.diag_times;
+        let m = t.len();
+        let rates = &self.run.diag_rates;
         let mut p = self.clone().on_calibrated_readings();
-        p.options = options;
+        p.options = self.leave_out_options();
         let mut rows = self.run.diag_rows.clone();
         let mut round = |x: &[f64], rows: &mut Vec<f64>| -> Option<(Vec<f64>, LeftOut)> {
             self.substitute(rows, chans, x);
@@ -317,7 +359,7 @@ impl Pipeline {
             let motion = self.motion_given(&omega, cov, s0, chans);
             Some((self.predicted(&motion, chans), motion))
         };
-        let mut x = self.predicted_from_rows(chans);
+        let mut x = start;
         let mut best: Option<LeftOut> = None;
         for _ in 0..LEAVE_OUT_ROUNDS / 3 {
             let (x1, _) = round(&x, &mut rows)?;
@@ -351,6 +393,44 @@ impl Pipeline {
             }
         }
         best
+    }
+
+    /// The accelerometer channels and the examined readings with `correction` made to the
+    /// sensor `chans` (its axes turned, its position moved, a channel's readings divided by its
+    /// gain, two columns swapped); `None` for a fault neither corrects.
+    fn corrected(
+        &self,
+        correction: &identify::Correction,
+        chans: &[usize],
+    ) -> Option<(Vec<Channel>, Vec<f64>)> {
+        use identify::Correction;
+        let k = self.array.accel.len();
+        let mut channels = self.array.accel.clone();
+        let mut rows = self.run.diag_rows.clone();
+        match *correction {
+            Correction::None => return None,
+            Correction::Turn(r) => {
+                for &c in chans {
+                    channels[c].direction = r * channels[c].direction;
+                }
+            }
+            Correction::Move(d) => {
+                for &c in chans {
+                    channels[c].position += d;
+                }
+            }
+            Correction::Gain(c, g) => {
+                for row in rows.chunks_exact_mut(k) {
+                    row[c] /= g;
+                }
+            }
+            Correction::Swap(a, b) => {
+                for row in rows.chunks_exact_mut(k) {
+                    row.swap(a, b);
+                }
+            }
+        }
+        Some((channels, rows))
     }
 
     /// The readings of channels `chans` at the examined samples, as `x` (sample-major, the
@@ -445,12 +525,6 @@ impl Pipeline {
             .chain(std::iter::repeat(true))
             .take(m)
             .collect();
-        let n = self.run.diag_times.len();
-        let dt = if n > 1 {
-            (self.run.diag_times[n - 1] - self.run.diag_times[0]) / (n - 1) as f64
-        } else {
-            1.0
-        };
         identify::identify(
             &self.array.accel,
             chans,
@@ -458,12 +532,23 @@ impl Pipeline {
             &Motion {
                 p: &left.p,
                 q: &left.q,
-                dt,
+                dt: self.examined_step(),
                 stride: self.run.diag_stride,
             },
             &self.run.noise.yardstick,
             &include,
         )
+    }
+
+    /// The spacing of the examined samples (s; 1 with fewer than two).
+    fn examined_step(&self) -> f64 {
+        let t = &self.run.diag_times;
+        let n = t.len();
+        if n > 1 {
+            (t[n - 1] - t[0]) / (n - 1) as f64
+        } else {
+            1.0
+        }
     }
 
     /// The sensors with a channel on a rail get `saturation` as their fault.

@@ -493,7 +493,7 @@ impl Pipeline {
         self.options = saved;
         let rec = result?;
         let findings = if self.array.parts.is_some() {
-            self.isolate(&rec, true)
+            self.isolate(&rec, true).0
         } else {
             self.sensors()
                 .into_iter()
@@ -529,9 +529,9 @@ impl Pipeline {
         {
             return;
         }
-        let findings = self.isolate(out, false);
+        let (findings, suspect) = self.isolate(out, false);
         let figure = out.diagnostics.figure();
-        if let Some(i) = suspect(&findings, figure) {
+        if let Some(i) = suspect {
             let f = &findings[i];
             let what = f.fault.as_ref().map_or_else(
                 || "its readings depart from the others' motion".to_owned(),

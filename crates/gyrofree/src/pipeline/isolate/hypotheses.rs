@@ -1,0 +1,375 @@
+//! Which fault of which sensor makes the record rigid again (THEORY §8f, "hypotheses"): a
+//! generalized likelihood ratio test over the faults an array file or its readings can have.
+//!
+//! Where the others need the rigid model to determine the motion (three of four triads: the
+//! whole array is then determined sample by sample, and only ω's dynamics test it), the
+//! leave-out by substitution converges slowly and its motion is too rough to size a fault
+//! against. Each sensor's faults are tried on the whole array instead: a channel reversed, two
+//! channels swapped (no size: corrected and judged), a channel's gain, the sensor's position and
+//! its axes (sized by Gauss–Newton on the record's parity series: each model's correction the
+//! one whose whole-array estimate leaves the least parity, its Jacobian by finite differences
+//! of whole-array runs). The sensor one of whose faults, corrected, leaves less than
+//! [`EXPLAINS`] of the record's figure and of any other sensor's best is the odd one.
+
+use super::LeftOut;
+use crate::health::identify::{Correction, Fault, FaultKind};
+use crate::health::{self, Record};
+use crate::pipeline::Pipeline;
+use gyrofree_array::Channel;
+use gyrofree_so3::{Rotation, Sym3, Vec3};
+use nalgebra::{DMatrix, DVector};
+
+/// Gauss–Newton steps of a sized fault model.
+pub(crate) const FIT_STEPS: usize = 4;
+
+/// Examined samples a block of the sized fault's sandwich covariance spans (longer than the
+/// residual's correlation).
+pub(crate) const BLOCK: usize = 50;
+
+/// Of one sensor's fault models, those whose corrected figure is within this factor of the
+/// least are told apart by their parameters (the fewest is the fault: a reversed channel, not a
+/// turn that mimics it).
+pub(crate) const CLOSE: f64 = 1.1;
+
+/// A sensor's fault explains the record when, corrected, it leaves less than this share of the
+/// record's figure and of any other sensor's best (the leave-out's rule, [`super::suspect`]).
+pub(crate) const EXPLAINS: f64 = 0.5;
+
+/// The fault of one sensor that explains the record best.
+pub(super) struct Hypothesis {
+    /// The sensor's index in the array's sensors.
+    pub(super) sensor: usize,
+    /// The fault with its size.
+    pub(super) fault: Fault,
+    /// The record's figure with the fault corrected.
+    pub(super) figure: f64,
+    /// The motion of the whole array with the fault corrected.
+    pub(super) motion: LeftOut,
+}
+
+/// A fault model with a size: how its parameters correct the array or the readings.
+#[derive(Clone, Copy)]
+enum Model {
+    /// Channel `c` reads `1 + θ` times the truth.
+    Gain(usize),
+    /// The sensor sits `θ` (m) from where the file says.
+    Position,
+    /// The sensor's axes are turned by `exp(hat θ)` from the file's.
+    Orientation,
+}
+
+impl Model {
+    fn parameters(self) -> usize {
+        match self {
+            Self::Gain(_) => 1,
+            Self::Position | Self::Orientation => 3,
+        }
+    }
+
+    /// The finite-difference step of each parameter (a 0.1 % gain, 0.1 mm, 1 mrad).
+    fn step(self) -> f64 {
+        match self {
+            Self::Gain(_) => 1e-3,
+            Self::Position => 1e-4,
+            Self::Orientation => 1e-3,
+        }
+    }
+
+    fn correction(self, theta: &[f64]) -> Correction {
+        match self {
+            Self::Gain(c) => Correction::Gain(c, 1.0 + theta[0]),
+            Self::Position => Correction::Move(Vec3::new(theta[0], theta[1], theta[2])),
+            Self::Orientation => {
+                Correction::Turn(*Rotation::exp(&Vec3::new(theta[0], theta[1], theta[2])).matrix())
+            }
+        }
+    }
+
+    /// The fault `theta` (with covariance `cov`) describes, `column` the gain's channel.
+    fn fault(self, theta: &[f64], cov: &DMatrix<f64>, column: Option<String>) -> Fault {
+        let vector = || Vec3::new(theta[0], theta[1], theta[2]);
+        // The standard deviation of |θ| along θ's own direction.
+        let along = |v: &Vec3| {
+            let u = v.try_normalize(0.0).unwrap_or_else(Vec3::x);
+            let u = DVector::from_column_slice(u.as_slice());
+            (u.transpose() * cov * u)[(0, 0)].max(0.0).sqrt()
+        };
+        let axis = |v: &Vec3| {
+            let u = v.try_normalize(0.0).unwrap_or_else(Vec3::x);
+            Some([u.x, u.y, u.z])
+        };
+        let (kind, size, sd, unit, axis) = match self {
+            Self::Gain(_) => (
+                FaultKind::Gain,
+                theta[0] * 100.0,
+                cov[(0, 0)].max(0.0).sqrt() * 100.0,
+                "%",
+                None,
+            ),
+            Self::Position => {
+                let d = vector();
+                (
+                    FaultKind::Position,
+                    d.norm() * 1e3,
+                    along(&d) * 1e3,
+                    "mm",
+                    axis(&d),
+                )
+            }
+            Self::Orientation => {
+                let t = vector();
+                (
+                    FaultKind::Orientation,
+                    t.norm().to_degrees(),
+                    along(&t).to_degrees(),
+                    "deg",
+                    axis(&t),
+                )
+            }
+        };
+        Fault {
+            kind,
+            channel: column,
+            size,
+            sd,
+            unit,
+            axis,
+            correction: self.correction(theta),
+        }
+    }
+}
+
+impl Pipeline {
+    /// The sensor one of whose faults explains the record (`figure` its figure as it is), of
+    /// the sensors `tried` (`(index, channels)`): its corrected figure below [`EXPLAINS`] of
+    /// the record's and of the best of any other sensor's. `None` when no sensor stands out so.
+    pub(super) fn best_hypothesis(
+        &self,
+        tried: &[(usize, &[usize])],
+        figure: f64,
+    ) -> Option<Hypothesis> {
+        let base = self.residual_with(&Correction::None, &[])?;
+        let mut best: Vec<Hypothesis> = tried
+            .iter()
+            .filter_map(|&(i, chans)| self.sensor_hypothesis(i, chans, &base.0, base.1))
+            .collect();
+        best.sort_by(|a, b| a.figure.total_cmp(&b.figure));
+        let mut best = best.into_iter();
+        let first = best.next()?;
+        let second = best.next().map_or(f64::INFINITY, |h| h.figure);
+        (first.figure < EXPLAINS * figure && first.figure < EXPLAINS * second).then_some(first)
+    }
+
+    /// The fault of the sensor `chans` that leaves the least of the record's misfit once
+    /// corrected (`base`: the parity residual as the record is); of models within [`CLOSE`] of
+    /// the least, the one of fewest parameters.
+    fn sensor_hypothesis(
+        &self,
+        sensor: usize,
+        chans: &[usize],
+        base: &[f64],
+        width: usize,
+    ) -> Option<Hypothesis> {
+        let mut found: Vec<(usize, Hypothesis)> = Vec::new();
+        let mut judge = |fault: Fault, parameters: usize| {
+            if let Some((figure, motion)) = self.judged_with(&fault.correction, chans) {
+                found.push((
+                    parameters,
+                    Hypothesis {
+                        sensor,
+                        fault,
+                        figure,
+                        motion,
+                    },
+                ));
+            }
+        };
+        let column = |c: usize| Some(self.array.accel[c].column.clone());
+        for (i, &c) in chans.iter().enumerate() {
+            judge(
+                plain(FaultKind::Polarity, column(c), Correction::Gain(c, -1.0)),
+                0,
+            );
+            for &d in &chans[i + 1..] {
+                let pair = format!(
+                    "{},{}",
+                    self.array.accel[c].column, self.array.accel[d].column
+                );
+                judge(
+                    plain(FaultKind::SwappedAxes, Some(pair), Correction::Swap(c, d)),
+                    0,
+                );
+            }
+        }
+        let models = chans
+            .iter()
+            .map(|&c| (Model::Gain(c), column(c)))
+            .chain([(Model::Position, None), (Model::Orientation, None)]);
+        for (model, col) in models {
+            if let Some((theta, cov)) = self.fit_model(model, chans, base, width) {
+                judge(model.fault(&theta, &cov, col), model.parameters());
+            }
+        }
+        let least = found
+            .iter()
+            .map(|(_, h)| h.figure)
+            .fold(f64::INFINITY, f64::min);
+        found
+            .into_iter()
+            .filter(|(_, h)| h.figure <= CLOSE * least)
+            .min_by(|a, b| a.0.cmp(&b.0).then(a.1.figure.total_cmp(&b.1.figure)))
+            .map(|(_, h)| h)
+    }
+
+    /// The parameters of `model` on the sensor `chans` that make the whole array's parity
+    /// residual least (Gauss–Newton from no fault, `base` the residual there with `width`
+    /// values a sample, [`FIT_STEPS`] steps), with their covariance: the sandwich
+    /// `(JᵀJ)⁻¹ (Σ_b s_b s_bᵀ) (JᵀJ)⁻¹` over blocks of [`BLOCK`] samples, `s_b = Σ Jᵀ r` over a
+    /// block (the residual is correlated over time by the filters and the estimate of ω: no
+    /// white-noise figure covers it).
+    fn fit_model(
+        &self,
+        model: Model,
+        chans: &[usize],
+        base: &[f64],
+        width: usize,
+    ) -> Option<(Vec<f64>, DMatrix<f64>)> {
+        let k = model.parameters();
+        let h = model.step();
+        let mut theta = vec![0.0; k];
+        let mut r = DVector::from_column_slice(base);
+        let mut jtj = DMatrix::zeros(k, k);
+        let mut j = DMatrix::zeros(r.len(), k);
+        for _ in 0..FIT_STEPS {
+            for a in 0..k {
+                let mut moved = theta.clone();
+                moved[a] += h;
+                let ra = self.residual_with(&model.correction(&moved), chans)?.0;
+                if ra.len() != r.len() {
+                    return None;
+                }
+                for (row, (x, y)) in ra.iter().zip(r.iter()).enumerate() {
+                    j[(row, a)] = (x - y) / h;
+                }
+            }
+            jtj = j.transpose() * &j;
+            let step = jtj.clone().cholesky()?.solve(&(-(j.transpose() * &r)));
+            let next: Vec<f64> = theta.iter().zip(step.iter()).map(|(t, s)| t + s).collect();
+            let rn = self.residual_with(&model.correction(&next), chans)?.0;
+            if rn.len() != r.len() || rn.iter().any(|x| !x.is_finite()) {
+                return None;
+            }
+            let rn = DVector::from_vec(rn);
+            if rn.norm_squared() >= r.norm_squared() {
+                break;
+            }
+            theta = next;
+            r = rn;
+        }
+        let rows = BLOCK * width.max(1);
+        let mut meat = DMatrix::zeros(k, k);
+        for start in (0..r.len()).step_by(rows) {
+            let len = rows.min(r.len() - start);
+            let score = j.rows(start, len).transpose() * r.rows(start, len);
+            meat += &score * score.transpose();
+        }
+        let bread = jtj.try_inverse()?;
+        let cov = &bread * meat * &bread;
+        Some((theta, cov))
+    }
+
+    /// The parity residual of the examined samples ([`health::parity_residual`]) of the whole
+    /// array's run with `correction` made to the sensor `chans`.
+    fn residual_with(&self, correction: &Correction, chans: &[usize]) -> Option<(Vec<f64>, usize)> {
+        let (channels, rows) = match correction {
+            Correction::None => (self.array.accel.clone(), self.run.diag_rows.clone()),
+            c => self.corrected(c, chans)?,
+        };
+        let motion = self.whole_array_motion(&channels, &rows, chans)?;
+        let mut work = self.run.health.clone();
+        health::parity_residual(&self.record_of(&channels, &rows, &motion), &mut work)
+    }
+
+    /// The record's figure with `correction` made to the sensor `chans`, and the motion of the
+    /// whole array so corrected.
+    fn judged_with(&self, correction: &Correction, chans: &[usize]) -> Option<(f64, LeftOut)> {
+        let (channels, rows) = self.corrected(correction, chans)?;
+        let motion = self.whole_array_motion(&channels, &rows, chans)?;
+        let figure = self.figure_of(&channels, &rows, &motion, &[])?;
+        Some((figure, motion))
+    }
+
+    /// The fused estimate of the whole array `channels` reading `rows` at the examined samples:
+    /// its ω, and α and q at each sample from the sensors but `chans` given it.
+    fn whole_array_motion(
+        &self,
+        channels: &[Channel],
+        rows: &[f64],
+        chans: &[usize],
+    ) -> Option<LeftOut> {
+        let t = &self.run.diag_times;
+        let geometry = self.array_of("corrected", channels.to_vec())?;
+        let mut p = Pipeline::new(&geometry, self.leave_out_options())
+            .ok()?
+            .on_calibrated_readings();
+        let rec = p.run_borrowed(t, rows, &self.run.diag_rates).ok()?;
+        let s0 = rec.offsets.map_or(Sym3::default(), |o| o.sym_offset);
+        let mut info = Vec::new();
+        p.run.fused.omega_information(t.len(), 1, &mut info);
+        Some(self.motion_given(&rec.kinematics.omega, info, s0, chans))
+    }
+
+    /// The consistency test's record of `channels` reading `rows`, judged with `motion`.
+    fn record_of<'a>(
+        &'a self,
+        channels: &'a [Channel],
+        rows: &'a [f64],
+        motion: &'a LeftOut,
+    ) -> Record<'a> {
+        Record {
+            channels,
+            sigma: &self.run.noise.yardstick,
+            rows,
+            omega: &motion.omega,
+            stride: 1,
+            s0: motion.s0,
+            omega_info: &motion.omega_info,
+        }
+    }
+
+    /// The record's consistency figure of `channels` reading `rows` at the examined samples,
+    /// given `motion`'s ω, with the channels `left_out` left out.
+    pub(super) fn figure_of(
+        &self,
+        channels: &[Channel],
+        rows: &[f64],
+        motion: &LeftOut,
+        left_out: &[usize],
+    ) -> Option<f64> {
+        let mut mask = vec![false; channels.len()];
+        for &c in left_out {
+            mask[c] = true;
+        }
+        let mut work = self.run.health.clone();
+        let d = health::detect(
+            &self.record_of(channels, rows, motion),
+            &mask,
+            &mut work,
+            None,
+        );
+        (d.dim > 0).then_some(d.figure)
+    }
+}
+
+/// A fault without a size.
+fn plain(kind: FaultKind, channel: Option<String>, correction: Correction) -> Fault {
+    Fault {
+        kind,
+        channel,
+        size: 0.0,
+        sd: 0.0,
+        unit: "",
+        axis: None,
+        correction,
+    }
+}
