@@ -9,6 +9,38 @@
 use gyrofree::{Options, Pipeline};
 use gyrofree_benches::faults::{Case, Condition, Fault, Motion, build, peak_error};
 
+/// A case of the benchmark built and reconstructed with the default options: the built case,
+/// its reconstruction and its peak ω error over the peak.
+fn run(
+    case: &Case,
+) -> (
+    gyrofree_benches::faults::Built,
+    gyrofree::Reconstruction,
+    f64,
+) {
+    let b = build(case);
+    let rec = Pipeline::new(&b.array, Options::default())
+        .unwrap()
+        .run(b.readings.clone())
+        .unwrap();
+    let e = peak_error(&rec.kinematics.omega, &b.truth.omega);
+    (b, rec, e)
+}
+
+/// `fault` planted in `base`, when harmful (its peak ω error above twice `e0`, the correct
+/// record's, and above 1 % of the peak): the built case and its reconstruction.
+fn harmful_case(
+    base: &Case,
+    fault: Fault,
+    e0: f64,
+) -> Option<(gyrofree_benches::faults::Built, gyrofree::Reconstruction)> {
+    let (b, rec, e1) = run(&Case {
+        fault: Some(fault),
+        ..*base
+    });
+    (e1 > 2.0 * e0 && e1 > 0.01).then_some((b, rec))
+}
+
 #[test]
 fn planted_faults_are_warned_named_and_identified() {
     let (mut harmful, mut warned, mut named, mut kind_right, mut false_alarms) = (0, 0, 0, 0, 0);
@@ -29,12 +61,7 @@ fn planted_faults_are_warned_named_and_identified() {
                     fault: None,
                     seed: 0,
                 };
-                let good = build(&base);
-                let rec = Pipeline::new(&good.array, Options::default())
-                    .unwrap()
-                    .run(good.readings.clone())
-                    .unwrap();
-                let e0 = peak_error(&rec.kinematics.omega, &good.truth.omega);
+                let (_, rec, e0) = run(&base);
                 if !rec.diagnostics.warnings.is_empty() {
                     false_alarms += 1;
                     report.push(format!(
@@ -47,15 +74,9 @@ fn planted_faults_are_warned_named_and_identified() {
                         fault: Some(fault),
                         ..base
                     };
-                    let b = build(&case);
-                    let rec = Pipeline::new(&b.array, Options::default())
-                        .unwrap()
-                        .run(b.readings.clone())
-                        .unwrap();
-                    let e1 = peak_error(&rec.kinematics.omega, &b.truth.omega);
-                    if !(e1 > 2.0 * e0 && e1 > 0.01) {
+                    let Some((b, rec)) = harmful_case(&base, fault, e0) else {
                         continue;
-                    }
+                    };
                     harmful += 1;
                     let d = &rec.diagnostics;
                     warned += usize::from(!d.warnings.is_empty());
@@ -177,36 +198,21 @@ fn four_triad_tumbles_are_named_by_their_faults_corrected() {
         fault: None,
         seed: 1,
     };
-    let good = build(&base);
-    let rec = Pipeline::new(&good.array, Options::default())
-        .unwrap()
-        .run(good.readings.clone())
-        .unwrap();
+    let (_, rec, e0) = run(&base);
     assert!(
         rec.diagnostics.warnings.is_empty(),
         "{:?}",
         rec.diagnostics.warnings
     );
-    let e0 = peak_error(&rec.kinematics.omega, &good.truth.omega);
     let (mut harmful, mut named, mut right, mut sized) = (0, 0, 0, 0);
     let mut report = Vec::new();
     for fault in Fault::ALL
         .into_iter()
         .filter(|f| !matches!(f, Fault::Clip(_)))
     {
-        let case = Case {
-            fault: Some(fault),
-            ..base
-        };
-        let b = build(&case);
-        let rec = Pipeline::new(&b.array, Options::default())
-            .unwrap()
-            .run(b.readings.clone())
-            .unwrap();
-        let e1 = peak_error(&rec.kinematics.omega, &b.truth.omega);
-        if !(e1 > 2.0 * e0 && e1 > 0.01) {
+        let Some((b, rec)) = harmful_case(&base, fault, e0) else {
             continue;
-        }
+        };
         harmful += 1;
         let p = b.planted.as_ref().unwrap();
         let sensor = p.sensor.as_deref().unwrap();

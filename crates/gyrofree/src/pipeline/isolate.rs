@@ -180,6 +180,14 @@ impl Pipeline {
                 fault = Some(h.fault);
             }
         }
+        // The named sensor's fault tried on the whole array first (a leave-out's motion, rough
+        // by substitution or from fewer sensors, sizes it less well).
+        if let Some(i) = chosen
+            && fault.is_none()
+            && self.run.rails.iter().all(Option::is_none)
+        {
+            fault = self.explaining_fault(i, &sensors[i].1, figure);
+        }
         if let Some(i) = chosen {
             findings[i].fault = fault.or_else(|| {
                 motions[i]

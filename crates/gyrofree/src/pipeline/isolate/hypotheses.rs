@@ -160,6 +160,22 @@ impl Pipeline {
         (first.figure < EXPLAINS * figure && first.figure < EXPLAINS * second).then_some(first)
     }
 
+    /// The fault of the sensor `chans` (index `sensor`), which the leave-out by substitution
+    /// named, tried on the whole array: the one that leaves the least of the record's misfit
+    /// once corrected, when it leaves less than [`EXPLAINS`] of `figure` (the rough leave-out
+    /// motion sizes no fault as well).
+    pub(super) fn explaining_fault(
+        &self,
+        sensor: usize,
+        chans: &[usize],
+        figure: f64,
+    ) -> Option<Fault> {
+        let (base, width) = self.residual_with(&Correction::None, &[])?;
+        self.sensor_hypothesis(sensor, chans, &base, width)
+            .filter(|h| h.figure < EXPLAINS * figure)
+            .map(|h| h.fault)
+    }
+
     /// The fault of the sensor `chans` that leaves the least of the record's misfit once
     /// corrected (`base`: the parity residual as the record is); of models within [`CLOSE`] of
     /// the least, the one of fewest parameters.
