@@ -400,12 +400,7 @@ impl ArrayGeometry {
     /// one value per rate channel): `reading = (raw − offset) / gain`.
     pub fn calibrate_rates(&self, values: &mut [f64]) {
         let k = self.rate_channels.len();
-        if k == 0
-            || self
-                .rate_channels
-                .iter()
-                .all(|c| c.gain == 1.0 && c.offset == 0.0)
-        {
+        if k == 0 || !self.rates_calibrated() {
             return;
         }
         for row in values.chunks_exact_mut(k) {
@@ -413,6 +408,14 @@ impl ArrayGeometry {
                 *v = (*v - c.offset) / c.gain;
             }
         }
+    }
+
+    /// `true` when some rate channel has a gain other than 1 or an offset other than 0.
+    #[must_use]
+    pub fn rates_calibrated(&self) -> bool {
+        self.rate_channels
+            .iter()
+            .any(|c| c.gain != 1.0 || c.offset != 0.0)
     }
 
     /// `true` when some channel has a gain other than 1 or an offset other than 0.

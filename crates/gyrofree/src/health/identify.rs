@@ -531,12 +531,38 @@ impl<'a> Candidates<'a> {
                 correction: Correction::None,
             });
         }
-        Some(describe(best, self.channels, self.motion))
+        let sample = self.motion.dt / self.motion.stride.max(1) as f64;
+        Some(describe(best, self.channels, sample))
     }
 }
 
-/// The fault a fit found, in the units `gyrofree check` reports.
-fn describe(fit: &Fit, channels: &[Channel], motion: &Motion<'_>) -> Fault {
+/// A fault of `kind` sized by `params` (covariance `cov`, row-major) on channel `channel` and,
+/// for a swap, `other` (indices into `channels`; `None` for a fault of the whole sensor), in
+/// the units `gyrofree check` reports, `sample` the record's sample spacing (s) a delay is counted in: how any fit
+/// of a fault model, here or on the whole array, is described.
+pub(crate) fn sized(
+    kind: FaultKind,
+    params: Vec<f64>,
+    cov: Vec<f64>,
+    (channel, other): (Option<usize>, Option<usize>),
+    channels: &[Channel],
+    sample: f64,
+) -> Fault {
+    let fit = Fit {
+        kind,
+        cost: 0.0,
+        chi2: 0.0,
+        params,
+        cov,
+        channel,
+        other,
+    };
+    describe(&fit, channels, sample)
+}
+
+/// The fault a fit found, in the units `gyrofree check` reports (`sample`: the record's sample
+/// spacing, s).
+fn describe(fit: &Fit, channels: &[Channel], sample: f64) -> Fault {
     let name = |c: Option<usize>| c.map(|c| channels[c].column.clone());
     let var = |i: usize| {
         fit.cov
@@ -546,8 +572,8 @@ fn describe(fit: &Fit, channels: &[Channel], motion: &Motion<'_>) -> Fault {
     };
     let vector = || Vec3::new(fit.params[0], fit.params[1], fit.params[2]);
     let along = |v: &Vec3| -> f64 {
-        // The variance of |v| along its own direction.
-        let u = v.normalize();
+        // The variance of |v| along its own direction (any, for v = 0).
+        let u = v.try_normalize(0.0).unwrap_or_else(Vec3::x);
         let mut s = 0.0;
         for a in 0..3 {
             for b in 0..3 {
@@ -602,16 +628,13 @@ fn describe(fit: &Fit, channels: &[Channel], motion: &Motion<'_>) -> Fault {
             None,
             Correction::Swap(fit.channel.unwrap_or(0), fit.other.unwrap_or(0)),
         ),
-        FaultKind::Delay => {
-            let per = motion.dt / motion.stride.max(1) as f64;
-            (
-                fit.params[0] / per,
-                var(0).max(0.0).sqrt() / per,
-                "samples",
-                None,
-                Correction::None,
-            )
-        }
+        FaultKind::Delay => (
+            fit.params[0] / sample,
+            var(0).max(0.0).sqrt() / sample,
+            "samples",
+            None,
+            Correction::None,
+        ),
         _ => (0.0, 0.0, "", None, Correction::None),
     };
     let channel = match fit.kind {

@@ -152,13 +152,11 @@ impl Pipeline {
         let figure = out.diagnostics.figure();
         let mut chosen = suspect(&findings, figure);
         let mut fault = None;
+        // A channel on a rail is its own fault (`mark_rails`): no other is tried for it.
+        let no_rails = self.run.rails.iter().all(Option::is_none);
         // Where the others need the rigid model their motion is rough: when no sensor stands
-        // out by it (and no channel sat on a rail, which is its own fault), the sensors' faults
-        // are tried on the whole array.
-        if chosen.is_none()
-            && figure > crate::FIGURE_LIMIT
-            && self.run.rails.iter().all(Option::is_none)
-        {
+        // out by it, the sensors' faults are tried on the whole array.
+        if chosen.is_none() && figure > crate::FIGURE_LIMIT && no_rails {
             let tried: Vec<(usize, &[usize])> = exact
                 .iter()
                 .filter(|&&i| substituted[i])
@@ -184,7 +182,7 @@ impl Pipeline {
         // by substitution or from fewer sensors, sizes it less well).
         if let Some(i) = chosen
             && fault.is_none()
-            && self.run.rails.iter().all(Option::is_none)
+            && no_rails
         {
             fault = self.explaining_fault(i, &sensors[i].1, figure);
         }

@@ -258,13 +258,7 @@ impl Pipeline {
                 accel: geometry.channels().to_vec(),
                 reference_point: geometry.reference_point(),
                 geometry: geometry.clone(),
-                calibrates: (
-                    geometry.is_calibrated(),
-                    geometry
-                        .rate_channels()
-                        .iter()
-                        .any(|c| c.gain != 1.0 || c.offset != 0.0),
-                ),
+                calibrates: (geometry.is_calibrated(), geometry.rates_calibrated()),
             },
             options,
             run: Workspace::default(),

@@ -12,7 +12,7 @@
 //! [`EXPLAINS`] of the record's figure and of any other sensor's best is the odd one.
 
 use super::LeftOut;
-use crate::health::identify::{Correction, Fault, FaultKind};
+use crate::health::identify::{self, Correction, Fault, FaultKind};
 use crate::health::{self, Record};
 use crate::pipeline::Pipeline;
 use gyrofree_array::Channel;
@@ -85,58 +85,30 @@ impl Model {
         }
     }
 
-    /// The fault `theta` (with covariance `cov`) describes, `column` the gain's channel.
-    fn fault(self, theta: &[f64], cov: &DMatrix<f64>, column: Option<String>) -> Fault {
-        let vector = || Vec3::new(theta[0], theta[1], theta[2]);
-        // The standard deviation of |θ| along θ's own direction.
-        let along = |v: &Vec3| {
-            let u = v.try_normalize(0.0).unwrap_or_else(Vec3::x);
-            let u = DVector::from_column_slice(u.as_slice());
-            (u.transpose() * cov * u)[(0, 0)].max(0.0).sqrt()
-        };
-        let axis = |v: &Vec3| {
-            let u = v.try_normalize(0.0).unwrap_or_else(Vec3::x);
-            Some([u.x, u.y, u.z])
-        };
-        let (kind, size, sd, unit, axis) = match self {
-            Self::Gain(_) => (
-                FaultKind::Gain,
-                theta[0] * 100.0,
-                cov[(0, 0)].max(0.0).sqrt() * 100.0,
-                "%",
-                None,
-            ),
-            Self::Position => {
-                let d = vector();
-                (
-                    FaultKind::Position,
-                    d.norm() * 1e3,
-                    along(&d) * 1e3,
-                    "mm",
-                    axis(&d),
-                )
-            }
-            Self::Orientation => {
-                let t = vector();
-                (
-                    FaultKind::Orientation,
-                    t.norm().to_degrees(),
-                    along(&t).to_degrees(),
-                    "deg",
-                    axis(&t),
-                )
-            }
-        };
-        Fault {
-            kind,
-            channel: column,
-            size,
-            sd,
-            unit,
-            axis,
-            correction: self.correction(theta),
+    /// The kind of fault the model is.
+    fn kind(self) -> FaultKind {
+        match self {
+            Self::Gain(_) => FaultKind::Gain,
+            Self::Position => FaultKind::Position,
+            Self::Orientation => FaultKind::Orientation,
         }
     }
+
+    /// The channel it concerns (a gain's).
+    fn channel(self) -> Option<usize> {
+        match self {
+            Self::Gain(c) => Some(c),
+            Self::Position | Self::Orientation => None,
+        }
+    }
+}
+
+/// One whole-array run with a correction made to a sensor: the corrected accelerometer
+/// channels and examined readings, and the motion.
+struct Corrected {
+    channels: Vec<Channel>,
+    rows: Vec<f64>,
+    motion: LeftOut,
 }
 
 impl Pipeline {
@@ -148,7 +120,7 @@ impl Pipeline {
         tried: &[(usize, &[usize])],
         figure: f64,
     ) -> Option<Hypothesis> {
-        let base = self.residual_with(&Correction::None, &[])?;
+        let base = self.residual_of(&self.run_with(&Correction::None, &[])?)?;
         let mut best: Vec<Hypothesis> = tried
             .iter()
             .filter_map(|&(i, chans)| self.sensor_hypothesis(i, chans, &base.0, base.1))
@@ -170,7 +142,7 @@ impl Pipeline {
         chans: &[usize],
         figure: f64,
     ) -> Option<Fault> {
-        let (base, width) = self.residual_with(&Correction::None, &[])?;
+        let (base, width) = self.residual_of(&self.run_with(&Correction::None, &[])?)?;
         self.sensor_hypothesis(sensor, chans, &base, width)
             .filter(|h| h.figure < EXPLAINS * figure)
             .map(|h| h.fault)
@@ -186,10 +158,47 @@ impl Pipeline {
         base: &[f64],
         width: usize,
     ) -> Option<Hypothesis> {
-        let mut found: Vec<(usize, Hypothesis)> = Vec::new();
-        let mut judge = |fault: Fault, parameters: usize| {
-            if let Some((figure, motion)) = self.judged_with(&fault.correction, chans) {
-                found.push((
+        let fault = |kind, params: Vec<f64>, cov: Vec<f64>, on| {
+            identify::sized(
+                kind,
+                params,
+                cov,
+                on,
+                &self.array.accel,
+                self.examined_step(),
+            )
+        };
+        // (parameters, fault, its whole-array run when the fit made it already)
+        let mut tried: Vec<(usize, Fault, Option<Corrected>)> = Vec::new();
+        for (i, &c) in chans.iter().enumerate() {
+            tried.push((
+                0,
+                fault(FaultKind::Polarity, vec![], vec![], (Some(c), None)),
+                None,
+            ));
+            for &d in &chans[i + 1..] {
+                let swap = fault(FaultKind::SwappedAxes, vec![], vec![], (Some(c), Some(d)));
+                tried.push((0, swap, None));
+            }
+        }
+        let models = chans
+            .iter()
+            .map(|&c| Model::Gain(c))
+            .chain([Model::Position, Model::Orientation]);
+        for model in models {
+            if let Some((theta, cov, run)) = self.fit_model(model, chans, base, width) {
+                let cov = cov.as_slice().to_vec();
+                let sized = fault(model.kind(), theta, cov, (model.channel(), None));
+                tried.push((model.parameters(), sized, run));
+            }
+        }
+        let found: Vec<(usize, Hypothesis)> = tried
+            .into_iter()
+            .filter_map(|(parameters, fault, run)| {
+                let run = run.or_else(|| self.run_with(&fault.correction, chans))?;
+                let figure = self.figure_of(&run.channels, &run.rows, &run.motion, &[])?;
+                let motion = run.motion;
+                Some((
                     parameters,
                     Hypothesis {
                         sensor,
@@ -197,35 +206,9 @@ impl Pipeline {
                         figure,
                         motion,
                     },
-                ));
-            }
-        };
-        let column = |c: usize| Some(self.array.accel[c].column.clone());
-        for (i, &c) in chans.iter().enumerate() {
-            judge(
-                plain(FaultKind::Polarity, column(c), Correction::Gain(c, -1.0)),
-                0,
-            );
-            for &d in &chans[i + 1..] {
-                let pair = format!(
-                    "{},{}",
-                    self.array.accel[c].column, self.array.accel[d].column
-                );
-                judge(
-                    plain(FaultKind::SwappedAxes, Some(pair), Correction::Swap(c, d)),
-                    0,
-                );
-            }
-        }
-        let models = chans
-            .iter()
-            .map(|&c| (Model::Gain(c), column(c)))
-            .chain([(Model::Position, None), (Model::Orientation, None)]);
-        for (model, col) in models {
-            if let Some((theta, cov)) = self.fit_model(model, chans, base, width) {
-                judge(model.fault(&theta, &cov, col), model.parameters());
-            }
-        }
+                ))
+            })
+            .collect();
         let least = found
             .iter()
             .map(|(_, h)| h.figure)
@@ -249,18 +232,21 @@ impl Pipeline {
         chans: &[usize],
         base: &[f64],
         width: usize,
-    ) -> Option<(Vec<f64>, DMatrix<f64>)> {
+    ) -> Option<(Vec<f64>, DMatrix<f64>, Option<Corrected>)> {
         let k = model.parameters();
         let h = model.step();
         let mut theta = vec![0.0; k];
         let mut r = DVector::from_column_slice(base);
         let mut jtj = DMatrix::zeros(k, k);
         let mut j = DMatrix::zeros(r.len(), k);
+        let mut last = None;
         for _ in 0..FIT_STEPS {
             for a in 0..k {
                 let mut moved = theta.clone();
                 moved[a] += h;
-                let ra = self.residual_with(&model.correction(&moved), chans)?.0;
+                let ra = self
+                    .residual_of(&self.run_with(&model.correction(&moved), chans)?)?
+                    .0;
                 if ra.len() != r.len() {
                     return None;
                 }
@@ -271,7 +257,8 @@ impl Pipeline {
             jtj = j.transpose() * &j;
             let step = jtj.clone().cholesky()?.solve(&(-(j.transpose() * &r)));
             let next: Vec<f64> = theta.iter().zip(step.iter()).map(|(t, s)| t + s).collect();
-            let rn = self.residual_with(&model.correction(&next), chans)?.0;
+            let run = self.run_with(&model.correction(&next), chans)?;
+            let rn = self.residual_of(&run)?.0;
             if rn.len() != r.len() || rn.iter().any(|x| !x.is_finite()) {
                 return None;
             }
@@ -281,6 +268,7 @@ impl Pipeline {
             }
             theta = next;
             r = rn;
+            last = Some(run);
         }
         let rows = BLOCK * width.max(1);
         let mut meat = DMatrix::zeros(k, k);
@@ -291,28 +279,33 @@ impl Pipeline {
         }
         let bread = jtj.try_inverse()?;
         let cov = &bread * meat * &bread;
-        Some((theta, cov))
+        Some((theta, cov, last))
     }
 
-    /// The parity residual of the examined samples ([`health::parity_residual`]) of the whole
-    /// array's run with `correction` made to the sensor `chans`.
-    fn residual_with(&self, correction: &Correction, chans: &[usize]) -> Option<(Vec<f64>, usize)> {
+    /// The whole array's run with `correction` made to the sensor `chans` (none: as the record
+    /// is — a fused run on the examined samples like the corrected ones, so that their parity
+    /// residuals differ by the correction alone).
+    fn run_with(&self, correction: &Correction, chans: &[usize]) -> Option<Corrected> {
         let (channels, rows) = match correction {
             Correction::None => (self.array.accel.clone(), self.run.diag_rows.clone()),
             c => self.corrected(c, chans)?,
         };
         let motion = self.whole_array_motion(&channels, &rows, chans)?;
-        let mut work = self.run.health.clone();
-        health::parity_residual(&self.record_of(&channels, &rows, &motion), &mut work)
+        Some(Corrected {
+            channels,
+            rows,
+            motion,
+        })
     }
 
-    /// The record's figure with `correction` made to the sensor `chans`, and the motion of the
-    /// whole array so corrected.
-    fn judged_with(&self, correction: &Correction, chans: &[usize]) -> Option<(f64, LeftOut)> {
-        let (channels, rows) = self.corrected(correction, chans)?;
-        let motion = self.whole_array_motion(&channels, &rows, chans)?;
-        let figure = self.figure_of(&channels, &rows, &motion, &[])?;
-        Some((figure, motion))
+    /// The parity residual of a run's examined samples ([`health::parity_residual`]) and the
+    /// parity's width.
+    fn residual_of(&self, run: &Corrected) -> Option<(Vec<f64>, usize)> {
+        let mut work = self.run.health.clone();
+        health::parity_residual(
+            &self.record_of(&run.channels, &run.rows, &run.motion),
+            &mut work,
+        )
     }
 
     /// The fused estimate of the whole array `channels` reading `rows` at the examined samples:
@@ -374,18 +367,5 @@ impl Pipeline {
             None,
         );
         (d.dim > 0).then_some(d.figure)
-    }
-}
-
-/// A fault without a size.
-fn plain(kind: FaultKind, channel: Option<String>, correction: Correction) -> Fault {
-    Fault {
-        kind,
-        channel,
-        size: 0.0,
-        sd: 0.0,
-        unit: "",
-        axis: None,
-        correction,
     }
 }
