@@ -12,7 +12,9 @@ use gyrofree::array::ArrayGeometry;
 use gyrofree::record::Readings;
 use gyrofree::sim::{Scenario, SensorErrors};
 use gyrofree::so3::{Mat3, Vec3};
-use gyrofree::{FIGURE_LIMIT, Options, Pipeline, Reconstruction, SignEvidence, simulate_readings};
+use gyrofree::{
+    FIGURE_LIMIT, Method, Options, Pipeline, Reconstruction, SignEvidence, simulate_readings,
+};
 use std::path::Path;
 
 fn scenario(name: &str) -> Scenario {
@@ -24,10 +26,20 @@ fn scenario(name: &str) -> Scenario {
 }
 
 fn run(geo: &ArrayGeometry, readings: &Readings, quality: bool) -> Reconstruction {
+    run_method(geo, readings, quality, Method::Fused)
+}
+
+fn run_method(
+    geo: &ArrayGeometry,
+    readings: &Readings,
+    quality: bool,
+    method: Method,
+) -> Reconstruction {
     Pipeline::new(
         geo,
         Options {
             skip_quality: !quality,
+            method,
             ..Options::default()
         },
     )
@@ -36,6 +48,10 @@ fn run(geo: &ArrayGeometry, readings: &Readings, quality: bool) -> Reconstructio
     .unwrap()
 }
 
+/// Every method's record is judged against the best rigid motion of its readings (the fused
+/// fit): a correct record does not warn under integrate or sqrt either — on the 3-2-2-2
+/// package, whose parity tests ω itself, integrate's drift used to be blamed on a sensor
+/// ("gain +0.043 ± 0.038 %", figure 1.9 on the helmet impact, 4 × 10⁸ on the tumble).
 #[test]
 fn correct_arrays_do_not_warn() {
     for sname in ["helmet-impact", "fast-tumble", "torque-free-spin"] {
@@ -50,11 +66,17 @@ fn correct_arrays_do_not_warn() {
             exact.sensor_errors = SensorErrors::default();
             for (label, sc) in [("exact", &exact), ("noisy", &noisy)] {
                 let (_, readings) = simulate_readings(sc, &geo).unwrap();
-                for quality in [false, true] {
-                    let kin = run(&geo, &readings, quality);
+                // Algorithm I is refused on a partial array.
+                let methods: &[Method] = if aname == "nine-accelerometer-3222" {
+                    &[Method::Fused, Method::Integrate]
+                } else {
+                    &[Method::Fused, Method::Integrate, Method::Sqrt]
+                };
+                for (&method, quality) in methods.iter().flat_map(|m| [(m, false), (m, true)]) {
+                    let kin = run_method(&geo, &readings, quality, method);
                     let d = &kin.diagnostics;
                     eprintln!(
-                        "{sname} × {aname} {label}: figure {:.3} ({} parity components), noise {:.3}, sign {:?}",
+                        "{sname} × {aname} {label} {method}: figure {:.3} ({} parity components), noise {:.3}, sign {:?}",
                         d.figure(),
                         d.parity_dim,
                         d.channel_noise,
@@ -62,11 +84,14 @@ fn correct_arrays_do_not_warn() {
                     );
                     assert!(
                         d.warnings.is_empty(),
-                        "{sname} × {aname} {label}: {:?}",
+                        "{sname} × {aname} {label} {method}: {:?}",
                         d.warnings
                     );
                     if let Some(q) = &kin.kinematics.quality {
-                        assert!(q.iter().all(|&x| x <= 1.0), "{sname} × {aname} {label}");
+                        assert!(
+                            q.iter().all(|&x| x <= 1.0),
+                            "{sname} × {aname} {label} {method}"
+                        );
                     }
                 }
             }

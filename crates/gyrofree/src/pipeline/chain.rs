@@ -263,7 +263,7 @@ impl Pipeline {
         // another method is judged against a fused fit of its own (whose constants also give
         // the channels' bias level an integration carries into ω unseen).
         let judge_fit = self.judge_fit_of(
-            plan.partial,
+            plan.partial.then_some((plan.observed, &series.acc[..])),
             (t, series.alpha),
             (rates, rest_samples),
             &fopts,
@@ -486,16 +486,17 @@ impl Pipeline {
     /// in ω, which the judgement of the readings must not blame on them): a record of another
     /// method on a complete array gets a fused fit of its own from its stored sym P and α
     /// (whose constants also give the channels' bias level an integration carries into ω
-    /// unseen), its ω into the workspace; `None` for the fused method or when that fit fails.
+    /// unseen), its ω into the workspace; a partial array's (`partial`: its observed sym-P
+    /// components and specific force) is its fused partial fit; `None` for the fused method or
+    /// when that fit fails.
     fn judge_fit_of(
         &mut self,
-        partial: bool,
+        partial: Option<([bool; 6], &[Vec3])>,
         (t, alpha): (&[f64], &[Vec3]),
         (rates, rest_samples): (&[f64], usize),
         fopts: &FusedOptions,
     ) -> Result<Option<FusedFit>, Error> {
         if self.options.method == Method::Fused
-            || partial
             || t.len() < gyrofree_omega::fused::MIN_FUSED_SAMPLES
             || self.run.sym_p.len() != t.len()
         {
@@ -503,6 +504,7 @@ impl Pipeline {
         }
         judge_fit(
             (t, &self.run.sym_p, alpha),
+            partial,
             (
                 fopts,
                 rate_input(

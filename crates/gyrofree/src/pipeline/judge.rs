@@ -65,16 +65,37 @@ pub(super) fn judge(
 
 /// The fused fit a record of another method is judged against, from its stored sym P and α
 /// (`alpha` copied into the first of `out`, the fit's ω into the second): `None` when the fit
-/// fails (the record is then judged against the method's own ω).
+/// fails (the record is then judged against the method's own ω). A partial array's (`observed`
+/// its observed sym-P components, `acc` its specific force for ω's sign) is its fused partial
+/// fit, as the fused method's.
 pub(super) fn judge_fit(
     (t, sym_p, alpha): (&[f64], &[Sym3], &[Vec3]),
+    partial: Option<([bool; 6], &[Vec3])>,
     (fopts, rates): (&FusedOptions, Option<RateInput<'_>>),
     fused: &mut FusedWorkspace,
     (judge_alpha, judge_omega, judge_quality): (&mut Vec<Vec3>, &mut Vec<Vec3>, &mut Vec<f64>),
 ) -> Result<Option<FusedFit>, Error> {
-    let rec = recorder(t, fopts, fused, rates, Some((sym_p, alpha)))?;
     judge_alpha.clear();
     judge_alpha.extend_from_slice(alpha);
+    if let Some((observed, acc)) = partial {
+        return Ok(gyrofree_omega::fused::fused_partial_with_rates(
+            gyrofree_omega::fused::FusedSeries {
+                t,
+                sym_p,
+                alpha: judge_alpha,
+                omega: judge_omega,
+                quality: judge_quality,
+                specific_force: Some(acc),
+            },
+            observed,
+            fopts,
+            fused,
+            rates,
+            |_, _, _| {},
+        )
+        .ok());
+    }
+    let rec = recorder(t, fopts, fused, rates, Some((sym_p, alpha)))?;
     Ok(rec
         .solve(
             judge_alpha,

@@ -35,6 +35,12 @@ pub(crate) const CLOSE: f64 = 1.1;
 /// record's figure and of any other sensor's best (the leave-out's rule, [`super::suspect`]).
 pub(crate) const EXPLAINS: f64 = 0.5;
 
+/// A sized fault is one only when its size is this unlikely under no fault: the chance of
+/// `θᵀ C⁻¹ θ` beyond χ²'s quantile on the model's parameters (0.0455, two standard deviations
+/// of one parameter). A size within it is the estimate's own scatter, or the method's misfit
+/// (a correct record's integrate run sized a "gain" of +0.043 ± 0.038 %).
+pub(crate) const SIZE_TAIL: f64 = 0.0455;
+
 /// The fault of one sensor that explains the record best.
 pub(super) struct Hypothesis {
     /// The sensor's index in the array's sensors.
@@ -45,6 +51,15 @@ pub(super) struct Hypothesis {
     pub(super) figure: f64,
     /// The motion of the whole array with the fault corrected.
     pub(super) motion: LeftOut,
+}
+
+/// Whether the size `theta` of covariance `cov` is beyond [`SIZE_TAIL`] of no fault.
+fn significant(theta: &[f64], cov: &DMatrix<f64>) -> bool {
+    let theta = DVector::from_column_slice(theta);
+    cov.clone().cholesky().is_some_and(|c| {
+        let d2 = theta.dot(&c.solve(&theta));
+        d2 > gyrofree_stats::chi2_quantile(theta.len(), SIZE_TAIL)
+    })
 }
 
 /// A fault model with a size: how its parameters correct the array or the readings.
@@ -187,6 +202,9 @@ impl Pipeline {
             .chain([Model::Position, Model::Orientation]);
         for model in models {
             if let Some((theta, cov, run)) = self.fit_model(model, chans, base, width) {
+                if !significant(&theta, &cov) {
+                    continue;
+                }
                 let cov = cov.as_slice().to_vec();
                 let sized = fault(model.kind(), theta, cov, (model.channel(), None));
                 tried.push((model.parameters(), sized, run));
