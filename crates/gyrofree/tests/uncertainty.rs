@@ -207,14 +207,12 @@ fn measures_cover_the_truth() {
 /// measures from its own posterior — integrate's the random walk, the bias drift and the
 /// specific force's offset, sqrt's each sample's square root and the constant offsets of α, sym
 /// P and the specific force that the channels' biases leave in every sample (Algorithm I fits
-/// none), its draws centred on ω smoothed as α is (its per-sample root is noisy: centred on
-/// the estimate itself, a peak's bias was corrected by a quarter). Measured: integrate 85–100 %
-/// within 2 sd, ratios 0.97–1.75 (HIC15 was 20 % before the specific force's offset); sqrt PLA
-/// 100 %, PRA 90 %, HIC15 95 %, BrIC 90 % (was 58 %), DAMAGE 95 % (was 33 %), PRV 70 % (was
-/// 25 %): sqrt's PRV is not yet honest — its peak sits 0.1–0.3 % above the truth on every record
-/// (none without noise: the peak of the noisy root, 0.07 rad/s rms per sample over the ≈ 700
-/// samples near it), and the draws' bias correction, centred on a smoothed ω whose peak the
-/// noise still raises a little, removes most but not all of it; left to #41.
+/// none), its draws centred on the record's fused ω (a smooth estimate of the truth: the draws'
+/// shift of a peak is then the root's own bias). Measured: integrate 85–100 % within 2 sd,
+/// ratios 0.97–1.75 (HIC15 was 20 % before the specific force's offset); sqrt PLA 100 %, PRV
+/// 100 % (was 70 % with the draws centred on the root smoothed, whose peak the noise still
+/// raised — its peak sat 0.1–0.3 % above the truth on every record —, 25 % before), PRA 90 %,
+/// HIC15 95 %, BrIC 95 % (58 % at first), DAMAGE 95 % (33 %); ratios 0.95–2.27.
 #[test]
 fn the_other_methods_measures_cover_the_truth() {
     let (shares, ratios) = measures_coverage(gyrofree::Method::Integrate, 20);
@@ -223,8 +221,7 @@ fn the_other_methods_measures_cover_the_truth() {
         assert!(ratios[i] <= 3.0, "integrate {i}: {ratios:?}");
     }
     let (shares, ratios) = measures_coverage(gyrofree::Method::Sqrt, 20);
-    // All but PRV (index 1).
-    for i in [0, 2, 3, 4, 5] {
+    for i in 0..6 {
         assert!(shares[i] >= 0.8, "sqrt {i}: {shares:?}");
         assert!(ratios[i] <= 3.0, "sqrt {i}: {ratios:?}");
     }
@@ -293,10 +290,10 @@ fn omega_coverage(
 }
 
 /// `integrate` from the true ω(0) (rest) on records with noise and no bias: its random walk
-/// covers the truth; `sqrt` its per-sample figure, which is conservative where Algorithm I
-/// carries ω by the integral of α instead (small |ω|): measured median sd over median |error|
-/// 3.1 (integrate 1.8). (On biased records integrate's figure carries the bias drift, the test
-/// above, and sqrt's the constant offsets: the measures' test.)
+/// covers the truth; `sqrt` its per-sample figure, and where Algorithm I carries ω by the
+/// integral of α instead (small |ω|: before the blow) the carried error, which the roots that
+/// follow measure: median sd over median |error| 2.45 (3.1 when those samples had the root's
+/// information-only figure, 70–98× their error before the blow), integrate 1.84.
 /// `integrate` from the true ω(0) on 40 impacts with noise 0.5 m/s² and bias ±0.2 m/s² per
 /// channel: the channels' bias drifts the integral, and its level — the channels' common bias
 /// variance the fused fit's constants show (α bias and sym-P offset together), through the
@@ -335,11 +332,62 @@ fn the_other_methods_have_their_own_figures() {
             assert!((0.90..=0.99).contains(&s), "{method}: {shares:?}");
         }
         let most = if method == gyrofree::Method::Sqrt {
-            3.5
+            2.5
         } else {
             2.0
         };
         assert!(ratio <= most, "{method}: {ratio}");
+    }
+}
+
+/// Integrate (from the true ω(0)) and sqrt on 20 impacts with noise and bias ±0.2 m/s² per
+/// channel: ω, α and the specific force within 2 sd on 90–99 % of the samples per axis, the
+/// median sd at most 2.5× the median |error| (the fused method's: the tests above). Measured:
+/// integrate ω 91.2 / 97.3 / 94.8 % (ratio 2.16), sqrt ω 95.9–96.5 % (2.19; 3.1 before the
+/// carried samples had their own figure), α and the specific force 94.6–95.8 % (1.48–1.52).
+#[test]
+fn the_other_methods_cover_omega_alpha_and_the_specific_force() {
+    let geo = array(TETRA);
+    for method in [gyrofree::Method::Integrate, gyrofree::Method::Sqrt] {
+        let (mut w, mut a, mut f) = (
+            Coverage::default(),
+            Coverage::default(),
+            Coverage::default(),
+        );
+        for seed in 301..=320 {
+            let (tr, rec) = gyrofree::simulate_record(&impact(seed, 0.2), &geo).unwrap();
+            let truth = gyrofree::truth_kinematics(&tr, &geo.reference_point());
+            let options = Options {
+                method,
+                uncertainty: true,
+                omega0: (method == gyrofree::Method::Integrate).then_some(truth.omega[0]),
+                ..Options::default()
+            };
+            let out = Pipeline::new(&geo, options)
+                .unwrap()
+                .run(rec.readings.clone())
+                .unwrap();
+            let k = &out.kinematics;
+            let sd = k.sd.as_ref().unwrap();
+            w.add(&k.omega, &sd.omega, &truth.omega);
+            a.add(&k.alpha, &sd.alpha, &truth.alpha);
+            f.add(&k.acc, &sd.acc, &truth.acc);
+        }
+        for (name, c) in [("omega", &w), ("alpha", &a), ("acc", &f)] {
+            println!(
+                "{method} {name}: within 2 sd {:?}, median sd over median |error| {:.2}",
+                c.shares(),
+                c.ratio()
+            );
+            for s in c.shares() {
+                assert!(
+                    (0.90..=0.99).contains(&s),
+                    "{method} {name}: {:?}",
+                    c.shares()
+                );
+            }
+            assert!(c.ratio() <= 2.5, "{method} {name}: {}", c.ratio());
+        }
     }
 }
 

@@ -117,8 +117,8 @@ enum Estimator<'a> {
     Streaming(FusedRecorder<'a>),
     /// The fused estimator on stored sym P (partial arrays).
     Partial(&'a mut FusedWorkspace),
-    /// Algorithm II or I.
-    Plain(&'a mut Vec<f64>),
+    /// Algorithm II or I (its scratch, and which samples Algorithm I took the root of).
+    Plain(&'a mut Vec<f64>, &'a mut Vec<bool>),
 }
 
 impl Pipeline {
@@ -287,7 +287,7 @@ impl Pipeline {
                 parts,
                 &levels,
                 (t, dt),
-                (series.omega, plan.observed),
+                (series.omega, series.alpha, plan.observed),
                 (fitted.as_ref(), judge_fit.as_ref()),
                 rest_samples,
             )
@@ -400,13 +400,13 @@ impl Pipeline {
         let fix_clipped = clipped.is_some();
         let mut estimator = if fix_clipped {
             // Fed after the clipped samples are solved again (below).
-            Estimator::Plain(&mut self.run.scratch)
+            Estimator::Plain(&mut self.run.scratch, &mut self.run.root_trusted)
         } else if plan.streaming {
             Estimator::Streaming(recorder(t, fopts, &mut self.run.fused, rate_input, None)?)
         } else if options.method == Method::Fused {
             Estimator::Partial(&mut self.run.fused)
         } else {
-            Estimator::Plain(&mut self.run.scratch)
+            Estimator::Plain(&mut self.run.scratch, &mut self.run.root_trusted)
         };
         project(
             &parts.projector,
@@ -735,16 +735,19 @@ fn estimate(
             )?;
             Ok((Some(fit), None))
         }
-        Estimator::Plain(scratch) => {
+        Estimator::Plain(scratch, trusted) => {
             let guess = options.omega0.unwrap_or_else(Vec3::zeros);
+            trusted.clear();
             if options.method == Method::Integrate {
                 cumulative_into(t, alpha, omega)?;
                 omega.iter_mut().for_each(|w| *w += guess);
             } else {
                 omega.clear();
                 omega.reserve(n);
+                trusted.reserve(n);
                 sqrt_record_into(t, sym_p, alpha, &guess, scratch, |s| {
                     omega.push(s.omega);
+                    trusted.push(s.trusted);
                 })?;
             }
             orientation.extend(

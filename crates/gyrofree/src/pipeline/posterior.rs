@@ -14,8 +14,11 @@ use gyrofree_so3::{Mat3, Vec3};
 pub(super) struct Inputs<'a> {
     pub(super) method: Method,
     pub(super) t: &'a [f64],
-    /// The method's ω.
+    /// The method's ω and α.
     pub(super) omega: &'a [Vec3],
+    pub(super) alpha: &'a [Vec3],
+    /// Per sample, whether Algorithm I took its root (sqrt; else ω was carried by ∫α).
+    pub(super) trusted: &'a [bool],
     /// One sample's `(sym P, α, f*)` noise.
     pub(super) noise: SampleNoise,
     pub(super) observed: [bool; 6],
@@ -59,9 +62,14 @@ pub(super) fn of_method(m: &Inputs<'_>) -> Posterior {
             }
         }
         Method::Integrate => uncertainty::integrated(noise, m.t, m.judge, m.observed, m.columns),
-        Method::Sqrt => {
-            uncertainty::square_root(m.omega, noise, m.observed, m.t, m.judge, m.columns)
-        }
+        Method::Sqrt => uncertainty::square_root(
+            (m.omega, m.alpha, m.trusted),
+            noise,
+            m.observed,
+            m.t,
+            m.judge,
+            m.columns,
+        ),
     }
 }
 
@@ -75,7 +83,7 @@ impl Pipeline {
         parts: &ArrayParts,
         levels: &[f64],
         (t, dt): (&[f64], Option<f64>),
-        (omega, observed): (&[Vec3], [bool; 6]),
+        (omega, alpha, observed): (&[Vec3], &[Vec3], [bool; 6]),
         (fitted, judge): (Option<&FusedFit>, Option<&FusedFit>),
         rest_samples: usize,
     ) -> Posterior {
@@ -97,6 +105,8 @@ impl Pipeline {
             method: self.options.method,
             t,
             omega,
+            alpha,
+            trusted: &self.run.root_trusted,
             noise: SampleNoise::from_covariance(&parts.projector.output_covariance(levels)),
             observed,
             columns: parts.projector.columns(),

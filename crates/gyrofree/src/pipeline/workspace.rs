@@ -21,6 +21,8 @@ pub(super) struct Workspace {
     pub(super) rate_clipping: Vec<rates::Clipping>,
     /// sym P at every sample (the integrate and sqrt methods' input).
     pub(super) sym_p: Vec<Sym3>,
+    /// Per sample, whether Algorithm I took its root (sqrt method; else ω carried by ∫α).
+    pub(super) root_trusted: Vec<bool>,
     /// The fused estimator's workspace (its fit subsample, cells and filters).
     pub(super) fused: FusedWorkspace,
     /// Scratch values of the noise estimators (one stage at a time: the noise pass, the
@@ -63,6 +65,7 @@ impl Default for Workspace {
             rate_noise: Vec::new(),
             rate_clipping: Vec::new(),
             sym_p: Vec::new(),
+            root_trusted: Vec::new(),
             fused: FusedWorkspace::default(),
             scratch: Vec::new(),
             noise: crate::noise::NoiseModel::default(),

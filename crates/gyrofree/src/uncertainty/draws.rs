@@ -174,6 +174,7 @@ impl Posterior {
                 chol,
                 gain,
                 offsets,
+                ..
             } => {
                 // One offset of α, sym P and the specific force per trajectory, in every sample.
                 let v = offsets.as_ref() * SVector::<f64, 12>::from_fn(|_, _| rng.next());
@@ -331,6 +332,9 @@ pub fn measures_with_uncertainty(
         .and_then(|s| s.uniform_step());
     let (alpha_c, acc_c) = (smoothed(&kin.alpha, h), smoothed(&kin.acc, h));
     let omega_c = match &posterior.omega {
+        OmegaPart::SquareRoot {
+            centre: Some(c), ..
+        } if c.len() == kin.omega.len() => c.clone(),
         OmegaPart::SquareRoot { .. } | OmegaPart::PerSample(_) => smoothed(&kin.omega, h),
         OmegaPart::Fused(_) | OmegaPart::Walk(_) => kin.omega.clone(),
     };

@@ -52,6 +52,9 @@ pub(crate) enum OmegaPart {
         gain: Vec<[[f64; 6]; 3]>,
         /// A square root of the covariance of the offsets (α, sym P, specific force).
         offsets: Box<Offsets>,
+        /// The centre of the measures' draws: the record's fused ω (`None`: none, the
+        /// estimate smoothed).
+        centre: Option<Vec<Vec3>>,
     },
 }
 
@@ -231,6 +234,7 @@ impl Posterior {
                 chol,
                 gain,
                 offsets,
+                ..
             } => {
                 let c = offsets.as_ref() * offsets.transpose();
                 for (lk, g) in chol.iter().zip(gain) {
@@ -483,31 +487,120 @@ pub(crate) fn walk(noise: &SampleNoise, bias: Mat3) -> Posterior {
 /// derivative of `sym(hat(ω)²)` at the estimate, and the constant offsets of α and sym P that
 /// the channels' biases leave — Algorithm I fits none, so every sample carries them — at the
 /// level the record's fused fit (`judge`) shows ([`offsets_covariance`]; none without a fit).
+/// Samples whose root Algorithm I did not take (`trusted` false: below its noise floor) carry ω
+/// by ∫α, and their error is the carried one ([`carried`]). The draws of the measures are centred
+/// on the fused fit's ω where there is one (a smooth estimate of the truth, so that the draws'
+/// shift of a peak is the bias of the root's peak).
 pub(crate) fn square_root(
-    omega: &[Vec3],
+    (omega, alpha, trusted): (&[Vec3], &[Vec3], &[bool]),
     noise: &SampleNoise,
     observed: [bool; 6],
     t: &[f64],
     judge: Option<(&gyrofree_omega::fused::FusedFit, &[Vec3])>,
     columns: &[[f64; 12]],
 ) -> Posterior {
-    let (chol, gain): (Vec<Mat3>, Vec<[[f64; 6]; 3]>) = omega
+    let (mut cov, mut gain): (Vec<Mat3>, Vec<[[f64; 6]; 3]>) = omega
         .iter()
-        .map(|w| {
-            let (cov, gain) = square_root_gain(w, noise, observed);
-            (chol3(&cov), gain)
-        })
+        .map(|w| square_root_gain(w, noise, observed))
         .unzip();
     let c = judge_offsets(noise, t, judge, observed, columns);
+    if trusted.len() == omega.len() && alpha.len() == omega.len() && t.len() == omega.len() {
+        let alpha_bias = Mat3::from_fn(|i, j| c[(i, j)]);
+        carried(
+            (omega, alpha, trusted, t),
+            (noise.alpha, alpha_bias),
+            &mut cov,
+            &mut gain,
+        );
+    }
+    let chol = cov.iter().map(chol3).collect();
     let offsets = Box::new(symmetric_root(&c));
+    let centre = judge
+        .map(|(_, w)| w.to_vec())
+        .filter(|w| w.len() == omega.len() && w.iter().all(|v| v.iter().all(|x| x.is_finite())));
     Posterior::plain(
         OmegaPart::SquareRoot {
             chol,
             gain,
             offsets,
+            centre,
         },
         noise,
     )
+}
+
+/// Roots after a stretch of carried samples that [`carried`] compares the carried ω with.
+pub(crate) const CARRIED_CHECK: usize = 200;
+
+/// The error of Algorithm I's samples below its noise floor (THEORY §8e). There ω is the
+/// previous sample's carried by the trapezoid integral of α, so over a stretch of them the error
+/// is a constant — the one it started from: the initial guess's, or the last root's — plus the
+/// integral of α's noise (`alpha_noise` per sample) and bias (`alpha_bias`: a drift `b Δt`).
+/// Where roots follow the stretch (from sample `e`), the constant is measured: ω carried on by
+/// ∫α past `e` against the taken roots of the next [`CARRIED_CHECK`] samples, each weighed by
+/// its covariance and the walk since `e` (`ĉ` and its covariance `V`); at a sample k of the
+/// stretch, `ĉ ĉᵀ + V + Σ_α h² (e − k) + B (t_e − t_k)²`, with no gain on the sym-P offsets (the
+/// roots compared hold them). A stretch to the record's end carries the last root's covariance
+/// and gain with the walk and drift since. A record with no root taken keeps each sample's
+/// information-only figure ([`information_only`]).
+fn carried(
+    (omega, alpha, trusted, t): (&[Vec3], &[Vec3], &[bool], &[f64]),
+    (alpha_noise, alpha_bias): (Mat3, Mat3),
+    cov: &mut [Mat3],
+    gain: &mut [[[f64; 6]; 3]],
+) {
+    let n = omega.len();
+    // The walk of α's white noise over `steps` trapezoid steps spanning `span` seconds.
+    let walk = |span: f64, steps: usize| {
+        let h = span / steps.max(1) as f64;
+        alpha_noise * (h * h * steps as f64) + alpha_bias * (span * span)
+    };
+    let mut s = 0;
+    while s < n {
+        if trusted[s] {
+            s += 1;
+            continue;
+        }
+        let e = (s..n).find(|&k| trusted[k]).unwrap_or(n);
+        let measured = (e < n).then(|| {
+            let (mut info, mut score) = (Mat3::zeros(), Vec3::zeros());
+            let mut carried = omega[e - 1];
+            for k in e..(e + CARRIED_CHECK).min(n) {
+                let h = t[k] - t[k - 1];
+                carried += (alpha[k - 1] + alpha[k]) * (0.5 * h);
+                if !trusted[k] {
+                    continue;
+                }
+                let c = cov[k] + walk(t[k] - t[e - 1], k + 1 - e);
+                if let Some(w) = c.try_inverse() {
+                    info += w;
+                    score += w * (carried - omega[k]);
+                }
+            }
+            info.try_inverse().map(|v| {
+                let c = v * score;
+                c * c.transpose() + v
+            })
+        });
+        match measured.flatten() {
+            Some(base) => {
+                for k in s..e {
+                    cov[k] = base + walk(t[e - 1] - t[k], e - 1 - k);
+                    gain[k] = [[0.0; 6]; 3];
+                }
+            }
+            None if s > 0 => {
+                let j = s - 1;
+                let (cj, gj) = (cov[j], gain[j]);
+                for k in s..e {
+                    cov[k] = cj + walk(t[k] - t[j], k - j);
+                    gain[k] = gj;
+                }
+            }
+            None => {}
+        }
+        s = e;
+    }
 }
 
 /// The covariance of the constant offsets the channels' biases put into every sample of a method
