@@ -7,7 +7,7 @@
 //! `cargo run --release -p gyrofree-benches --bin coverage_bench [RECORDS]` (env `METHOD`:
 //! fused, integrate or sqrt, default all three; `MOTION`: impact (default), tumble, slow or
 //! long (50 s at 1 kHz, its measures only with `LONG_MEASURES`); `TRIADS`: 4 (default) or 6;
-//! `VERBOSE`: each record's measures). Integrate starts from the true ω(0).
+//! `DURATION`: the records cut to this many seconds; `VERBOSE`: each record's measures). Integrate starts from the true ω(0).
 
 use gyrofree::metrics::{MeasureOptions, Measures};
 use gyrofree::so3::Vec3;
@@ -95,7 +95,10 @@ fn main() {
         let (mut sds, mut errs) = (vec![Vec::new(); 6], vec![Vec::new(); 6]);
         for seed in 0..records {
             let geo = array(triads, seed);
-            let sc = scenario(motion, seed, 0.0);
+            let mut sc = scenario(motion, seed, 0.0);
+            if let Some(d) = std::env::var("DURATION").ok().and_then(|s| s.parse().ok()) {
+                sc.duration = d;
+            }
             let (tr, rec) = gyrofree::simulate_record(&sc, &geo).expect("simulates");
             let truth = gyrofree::truth_kinematics(&tr, &geo.reference_point());
             let options = Options {

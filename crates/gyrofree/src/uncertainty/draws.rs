@@ -282,6 +282,136 @@ fn smoothed(v: &[Vec3], h: Option<f64>) -> Vec<Vec3> {
         .collect()
 }
 
+/// The widest half-width (samples) [`adaptive`] lets the centre's smoothing reach.
+pub(crate) const SMOOTH_MAX_HALF_WIDTH: usize = 256;
+
+/// The local quadratic least-squares fit of `x[lo..lo + len]` evaluated at index `at` (inside
+/// the window: at its centre for an interior sample, off it at the record's ends).
+fn quadratic_fit_at(x: &[f64], lo: usize, len: usize, at: usize) -> f64 {
+    let c = (len as f64 - 1.0) / 2.0;
+    let (mut m, mut r) = (Mat3::zeros(), Vec3::zeros());
+    for (j, xj) in x[lo..lo + len].iter().enumerate() {
+        let u = j as f64 - c;
+        let b = Vec3::new(1.0, u, u * u);
+        m += b * b.transpose();
+        r += b * *xj;
+    }
+    let u = (at - lo) as f64 - c;
+    m.try_inverse()
+        .map_or(x[at], |mi| Vec3::new(1.0, u, u * u).dot(&(mi * r)))
+}
+
+/// Samples between exact sums in [`centred_quadratics`]'s running window (its round-off grows
+/// with the steps taken).
+const RESUM_EVERY: usize = 512;
+
+/// The centred local quadratic of half-width `k` (Savitzky–Golay, `(A S₀ − 15 S₂)/den` with
+/// `S₀ = Σ x`, `S₂ = Σ j² x` over the window) at every sample `k ≤ i < n − k` of `x` (the others
+/// 0), by the window's sums carried from sample to sample (`S₁ = Σ j x` with them) and summed
+/// afresh every [`RESUM_EVERY`] samples.
+fn centred_quadratics(x: &[f64], k: usize) -> Vec<f64> {
+    let n = x.len();
+    let kf = k as f64;
+    let den = (2.0 * kf - 1.0) * (2.0 * kf + 1.0) * (2.0 * kf + 3.0);
+    let a = 3.0 * (3.0 * kf * kf + 3.0 * kf - 1.0);
+    let mut out = vec![0.0; n];
+    let exact = |i: usize| {
+        let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
+        for (m, xm) in x[i - k..=i + k].iter().enumerate() {
+            let j = m as f64 - kf;
+            s0 += xm;
+            s1 += j * xm;
+            s2 += j * j * xm;
+        }
+        (s0, s1, s2)
+    };
+    let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
+    for i in k..n - k {
+        if (i - k).is_multiple_of(RESUM_EVERY) {
+            (s0, s1, s2) = exact(i);
+        } else {
+            // From the window at i − 1: x[i − 1 − k] leaves, x[i + k] enters, every j drops by 1.
+            let (gone, new) = (x[i - 1 - k], x[i + k]);
+            let (p0, p1, p2) = (s0, s1, s2);
+            s0 = p0 - gone + new;
+            s1 = p1 - p0 + (kf + 1.0) * gone + kf * new;
+            s2 = p2 - 2.0 * p1 + p0 - (kf + 1.0) * (kf + 1.0) * gone + kf * kf * new;
+        }
+        out[i] = (a * s0 - 15.0 * s2) / den;
+    }
+    out
+}
+
+/// The weights of the centred local quadratic of half-width `k` (Savitzky–Golay), `2k + 1` of
+/// them.
+fn quadratic_weights(k: usize) -> Vec<f64> {
+    let kf = k as f64;
+    let den = (2.0 * kf - 1.0) * (2.0 * kf + 1.0) * (2.0 * kf + 3.0);
+    (0..=2 * k)
+        .map(|i| {
+            let j = i as f64 - kf;
+            (3.0 * (3.0 * kf * kf + 3.0 * kf - 1.0) - 15.0 * j * j) / den
+        })
+        .collect()
+}
+
+/// `v` smoothed as wide as its white noise (`sd` per axis and sample) allows, for the draws'
+/// centre: per axis, local quadratics of half-width [`smoothed`]'s `k` doubled up to
+/// [`SMOOTH_MAX_HALF_WIDTH`], each wider one taken while it departs from the one before by at
+/// most `√(2 ln n) + 1` of their difference's sd at every sample (what white noise alone
+/// reaches over `n` samples): wide on a slow record, whose centre's noise a peak would pick up
+/// from tens of thousands of samples, as narrow as [`smoothed`] where an impact's peak bends
+/// within the window. One width per axis and record (a width chosen per sample keeps the
+/// noisiest at the few it stops early, which a peak picks out); within a window of the ends,
+/// the quadratic over the first or last window evaluated there.
+fn adaptive(v: &[Vec3], h: Option<f64>, sd: Vec3) -> Vec<Vec3> {
+    let Some(h) = h.filter(|h| *h > 0.0) else {
+        return v.to_vec();
+    };
+    let n = v.len();
+    let k0 = (SMOOTH_HALF_WIDTH_S / h).round().clamp(1.0, 8.0) as usize;
+    if n < 2 * k0 + 1 {
+        return v.to_vec();
+    }
+    let kappa = (2.0 * (n as f64).ln()).sqrt() + 1.0;
+    let smooth = |x: &[f64], k: usize| -> Vec<f64> {
+        let len = 2 * k + 1;
+        let mut y = centred_quadratics(x, k);
+        for i in (0..k).chain(n - k..n) {
+            y[i] = quadratic_fit_at(x, i.saturating_sub(k).min(n - len), len, i);
+        }
+        y
+    };
+    let mut out = v.to_vec();
+    for axis in 0..3 {
+        let x: Vec<f64> = v.iter().map(|w| w[axis]).collect();
+        let (mut k, mut best) = (k0, smooth(&x, k0));
+        while 2 * k <= SMOOTH_MAX_HALF_WIDTH && 2 * (2 * k) < n {
+            let wide = 2 * k;
+            let cand = smooth(&x, wide);
+            // The sd of the two centred windows' difference.
+            let (a, b) = (quadratic_weights(k), quadratic_weights(wide));
+            let diff: f64 = b
+                .iter()
+                .enumerate()
+                .map(|(j, bj)| {
+                    let aj = j.checked_sub(wide - k).and_then(|m| a.get(m)).copied();
+                    (bj - aj.unwrap_or(0.0)).powi(2)
+                })
+                .sum();
+            let limit = kappa * sd[axis] * diff.sqrt();
+            if (wide..n - wide).any(|i| (cand[i] - best[i]).abs() > limit) {
+                break;
+            }
+            (k, best) = (wide, cand);
+        }
+        for (o, b) in out.iter_mut().zip(best) {
+            o[axis] = b;
+        }
+    }
+    out
+}
+
 /// The measures of a reconstruction with their uncertainty: `draws` trajectories drawn from the
 /// distribution `posterior` describes (correlated in time as the estimate's errors are), each
 /// through [`crate::kinematics_measures`]; PLA, PRV, PRA, HIC15, HIC36, BrIC and DAMAGE are
@@ -330,7 +460,12 @@ pub fn measures_with_uncertainty(
     let h = gyrofree_record::SampleTimes::new(&kin.t)
         .ok()
         .and_then(|s| s.uniform_step());
-    let (alpha_c, acc_c) = (smoothed(&kin.alpha, h), smoothed(&kin.acc, h));
+    // Each series' per-sample white sd (through the output filters): where the series is
+    // smooth against it, the centre is smoothed wider.
+    let white = posterior.white * posterior.white.transpose();
+    let gain = super::white_gain(&posterior.filters, posterior.dt).sqrt();
+    let sd = |r: usize| Vec3::from_fn(|a, _| white[(r + a, r + a)].max(0.0).sqrt() * gain);
+    let (alpha_c, acc_c) = (adaptive(&kin.alpha, h, sd(0)), adaptive(&kin.acc, h, sd(3)));
     let omega_c = match &posterior.omega {
         OmegaPart::SquareRoot {
             centre: Some(c), ..
@@ -428,6 +563,76 @@ fn figures(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The running window's quadratics equal the weights' sums (across the fresh sums every
+    /// [`RESUM_EVERY`] samples) to 10⁻⁹ of the series' size — the carried sums' round-off grows
+    /// as the square of the steps (S₂ takes S₁'s, which takes S₀'s), ≈ 10⁻¹¹ after 512 — and a
+    /// quadratic is its own fit at the ends too.
+    #[test]
+    fn running_quadratics_equal_the_weighted_sums() {
+        let mut g = Normal::new(3);
+        let x: Vec<f64> = (0..3000)
+            .map(|i| 50.0 + 0.01 * i as f64 + 5.0 * g.next())
+            .collect();
+        for k in [1, 5, 64, 256] {
+            let y = centred_quadratics(&x, k);
+            let w = quadratic_weights(k);
+            for i in k..x.len() - k {
+                let direct: f64 = w.iter().zip(&x[i - k..=i + k]).map(|(a, b)| a * b).sum();
+                assert!(
+                    (y[i] - direct).abs() < 1e-9 * 80.0,
+                    "k {k} i {i}: {} {direct}",
+                    y[i]
+                );
+            }
+        }
+        let q: Vec<f64> = (0..100)
+            .map(|i| 2.0 - 0.3 * i as f64 + 0.01 * (i * i) as f64)
+            .collect();
+        for i in [0usize, 3, 97, 99] {
+            let lo = i.saturating_sub(8).min(100 - 17);
+            assert!((quadratic_fit_at(&q, lo, 17, i) - q[i]).abs() < 1e-9);
+        }
+    }
+
+    /// The draws' centre: a slow series in white noise is smoothed wide (its noise to a tenth or
+    /// less), a narrow pulse keeps its peak (the narrowest width there).
+    #[test]
+    fn the_centre_is_as_wide_as_the_series_allows() {
+        let mut g = Normal::new(5);
+        let h = 1e-3;
+        let slow: Vec<Vec3> = (0..20_000)
+            .map(|i| {
+                let s = 3.0 * (i as f64 * h * 1.3).sin();
+                Vec3::new(s + g.next(), s + g.next(), s + g.next())
+            })
+            .collect();
+        let c = adaptive(&slow, Some(h), Vec3::repeat(1.0));
+        let rms = (c
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (v.x - 3.0 * (i as f64 * h * 1.3).sin()).powi(2))
+            .sum::<f64>()
+            / c.len() as f64)
+            .sqrt();
+        assert!(rms < 0.1, "{rms}");
+        // A 2 ms haversine of height 100 at 20 kHz in noise 1: its peak within 1 % of 100.
+        let h = 5e-5;
+        let pulse: Vec<Vec3> = (0..4000)
+            .map(|i| {
+                let t = i as f64 * h - 0.05;
+                let p = if (0.0..0.002).contains(&t) {
+                    100.0 * (std::f64::consts::PI * t / 0.002).sin().powi(2)
+                } else {
+                    0.0
+                };
+                Vec3::new(p + g.next(), g.next(), g.next())
+            })
+            .collect();
+        let c = adaptive(&pulse, Some(h), Vec3::repeat(1.0));
+        let peak = c.iter().map(|v| v.x).fold(f64::MIN, f64::max);
+        assert!((peak - 100.0).abs() < 1.0, "{peak}");
+    }
 
     /// The generator's numbers are standard normal: mean, variance, and the tail shares beyond
     /// 2 and 3 (two-sided) of 400 000 of them.
