@@ -10,52 +10,20 @@
 //! `DURATION`: the records cut to this many seconds; `VERBOSE`: each record's measures). Integrate starts from the true ω(0).
 
 use gyrofree::metrics::{MeasureOptions, Measures};
-use gyrofree::so3::Vec3;
 use gyrofree::{Method, Options, Pipeline};
 use gyrofree_benches::faults::{Motion, array, scenario};
+use gyrofree_truth::coverage::{Coverage, median};
 
-/// Per axis, the samples within 2 sd, and every sample's sd and |error|.
-#[derive(Default)]
-struct Coverage {
-    inside: [usize; 3],
-    total: usize,
-    sd: Vec<f64>,
-    err: Vec<f64>,
-}
-
-impl Coverage {
-    fn add(&mut self, est: &[Vec3], sd: &[Vec3], truth: &[Vec3]) {
-        for ((e, s), t) in est.iter().zip(sd).zip(truth) {
-            for a in 0..3 {
-                let d = (e[a] - t[a]).abs();
-                self.inside[a] += usize::from(d <= 2.0 * s[a]);
-                self.sd.push(s[a]);
-                self.err.push(d);
-            }
-            self.total += 1;
-        }
-    }
-
-    fn line(&self, name: &str) -> String {
-        let s = self
-            .inside
-            .map(|i| 100.0 * i as f64 / self.total.max(1) as f64);
-        format!(
-            "{name:>6}: within 2 sd {:5.1} {:5.1} {:5.1} %, median sd / median |error| {:.2}",
-            s[0],
-            s[1],
-            s[2],
-            median(self.sd.clone()) / median(self.err.clone())
-        )
-    }
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+/// One line of a series' coverage.
+fn line(c: &Coverage, name: &str) -> String {
+    let s = c.shares().map(|x| 100.0 * x);
+    format!(
+        "{name:>6}: within 2 sd {:5.1} {:5.1} {:5.1} %, median sd / median |error| {:.2}",
+        s[0],
+        s[1],
+        s[2],
+        c.ratio()
+    )
 }
 
 fn pick(m: &Measures) -> [Option<f64>; 6] {
@@ -150,9 +118,9 @@ fn main() {
             }
         }
         println!("{method}, {records} records of {motion:?} on {triads} triads");
-        println!("{}", w.line("omega"));
-        println!("{}", a.line("alpha"));
-        println!("{}", f.line("acc"));
+        println!("{}", line(&w, "omega"));
+        println!("{}", line(&a, "alpha"));
+        println!("{}", line(&f, "acc"));
         for i in 0..6 {
             if counted[i] > 0 {
                 println!(

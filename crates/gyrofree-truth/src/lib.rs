@@ -6,10 +6,12 @@
 //! - [`jacobi`]: Jacobi elliptic functions sn, cn, dn by the AGM / descending Landen algorithm
 //!   (DLMF §22.20) and the complete elliptic integral K(m);
 //! - [`tops`]: the torque-free symmetric top (ω and Q in closed form) and the asymmetric top
-//!   (Landau & Lifshitz §37, ω in Jacobi functions).
+//!   (Landau & Lifshitz §37, ω in Jacobi functions);
+//! - [`coverage`]: how well an estimate's error bars cover a truth.
 //!
 //! Nothing here integrates an ODE.
 
+pub mod coverage;
 pub mod jacobi;
 mod motion;
 pub mod tops;

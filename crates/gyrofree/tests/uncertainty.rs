@@ -45,42 +45,7 @@ fn impact(seed: u64, bias: f64) -> gyrofree::sim::Scenario {
     gyrofree_io::scenario_from_str(&json, Path::new("s.json")).unwrap()
 }
 
-/// Per axis, the share of samples whose true value lies within 2 sd of the estimate, and the
-/// medians of the sd and of the absolute error over all samples and axes.
-#[derive(Default)]
-struct Coverage {
-    inside: [usize; 3],
-    total: usize,
-    sd: Vec<f64>,
-    err: Vec<f64>,
-}
-
-impl Coverage {
-    fn add(&mut self, est: &[Vec3], sd: &[Vec3], truth: &[Vec3]) {
-        for ((e, s), t) in est.iter().zip(sd).zip(truth) {
-            for a in 0..3 {
-                let d = (e[a] - t[a]).abs();
-                self.inside[a] += usize::from(d <= 2.0 * s[a]);
-                self.sd.push(s[a]);
-                self.err.push(d);
-            }
-            self.total += 1;
-        }
-    }
-
-    fn shares(&self) -> [f64; 3] {
-        self.inside.map(|i| i as f64 / self.total as f64)
-    }
-
-    fn ratio(&self) -> f64 {
-        median(self.sd.clone()) / median(self.err.clone())
-    }
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
+use gyrofree_truth::coverage::{Coverage, median};
 
 fn reconstruct(geo: &ArrayGeometry, rec: &gyrofree::sim::Record) -> gyrofree::Reconstruction {
     let options = Options {
