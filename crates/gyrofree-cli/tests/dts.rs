@@ -169,8 +169,8 @@ fn bad_exports_are_refused_naming_the_row_and_channel() {
 }
 
 /// Without `--array`: the sample export's ISO codes (one triad and three rate channels at
-/// D0HEADCG0000) are the array — ω is then the rate channels, in rad/s, on the codes' axes
-/// (1e-12); `check` says the array came from the codes and lists the triad (which the
+/// D0HEADCG0000) are the array — ω is then the rate channels, in rad/s, on the codes' axes, less
+/// each one's bias measured on the record's rest (1e-12); `check` says the array came from the codes and lists the triad (which the
 /// rates-only chain left out of its table before) and the rate sensor; an ISO-MME test with such channels
 /// reconstructs as with the array file that only restates them (byte for byte); a data CSV
 /// without `--array` is refused saying it is needed.
@@ -188,10 +188,19 @@ fn no_array_file_is_needed_for_an_iso_coded_triad() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let kin = gyrofree_io::read_kinematics(&out).unwrap();
     let deg = std::f64::consts::PI / 180.0;
-    for (k, row) in sample_rows().iter().enumerate() {
+    let rows = sample_rows();
+    // The record starts at rest: each rate channel's mean there is its bias, subtracted — one
+    // constant per axis, a small one.
+    let shift: Vec<f64> = [3, 2, 1]
+        .iter()
+        .enumerate()
+        .map(|(a, col)| kin.omega[0][a] - rows[0][*col] * deg)
+        .collect();
+    assert!(shift.iter().all(|c| c.abs() < 0.01), "{shift:?}");
+    for (k, row) in rows.iter().enumerate() {
         // AV X, Y, Z are the file's columns 3, 2, 1.
         for (a, col) in [3, 2, 1].iter().enumerate() {
-            let want = row[*col] * deg;
+            let want = row[*col] * deg + shift[a];
             assert!(
                 (kin.omega[k][a] - want).abs() <= 1e-12 * want.abs().max(1.0),
                 "sample {k} axis {a}: {} vs {want}",

@@ -357,12 +357,14 @@ fn the_other_methods_cover_omega_alpha_and_the_specific_force() {
 }
 
 /// One triad and a gyroscope at the head's centre (a 6DX): ω is the gyroscope's (each sample's
-/// least squares over its rate channels, their bias prior of 0.05 rad/s in the figure), on 12
-/// impacts with a gyroscope noise of 0.017 rad/s and bias ±0.05 rad/s, inside its range: the
-/// figure is not narrower than the errors. Measured 99.9 % within 2 sd, median sd over median
-/// |error| 1.06: the error is the bias, which the simulator draws as exactly ±0.05 (not
-/// Gaussian) and the rates-only chain does not measure (it does not use the record's rest), so
-/// every sample sits at 0.94 sd — no upper bound on the share can hold here.
+/// least squares over its rate channels), on 12 impacts with a gyroscope noise of 0.017 rad/s
+/// and bias ±0.05 rad/s, inside its range. A head falling freely into the blow shows no rest:
+/// its bias prior of 0.05 rad/s is in the figure, and the error is the bias, which the
+/// simulator draws as exactly ±0.05 (not Gaussian), so every sample sits at 0.94 sd (measured
+/// 99.9 % within 2 sd, median sd over median |error| 1.06) — no upper bound on the share can
+/// hold there. A supported head at rest before the blow (a pendulum or linear impactor) shows
+/// the bias at rest: measured there, ω within 2 sd on 90–99 % of the samples (measured
+/// 95.6–95.7 %, ratio 1.48; with the prior alone 99.9 %, ratio 1.06, as falling).
 #[test]
 fn one_triad_and_a_gyroscope_are_covered() {
     let six_dx = array(
@@ -377,16 +379,34 @@ fn one_triad_and_a_gyroscope_are_covered() {
         sc.sensor_errors.rate_bias = 0.05;
         sc
     };
+    let supported = |seed: u64| {
+        let mut sc = with_rates(seed);
+        sc.loads.push(gyrofree::sim::Load {
+            kind: gyrofree::sim::LoadKind::Force,
+            frame: gyrofree::sim::Frame::Space,
+            shape: gyrofree::sim::Shape::Rectangle,
+            start: 0.0,
+            duration: 1.0,
+            peak: [0.0, 0.0, 4.5 * 9.80665],
+        });
+        sc
+    };
     let options = Options {
         uncertainty: true,
         ..Options::default()
     };
     let (shares, ratio) = omega_coverage(&six_dx, options, 1..=12, with_rates);
-    println!("one triad + gyroscope: ω within 2 sd {shares:?}, ratio {ratio:.2}");
+    println!("one triad + gyroscope, falling: ω within 2 sd {shares:?}, ratio {ratio:.2}");
     for s in shares {
         assert!(s >= 0.90, "one triad + gyroscope: {shares:?}");
     }
     assert!(ratio <= 2.5, "one triad + gyroscope: {ratio}");
+    let (shares, ratio) = omega_coverage(&six_dx, options, 1..=12, supported);
+    println!("one triad + gyroscope, supported: ω within 2 sd {shares:?}, ratio {ratio:.2}");
+    for s in shares {
+        assert!((0.90..=0.99).contains(&s), "supported: {shares:?}");
+    }
+    assert!(ratio <= 2.5, "supported: {ratio}");
 }
 
 /// Four triads with a gyroscope clipping at 34.9 rad/s (the rate rows and their biases in the

@@ -366,6 +366,30 @@ fn disagreement(
     ))
 }
 
+/// Each rate channel's bias measured on the record's first `rest` samples (the body at rest:
+/// ω = 0), the mean of its valid readings there, with that mean's variance (its noise
+/// variance `noise` over their count); `None` without a rest, or when a channel has no valid
+/// reading in it.
+fn rest_biases(
+    setup: &RateSetup,
+    (rates, valid, noise): (&[f64], &[bool], &[f64]),
+    rest: usize,
+) -> Option<(Vec<f64>, Vec<f64>)> {
+    let r = setup.len();
+    if rest == 0 || r == 0 || rates.len() < rest * r || valid.len() < rest * r || noise.len() < r {
+        return None;
+    }
+    (0..r)
+        .map(|i| {
+            let (sum, count) = (0..rest)
+                .filter(|&s| valid[s * r + i])
+                .fold((0.0, 0usize), |(a, c), s| (a + rates[s * r + i], c + 1));
+            (count > 0).then(|| (sum / count as f64, noise[i] / count as f64))
+        })
+        .collect::<Option<Vec<_>>>()
+        .map(|v| v.into_iter().unzip())
+}
+
 impl super::Pipeline {
     /// The chain of an array whose rate sensors give ω and whose accelerometers give the
     /// specific force at one point.
@@ -384,12 +408,41 @@ impl super::Pipeline {
         };
         let k = &mut out.kinematics;
         let n = k.t.len();
+        let dt = super::shared::uniform_step(&k.t);
+        let mut noise = crate::noise::NoiseModel::default();
+        noise.estimate(values, self.array.accel_channels, dt, &mut self.run.scratch);
+        // Where the record starts at rest the rate channels read their biases there: measured,
+        // they leave the noise of their mean, not the a-priori bias, in ω.
+        let rest = dt.map_or(0, |dt| {
+            super::rest::rest_samples(&super::rest::RestInput {
+                values,
+                channels: &self.array.accel,
+                levels: &noise.yardstick,
+                rates,
+                valid: &self.run.rate_valid,
+                rate_var: &self.run.rate_noise,
+                bias_var: &setup.bias_var,
+                dt,
+            })
+        });
+        let (measured, bias_var) = rest_biases(
+            setup,
+            (rates, &self.run.rate_valid, &self.run.rate_noise),
+            rest,
+        )
+        .map_or_else(|| (None, setup.bias_var.clone()), |(b, v)| (Some(b), v));
+        let unbiased: Option<Vec<f64>> = measured.map(|b| {
+            rates
+                .chunks_exact(setup.len())
+                .flat_map(|row| row.iter().zip(&b).map(|(x, bi)| x - bi))
+                .collect()
+        });
         let chain = RateOnly { setup, point };
         chain
             .run(
                 &k.t,
                 values,
-                rates,
+                unbiased.as_deref().unwrap_or(rates),
                 &self.run.rate_valid,
                 (&mut k.omega, &mut k.alpha, &mut k.acc),
             )
@@ -406,13 +459,6 @@ impl super::Pipeline {
         }
         // No redundancy to test a rigid motion against: the quality is 0 throughout.
         k.quality = (!self.options.skip_quality).then(|| vec![0.0; n]);
-        let mut noise = crate::noise::NoiseModel::default();
-        noise.estimate(
-            values,
-            self.array.accel_channels,
-            super::shared::uniform_step(&k.t),
-            &mut self.run.scratch,
-        );
         let mut warnings =
             saturation_warnings(setup, &self.run.rate_clipping, &k.t, &k.lines, false);
         if self.options.method != super::Method::Fused {
@@ -433,8 +479,8 @@ impl super::Pipeline {
                 directions: &setup.directions,
                 valid: &self.run.rate_valid,
                 noise_var: &self.run.rate_noise,
-                bias_var: &setup.bias_var,
-                rest: 0,
+                bias_var: &bias_var,
+                rest,
             };
             let sigma = super::shared::floored(&noise.sigma);
             let var = sigma.iter().map(|s| s * s).sum::<f64>() / sigma.len().max(1) as f64;
