@@ -47,6 +47,20 @@ fn impact(seed: u64, bias: f64) -> gyrofree::sim::Scenario {
 
 use gyrofree_truth::coverage::{Coverage, median};
 
+/// Prints `c` under `label` and asserts its per-axis shares within 2 sd lie in `shares` and its
+/// median sd over median |error| is at most `most`.
+fn assert_covered(label: &str, c: &Coverage, shares: std::ops::RangeInclusive<f64>, most: f64) {
+    println!(
+        "{label}: within 2 sd {:?}, median sd over median |error| {:.2}",
+        c.shares(),
+        c.ratio()
+    );
+    for s in c.shares() {
+        assert!(shares.contains(&s), "{label}: {:?}", c.shares());
+    }
+    assert!(c.ratio() <= most, "{label}: {}", c.ratio());
+}
+
 fn reconstruct(geo: &ArrayGeometry, rec: &gyrofree::sim::Record) -> gyrofree::Reconstruction {
     let options = Options {
         uncertainty: true,
@@ -86,17 +100,7 @@ fn per_sample_figures_cover_the_truth() {
         }
     }
     for (name, c) in [("omega", &w), ("alpha", &a), ("acc", &f)] {
-        println!(
-            "{name}: within 2 sd {:?}, median sd over median |error| {:.2}",
-            c.shares(),
-            c.ratio()
-        );
-    }
-    for (name, c) in [("omega", &w), ("alpha", &a), ("acc", &f)] {
-        for s in c.shares() {
-            assert!((0.90..=0.99).contains(&s), "{name}: {:?}", c.shares());
-        }
-        assert!(c.ratio() <= 2.0, "{name}: {}", c.ratio());
+        assert_covered(name, c, 0.90..=0.99, 2.0);
     }
 }
 
@@ -339,19 +343,7 @@ fn the_other_methods_cover_omega_alpha_and_the_specific_force() {
             f.add(&k.acc, &sd.acc, &truth.acc);
         }
         for (name, c) in [("omega", &w), ("alpha", &a), ("acc", &f)] {
-            println!(
-                "{method} {name}: within 2 sd {:?}, median sd over median |error| {:.2}",
-                c.shares(),
-                c.ratio()
-            );
-            for s in c.shares() {
-                assert!(
-                    (0.90..=0.99).contains(&s),
-                    "{method} {name}: {:?}",
-                    c.shares()
-                );
-            }
-            assert!(c.ratio() <= 2.5, "{method} {name}: {}", c.ratio());
+            assert_covered(&format!("{method} {name}"), c, 0.90..=0.99, 2.5);
         }
     }
 }
@@ -564,19 +556,7 @@ fn declared_filters_are_covered() {
             c[2].add(&k.acc, &sd.acc, &truth.acc);
         }
         for (name, c) in ["omega", "alpha", "acc"].iter().zip(&c) {
-            println!(
-                "CFC {class} {name}: within 2 sd {:?}, ratio {:.2}",
-                c.shares(),
-                c.ratio()
-            );
-            for s in c.shares() {
-                assert!(
-                    (0.88..=0.99).contains(&s),
-                    "CFC {class} {name}: {:?}",
-                    c.shares()
-                );
-            }
-            assert!(c.ratio() <= 2.0, "CFC {class} {name}: {}", c.ratio());
+            assert_covered(&format!("CFC {class} {name}"), c, 0.88..=0.99, 2.0);
         }
     }
 }

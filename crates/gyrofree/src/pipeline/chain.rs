@@ -230,7 +230,7 @@ impl Pipeline {
         q.clear();
         let fopts = fused_options(&options);
         // Where the record starts at rest, ω = 0 there measures the rate biases.
-        let rest_samples = self.rest_samples(&values, rates, dt);
+        let rest_samples = self.rest_samples((&values, &self.run.noise.yardstick), rates, dt);
         // The fused method uses the rate rows on every array it runs on.
         let fuses_rates = options.method == Method::Fused && self.array.rates.is_some();
         let Estimated {

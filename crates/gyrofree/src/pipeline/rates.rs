@@ -413,18 +413,7 @@ impl super::Pipeline {
         noise.estimate(values, self.array.accel_channels, dt, &mut self.run.scratch);
         // Where the record starts at rest the rate channels read their biases there: measured,
         // they leave the noise of their mean, not the a-priori bias, in ω.
-        let rest = dt.map_or(0, |dt| {
-            super::rest::rest_samples(&super::rest::RestInput {
-                values,
-                channels: &self.array.accel,
-                levels: &noise.yardstick,
-                rates,
-                valid: &self.run.rate_valid,
-                rate_var: &self.run.rate_noise,
-                bias_var: &setup.bias_var,
-                dt,
-            })
-        });
+        let rest = self.rest_samples((values, &noise.yardstick), rates, dt);
         let (measured, bias_var) = rest_biases(
             setup,
             (rates, &self.run.rate_valid, &self.run.rate_noise),

@@ -142,13 +142,18 @@ pub(super) fn rest_samples(input: &RestInput<'_>) -> usize {
 impl super::Pipeline {
     /// [`rest_samples`] of a record's accelerometer `values` and `rates` at step `dt` (0
     /// without rate sensors, whose biases are what the rest measures, or without a uniform
-    /// step), with the channels' noise levels of the noise pass.
-    pub(super) fn rest_samples(&self, values: &[f64], rates: &[f64], dt: Option<f64>) -> usize {
+    /// step), with the accelerometer channels' noise `levels` (the noise pass's yardstick).
+    pub(super) fn rest_samples(
+        &self,
+        (values, levels): (&[f64], &[f64]),
+        rates: &[f64],
+        dt: Option<f64>,
+    ) -> usize {
         match (&self.array.rates, dt) {
             (Some(setup), Some(dt)) => rest_samples(&RestInput {
                 values,
                 channels: &self.array.accel,
-                levels: &self.run.noise.yardstick,
+                levels,
                 rates,
                 valid: &self.run.rate_valid,
                 rate_var: &self.run.rate_noise,

@@ -253,22 +253,14 @@ const SMOOTH_HALF_WIDTH_S: f64 = 2.5e-4;
 /// and last k samples as they are. The centre of the draws: a peak of it is not raised by the
 /// noise, so the draws' shift of a peak from it is the estimate's bias.
 fn smoothed(v: &[Vec3], h: Option<f64>) -> Vec<Vec3> {
-    let Some(h) = h.filter(|h| *h > 0.0) else {
+    let Some(k) = narrowest_half_width(h) else {
         return v.to_vec();
     };
-    let k = (SMOOTH_HALF_WIDTH_S / h).round().clamp(1.0, 8.0) as usize;
     let n = v.len();
     if n < 2 * k + 1 {
         return v.to_vec();
     }
-    let kf = k as f64;
-    let den = (2.0 * kf - 1.0) * (2.0 * kf + 1.0) * (2.0 * kf + 3.0);
-    let c: Vec<f64> = (0..=2 * k)
-        .map(|i| {
-            let j = i as f64 - kf;
-            (3.0 * (3.0 * kf * kf + 3.0 * kf - 1.0) - 15.0 * j * j) / den
-        })
-        .collect();
+    let c = quadratic_weights(k);
     (0..n)
         .map(|i| {
             if i < k || i + k >= n {
@@ -280,6 +272,23 @@ fn smoothed(v: &[Vec3], h: Option<f64>) -> Vec<Vec3> {
             }
         })
         .collect()
+}
+
+/// The half-width (samples) of [`SMOOTH_HALF_WIDTH_S`] at sampling interval `h`, in 1…8; `None`
+/// without a uniform interval.
+fn narrowest_half_width(h: Option<f64>) -> Option<usize> {
+    h.filter(|h| *h > 0.0)
+        .map(|h| (SMOOTH_HALF_WIDTH_S / h).round().clamp(1.0, 8.0) as usize)
+}
+
+/// The centred local quadratic of half-width `k` (Savitzky–Golay) as `(A S₀ − 15 S₂)/den` over
+/// the window's sums `S₀ = Σ x`, `S₂ = Σ j² x`: its `(A, den)`.
+fn quadratic_constants(k: usize) -> (f64, f64) {
+    let kf = k as f64;
+    (
+        3.0 * (3.0 * kf * kf + 3.0 * kf - 1.0),
+        (2.0 * kf - 1.0) * (2.0 * kf + 1.0) * (2.0 * kf + 3.0),
+    )
 }
 
 /// The widest half-width (samples) [`adaptive`] lets the centre's smoothing reach.
@@ -312,8 +321,7 @@ const RESUM_EVERY: usize = 512;
 fn centred_quadratics(x: &[f64], k: usize) -> Vec<f64> {
     let n = x.len();
     let kf = k as f64;
-    let den = (2.0 * kf - 1.0) * (2.0 * kf + 1.0) * (2.0 * kf + 3.0);
-    let a = 3.0 * (3.0 * kf * kf + 3.0 * kf - 1.0);
+    let (a, den) = quadratic_constants(k);
     let mut out = vec![0.0; n];
     let exact = |i: usize| {
         let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
@@ -345,12 +353,11 @@ fn centred_quadratics(x: &[f64], k: usize) -> Vec<f64> {
 /// The weights of the centred local quadratic of half-width `k` (Savitzky–Golay), `2k + 1` of
 /// them.
 fn quadratic_weights(k: usize) -> Vec<f64> {
-    let kf = k as f64;
-    let den = (2.0 * kf - 1.0) * (2.0 * kf + 1.0) * (2.0 * kf + 3.0);
+    let (a, den) = quadratic_constants(k);
     (0..=2 * k)
         .map(|i| {
-            let j = i as f64 - kf;
-            (3.0 * (3.0 * kf * kf + 3.0 * kf - 1.0) - 15.0 * j * j) / den
+            let j = i as f64 - k as f64;
+            (a - 15.0 * j * j) / den
         })
         .collect()
 }
@@ -365,11 +372,10 @@ fn quadratic_weights(k: usize) -> Vec<f64> {
 /// noisiest at the few it stops early, which a peak picks out); within a window of the ends,
 /// the quadratic over the first or last window evaluated there.
 fn adaptive(v: &[Vec3], h: Option<f64>, sd: Vec3) -> Vec<Vec3> {
-    let Some(h) = h.filter(|h| *h > 0.0) else {
+    let Some(k0) = narrowest_half_width(h) else {
         return v.to_vec();
     };
     let n = v.len();
-    let k0 = (SMOOTH_HALF_WIDTH_S / h).round().clamp(1.0, 8.0) as usize;
     if n < 2 * k0 + 1 {
         return v.to_vec();
     }
