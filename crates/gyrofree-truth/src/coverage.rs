@@ -9,6 +9,9 @@ use gyrofree_so3::Vec3;
 pub struct Coverage {
     inside: [usize; 3],
     total: usize,
+    /// Per axis, the sum of (error / sd)² and the samples with sd > 0 it ran over.
+    z2: [f64; 3],
+    z_samples: [usize; 3],
     sd: Vec<f64>,
     err: Vec<f64>,
 }
@@ -21,6 +24,10 @@ impl Coverage {
             for a in 0..3 {
                 let d = (e[a] - t[a]).abs();
                 self.inside[a] += usize::from(d <= 2.0 * s[a]);
+                if s[a] > 0.0 {
+                    self.z2[a] += (d / s[a]).powi(2);
+                    self.z_samples[a] += 1;
+                }
                 self.sd.push(s[a]);
                 self.err.push(d);
             }
@@ -32,6 +39,13 @@ impl Coverage {
     #[must_use]
     pub fn shares(&self) -> [f64; 3] {
         self.inside.map(|i| i as f64 / self.total.max(1) as f64)
+    }
+
+    /// Per axis, the root mean square of error over sd (samples with sd > 0; NaN with none): 1
+    /// for a figure that is the error's true standard deviation, whatever its distribution.
+    #[must_use]
+    pub fn rms_z(&self) -> [f64; 3] {
+        std::array::from_fn(|a| (self.z2[a] / self.z_samples[a] as f64).sqrt())
     }
 
     /// The median sd over the median |error| of every sample and axis (NaN with none).
@@ -71,6 +85,8 @@ mod tests {
         assert_eq!(c.shares(), [1.0, 0.0, 1.0]);
         assert_eq!(c.samples(), 4);
         assert!((c.ratio() - 1.0).abs() < 1e-15);
+        assert_eq!(c.rms_z(), [1.0, 2.5, 1.0]);
         assert!(Coverage::default().ratio().is_nan());
+        assert!(Coverage::default().rms_z().iter().all(|z| z.is_nan()));
     }
 }

@@ -236,6 +236,31 @@ fn exact_records_have_round_off_figures() {
     );
 }
 
+/// The fused figure is ω's error's standard deviation: over 200 noisy impacts (bias ±0.2 m/s²)
+/// the root mean square of error over sd is 0.9–1.1 per axis and the share within 2 sd 93–97 %
+/// (measured 1.006 / 0.984 / 1.035 and 95.3 / 95.8 / 94.0 %). A set of 20 records spreads far
+/// wider — on the ten disjoint sets of these 200, 89.1–99.8 % per axis (30 axis-sets of which 3
+/// fall below 90 %; 301–320 give 97.0 / 88.6 / 93.2 %) — because each record's error is nearly
+/// one trajectory over its 60 ms (its fitted constants' error, about three degrees of freedom
+/// per axis: the records' own rms of error over sd spans 0.43–1.45 from the 10th to the 90th
+/// percentile): an honest figure cannot hold every small set inside a narrow band.
+#[test]
+fn the_fused_figure_is_the_errors_standard_deviation() {
+    let geo = array(TETRA);
+    let mut c = Coverage::default();
+    for seed in 1000..1200 {
+        let (tr, rec) = gyrofree::simulate_record(&impact(seed, 0.2), &geo).unwrap();
+        let truth = gyrofree::truth_kinematics(&tr, &geo.reference_point());
+        let k = reconstruct(&geo, &rec).kinematics;
+        c.add(&k.omega, &k.sd.as_ref().unwrap().omega, &truth.omega);
+    }
+    println!("rms of error over sd {:?}", c.rms_z());
+    assert_covered("omega over 200 impacts", &c, 0.93..=0.97, 2.0);
+    for z in c.rms_z() {
+        assert!((0.9..=1.1).contains(&z), "{:?}", c.rms_z());
+    }
+}
+
 /// The share of samples within 2 sd of `kin` over records `seeds` of `scenario(seed)` read by
 /// `geo` with `options`, per axis of ω, and the ratio of the medians of sd and |error|.
 fn omega_coverage(
