@@ -195,6 +195,40 @@ fn mixed_records_give_one_row_each_and_good_rows_equal_the_single_file_commands(
 
 /// `--kinematics-dir K m/r.csv m/r.zip` (and names differing only in case) would write both
 /// records to `K/r.csv`: refused before anything is written, the folder not even created.
+/// A record longer than the samples examined without the quality column
+/// ([`gyrofree::DIAGNOSTIC_SAMPLES`]): the batch examines every sample, and its `quality_max`
+/// is the largest value of the quality column the library gives for the same file, exactly.
+#[test]
+fn a_long_records_quality_max_is_the_largest_per_sample_quality() {
+    let d = tmp("long");
+    let mut sc: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(fixture("scenarios/helmet-impact.json")).unwrap(),
+    )
+    .unwrap();
+    sc["duration"] = 1.1.into();
+    sc["time_step"] = 1e-5.into();
+    std::fs::write(d.join("sc.json"), sc.to_string()).unwrap();
+    let array = fixture("arrays/mouthguard-tetra.json");
+    let data = d.join("long.csv");
+    simulate(&d.join("sc.json"), &array, &data);
+    let sum = d.join("sum.csv");
+    let o = run(&["batch", "--array", s(&array), "--out", s(&sum), s(&data)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&sum).unwrap();
+    let row: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
+    let geo = gyrofree_io::read_array(&array).unwrap();
+    let readings = gyrofree_io::read_data(&data, &geo).unwrap();
+    assert!(readings.len() > gyrofree::DIAGNOSTIC_SAMPLES);
+    let rec = gyrofree::Pipeline::new(&geo, gyrofree::Options::default())
+        .unwrap()
+        .run(readings)
+        .unwrap();
+    let q = rec.kinematics.quality.as_ref().unwrap();
+    let quality_max = q.iter().copied().fold(0.0, f64::max);
+    assert!(quality_max > 0.0);
+    assert_eq!(row[16].parse::<f64>().unwrap(), quality_max);
+}
+
 #[test]
 fn kinematics_files_that_would_collide_are_refused_before_writing() {
     let d = tmp("batch-collide");

@@ -143,10 +143,8 @@ fn process(
         let kin = rec.kinematics;
         let n = kin.len();
         let (t0, t1) = (kin.t[0], kin.t[n - 1]);
-        let quality_max = kin
-            .quality
-            .as_ref()
-            .map(|q| q.iter().copied().fold(0.0, f64::max));
+        // Every sample examined: the record's figure is the quality column's largest value.
+        let quality_max = Some(rec.diagnostics.consistency / gyrofree::FIGURE_LIMIT);
         row.numbers = [
             Some(n as f64),
             Some((n - 1) as f64 / (t1 - t0)),
@@ -167,9 +165,7 @@ fn process(
         ];
         row.sign_margin = rec.sign_margin;
         if let Some(dir) = kin_out {
-            let mut k = kin;
-            k.quality = None;
-            write_kinematics(&batch_output(dir, path), &k)?;
+            write_kinematics(&batch_output(dir, path), &kin)?;
         }
         Ok(())
     })();
@@ -256,8 +252,12 @@ pub fn run(a: &BatchArgs) -> super::Result {
     // Without --array, the first record's ISO codes make the array of all of them.
     let first = files.first().map_or(Path::new(""), PathBuf::as_path);
     let (array, array_path, _) = super::resolve_array(a.array.as_deref(), first, &a.exclude.names)?;
-    // The batch's summary has the quality figures: the quality is always computed.
-    let options = Options::asked(a.run.method, None, true, a.uncertainty);
+    // The summary's `quality_max` is the largest per-sample quality: every sample is examined,
+    // and the record's figure is that largest value, without each sample's own.
+    let options = Options {
+        examine_every_sample: true,
+        ..Options::asked(a.run.method, None, false, a.uncertainty)
+    };
     // The array is factored once; each worker clones the factored pipeline.
     let pipeline = Pipeline::new(&array, options).map_err(|e| e.in_file(Some(&array_path)))?;
     // Each worker is CPU-bound and starts up to two reader threads of its own: more workers than

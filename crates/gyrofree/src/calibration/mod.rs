@@ -348,15 +348,17 @@ fn omega_scale_std(cal: &Calibration) -> f64 {
     }
 }
 
-/// The pipeline's options in the calibration: the records' figures and ω are what it needs,
-/// not which sensor a nominal file's record blames.
+/// The pipeline's options in the calibration: the records' figures (every sample examined, as
+/// `reconstruct --quality` examines them) and ω are what it needs, not each sample's quality nor
+/// which sensor a nominal file's record blames.
 const QUIET: Options = Options {
     skip_isolation: true,
     method: crate::Method::Fused,
     omega0: None,
     order: gyrofree_omega::orientation::Order::Fourth,
-    skip_quality: false,
+    skip_quality: true,
     uncertainty: false,
+    examine_every_sample: true,
 };
 
 /// The rigid-consistency figure of a raw record read with `geometry`.

@@ -120,13 +120,19 @@ fn fill_parity(
     p.clear();
     p.resize(m * width, 0.0);
     tol.clear();
-    for ((row, w), out) in r
+    // By index: a stepped iterator over ω walks it with `nth` at every sample.
+    let stride = r.stride.max(1);
+    let samples = (r.rows.len() / k.max(1))
+        .min(m)
+        .min(r.omega.len().div_ceil(stride));
+    for (j, (row, out)) in r
         .rows
         .chunks_exact(k)
-        .zip(r.omega.iter().step_by(r.stride.max(1)))
         .zip(p.chunks_exact_mut(width))
+        .take(samples)
+        .enumerate()
     {
-        let h = Sym3::hat_squared(w);
+        let h = Sym3::hat_squared(&r.omega[j * stride]);
         parity.sample(row, &(h + r.s0), out);
         tol.push(parity.sym_gain * MODEL_TOLERANCE * h.norm());
     }

@@ -19,6 +19,9 @@ use gyrofree_array::Channel;
 use gyrofree_so3::{Mat3, Sym3, Vec3};
 use nalgebra::{Matrix6, SymmetricEigen, Vector6};
 
+/// Basis vectors evaluated together by [`Parity::sample`].
+const GROUP: usize = 4;
+
 /// The parity operator of an array for given channel noise levels.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Parity {
@@ -42,6 +45,11 @@ pub(crate) struct Parity {
     /// orthonormal basis Q of Π's range, `dim` values per sample.
     on_readings: Vec<f64>,
     on_sym: Vec<[f64; 6]>,
+    /// The same by groups of four basis vectors (the last padded with zeros), channel by
+    /// channel and sym-P component by component: four parity values advance together, each
+    /// summed in the order of its own row.
+    grouped_readings: Vec<[f64; GROUP]>,
+    grouped_sym: Vec<[[f64; GROUP]; 6]>,
     /// Scratch of the Gram–Schmidt: the basis (dim × K), a column, the columns taken.
     basis: Vec<f64>,
     scratch: Vec<f64>,
@@ -228,6 +236,31 @@ impl Parity {
         self.basis = basis;
         self.scratch = v;
         self.used = used_col;
+        self.group(k);
+    }
+
+    /// [`Parity::grouped_readings`] and [`Parity::grouped_sym`] from the rows.
+    fn group(&mut self, k: usize) {
+        let dim = self.dim;
+        self.grouped_readings.clear();
+        self.grouped_sym.clear();
+        for g in 0..dim.div_ceil(GROUP) {
+            let rows = g * GROUP..((g + 1) * GROUP).min(dim);
+            for c in 0..k {
+                let mut col = [0.0; GROUP];
+                for (x, j) in col.iter_mut().zip(rows.clone()) {
+                    *x = self.on_readings[j * k + c];
+                }
+                self.grouped_readings.push(col);
+            }
+            let mut sym = [[0.0; GROUP]; 6];
+            for (i, comp) in sym.iter_mut().enumerate() {
+                for (x, j) in comp.iter_mut().zip(rows.clone()) {
+                    *x = self.on_sym[j][i];
+                }
+            }
+            self.grouped_sym.push(sym);
+        }
     }
 
     /// How an error of ω moves the parity: `out[3a + i]` (`dim` values each) is the parity's
@@ -265,23 +298,37 @@ impl Parity {
 
     /// One sample's parity vector into `out` ([`Parity::width`] values, in an orthonormal basis
     /// of the complement): readings `m` (every channel), the sym P the motion gives there `s`.
+    ///
+    /// Each value is `Σ_c q_c m_c − Σ_i a_i s_i`, its sums in the order of the channels and of
+    /// the components from −0 (as `Iterator::sum` adds), four values at a time.
     #[inline]
     pub(crate) fn sample(&self, m: &[f64], s: &Sym3, out: &mut [f64]) {
         let s = s.components();
         let k = self.w.len();
-        for ((o, row), sym) in out
-            .iter_mut()
-            .zip(self.on_readings.chunks_exact(k))
-            .zip(&self.on_sym)
+        let m = &m[..k];
+        for ((o, cols), sym) in out
+            .chunks_mut(GROUP)
+            .zip(self.grouped_readings.chunks_exact(k))
+            .zip(&self.grouped_sym)
         {
-            let v: f64 = row.iter().zip(m).map(|(a, b)| a * b).sum();
-            *o = v
-                - (sym[0] * s[0]
-                    + sym[1] * s[1]
-                    + sym[2] * s[2]
-                    + sym[3] * s[3]
-                    + sym[4] * s[4]
-                    + sym[5] * s[5]);
+            let mut v = [-0.0; GROUP];
+            for (col, &x) in cols.iter().zip(m) {
+                for (a, q) in v.iter_mut().zip(col) {
+                    *a += q * x;
+                }
+            }
+            let mut t = [0.0; GROUP];
+            for (l, t) in t.iter_mut().enumerate() {
+                *t = sym[0][l] * s[0];
+            }
+            for (comp, &x) in sym.iter().zip(&s).skip(1) {
+                for (a, q) in t.iter_mut().zip(comp) {
+                    *a += q * x;
+                }
+            }
+            for ((o, v), t) in o.iter_mut().zip(v).zip(t) {
+                *o = v - t;
+            }
         }
     }
 }
@@ -335,6 +382,44 @@ mod tests {
         out3[3..6].iter_mut().for_each(|x| *x = true);
         assert!(p.set(geo.channels(), &sigma, &out3));
         assert_eq!(p.dim, 3);
+    }
+
+    /// Six triads (twelve parity values: three groups of four) and the four-triad array (six:
+    /// one group padded): the grouped evaluation gives the bits of each row's own sums.
+    #[test]
+    fn the_grouped_parity_is_each_rows_own_sum() {
+        let pos: Vec<Vec3> = (0..6)
+            .map(|i| {
+                let a = i as f64;
+                Vec3::new(0.03 * a.cos(), 0.04 * (1.3 * a).sin(), 0.01 * a - 0.02)
+            })
+            .collect();
+        for geo in [
+            tetra(),
+            ArrayGeometry::triads("six", &pos, &[Mat3::identity(); 6], Vec3::zeros()),
+        ] {
+            let k = geo.channels().len();
+            let sigma: Vec<f64> = (0..k).map(|c| 0.3 + 0.05 * c as f64).collect();
+            let mut p = Parity::default();
+            assert!(p.set(geo.channels(), &sigma, &vec![false; k]));
+            let m: Vec<f64> = (0..k).map(|c| (1.7 * c as f64).sin() * 40.0).collect();
+            let s = Sym3::hat_squared(&Vec3::new(3.0, -20.0, 7.0));
+            let mut out = vec![0.0; p.width()];
+            p.sample(&m, &s, &mut out);
+            let sc = s.components();
+            for (j, o) in out.iter().enumerate() {
+                let row = &p.on_readings[j * k..(j + 1) * k];
+                let v: f64 = row.iter().zip(&m).map(|(a, b)| a * b).sum();
+                let sym = p.on_sym[j];
+                let t = sym[0] * sc[0]
+                    + sym[1] * sc[1]
+                    + sym[2] * sc[2]
+                    + sym[3] * sc[3]
+                    + sym[4] * sc[4]
+                    + sym[5] * sc[5];
+                assert_eq!(o.to_bits(), (v - t).to_bits(), "{k} channels, row {j}");
+            }
+        }
     }
 
     #[test]

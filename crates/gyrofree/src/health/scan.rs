@@ -86,6 +86,9 @@ pub(crate) struct ScanWork {
     /// The sensitivity by parity component: its nine values `T[k]` each.
     rows: Vec<[f64; 9]>,
     mean: Vec<f64>,
+    /// The plain pass's squared figures, window by window in the order of the scan (NaN for a
+    /// window with no tested sample), when only the record's figure is wanted.
+    plain: Vec<f64>,
     /// Per window length (1, 2, 4, …), its threshold, for `key`.
     thresholds: Vec<f64>,
     /// (degrees of freedom, examined samples, false-alarm chance's bits) of `thresholds`.
@@ -139,8 +142,18 @@ impl ScanWork {
             let prev = &head[j * width..];
             let next = &mut tail[..width];
             let on = include[j];
-            for c in 0..width {
-                next[c] = prev[c] + if on { row[c] - mean[c] } else { 0.0 };
+            if on {
+                for ((x, &y), (&v, &a)) in next
+                    .iter_mut()
+                    .zip(prev.iter())
+                    .zip(row.iter().zip(mean.iter()))
+                {
+                    *x = y + (v - a);
+                }
+            } else {
+                for (x, &y) in next.iter_mut().zip(prev.iter()) {
+                    *x = y + 0.0;
+                }
             }
             count[j + 1] = count[j] + usize::from(on);
             tsum[j + 1] = tsum[j] + if on { tol[j] } else { 0.0 };
@@ -198,10 +211,25 @@ impl ScanWork {
 /// last sample when the grid does not.
 fn starts(m: usize, w: usize) -> impl Iterator<Item = usize> {
     let step = (w / 2).max(1);
-    (0..)
+    (0..=(m - w) / step)
         .map(move |i| i * step)
-        .take_while(move |&a| a + w <= m)
         .chain((!(m - w).is_multiple_of(step)).then_some(m - w))
+}
+
+/// `f(a)` for each of [`starts`]`(m, w)` in order, as a counted loop (the iterator's chain costs
+/// more than a short window's test).
+#[inline(always)]
+fn for_each_start(m: usize, w: usize, mut f: impl FnMut(usize)) {
+    let step = (w / 2).max(1);
+    let last = m - w;
+    let mut a = 0;
+    loop {
+        f(a);
+        if a == last {
+            break;
+        }
+        a = (a + step).min(last);
+    }
 }
 
 /// The test on a parity series `p` (`width` values per examined sample, sample-major, `dof`
@@ -246,6 +274,7 @@ pub(crate) fn scan(
         isum,
         rows,
         thresholds,
+        plain,
         ..
     } = work;
     let omega_mean = osum.last().map_or(Vec3::zeros(), |s| s / used as f64);
@@ -261,6 +290,16 @@ pub(crate) fn scan(
     for (i, v) in v_fulls.iter_mut().enumerate().take(thresholds.len()) {
         *v = corr.window_variance(1 << i);
     }
+    let sums = Windows {
+        sum,
+        count,
+        tsum,
+        fsum,
+        width,
+        tolerant,
+        v_fulls: &v_fulls[..thresholds.len()],
+        thresholds,
+    };
     let window = |i: usize, a: usize, correct: bool| -> Option<f64> {
         let w = 1usize << i;
         let b = a + w;
@@ -268,39 +307,69 @@ pub(crate) fn scan(
             return None;
         }
         let v_full = v_fulls[i];
-        let (sa, sb) = (
-            &sum[a * width..(a + 1) * width],
-            &sum[b * width..(b + 1) * width],
-        );
-        let mut s2: f64 = sa.iter().zip(sb).map(|(x, y)| (y - x) * (y - x)).sum();
+        let mut s2 = sums.s2(a, b);
         if uncertain.is_some() && correct {
             let n = (count[b] - count[a]) as f64;
             let omega = osum[b] - osum[a] - omega_mean * n;
             let info = (isum[b] - isum[a]) * (1.0 / n);
             let v = v_full * (fsum[b] - fsum[a]) / w as f64;
+            let (sa, sb) = (
+                &sum[a * width..(a + 1) * width],
+                &sum[b * width..(b + 1) * width],
+            );
             s2 = (s2 - explained(rows, &gram, &omega, &info, v, sa, sb)).max(0.0);
         }
-        let excess2 = if tolerant {
-            let e = (s2.sqrt() - (tsum[b] - tsum[a])).max(0.0);
-            e * e
-        } else {
-            s2
-        };
-        // Figure² = excess² / (v c), v = v_full · (the window's summed factors) / w: the
-        // window's own variance, its tested share of a full window's, each sample's raised by
-        // its end factor (a filter's padding leaves more noise at the ends).
-        Some(excess2 * w as f64 / (v_full * thresholds[i]) / (fsum[b] - fsum[a]))
+        Some(sums.figure2(s2, (a, b), w, v_full * thresholds[i]))
     };
     let every = per_sample.is_some() || uncertain.is_none();
-    let mut best2 = -1.0;
-    for i in 0..thresholds.len() {
-        for a in starts(m, 1 << i) {
-            let Some(f2) = window(i, a, every) else {
-                continue;
+    plain.clear();
+    let mut best2;
+    (best2, out.worst) = if every {
+        every_window(m, thresholds.len(), &window, per_sample)
+    } else {
+        sums.plain_pass(m, plain)
+    };
+    if !every && best2 >= 0.0 {
+        let (a0, b0) = out.worst;
+        let i0 = (b0 - a0).trailing_zeros() as usize;
+        best2 = window(i0, a0, true).unwrap_or(0.0);
+        let mut plain = plain.iter();
+        for i in 0..thresholds.len() {
+            for_each_start(m, 1 << i, |a| {
+                // NaN (no tested sample) is never above.
+                if plain.next().is_none_or(|&f2| f2.is_nan() || f2 <= best2) {
+                    return;
+                }
+                if let Some(f2) = window(i, a, true).filter(|&f2| f2 > best2) {
+                    best2 = f2;
+                    out.worst = (a, a + (1 << i));
+                }
+            });
+        }
+    }
+    let best = if best2 >= 0.0 { best2.sqrt() } else { -1.0 };
+    out.figure = best.max(0.0);
+    out
+}
+
+/// Every window's corrected squared figure (`window(scale, start, true)`) over `m` samples and
+/// `scales` lengths, each sample's figure (the largest of the windows that hold it) into
+/// `per_sample`: the largest and its window.
+fn every_window(
+    m: usize,
+    scales: usize,
+    window: &impl Fn(usize, usize, bool) -> Option<f64>,
+    mut per_sample: Option<&mut Vec<f64>>,
+) -> (f64, (usize, usize)) {
+    let (mut best2, mut worst) = (-1.0, (0, 0));
+    for i in 0..scales {
+        for_each_start(m, 1 << i, |a| {
+            let Some(f2) = window(i, a, true) else {
+                return;
             };
             if f2 > best2 {
                 best2 = f2;
-                out.worst = (a, a + (1 << i));
+                worst = (a, a + (1 << i));
             }
             if let Some(q) = per_sample.as_deref_mut() {
                 let f = f2.sqrt();
@@ -308,27 +377,73 @@ pub(crate) fn scan(
                     *x = x.max(f);
                 }
             }
-        }
+        });
     }
-    if !every && best2 >= 0.0 {
-        let (a0, b0) = out.worst;
-        let i0 = (b0 - a0).trailing_zeros() as usize;
-        best2 = window(i0, a0, true).unwrap_or(0.0);
-        for i in 0..thresholds.len() {
-            for a in starts(m, 1 << i) {
-                if window(i, a, false).is_none_or(|f2| f2 <= best2) {
-                    continue;
-                }
-                if let Some(f2) = window(i, a, true).filter(|&f2| f2 > best2) {
+    (best2, worst)
+}
+
+/// The prefix sums a window's plain figure comes from, and each window length's variance
+/// (`v_fulls`) and threshold.
+struct Windows<'a> {
+    sum: &'a [f64],
+    count: &'a [usize],
+    tsum: &'a [f64],
+    fsum: &'a [f64],
+    width: usize,
+    /// The parity carries a model tolerance (`tsum` not all zero).
+    tolerant: bool,
+    v_fulls: &'a [f64],
+    thresholds: &'a [f64],
+}
+
+impl Windows<'_> {
+    /// Every window's plain squared figure into `plain`, in the order of the scan (NaN for a
+    /// window with no tested sample), and the largest with its window. Inlined: a window costs a
+    /// few dozen instructions, and windows are most of the test's work.
+    fn plain_pass(&self, m: usize, plain: &mut Vec<f64>) -> (f64, (usize, usize)) {
+        let (mut best2, mut worst) = (-1.0, (0, 0));
+        for (i, (&v_full, &threshold)) in self.v_fulls.iter().zip(self.thresholds).enumerate() {
+            let w = 1usize << i;
+            for_each_start(m, w, |a| {
+                let b = a + w;
+                let f2 = if self.count[b] == self.count[a] {
+                    f64::NAN
+                } else {
+                    self.figure2(self.s2(a, b), (a, b), w, v_full * threshold)
+                };
+                plain.push(f2);
+                if f2 > best2 {
                     best2 = f2;
-                    out.worst = (a, a + (1 << i));
+                    worst = (a, b);
                 }
-            }
+            });
         }
+        (best2, worst)
     }
-    let best = if best2 >= 0.0 { best2.sqrt() } else { -1.0 };
-    out.figure = best.max(0.0);
-    out
+
+    /// `|S|²` of the window `[a, b)`: its centred parity sum's squared length.
+    #[inline(always)]
+    fn s2(&self, a: usize, b: usize) -> f64 {
+        let w = self.width;
+        let (sa, sb) = (&self.sum[a * w..(a + 1) * w], &self.sum[b * w..(b + 1) * w]);
+        sa.iter().zip(sb).map(|(x, y)| (y - x) * (y - x)).sum()
+    }
+
+    /// The window's squared figure from its `s2`: the excess over its tolerance, squared, over
+    /// `v c` with `v = v_full · (the window's summed factors) / w` — the window's own variance,
+    /// its tested share of a full window's, each sample's raised by its end factor (a filter's
+    /// padding leaves more noise at the ends) — and `c` its length's threshold
+    /// (`den = v_full c`).
+    #[inline(always)]
+    fn figure2(&self, s2: f64, (a, b): (usize, usize), w: usize, den: f64) -> f64 {
+        let excess2 = if self.tolerant {
+            let e = (s2.sqrt() - (self.tsum[b] - self.tsum[a])).max(0.0);
+            e * e
+        } else {
+            s2
+        };
+        excess2 * w as f64 / den / (self.fsum[b] - self.fsum[a])
+    }
 }
 
 /// The part of a window's squared parity sum `|S|²` that an error of ω accounts for:
@@ -393,6 +508,19 @@ pub(crate) fn sensitivity_gram(sensitivity: &[f64], dim: usize) -> [[f64; 6]; 6]
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The counted loop visits the window starts of the iterator, in order.
+    #[test]
+    fn the_counted_loop_visits_every_start() {
+        for m in 1usize..300 {
+            for i in 0..usize::BITS - m.leading_zeros() {
+                let w = 1usize << i;
+                let mut seen = Vec::new();
+                for_each_start(m, w, |a| seen.push(a));
+                assert_eq!(seen, starts(m, w).collect::<Vec<_>>(), "m {m}, w {w}");
+            }
+        }
+    }
 
     fn gaussian(n: usize, seed: u64) -> Vec<f64> {
         let mut s = seed;

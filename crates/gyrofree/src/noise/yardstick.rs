@@ -24,26 +24,46 @@ pub(crate) fn quantisation_step(x: &(impl Series + ?Sized)) -> f64 {
     }
     let stride = (n - 1).div_ceil(STEP_SAMPLES).max(1);
     let mut q = f64::INFINITY;
-    let mut top = 0.0f64;
     let mut changes = 0usize;
     for s in (0..n - 1).step_by(stride) {
-        let (a, b) = (x.at(s), x.at(s + 1));
-        top = top.max(a.abs()).max(b.abs());
-        let d = (b - a).abs();
+        let d = (x.at(s + 1) - x.at(s)).abs();
         if d > 0.0 {
             changes += 1;
             q = q.min(d);
         }
     }
-    if changes < 8 || !q.is_finite() || q <= 1e-10 * top {
+    if changes < 8 || !q.is_finite() {
         return 0.0;
     }
+    // The grid first: continuous readings leave it at once, so the round-off bound (the pairs'
+    // largest |reading|) is formed only for readings on it.
     let x0 = x.at(0);
     let on_grid = (0..n).step_by(stride).all(|s| {
         let k = (x.at(s) - x0) / q;
         (k - k.round()).abs() <= 1e-6 * k.abs().max(1.0)
     });
-    if on_grid { q } else { 0.0 }
+    if !on_grid {
+        return 0.0;
+    }
+    let top = (0..n - 1)
+        .step_by(stride)
+        .fold(0.0f64, |t, s| t.max(x.at(s).abs()).max(x.at(s + 1).abs()));
+    if q > 1e-10 * top { q } else { 0.0 }
+}
+
+/// The largest |value| of `values` (0 when empty), four running maxima at a time (the same value:
+/// a maximum does not depend on the order).
+fn largest_abs(values: &[f64]) -> f64 {
+    let mut m = [0.0f64; 4];
+    let chunks = values.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for (x, v) in m.iter_mut().zip(c) {
+            *x = x.max(v.abs());
+        }
+    }
+    rest.iter()
+        .fold(m[0].max(m[1]).max(m[2].max(m[3])), |t, v| t.max(v.abs()))
 }
 
 /// Lags 1, 2, 4, … of the fourth-difference profile.
@@ -249,7 +269,7 @@ fn correlation_uncached(ratio: f64, stride: usize) -> Vec<f64> {
 /// test's numerics).
 /// `scratch` is reused.
 pub(crate) fn floor(yardstick: &mut [f64], step: &[f64], values: &[f64], scratch: &mut Vec<f64>) {
-    let top = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let top = largest_abs(values);
     scratch.clear();
     scratch.extend_from_slice(yardstick);
     let typical = gyrofree_stats::median(scratch);

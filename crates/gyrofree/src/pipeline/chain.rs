@@ -569,7 +569,9 @@ impl Pipeline {
             });
         }
         let streaming = method == Method::Fused && !partial;
-        let keep_sym = !self.options.skip_quality || !streaming;
+        // Every sample examined: sym P is kept as the estimator forms it (not formed again).
+        let keep_sym =
+            !self.options.skip_quality || !streaming || self.options.examine_every_sample;
         let stride = if keep_sym {
             1
         } else {

@@ -44,8 +44,9 @@ pub(super) struct Clipped {
 }
 
 /// The saturated readings of `values` (sample-major, calibrated, m/s²) for `channels`; `None`
-/// when there are none. One pass for the extremes, their runs and the declared ranges; the
-/// typical-reading test only on channels that sat on an extreme.
+/// when there are none. One pass for the extremes, how many samples sit on each and the
+/// declared ranges; the runs and the next values inward only on channels whose extreme is held
+/// by two samples or more (a rail needs that: continuous readings seldom do).
 pub(super) fn detect(
     values: &[f64],
     channels: &[Channel],
@@ -63,8 +64,7 @@ pub(super) fn detect(
     scratch.resize(k, Extremes::default());
     let e = scratch;
     // One pass over the rows (row-major, as the readings lie): each channel's extremes and
-    // whether it sat on one for two consecutive samples (a new extreme resets that), and
-    // whether a declared range was reached.
+    // the samples on them, and whether a declared range was reached.
     let ranges = channels.iter().any(|c| c.range.is_some());
     for (s, row) in values.chunks_exact(k).enumerate() {
         for (&v, x) in row.iter().zip(e.iter_mut()) {
@@ -73,6 +73,15 @@ pub(super) fn detect(
         if ranges {
             for ((&v, ch), x) in row.iter().zip(channels).zip(e.iter_mut()) {
                 x.reached |= ch.clipped(v);
+            }
+        }
+    }
+    // The runs on the extremes and the next values inward, where an extreme is held twice.
+    for (c, x) in e.iter_mut().enumerate() {
+        if !x.reached && x.hi != x.lo && x.held.iter().any(|&h| h >= 2) {
+            for (s, &v) in values.iter().skip(c).step_by(k).enumerate() {
+                x.top.push(v, s, |a, b| a > b);
+                x.bottom.push(v, s, |a, b| a < b);
             }
         }
     }
@@ -245,6 +254,9 @@ pub(super) struct Extremes {
     /// a body at rest carry round-off).
     lead: usize,
     first: f64,
+    /// Samples at `hi` and at `lo`.
+    held: [usize; 2],
+    /// The sides, followed only where an extreme is held twice ([`detect`]).
     top: Side,
     bottom: Side,
     reached: bool,
@@ -257,6 +269,7 @@ impl Default for Extremes {
             lo: f64::INFINITY,
             lead: 0,
             first: f64::NAN,
+            held: [0; 2],
             top: Side::new(f64::NEG_INFINITY),
             bottom: Side::new(f64::INFINITY),
             reached: false,
@@ -274,10 +287,16 @@ impl Extremes {
         if self.lead == s && (v - self.first).abs() <= 1e-9 * self.first.abs().max(1.0) {
             self.lead += 1;
         }
-        self.hi = self.hi.max(v);
-        self.lo = self.lo.min(v);
-        self.top.push(v, s, |a, b| a > b);
-        self.bottom.push(v, s, |a, b| a < b);
+        if v > self.hi {
+            (self.hi, self.held[0]) = (v, 1);
+        } else if v == self.hi {
+            self.held[0] += 1;
+        }
+        if v < self.lo {
+            (self.lo, self.held[1]) = (v, 1);
+        } else if v == self.lo {
+            self.held[1] += 1;
+        }
     }
 }
 

@@ -25,6 +25,12 @@ pub struct Options {
     /// Do not look for the sensor that does not fit the others when a record is not rigid
     /// (the warning then says only that the record does not fit).
     pub skip_isolation: bool,
+    /// Examine every sample, as the quality column does, even when it is skipped: the record's
+    /// figure ([`crate::Diagnostics::consistency`]) is then the largest value the column would
+    /// hold, found without every sample's own (the batch's `quality_max`). Otherwise a record
+    /// without the column longer than [`crate::DIAGNOSTIC_SAMPLES`] is examined at evenly spaced
+    /// samples.
+    pub examine_every_sample: bool,
 }
 
 impl Options {
