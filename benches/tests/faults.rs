@@ -252,3 +252,24 @@ fn four_triad_tumbles_are_named_by_their_faults_corrected() {
     assert_eq!(right, named, "{report:?}");
     assert_eq!(sized, right, "{report:?}");
 }
+
+/// A fast tumble whose channels clip over most of its turns (the benchmark's four-triad tumble,
+/// seed 0, every channel clipped at 60 % of the record's peak reading, six of twelve at once):
+/// the rounds of the clipped samples' solve fed the centripetal terms of a wrong ω back into α
+/// and grew ω without bound (peak error 1.2·10⁴⁹ times the unclipped record's). The last round
+/// that kept ω within 4× the unclipped samples' is kept: ω stays of the motion's size (peak
+/// 300 rad/s against 121 — bounded, not right: its error, 2.9 times the peak, is left).
+#[test]
+fn a_clipped_tumble_keeps_omega_bounded() {
+    let (b, rec, e) = run(&Case {
+        motion: Motion::Tumble,
+        triads: 4,
+        condition: Condition::Raw,
+        fault: Some(Fault::Clip(0.6)),
+        seed: 0,
+    });
+    let peak = |w: &[gyrofree::so3::Vec3]| w.iter().map(|w| w.norm()).fold(0.0, f64::max);
+    let (est, truth) = (peak(&rec.kinematics.omega), peak(&b.truth.omega));
+    println!("peak |ω| {est:.1} against {truth:.1} rad/s, peak error {e:.3} of the peak");
+    assert!(est < 4.0 * truth, "{est} vs {truth}");
+}

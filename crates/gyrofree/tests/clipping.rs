@@ -130,3 +130,74 @@ fn a_declared_range_is_used() {
         "{w:?}"
     );
 }
+
+/// The longest run of consecutive clipped samples of each channel of a simulated record.
+fn rail_lengths(clipped: &[bool], k: usize) -> Vec<usize> {
+    (0..k)
+        .map(|c| {
+            let (mut best, mut run) = (0, 0);
+            for row in clipped.chunks(k) {
+                run = if row[c] { run + 1 } else { 0 };
+                best = best.max(run);
+            }
+            best
+        })
+        .collect()
+}
+
+/// Sensors that clip, and a recorder that filters at CFC 600 after them (nothing declared): a
+/// filter leaves no value held twice, but the rail had no noise and the filter makes none, so
+/// where a rail outlasts the filter's reach the readings are flat. On the helmet impact clipped
+/// at ±50 g, four and six triads: every channel whose rail lasted 90 samples or more (4.5 ms) is
+/// named as saturated, and the same records unclipped draw no saturation warning.
+#[test]
+fn rails_a_filter_rounded_off_are_found() {
+    use gyrofree::metrics::filter::Cfc;
+    for (name, seed, load) in [
+        ("arrays/mouthguard-tetra.json", 2, 0.8),
+        ("arrays/helmet-six-triad.json", 2, 0.8),
+        ("arrays/helmet-six-triad.json", 4, 0.6),
+    ] {
+        let geo = array(name);
+        let k = geo.len();
+        let run_filtered = |range: f64| {
+            let mut sc = gyrofree_io::scenario_from_str(
+                &fixture("scenarios/helmet-impact.json"),
+                Path::new("s"),
+            )
+            .unwrap();
+            for l in &mut sc.loads {
+                l.peak = l.peak.map(|x| x * load);
+            }
+            sc.sensor_errors.range = range;
+            sc.sensor_errors.seed = seed;
+            let (_, rec) = gyrofree::simulate_record(&sc, &geo).unwrap();
+            let mut readings = rec.readings;
+            gyrofree::filter_readings(&mut readings, Cfc::Cfc600, Default::default()).unwrap();
+            readings.set_filters(Vec::new());
+            let out = Pipeline::new(&geo, Options::default())
+                .unwrap()
+                .run(readings)
+                .unwrap();
+            (rail_lengths(&rec.clipped, k), out.diagnostics.warnings)
+        };
+        let (_, w0) = run_filtered(0.0);
+        assert!(!w0.iter().any(|m| m.contains("saturate")), "{w0:?}");
+        let (rails, w) = run_filtered(50.0 * 9.80665);
+        let saturation = w.iter().find(|m| m.contains("saturate"));
+        println!("{name} seed {seed}: rails {rails:?}; {saturation:?}");
+        let long: Vec<&str> = rails
+            .iter()
+            .zip(geo.channels())
+            .filter(|(r, _)| **r >= 90)
+            .map(|(_, c)| c.column.as_str())
+            .collect();
+        assert!(!long.is_empty(), "{name}: {rails:?}");
+        for c in long {
+            assert!(
+                saturation.is_some_and(|m| m.contains(&format!("{c} (on a rail)"))),
+                "{name} seed {seed}: {c} not named: {w:?}"
+            );
+        }
+    }
+}

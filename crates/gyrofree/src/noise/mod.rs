@@ -524,6 +524,27 @@ impl NoiseModel {
     }
 }
 
+/// A filter's reach ends where its response has fallen to this share of its peak.
+pub(crate) const REACH_LEVEL: f64 = 1e-3;
+
+/// How far the J211 filter at class `ratio` × the sampling rate spreads one sample, in samples
+/// on either side: where its response has fallen to [`REACH_LEVEL`] (its poles decay as
+/// e^(−4.6 ratio · k)).
+pub(crate) fn filter_reach(ratio: f64) -> usize {
+    ((-REACH_LEVEL.ln() / (4.6 * ratio)).ceil() as usize).clamp(2, 200_000)
+}
+
+/// The standard deviation of the lag-1 fourth difference of unit white noise through the
+/// filter at `ratio` (√70 without a filter).
+pub(crate) fn fourth_sd(ratio: f64) -> f64 {
+    yardstick::fourth_shape(ratio, 1)[0].max(0.0).sqrt()
+}
+
+/// The standard deviation of unit white noise through the filter at `ratio`.
+pub(crate) fn gain_sd(ratio: f64) -> f64 {
+    yardstick::noise_gain(ratio).max(0.0).sqrt()
+}
+
 /// The zero-phase impulse response `g[0..]` (one side; `g[−j] = g[j]`) of the J211 design at
 /// class `ratio` × sampling rate, to where its tail is negligible.
 pub(crate) fn impulse_response(ratio: f64) -> Vec<f64> {

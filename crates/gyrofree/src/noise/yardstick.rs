@@ -12,11 +12,19 @@
 
 use super::{Series, impulse_response};
 
+/// A reading `k` steps from the first lies on the grid within [`GRID_TOLERANCE`] `· |k|` steps
+/// (the digits it was written with), never more than [`GRID_MOST`] of a step.
+pub(crate) const GRID_TOLERANCE: f64 = 1e-6;
+
+/// The most a reading may lie off the grid, in steps: without it a tiny smallest difference (a
+/// filtered rail's readings differ by 10⁻⁸) puts every reading "on a grid" of 10⁹ steps.
+pub(crate) const GRID_MOST: f64 = 0.05;
+
 /// The quantisation step of a channel: the smallest non-zero difference of consecutive
 /// readings (over at most [`STEP_SAMPLES`] evenly spaced pairs), when every examined reading
-/// lies on that grid from the first one within 10⁻⁶ of a step and the step is above round-off
-/// (10⁻¹⁰ of the largest |reading|); else 0 (no step: the readings are not on a grid, or never
-/// change).
+/// lies on that grid from the first one (within [`GRID_TOLERANCE`] and [`GRID_MOST`]) and the
+/// step is above round-off (10⁻¹⁰ of the largest |reading|); else 0 (no step: the readings are
+/// not on a grid, or never change).
 pub(crate) fn quantisation_step(x: &(impl Series + ?Sized)) -> f64 {
     let n = x.len();
     if n < 3 {
@@ -40,7 +48,7 @@ pub(crate) fn quantisation_step(x: &(impl Series + ?Sized)) -> f64 {
     let x0 = x.at(0);
     let on_grid = (0..n).step_by(stride).all(|s| {
         let k = (x.at(s) - x0) / q;
-        (k - k.round()).abs() <= 1e-6 * k.abs().max(1.0)
+        (k - k.round()).abs() <= (GRID_TOLERANCE * k.abs().max(1.0)).min(GRID_MOST)
     });
     if !on_grid {
         return 0.0;

@@ -325,10 +325,25 @@ impl Pipeline {
             dt,
             &mut self.run.scratch,
         );
+        // A filter the noise shows: a rail it rounded off is flat beyond that noise.
+        let smoothed = self.run.noise.shown_class.map(|ratio| {
+            let (shape, gain) = (crate::noise::fourth_sd(ratio), crate::noise::gain_sd(ratio));
+            let y = &self.run.noise.yardstick;
+            let sd = &mut self.run.flat_sd;
+            sd.clear();
+            sd.extend(y.iter().map(|y| y * shape));
+            sd.extend(y.iter().map(|y| y * gain));
+            let (sd4, sd) = sd.split_at(y.len());
+            clipping::Smoothed {
+                sd4,
+                sd,
+                reach: crate::noise::filter_reach(ratio),
+            }
+        });
         let clipped = clipping::detect(
             values,
             &self.array.accel,
-            &self.run.noise.step,
+            (&self.run.noise.step, smoothed.as_ref()),
             &mut self.run.clip_scratch,
         );
         // The channels' white noise for the uncertainty (THEORY §8e): from fourth differences,

@@ -16,6 +16,13 @@
 //! beyond it. A run from the record's first sample is not a rail when most channels hold their
 //! first value there too (a body at rest, read exactly).
 //! Every sample at the rail value is then taken as saturated, runs of one included.
+//! A record filtered after the sensors clipped (its noise shows a low-pass filter) holds no
+//! value twice: the filter rounds the rail off. But the rail had no noise, and a filter makes
+//! none: where the rail lasted longer than the filter's reach, the readings are flat — their
+//! fourth differences below [`FLAT_LEVEL`] of the noise's for [`FLAT_RUN`] samples and more,
+//! which filtered noise never is — at the channel's extreme (within [`FLAT_EDGE`] of its
+//! range: the filter rings past the rail). Those samples, and the filter's reach on either
+//! side, are saturated.
 //!
 //! At a sample with saturated channels the array's pseudo-inverse would spread the clipped values
 //! over P and q. Instead, given ω, the field there has six unknowns, α and q:
@@ -50,7 +57,7 @@ pub(super) struct Clipped {
 pub(super) fn detect(
     values: &[f64],
     channels: &[Channel],
-    steps: &[f64],
+    (steps, smoothed): (&[f64], Option<&Smoothed<'_>>),
     scratch: &mut Vec<Extremes>,
 ) -> Option<Clipped> {
     let k = channels.len();
@@ -103,6 +110,14 @@ pub(super) fn detect(
                 rules.push((c, Rule::Extreme(side.value)));
             }
         }
+        if let Some(sm) = smoothed.filter(|_| !quantised) {
+            let at = |s: usize| values[s * k + c];
+            let level = |v: &[f64]| FLAT_LEVEL * v.get(c).copied().unwrap_or(0.0);
+            for (a, b) in flat_rails(at, n, (level(sm.sd4), level(sm.sd)), (x.hi, x.lo), rest) {
+                let interval = (a.saturating_sub(sm.reach), (b + sm.reach).min(n));
+                rules.push((c, Rule::Interval(interval.0, interval.1)));
+            }
+        }
     }
     if rules.is_empty() {
         return None;
@@ -116,6 +131,7 @@ pub(super) fn detect(
             let hit = match rule {
                 Rule::Range => channels[c].clipped(v),
                 Rule::Extreme(x) => v.to_bits() == x.to_bits(),
+                Rule::Interval(a, b) => (a..b).contains(&s),
             };
             if hit && !chs.contains(&c) {
                 chs.push(c);
@@ -128,6 +144,90 @@ pub(super) fn detect(
         }
     }
     Some(Clipped { samples, declared })
+}
+
+/// A filtered record's noise, which tells a rail the filter rounded off: per channel the
+/// standard deviation of its noise's fourth difference at lag 1, and the filter's reach (the
+/// samples on either side a clipped sample spreads to).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Smoothed<'a> {
+    /// Per channel, the sd of its noise's fourth difference and of its filtered noise.
+    pub(super) sd4: &'a [f64],
+    pub(super) sd: &'a [f64],
+    pub(super) reach: usize,
+}
+
+/// Fewest consecutive flat fourth differences on a rail a filter rounded off.
+pub(crate) const FLAT_RUN: usize = 8;
+
+/// A fourth difference is flat below this share of the noise's standard deviation.
+pub(crate) const FLAT_LEVEL: f64 = 0.03;
+
+/// A flat run is a rail when its mean lies within this share of the channel's range from an
+/// extreme (a filter's ringing overshoots the rail by a few per cent).
+pub(crate) const FLAT_EDGE: f64 = 0.1;
+
+/// A channel whose fourth differences outside its flat runs are flat on more than this share
+/// of the samples shows no noise to be flat against (an exact record, a smooth one whose level
+/// is its own curvature): it has no flat rail. Filtered noise is flat on about 1 % of them.
+pub(crate) const NOISELESS_SHARE: f64 = 0.05;
+
+/// The flat runs of the channel `x` (`n` samples, extremes `hi` and `lo`) at an extreme: the
+/// samples `[a, b)` whose fourth differences stay below `level` for [`FLAT_RUN`] samples and more
+/// and whose middle half's values lie within `spread` (a smooth peak curves there; a rail does
+/// not), a run from the first sample of a body at rest (`rest`) being its rest, not a rail; none
+/// where the channel shows no noise elsewhere ([`NOISELESS_SHARE`]).
+fn flat_rails(
+    x: impl Fn(usize) -> f64,
+    n: usize,
+    (level, spread): (f64, f64),
+    (hi, lo): (f64, f64),
+    rest: bool,
+) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    if n < FLAT_RUN + 4 || level <= 0.0 {
+        return out;
+    }
+    let d4 = |s: usize| x(s - 2) - 4.0 * x(s - 1) + 6.0 * x(s) - 4.0 * x(s + 1) + x(s + 2);
+    let edge = FLAT_EDGE * (hi - lo);
+    let mut start = None;
+    // Flat differences in short runs, and differences outside the long ones.
+    let (mut stray, mut outside) = (0usize, 0usize);
+    // Differences at 2 ..= n − 3; one more step closes the last run.
+    for s in 2..n - 1 {
+        let flat = s < n - 2 && d4(s).abs() < level;
+        match (flat, start) {
+            (true, None) => start = Some(s),
+            (false, Some(a)) => {
+                start = None;
+                if s - a < FLAT_RUN {
+                    stray += s - a;
+                    outside += s - a + 1;
+                    continue;
+                }
+                outside += 1;
+                // The samples the run's differences read.
+                let (a, b) = (a - 2, s + 2);
+                let mean = (a..b).map(&x).sum::<f64>() / (b - a) as f64;
+                let quarter = (b - a) / 4;
+                let (top, bottom) = (a + quarter..b - quarter)
+                    .map(&x)
+                    .fold((f64::NEG_INFINITY, f64::INFINITY), |(t, u), v| {
+                        (t.max(v), u.min(v))
+                    });
+                let level_run = top - bottom <= spread;
+                if level_run && (mean >= hi - edge || mean <= lo + edge) && !(a == 0 && rest) {
+                    out.push((a, b));
+                }
+            }
+            (false, None) => outside += usize::from(s < n - 2),
+            (true, Some(_)) => {}
+        }
+    }
+    if stray as f64 > NOISELESS_SHARE * outside.max(1) as f64 {
+        out.clear();
+    }
+    out
 }
 
 /// Fewest consecutive samples on a rail, for readings on a quantisation grid (continuous
@@ -307,6 +407,8 @@ enum Rule {
     Range,
     /// The repeated extreme value (bitwise).
     Extreme(f64),
+    /// The samples `[a, b)`: a rail a filter rounded off.
+    Interval(usize, usize),
 }
 
 /// The six-unknown solve of one sample: α and q from the readings `m` of the channels not in
@@ -521,6 +623,11 @@ pub(super) fn warning(
 /// Most rounds of the estimator on the clipped samples' solve.
 pub(super) const MAX_ROUNDS: usize = 8;
 
+/// The rounds diverge when ω at the clipped samples grows past this many times the largest
+/// |ω| of the samples with no clipped channel (a fast spin clipped over most of its turns feeds
+/// the centripetal terms of a wrong ω back into α): the last round that did not is kept.
+pub(super) const DIVERGED: f64 = 4.0;
+
 /// What the refit of a record's clipped samples reads: its times, the fused options and rate
 /// rows, the accelerometer channels, their readings at the clipped samples (`rows`, one row
 /// each) and the reference point.
@@ -549,12 +656,45 @@ pub(super) fn refit(
     bridge(clipped, alpha, sym_p);
     let (mut w1, mut a1, mut q1) = (Vec::new(), Vec::new(), Vec::new());
     let mut undetermined = 0;
+    // The clipped samples' α, sym P and specific force that last gave an ω in bounds, and those
+    // bounds (from the first round's ω at the samples with no clipped channel).
+    let at = |alpha: &[Vec3], sym_p: &[Sym3], acc: &[Vec3]| -> Vec<(Vec3, Sym3, Vec3)> {
+        clipped
+            .samples
+            .iter()
+            .map(|(s, _)| (alpha[*s], sym_p[*s], acc[*s]))
+            .collect()
+    };
+    let mut kept = at(alpha, sym_p, acc);
+    let mut bound = f64::INFINITY;
     for round in 0..MAX_ROUNDS {
         a1.clear();
         a1.extend_from_slice(alpha);
         let rec = recorder(r.t, r.fopts, fused, r.rates, Some((&*sym_p, &*alpha)))?;
         let previous = (round > 0).then(|| omega_at(clipped, &w1));
         let fit1 = rec.solve(&mut a1, &mut w1, None, &mut q1, Some(&*acc), |_, _, _| {})?;
+        let peak_clipped = omega_at(clipped, &w1)
+            .iter()
+            .map(Vec3::norm)
+            .fold(0.0, f64::max);
+        if round == 0 {
+            let mut free = vec![true; w1.len()];
+            clipped.samples.iter().for_each(|(s, _)| free[*s] = false);
+            let peak = w1
+                .iter()
+                .zip(&free)
+                .filter(|(_, f)| **f)
+                .map(|(w, _)| w.norm())
+                .fold(0.0, f64::max);
+            bound = DIVERGED * peak.max(peak_clipped);
+        } else if peak_clipped.is_nan() || peak_clipped > bound {
+            for ((s, _), (a, p, f)) in clipped.samples.iter().zip(&kept) {
+                (alpha[*s], sym_p[*s], acc[*s]) = (*a, *p, *f);
+            }
+            break;
+        }
+        // This state gave an ω in bounds.
+        kept = at(alpha, sym_p, acc);
         undetermined = resolve(
             clipped,
             r.channels,

@@ -13,6 +13,9 @@ use gyrofree_so3::{Sym3, Vec3};
 pub(super) struct Workspace {
     /// Per accelerometer channel, its extremes over a record (reused).
     pub(super) clip_scratch: Vec<clipping::Extremes>,
+    /// Per channel, the sd of its noise's fourth difference, then of its filtered noise (a
+    /// filtered record's flat rails).
+    pub(super) flat_sd: Vec<f64>,
     /// Per rate reading, whether it is below its channel's range (one run's).
     pub(super) rate_valid: Vec<bool>,
     /// White-noise variance of each rate channel, (rad/s)² (one run's).
@@ -61,6 +64,7 @@ impl Default for Workspace {
     fn default() -> Self {
         Self {
             clip_scratch: Vec::new(),
+            flat_sd: Vec::new(),
             rate_valid: Vec::new(),
             rate_noise: Vec::new(),
             rate_clipping: Vec::new(),
