@@ -9,6 +9,17 @@ use std::path::{Path, PathBuf};
 
 const COLUMNS: &str = "file,samples,rate_hz,duration_s,pla_g,pla_t,prv,prv_t,pra,pra_t,hic15,hic15_t1,hic15_t2,hic36,bric,damage,quality_max,sign_margin,warnings,suspect,error";
 
+/// The library's reconstruction of `data` read by `array`, with the default options (the
+/// quality column included).
+fn library(array: &Path, data: &Path) -> gyrofree::Reconstruction {
+    let geo = gyrofree_io::read_array(array).unwrap();
+    let readings = gyrofree_io::read_data(data, &geo).unwrap();
+    gyrofree::Pipeline::new(&geo, gyrofree::Options::default())
+        .unwrap()
+        .run(readings)
+        .unwrap()
+}
+
 #[test]
 fn mixed_records_give_one_row_each_and_good_rows_equal_the_single_file_commands() {
     let d = tmp("mixed");
@@ -116,12 +127,7 @@ fn mixed_records_give_one_row_each_and_good_rows_equal_the_single_file_commands(
         // quality_max and sign_margin as the library gives them for the same file: the largest
         // per-sample figure and the fit's sign margin, exactly; the demo impact read by its own
         // array is a rigid motion (every figure ≤ 1) whose α fixes the sign of ω clearly.
-        let geo = gyrofree_io::read_array(&array).unwrap();
-        let readings = gyrofree_io::read_data(&recs.join(name), &geo).unwrap();
-        let rec = gyrofree::Pipeline::new(&geo, gyrofree::Options::default())
-            .unwrap()
-            .run(readings)
-            .unwrap();
+        let rec = library(&array, &recs.join(name));
         let q = rec.kinematics.quality.as_ref().unwrap();
         let quality_max = q.iter().copied().fold(0.0, f64::max);
         let margin = rec.sign_margin.unwrap();
@@ -216,13 +222,8 @@ fn a_long_records_quality_max_is_the_largest_per_sample_quality() {
     assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(&sum).unwrap();
     let row: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
-    let geo = gyrofree_io::read_array(&array).unwrap();
-    let readings = gyrofree_io::read_data(&data, &geo).unwrap();
-    assert!(readings.len() > gyrofree::DIAGNOSTIC_SAMPLES);
-    let rec = gyrofree::Pipeline::new(&geo, gyrofree::Options::default())
-        .unwrap()
-        .run(readings)
-        .unwrap();
+    let rec = library(&array, &data);
+    assert!(rec.kinematics.len() > gyrofree::DIAGNOSTIC_SAMPLES);
     let q = rec.kinematics.quality.as_ref().unwrap();
     let quality_max = q.iter().copied().fold(0.0, f64::max);
     assert!(quality_max > 0.0);
