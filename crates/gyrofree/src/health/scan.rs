@@ -198,26 +198,19 @@ impl ScanWork {
             self.thresholds.clear();
             let per_scale = alpha / scales as f64;
             for i in 0..scales {
-                let n = starts(m, 1 << i).count().max(1);
+                let mut n = 0usize;
+                for_each_start(m, 1 << i, |_| n += 1);
                 self.thresholds
-                    .push(chi2_quantile(dof, per_scale / n as f64));
+                    .push(chi2_quantile(dof, per_scale / n.max(1) as f64));
             }
             self.key = (dof, m, alpha.to_bits());
         }
     }
 }
 
-/// The window starts of length `w` over `m` samples: every half window, and one ending at the
-/// last sample when the grid does not.
-fn starts(m: usize, w: usize) -> impl Iterator<Item = usize> {
-    let step = (w / 2).max(1);
-    (0..=(m - w) / step)
-        .map(move |i| i * step)
-        .chain((!(m - w).is_multiple_of(step)).then_some(m - w))
-}
-
-/// `f(a)` for each of [`starts`]`(m, w)` in order, as a counted loop (the iterator's chain costs
-/// more than a short window's test).
+/// `f(a)` for each window start `a` of length `w` (≤ `m`) over `m` samples, in order: every half
+/// window, and one ending at the last sample when the grid does not. A counted loop: an
+/// iterator's chain costs more than a short window's test.
 #[inline(always)]
 fn for_each_start(m: usize, w: usize, mut f: impl FnMut(usize)) {
     let step = (w / 2).max(1);
@@ -509,15 +502,20 @@ pub(crate) fn sensitivity_gram(sensitivity: &[f64], dim: usize) -> [[f64; 6]; 6]
 mod tests {
     use super::*;
 
-    /// The counted loop visits the window starts of the iterator, in order.
+    /// The loop visits the multiples of the half window that leave a whole window, then the
+    /// start of the window ending at the last sample when that is not one of them, in order.
     #[test]
-    fn the_counted_loop_visits_every_start() {
+    fn the_window_starts_are_the_half_window_grid_and_the_last() {
         for m in 1usize..300 {
             for i in 0..usize::BITS - m.leading_zeros() {
                 let w = 1usize << i;
+                let step = (w / 2).max(1);
                 let mut seen = Vec::new();
                 for_each_start(m, w, |a| seen.push(a));
-                assert_eq!(seen, starts(m, w).collect::<Vec<_>>(), "m {m}, w {w}");
+                let want: Vec<usize> = (0..=m - w)
+                    .filter(|a| a % step == 0 || *a == m - w)
+                    .collect();
+                assert_eq!(seen, want, "m {m}, w {w}");
             }
         }
     }

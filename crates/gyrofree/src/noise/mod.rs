@@ -527,22 +527,22 @@ impl NoiseModel {
 /// A filter's reach ends where its response has fallen to this share of its peak.
 pub(crate) const REACH_LEVEL: f64 = 1e-3;
 
-/// How far the J211 filter at class `ratio` × the sampling rate spreads one sample, in samples
-/// on either side: where its response has fallen to [`REACH_LEVEL`] (its poles decay as
-/// e^(−4.6 ratio · k)).
-pub(crate) fn filter_reach(ratio: f64) -> usize {
-    ((-REACH_LEVEL.ln() / (4.6 * ratio)).ceil() as usize).clamp(2, 200_000)
-}
-
-/// The standard deviation of the lag-1 fourth difference of unit white noise through the
-/// filter at `ratio` (√70 without a filter).
-pub(crate) fn fourth_sd(ratio: f64) -> f64 {
-    yardstick::fourth_shape(ratio, 1)[0].max(0.0).sqrt()
-}
-
-/// The standard deviation of unit white noise through the filter at `ratio`.
-pub(crate) fn gain_sd(ratio: f64) -> f64 {
-    yardstick::noise_gain(ratio).max(0.0).sqrt()
+impl NoiseModel {
+    /// For a record whose noise shows a filter ([`NoiseModel::shown_class`]), what a rail the
+    /// filter rounded off is judged by: per channel the sd of its noise's lag-1 fourth
+    /// difference, then of its filtered noise, into `out` (the yardstick through the filter's
+    /// shape), and the filter's reach — the samples on either side one sample spreads to, where
+    /// its response has fallen to [`REACH_LEVEL`] (its poles decay as e^(−4.6 ratio · k)).
+    /// `None` (and `out` empty) when the noise shows no filter.
+    pub(crate) fn filtered_levels(&self, out: &mut Vec<f64>) -> Option<usize> {
+        out.clear();
+        let ratio = self.shown_class?;
+        let fourth = yardstick::fourth_shape(ratio, 1)[0].max(0.0).sqrt();
+        let gain = yardstick::noise_gain(ratio).max(0.0).sqrt();
+        out.extend(self.yardstick.iter().map(|y| y * fourth));
+        out.extend(self.yardstick.iter().map(|y| y * gain));
+        Some(((-REACH_LEVEL.ln() / (4.6 * ratio)).ceil() as usize).clamp(2, 200_000))
+    }
 }
 
 /// The zero-phase impulse response `g[0..]` (one side; `g[−j] = g[j]`) of the J211 design at

@@ -326,19 +326,10 @@ impl Pipeline {
             &mut self.run.scratch,
         );
         // A filter the noise shows: a rail it rounded off is flat beyond that noise.
-        let smoothed = self.run.noise.shown_class.map(|ratio| {
-            let (shape, gain) = (crate::noise::fourth_sd(ratio), crate::noise::gain_sd(ratio));
-            let y = &self.run.noise.yardstick;
-            let sd = &mut self.run.flat_sd;
-            sd.clear();
-            sd.extend(y.iter().map(|y| y * shape));
-            sd.extend(y.iter().map(|y| y * gain));
-            let (sd4, sd) = sd.split_at(y.len());
-            clipping::Smoothed {
-                sd4,
-                sd,
-                reach: crate::noise::filter_reach(ratio),
-            }
+        let reach = self.run.noise.filtered_levels(&mut self.run.flat_sd);
+        let smoothed = reach.map(|reach| {
+            let (sd4, sd) = self.run.flat_sd.split_at(self.run.noise.yardstick.len());
+            clipping::Smoothed { sd4, sd, reach }
         });
         let clipped = clipping::detect(
             values,

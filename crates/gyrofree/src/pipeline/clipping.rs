@@ -656,8 +656,8 @@ pub(super) fn refit(
     bridge(clipped, alpha, sym_p);
     let (mut w1, mut a1, mut q1) = (Vec::new(), Vec::new(), Vec::new());
     let mut undetermined = 0;
-    // The clipped samples' α, sym P and specific force that last gave an ω in bounds, and those
-    // bounds (from the first round's ω at the samples with no clipped channel).
+    // The clipped samples' α, sym P and specific force that last gave an ω in bounds with the
+    // count of samples left undetermined there, and those bounds (from the first round's ω).
     let at = |alpha: &[Vec3], sym_p: &[Sym3], acc: &[Vec3]| -> Vec<(Vec3, Sym3, Vec3)> {
         clipped
             .samples
@@ -665,18 +665,16 @@ pub(super) fn refit(
             .map(|(s, _)| (alpha[*s], sym_p[*s], acc[*s]))
             .collect()
     };
-    let mut kept = at(alpha, sym_p, acc);
+    let mut kept = (at(alpha, sym_p, acc), undetermined);
     let mut bound = f64::INFINITY;
+    let mut previous: Option<Vec<Vec3>> = None;
     for round in 0..MAX_ROUNDS {
         a1.clear();
         a1.extend_from_slice(alpha);
         let rec = recorder(r.t, r.fopts, fused, r.rates, Some((&*sym_p, &*alpha)))?;
-        let previous = (round > 0).then(|| omega_at(clipped, &w1));
         let fit1 = rec.solve(&mut a1, &mut w1, None, &mut q1, Some(&*acc), |_, _, _| {})?;
-        let peak_clipped = omega_at(clipped, &w1)
-            .iter()
-            .map(Vec3::norm)
-            .fold(0.0, f64::max);
+        let now = omega_at(clipped, &w1);
+        let peak_clipped = now.iter().map(Vec3::norm).fold(0.0, f64::max);
         if round == 0 {
             let mut free = vec![true; w1.len()];
             clipped.samples.iter().for_each(|(s, _)| free[*s] = false);
@@ -688,13 +686,14 @@ pub(super) fn refit(
                 .fold(0.0, f64::max);
             bound = DIVERGED * peak.max(peak_clipped);
         } else if peak_clipped.is_nan() || peak_clipped > bound {
-            for ((s, _), (a, p, f)) in clipped.samples.iter().zip(&kept) {
+            for ((s, _), (a, p, f)) in clipped.samples.iter().zip(&kept.0) {
                 (alpha[*s], sym_p[*s], acc[*s]) = (*a, *p, *f);
             }
+            undetermined = kept.1;
             break;
         }
         // This state gave an ω in bounds.
-        kept = at(alpha, sym_p, acc);
+        kept = (at(alpha, sym_p, acc), undetermined);
         undetermined = resolve(
             clipped,
             r.channels,
@@ -707,9 +706,10 @@ pub(super) fn refit(
             Some(&mut *sym_p),
             acc,
         );
-        if previous.is_some_and(|p| settled(&p, &omega_at(clipped, &w1))) {
+        if previous.is_some_and(|p| settled(&p, &now)) {
             break;
         }
+        previous = Some(now);
     }
     Ok(undetermined)
 }
